@@ -1,0 +1,18 @@
+# Thin executables: argument parsing and wiring only.
+# Every apps/ugv/cmd_*.cpp registers one `ugv` subcommand (see command.h).
+file(GLOB ugv_cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ugv/*.cpp)
+add_executable(ugv ${ugv_cli_sources})
+target_link_libraries(ugv PRIVATE ugv_core CLI11::CLI11 ugv_warnings)
+foreach(layer firmware companion)
+  if(TARGET ugv_${layer})
+    target_link_libraries(ugv PRIVATE ugv_${layer})
+  endif()
+endforeach()
+
+foreach(app firmware companion)
+  file(GLOB app_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ugv-${app}/*.cpp)
+  if(app_sources)
+    add_executable(ugv-${app} ${app_sources})
+    target_link_libraries(ugv-${app} PRIVATE ugv_${app} CLI11::CLI11 ugv_warnings)
+  endif()
+endforeach()

@@ -1,0 +1,8 @@
+file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(ugv_bench ${bench_sources})
+target_link_libraries(ugv_bench PRIVATE ugv_core benchmark::benchmark benchmark::benchmark_main ugv_warnings)
+foreach(layer firmware companion)
+  if(TARGET ugv_${layer})
+    target_link_libraries(ugv_bench PRIVATE ugv_${layer})
+  endif()
+endforeach()

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Installs every Debian package the project needs (apt-get only; idempotent).
+# Usage: scripts/install-deps.sh [--no-ros]
+set -euo pipefail
+
+with_ros=1
+for arg in "$@"; do
+  case "$arg" in
+    --no-ros) with_ros=0 ;;
+    *) echo "install-deps.sh: unknown option '$arg'" >&2; exit 2 ;;
+  esac
+done
+
+packages=(
+  build-essential cmake ninja-build pkg-config git
+  clang clang-format clang-tidy libclang-rt-14-dev
+  libeigen3-dev libceres-dev libcli11-dev libyaml-cpp-dev nlohmann-json3-dev
+  libfmt-dev libspdlog-dev libmatio-dev libssl-dev libboost-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  gnuplot-nox tmux
+)
+# node-mavlink (the MAVLink interoperability peer in tests) needs Node.js and npm;
+# machines that already carry a Node.js outside Debian's packages keep theirs.
+command -v npm >/dev/null 2>&1 || packages+=(nodejs npm)
+if [ "$with_ros" = 1 ]; then
+  packages+=(
+    ros-core-dev catkin python3-catkin-pkg python3-rostest python3-rosbag
+    librosbag-dev libmessage-filters-dev libstd-msgs-dev libgeometry-msgs-dev
+    libnav-msgs-dev libsensor-msgs-dev python3-roslaunch rosbash
+    ros-message-generation ros-message-runtime
+  )
+fi
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ "${#missing[@]}" -eq 0 ]; then
+  echo "install-deps.sh: all ${#packages[@]} packages already installed"
+  exit 0
+fi
+
+sudo_cmd=()
+[ "$(id -u)" -eq 0 ] || sudo_cmd=(sudo)
+export DEBIAN_FRONTEND=noninteractive
+"${sudo_cmd[@]}" apt-get update -qq
+"${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"

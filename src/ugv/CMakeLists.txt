@@ -1,0 +1,26 @@
+# The core library: math, models, sysid, guidance, navigation, control,
+# simulation and the MAVLink codec. It depends on no OS service beyond the
+# C++ standard library and knows nothing of the firmware runtime, the
+# companion process, ROS or the CLI, which are layers on top of it.
+set(UGV_CORE_MODULES core model sysid guidance navigation control sim mavlink)
+set(UGV_CORE_SOURCES)
+foreach(module IN LISTS UGV_CORE_MODULES)
+  file(GLOB module_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
+  list(APPEND UGV_CORE_SOURCES ${module_sources})
+endforeach()
+
+add_library(ugv_core STATIC ${UGV_CORE_SOURCES})
+target_include_directories(ugv_core PUBLIC ${CMAKE_SOURCE_DIR}/src)
+target_link_libraries(ugv_core
+  PUBLIC Eigen3::Eigen fmt::fmt yaml-cpp nlohmann_json::nlohmann_json Ceres::ceres
+  PRIVATE ugv_warnings PkgConfig::MATIO OpenSSL::Crypto Threads::Threads)
+target_compile_definitions(ugv_core PUBLIC UGV_SOURCE_DIR="${UGV_SOURCE_DIR}")
+
+# Runtime layers on top of the core (each folder appears when it has sources).
+foreach(layer firmware companion)
+  file(GLOB layer_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*.cpp)
+  if(layer_sources)
+    add_library(ugv_${layer} STATIC ${layer_sources})
+    target_link_libraries(ugv_${layer} PUBLIC ugv_core Threads::Threads PRIVATE ugv_warnings)
+  endif()
+endforeach()

@@ -1,0 +1,230 @@
+#include "ugv/sysid/dataset.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+#include <matio.h>
+
+#include "ugv/core/error.h"
+#include "ugv/sysid/csv.h"
+
+namespace ugv {
+
+Dataset::Dataset(double sample_time_s, std::vector<Channel> inputs, std::vector<Channel> outputs)
+    : sample_time_s_(sample_time_s), inputs_(std::move(inputs)), outputs_(std::move(outputs)) {
+  if (!(sample_time_s_ > 0.0) || !std::isfinite(sample_time_s_))
+    throw InputError(fmt::format("sample time must be a positive number of seconds, got {}", sample_time_s_));
+  if (outputs_.empty()) throw InputError("a dataset needs at least one output channel");
+}
+
+Eigen::Index Dataset::TotalSamples() const {
+  Eigen::Index n = 0;
+  for (const auto& e : experiments_) n += e.samples();
+  return n;
+}
+
+void Dataset::Add(Experiment e) {
+  if (e.u.cols() != nu() || e.y.cols() != ny() || e.u.rows() != e.y.rows())
+    throw InputError(fmt::format("experiment '{}': {}x{} inputs and {}x{} outputs do not match {} inputs, {} outputs",
+                                 e.name, e.u.rows(), e.u.cols(), e.y.rows(), e.y.cols(), nu(), ny()));
+  if (e.y.rows() == 0) throw InputError(fmt::format("experiment '{}' has no samples", e.name));
+  if (!e.u.allFinite() || !e.y.allFinite())
+    throw InputError(fmt::format("experiment '{}' holds a non-finite value", e.name));
+  experiments_.push_back(std::move(e));
+}
+
+Dataset Dataset::Trim(Eigen::Index first, Eigen::Index count) const {
+  Dataset out(sample_time_s_, inputs_, outputs_);
+  for (const auto& e : experiments_) {
+    const Eigen::Index a = std::min(first, e.samples());
+    const Eigen::Index n = std::min(count, e.samples() - a);
+    if (n <= 0) continue;
+    Experiment t{e.name, e.u.middleRows(a, n), e.y.middleRows(a, n),
+                 e.start_time_s + static_cast<double>(a) * sample_time_s_, e.kind};
+    out.Add(std::move(t));
+  }
+  return out;
+}
+
+std::pair<Dataset, Dataset> Dataset::SplitByFraction(double f) const {
+  if (!(f > 0.0 && f < 1.0)) throw InputError(fmt::format("split fraction must be in (0, 1), got {}", f));
+  Dataset head(sample_time_s_, inputs_, outputs_), tail(sample_time_s_, inputs_, outputs_);
+  for (const auto& e : experiments_) {
+    const Eigen::Index k = static_cast<Eigen::Index>(std::floor(f * static_cast<double>(e.samples())));
+    if (k > 0) head.Add({e.name, e.u.topRows(k), e.y.topRows(k), e.start_time_s, e.kind});
+    if (e.samples() - k > 0)
+      tail.Add({e.name, e.u.bottomRows(e.samples() - k), e.y.bottomRows(e.samples() - k),
+                e.start_time_s + static_cast<double>(k) * sample_time_s_, e.kind});
+  }
+  return {head, tail};
+}
+
+Dataset Dataset::Decimate(int factor) const {
+  if (factor < 1) throw InputError(fmt::format("decimation factor must be >= 1, got {}", factor));
+  Dataset out(sample_time_s_ * factor, inputs_, outputs_);
+  for (const auto& e : experiments_) {
+    const Eigen::Index n = e.samples() / factor;
+    if (n == 0) continue;
+    Experiment d{e.name, Eigen::MatrixXd(n, nu()), Eigen::MatrixXd(n, ny()), e.start_time_s, e.kind};
+    for (Eigen::Index i = 0; i < n; ++i) {
+      d.u.row(i) = e.u.middleRows(i * factor, factor).colwise().mean();
+      d.y.row(i) = e.y.middleRows(i * factor, factor).colwise().mean();
+    }
+    out.Add(std::move(d));
+  }
+  return out;
+}
+
+Dataset Dataset::SelectExperiments(const std::vector<std::string>& names) const {
+  Dataset out(sample_time_s_, inputs_, outputs_);
+  for (const auto& name : names) {
+    auto it = std::find_if(experiments_.begin(), experiments_.end(), [&](const Experiment& e) { return e.name == name; });
+    if (it == experiments_.end()) throw InputError(fmt::format("no experiment named '{}'", name));
+    out.Add(*it);
+  }
+  return out;
+}
+
+std::string Dataset::Summary() const {
+  std::string s;
+  for (const auto& e : experiments_) {
+    s += fmt::format("  {:<14} {:>6} samples {:>7.1f} s", e.name, e.samples(), e.samples() * sample_time_s_);
+    for (int j = 0; j < ny(); ++j)
+      s += fmt::format("  {} [{:.2f}, {:.2f}]", outputs_[j].name, e.y.col(j).minCoeff(), e.y.col(j).maxCoeff());
+    s += '\n';
+  }
+  return s;
+}
+
+Experiment ExperimentFromCsv(const std::string& path, const std::vector<std::string>& inputs,
+                             const std::vector<std::string>& outputs, double sample_time_s,
+                             const std::string& time_column) {
+  const CsvTable t = CsvTable::Read(path);
+  const auto n = static_cast<Eigen::Index>(t.rows());
+  Experiment e;
+  e.name = path;
+  e.u.resize(n, static_cast<Eigen::Index>(inputs.size()));
+  e.y.resize(n, static_cast<Eigen::Index>(outputs.size()));
+  for (std::size_t j = 0; j < inputs.size(); ++j)
+    e.u.col(static_cast<Eigen::Index>(j)) = Eigen::Map<const Eigen::VectorXd>(t.Numbers(inputs[j]).data(), n);
+  for (std::size_t j = 0; j < outputs.size(); ++j)
+    e.y.col(static_cast<Eigen::Index>(j)) = Eigen::Map<const Eigen::VectorXd>(t.Numbers(outputs[j]).data(), n);
+  if (!time_column.empty()) {
+    const std::vector<double> time = t.Numbers(time_column);
+    e.start_time_s = time.front();
+    for (std::size_t i = 1; i < time.size(); ++i) {
+      const double dt = time[i] - time[i - 1];
+      if (!(dt > 0.0))
+        throw InputError(fmt::format("{}:{}: column '{}': time is not increasing ({} after {})", path, t.line(i),
+                                     time_column, time[i], time[i - 1]));
+      if (std::abs(dt - sample_time_s) > 1e-3 * sample_time_s)
+        throw InputError(fmt::format("{}:{}: column '{}': irregular sampling: step {} s where the sample time is {} s",
+                                     path, t.line(i), time_column, dt, sample_time_s));
+    }
+  }
+  return e;
+}
+
+namespace {
+
+struct MatFile {
+  explicit MatFile(const std::string& path) : mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY)) {
+    if (!mat) throw InputError(fmt::format("{}: cannot open as a MATLAB .mat file", path));
+  }
+  ~MatFile() { Mat_Close(mat); }
+  MatFile(const MatFile&) = delete;
+  MatFile& operator=(const MatFile&) = delete;
+  mat_t* mat;
+};
+
+std::vector<double> ReadMatColumn(mat_t* mat, const std::string& path, const std::string& spec) {
+  std::string name = spec;
+  int column = 0;  // 0: the variable must be a vector
+  if (const auto colon = spec.rfind(':'); colon != std::string::npos) {
+    name = spec.substr(0, colon);
+    try {
+      column = std::stoi(spec.substr(colon + 1));
+    } catch (const std::exception&) {
+      throw InputError(fmt::format("{}: '{}': column after ':' must be a positive integer", path, spec));
+    }
+    if (column < 1) throw InputError(fmt::format("{}: '{}': column after ':' must be >= 1", path, spec));
+  }
+  matvar_t* var = Mat_VarRead(mat, name.c_str());
+  if (!var) {
+    std::string names;
+    Mat_Rewind(mat);
+    while (matvar_t* info = Mat_VarReadNextInfo(mat)) {
+      names += (names.empty() ? "" : ", ") + std::string(info->name ? info->name : "?");
+      Mat_VarFree(info);
+    }
+    throw InputError(fmt::format("{}: no variable '{}' (variables: {})", path, name, names.empty() ? "none" : names));
+  }
+  std::unique_ptr<matvar_t, void (*)(matvar_t*)> guard(var, Mat_VarFree);
+  if (var->rank != 2 || var->isComplex || var->class_type == MAT_C_CELL || var->class_type == MAT_C_STRUCT ||
+      var->class_type == MAT_C_CHAR || var->class_type == MAT_C_SPARSE)
+    throw InputError(fmt::format("{}: variable '{}' is not a real numeric 2-D array", path, name));
+  const std::size_t rows = var->dims[0], cols = var->dims[1];
+  std::size_t n, stride = 1, offset = 0;
+  if (column == 0) {
+    if (rows != 1 && cols != 1)
+      throw InputError(fmt::format("{}: variable '{}' is a {}x{} matrix: name a column as '{}:J'", path, name, rows, cols, name));
+    n = rows * cols;
+  } else {
+    if (static_cast<std::size_t>(column) > cols)
+      throw InputError(fmt::format("{}: variable '{}' has {} columns, asked for column {}", path, name, cols, column));
+    n = rows;
+    offset = static_cast<std::size_t>(column - 1) * rows;  // column-major
+  }
+  std::vector<double> out(n);
+  auto copy = [&](const auto* data) {
+    for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<double>(data[offset + i * stride]);
+  };
+  switch (var->class_type) {
+    case MAT_C_DOUBLE: copy(static_cast<const double*>(var->data)); break;
+    case MAT_C_SINGLE: copy(static_cast<const float*>(var->data)); break;
+    case MAT_C_INT8: copy(static_cast<const std::int8_t*>(var->data)); break;
+    case MAT_C_UINT8: copy(static_cast<const std::uint8_t*>(var->data)); break;
+    case MAT_C_INT16: copy(static_cast<const std::int16_t*>(var->data)); break;
+    case MAT_C_UINT16: copy(static_cast<const std::uint16_t*>(var->data)); break;
+    case MAT_C_INT32: copy(static_cast<const std::int32_t*>(var->data)); break;
+    case MAT_C_UINT32: copy(static_cast<const std::uint32_t*>(var->data)); break;
+    case MAT_C_INT64: copy(static_cast<const std::int64_t*>(var->data)); break;
+    case MAT_C_UINT64: copy(static_cast<const std::uint64_t*>(var->data)); break;
+    default: throw InputError(fmt::format("{}: variable '{}' has an unsupported numeric class", path, name));
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    if (!std::isfinite(out[i]))
+      throw InputError(fmt::format("{}: variable '{}': element {} is not finite", path, spec, i + 1));
+  return out;
+}
+
+}  // namespace
+
+Experiment ExperimentFromMat(const std::string& path, const std::vector<std::string>& inputs,
+                             const std::vector<std::string>& outputs) {
+  MatFile f(path);
+  std::vector<std::vector<double>> cols_u, cols_y;
+  for (const auto& s : inputs) cols_u.push_back(ReadMatColumn(f.mat, path, s));
+  for (const auto& s : outputs) cols_y.push_back(ReadMatColumn(f.mat, path, s));
+  const std::size_t n = cols_y.empty() ? 0 : cols_y[0].size();
+  auto check = [&](const std::vector<double>& c, const std::string& name) {
+    if (c.size() != n)
+      throw InputError(fmt::format("{}: variable '{}' has {} samples where '{}' has {}", path, name, c.size(), outputs[0], n));
+  };
+  Experiment e;
+  e.name = path;
+  e.u.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(inputs.size()));
+  e.y.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(outputs.size()));
+  for (std::size_t j = 0; j < inputs.size(); ++j) {
+    check(cols_u[j], inputs[j]);
+    e.u.col(static_cast<Eigen::Index>(j)) = Eigen::Map<const Eigen::VectorXd>(cols_u[j].data(), static_cast<Eigen::Index>(n));
+  }
+  for (std::size_t j = 0; j < outputs.size(); ++j) {
+    check(cols_y[j], outputs[j]);
+    e.y.col(static_cast<Eigen::Index>(j)) = Eigen::Map<const Eigen::VectorXd>(cols_y[j].data(), static_cast<Eigen::Index>(n));
+  }
+  return e;
+}
+
+}  // namespace ugv

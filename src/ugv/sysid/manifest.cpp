@@ -1,0 +1,119 @@
+#include "ugv/sysid/manifest.h"
+
+#include <filesystem>
+#include <fstream>
+
+#include <fmt/format.h>
+
+#include "ugv/core/error.h"
+#include "ugv/core/yaml_io.h"
+
+namespace ugv {
+namespace {
+
+std::vector<Channel> ReadChannels(const YamlMap& root, const std::string& key) {
+  YAML::Node list = root.Raw(key);
+  if (!list.IsSequence() || list.size() == 0)
+    throw InputError(fmt::format("{}: '{}' must be a non-empty list of {{name, unit}}", root.where(), key));
+  std::vector<Channel> out;
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    YamlMap c(list[i], fmt::format("{}: {}[{}]", root.where(), key, i));
+    out.push_back({c.String("name"), c.String("unit", "")});
+    c.RejectUnknownKeys();
+  }
+  return out;
+}
+
+}  // namespace
+
+Manifest LoadManifest(const std::string& path) {
+  YamlMap root(LoadYamlFile(path), path);
+  if (root.String("format") != "ugv-dataset")
+    throw InputError(fmt::format("{}: 'format' must be 'ugv-dataset'", path));
+  if (const int v = root.Integer("version"); v != 1)
+    throw InputError(fmt::format("{}: unsupported manifest version {} (this build reads version 1)", path, v));
+  Manifest m;
+  m.sample_time_s = root.Number("sample_time_s");
+  if (!(m.sample_time_s > 0.0)) throw InputError(fmt::format("{}: 'sample_time_s' must be > 0", path));
+  m.time_column = root.String("time_column", "");
+  m.inputs = ReadChannels(root, "inputs");
+  m.outputs = ReadChannels(root, "outputs");
+  if (root.Has("seed")) {
+    m.has_seed = true;
+    m.seed = static_cast<unsigned long long>(root.Raw("seed").as<long long>());
+  }
+  YAML::Node list = root.Raw("experiments");
+  if (!list.IsSequence() || list.size() == 0)
+    throw InputError(fmt::format("{}: 'experiments' must be a non-empty list", path));
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    YamlMap e(list[i], fmt::format("{}: experiments[{}]", path, i));
+    ManifestEntry entry;
+    entry.name = e.String("name");
+    entry.file = e.String("file");
+    const std::string role = e.String("role");
+    if (role == "estimation") {
+      entry.role = ExperimentRole::kEstimation;
+    } else if (role == "validation") {
+      entry.role = ExperimentRole::kValidation;
+    } else {
+      throw InputError(fmt::format("{}: experiments[{}].role must be 'estimation' or 'validation', got '{}'", path, i, role));
+    }
+    entry.kind = e.String("kind", "");
+    e.RejectUnknownKeys();
+    if (!std::filesystem::exists(dir / entry.file))
+      throw InputError(fmt::format("{}: experiments[{}]: file '{}' not found", path, i, (dir / entry.file).string()));
+    m.experiments.push_back(entry);
+  }
+  // Provenance blocks are free-form and not interpreted here.
+  if (root.Has("twin")) root.Raw("twin");
+  if (root.Has("protocol")) root.Raw("protocol");
+  if (root.Has("description")) root.Raw("description");
+  root.RejectUnknownKeys();
+  return m;
+}
+
+void WriteManifest(const std::string& path, const Manifest& m) {
+  std::string s;
+  s += "# Dataset manifest (format documented in docs/data.md).\n";
+  s += "format: ugv-dataset\nversion: 1\n";
+  s += fmt::format("sample_time_s: {}\n", FormatDouble(m.sample_time_s));
+  if (!m.time_column.empty()) s += fmt::format("time_column: {}\n", m.time_column);
+  if (m.has_seed) s += fmt::format("seed: {}\n", m.seed);
+  for (const auto* group : {&m.inputs, &m.outputs}) {
+    s += group == &m.inputs ? "inputs:\n" : "outputs:\n";
+    for (const auto& c : *group) s += fmt::format("  - {{name: {}, unit: \"{}\"}}\n", c.name, c.unit);
+  }
+  s += "experiments:\n";
+  for (const auto& e : m.experiments)
+    s += fmt::format("  - {{name: {}, file: {}, role: {}, kind: {}}}\n", e.name, e.file,
+                     e.role == ExperimentRole::kEstimation ? "estimation" : "validation", e.kind);
+  s += m.extra_yaml;
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    if (!out) throw InputError(fmt::format("{}: cannot write file", path));
+    out << s;
+    if (!out.flush()) throw InputError(fmt::format("{}: write failed", path));
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+RoleSplit LoadManifestData(const std::string& path) {
+  const Manifest m = LoadManifest(path);
+  RoleSplit split{Dataset(m.sample_time_s, m.inputs, m.outputs), Dataset(m.sample_time_s, m.inputs, m.outputs)};
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  std::vector<std::string> in_names, out_names;
+  for (const auto& c : m.inputs) in_names.push_back(c.name);
+  for (const auto& c : m.outputs) out_names.push_back(c.name);
+  for (const auto& entry : m.experiments) {
+    Experiment e = ExperimentFromCsv((dir / entry.file).string(), in_names, out_names, m.sample_time_s, m.time_column);
+    e.name = entry.name;
+    e.kind = entry.kind;
+    (entry.role == ExperimentRole::kEstimation ? split.estimation : split.validation).Add(std::move(e));
+  }
+  if (split.estimation.empty()) throw InputError(fmt::format("{}: no experiment has role 'estimation'", path));
+  return split;
+}
+
+}  // namespace ugv

@@ -1,0 +1,22 @@
+# One GoogleTest binary per core module (tests/<module>/*.cpp) and per layer.
+include(GoogleTest)
+file(GLOB test_dirs LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(dir IN LISTS test_dirs)
+  if(NOT IS_DIRECTORY ${dir})
+    continue()
+  endif()
+  get_filename_component(name ${dir} NAME)
+  file(GLOB test_sources CONFIGURE_DEPENDS ${dir}/*.cpp)
+  if(NOT test_sources)
+    continue()
+  endif()
+  add_executable(test_${name} ${test_sources})
+  target_link_libraries(test_${name} PRIVATE ugv_core GTest::gtest_main GTest::gmock ugv_warnings)
+  if(TARGET ugv_${name})
+    target_link_libraries(test_${name} PRIVATE ugv_${name})
+  endif()
+  target_compile_definitions(test_${name} PRIVATE
+    UGV_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+  gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS ${name})
+endforeach()
