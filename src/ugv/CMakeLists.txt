@@ -17,9 +17,12 @@ target_link_libraries(ugv_core
 target_compile_definitions(ugv_core PUBLIC UGV_SOURCE_DIR="${UGV_SOURCE_DIR}")
 
 # Runtime layers on top of the core (each folder appears when it has sources).
+# A layer with its own CMakeLists.txt defines target ugv_<layer> itself.
 foreach(layer firmware companion)
   file(GLOB layer_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*.cpp)
-  if(layer_sources)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/CMakeLists.txt)
+    add_subdirectory(${layer})
+  elseif(layer_sources)
     add_library(ugv_${layer} STATIC ${layer_sources})
     target_link_libraries(ugv_${layer} PUBLIC ugv_core Threads::Threads PRIVATE ugv_warnings)
   endif()
