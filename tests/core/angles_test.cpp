@@ -14,7 +14,7 @@ TEST(WrapAngle, MapsIntoHalfOpenInterval) {
   EXPECT_NEAR(WrapAngle(3 * kPi), kPi, 1e-12);
   EXPECT_NEAR(WrapAngle(-3 * kPi / 2), kPi / 2, 1e-12);
   EXPECT_NEAR(WrapAngle(7.0), 7.0 - kTwoPi, 1e-12);
-  EXPECT_NEAR(WrapAngle(-100.0), -100.0 + 16 * kPi, 1e-12);
+  EXPECT_NEAR(WrapAngle(-100.0), -100.0 + 32 * kPi, 1e-12);
 }
 
 TEST(WrapAngle, NanStaysNan) { EXPECT_TRUE(std::isnan(WrapAngle(std::nan("")))); }
