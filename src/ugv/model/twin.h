@@ -52,7 +52,11 @@ struct TwinParams {
   double battery_resistance_ohm = 0.0;  ///< >= 0; > 0 enables battery sag
   double pwm_period_us = 20000.0;
   TwinSideParams left;
-  TwinSideParams right;
+  /// The right side is slower at equal PWM (thesis §2.3): less efficient, more drag.
+  TwinSideParams right{.gear_efficiency = 0.43,
+                       .coulomb_friction_n_m = 0.064,
+                       .stiction_n_m = 0.092,
+                       .viscous_friction_n_m_s_rad = 0.0006};
   // Geometry and body.
   DiffDriveParams geometry{0.025, 0.18};  ///< sprocket radius r and track separation B
   double mass_kg = 1.6;

@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# The whole test suite on a fresh Debian 12 machine (also what CI runs):
+#   1. install dependencies, build (Release), run every ctest test;
+#   2. build again with AddressSanitizer + UndefinedBehaviorSanitizer and run the unit tests;
+#   3. extra suites when present: ROS 1 (scripts/build-ros.sh), fuzzing (scripts/run-fuzz.sh).
+# Usage: scripts/run-tests.sh [--quick]   (--quick: step 1 only)
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+quick=0
+for arg in "$@"; do
+  case "$arg" in
+    --quick) quick=1 ;;
+    *) echo "run-tests.sh: unknown option '$arg'" >&2; exit 2 ;;
+  esac
+done
+jobs=$(nproc)
+# ROS tools need Debian's python, not a user-installed one earlier on PATH.
+export PATH="/usr/bin:$PATH"
+
+"$root/scripts/install-deps.sh"
+
+echo "== build and test (Release)"
+"$root/scripts/build.sh" "$root/build"
+(cd "$root/build" && ctest --output-on-failure -j"$jobs" --timeout 600)
+[ "$quick" = 1 ] && exit 0
+
+echo "== unit tests under ASan + UBSan"
+"$root/scripts/build.sh" "$root/build-asan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DUGV_SANITIZE=ON -DUGV_BUILD_BENCH=OFF
+(cd "$root/build-asan" && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ctest --output-on-failure -j"$jobs" --timeout 900 -LE 'interop|system')
+
+if [ -x "$root/scripts/run-fuzz.sh" ]; then
+  echo "== fuzzing (short)"
+  "$root/scripts/run-fuzz.sh"
+fi
+if [ -x "$root/scripts/build-ros.sh" ]; then
+  echo "== ROS 1 package and rostests"
+  "$root/scripts/build-ros.sh"
+fi
+echo "== all test suites passed"
