@@ -1,6 +1,8 @@
 // The `ugv` executable as a user runs it: exit codes, one-line errors, help,
 // and the byte-for-byte reproduction of the committed default dataset.
 
+#include <unistd.h>
+
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -31,7 +33,8 @@ std::string Slurp(const fs::path& p) {
 }
 
 Result RunUgv(const std::string& args) {
-  const fs::path dir = fs::path(::testing::TempDir()) / "ugv_cli";
+  // ctest runs tests of this binary as parallel processes: one scratch folder each.
+  const fs::path dir = fs::path(::testing::TempDir()) / ("ugv_cli_" + std::to_string(getpid()));
   fs::create_directories(dir);
   const std::string out = (dir / "stdout").string(), err = (dir / "stderr").string();
   const std::string cmd = std::string(UGV_BIN_DIR) + "/ugv " + args + " >" + out + " 2>" + err;
