@@ -1,0 +1,30 @@
+#pragma once
+// Shared by the simulate / compare / montecarlo / replay-controller commands:
+// option resolution, JSON reports and gnuplot plots of simulation results.
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "ugv/sim/simulator.h"
+
+namespace ugv::cli {
+
+/// The --plant value: empty means the default plant (DefaultPlantSpec()).
+PlantSpec PlantFromFlag(const std::string& flag);
+
+/// The `ugv simulate --json` object (keys as documented in docs/simulation.md).
+nlohmann::json MetricsJson(const SimMetrics& m);
+
+/// Writes DIR/<stem>.csv, the gnuplot scripts and PNGs of one run (thesis figs 4.4-4.9).
+/// Returns the files written. Plots need gnuplot on PATH; without it a warning
+/// is printed and only the data and scripts are written.
+std::vector<std::string> WriteRunOutputs(const std::string& dir, const Mission& mission, const SimResult& r,
+                                         const std::string& stem);
+
+/// Writes the overlaid trajectories of several runs (thesis figs 4.10, 4.17).
+std::vector<std::string> WriteComparisonPlot(const std::string& dir, const Mission& mission,
+                                             const std::vector<SimResult>& runs);
+
+}  // namespace ugv::cli

@@ -1,0 +1,153 @@
+#include "ugv/control/smc.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "ugv/core/angles.h"
+#include "ugv/core/error.h"
+
+namespace ugv {
+namespace {
+
+std::array<detail::SettingField, 13> Fields(SmcParams& p) {
+  return {{{"q1", &p.q1},
+           {"p1", &p.p1},
+           {"eps1", &p.eps1},
+           {"q2", &p.q2},
+           {"p2", &p.p2},
+           {"eps2", &p.eps2},
+           {"sample_time_s", &p.sample_time_s},
+           {"min_denominator", &p.min_denominator},
+           {"v_min", &p.actuation.v_min},
+           {"v_max", &p.actuation.v_max},
+           {"omega_max", &p.actuation.omega_max},
+           {"pwm_scale_us", &p.actuation.pwm_scale_us},
+           {"pwm_limit_us", &p.actuation.pwm_limit_us}}};
+}
+
+void Check(bool ok, const char* name, double v, const char* range) {
+  if (!ok) throw InputError(fmt::format("smc: {} = {} is out of range ({})", name, v, range));
+}
+
+// The listing's wrap: one conditional shift by 2 pi (Appendix A, lines 62-64).
+double ListingWrap(double a) {
+  if (std::fabs(a) > kPi) a -= kTwoPi * (a > 0 ? 1.0 : -1.0);
+  return a;
+}
+
+}  // namespace
+
+SmcParams SmcEquationPreset(double sample_time_s) {
+  SmcParams p;
+  p.sample_time_s = sample_time_s;
+  return p;
+}
+
+SmcParams SmcListingPreset(double sample_time_s) {
+  SmcParams p = SmcEquationPreset(sample_time_s);
+  p.variant = SmcVariant::kListing;
+  p.p1 = 0.7;
+  return p;
+}
+
+void ValidateSmcParams(const SmcParams& p) {
+  Check(p.q1 > 0, "q1", p.q1, "> 0");
+  Check(p.p1 > 0, "p1", p.p1, "> 0");
+  Check(p.eps1 > 0 && p.eps1 < 1, "eps1", p.eps1, "0 < eps1 < 1");
+  Check(p.q2 > 0, "q2", p.q2, "> 0");
+  Check(p.p2 > 0, "p2", p.p2, "> 0");
+  Check(p.eps2 > 0 && p.eps2 < 1, "eps2", p.eps2, "0 < eps2 < 1");
+  Check(p.sample_time_s > 0, "sample_time_s", p.sample_time_s, "> 0");
+  Check(p.min_denominator > 0 && p.min_denominator < 1, "min_denominator", p.min_denominator, "0 < x < 1");
+  Check(p.actuation.v_max > p.actuation.v_min, "v_max", p.actuation.v_max, "> v_min");
+  Check(p.actuation.omega_max > 0, "omega_max", p.actuation.omega_max, "> 0");
+  Check(p.actuation.pwm_scale_us > 0, "pwm_scale_us", p.actuation.pwm_scale_us, "> 0");
+  Check(p.actuation.pwm_limit_us > 0, "pwm_limit_us", p.actuation.pwm_limit_us, "> 0");
+}
+
+SmcState SmcInitialState(const SmcParams& p) {
+  SmcState s;
+  // The listing initialises psid_prec = vd_prec = 0 and uses them on the first call.
+  s.has_previous = p.variant == SmcVariant::kListing;
+  return s;
+}
+
+ControllerOutput SmcStep(const SmcParams& p, const SmcState& state, const ControllerInput& in, SmcState* next) {
+  const bool listing = p.variant == SmcVariant::kListing;
+  const double ts = p.sample_time_s;
+  const double vd = in.v_ref_m_s;
+  const double psid = in.psi_ref_rad;
+  const double psid_prev = state.has_previous ? state.psi_ref_prev_rad : psid;
+  const double vd_prev = state.has_previous ? state.v_ref_prev_m_s : vd;
+  const double wd = (listing ? psid - psid_prev : AngleDiff(psid, psid_prev)) / ts;
+  const double vd_dot = (vd - vd_prev) / ts;
+
+  // Reference point one sample ahead along the APF direction (thesis §4.2).
+  const double xr = in.pose.x_m, yr = in.pose.y_m, psir = in.pose.psi_rad;
+  const double xd = xr + vd * ts * std::cos(psid);
+  const double yd = yr + vd * ts * std::sin(psid);
+  const double c = std::cos(psir), s = std::sin(psir);
+  ControllerOutput out;
+  ControllerDiagnostics& d = out.diag;
+  d.x_e_m = c * (xd - xr) + s * (yd - yr);
+  d.y_e_m = -s * (xd - xr) + c * (yd - yr);
+  d.psi_e_rad = listing ? ListingWrap(psid - psir) : AngleDiff(psid, psir);
+  const double xe = d.x_e_m, ye = d.y_e_m, psie = d.psi_e_rad;
+
+  // Surfaces (eq. 4.2).
+  d.s1 = xe;
+  d.s2 = psie + std::atan(vd * ye);
+  const double s1 = d.s1, s2 = d.s2;
+
+  // Control (eq. 4.4).
+  const double big_d = 1.0 + (ye * vd) * (ye * vd);
+  d.v_unsat = p.q1 * s1 + p.p1 * s1 / (std::fabs(s1) + p.eps1) + in.omega_rad_s * ye + vd * std::cos(psie);
+  const double switching = listing ? p.p2 * s1 / (std::fabs(s2) + p.eps2) : p.p2 * s2 / (std::fabs(s2) + p.eps2);
+  const double numerator = p.q2 * s2 + switching + wd + (ye * vd_dot + vd * vd * std::sin(psie)) / big_d;
+  double denominator = 1.0 + xe * vd / big_d;
+  if (std::fabs(denominator) < p.min_denominator) {
+    denominator = denominator < 0 ? -p.min_denominator : p.min_denominator;
+    d.denominator_guarded = true;
+  }
+  d.omega_unsat = numerator / denominator;
+
+  // Saturations (listing lines 76-86), then the PWM mapping (lines 88-101).
+  const ActuationParams& a = p.actuation;
+  out.v_cmd = std::clamp(d.v_unsat, a.v_min, a.v_max);
+  out.omega_cmd = std::clamp(d.omega_unsat, -a.omega_max, a.omega_max);
+  d.v_saturated = out.v_cmd != d.v_unsat;
+  d.omega_saturated = out.omega_cmd != d.omega_unsat;
+  out.pwm = MapToPwm(a, out.v_cmd, out.omega_cmd, &d);
+
+  next->psi_ref_prev_rad = psid;
+  next->v_ref_prev_m_s = vd;
+  next->has_previous = true;
+  return out;
+}
+
+SmcController::SmcController(SmcParams params) : params_(params) {
+  ValidateSmcParams(params_);
+  Reset();
+}
+
+std::string SmcController::Name() const { return params_.variant == SmcVariant::kListing ? "smc-listing" : "smc"; }
+
+void SmcController::Configure(const ControllerSettings& settings) {
+  SmcParams p = params_;
+  const auto fields = Fields(p);
+  detail::ApplySettings(settings, fields.data(), fields.size(), Name());
+  ValidateSmcParams(p);
+  params_ = p;
+  Reset();
+}
+
+ControllerSettings SmcController::Settings() const {
+  SmcParams p = params_;
+  const auto fields = Fields(p);
+  return detail::ReadSettings(fields.data(), fields.size());
+}
+
+}  // namespace ugv

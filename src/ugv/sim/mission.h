@@ -1,0 +1,46 @@
+#pragma once
+// Missions (SPEC §8): start pose, goal, obstacles, end conditions, APF and
+// stuck-detection parameters, and optional per-controller settings. Read from
+// YAML (config/missions/*.yaml documents every key) or one of the thesis's
+// built-in missions.
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "ugv/control/controller.h"
+#include "ugv/core/pose.h"
+#include "ugv/guidance/apf.h"
+
+namespace ugv {
+
+struct Mission {
+  std::string name;
+  Pose2 start;
+  Vec2 goal_m;
+  std::vector<Obstacle> obstacles;
+  double goal_tolerance_m = 0.1;    ///< goal reached when ||(x, y) - goal|| <= this
+  double timeout_s = 60.0;          ///< > 0
+  double sample_time_s = 0.1;       ///< Ts of guidance and control, > 0
+  double collision_radius_m = 0.16; ///< robot half-diagonal: closer to an obstacle surface is a collision
+  ApfParams apf;
+  StuckParams stuck;
+  /// Settings by controller name (e.g. "pid" -> {"speed_kp": 0.8}), applied over the defaults.
+  std::map<std::string, ControllerSettings> controller_settings;
+};
+
+/// Throws InputError naming the first bad field; `where` names the source.
+void ValidateMission(const Mission& m, const std::string& where);
+
+/// The thesis's missions: "obstacle-free", "obstacles", "real" (SPEC §8).
+std::vector<std::string> BuiltinMissionNames();
+/// Throws InputError for an unknown name.
+Mission BuiltinMission(const std::string& name);
+/// Loads a mission file (strict: unknown keys are errors with file and line).
+Mission LoadMission(const std::string& path);
+/// A built-in name, or else a file path.
+Mission ResolveMission(const std::string& name_or_path);
+/// YAML text of a mission, loadable by LoadMission (deterministic).
+std::string MissionToYaml(const Mission& m);
+
+}  // namespace ugv

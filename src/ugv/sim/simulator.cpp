@@ -1,0 +1,297 @@
+#include "ugv/sim/simulator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+
+#include <fmt/format.h>
+
+#include "ugv/core/error.h"
+#include "ugv/model/twin_plant.h"
+#include "ugv/sysid/csv.h"
+
+#if __has_include("ugv/sysid/model_file.h")
+#include "ugv/sysid/model_file.h"
+#define UGV_HAVE_MODEL_FILES 1
+#else
+#define UGV_HAVE_MODEL_FILES 0
+#endif
+
+namespace ugv {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+double CrossTrack(const Mission& m, Vec2 p) {
+  const Vec2 line = m.goal_m - m.start.Position();
+  const double len = line.Norm();
+  const Vec2 rel = p - m.start.Position();
+  if (len < 1e-12) return rel.Norm();
+  return std::fabs(line.x * rel.y - line.y * rel.x) / len;
+}
+
+double Clearance(const Mission& m, Vec2 p) {
+  double c = kInf;
+  for (const Obstacle& o : m.obstacles) c = std::min(c, (p - o.position_m).Norm() - o.radius_m);
+  return c;
+}
+
+double DeadBand(double u, double dz) { return std::fabs(u) < dz ? 0.0 : u; }
+
+}  // namespace
+
+std::string DefaultModelPath() { return std::string(UGV_SOURCE_DIR) + "/data/models/devastator_narx_thesis.json"; }
+
+bool ModelFilesSupported() { return UGV_HAVE_MODEL_FILES != 0; }
+
+PlantSpec DefaultPlantSpec() {
+  if (ModelFilesSupported() && std::filesystem::exists(DefaultModelPath())) return ResolvePlantSpec(DefaultModelPath());
+  return ResolvePlantSpec("twin");
+}
+
+PlantSpec ResolvePlantSpec(const std::string& source) {
+  PlantSpec spec;
+  spec.source = source;
+  spec.twin = LoadTwinParams(DefaultTwinParamsPath());
+  spec.geometry = spec.twin.geometry;
+  if (!spec.IsTwin()) {
+    if (!ModelFilesSupported())
+      throw InputError(fmt::format("--plant {}: this build cannot load model files (src/ugv/sysid/model_file.h is "
+                                   "missing); use --plant twin",
+                                   source));
+    if (!std::filesystem::exists(source)) throw InputError(fmt::format("--plant {}: no such model file", source));
+  }
+  return spec;
+}
+
+std::unique_ptr<PlantModel> MakePlant(const PlantSpec& spec, const UncertaintySample& u, std::uint64_t seed,
+                                      double sample_time_s, const Pose2& start) {
+  if (spec.IsTwin()) return std::make_unique<TwinPlant>(ApplyToTwin(spec.twin, u), seed, sample_time_s, start);
+#if UGV_HAVE_MODEL_FILES
+  std::unique_ptr<PlantModel> plant = LoadPlantModel(spec.source);
+  if (std::fabs(plant->sample_time_s() - sample_time_s) > 1e-9)
+    throw InputError(fmt::format("{}: model sample time {} s differs from the mission's {} s", spec.source,
+                                 plant->sample_time_s(), sample_time_s));
+  return plant;
+#else
+  (void)seed;
+  throw InputError(fmt::format("{}: this build cannot load model files", spec.source));
+#endif
+}
+
+const char* TerminationName(Termination t) {
+  switch (t) {
+    case Termination::kRunning: return "running";
+    case Termination::kGoal: return "goal";
+    case Termination::kCollision: return "collision";
+    case Termination::kTimeout: return "timeout";
+    case Termination::kStuck: return "stuck";
+  }
+  return "?";
+}
+
+ClosedLoopSim::ClosedLoopSim(const Mission& mission, std::unique_ptr<PlantModel> plant,
+                             std::unique_ptr<Controller> controller, const DiffDriveParams& geometry,
+                             const UncertaintySample& uncertainty, std::uint64_t seed)
+    : mission_(mission),
+      plant_(std::move(plant)),
+      controller_(std::move(controller)),
+      geometry_(geometry),
+      u_(uncertainty),
+      seed_(seed),
+      noise_(seed),
+      odometry_(geometry, mission.start) {
+  UGV_DEMAND(plant_ && controller_);
+  if (const auto* tp = dynamic_cast<const TwinPlant*>(plant_.get())) twin_ = &tp->twin();
+  Reset();
+}
+
+void ClosedLoopSim::Reset() {
+  plant_->Reset();
+  controller_->Reset();
+  // An independent stream for sensor noise, so the twin's own noise (seeded by `seed`) is not correlated with it.
+  noise_ = Rng(seed_ ^ 0x9e3779b97f4a7c15ULL);
+  odometry_.Reset(mission_.start);
+  truth_ = mission_.start;
+  stuck_ = StuckState{};
+  metrics_ = SimMetrics{};
+  metrics_.min_clearance_m = kInf;
+  sum_sq_cross_ = 0.0;
+  has_last_ = false;
+  last_wheels_ = {};
+  k_ = 0;
+}
+
+Pose2 ClosedLoopSim::TruthAfter(WheelSpeeds w) const {
+  if (twin_ != nullptr) return twin_->truth().pose;
+  // Ground contact of an identified plant: slip and an effective track width.
+  const WheelSpeeds moved{w.left_rad_s * (1.0 - u_.slip_left), w.right_rad_s * (1.0 - u_.slip_right)};
+  const DiffDriveParams effective{geometry_.wheel_radius_m, geometry_.track_width_m * u_.track_width_scale};
+  return IntegrateUnicycle(truth_, WheelsToTwist(effective, moved), mission_.sample_time_s);
+}
+
+void ClosedLoopSim::Finish(Termination t) {
+  metrics_.termination = t;
+  metrics_.success = t == Termination::kGoal;
+  metrics_.time_s = k_ * mission_.sample_time_s;
+  metrics_.final_distance_m = (truth_.Position() - mission_.goal_m).Norm();
+  metrics_.steps = k_;
+  metrics_.rms_cross_track_m = std::sqrt(sum_sq_cross_ / (k_ + 1));
+  metrics_.saturation_fraction = k_ > 0 ? metrics_.saturation_fraction / k_ : 0.0;
+  metrics_.escapes = stuck_.escapes;
+}
+
+Termination ClosedLoopSim::Step(SimSample* sample) {
+  UGV_DEMAND(metrics_.termination == Termination::kRunning);
+  const double ts = mission_.sample_time_s;
+  const double t = k_ * ts;
+  const Pose2 nav = odometry_.pose();
+  const BodyTwist twist = odometry_.twist();
+  const double cross = CrossTrack(mission_, truth_.Position());
+  const double clearance = Clearance(mission_, truth_.Position());
+  metrics_.max_abs_cross_track_m = std::max(metrics_.max_abs_cross_track_m, cross);
+  sum_sq_cross_ += cross * cross;
+  metrics_.min_clearance_m = std::min(metrics_.min_clearance_m, clearance);
+
+  const double nav_distance = (nav.Position() - mission_.goal_m).Norm();
+  Termination end = Termination::kRunning;
+  StuckState next_stuck;
+  const StuckVerdict verdict = StuckStep(mission_.stuck, stuck_, t, nav_distance, &next_stuck);
+  if (clearance < mission_.collision_radius_m) {
+    end = Termination::kCollision;
+  } else if (nav_distance <= mission_.goal_tolerance_m) {
+    end = Termination::kGoal;
+  } else if (t >= mission_.timeout_s - 1e-9) {
+    end = Termination::kTimeout;
+  } else if (verdict == StuckVerdict::kStuck) {
+    end = Termination::kStuck;
+  }
+  stuck_ = next_stuck;
+
+  SimSample s;
+  s.t_s = t;
+  s.truth = truth_;
+  s.nav = nav;
+  s.v_m_s = twist.v_m_s;
+  s.omega_rad_s = twist.omega_rad_s;
+  s.wheels = last_wheels_;
+  s.cross_track_m = cross;
+  s.clearance_m = clearance;
+  if (end != Termination::kRunning) {
+    Finish(end);
+    if (sample != nullptr) *sample = s;
+    return end;
+  }
+
+  s.escaping = verdict == StuckVerdict::kEscaping;
+  const ApfReference ref = ComputeApf(mission_.apf, nav, mission_.goal_m, mission_.obstacles, s.escaping);
+  s.v_ref_m_s = ref.v_ref_m_s;
+  s.psi_ref_rad = ref.psi_ref_rad;
+  s.tracking_point_m = TrackingPoint(nav, ref.v_ref_m_s, ref.psi_ref_rad, ts);
+
+  ControllerInput in;
+  in.pose = nav;
+  in.v_m_s = twist.v_m_s;
+  in.omega_rad_s = twist.omega_rad_s;
+  in.velocity_world_m_s = nav.BodyToWorld({twist.v_m_s, 0.0});
+  in.v_ref_m_s = ref.v_ref_m_s;
+  in.psi_ref_rad = ref.psi_ref_rad;
+  s.control = controller_->Compute(in);
+
+  const ControllerOutput& c = s.control;
+  if (c.diag.Saturated()) metrics_.saturation_fraction += 1.0;  // a count until Finish()
+  if (has_last_)
+    metrics_.command_total_variation += std::fabs(c.v_cmd - last_.v_cmd) + std::fabs(c.omega_cmd - last_.omega_cmd);
+  const double dl = c.pwm.left_us / 20000.0, dr = c.pwm.right_us / 20000.0;
+  metrics_.control_effort += (dl * dl + dr * dr) * ts;
+  last_ = c;
+  has_last_ = true;
+
+  // The motors see the command through the uncertain gain (and, for an identified plant, a dead band).
+  const double dz = twin_ != nullptr ? 0.0 : u_.dead_zone_us;
+  const PwmCommand applied{DeadBand(std::clamp(c.pwm.left_us * u_.gain_left, -20000.0, 20000.0), dz),
+                           DeadBand(std::clamp(c.pwm.right_us * u_.gain_right, -20000.0, 20000.0), dz)};
+  const WheelSpeeds wheels = plant_->Step(applied);
+  const Pose2 new_truth = TruthAfter(wheels);
+  metrics_.path_length_m += (new_truth.Position() - truth_.Position()).Norm();
+  truth_ = new_truth;
+  WheelSpeeds measured = wheels;
+  if (u_.wheel_speed_noise_rad_s > 0) {
+    measured.left_rad_s += noise_.Normal(0.0, u_.wheel_speed_noise_rad_s);
+    measured.right_rad_s += noise_.Normal(0.0, u_.wheel_speed_noise_rad_s);
+  }
+  odometry_.Update(measured, ts);
+  last_wheels_ = measured;
+  ++k_;
+  if (sample != nullptr) *sample = s;
+  return Termination::kRunning;
+}
+
+SimResult RunMission(const Mission& mission, const SimOptions& options) {
+  const auto it = mission.controller_settings.find(options.controller);
+  const ControllerSettings settings = it != mission.controller_settings.end() ? it->second : ControllerSettings{};
+  auto controller = MakeController(options.controller, settings, mission.sample_time_s);
+  auto plant = MakePlant(options.plant, options.uncertainty, options.seed, mission.sample_time_s, mission.start);
+  SimResult result;
+  result.plant_description = options.plant.IsTwin() ? "twin" : plant->Describe();
+  result.controller = options.controller;
+  ClosedLoopSim sim(mission, std::move(plant), std::move(controller), options.plant.geometry, options.uncertainty,
+                    options.seed);
+  const int max_steps = static_cast<int>(std::ceil(mission.timeout_s / mission.sample_time_s)) + 2;
+  if (options.record) result.trace.reserve(static_cast<std::size_t>(max_steps));
+  SimSample s;
+  Termination t = Termination::kRunning;
+  while (t == Termination::kRunning) {
+    t = sim.Step(&s);
+    if (options.record) result.trace.push_back(s);
+  }
+  result.metrics = sim.metrics();
+  return result;
+}
+
+void WriteTrace(const std::string& path, const SimResult& r) {
+  const std::vector<std::string> header = {
+      "t_s",          "x_m",           "y_m",          "psi_rad",       "x_nav_m",       "y_nav_m",
+      "psi_nav_rad",  "v_m_s",         "omega_rad_s",  "v_ref_m_s",     "psi_ref_rad",   "x_d_m",
+      "y_d_m",        "v_cmd",         "omega_cmd",    "pwm_left_us",   "pwm_right_us",  "omega_left_rad_s",
+      "omega_right_rad_s", "x_e_m",    "y_e_m",        "psi_e_rad",     "s1",            "s2",
+      "saturated",    "cross_track_m", "clearance_m",  "escaping"};
+  std::vector<std::vector<double>> cols(header.size());
+  for (auto& c : cols) c.reserve(r.trace.size());
+  for (const SimSample& s : r.trace) {
+    const ControllerDiagnostics& d = s.control.diag;
+    const double row[] = {s.t_s,
+                          s.truth.x_m,
+                          s.truth.y_m,
+                          s.truth.psi_rad,
+                          s.nav.x_m,
+                          s.nav.y_m,
+                          s.nav.psi_rad,
+                          s.v_m_s,
+                          s.omega_rad_s,
+                          s.v_ref_m_s,
+                          s.psi_ref_rad,
+                          s.tracking_point_m.x,
+                          s.tracking_point_m.y,
+                          s.control.v_cmd,
+                          s.control.omega_cmd,
+                          s.control.pwm.left_us,
+                          s.control.pwm.right_us,
+                          s.wheels.left_rad_s,
+                          s.wheels.right_rad_s,
+                          d.x_e_m,
+                          d.y_e_m,
+                          d.psi_e_rad,
+                          d.s1,
+                          d.s2,
+                          d.Saturated() ? 1.0 : 0.0,
+                          s.cross_track_m,
+                          std::isfinite(s.clearance_m) ? s.clearance_m : -1.0,
+                          s.escaping ? 1.0 : 0.0};
+    for (std::size_t i = 0; i < header.size(); ++i) cols[i].push_back(row[i]);
+  }
+  WriteCsv(path, header, cols);
+}
+
+}  // namespace ugv

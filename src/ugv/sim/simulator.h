@@ -1,0 +1,151 @@
+#pragma once
+// Closed-loop simulator (SPEC §5-§8): plant + odometry navigation + APF
+// guidance + a controller, all at the mission's sample time (Ts = 0.1 s by default).
+//
+// One step k (t_k = k Ts):
+//   1. navigation: the odometry pose q_k and twist (v, omega) from the wheel
+//      speeds measured over [t_{k-1}, t_k] (nominal geometry r, B);
+//   2. end conditions: goal (navigation within tolerance), collision (true
+//      robot centre closer than collision_radius_m to an obstacle surface),
+//      stuck (StuckDetector), timeout;
+//   3. guidance: (V_d, psi_d) = APF(q_k), vortex field while escaping;
+//   4. control: PWM_k = controller(q_k, v, omega, V_d, psi_d);
+//   5. plant: wheel speeds over [t_k, t_{k+1}] with PWM_k held (zero-order hold).
+// The true pose is the twin's ground truth, or for an identified plant the
+// nominal kinematics with the sampled slip (equal to odometry when nominal).
+// Metrics are measured on the true pose.
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "ugv/control/controller.h"
+#include "ugv/model/kinematics.h"
+#include "ugv/model/plant.h"
+#include "ugv/model/twin.h"
+#include "ugv/sim/mission.h"
+#include "ugv/sim/uncertainty.h"
+
+namespace ugv {
+
+/// Which plant to simulate: the twin or an identified model file (JSON).
+struct PlantSpec {
+  std::string source = "twin";  ///< "twin" or a model file path
+  TwinParams twin;              ///< used when source == "twin"
+  DiffDriveParams geometry{0.025, 0.18};  ///< nominal r, B for odometry (config/devastator_twin.yaml)
+  bool IsTwin() const { return source == "twin"; }
+};
+
+/// The bundled identified model (data/models/devastator_narx_thesis.json in the source tree).
+std::string DefaultModelPath();
+/// True when this build can load identified model files (src/ugv/sysid/model_file.h present).
+bool ModelFilesSupported();
+/// The default plant: the bundled NARX model when this build can load it and it exists, else the twin.
+PlantSpec DefaultPlantSpec();
+/// "twin" or a model file path; twin parameters and geometry from config/devastator_twin.yaml.
+PlantSpec ResolvePlantSpec(const std::string& source);
+
+/// A plant instance for one run (the twin gets `seed` for its noise and starts
+/// at `start`). Throws InputError when a model file cannot be loaded or its
+/// sample time differs from `sample_time_s`.
+std::unique_ptr<PlantModel> MakePlant(const PlantSpec& spec, const UncertaintySample& u, std::uint64_t seed,
+                                      double sample_time_s, const Pose2& start);
+
+enum class Termination { kRunning, kGoal, kCollision, kTimeout, kStuck };
+const char* TerminationName(Termination t);
+
+/// One logged sample (all at t_k; pwm is the command applied from t_k on,
+/// wheels what was measured over the preceding sample).
+struct SimSample {
+  double t_s = 0.0;
+  Pose2 truth, nav;
+  double v_m_s = 0.0, omega_rad_s = 0.0;
+  double v_ref_m_s = 0.0, psi_ref_rad = 0.0;
+  Vec2 tracking_point_m;
+  WheelSpeeds wheels;
+  ControllerOutput control;
+  double cross_track_m = 0.0;
+  double clearance_m = 0.0;  ///< +inf without obstacles
+  bool escaping = false;
+};
+
+struct SimMetrics {
+  bool success = false;
+  Termination termination = Termination::kRunning;
+  double time_s = 0.0;                  ///< elapsed at termination
+  double path_length_m = 0.0;           ///< true path
+  double max_abs_cross_track_m = 0.0;   ///< from the straight start-goal line
+  double rms_cross_track_m = 0.0;
+  double min_clearance_m = 0.0;         ///< +inf without obstacles
+  double saturation_fraction = 0.0;     ///< steps with any controller saturation or PWM clip
+  double command_total_variation = 0.0; ///< sum |dv_c| + |domega_c| (chattering)
+  double control_effort = 0.0;          ///< sum (duty_L^2 + duty_R^2) Ts [s]
+  double final_distance_m = 0.0;        ///< true distance to the goal at the end
+  int steps = 0;
+  int escapes = 0;
+};
+
+struct SimOptions {
+  std::string controller = "smc";
+  PlantSpec plant;
+  UncertaintySample uncertainty;  ///< nominal by default
+  std::uint64_t seed = 1;         ///< plant noise and sensor noise
+  bool record = true;             ///< keep the time series
+};
+
+struct SimResult {
+  SimMetrics metrics;
+  std::vector<SimSample> trace;
+  std::string plant_description;
+  std::string controller;
+};
+
+/// The loop as an object, for stepping (benchmarks, tests); RunMission drives it.
+class ClosedLoopSim {
+ public:
+  /// Takes ownership of the plant and the controller; resets both.
+  ClosedLoopSim(const Mission& mission, std::unique_ptr<PlantModel> plant, std::unique_ptr<Controller> controller,
+                const DiffDriveParams& geometry, const UncertaintySample& uncertainty, std::uint64_t seed);
+  /// Back to the mission start (plant, controller, navigation, metrics).
+  void Reset();
+  /// One step; returns the termination state after it (kRunning to continue).
+  Termination Step(SimSample* sample);
+  const SimMetrics& metrics() const { return metrics_; }
+  const Pose2& truth() const { return truth_; }
+  const Pose2& nav() const { return odometry_.pose(); }
+  const PlantModel& plant() const { return *plant_; }
+
+ private:
+  Pose2 TruthAfter(WheelSpeeds true_wheels) const;
+  void Measure(SimSample* sample);
+  void Finish(Termination t);
+
+  Mission mission_;
+  std::unique_ptr<PlantModel> plant_;
+  std::unique_ptr<Controller> controller_;
+  DiffDriveParams geometry_;
+  UncertaintySample u_;
+  std::uint64_t seed_;
+  Rng noise_;
+  Odometry odometry_;
+  Pose2 truth_;
+  StuckState stuck_;
+  SimMetrics metrics_;
+  double sum_sq_cross_ = 0.0;
+  const DevastatorTwin* twin_ = nullptr;  ///< ground truth source when the plant is the twin
+  ControllerOutput last_;
+  bool has_last_ = false;
+  WheelSpeeds last_wheels_;
+  int k_ = 0;
+};
+
+/// Runs a mission to its end.
+SimResult RunMission(const Mission& mission, const SimOptions& options);
+
+/// Writes the time series as CSV (one row per sample; columns in the file header).
+void WriteTrace(const std::string& path, const SimResult& result);
+
+}  // namespace ugv
