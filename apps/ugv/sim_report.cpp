@@ -98,9 +98,11 @@ nlohmann::json MetricsJson(const SimMetrics& m) {
   j["rms_cross_track_m"] = m.rms_cross_track_m;
   j["min_clearance_m"] = NumberOrNull(m.min_clearance_m);
   j["saturation_fraction"] = m.saturation_fraction;
+  j["omega_saturation_fraction"] = m.omega_saturation_fraction;
   j["command_total_variation"] = m.command_total_variation;
   j["control_effort_s"] = m.control_effort;
   j["final_distance_m"] = m.final_distance_m;
+  j["true_goal_reached"] = m.true_goal_reached;
   j["termination"] = TerminationName(m.termination);
   j["steps"] = m.steps;
   j["escapes"] = m.escapes;

@@ -139,6 +139,8 @@ void ClosedLoopSim::Finish(Termination t) {
   metrics_.steps = k_;
   metrics_.rms_cross_track_m = std::sqrt(sum_sq_cross_ / (k_ + 1));
   metrics_.saturation_fraction = k_ > 0 ? metrics_.saturation_fraction / k_ : 0.0;
+  metrics_.omega_saturation_fraction = k_ > 0 ? metrics_.omega_saturation_fraction / k_ : 0.0;
+  metrics_.true_goal_reached = metrics_.final_distance_m <= mission_.goal_tolerance_m;
   metrics_.escapes = stuck_.escapes;
 }
 
@@ -200,7 +202,8 @@ Termination ClosedLoopSim::Step(SimSample* sample) {
   s.control = controller_->Compute(in);
 
   const ControllerOutput& c = s.control;
-  if (c.diag.Saturated()) metrics_.saturation_fraction += 1.0;  // a count until Finish()
+  if (c.diag.Saturated()) metrics_.saturation_fraction += 1.0;  // counts until Finish()
+  if (c.diag.omega_saturated) metrics_.omega_saturation_fraction += 1.0;
   if (has_last_)
     metrics_.command_total_variation += std::fabs(c.v_cmd - last_.v_cmd) + std::fabs(c.omega_cmd - last_.omega_cmd);
   const double dl = c.pwm.left_us / 20000.0, dr = c.pwm.right_us / 20000.0;

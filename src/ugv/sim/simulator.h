@@ -81,9 +81,13 @@ struct SimMetrics {
   double rms_cross_track_m = 0.0;
   double min_clearance_m = 0.0;         ///< +inf without obstacles
   double saturation_fraction = 0.0;     ///< steps with any controller saturation or PWM clip
+  double omega_saturation_fraction = 0.0;  ///< steps with omega_c at its limit
   double command_total_variation = 0.0; ///< sum |dv_c| + |domega_c| (chattering)
   double control_effort = 0.0;          ///< sum (duty_L^2 + duty_R^2) Ts [s]
   double final_distance_m = 0.0;        ///< true distance to the goal at the end
+  /// The true pose ends within the tolerance. `success` is judged, as on the robot, by
+  /// the navigation estimate; on an identified plant without slip the two agree.
+  bool true_goal_reached = false;
   int steps = 0;
   int escapes = 0;
 };

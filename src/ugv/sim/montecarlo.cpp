@@ -1,0 +1,117 @@
+#include "ugv/sim/montecarlo.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <mutex>
+#include <thread>
+
+#include <fmt/format.h>
+
+#include "ugv/core/error.h"
+#include "ugv/sim/recording.h"
+
+namespace ugv {
+namespace {
+
+Statistic Summarise(const std::vector<double>& v, double tail_q = 0.95) {
+  Statistic s;
+  s.count = static_cast<int>(v.size());
+  if (v.empty()) return s;
+  double sum = 0.0;
+  for (double x : v) sum += x;
+  s.mean = sum / static_cast<double>(v.size());
+  s.p95 = Percentile(v, tail_q);
+  s.max = *std::max_element(v.begin(), v.end());
+  return s;
+}
+
+}  // namespace
+
+double Percentile(std::vector<double> values, double q) {
+  if (values.empty()) return 0.0;
+  std::sort(values.begin(), values.end());
+  const double rank = std::ceil(q * static_cast<double>(values.size()));
+  const std::size_t idx = static_cast<std::size_t>(std::clamp(rank, 1.0, static_cast<double>(values.size()))) - 1;
+  return values[idx];
+}
+
+MonteCarloSummary RunMonteCarlo(const Mission& mission, const MonteCarloOptions& o) {
+  if (o.runs < 1) throw InputError(fmt::format("--runs {}: must be >= 1", o.runs));
+  ValidateUncertainty(o.uncertainty, "uncertainty");
+  MakeController(o.controller, {}, mission.sample_time_s);  // an unknown name fails before any thread starts
+  const int threads = std::max(1, std::min(o.runs, o.threads > 0 ? o.threads
+                                                                 : static_cast<int>(std::thread::hardware_concurrency())));
+  MonteCarloSummary summary;
+  summary.runs = o.runs;
+  summary.threads = threads;
+  summary.per_run.resize(static_cast<std::size_t>(o.runs));
+  std::atomic<int> next{0};
+  std::atomic<int> done{0};
+  std::mutex mutex;  // serialises progress callbacks and the first error
+  std::exception_ptr error;
+  const auto start = std::chrono::steady_clock::now();
+
+  auto worker = [&]() {
+    for (int i = next.fetch_add(1); i < o.runs; i = next.fetch_add(1)) {
+      try {
+        const std::uint64_t run_seed = MixSeed(o.seed, static_cast<std::uint64_t>(i));
+        Rng rng(run_seed);
+        SimOptions sim;
+        sim.controller = o.controller;
+        sim.plant = o.plant;
+        sim.uncertainty = DrawUncertainty(o.uncertainty, rng);
+        sim.seed = MixSeed(run_seed, 1);
+        sim.record = false;
+        summary.per_run[static_cast<std::size_t>(i)] = RunMission(mission, sim).metrics;
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (!error) error = std::current_exception();
+        next.store(o.runs);
+        return;
+      }
+      const int d = done.fetch_add(1) + 1;
+      if (o.progress) {
+        std::lock_guard<std::mutex> lock(mutex);
+        o.progress(d, o.runs);
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+  summary.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  std::vector<double> time, max_ct, rms_ct, final_d, clearance, tv;
+  for (const SimMetrics& m : summary.per_run) {
+    switch (m.termination) {
+      case Termination::kGoal: ++summary.goal; break;
+      case Termination::kCollision: ++summary.collision; break;
+      case Termination::kTimeout: ++summary.timeout; break;
+      case Termination::kStuck: ++summary.stuck; break;
+      case Termination::kRunning: break;
+    }
+    if (m.success) {
+      ++summary.successes;
+      time.push_back(m.time_s);
+    }
+    max_ct.push_back(m.max_abs_cross_track_m);
+    rms_ct.push_back(m.rms_cross_track_m);
+    final_d.push_back(m.final_distance_m);
+    if (std::isfinite(m.min_clearance_m)) clearance.push_back(m.min_clearance_m);
+    tv.push_back(m.command_total_variation);
+  }
+  summary.success_rate = static_cast<double>(summary.successes) / summary.runs;
+  summary.time_to_goal_s = Summarise(time);
+  summary.max_abs_cross_track_m = Summarise(max_ct);
+  summary.rms_cross_track_m = Summarise(rms_ct);
+  summary.final_distance_m = Summarise(final_d);
+  summary.min_clearance_m = Summarise(clearance, 0.05);
+  summary.command_total_variation = Summarise(tv);
+  return summary;
+}
+
+}  // namespace ugv

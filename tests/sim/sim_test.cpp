@@ -1,0 +1,158 @@
+// Closed-loop simulator: missions, end conditions, determinism.
+
+#include <cmath>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "ugv/core/error.h"
+#include "ugv/sim/mission.h"
+#include "ugv/sim/montecarlo.h"
+#include "ugv/sim/simulator.h"
+
+namespace ugv {
+namespace {
+
+const std::string kSrc = UGV_SOURCE_DIR;
+
+SimOptions TwinOptions(const std::string& controller = "smc") {
+  SimOptions o;
+  o.controller = controller;
+  o.plant = ResolvePlantSpec("twin");
+  o.record = false;
+  return o;
+}
+
+TEST(Mission, BuiltinsEqualTheirYamlFiles) {
+  for (const std::string& name : BuiltinMissionNames()) {
+    const Mission file = LoadMission(kSrc + "/config/missions/" + name + ".yaml");
+    EXPECT_EQ(MissionToYaml(file), MissionToYaml(BuiltinMission(name))) << name;
+  }
+}
+
+TEST(Mission, YamlRoundTrips) {
+  Mission m = BuiltinMission("obstacles");
+  m.obstacles[1].radius_m = 0.1;
+  m.controller_settings["pid"] = {{"speed_kp", 0.5}};
+  const std::string path = testing::TempDir() + "/roundtrip.yaml";
+  std::ofstream(path) << MissionToYaml(m);
+  EXPECT_EQ(MissionToYaml(LoadMission(path)), MissionToYaml(m));
+}
+
+TEST(Mission, UnknownKeyNamesFileAndLine) {
+  const std::string path = testing::TempDir() + "/bad.yaml";
+  std::ofstream(path) << "version: 1\nstart: {x_m: 0, y_m: 0}\ngoal: {x_m: 1, y_m: 0}\napf:\n  etta: 0.1\n";
+  try {
+    LoadMission(path);
+    FAIL();
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("bad.yaml"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("line 5"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("etta"), std::string::npos) << msg;
+  }
+}
+
+TEST(Mission, UnknownBuiltinNameListsBuiltins) {
+  try {
+    ResolveMission("obstacle_free");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("obstacle-free"), std::string::npos);
+  }
+}
+
+TEST(Simulator, EndsAtGoal) {
+  const SimResult r = RunMission(BuiltinMission("obstacle-free"), TwinOptions());
+  EXPECT_EQ(r.metrics.termination, Termination::kGoal);
+  EXPECT_TRUE(r.metrics.success);
+  EXPECT_GT(r.metrics.time_s, 5.0);
+  EXPECT_LT(r.metrics.time_s, 10.0);
+  EXPECT_LT(r.metrics.max_abs_cross_track_m, 0.05);
+}
+
+TEST(Simulator, EndsInCollisionWithoutRepulsion) {
+  Mission m = BuiltinMission("obstacle-free");
+  m.obstacles = {{{0.5, 0.0}, 0.0}};
+  m.apf.eta = 0.0;  // guidance ignores the obstacle
+  const SimResult r = RunMission(m, TwinOptions());
+  EXPECT_EQ(r.metrics.termination, Termination::kCollision);
+  EXPECT_FALSE(r.metrics.success);
+  EXPECT_LT(r.metrics.min_clearance_m, m.collision_radius_m);
+}
+
+TEST(Simulator, EndsAtTimeout) {
+  Mission m = BuiltinMission("obstacles");
+  m.timeout_s = 2.0;
+  const SimResult r = RunMission(m, TwinOptions());
+  EXPECT_EQ(r.metrics.termination, Termination::kTimeout);
+  EXPECT_NEAR(r.metrics.time_s, 2.0, 1e-9);
+}
+
+TEST(Simulator, EndsStuckInSymmetricTrap) {
+  Mission m = BuiltinMission("obstacle-free");
+  m.goal_m = {3.0, 0.0};
+  m.obstacles = {{{1.5, 0.0}, 0.0}};
+  m.apf.eta = 0.2;
+  m.apf.rho0_m = 1.0;
+  const SimResult r = RunMission(m, TwinOptions());
+  EXPECT_EQ(r.metrics.termination, Termination::kStuck);
+  EXPECT_GT(r.metrics.min_clearance_m, m.collision_radius_m);
+}
+
+TEST(Simulator, IdenticalSeedsGiveIdenticalTraces) {
+  SimOptions o = TwinOptions("pid");
+  o.record = true;
+  o.seed = 42;
+  o.uncertainty.wheel_speed_noise_rad_s = 0.3;
+  const SimResult a = RunMission(BuiltinMission("real"), o);
+  const SimResult b = RunMission(BuiltinMission("real"), o);
+  ASSERT_EQ(a.trace.size(), b.trace.size());
+  for (std::size_t k = 0; k < a.trace.size(); ++k) {
+    EXPECT_EQ(a.trace[k].truth.x_m, b.trace[k].truth.x_m);
+    EXPECT_EQ(a.trace[k].control.pwm.left_us, b.trace[k].control.pwm.left_us);
+  }
+  o.seed = 43;
+  const SimResult c = RunMission(BuiltinMission("real"), o);
+  EXPECT_NE(a.metrics.final_distance_m, c.metrics.final_distance_m);
+}
+
+TEST(MonteCarlo, DeterministicForSeedWhateverTheThreadCount) {
+  MonteCarloOptions o;
+  o.plant = ResolvePlantSpec("twin");
+  o.runs = 16;
+  o.seed = 5;
+  o.threads = 1;
+  const MonteCarloSummary one = RunMonteCarlo(BuiltinMission("obstacle-free"), o);
+  o.threads = 3;
+  const MonteCarloSummary three = RunMonteCarlo(BuiltinMission("obstacle-free"), o);
+  ASSERT_EQ(one.per_run.size(), three.per_run.size());
+  for (std::size_t i = 0; i < one.per_run.size(); ++i) {
+    EXPECT_EQ(one.per_run[i].time_s, three.per_run[i].time_s);
+    EXPECT_EQ(one.per_run[i].max_abs_cross_track_m, three.per_run[i].max_abs_cross_track_m);
+  }
+  EXPECT_EQ(one.success_rate, three.success_rate);
+  // The draws differ between runs: not every run is the same mission.
+  EXPECT_NE(one.per_run[0].max_abs_cross_track_m, one.per_run[1].max_abs_cross_track_m);
+}
+
+TEST(Uncertainty, BundledFileEqualsDefaults) {
+  const UncertaintySpec f = LoadUncertainty(kSrc + "/config/missions/uncertainty.yaml");
+  const UncertaintySpec d;
+  EXPECT_EQ(f.motor_gain_fraction, d.motor_gain_fraction);
+  EXPECT_EQ(f.dead_zone_us.hi, d.dead_zone_us.hi);
+  EXPECT_EQ(f.slip_fraction.hi, d.slip_fraction.hi);
+  EXPECT_EQ(f.friction_scale.lo, d.friction_scale.lo);
+  EXPECT_EQ(f.traction_scale.lo, d.traction_scale.lo);
+  EXPECT_EQ(f.track_width_scale.hi, d.track_width_scale.hi);
+  EXPECT_EQ(f.wheel_speed_noise_rad_s, d.wheel_speed_noise_rad_s);
+}
+
+TEST(Percentile, NearestRank) {
+  EXPECT_EQ(Percentile({5, 1, 4, 2, 3}, 0.95), 5);
+  EXPECT_EQ(Percentile({5, 1, 4, 2, 3}, 0.4), 2);
+  EXPECT_EQ(Percentile({}, 0.5), 0);
+}
+
+}  // namespace
+}  // namespace ugv
