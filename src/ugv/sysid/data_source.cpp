@@ -1,0 +1,63 @@
+#include "ugv/sysid/data_source.h"
+
+#include <filesystem>
+
+#include <fmt/format.h>
+
+#include "ugv/core/error.h"
+
+namespace ugv {
+namespace {
+
+std::string Extension(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (auto& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
+}
+
+Experiment LoadFile(const std::string& path, const std::vector<std::string>& in, const std::vector<std::string>& out,
+                    double ts, const std::string& flag) {
+  if (!std::filesystem::exists(path)) throw InputError(fmt::format("{}: file '{}' not found", flag, path));
+  const std::string ext = Extension(path);
+  if (ext == ".csv") return ExperimentFromCsv(path, in, out, ts);
+  if (ext == ".mat") return ExperimentFromMat(path, in, out);
+  throw InputError(fmt::format("{}: '{}' is not a dataset manifest (.yaml), .csv or .mat file", flag, path));
+}
+
+}  // namespace
+
+RoleSplit LoadDataSource(const DataSource& s) {
+  const std::string ext = Extension(s.path);
+  if (ext == ".yaml" || ext == ".yml") {
+    if (!s.inputs.empty() || !s.outputs.empty() || s.sample_time_s > 0.0 || !s.val_path.empty())
+      throw InputError("--inputs/--outputs/--ts/--val-data do not apply to a dataset manifest (it names its channels, "
+                       "sample time and validation experiments)");
+    return LoadManifestData(s.path);
+  }
+  if (s.inputs.empty()) throw InputError("--inputs: name the input column(s) of " + s.path);
+  if (s.outputs.empty()) throw InputError("--outputs: name the output column(s) of " + s.path);
+  if (!(s.sample_time_s > 0.0)) throw InputError("--ts: give the sample time in seconds (> 0) for " + s.path);
+  std::vector<Channel> in, out;
+  for (const auto& c : s.inputs) in.push_back({c, ""});
+  for (const auto& c : s.outputs) out.push_back({c, ""});
+  RoleSplit split{Dataset(s.sample_time_s, in, out), Dataset(s.sample_time_s, in, out)};
+  Experiment e = LoadFile(s.path, s.inputs, s.outputs, s.sample_time_s, "--data");
+  e.name = "estimation";
+  split.estimation.Add(std::move(e));
+  if (!s.val_path.empty()) {
+    const auto& vi = s.val_inputs.empty() ? s.inputs : s.val_inputs;
+    const auto& vo = s.val_outputs.empty() ? s.outputs : s.val_outputs;
+    if (vi.size() != s.inputs.size() || vo.size() != s.outputs.size())
+      throw InputError(fmt::format("--val-inputs/--val-outputs: give {} input and {} output columns like --inputs and "
+                                   "--outputs",
+                                   s.inputs.size(), s.outputs.size()));
+    Experiment v = LoadFile(s.val_path, vi, vo, s.sample_time_s, "--val-data");
+    v.name = "validation";
+    split.validation.Add(std::move(v));
+  } else if (!s.val_inputs.empty() || !s.val_outputs.empty()) {
+    throw InputError("--val-inputs/--val-outputs need --val-data FILE");
+  }
+  return split;
+}
+
+}  // namespace ugv

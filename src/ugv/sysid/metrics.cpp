@@ -1,0 +1,94 @@
+#include "ugv/sysid/metrics.h"
+
+#include <cmath>
+#include <limits>
+
+#include <Eigen/LU>
+#include <fmt/format.h>
+
+#include "ugv/core/error.h"
+
+namespace ugv {
+
+double Nrmse(const Eigen::VectorXd& y, const Eigen::VectorXd& yhat) {
+  UGV_DEMAND(y.size() == yhat.size() && y.size() > 0);
+  const double den = (y.array() - y.mean()).matrix().norm();
+  const double num = (y - yhat).norm();
+  if (den == 0.0) return num == 0.0 ? 0.0 : std::numeric_limits<double>::infinity();
+  return num / den;
+}
+
+double FitPercent(const Eigen::VectorXd& y, const Eigen::VectorXd& yhat) { return 100.0 * (1.0 - Nrmse(y, yhat)); }
+
+double Rmse(const Eigen::VectorXd& y, const Eigen::VectorXd& yhat) {
+  UGV_DEMAND(y.size() == yhat.size() && y.size() > 0);
+  return std::sqrt((y - yhat).squaredNorm() / static_cast<double>(y.size()));
+}
+
+double Fpe(const Eigen::MatrixXd& errors, int d) {
+  const double n = static_cast<double>(errors.rows());
+  if (static_cast<double>(d) >= n) return std::numeric_limits<double>::infinity();
+  const Eigen::MatrixXd cov = errors.transpose() * errors / n;
+  return cov.determinant() * (1.0 + d / n) / (1.0 - d / n);
+}
+
+DatasetMetrics EvaluateModel(const NarxModel& model, const Dataset& data) {
+  if (data.ny() != model.ny() || data.nu() != model.nu())
+    throw InputError(fmt::format("the model has {} inputs and {} outputs, the data {} and {}", model.nu(), model.ny(),
+                                 data.nu(), data.ny()));
+  const Eigen::Index lag = model.layout().max_lag();
+  Eigen::Index rows = 0;
+  for (const auto& e : data.experiments()) rows += std::max<Eigen::Index>(0, e.samples() - lag);
+  if (rows == 0)
+    throw InputError(fmt::format("too few samples: no experiment is longer than the model's {} initial samples", lag));
+  Eigen::MatrixXd y(rows, model.ny()), pred(rows, model.ny()), sim(rows, model.ny());
+  Eigen::Index at = 0;
+  for (const auto& e : data.experiments()) {
+    const Eigen::Index n = e.samples() - lag;
+    if (n <= 0) continue;
+    y.middleRows(at, n) = e.y.bottomRows(n);
+    pred.middleRows(at, n) = model.Predict(e.u, e.y).bottomRows(n);
+    sim.middleRows(at, n) = model.Simulate(e.u, e.y.topRows(lag)).bottomRows(n);
+    at += n;
+  }
+  DatasetMetrics m;
+  m.samples = rows;
+  for (int i = 0; i < model.ny(); ++i) {
+    OutputMetrics o;
+    o.name = data.outputs()[static_cast<std::size_t>(i)].name;
+    o.fit_prediction_pct = FitPercent(y.col(i), pred.col(i));
+    o.fit_simulation_pct = FitPercent(y.col(i), sim.col(i));
+    o.rmse_prediction = Rmse(y.col(i), pred.col(i));
+    o.rmse_simulation = Rmse(y.col(i), sim.col(i));
+    o.nrmse_prediction = Nrmse(y.col(i), pred.col(i));
+    o.nrmse_simulation = Nrmse(y.col(i), sim.col(i));
+    m.outputs.push_back(o);
+  }
+  m.fpe = Fpe(y - pred, model.num_parameters());
+  return m;
+}
+
+nlohmann::json MetricsToJson(const DatasetMetrics& m) {
+  nlohmann::json outs = nlohmann::json::array();
+  for (const auto& o : m.outputs)
+    outs.push_back({{"name", o.name},
+                    {"fit_prediction_pct", o.fit_prediction_pct},
+                    {"fit_simulation_pct", o.fit_simulation_pct},
+                    {"rmse_prediction", o.rmse_prediction},
+                    {"rmse_simulation", o.rmse_simulation},
+                    {"nrmse_prediction", o.nrmse_prediction},
+                    {"nrmse_simulation", o.nrmse_simulation}});
+  return {{"outputs", outs}, {"fpe", m.fpe}, {"samples", m.samples}};
+}
+
+std::string FormatMetrics(const std::string& title, const DatasetMetrics& m) {
+  std::string s = fmt::format("{} ({} samples per output, FPE {:.4g})\n", title, m.samples, m.fpe);
+  s += fmt::format("  {:<22} {:>10} {:>10} {:>11} {:>11} {:>10}\n", "output", "fit pred %", "fit sim %", "RMSE pred",
+                   "RMSE sim", "NRMSE sim");
+  for (const auto& o : m.outputs)
+    s += fmt::format("  {:<22} {:>10.2f} {:>10.2f} {:>11.4g} {:>11.4g} {:>10.4f}\n", o.name, o.fit_prediction_pct,
+                     o.fit_simulation_pct, o.rmse_prediction, o.rmse_simulation, o.nrmse_simulation);
+  return s;
+}
+
+}  // namespace ugv

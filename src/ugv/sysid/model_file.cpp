@@ -1,0 +1,183 @@
+#include "ugv/sysid/model_file.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "ugv/core/error.h"
+
+namespace ugv {
+namespace {
+
+constexpr int kVersion = 1;
+
+nlohmann::json OrderJson(const Eigen::MatrixXi& m) {
+  nlohmann::json j = nlohmann::json::array();
+  for (Eigen::Index r = 0; r < m.rows(); ++r) {
+    nlohmann::json row = nlohmann::json::array();
+    for (Eigen::Index c = 0; c < m.cols(); ++c) row.push_back(m(r, c));
+    j.push_back(row);
+  }
+  return j;
+}
+
+Eigen::MatrixXi OrderFromJson(const nlohmann::json& j, const std::string& where) {
+  const Eigen::MatrixXd m = JsonMatrix(j, where);
+  Eigen::MatrixXi out(m.rows(), m.cols());
+  for (Eigen::Index r = 0; r < m.rows(); ++r)
+    for (Eigen::Index c = 0; c < m.cols(); ++c) {
+      if (m(r, c) != std::floor(m(r, c)) || m(r, c) < 0 || m(r, c) > 1000)
+        throw InputError(fmt::format("{}[{}][{}]: order must be an integer in 0 .. 1000", where, r, c));
+      out(r, c) = static_cast<int>(m(r, c));
+    }
+  return out;
+}
+
+std::vector<Channel> ChannelsFromJson(const nlohmann::json& j, const std::string& where) {
+  if (!j.is_array() || j.empty()) throw InputError(fmt::format("{}: must be a non-empty array of channels", where));
+  std::vector<Channel> out;
+  for (std::size_t i = 0; i < j.size(); ++i) {
+    const std::string w = fmt::format("{}[{}]", where, i);
+    const auto& name = JsonField(j[i], "name", w);
+    if (!name.is_string()) throw InputError(fmt::format("{}.name: must be a string", w));
+    std::string unit;
+    if (j[i].contains("unit") && j[i]["unit"].is_string()) unit = j[i]["unit"].get<std::string>();
+    out.push_back({name.get<std::string>(), unit});
+  }
+  return out;
+}
+
+}  // namespace
+
+nlohmann::json ModelToJson(const NarxModel& model, const nlohmann::json& provenance) {
+  nlohmann::json j;
+  j["format"] = "ugv-sysid-model";
+  j["version"] = kVersion;
+  j["structure"] = model.structure() == ModelStructure::kArx ? "arx" : "narx";
+  j["sample_time_s"] = model.sample_time_s();
+  for (const auto* group : {&model.inputs(), &model.outputs()}) {
+    nlohmann::json arr = nlohmann::json::array();
+    for (const auto& c : *group) arr.push_back({{"name", c.name}, {"unit", c.unit}});
+    j[group == &model.inputs() ? "inputs" : "outputs"] = arr;
+  }
+  j["orders"] = {{"na", OrderJson(model.orders().na)},
+                 {"nb", OrderJson(model.orders().nb)},
+                 {"nk", OrderJson(model.orders().nk)}};
+  nlohmann::json regs = nlohmann::json::array(), maps = nlohmann::json::array();
+  for (int i = 0; i < model.ny(); ++i) {
+    regs.push_back(model.layout().Names(i, model.inputs(), model.outputs()));
+    maps.push_back(model.map(i).ToJson());
+  }
+  j["regressors"] = regs;
+  j["nonlinearities"] = maps;
+  j["provenance"] = provenance;
+  return j;
+}
+
+NarxModel ModelFromJson(const nlohmann::json& j, const std::string& where) {
+  const auto& format = JsonField(j, "format", where);
+  if (!format.is_string() || format.get<std::string>() != "ugv-sysid-model")
+    throw InputError(fmt::format("{}: 'format' must be \"ugv-sysid-model\"", where));
+  const auto& version = JsonField(j, "version", where);
+  if (!version.is_number_integer() || version.get<int>() != kVersion)
+    throw InputError(fmt::format("{}: unsupported model file version {} (this build reads version {})", where,
+                                 version.dump(), kVersion));
+  const auto& structure = JsonField(j, "structure", where);
+  if (!structure.is_string() || (structure != "arx" && structure != "narx"))
+    throw InputError(fmt::format("{}: 'structure' must be \"arx\" or \"narx\"", where));
+  const double ts = JsonNumber(j, "sample_time_s", where);
+  if (!(ts > 0.0)) throw InputError(fmt::format("{}.sample_time_s: must be > 0", where));
+  std::vector<Channel> inputs = ChannelsFromJson(JsonField(j, "inputs", where), where + ".inputs");
+  std::vector<Channel> outputs = ChannelsFromJson(JsonField(j, "outputs", where), where + ".outputs");
+  const auto& o = JsonField(j, "orders", where);
+  NarxOrders orders{OrderFromJson(JsonField(o, "na", where + ".orders"), where + ".orders.na"),
+                    OrderFromJson(JsonField(o, "nb", where + ".orders"), where + ".orders.nb"),
+                    OrderFromJson(JsonField(o, "nk", where + ".orders"), where + ".orders.nk")};
+  ValidateOrders(orders, static_cast<int>(outputs.size()), static_cast<int>(inputs.size()));
+  const auto& nl = JsonField(j, "nonlinearities", where);
+  if (!nl.is_array() || nl.size() != outputs.size())
+    throw InputError(fmt::format("{}.nonlinearities: must hold one map per output ({})", where, outputs.size()));
+  std::vector<std::unique_ptr<Nonlinearity>> maps;
+  for (std::size_t i = 0; i < nl.size(); ++i)
+    maps.push_back(NonlinearityFromJson(nl[i], fmt::format("{}.nonlinearities[{}]", where, i)));
+  return NarxModel(structure == "arx" ? ModelStructure::kArx : ModelStructure::kNarx, ts, std::move(inputs),
+                   std::move(outputs), std::move(orders), std::move(maps));
+}
+
+void SaveModel(const std::string& path, const NarxModel& model, const nlohmann::json& provenance) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    if (!out) throw InputError(fmt::format("{}: cannot write file", path));
+    out << ModelToJson(model, provenance).dump(1) << '\n';
+    if (!out.flush()) throw InputError(fmt::format("{}: write failed", path));
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+NarxModel LoadModel(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(fmt::format("{}: cannot open model file", path));
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw InputError(fmt::format("{}: not valid JSON: {}", path, e.what()));
+  }
+  return ModelFromJson(j, path);
+}
+
+ModelPlant::ModelPlant(NarxModel model) : model_(std::move(model)) {
+  if (model_.nu() != 2 || model_.ny() != 2)
+    throw InputError(fmt::format("a plant model needs 2 inputs (PWM left/right) and 2 outputs (wheel speeds); this "
+                                 "model has {} and {}",
+                                 model_.nu(), model_.ny()));
+  depth_ = model_.layout().max_lag() + 1;
+  int dim = 0;
+  for (int i = 0; i < 2; ++i) dim = std::max(dim, model_.layout().dim(i));
+  x_.resize(static_cast<std::size_t>(dim));
+  Reset();
+}
+
+void ModelPlant::Reset() {
+  u_hist_.assign(static_cast<std::size_t>(2 * depth_), 0.0);
+  y_hist_.assign(static_cast<std::size_t>(2 * depth_), 0.0);
+  head_ = 0;
+}
+
+WheelSpeeds ModelPlant::Step(const PwmCommand& cmd) {
+  // Commit the held command as u(t-1); y(t) is computed into the next slot.
+  u_hist_[static_cast<std::size_t>(2 * head_)] = cmd.left_us;
+  u_hist_[static_cast<std::size_t>(2 * head_ + 1)] = cmd.right_us;
+  const int now = (head_ + 1) % depth_;  // slot of sample t
+  double y_new[2];
+  for (int i = 0; i < 2; ++i) {
+    const auto& terms = model_.layout().terms(i);
+    for (std::size_t c = 0; c < terms.size(); ++c) {
+      const auto& term = terms[c];
+      if (!term.is_output && term.lag == 0) {
+        x_[c] = term.channel == 0 ? cmd.left_us : cmd.right_us;  // no newer command exists: the held one
+        continue;
+      }
+      const int slot = ((now - term.lag) % depth_ + depth_) % depth_;
+      x_[c] = (term.is_output ? y_hist_ : u_hist_)[static_cast<std::size_t>(2 * slot + term.channel)];
+    }
+    y_new[i] = model_.map(i).Evaluate(x_.data());
+  }
+  y_hist_[static_cast<std::size_t>(2 * now)] = y_new[0];
+  y_hist_[static_cast<std::size_t>(2 * now + 1)] = y_new[1];
+  head_ = now;
+  WheelSpeeds w;
+  w.left_rad_s = y_new[0];
+  w.right_rad_s = y_new[1];
+  return w;
+}
+
+std::unique_ptr<PlantModel> LoadPlantModel(const std::string& path) {
+  return std::make_unique<ModelPlant>(LoadModel(path));
+}
+
+}  // namespace ugv

@@ -1,0 +1,59 @@
+#pragma once
+// Model files: a versioned JSON document holding everything needed to
+// reproduce a model's predictions (format in docs/identification.md):
+//
+//   {"format": "ugv-sysid-model", "version": 1, "structure": "arx" | "narx",
+//    "sample_time_s", "inputs": [{name, unit}], "outputs": [...],
+//    "orders": {"na": [[..]], "nb": [[..]], "nk": [[..]]},
+//    "regressors": [[names of output 1], ...]        (informative),
+//    "nonlinearities": [{map of output 1}, ...],
+//    "provenance": {...}                            (free: command, data, seed, fits)}
+//
+// Numbers are written with round-trip precision, so save -> load -> predict
+// reproduces the predictions exactly.
+
+#include <memory>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "ugv/model/plant.h"
+#include "ugv/sysid/narx.h"
+
+namespace ugv {
+
+nlohmann::json ModelToJson(const NarxModel& model, const nlohmann::json& provenance = nlohmann::json::object());
+NarxModel ModelFromJson(const nlohmann::json& j, const std::string& where);
+
+/// Writes atomically (temporary file + rename).
+void SaveModel(const std::string& path, const NarxModel& model,
+               const nlohmann::json& provenance = nlohmann::json::object());
+/// Throws InputError naming the file and field for anything malformed.
+NarxModel LoadModel(const std::string& path);
+
+/// An identified 2-input/2-output model (u = PWM_L, PWM_R; y = omega_L, omega_R)
+/// as a PlantModel. Step(u) holds u over one sample: u becomes u(t-1) of the
+/// returned y(t), and nk = 0 terms read the same held u as u(t).
+class ModelPlant final : public PlantModel {
+ public:
+  explicit ModelPlant(NarxModel model);
+  double sample_time_s() const override { return model_.sample_time_s(); }
+  void Reset() override;
+  WheelSpeeds Step(const PwmCommand& u) override;
+  std::string Describe() const override { return model_.Describe(); }
+  const NarxModel& model() const { return model_; }
+
+ private:
+  NarxModel model_;
+  int depth_;                  ///< ring length: max_lag + 1
+  int head_ = 0;               ///< slot of the newest committed sample
+  std::vector<double> u_hist_; ///< depth_ x 2
+  std::vector<double> y_hist_; ///< depth_ x 2
+  std::vector<double> x_;      ///< regressor scratch
+};
+
+/// Loads a model file (ARX or NARX) as a PlantModel for the simulator.
+/// Throws InputError unless the model has 2 inputs and 2 outputs.
+std::unique_ptr<PlantModel> LoadPlantModel(const std::string& path);
+
+}  // namespace ugv

@@ -1,0 +1,109 @@
+#include "ugv/sysid/narx.h"
+
+#include <fmt/format.h>
+
+#include "ugv/core/error.h"
+
+namespace ugv {
+
+NarxModel::NarxModel(ModelStructure structure, double sample_time_s, std::vector<Channel> inputs,
+                     std::vector<Channel> outputs, NarxOrders orders, std::vector<std::unique_ptr<Nonlinearity>> maps)
+    : structure_(structure),
+      sample_time_s_(sample_time_s),
+      inputs_(std::move(inputs)),
+      outputs_(std::move(outputs)),
+      orders_(std::move(orders)),
+      maps_(std::move(maps)) {
+  ValidateOrders(orders_, ny(), nu());
+  layout_ = RegressorLayout(orders_);
+  if (maps_.size() != outputs_.size())
+    throw InputError(fmt::format("model has {} outputs but {} nonlinearities", outputs_.size(), maps_.size()));
+  for (int i = 0; i < ny(); ++i)
+    if (!maps_[static_cast<std::size_t>(i)] || maps_[static_cast<std::size_t>(i)]->input_dim() != layout_.dim(i))
+      throw InputError(fmt::format("output {}: nonlinearity expects {} regressors, the orders give {}", i + 1,
+                                   maps_[static_cast<std::size_t>(i)] ? maps_[static_cast<std::size_t>(i)]->input_dim() : 0,
+                                   layout_.dim(i)));
+}
+
+NarxModel::NarxModel(const NarxModel& other)
+    : structure_(other.structure_),
+      sample_time_s_(other.sample_time_s_),
+      inputs_(other.inputs_),
+      outputs_(other.outputs_),
+      orders_(other.orders_),
+      layout_(other.layout_) {
+  for (const auto& m : other.maps_) maps_.push_back(m->Clone());
+}
+
+NarxModel& NarxModel::operator=(const NarxModel& other) {
+  if (this != &other) *this = NarxModel(other);
+  return *this;
+}
+
+int NarxModel::num_parameters() const {
+  int n = 0;
+  for (const auto& m : maps_) n += m->num_parameters();
+  return n;
+}
+
+std::string FormatOrderMatrix(const Eigen::MatrixXi& m) {
+  std::string s = "[";
+  for (Eigen::Index r = 0; r < m.rows(); ++r) {
+    if (r) s += "; ";
+    for (Eigen::Index c = 0; c < m.cols(); ++c) s += fmt::format("{}{}", c ? " " : "", m(r, c));
+  }
+  return s + "]";
+}
+
+std::string NarxModel::Describe() const {
+  std::string maps;
+  for (const auto& m : maps_) maps += (maps.empty() ? "" : " | ") + m->Describe();
+  return fmt::format("{} ({}), na={} nb={} nk={}", structure_ == ModelStructure::kArx ? "arx" : "narx", maps,
+                     FormatOrderMatrix(orders_.na), FormatOrderMatrix(orders_.nb), FormatOrderMatrix(orders_.nk));
+}
+
+namespace {
+// Gathers phi_i(t) from the output history `ysrc` and the inputs.
+void Gather(const std::vector<RegressorTerm>& terms, const Eigen::MatrixXd& u, const Eigen::MatrixXd& ysrc,
+            Eigen::Index t, double* x) {
+  for (std::size_t c = 0; c < terms.size(); ++c) {
+    const auto& term = terms[c];
+    x[c] = term.is_output ? ysrc(t - term.lag, term.channel) : u(t - term.lag, term.channel);
+  }
+}
+}  // namespace
+
+Eigen::MatrixXd NarxModel::Predict(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y) const {
+  UGV_DEMAND(u.rows() == y.rows() && u.cols() == nu() && y.cols() == ny());
+  Eigen::MatrixXd yhat = y;
+  std::vector<double> x(64);
+  for (int i = 0; i < ny(); ++i) {
+    const auto& terms = layout_.terms(i);
+    x.resize(terms.size());
+    for (Eigen::Index t = layout_.max_lag(); t < y.rows(); ++t) {
+      Gather(terms, u, y, t, x.data());
+      yhat(t, i) = maps_[static_cast<std::size_t>(i)]->Evaluate(x.data());
+    }
+  }
+  return yhat;
+}
+
+Eigen::MatrixXd NarxModel::Simulate(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y_initial) const {
+  UGV_DEMAND(u.cols() == nu() && y_initial.cols() == ny());
+  const Eigen::Index lag = layout_.max_lag();
+  UGV_DEMAND(y_initial.rows() >= std::min<Eigen::Index>(lag, u.rows()));
+  Eigen::MatrixXd yhat = Eigen::MatrixXd::Zero(u.rows(), ny());
+  const Eigen::Index init = std::min<Eigen::Index>(lag, u.rows());
+  yhat.topRows(init) = y_initial.topRows(init);
+  std::vector<double> x;
+  for (Eigen::Index t = lag; t < u.rows(); ++t)
+    for (int i = 0; i < ny(); ++i) {
+      const auto& terms = layout_.terms(i);
+      x.resize(terms.size());
+      Gather(terms, u, yhat, t, x.data());
+      yhat(t, i) = maps_[static_cast<std::size_t>(i)]->Evaluate(x.data());
+    }
+  return yhat;
+}
+
+}  // namespace ugv

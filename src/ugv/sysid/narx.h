@@ -1,0 +1,71 @@
+#pragma once
+// A MIMO ARX or NARX model (SPEC §4, thesis eq. 2.8 and 2.10-2.11):
+//
+//   y_i(t) = F_i( phi_i(t) ),   i = 1 .. ny,
+//
+// with phi_i the regressors of regressors.h and F_i one Nonlinearity per
+// output. ARX is the special case F_i(phi) = phi * theta_i (a LinearMap on the
+// raw regressors, no offset), i.e. A(q) y = B(q) u + e with
+// theta_i = [-a_i1 .. ; b_i1 ..] in regressor order.
+//
+// Initial conditions: both Predict and Simulate take the first max_lag
+// samples of each experiment from the measured outputs (as MATLAB's `compare`
+// with measured initial conditions); those samples carry no error.
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "ugv/sysid/dataset.h"
+#include "ugv/sysid/nonlinearity.h"
+#include "ugv/sysid/regressors.h"
+
+namespace ugv {
+
+enum class ModelStructure { kArx, kNarx };
+
+class NarxModel {
+ public:
+  NarxModel() = default;
+  NarxModel(ModelStructure structure, double sample_time_s, std::vector<Channel> inputs,
+            std::vector<Channel> outputs, NarxOrders orders, std::vector<std::unique_ptr<Nonlinearity>> maps);
+  NarxModel(const NarxModel& other);
+  NarxModel& operator=(const NarxModel& other);
+  NarxModel(NarxModel&&) = default;
+  NarxModel& operator=(NarxModel&&) = default;
+
+  ModelStructure structure() const { return structure_; }
+  double sample_time_s() const { return sample_time_s_; }
+  const std::vector<Channel>& inputs() const { return inputs_; }
+  const std::vector<Channel>& outputs() const { return outputs_; }
+  int ny() const { return static_cast<int>(outputs_.size()); }
+  int nu() const { return static_cast<int>(inputs_.size()); }
+  const NarxOrders& orders() const { return orders_; }
+  const RegressorLayout& layout() const { return layout_; }
+  const Nonlinearity& map(int output) const { return *maps_[static_cast<std::size_t>(output)]; }
+  Nonlinearity& mutable_map(int output) { return *maps_[static_cast<std::size_t>(output)]; }
+  int num_parameters() const;
+  /// e.g. "narx wavenet 77/87 units, na=[1 0; 0 1] nb=[2 2; 2 2] nk=[1 0; 0 1]"
+  std::string Describe() const;
+
+  /// One-step-ahead prediction from measured inputs and outputs (N x ny).
+  Eigen::MatrixXd Predict(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y) const;
+  /// Free-run simulation from inputs; the first max_lag rows of y_initial are
+  /// the initial conditions (y_initial needs at least that many rows).
+  Eigen::MatrixXd Simulate(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y_initial) const;
+
+ private:
+  ModelStructure structure_ = ModelStructure::kNarx;
+  double sample_time_s_ = 0.0;
+  std::vector<Channel> inputs_;
+  std::vector<Channel> outputs_;
+  NarxOrders orders_;
+  RegressorLayout layout_;
+  std::vector<std::unique_ptr<Nonlinearity>> maps_;
+};
+
+std::string FormatOrderMatrix(const Eigen::MatrixXi& m);
+
+}  // namespace ugv

@@ -1,0 +1,177 @@
+#include "ugv/sysid/nonlinearity.h"
+
+#include <Eigen/Eigenvalues>
+#include <fmt/format.h>
+
+#include "ugv/core/error.h"
+#include "ugv/sysid/sigmoidnet.h"
+#include "ugv/sysid/wavenet.h"
+
+namespace ugv {
+
+RegressorProjection RegressorProjection::Identity(int n) {
+  return {Eigen::VectorXd::Zero(n), Eigen::MatrixXd::Identity(n, n)};
+}
+
+RegressorProjection RegressorProjection::Pca(const Eigen::MatrixXd& X) {
+  UGV_DEMAND(X.rows() > 1);
+  RegressorProjection p;
+  p.mean = X.colwise().mean().transpose();
+  const Eigen::MatrixXd centred = X.rowwise() - p.mean.transpose();
+  // Eigen-decomposition of the (small, n x n) covariance; its eigenvectors are
+  // the principal directions. Sorted by decreasing variance.
+  const Eigen::MatrixXd cov = centred.transpose() * centred / static_cast<double>(X.rows() - 1);
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(cov);
+  const Eigen::VectorXd var = eig.eigenvalues().cwiseMax(0.0);
+  const double var_max = var.maxCoeff();
+  std::vector<Eigen::Index> keep;
+  for (Eigen::Index k = var.size() - 1; k >= 0; --k)
+    if (var_max > 0.0 && std::sqrt(var(k)) > 1e-9 * std::sqrt(var_max)) keep.push_back(k);
+  p.Q.resize(X.cols(), static_cast<Eigen::Index>(keep.size()));
+  for (std::size_t c = 0; c < keep.size(); ++c) {
+    Eigen::VectorXd v = eig.eigenvectors().col(keep[c]);
+    // Fix the sign so that the largest entry is positive: PCA is then unique.
+    Eigen::Index imax = 0;
+    v.cwiseAbs().maxCoeff(&imax);
+    if (v(imax) < 0) v = -v;
+    p.Q.col(static_cast<Eigen::Index>(c)) = v / std::sqrt(var(keep[c]));
+  }
+  return p;
+}
+
+Eigen::MatrixXd RegressorProjection::Apply(const Eigen::MatrixXd& X) const {
+  return (X.rowwise() - mean.transpose()) * Q;
+}
+
+void Nonlinearity::set_parameters(const Eigen::VectorXd& theta) {
+  UGV_DEMAND(theta.size() == theta_.size());
+  theta_ = theta;
+}
+
+void Nonlinearity::Project(const double* x, double* xq) const {
+  const Eigen::Index n = projection_.Q.rows(), q = projection_.Q.cols();
+  for (Eigen::Index c = 0; c < q; ++c) xq[c] = 0.0;
+  for (Eigen::Index r = 0; r < n; ++r) {
+    const double xc = x[r] - projection_.mean[r];
+    for (Eigen::Index c = 0; c < q; ++c) xq[c] += xc * projection_.Q(r, c);
+  }
+}
+
+void Nonlinearity::BackProject(const double* dxq, double* dx) const {
+  const Eigen::Index n = projection_.Q.rows(), q = projection_.Q.cols();
+  for (Eigen::Index r = 0; r < n; ++r) {
+    double s = 0.0;
+    for (Eigen::Index c = 0; c < q; ++c) s += projection_.Q(r, c) * dxq[c];
+    dx[r] = s;
+  }
+}
+
+nlohmann::json Nonlinearity::ProjectionJson() const {
+  return {{"mean", ugv::ToJson(projection_.mean)}, {"projection", ugv::ToJson(projection_.Q)}};
+}
+
+LinearMap::LinearMap(RegressorProjection p, bool has_offset, Eigen::VectorXd theta)
+    : Nonlinearity(std::move(p), std::move(theta)), has_offset_(has_offset) {
+  UGV_DEMAND(theta_.size() == projection_.dim() + (has_offset_ ? 1 : 0));
+}
+
+double LinearMap::Evaluate(const double* theta, const double* x, double* dtheta, double* dx) const {
+  const int q = projection_.dim();
+  UGV_DEMAND(q <= 256);
+  double xq[256];
+  Project(x, xq);
+  const int o = has_offset_ ? 1 : 0;
+  double y = has_offset_ ? theta[0] : 0.0;
+  for (int c = 0; c < q; ++c) y += xq[c] * theta[o + c];
+  if (dtheta) {
+    if (has_offset_) dtheta[0] = 1.0;
+    for (int c = 0; c < q; ++c) dtheta[o + c] = xq[c];
+  }
+  if (dx) BackProject(theta + o, dx);
+  return y;
+}
+
+nlohmann::json LinearMap::ToJson() const {
+  nlohmann::json j = ProjectionJson();
+  j["type"] = "linear";
+  j["has_offset"] = has_offset_;
+  j["offset"] = has_offset_ ? theta_[0] : 0.0;
+  j["linear"] = ugv::ToJson(Eigen::VectorXd(theta_.tail(projection_.dim())));
+  return j;
+}
+
+const nlohmann::json& JsonField(const nlohmann::json& j, const std::string& key, const std::string& where) {
+  if (!j.is_object() || !j.contains(key)) throw InputError(fmt::format("{}: missing field '{}'", where, key));
+  return j.at(key);
+}
+
+double JsonNumber(const nlohmann::json& j, const std::string& key, const std::string& where) {
+  const auto& v = JsonField(j, key, where);
+  if (!v.is_number()) throw InputError(fmt::format("{}.{}: must be a number", where, key));
+  return v.get<double>();
+}
+
+Eigen::VectorXd JsonVector(const nlohmann::json& j, const std::string& where, Eigen::Index expected_size) {
+  if (!j.is_array()) throw InputError(fmt::format("{}: must be an array of numbers", where));
+  Eigen::VectorXd v(static_cast<Eigen::Index>(j.size()));
+  for (std::size_t i = 0; i < j.size(); ++i) {
+    if (!j[i].is_number()) throw InputError(fmt::format("{}[{}]: must be a number", where, i));
+    v(static_cast<Eigen::Index>(i)) = j[i].get<double>();
+  }
+  if (expected_size >= 0 && v.size() != expected_size)
+    throw InputError(fmt::format("{}: expected {} numbers, got {}", where, expected_size, v.size()));
+  return v;
+}
+
+Eigen::MatrixXd JsonMatrix(const nlohmann::json& j, const std::string& where) {
+  if (!j.is_array() || j.empty()) throw InputError(fmt::format("{}: must be a non-empty array of rows", where));
+  const Eigen::VectorXd first = JsonVector(j[0], where + "[0]");
+  Eigen::MatrixXd m(static_cast<Eigen::Index>(j.size()), first.size());
+  for (std::size_t r = 0; r < j.size(); ++r)
+    m.row(static_cast<Eigen::Index>(r)) = JsonVector(j[r], fmt::format("{}[{}]", where, r), first.size()).transpose();
+  return m;
+}
+
+nlohmann::json ToJson(const Eigen::VectorXd& v) {
+  nlohmann::json j = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) j.push_back(v(i));
+  return j;
+}
+
+nlohmann::json ToJson(const Eigen::MatrixXd& m) {
+  nlohmann::json j = nlohmann::json::array();
+  for (Eigen::Index r = 0; r < m.rows(); ++r) j.push_back(ToJson(Eigen::VectorXd(m.row(r).transpose())));
+  return j;
+}
+
+RegressorProjection ProjectionFromJson(const nlohmann::json& j, const std::string& where) {
+  RegressorProjection p;
+  p.mean = JsonVector(JsonField(j, "mean", where), where + ".mean");
+  p.Q = JsonMatrix(JsonField(j, "projection", where), where + ".projection");
+  if (p.Q.rows() != p.mean.size() || p.Q.cols() > p.Q.rows() || p.Q.cols() > 256)
+    throw InputError(fmt::format("{}: projection is {}x{} for {} regressors", where, p.Q.rows(), p.Q.cols(),
+                                 p.mean.size()));
+  return p;
+}
+
+std::unique_ptr<Nonlinearity> NonlinearityFromJson(const nlohmann::json& j, const std::string& where) {
+  const auto& type_field = JsonField(j, "type", where);
+  if (!type_field.is_string()) throw InputError(fmt::format("{}.type: must be a string", where));
+  const std::string type = type_field.get<std::string>();
+  RegressorProjection p = ProjectionFromJson(j, where);
+  if (type == "linear") {
+    const auto& ho = JsonField(j, "has_offset", where);
+    if (!ho.is_boolean()) throw InputError(fmt::format("{}.has_offset: must be true or false", where));
+    const bool has_offset = ho.get<bool>();
+    const Eigen::VectorXd lin = JsonVector(JsonField(j, "linear", where), where + ".linear", p.dim());
+    Eigen::VectorXd theta(lin.size() + (has_offset ? 1 : 0));
+    if (has_offset) theta(0) = JsonNumber(j, "offset", where);
+    theta.tail(lin.size()) = lin;
+    return std::make_unique<LinearMap>(std::move(p), has_offset, std::move(theta));
+  }
+  if (type == "wavenet") return WaveletNetwork::FromJson(j, where);
+  if (type == "sigmoidnet") return SigmoidNetwork::FromJson(j, where);
+  throw InputError(fmt::format("{}.type: unknown nonlinearity '{}' (wavenet, sigmoidnet, linear)", where, type));
+}
+
+}  // namespace ugv

@@ -1,0 +1,102 @@
+#pragma once
+// The regressor-to-output map of one NARX output, behind one interface (as
+// MATLAB's idWaveletNetwork / idSigmoidNetwork / idLinear).
+//
+// Every map works on the centred, projected regressor  xq = (x - r) Q , where
+// r is the mean of the estimation regressors and Q comes from their PCA
+// (columns: principal directions divided by the component's standard
+// deviation, so that xq is white on the estimation data). Following MATLAB,
+// the linear part is  d + xq L  (MATLAB's (x-r) P L with P = Q here). r and Q
+// are fixed at initialisation; the parameter vector theta holds only the
+// coefficients the Levenberg–Marquardt search refines.
+
+#include <memory>
+#include <string>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+namespace ugv {
+
+/// Centring and projection of the regressors: xq = (x - mean) * Q.
+struct RegressorProjection {
+  Eigen::VectorXd mean;  ///< r, size n (regressor dimension)
+  Eigen::MatrixXd Q;     ///< n x q, q <= n
+
+  int input_dim() const { return static_cast<int>(mean.size()); }
+  int dim() const { return static_cast<int>(Q.cols()); }
+  /// Identity projection without centring (ARX: coefficients act on raw regressors).
+  static RegressorProjection Identity(int n);
+  /// PCA of the rows of X: directions with a standard deviation below
+  /// 1e-9 of the largest are dropped (collinear regressors).
+  static RegressorProjection Pca(const Eigen::MatrixXd& X);
+  /// Projects every row of X.
+  Eigen::MatrixXd Apply(const Eigen::MatrixXd& X) const;
+};
+
+class Nonlinearity {
+ public:
+  virtual ~Nonlinearity() = default;
+  /// "wavenet", "sigmoidnet" or "linear" (the model-file tag).
+  virtual std::string type() const = 0;
+  virtual std::string Describe() const = 0;
+  virtual std::unique_ptr<Nonlinearity> Clone() const = 0;
+
+  const RegressorProjection& projection() const { return projection_; }
+  int input_dim() const { return projection_.input_dim(); }
+  int num_parameters() const { return static_cast<int>(theta_.size()); }
+  const Eigen::VectorXd& parameters() const { return theta_; }
+  void set_parameters(const Eigen::VectorXd& theta);
+
+  /// F(x; theta) for a regressor x (size input_dim()).
+  double Evaluate(const double* x) const { return Evaluate(theta_.data(), x, nullptr, nullptr); }
+  /// F(x; theta) at an explicit theta; fills dF/dtheta (num_parameters()) and
+  /// dF/dx (input_dim()) when the pointers are not null. Allocation-free.
+  virtual double Evaluate(const double* theta, const double* x, double* dtheta, double* dx) const = 0;
+
+  /// The map as a JSON object (format in docs/identification.md).
+  virtual nlohmann::json ToJson() const = 0;
+
+ protected:
+  Nonlinearity(RegressorProjection p, Eigen::VectorXd theta) : projection_(std::move(p)), theta_(std::move(theta)) {}
+  /// xq = (x - r) Q into `xq` (size projection().dim()).
+  void Project(const double* x, double* xq) const;
+  /// dF/dx = Q dF/dxq.
+  void BackProject(const double* dxq, double* dx) const;
+  nlohmann::json ProjectionJson() const;
+
+  RegressorProjection projection_;
+  Eigen::VectorXd theta_;
+};
+
+/// y = d + xq L (the offset d is omitted for ARX). theta = [d,] L.
+class LinearMap final : public Nonlinearity {
+ public:
+  LinearMap(RegressorProjection p, bool has_offset, Eigen::VectorXd theta);
+  std::string type() const override { return "linear"; }
+  std::string Describe() const override { return "linear"; }
+  std::unique_ptr<Nonlinearity> Clone() const override { return std::make_unique<LinearMap>(*this); }
+  double Evaluate(const double* theta, const double* x, double* dtheta, double* dx) const override;
+  using Nonlinearity::Evaluate;
+  nlohmann::json ToJson() const override;
+  bool has_offset() const { return has_offset_; }
+
+ private:
+  bool has_offset_;
+};
+
+/// Reads a map written by ToJson; `where` names the file and field for errors.
+std::unique_ptr<Nonlinearity> NonlinearityFromJson(const nlohmann::json& j, const std::string& where);
+
+/// Reads the "mean" and "projection" fields of a map.
+RegressorProjection ProjectionFromJson(const nlohmann::json& j, const std::string& where);
+
+/// JSON helpers shared by the model file readers (throw InputError naming `where`).
+const nlohmann::json& JsonField(const nlohmann::json& j, const std::string& key, const std::string& where);
+double JsonNumber(const nlohmann::json& j, const std::string& key, const std::string& where);
+Eigen::VectorXd JsonVector(const nlohmann::json& j, const std::string& where, Eigen::Index expected_size = -1);
+Eigen::MatrixXd JsonMatrix(const nlohmann::json& j, const std::string& where);
+nlohmann::json ToJson(const Eigen::VectorXd& v);
+nlohmann::json ToJson(const Eigen::MatrixXd& m);
+
+}  // namespace ugv
