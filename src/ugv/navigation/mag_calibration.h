@@ -1,0 +1,57 @@
+#pragma once
+// Magnetometer hard- and soft-iron calibration from a rotation in place
+// (SPEC §7). In the horizontal plane the measured field is
+//   m = S b(psi) + h,   |b| = B_h (constant),
+// with hard iron h (an offset) and soft iron S (a 2x2 distortion), so the
+// samples lie on the ellipse (m - h)^T M (m - h) = 1, M = (S S^T)^-1 / B_h^2.
+// The fit is algebraic: the conic a x^2 + b xy + c y^2 + d x + e y + f = 0
+// through the samples in the least-squares sense (smallest right singular
+// vector, in normalised coordinates for conditioning), then
+//   Q = [a b/2; b/2 c],  h = -Q^-1 [d e]^T / 2,  M = Q / (h^T Q h - f).
+// The correction W = sqrtm(M) / det(M)^(1/4) (det W = 1) maps the ellipse onto
+// a circle of radius r = det(M)^(-1/4) (the geometric mean semi-axis), so a
+// calibrated reading W (m - h) has a constant norm and its direction is the
+// field's. For a symmetric S, W = S^-1 sqrt(det S) exactly; a rotation part of
+// S is not observable from a rotation in place (it is a constant heading
+// offset, absorbed by the heading reference).
+//
+// Heading (SPEC §1, counter-clockwise): heading = atan2(-m_y, m_x) of the
+// calibrated field, the body heading relative to magnetic north.
+
+#include <span>
+#include <string>
+
+#include <Eigen/Core>
+
+namespace ugv {
+
+struct MagCalibration {
+  Eigen::Vector2d hard_iron_ut = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d soft_iron_correction = Eigen::Matrix2d::Identity();  ///< W, det = 1
+  double field_ut = 0.0;  ///< radius of the corrected circle
+
+  Eigen::Vector2d Apply(const Eigen::Vector2d& raw_ut) const {
+    return soft_iron_correction * (raw_ut - hard_iron_ut);
+  }
+  double HeadingRad(const Eigen::Vector2d& raw_ut) const;
+};
+
+struct MagFitOptions {
+  int min_samples = 20;
+  double min_coverage_rad = 5.0;  ///< angular span the samples must cover around the centre (~286 deg)
+};
+
+struct MagFitResult {
+  bool ok = false;
+  std::string message;  ///< the reason when !ok
+  MagCalibration calibration;
+  double rms_residual_ut = 0.0;  ///< RMS of |W (m - h)| - r over the samples
+  double coverage_rad = 0.0;
+  int samples = 0;
+};
+
+/// Fits hard and soft iron to horizontal magnetometer samples [µT].
+MagFitResult FitMagCalibration(std::span<const Eigen::Vector2d> samples_ut,
+                               const MagFitOptions& options = {});
+
+}  // namespace ugv
