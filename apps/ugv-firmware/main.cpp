@@ -1,0 +1,114 @@
+// ugv-firmware: the robot's firmware as a host process on the digital twin
+// (software in the loop). Argument parsing and wiring only; the runtime is
+// ugv::firmware::Firmware, the hardware the host HAL.
+
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "ugv/core/error.h"
+#include "ugv/firmware/firmware.h"
+#include "ugv/firmware/host/twin_hal.h"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void OnSignal(int) { g_stop.store(true); }
+
+ugv::mavlink::SecretKey ReadKey(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ugv::InputError(fmt::format("--signing-key {}: cannot open the file", path));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const auto key = ugv::mavlink::ParseHexKey(ss.str());
+  if (!key) {
+    throw ugv::InputError(
+        fmt::format("--signing-key {}: expected the 32-byte secret as 64 hexadecimal characters", path));
+  }
+  return *key;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"ugv-firmware: Devastator firmware (state machine, commander, shell, logger, "
+               "MAVLink v2 over UDP) running on the digital twin"};
+  std::string udp_local = "127.0.0.1:14556", udp_remote = "127.0.0.1:14550", storage = "ugv_storage";
+  int shell_port = 5770;
+  std::string key_file, twin;
+  bool require_signing = false, no_terminal = false, no_truth = false;
+  std::uint64_t seed = 1;
+  double link_timeout_s = 0.5;
+  app.add_option("--udp-local", udp_local, "HOST:PORT where MAVLink is received")->capture_default_str();
+  app.add_option("--udp-remote", udp_remote, "HOST:PORT where telemetry is sent")->capture_default_str();
+  app.add_option("--storage", storage, "Storage directory (the SD card)")->capture_default_str();
+  app.add_option("--shell-port", shell_port, "Loopback TCP port of the shell (0: any free port, -1: none)")
+      ->capture_default_str()
+      ->check(CLI::Range(-1, 65535));
+  app.add_option("--signing-key", key_file, "File with the 32-byte signing secret as 64 hex characters");
+  app.add_flag("--require-signing", require_signing,
+               "Drop unsigned or badly signed frames without an answer (needs --signing-key)");
+  app.add_option("--twin", twin, "Twin parameter file (default: config/devastator_twin.yaml)");
+  app.add_option("--seed", seed, "Seed of the twin's sensor noise")->capture_default_str();
+  app.add_option("--link-timeout", link_timeout_s, "Link-loss failsafe timeout T [s]")
+      ->capture_default_str()
+      ->check(CLI::Range(0.05, 60.0));
+  app.add_flag("--no-terminal", no_terminal, "No shell on stdin/stdout (the TCP shell stays)");
+  app.add_flag("--no-truth", no_truth, "Do not publish the twin's ground truth (UGV_TRUTH)");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+
+  try {
+    namespace fw = ugv::firmware;
+    fw::host::HostHalOptions ho;
+    ho.twin_params_path = twin;
+    ho.seed = seed;
+    ho.storage_dir = storage;
+    ho.udp_local = fw::host::ParseSocketAddress(udp_local, "--udp-local");
+    ho.udp_remote = fw::host::ParseSocketAddress(udp_remote, "--udp-remote");
+    ho.shell_port = shell_port;
+    ho.terminal = !no_terminal;
+    ho.truth = !no_truth;
+    fw::FirmwareOptions fo;
+    fo.link_timeout_s = link_timeout_s;
+    if (!key_file.empty()) fo.link.key = ReadKey(key_file);
+    if (require_signing && !fo.link.key) {
+      throw ugv::InputError("--require-signing needs --signing-key FILE");
+    }
+    fo.link.require_signing = require_signing;
+    fo.external_stop = &g_stop;
+
+    fw::host::HostHal hal(ho);
+    fo.wheel_radius_m = hal.world().params().geometry.wheel_radius_m;
+    struct sigaction sa{};
+    sa.sa_handler = OnSignal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
+    std::signal(SIGPIPE, SIG_IGN);
+    std::fprintf(stderr,
+                 "ugv-firmware: MAVLink on udp %s (local) -> %s (remote), shell tcp 127.0.0.1:%d, "
+                 "storage %s, signing %s\n",
+                 udp_local.c_str(), udp_remote.c_str(),
+                 hal.shell_server() ? hal.shell_server()->port() : -1, storage.c_str(),
+                 fo.link.key ? (require_signing ? "required" : "on") : "off");
+    for (;;) {
+      fw::Firmware firmware(hal.hal(), fo);
+      const fw::StopReason r = firmware.Run();
+      if (r != fw::StopReason::kReset) break;
+      std::fprintf(stderr, "ugv-firmware: software reset\n");
+    }
+    std::fprintf(stderr, "ugv-firmware: stopped\n");
+    return 0;
+  } catch (const ugv::InputError& e) {
+    std::fprintf(stderr, "ugv-firmware: error: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,821 @@
+#include "ugv/firmware/firmware.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+#include <fmt/format.h>
+#include <Eigen/LU>
+#include <nlohmann/json.hpp>
+
+#include "ugv/core/angles.h"
+#include "ugv/core/error.h"
+#include "ugv/firmware/shell.h"
+
+namespace ugv::firmware {
+
+namespace mav = ugv::mavlink;
+
+// --- Calibration file. ---
+
+std::string CalibrationToJson(const MagFitResult& fit) {
+  const MagCalibration& c = fit.calibration;
+  nlohmann::json j;
+  j["hard_iron_ut"] = {c.hard_iron_ut.x(), c.hard_iron_ut.y()};
+  j["soft_iron_correction"] = {c.soft_iron_correction(0, 0), c.soft_iron_correction(0, 1),
+                               c.soft_iron_correction(1, 0), c.soft_iron_correction(1, 1)};
+  j["field_ut"] = c.field_ut;
+  j["rms_residual_ut"] = fit.rms_residual_ut;
+  j["coverage_deg"] = fit.coverage_rad * 180.0 / std::numbers::pi;
+  j["samples"] = fit.samples;
+  return j.dump(2) + "\n";
+}
+
+std::optional<MagCalibration> CalibrationFromJson(std::string_view text, std::string* reason) {
+  const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+  auto fail = [&](const std::string& why) -> std::optional<MagCalibration> {
+    if (reason) *reason = fmt::format("{}: {}", kCalibrationFile, why);
+    return std::nullopt;
+  };
+  if (j.is_discarded() || !j.is_object()) return fail("not a JSON object");
+  auto numbers = [&](const char* key, std::size_t n, double* out) {
+    if (!j.contains(key) || !j[key].is_array() || j[key].size() != n) return false;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!j[key][i].is_number()) return false;
+      out[i] = j[key][i].get<double>();
+      if (!std::isfinite(out[i])) return false;
+    }
+    return true;
+  };
+  double h[2], w[4], r[1];
+  if (!numbers("hard_iron_ut", 2, h)) return fail("field 'hard_iron_ut' must be 2 finite numbers");
+  if (!numbers("soft_iron_correction", 4, w)) {
+    return fail("field 'soft_iron_correction' must be 4 finite numbers");
+  }
+  if (!j.contains("field_ut") || !j["field_ut"].is_number()) return fail("field 'field_ut' missing");
+  r[0] = j["field_ut"].get<double>();
+  MagCalibration c;
+  c.hard_iron_ut = {h[0], h[1]};
+  c.soft_iron_correction << w[0], w[1], w[2], w[3];
+  c.field_ut = r[0];
+  if (!(std::abs(c.soft_iron_correction.determinant()) > 1e-6)) {
+    return fail("field 'soft_iron_correction' is singular");
+  }
+  return c;
+}
+
+// --- Construction, threads. ---
+
+Firmware::Firmware(const Hal& hal, FirmwareOptions options)
+    : hal_(hal), options_(std::move(options)), link_(options_.link) {
+  UGV_DEMAND(hal_.clock && hal_.pwm && hal_.encoders && hal_.imu && hal_.magnetometer &&
+             hal_.storage && hal_.socket && hal_.platform);
+}
+
+Firmware::~Firmware() {
+  RequestStop(StopReason::kExternal);
+  StopThreads();
+}
+
+void Firmware::RequestStop(StopReason reason) {
+  StopReason expected = StopReason::kNone;
+  stop_reason_.compare_exchange_strong(expected, reason);
+  stop_.store(true);
+  outbox_cv_.notify_all();
+}
+
+std::int64_t Firmware::uptime_us() const { return hal_.clock->MonotonicUs() - start_us_; }
+
+void Firmware::StartThread(const char* name, void (Firmware::*loop)()) {
+  threads_.emplace_back([this, name, loop] {
+    hal_.platform->RegisterThread(name);
+    (this->*loop)();
+    hal_.platform->UnregisterThread();
+  });
+}
+
+void Firmware::StopThreads() {
+  stop_.store(true);
+  outbox_cv_.notify_all();
+  for (auto& t : threads_) {
+    if (t.joinable()) t.join();
+  }
+  threads_.clear();
+}
+
+bool Firmware::Transition(FsmEvent event) {
+  std::lock_guard lock(fsm_mutex_);
+  const std::optional<FsmState> next = NextState(state_.load(), event);
+  if (!next) return false;
+  state_.store(*next);
+  return true;
+}
+
+bool Firmware::Request(FsmEvent event, std::string* reason) {
+  const FsmState from = state();
+  if (!Transition(event)) {
+    if (reason) *reason = fmt::format("{} not allowed in {}", ToString(event), ToString(from));
+    return false;
+  }
+  // Leaving a running state by request stops the motors through the state;
+  // going back to SYS_SAFE also disarms, as a new mission starts from SAFE.
+  if (state() == FsmState::kSafe) commander_.Disarm();
+  return true;
+}
+
+ArmResult Firmware::Arm() { return commander_.TryArm(state()); }
+void Firmware::Disarm() { commander_.Disarm(); }
+
+void Firmware::EnterFailure(FsmEvent event, std::string_view text) {
+  if (!Transition(event)) return;
+  commander_.Disarm();
+  Status(mav::kSeverityCritical, text);
+}
+
+void Firmware::Status(std::uint8_t severity, std::string_view text) {
+  Queue(mav::Statustext::Make(severity, text));
+}
+
+void Firmware::Queue(const mav::Message& m) {
+  {
+    std::lock_guard lock(outbox_mutex_);
+    if (outbox_count_ == kOutboxCapacity) return;  // the companion is not reading: drop
+    outbox_[(outbox_head_ + outbox_count_) % kOutboxCapacity] = m;
+    ++outbox_count_;
+  }
+  outbox_cv_.notify_one();
+}
+
+// --- Run: SYS_INIT, SYS_STARTUP, supervision. ---
+
+StopReason Firmware::Run() {
+  start_us_ = hal_.clock->MonotonicUs();
+  state_.store(FsmState::kInit);
+  // SYS_INIT: storage, sensors, calibration, commander, logger.
+  std::string reason;
+  const bool mounted = hal_.storage->Mount(&reason);
+  if (!mounted) std::fprintf(stderr, "ugv-firmware: storage not mounted: %s\n", reason.c_str());
+  EncoderReading enc;
+  ImuReading imu;
+  MagReading mag;
+  const bool enc_ok = hal_.encoders->Read(enc), imu_ok = hal_.imu->Read(imu),
+             mag_ok = hal_.magnetometer->Read(mag);
+  bool calibrated = false;
+  if (mounted) {
+    std::string text;
+    if (hal_.storage->ReadFile(kCalibrationFile, &text)) {
+      std::string why;
+      if (auto c = CalibrationFromJson(text, &why)) {
+        std::lock_guard lock(cal_mutex_);
+        calibration_ = *c;
+        calibrated = true;
+        cal_message_ = fmt::format("loaded {}", kCalibrationFile);
+      } else {
+        std::fprintf(stderr, "ugv-firmware: ignoring calibration: %s\n", why.c_str());
+        cal_message_ = why;
+      }
+    } else {
+      cal_message_ = "no calibration stored: run `calibration`";
+    }
+  }
+  calibration_valid_.store(calibrated);
+  commander_.Update([&](SystemFlags& f) {
+    f = SystemFlags{};
+    f.storage_mounted = mounted;
+    f.encoders_online = enc_ok;
+    f.imu_online = imu_ok;
+    f.magnetometer_online = mag_ok;
+    f.magnetometer_calibrated = calibrated;
+    f.armed = false;
+  });
+  hal_.pwm->Write(0.0, 0.0);
+  if (mounted && options_.logger_enabled) {
+    StartThread("logger", &Firmware::LoggerLoop);
+    commander_.Update([](SystemFlags& f) { f.logger_running = true; });
+  }
+  Transition(FsmEvent::kInitDone);
+
+  // SYS_STARTUP: actuation, network, then the shell in SYS_SAFE.
+  StartThread("actuation", &Firmware::ActuationLoop);
+  StartThread("sensing", &Firmware::SensingLoop);
+  StartThread("net_rx", &Firmware::ReceiveLoop);
+  StartThread("net_tx", &Firmware::SendLoop);
+  Transition(FsmEvent::kStartupDone);
+  Status(mav::kSeverityInfo, "ugv-firmware ready: SYS_SAFE");
+  if (hal_.terminal) StartThread("shell", &Firmware::TerminalLoop);
+  if (hal_.shell_server) StartThread("shell_tcp", &Firmware::ShellServerLoop);
+  started_.store(true);
+
+  Supervise();
+
+  StopThreads();
+  hal_.pwm->Write(0.0, 0.0);
+  commander_.Disarm();
+  started_.store(false);
+  return stop_reason_.load();
+}
+
+void Firmware::Supervise() {
+  while (!stop_.load()) {
+    if (options_.external_stop && options_.external_stop->load()) {
+      RequestStop(StopReason::kExternal);
+      break;
+    }
+    const std::int64_t now = hal_.clock->MonotonicUs();
+    const int phase = cal_phase_.load(std::memory_order_acquire);
+    if (phase == kCalCollected || phase == kCalTimedOut) FinishCalibration();
+    if (state() == FsmState::kFailsafeLink) {
+      const CommandData c = data_.commands();
+      if (c.last_link_us > 0 && now - c.last_link_us < static_cast<std::int64_t>(options_.link_timeout_s * 1e6) &&
+          Transition(FsmEvent::kLinkRestored)) {
+        Status(mav::kSeverityNotice, "link restored: SYS_SAFE, disarmed; arm to continue");
+      }
+    }
+    if (state() == FsmState::kFailsafeSensor && sensors_ok_since_us_ > 0 &&
+        now - sensors_ok_since_us_ > static_cast<std::int64_t>(options_.sensor_recovery_s * 1e6) &&
+        Transition(FsmEvent::kSensorsRecovered)) {
+      Status(mav::kSeverityNotice, "sensors recovered: SYS_SAFE, disarmed");
+    }
+    const std::int64_t reboot = reboot_at_us_.load();
+    if (reboot > 0 && now >= reboot) {
+      RequestStop(StopReason::kReset);
+      break;
+    }
+    hal_.clock->SleepUntilUs(now + 20000);
+  }
+}
+
+// --- Calibration. ---
+
+bool Firmware::StartCalibration(std::string* reason) {
+  if (commander_.armed()) {
+    if (reason) *reason = "disarm first";
+    return false;
+  }
+  if (state() != FsmState::kSafe) {
+    if (reason) *reason = fmt::format("calibration only from SYS_SAFE (now {})", ToString(state()));
+    return false;
+  }
+  if (!commander_.flags().magnetometer_online || !commander_.flags().imu_online) {
+    if (reason) *reason = "magnetometer or IMU offline";
+    return false;
+  }
+  cal_count_ = 0;
+  cal_turned_rad_ = 0.0;
+  cal_start_us_ = hal_.clock->MonotonicUs();
+  {
+    std::lock_guard lock(cal_mutex_);
+    cal_message_ = "calibration running: rotating in place";
+  }
+  cal_phase_.store(kCalCollecting, std::memory_order_release);
+  if (!Transition(FsmEvent::kCalibrationStart)) {
+    cal_phase_.store(kCalIdle);
+    if (reason) *reason = "state changed";
+    return false;
+  }
+  Status(mav::kSeverityInfo, "magnetometer calibration: rotating in place");
+  return true;
+}
+
+std::string Firmware::last_calibration_message() const {
+  std::lock_guard lock(cal_mutex_);
+  return cal_message_;
+}
+
+void Firmware::FinishCalibration() {
+  const int phase = cal_phase_.load(std::memory_order_acquire);
+  std::vector<Eigen::Vector2d> samples;
+  samples.reserve(cal_count_);
+  for (std::size_t i = 0; i < cal_count_; ++i) samples.emplace_back(cal_samples_[i][0], cal_samples_[i][1]);
+  std::string msg;
+  if (phase == kCalTimedOut) {
+    msg = fmt::format("calibration failed: timed out after {:.0f} s, turned {:.0f} deg",
+                      options_.calibration_timeout_s, cal_turned_rad_ * 180 / std::numbers::pi);
+  } else {
+    const MagFitResult fit = FitMagCalibration(samples);
+    if (!fit.ok) {
+      msg = "calibration failed: " + fit.message;
+    } else if (!hal_.storage->WriteFileAtomic(kCalibrationFile, CalibrationToJson(fit))) {
+      msg = fmt::format("calibration failed: cannot write {}", kCalibrationFile);
+    } else {
+      {
+        std::lock_guard lock(cal_mutex_);
+        calibration_ = fit.calibration;
+      }
+      calibration_valid_.store(true);
+      commander_.Update([](SystemFlags& f) { f.magnetometer_calibrated = true; });
+      msg = fmt::format("calibration done: hard iron ({:.2f}, {:.2f}) uT, rms {:.2f} uT, {} samples",
+                        fit.calibration.hard_iron_ut.x(), fit.calibration.hard_iron_ut.y(),
+                        fit.rms_residual_ut, fit.samples);
+    }
+  }
+  {
+    std::lock_guard lock(cal_mutex_);
+    cal_message_ = msg;
+  }
+  cal_phase_.store(kCalIdle);
+  Transition(FsmEvent::kCalibrationDone);
+  Status(msg.find("failed") == std::string::npos ? mav::kSeverityInfo : mav::kSeverityWarning, msg);
+}
+
+// --- Sensing. ---
+
+JitterStats Firmware::sensing_jitter() const {
+  JitterStats s;
+  std::uint64_t total = 0;
+  for (const auto& b : jitter_bins_) total += b.load(std::memory_order_relaxed);
+  s.samples = total;
+  s.max_us = jitter_max_us_.load();
+  if (total == 0) return s;
+  std::uint64_t acc = 0;
+  bool have50 = false;
+  for (std::size_t i = 0; i < kJitterBins; ++i) {
+    acc += jitter_bins_[i].load(std::memory_order_relaxed);
+    if (!have50 && acc * 2 >= total) {
+      s.p50_us = static_cast<double>(i + 1) * 10.0;
+      have50 = true;
+    }
+    if (acc * 100 >= total * 99) {
+      s.p99_us = static_cast<double>(i + 1) * 10.0;
+      break;
+    }
+  }
+  return s;
+}
+
+void Firmware::ResetJitterStats() {
+  for (auto& b : jitter_bins_) b.store(0, std::memory_order_relaxed);
+  jitter_max_us_.store(0.0);
+  actuation_max_period_us_.store(0.0);
+}
+
+void Firmware::SensingLoop() {
+  const std::int64_t period_us = static_cast<std::int64_t>(1e6 / options_.sensing_rate_hz);
+  std::int64_t next = hal_.clock->MonotonicUs();
+  std::int64_t last_wake = 0;
+  SensorData s;
+  SystemFlags seen = commander_.flags();
+  while (!stop_.load(std::memory_order_relaxed)) {
+    next += period_us;
+    hal_.clock->SleepUntilUs(next);
+    const std::int64_t now = hal_.clock->MonotonicUs();
+    if (last_wake > 0) {
+      const double dev = std::abs(static_cast<double>(now - last_wake - period_us));
+      const std::size_t bin = std::min(kJitterBins - 1, static_cast<std::size_t>(dev / 10.0));
+      jitter_bins_[bin].fetch_add(1, std::memory_order_relaxed);
+      if (dev > jitter_max_us_.load(std::memory_order_relaxed)) jitter_max_us_.store(dev);
+    }
+    last_wake = now;
+    if (now - next > 10 * period_us) next = now;  // overrun: do not try to catch up in a burst
+
+    s.time_us = now - start_us_;
+    ++s.seq;
+    s.encoders_ok = hal_.encoders->Read(s.encoders) && std::isfinite(s.encoders.left_rad_s) &&
+                    std::isfinite(s.encoders.right_rad_s);
+    s.imu_ok = hal_.imu->Read(s.imu);
+    for (int i = 0; i < 3; ++i) {
+      s.imu_ok = s.imu_ok && std::isfinite(s.imu.gyro_rad_s[i]) && std::isfinite(s.imu.accel_m_s2[i]);
+    }
+    s.mag_ok = hal_.magnetometer->Read(s.mag);
+    for (int i = 0; i < 3; ++i) s.mag_ok = s.mag_ok && std::isfinite(s.mag.field_ut[i]);
+    s.mag_calibrated = calibration_valid_.load();
+    if (s.mag_ok && s.mag_calibrated) {
+      MagCalibration c;
+      {
+        std::lock_guard lock(cal_mutex_);
+        c = calibration_;
+      }
+      const Eigen::Vector2d m = c.Apply({s.mag.field_ut[0], s.mag.field_ut[1]});
+      s.mag_cal_x_ut = m.x();
+      s.mag_cal_y_ut = m.y();
+      s.mag_heading_rad = std::atan2(-m.y(), m.x());
+    } else {
+      s.mag_cal_x_ut = s.mag_cal_y_ut = 0.0;
+      s.mag_heading_rad = NAN;
+    }
+    s.truth_valid = hal_.truth != nullptr && hal_.truth->Read(s.truth);
+    data_.set_sensors(s);
+
+    // Sensor health: the commander's flags change only on a change of status.
+    if (s.encoders_ok != seen.encoders_online || s.imu_ok != seen.imu_online ||
+        s.mag_ok != seen.magnetometer_online) {
+      commander_.Update([&](SystemFlags& f) {
+        f.encoders_online = s.encoders_ok;
+        f.imu_online = s.imu_ok;
+        f.magnetometer_online = s.mag_ok;
+      });
+      seen.encoders_online = s.encoders_ok;
+      seen.imu_online = s.imu_ok;
+      seen.magnetometer_online = s.mag_ok;
+    }
+    const bool all_ok = s.encoders_ok && s.imu_ok && s.mag_ok;
+    if (!all_ok) {
+      sensors_ok_since_us_ = 0;
+      const FsmState st = state();
+      if (st != FsmState::kFailsafeSensor && st != FsmState::kInit && st != FsmState::kStartup) {
+        const char* which = !s.encoders_ok ? "FAILSAFE: encoders offline, motors stopped, disarmed"
+                            : !s.imu_ok    ? "FAILSAFE: IMU offline, motors stopped, disarmed"
+                                           : "FAILSAFE: magnetometer offline, motors stopped, disarmed";
+        if (st == FsmState::kCalibrating) cal_phase_.store(kCalIdle);
+        EnterFailure(FsmEvent::kSensorFailed, which);
+      }
+    } else if (sensors_ok_since_us_ == 0) {
+      sensors_ok_since_us_ = now;
+    }
+
+    // Calibration: collect the horizontal field while the gyro integrates the turn.
+    if (cal_phase_.load(std::memory_order_acquire) == kCalCollecting) {
+      if (s.mag_ok && cal_count_ < kMaxCalSamples) {
+        cal_samples_[cal_count_++] = {s.mag.field_ut[0], s.mag.field_ut[1]};
+      }
+      cal_turned_rad_ += std::abs(s.imu.gyro_rad_s[2]) * static_cast<double>(period_us) * 1e-6;
+      if (cal_turned_rad_ >= options_.calibration_turn_rad || cal_count_ == kMaxCalSamples) {
+        cal_phase_.store(kCalCollected, std::memory_order_release);
+      } else if (now - cal_start_us_ > static_cast<std::int64_t>(options_.calibration_timeout_s * 1e6)) {
+        cal_phase_.store(kCalTimedOut, std::memory_order_release);
+      }
+    }
+
+    LogRecord rec;
+    rec.kind = LogRecord::Kind::kSensor;
+    rec.sensor = s;
+    if (options_.logger_enabled) log_queue_.Push(rec);
+  }
+}
+
+// --- Actuation and the link-loss failsafe. ---
+
+void Firmware::ActuationLoop() {
+  const std::int64_t period_us = static_cast<std::int64_t>(1e6 / options_.actuation_rate_hz);
+  const std::int64_t timeout_us = static_cast<std::int64_t>(options_.link_timeout_s * 1e6);
+  std::int64_t next = hal_.clock->MonotonicUs();
+  std::int64_t last_wake = 0;
+  bool pwm_ok_seen = false;
+  ActuationData a;
+  while (!stop_.load(std::memory_order_relaxed)) {
+    next += period_us;
+    hal_.clock->SleepUntilUs(next);
+    const std::int64_t now = hal_.clock->MonotonicUs();
+    if (last_wake > 0) {
+      const double p = static_cast<double>(now - last_wake);
+      if (p > actuation_max_period_us_.load(std::memory_order_relaxed)) actuation_max_period_us_.store(p);
+    }
+    last_wake = now;
+    if (now - next > 10 * period_us) next = now;
+
+    const CommandData c = data_.commands();
+    bool armed = commander_.armed();
+    FsmState st = state();
+    if (armed && IsRunning(st) && (c.last_link_us == 0 || now - c.last_link_us > timeout_us)) {
+      // Link loss: stop first, then report.
+      hal_.pwm->Write(0.0, 0.0);
+      EnterFailure(FsmEvent::kLinkLost, "FAILSAFE: link lost, motors stopped, disarmed");
+      armed = false;
+      st = state();
+    }
+    double left = 0.0, right = 0.0;
+    if (armed && st == FsmState::kRunAuto) {
+      left = c.auto_pwm_left_us;
+      right = c.auto_pwm_right_us;
+    } else if (armed && st == FsmState::kRunManual) {
+      double f = c.manual_forward, t = c.manual_yaw;
+      const double norm = std::abs(f) + std::abs(t);
+      if (norm > 1.0) {
+        f /= norm;
+        t /= norm;
+      }
+      left = options_.manual_max_pwm_us * (f + t);
+      right = options_.manual_max_pwm_us * (f - t);
+    } else if (st == FsmState::kCalibrating && cal_phase_.load() == kCalCollecting) {
+      // Rotate in place, counter-clockwise.
+      left = -options_.calibration_pwm_us;
+      right = options_.calibration_pwm_us;
+    }
+    if (!std::isfinite(left) || !std::isfinite(right)) left = right = 0.0;
+    left = std::clamp(left, -options_.max_pwm_us, options_.max_pwm_us);
+    right = std::clamp(right, -options_.max_pwm_us, options_.max_pwm_us);
+    const bool ok = hal_.pwm->Write(left, right);
+    if (ok != pwm_ok_seen) {
+      commander_.Update([ok](SystemFlags& f) { f.pwm_active = ok; });
+      pwm_ok_seen = ok;
+    }
+    a.time_us = now - start_us_;
+    a.pwm_left_us = left;
+    a.pwm_right_us = right;
+    a.state = st;
+    a.armed = armed;
+    data_.set_actuation(a);
+    LogRecord rec;
+    rec.kind = LogRecord::Kind::kActuation;
+    rec.actuation = a;
+    if (options_.logger_enabled) log_queue_.Push(rec);
+  }
+  hal_.pwm->Write(0.0, 0.0);
+}
+
+// --- Logger. ---
+
+void Firmware::LoggerLoop() {
+  StorageLogger logger(*hal_.storage, options_.logger);
+  std::vector<LogRecord> batch(256);
+  bool reported = false;
+  while (true) {
+    const bool stopping = stop_.load();
+    std::size_t n;
+    while ((n = log_queue_.Pop(batch)) > 0) {
+      if (!logger.Write(std::span(batch.data(), n)) && !reported) {
+        Status(mav::kSeverityError, "logger: storage write failed");
+        reported = true;
+      }
+    }
+    if (stopping) break;
+    hal_.clock->SleepUntilUs(hal_.clock->MonotonicUs() + 50000);
+  }
+}
+
+// --- Network. ---
+
+mav::LinkStats Firmware::link_stats() const {
+  std::lock_guard lock(link_stats_mutex_);
+  return link_stats_snapshot_;
+}
+mav::ParserStats Firmware::parser_stats() const {
+  std::lock_guard lock(link_stats_mutex_);
+  return parser_stats_snapshot_;
+}
+
+void Firmware::ReceiveLoop() {
+  std::array<std::uint8_t, 2048> buf{};
+  while (!stop_.load()) {
+    const long n = hal_.socket->Receive(buf, 50);
+    if (n <= 0) continue;
+    const std::uint64_t now_ts = mav::SigningTimestampFromUnixUs(hal_.clock->UnixUs());
+    link_.Receive(std::span<const std::uint8_t>(buf.data(), static_cast<std::size_t>(n)), now_ts,
+                  [this](const mav::FrameView& f, const mav::Message& m) { HandleMessage(f, m); });
+    std::lock_guard lock(link_stats_mutex_);
+    link_stats_snapshot_ = link_.stats();
+    parser_stats_snapshot_ = link_.parser_stats();
+  }
+}
+
+void Firmware::HandleMessage(const mav::FrameView& f, const mav::Message& m) {
+  const std::uint8_t me = options_.link.sysid;
+  if (f.sysid == me) return;  // our own frames echoed back
+  const std::int64_t now = hal_.clock->MonotonicUs();
+  auto for_us = [me](std::uint8_t target) { return target == 0 || target == me; };
+  if (std::holds_alternative<mav::Heartbeat>(m)) {
+    data_.UpdateCommands([now](CommandData& c) { c.last_link_us = now; });
+  } else if (const auto* cmd = std::get_if<mav::CommandLong>(&m)) {
+    if (!for_us(cmd->target_system)) return;
+    data_.UpdateCommands([now](CommandData& c) { c.last_link_us = now; });
+    HandleCommand(f, *cmd);
+  } else if (const auto* mc = std::get_if<mav::ManualControl>(&m)) {
+    if (!for_us(mc->target)) return;
+    data_.UpdateCommands([&](CommandData& c) {
+      c.manual_forward = std::clamp(mc->x / 1000.0, -1.0, 1.0);
+      c.manual_yaw = std::clamp(mc->r / 1000.0, -1.0, 1.0);
+      c.manual_time_us = now;
+      c.last_link_us = now;
+    });
+  } else if (const auto* act = std::get_if<mav::SetActuatorControlTarget>(&m)) {
+    if (!for_us(act->target_system) || act->group_mlx != 0) return;
+    const double l = static_cast<double>(act->controls[0]) * 20000.0;
+    const double r = static_cast<double>(act->controls[1]) * 20000.0;
+    if (!std::isfinite(l) || !std::isfinite(r)) return;  // a bad command is not a valid command
+    data_.UpdateCommands([&](CommandData& c) {
+      c.auto_pwm_left_us = std::clamp(std::round(l), -options_.max_pwm_us, options_.max_pwm_us);
+      c.auto_pwm_right_us = std::clamp(std::round(r), -options_.max_pwm_us, options_.max_pwm_us);
+      c.auto_time_us = now;
+      c.last_link_us = now;
+    });
+  }
+}
+
+void Firmware::HandleCommand(const mav::FrameView& f, const mav::CommandLong& c) {
+  mav::CommandAck ack;
+  ack.command = c.command;
+  ack.target_system = f.sysid;
+  ack.target_component = f.compid;
+  auto deny = [&](std::string_view why) {
+    ack.result = mav::kResultDenied;
+    Queue(ack);
+    Status(mav::kSeverityWarning, why);
+  };
+  switch (c.command) {
+    case mav::kCmdComponentArmDisarm: {
+      if (c.param[0] >= 0.5f) {
+        const ArmResult r = Arm();
+        if (!r.ok) return deny(fmt::format("arming refused: {}", r.reason));
+        ack.result = mav::kResultAccepted;
+        Queue(ack);
+        Status(mav::kSeverityInfo, "armed");
+      } else {
+        Disarm();
+        ack.result = mav::kResultAccepted;
+        Queue(ack);
+      }
+      return;
+    }
+    case mav::kCmdDoSetMode: {
+      const auto base = static_cast<std::uint32_t>(c.param[0]);
+      const auto custom = static_cast<std::uint32_t>(c.param[1]);
+      FsmEvent e = FsmEvent::kSelectSafe;
+      if (base & mav::kModeFlagCustomModeEnabled) {
+        if (custom == static_cast<std::uint32_t>(FsmState::kRunAuto)) e = FsmEvent::kSelectAuto;
+        else if (custom == static_cast<std::uint32_t>(FsmState::kRunManual)) e = FsmEvent::kSelectManual;
+        else if (custom != static_cast<std::uint32_t>(FsmState::kSafe)) {
+          return deny(fmt::format("mode {} is not selectable (2 safe, 3 auto, 4 manual)", custom));
+        }
+      } else if (base & mav::kModeFlagAutoEnabled) {
+        e = FsmEvent::kSelectAuto;
+      } else if (base & mav::kModeFlagManualInputEnabled) {
+        e = FsmEvent::kSelectManual;
+      }
+      std::string why;
+      if (!Request(e, &why)) return deny("mode change refused: " + why);
+      ack.result = mav::kResultAccepted;
+      Queue(ack);
+      return;
+    }
+    case mav::kCmdPreflightCalibration: {
+      if (c.param[1] < 0.5f) {  // param2 = magnetometer; nothing else can be calibrated
+        ack.result = mav::kResultUnsupported;
+        Queue(ack);
+        return;
+      }
+      std::string why;
+      if (!StartCalibration(&why)) return deny("calibration refused: " + why);
+      ack.result = mav::kResultAccepted;
+      Queue(ack);
+      return;
+    }
+    case mav::kCmdPreflightRebootShutdown: {
+      if (std::lround(c.param[0]) != 1) {
+        ack.result = mav::kResultUnsupported;
+        Queue(ack);
+        return;
+      }
+      if (commander_.armed()) return deny("reboot refused: disarm first");
+      ack.result = mav::kResultAccepted;
+      Queue(ack);
+      Status(mav::kSeverityNotice, "rebooting");
+      reboot_at_us_.store(hal_.clock->MonotonicUs() + 200000);  // let the ACK go out first
+      return;
+    }
+    default:
+      ack.result = mav::kResultUnsupported;
+      Queue(ack);
+      return;
+  }
+}
+
+void Firmware::SendFrame(const mav::Message& m) {
+  std::array<std::uint8_t, mav::kMaxFrameLen> buf{};
+  const std::size_t n = link_.Pack(m, mav::SigningTimestampFromUnixUs(hal_.clock->UnixUs()), buf);
+  hal_.socket->Send(std::span<const std::uint8_t>(buf.data(), n));
+}
+
+void Firmware::SendTelemetry(std::int64_t now_us, int tick) {
+  const SensorData s = data_.sensors();
+  const ActuationData a = data_.actuation();
+  const SystemFlags fl = commander_.flags();
+  const auto t_us = static_cast<std::uint64_t>(std::max<std::int64_t>(0, now_us - start_us_));
+  const int per_second = std::max(1, static_cast<int>(std::lround(options_.telemetry_rate_hz)));
+  if (tick % per_second == 0) {
+    mav::Heartbeat hb;
+    const FsmState st = state();
+    hb.custom_mode = static_cast<std::uint32_t>(st);
+    hb.base_mode = mav::kModeFlagCustomModeEnabled | (fl.armed ? mav::kModeFlagSafetyArmed : 0) |
+                   (st == FsmState::kRunAuto ? mav::kModeFlagAutoEnabled : 0) |
+                   (st == FsmState::kRunManual ? mav::kModeFlagManualInputEnabled : 0);
+    hb.system_status = IsFailure(st)               ? mav::kMavStateCritical
+                       : IsRunning(st)             ? mav::kMavStateActive
+                       : st == FsmState::kCalibrating ? mav::kMavStateCalibrating
+                       : st == FsmState::kSafe     ? mav::kMavStateStandby
+                                                   : mav::kMavStateBoot;
+    SendFrame(hb);
+    mav::SysStatus ss;
+    const std::uint32_t present = mav::kSensor3dGyro | mav::kSensor3dAccel | mav::kSensor3dMag |
+                                  mav::kSensorMotorOutputs | mav::kSensorPropulsion |
+                                  mav::kSensorLogging | mav::kSensorPrearmCheck;
+    ss.sensors_present = present;
+    ss.sensors_enabled = present;
+    ss.sensors_health = (fl.imu_online ? mav::kSensor3dGyro | mav::kSensor3dAccel : 0u) |
+                        (fl.magnetometer_online && fl.magnetometer_calibrated ? mav::kSensor3dMag : 0u) |
+                        (fl.pwm_active ? mav::kSensorMotorOutputs : 0u) |
+                        (fl.encoders_online ? mav::kSensorPropulsion : 0u) |
+                        (fl.logger_running ? mav::kSensorLogging : 0u) |
+                        (Commander::CheckArming(fl, st).ok ? mav::kSensorPrearmCheck : 0u);
+    const mav::ParserStats ps = parser_stats();
+    ss.errors_comm = static_cast<std::uint16_t>(std::min<std::uint64_t>(ps.bad_checksum, 65535));
+    SendFrame(ss);
+  }
+  mav::HighresImu imu;
+  imu.time_usec = t_us;
+  for (int i = 0; i < 3; ++i) {
+    imu.acc_m_s2[static_cast<std::size_t>(i)] = static_cast<float>(s.imu.accel_m_s2[i]);
+    imu.gyro_rad_s[static_cast<std::size_t>(i)] = static_cast<float>(s.imu.gyro_rad_s[i]);
+    imu.mag_gauss[static_cast<std::size_t>(i)] = static_cast<float>(s.mag.field_ut[i] * 0.01);
+  }
+  imu.fields_updated = 0x1FF;  // acc, gyro, mag (bits 0-8)
+  SendFrame(imu);
+  mav::WheelDistance wd;
+  wd.time_usec = t_us;
+  wd.count = 2;
+  const double cpr = s.encoders.counts_per_rev > 0 ? s.encoders.counts_per_rev : 1.0;
+  wd.distance_m[0] = static_cast<double>(s.encoders.left_counts) * 2 * std::numbers::pi / cpr * options_.wheel_radius_m;
+  wd.distance_m[1] = static_cast<double>(s.encoders.right_counts) * 2 * std::numbers::pi / cpr * options_.wheel_radius_m;
+  SendFrame(wd);
+  mav::UgvMagHeading mh;
+  mh.time_usec = t_us;
+  mh.calibrated = s.mag_calibrated ? 1 : 0;
+  mh.heading_rad = static_cast<float>(s.mag_heading_rad);
+  mh.mag_x_ut = static_cast<float>(s.mag_cal_x_ut);
+  mh.mag_y_ut = static_cast<float>(s.mag_cal_y_ut);
+  SendFrame(mh);
+  if (s.truth_valid) {
+    mav::UgvTruth t;
+    t.time_usec = t_us;
+    t.x_m = static_cast<float>(s.truth.x_m);
+    t.y_m = static_cast<float>(s.truth.y_m);
+    t.psi_rad = static_cast<float>(s.truth.psi_rad);
+    t.v_m_s = static_cast<float>(s.truth.v_m_s);
+    t.omega_rad_s = static_cast<float>(s.truth.omega_rad_s);
+    t.omega_left_rad_s = static_cast<float>(s.truth.omega_left_rad_s);
+    t.omega_right_rad_s = static_cast<float>(s.truth.omega_right_rad_s);
+    SendFrame(t);
+  }
+  if (tick % std::max(1, per_second / 10) == 0) {
+    mav::ServoOutputRaw so;
+    so.time_usec = static_cast<std::uint32_t>(t_us & 0xFFFFFFFFu);
+    // Offset binary: the signed PWM (-20000..20000 µs) fits the unsigned field exactly.
+    so.servo_raw[0] = static_cast<std::uint16_t>(std::lround(a.pwm_left_us + 20000.0));
+    so.servo_raw[1] = static_cast<std::uint16_t>(std::lround(a.pwm_right_us + 20000.0));
+    SendFrame(so);
+  }
+}
+
+void Firmware::SendLoop() {
+  const std::int64_t period_us = static_cast<std::int64_t>(1e6 / options_.telemetry_rate_hz);
+  std::int64_t next = hal_.clock->MonotonicUs();
+  int tick = 0;
+  while (!stop_.load()) {
+    // Drain the outbox promptly (ACKs), then telemetry at the tick.
+    for (;;) {
+      mav::Message m;
+      {
+        std::unique_lock lock(outbox_mutex_);
+        if (outbox_count_ == 0) break;
+        m = outbox_[outbox_head_];
+        outbox_head_ = (outbox_head_ + 1) % kOutboxCapacity;
+        --outbox_count_;
+      }
+      if (const auto* st = std::get_if<mav::Statustext>(&m)) {
+        std::fprintf(stderr, "ugv-firmware: %.*s\n", static_cast<int>(st->view().size()), st->view().data());
+      }
+      SendFrame(m);
+    }
+    const std::int64_t now = hal_.clock->MonotonicUs();
+    if (now >= next) {
+      SendTelemetry(now, tick++);
+      next += period_us;
+      if (now - next > 10 * period_us) next = now + period_us;
+    }
+    std::unique_lock lock(outbox_mutex_);
+    const std::int64_t wait = std::max<std::int64_t>(0, next - hal_.clock->MonotonicUs());
+    outbox_cv_.wait_for(lock, std::chrono::microseconds(wait),
+                        [this] { return outbox_count_ > 0 || stop_.load(); });
+  }
+}
+
+// --- Shell threads. ---
+
+void Firmware::TerminalLoop() {
+  Shell shell(*this);
+  shell.RunSession(*hal_.terminal, stop_);
+}
+
+void Firmware::ShellServerLoop() {
+  std::vector<std::thread> sessions;
+  std::vector<std::shared_ptr<ShellIo>> ios;
+  while (!stop_.load()) {
+    std::unique_ptr<ShellIo> io = hal_.shell_server->Accept(100);
+    if (!io) continue;
+    if (sessions.size() >= 8) {
+      io->Write("too many shell sessions\n");
+      continue;
+    }
+    std::shared_ptr<ShellIo> shared(std::move(io));
+    ios.push_back(shared);
+    sessions.emplace_back([this, shared] {
+      hal_.platform->RegisterThread("shell_session");
+      Shell shell(*this);
+      shell.RunSession(*shared, stop_);
+      hal_.platform->UnregisterThread();
+    });
+  }
+  for (auto& t : sessions) t.join();
+}
+
+}  // namespace ugv::firmware

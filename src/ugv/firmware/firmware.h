@@ -1,0 +1,184 @@
+#pragma once
+// The firmware runtime (SPEC §9, thesis §3.3): state machine, commander,
+// GlobalData, logger, MAVLink link to the companion, failsafes and the
+// magnetometer calibration, on top of the HAL only.
+//
+// Threads (all stop cleanly on RequestStop):
+//   sensing    (>= 100 Hz) HAL sensors -> GlobalData, logger queue, sensor health
+//   actuation  (100 Hz)    state + commands -> PWM; link-loss failsafe
+//   net_rx                 UDP -> MAVLink parser/signing policy -> commands, ACKs
+//   net_tx     (50 Hz)     telemetry and the outbox (ACK, STATUSTEXT) -> UDP
+//   logger                 queue -> storage (CSV, rotation)
+//   shell, shell_tcp       the command line (shell.h)
+//   the caller's thread    SYS_INIT, SYS_STARTUP, then supervision (calibration
+//                          fit, failure recovery, reboot)
+//
+// Failsafes (docs/firmware.md has the table):
+//   link loss  armed in RUN_AUTO/RUN_MANUAL and no valid HEARTBEAT or command for
+//              link_timeout_s -> PWM 0 at once, disarm, SYS_FAILSAFE_LINK,
+//              STATUSTEXT; a valid HEARTBEAT again -> SYS_SAFE (disarmed).
+//   sensor     a read fails or is non-finite in an operative state -> PWM 0,
+//              disarm, SYS_FAILSAFE_SENSOR, STATUSTEXT; all sensors online for
+//              sensor_recovery_s -> SYS_SAFE. Arming is refused while a sensor is
+//              offline or the magnetometer is uncalibrated.
+// The sensing and actuation loops do not allocate after start-up.
+
+#include <array>
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "ugv/firmware/commander.h"
+#include "ugv/firmware/fsm.h"
+#include "ugv/firmware/global_data.h"
+#include "ugv/firmware/hal.h"
+#include "ugv/firmware/logger.h"
+#include "ugv/mavlink/link.h"
+#include "ugv/navigation/mag_calibration.h"
+
+namespace ugv::firmware {
+
+struct FirmwareOptions {
+  double sensing_rate_hz = 100.0;
+  double actuation_rate_hz = 100.0;
+  double telemetry_rate_hz = 50.0;
+  double link_timeout_s = 0.5;        ///< T of the link-loss failsafe
+  double sensor_recovery_s = 1.0;     ///< sensors online this long leave SYS_FAILSAFE_SENSOR
+  double max_pwm_us = 20000.0;        ///< |PWM| clamp of every command
+  double manual_max_pwm_us = 12000.0; ///< full stick in manual mode
+  double wheel_radius_m = 0.025;      ///< sprocket radius for WHEEL_DISTANCE
+  bool logger_enabled = true;
+  LoggerOptions logger;
+  mavlink::LinkConfig link;           ///< our sysid/compid, signing key and policy
+  // Magnetometer calibration: rotate in place until the gyro has integrated
+  // calibration_turn_rad, collecting samples, then fit (mag_calibration.h).
+  double calibration_pwm_us = 14000.0;
+  double calibration_turn_rad = 7.0;  ///< a bit more than one turn
+  double calibration_timeout_s = 40.0;
+  const std::atomic<bool>* external_stop = nullptr;  ///< e.g. set by SIGINT/SIGTERM
+};
+
+enum class StopReason { kNone, kExternal, kReset, kInitFailed };
+
+struct JitterStats {
+  std::uint64_t samples = 0;
+  double p50_us = 0, p99_us = 0, max_us = 0;  ///< |actual period - nominal period|
+};
+
+/// File of the magnetometer calibration in the storage.
+inline constexpr const char* kCalibrationFile = "mag_calibration.json";
+std::string CalibrationToJson(const MagFitResult& fit);
+/// Parses the file; nullopt (with the reason) when malformed.
+std::optional<MagCalibration> CalibrationFromJson(std::string_view text, std::string* reason);
+
+class Firmware {
+ public:
+  Firmware(const Hal& hal, FirmwareOptions options);
+  ~Firmware();
+  Firmware(const Firmware&) = delete;
+  Firmware& operator=(const Firmware&) = delete;
+
+  /// Runs SYS_INIT, SYS_STARTUP and then the operative states until stopped.
+  StopReason Run();
+  void RequestStop(StopReason reason);
+  bool running() const { return started_.load() && !stop_.load(); }
+
+  // --- The API of the shell and of the MAVLink command handler. ---
+  FsmState state() const { return state_.load(); }
+  /// Requests an FSM transition; false (reason set) when not allowed.
+  bool Request(FsmEvent event, std::string* reason = nullptr);
+  ArmResult Arm();
+  void Disarm();
+  /// Starts the magnetometer calibration (SYS_SAFE, disarmed); false with a reason.
+  bool StartCalibration(std::string* reason);
+  std::string last_calibration_message() const;
+  SystemFlags flags() const { return commander_.flags(); }
+  SensorData sensors() const { return data_.sensors(); }
+  ActuationData actuation() const { return data_.actuation(); }
+  CommandData commands() const { return data_.commands(); }
+  JitterStats sensing_jitter() const;
+  void ResetJitterStats();
+  double actuation_max_period_us() const { return actuation_max_period_us_.load(); }
+  mavlink::LinkStats link_stats() const;
+  mavlink::ParserStats parser_stats() const;
+  std::uint64_t logger_dropped() const { return log_queue_.dropped(); }
+  const Hal& hal() const { return hal_; }
+  const FirmwareOptions& options() const { return options_; }
+  /// Queues a STATUSTEXT for the companion (no allocation).
+  void Status(std::uint8_t severity, std::string_view text);
+  std::int64_t uptime_us() const;
+
+ private:
+  bool Transition(FsmEvent event);
+  void EnterFailure(FsmEvent event, std::string_view text);
+  void SensingLoop();
+  void ActuationLoop();
+  void ReceiveLoop();
+  void SendLoop();
+  void LoggerLoop();
+  void TerminalLoop();
+  void ShellServerLoop();
+  void Supervise();
+  void FinishCalibration();
+  void HandleMessage(const mavlink::FrameView& frame, const mavlink::Message& m);
+  void HandleCommand(const mavlink::FrameView& frame, const mavlink::CommandLong& c);
+  void Queue(const mavlink::Message& m);
+  void SendTelemetry(std::int64_t now_us, int tick);
+  void SendFrame(const mavlink::Message& m);
+  void StartThread(const char* name, void (Firmware::*loop)());
+  void StopThreads();
+
+  Hal hal_;
+  FirmwareOptions options_;
+  Commander commander_;
+  GlobalData data_;
+  RecordQueue log_queue_;
+  mavlink::Link link_;
+  mutable std::mutex link_stats_mutex_;
+  mavlink::LinkStats link_stats_snapshot_;
+  mavlink::ParserStats parser_stats_snapshot_;
+
+  std::atomic<FsmState> state_{FsmState::kInit};
+  std::mutex fsm_mutex_;
+  std::atomic<bool> stop_{false};
+  std::atomic<bool> started_{false};
+  std::atomic<StopReason> stop_reason_{StopReason::kNone};
+  std::int64_t start_us_ = 0;
+  std::vector<std::thread> threads_;
+
+  // Calibration state: sensing collects, the supervisor fits.
+  static constexpr std::size_t kMaxCalSamples = 6000;
+  std::array<std::array<double, 2>, kMaxCalSamples> cal_samples_{};
+  std::size_t cal_count_ = 0;
+  double cal_turned_rad_ = 0.0;
+  std::int64_t cal_start_us_ = 0;
+  enum CalPhase : int { kCalIdle, kCalCollecting, kCalCollected, kCalTimedOut };
+  std::atomic<int> cal_phase_{kCalIdle};
+  mutable std::mutex cal_mutex_;
+  MagCalibration calibration_;  ///< guarded by cal_mutex_ (read by sensing with try-free copy below)
+  std::atomic<bool> calibration_valid_{false};
+  std::string cal_message_;
+  std::atomic<std::int64_t> reboot_at_us_{0};
+
+  // Outbox to the sender thread.
+  static constexpr std::size_t kOutboxCapacity = 64;
+  std::mutex outbox_mutex_;
+  std::condition_variable outbox_cv_;
+  std::array<mavlink::Message, kOutboxCapacity> outbox_{};
+  std::size_t outbox_head_ = 0, outbox_count_ = 0;
+
+  // Sensing-period jitter histogram (10 µs bins), written by the sensing thread.
+  static constexpr std::size_t kJitterBins = 10000;
+  std::array<std::atomic<std::uint32_t>, kJitterBins> jitter_bins_{};
+  std::atomic<double> jitter_max_us_{0.0};
+  std::atomic<double> actuation_max_period_us_{0.0};
+  std::int64_t sensors_ok_since_us_ = 0;
+};
+
+}  // namespace ugv::firmware

@@ -1,0 +1,60 @@
+#pragma once
+// Finite state machine of the firmware (SPEC §9, thesis §3.3.1, fig. 3.3),
+// with the two failure states the thesis left unimplemented:
+//
+//   SYS_INIT --init_done--> SYS_STARTUP --startup_done--> SYS_SAFE
+//   SYS_SAFE <--select--> SYS_RUN_AUTO <--select--> SYS_RUN_MANUAL (and back to SAFE)
+//   SYS_SAFE --calibration_start--> SYS_CALIBRATING --calibration_done--> SYS_SAFE
+//   SYS_RUN_AUTO | SYS_RUN_MANUAL --link_lost (armed only)--> SYS_FAILSAFE_LINK
+//   SYS_FAILSAFE_LINK --link_restored--> SYS_SAFE
+//   SAFE | RUN_* | CALIBRATING | FAILSAFE_LINK --sensor_failed--> SYS_FAILSAFE_SENSOR
+//   SYS_FAILSAFE_SENSOR --sensors_recovered--> SYS_SAFE
+//
+// Entering a failure state stops the motors and disarms (firmware.cpp);
+// recovery always lands in SYS_SAFE, disarmed, so driving again needs an
+// explicit arm and mode selection. The transition function is pure.
+
+#include <cstdint>
+#include <optional>
+#include <string_view>
+
+namespace ugv::firmware {
+
+enum class FsmState : std::uint8_t {
+  kInit = 0,
+  kStartup = 1,
+  kSafe = 2,
+  kRunAuto = 3,
+  kRunManual = 4,
+  kCalibrating = 5,
+  kFailsafeLink = 6,
+  kFailsafeSensor = 7,
+};
+
+enum class FsmEvent : std::uint8_t {
+  kInitDone,
+  kStartupDone,
+  kSelectSafe,
+  kSelectAuto,
+  kSelectManual,
+  kCalibrationStart,
+  kCalibrationDone,
+  kLinkLost,
+  kLinkRestored,
+  kSensorFailed,
+  kSensorsRecovered,
+};
+
+std::string_view ToString(FsmState s);  ///< "SYS_SAFE", ...
+std::string_view ToString(FsmEvent e);
+
+/// The next state, or nullopt when `event` is not allowed in `state`.
+std::optional<FsmState> NextState(FsmState state, FsmEvent event);
+
+/// States in which the motors may be driven by commands.
+constexpr bool IsRunning(FsmState s) { return s == FsmState::kRunAuto || s == FsmState::kRunManual; }
+constexpr bool IsFailure(FsmState s) {
+  return s == FsmState::kFailsafeLink || s == FsmState::kFailsafeSensor;
+}
+
+}  // namespace ugv::firmware

@@ -1,0 +1,496 @@
+#include "ugv/firmware/host/twin_hal.h"
+
+#include <arpa/inet.h>
+#include <dirent.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <pthread.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/syscall.h>
+#include <sys/utsname.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include <fmt/format.h>
+
+#include "ugv/core/error.h"
+
+namespace ugv::firmware::host {
+
+// --- Clock. ---
+
+std::int64_t HostClock::MonotonicUs() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000 + ts.tv_nsec / 1000;
+}
+std::uint64_t HostClock::UnixUs() {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<std::uint64_t>(ts.tv_sec) * 1'000'000 + static_cast<std::uint64_t>(ts.tv_nsec / 1000);
+}
+void HostClock::SleepUntilUs(std::int64_t t_us) {
+  timespec ts{};
+  ts.tv_sec = t_us / 1'000'000;
+  ts.tv_nsec = (t_us % 1'000'000) * 1000;
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
+
+// --- The twin. ---
+
+TwinWorld::TwinWorld(TwinParams params, std::uint64_t seed, Clock& clock)
+    : clock_(clock), twin_(std::move(params), seed) {
+  last_us_ = clock_.MonotonicUs();
+}
+
+void TwinWorld::SetPwm(double left_us, double right_us) {
+  std::lock_guard lock(mutex_);
+  pwm_left_us_ = left_us;
+  pwm_right_us_ = right_us;
+}
+
+void TwinWorld::Sample(TwinSensors* sensors, TwinTruth* truth) {
+  std::lock_guard lock(mutex_);
+  const std::int64_t now = clock_.MonotonicUs();
+  if (now - last_us_ >= 1000) {
+    // A stalled process must not integrate one huge step.
+    const double dt = std::min(0.2, static_cast<double>(now - last_us_) * 1e-6);
+    twin_.Step(pwm_left_us_, pwm_right_us_, dt);
+    last_us_ = now;
+  }
+  if (sensors) *sensors = twin_.sensors();
+  if (truth) *truth = twin_.truth();
+}
+
+void TwinWorld::SetOffline(SensorKind kind, bool off) { offline_[static_cast<int>(kind)].store(off); }
+bool TwinWorld::offline(SensorKind kind) const { return offline_[static_cast<int>(kind)].load(); }
+
+bool TwinPwm::Write(double left_us, double right_us) {
+  w_.SetPwm(left_us, right_us);
+  return true;
+}
+
+bool TwinEncoders::Read(EncoderReading& out) {
+  if (w_.offline(SensorKind::kEncoders)) return false;
+  TwinSensors s;
+  w_.Sample(&s, nullptr);
+  out.left_counts = s.encoder_left_counts;
+  out.right_counts = s.encoder_right_counts;
+  out.left_rad_s = s.encoder_speed.left_rad_s;
+  out.right_rad_s = s.encoder_speed.right_rad_s;
+  out.counts_per_rev = w_.params().encoder_counts_per_rev;
+  return true;
+}
+
+bool TwinImu::Read(ImuReading& out) {
+  if (w_.offline(SensorKind::kImu)) return false;
+  TwinSensors s;
+  w_.Sample(&s, nullptr);
+  for (int i = 0; i < 3; ++i) {
+    out.gyro_rad_s[i] = s.gyro_rad_s[i];
+    out.accel_m_s2[i] = s.accel_m_s2[i];
+  }
+  return true;
+}
+
+bool TwinMagnetometer::Read(MagReading& out) {
+  if (w_.offline(SensorKind::kMagnetometer)) return false;
+  TwinSensors s;
+  w_.Sample(&s, nullptr);
+  for (int i = 0; i < 3; ++i) out.field_ut[i] = s.mag_ut[i];
+  return true;
+}
+
+bool TwinTruthSource::Read(TruthReading& out) {
+  TwinTruth t;
+  w_.Sample(nullptr, &t);
+  out.x_m = t.pose.x_m;
+  out.y_m = t.pose.y_m;
+  out.psi_rad = t.pose.psi_rad;
+  out.v_m_s = t.twist.v_m_s;
+  out.omega_rad_s = t.twist.omega_rad_s;
+  out.omega_left_rad_s = t.wheels.left_rad_s;
+  out.omega_right_rad_s = t.wheels.right_rad_s;
+  return true;
+}
+
+// --- Storage. ---
+
+namespace {
+bool ValidName(std::string_view name) {
+  return !name.empty() && name.size() < 200 && name.front() != '.' &&
+         name.find('/') == std::string_view::npos && name.find('\0') == std::string_view::npos;
+}
+}  // namespace
+
+std::string DirectoryStorage::Path(std::string_view name) const { return dir_ + "/" + std::string(name); }
+
+bool DirectoryStorage::Mount(std::string* reason) {
+  struct stat st{};
+  if (stat(dir_.c_str(), &st) != 0) {
+    if (mkdir(dir_.c_str(), 0755) != 0) {
+      if (reason) *reason = fmt::format("cannot create storage directory '{}': {}", dir_, std::strerror(errno));
+      return false;
+    }
+  } else if (!S_ISDIR(st.st_mode)) {
+    if (reason) *reason = fmt::format("storage '{}' is not a directory", dir_);
+    return false;
+  }
+  if (access(dir_.c_str(), W_OK | R_OK | X_OK) != 0) {
+    if (reason) *reason = fmt::format("storage directory '{}' is not writable", dir_);
+    return false;
+  }
+  return true;
+}
+
+std::vector<FileInfo> DirectoryStorage::List() {
+  std::vector<FileInfo> out;
+  DIR* d = opendir(dir_.c_str());
+  if (!d) return out;
+  while (dirent* e = readdir(d)) {
+    if (!ValidName(e->d_name)) continue;
+    struct stat st{};
+    if (stat(Path(e->d_name).c_str(), &st) == 0 && S_ISREG(st.st_mode)) {
+      out.push_back({e->d_name, static_cast<std::uint64_t>(st.st_size)});
+    }
+  }
+  closedir(d);
+  std::sort(out.begin(), out.end(), [](const FileInfo& a, const FileInfo& b) { return a.name < b.name; });
+  return out;
+}
+
+bool DirectoryStorage::ReadFile(std::string_view name, std::string* content) {
+  if (!ValidName(name)) return false;
+  std::ifstream in(Path(name), std::ios::binary);
+  if (!in) return false;
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  *content = ss.str();
+  return true;
+}
+
+bool DirectoryStorage::WriteFileAtomic(std::string_view name, std::string_view content) {
+  if (!ValidName(name)) return false;
+  std::string tmp_name = ".";
+  tmp_name.append(name.data(), name.size());
+  tmp_name.append(".tmp");
+  const std::string tmp = Path(tmp_name);
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) return false;
+  const bool ok = ::write(fd, content.data(), content.size()) == static_cast<ssize_t>(content.size()) &&
+                  ::fsync(fd) == 0;
+  ::close(fd);
+  return ok && std::rename(tmp.c_str(), Path(name).c_str()) == 0;
+}
+
+bool DirectoryStorage::Remove(std::string_view name) {
+  return ValidName(name) && ::unlink(Path(name).c_str()) == 0;
+}
+
+int DirectoryStorage::OpenAppend(std::string_view name) {
+  if (!ValidName(name)) return -1;
+  return ::open(Path(name).c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+}
+
+bool DirectoryStorage::Append(int handle, std::span<const char> bytes) {
+  // One write() per batch of whole lines: the kernel holds the data once
+  // write returns, so a killed process loses nothing already appended.
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = ::write(handle, bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    done += static_cast<std::size_t>(n);
+  }
+  return true;
+}
+
+void DirectoryStorage::Close(int handle) { ::close(handle); }
+
+// --- UDP. ---
+
+SocketAddress ParseSocketAddress(const std::string& text, const std::string& what) {
+  const std::size_t colon = text.rfind(':');
+  if (colon == std::string::npos || colon == 0) {
+    throw InputError(fmt::format("{}: '{}' is not HOST:PORT", what, text));
+  }
+  SocketAddress a;
+  a.host = text.substr(0, colon);
+  if (a.host == "localhost") a.host = "127.0.0.1";
+  in_addr tmp{};
+  if (inet_pton(AF_INET, a.host.c_str(), &tmp) != 1) {
+    throw InputError(fmt::format("{}: '{}' is not an IPv4 address", what, a.host));
+  }
+  const std::string port = text.substr(colon + 1);
+  if (port.empty() || port.size() > 5 || !std::all_of(port.begin(), port.end(), ::isdigit) ||
+      std::stoi(port) > 65535) {
+    throw InputError(fmt::format("{}: port '{}' is not a number in 0..65535", what, port));
+  }
+  a.port = std::stoi(port);
+  return a;
+}
+
+namespace {
+sockaddr_in ToSockaddr(const SocketAddress& a) {
+  sockaddr_in s{};
+  s.sin_family = AF_INET;
+  s.sin_port = htons(static_cast<std::uint16_t>(a.port));
+  inet_pton(AF_INET, a.host.c_str(), &s.sin_addr);
+  return s;
+}
+}  // namespace
+
+UdpSocket::UdpSocket(const SocketAddress& local, const SocketAddress& remote) {
+  fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (fd_ < 0) throw InputError(fmt::format("UDP socket: {}", std::strerror(errno)));
+  const sockaddr_in l = ToSockaddr(local);
+  if (::bind(fd_, reinterpret_cast<const sockaddr*>(&l), sizeof(l)) != 0) {
+    const int e = errno;
+    ::close(fd_);
+    throw InputError(fmt::format("--udp-local {}:{}: cannot bind: {}", local.host, local.port, std::strerror(e)));
+  }
+  sockaddr_in bound{};
+  socklen_t len = sizeof(bound);
+  getsockname(fd_, reinterpret_cast<sockaddr*>(&bound), &len);
+  local_port_ = ntohs(bound.sin_port);
+  const int rcvbuf = 1 << 20;
+  setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof(rcvbuf));
+  const sockaddr_in r = ToSockaddr(remote);
+  static_assert(sizeof(r) <= sizeof(remote_));
+  std::memcpy(remote_.data(), &r, sizeof(r));
+}
+
+UdpSocket::~UdpSocket() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+bool UdpSocket::Send(std::span<const std::uint8_t> d) {
+  // Unconnected sendto: no peer is needed, an absent listener costs nothing.
+  return ::sendto(fd_, d.data(), d.size(), MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(remote_.data()),
+                  sizeof(sockaddr_in)) == static_cast<ssize_t>(d.size());
+}
+
+long UdpSocket::Receive(std::span<std::uint8_t> buffer, int timeout_ms) {
+  pollfd p{fd_, POLLIN, 0};
+  const int r = ::poll(&p, 1, timeout_ms);
+  if (r <= 0) return r == 0 ? 0 : (errno == EINTR ? 0 : -1);
+  const ssize_t n = ::recv(fd_, buffer.data(), buffer.size(), MSG_DONTWAIT);
+  if (n < 0) return (errno == EAGAIN || errno == EINTR || errno == ECONNREFUSED) ? 0 : -1;
+  return static_cast<long>(n);
+}
+
+// --- Shell terminals. ---
+
+FdShellIo::FdShellIo(int in_fd, int out_fd, bool owns) : in_(in_fd), out_(out_fd), owns_(owns) {}
+FdShellIo::~FdShellIo() {
+  if (owns_) {
+    ::close(in_);
+    if (out_ != in_) ::close(out_);
+  }
+}
+
+void FdShellIo::Write(std::string_view text) {
+  std::lock_guard lock(write_mutex_);
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::send(out_, text.data() + done, text.size() - done, MSG_NOSIGNAL);
+    if (n < 0 && errno == ENOTSOCK) {
+      const ssize_t w = ::write(out_, text.data() + done, text.size() - done);
+      if (w <= 0) return;
+      done += static_cast<std::size_t>(w);
+      continue;
+    }
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return;
+    done += static_cast<std::size_t>(n);
+  }
+}
+
+bool FdShellIo::Fill(int timeout_ms) {
+  if (closed_) return false;
+  pollfd p{in_, POLLIN, 0};
+  const int r = ::poll(&p, 1, timeout_ms);
+  if (r <= 0) return false;
+  char buf[512];
+  const ssize_t n = ::read(in_, buf, sizeof(buf));
+  if (n <= 0) {
+    if (n < 0 && errno == EINTR) return false;
+    closed_ = true;
+    return false;
+  }
+  pending_.append(buf, static_cast<std::size_t>(n));
+  return true;
+}
+
+ShellIo::ReadStatus FdShellIo::ReadLine(std::string* line, int timeout_ms) {
+  for (;;) {
+    const std::size_t nl = pending_.find('\n');
+    if (nl != std::string::npos) {
+      *line = pending_.substr(0, nl);
+      pending_.erase(0, nl + 1);
+      return ReadStatus::kLine;
+    }
+    if (pending_.size() > 4096) pending_.clear();  // a line that long is not a command
+    if (!Fill(timeout_ms)) return closed_ ? ReadStatus::kClosed : ReadStatus::kTimeout;
+  }
+}
+
+bool FdShellIo::KeyPressed(int timeout_ms) {
+  if (!pending_.empty() || Fill(timeout_ms)) {
+    pending_.clear();
+    return true;
+  }
+  return closed_;  // a closed terminal ends a repeating command too
+}
+
+TcpShellServer::TcpShellServer(int port) {
+  fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (fd_ < 0) throw InputError(fmt::format("shell socket: {}", std::strerror(errno)));
+  const int one = 1;
+  setsockopt(fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof(one));
+  const sockaddr_in a = ToSockaddr({"127.0.0.1", port});
+  if (::bind(fd_, reinterpret_cast<const sockaddr*>(&a), sizeof(a)) != 0 || ::listen(fd_, 4) != 0) {
+    const int e = errno;
+    ::close(fd_);
+    throw InputError(fmt::format("--shell-port {}: cannot listen on 127.0.0.1: {}", port, std::strerror(e)));
+  }
+  sockaddr_in bound{};
+  socklen_t len = sizeof(bound);
+  getsockname(fd_, reinterpret_cast<sockaddr*>(&bound), &len);
+  port_ = ntohs(bound.sin_port);
+}
+
+TcpShellServer::~TcpShellServer() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+std::unique_ptr<ShellIo> TcpShellServer::Accept(int timeout_ms) {
+  pollfd p{fd_, POLLIN, 0};
+  if (::poll(&p, 1, timeout_ms) <= 0) return nullptr;
+  const int c = ::accept4(fd_, nullptr, nullptr, SOCK_CLOEXEC);
+  if (c < 0) return nullptr;
+  return std::make_unique<FdShellIo>(c, c, true);
+}
+
+// --- Platform. ---
+
+void LinuxPlatform::RegisterThread(std::string_view name) {
+  const std::string n(name.substr(0, 15));
+  pthread_setname_np(pthread_self(), n.c_str());
+  std::lock_guard lock(mutex_);
+  threads_[static_cast<long>(::syscall(SYS_gettid))] = std::string(name);
+}
+
+void LinuxPlatform::UnregisterThread() {
+  std::lock_guard lock(mutex_);
+  threads_.erase(static_cast<long>(::syscall(SYS_gettid)));
+}
+
+std::vector<ThreadStat> LinuxPlatform::Threads() {
+  std::map<long, std::string> copy;
+  {
+    std::lock_guard lock(mutex_);
+    copy = threads_;
+  }
+  const double tick = static_cast<double>(sysconf(_SC_CLK_TCK));
+  std::vector<ThreadStat> out;
+  for (const auto& [tid, name] : copy) {
+    ThreadStat t;
+    t.name = name;
+    t.tid = tid;
+    std::ifstream in(fmt::format("/proc/self/task/{}/stat", tid));
+    std::string stat;
+    std::getline(in, stat);
+    // Fields after the ")" of the command name: state is field 3, utime 14, stime 15.
+    const std::size_t rp = stat.rfind(')');
+    if (rp != std::string::npos) {
+      std::istringstream ss(stat.substr(rp + 2));
+      std::string f;
+      std::vector<std::string> fields;
+      while (ss >> f) fields.push_back(f);
+      if (fields.size() > 12) t.cpu_s = (std::stod(fields[11]) + std::stod(fields[12])) / tick;
+    }
+    out.push_back(t);
+  }
+  return out;
+}
+
+std::string LinuxPlatform::HardwareInfo() {
+  utsname u{};
+  uname(&u);
+  std::string cpu = "unknown CPU";
+  std::ifstream ci("/proc/cpuinfo");
+  for (std::string line; std::getline(ci, line);) {
+    if (line.rfind("model name", 0) == 0) {
+      cpu = line.substr(line.find(':') + 2);
+      break;
+    }
+  }
+  std::string mem_total = "?", mem_avail = "?";
+  std::ifstream mi("/proc/meminfo");
+  for (std::string line; std::getline(mi, line);) {
+    if (line.rfind("MemTotal:", 0) == 0) mem_total = line.substr(9);
+    if (line.rfind("MemAvailable:", 0) == 0) mem_avail = line.substr(13);
+  }
+  auto trim = [](std::string s) {
+    s.erase(0, s.find_first_not_of(' '));
+    return s;
+  };
+  return fmt::format("hardware: host (software in the loop on the Devastator digital twin)\n"
+                     "cpu: {} x {}\nos: {} {} {}\nram: total {}, available {}\n",
+                     std::thread::hardware_concurrency(), cpu, u.sysname, u.release, u.machine,
+                     trim(mem_total), trim(mem_avail));
+}
+
+std::uint64_t LinuxPlatform::ResidentBytes() {
+  std::ifstream in("/proc/self/statm");
+  std::uint64_t size = 0, resident = 0;
+  in >> size >> resident;
+  return resident * static_cast<std::uint64_t>(sysconf(_SC_PAGESIZE));
+}
+
+// --- Wiring. ---
+
+HostHal::HostHal(const HostHalOptions& o)
+    : world_(LoadTwinParams(o.twin_params_path.empty() ? DefaultTwinParamsPath() : o.twin_params_path),
+             o.seed, clock_),
+      pwm_(world_),
+      encoders_(world_),
+      imu_(world_),
+      mag_(world_),
+      truth_(world_),
+      storage_(o.storage_dir),
+      socket_(o.udp_local, o.udp_remote),
+      publish_truth_(o.truth) {
+  if (o.terminal) terminal_ = std::make_unique<FdShellIo>(STDIN_FILENO, STDOUT_FILENO, false);
+  if (o.shell_port >= 0) shell_server_ = std::make_unique<TcpShellServer>(o.shell_port);
+}
+
+Hal HostHal::hal() {
+  Hal h;
+  h.clock = &clock_;
+  h.pwm = &pwm_;
+  h.encoders = &encoders_;
+  h.imu = &imu_;
+  h.magnetometer = &mag_;
+  h.storage = &storage_;
+  h.socket = &socket_;
+  h.platform = &platform_;
+  h.terminal = terminal_.get();
+  h.shell_server = shell_server_.get();
+  h.truth = publish_truth_ ? &truth_ : nullptr;
+  return h;
+}
+
+}  // namespace ugv::firmware::host

@@ -1,0 +1,32 @@
+#pragma once
+// The firmware's command line (SPEC §9, thesis §3.3.3), identical on the
+// terminal and on the loopback TCP port: top info thread clear help display
+// display_r arm calibration ls cat reset auto manual, plus disarm and safe.
+// `top` and `display_r` repeat until a key is pressed.
+
+#include <atomic>
+#include <string>
+#include <string_view>
+
+#include "ugv/firmware/hal.h"
+
+namespace ugv::firmware {
+
+class Firmware;
+
+class Shell {
+ public:
+  explicit Shell(Firmware& fw) : fw_(fw) {}
+  /// Prompts and executes lines until the input closes or `stop` is set.
+  void RunSession(ShellIo& io, const std::atomic<bool>& stop);
+  /// Executes one command line, writing its output to io.
+  void Execute(std::string_view line, ShellIo& io, const std::atomic<bool>& stop);
+  static std::string Help();
+
+ private:
+  std::string Display() const;
+  std::string Top() const;
+  Firmware& fw_;
+};
+
+}  // namespace ugv::firmware
