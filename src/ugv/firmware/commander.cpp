@@ -3,13 +3,13 @@
 namespace ugv::firmware {
 
 ArmResult Commander::CheckArming(const SystemFlags& f, FsmState state) {
-  if (IsFailure(state)) return {false, "in a failure state: recover to SYS_SAFE first"};
-  if (state != FsmState::kSafe && !IsRunning(state)) return {false, "not ready (state does not allow arming)"};
   if (!f.encoders_online) return {false, "encoders offline"};
   if (!f.imu_online) return {false, "IMU offline"};
   if (!f.magnetometer_online) return {false, "magnetometer offline"};
   if (!f.magnetometer_calibrated) return {false, "magnetometer not calibrated"};
   if (!f.pwm_active) return {false, "PWM interface not active"};
+  if (IsFailure(state)) return {false, "in a failure state: recover to SYS_SAFE first"};
+  if (state != FsmState::kSafe && !IsRunning(state)) return {false, "state does not allow arming"};
   return {true, "armed"};
 }
 

@@ -189,14 +189,16 @@ StopReason Firmware::Run() {
     f.magnetometer_calibrated = calibrated;
     f.armed = false;
   });
-  hal_.pwm->Write(0.0, 0.0);
   if (mounted && options_.logger_enabled) {
     StartThread("logger", &Firmware::LoggerLoop);
     commander_.Update([](SystemFlags& f) { f.logger_running = true; });
   }
   Transition(FsmEvent::kInitDone);
 
-  // SYS_STARTUP: actuation, network, then the shell in SYS_SAFE.
+  // SYS_STARTUP: actuation (the PWM interface is active once a zero command
+  // is accepted), network, then the shell in SYS_SAFE.
+  const bool pwm_ok = hal_.pwm->Write(0.0, 0.0);
+  commander_.Update([pwm_ok](SystemFlags& f) { f.pwm_active = pwm_ok; });
   StartThread("actuation", &Firmware::ActuationLoop);
   StartThread("sensing", &Firmware::SensingLoop);
   StartThread("net_rx", &Firmware::ReceiveLoop);
@@ -451,7 +453,7 @@ void Firmware::ActuationLoop() {
   const std::int64_t timeout_us = static_cast<std::int64_t>(options_.link_timeout_s * 1e6);
   std::int64_t next = hal_.clock->MonotonicUs();
   std::int64_t last_wake = 0;
-  bool pwm_ok_seen = false;
+  bool pwm_ok_seen = commander_.flags().pwm_active;
   ActuationData a;
   while (!stop_.load(std::memory_order_relaxed)) {
     next += period_us;

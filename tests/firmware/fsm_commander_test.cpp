@@ -1,0 +1,85 @@
+// The state machine's transition table and the commander's arming checks.
+
+#include <gtest/gtest.h>
+
+#include "ugv/firmware/commander.h"
+#include "ugv/firmware/fsm.h"
+
+namespace ugv::firmware {
+namespace {
+
+using S = FsmState;
+using E = FsmEvent;
+
+TEST(Fsm, StartsThroughInitAndStartupIntoSafe) {
+  EXPECT_EQ(NextState(S::kInit, E::kInitDone), S::kStartup);
+  EXPECT_EQ(NextState(S::kStartup, E::kStartupDone), S::kSafe);
+  EXPECT_FALSE(NextState(S::kInit, E::kSelectAuto));
+}
+
+TEST(Fsm, OperativeStatesSelectEachOther) {
+  EXPECT_EQ(NextState(S::kSafe, E::kSelectAuto), S::kRunAuto);
+  EXPECT_EQ(NextState(S::kRunAuto, E::kSelectManual), S::kRunManual);
+  EXPECT_EQ(NextState(S::kRunManual, E::kSelectSafe), S::kSafe);
+}
+
+TEST(Fsm, LinkLossOnlyFromRunningStatesAndRecoversToSafe) {
+  EXPECT_EQ(NextState(S::kRunAuto, E::kLinkLost), S::kFailsafeLink);
+  EXPECT_EQ(NextState(S::kRunManual, E::kLinkLost), S::kFailsafeLink);
+  EXPECT_FALSE(NextState(S::kSafe, E::kLinkLost));
+  EXPECT_EQ(NextState(S::kFailsafeLink, E::kLinkRestored), S::kSafe);
+  EXPECT_FALSE(NextState(S::kFailsafeLink, E::kSelectAuto)) << "failure states need recovery first";
+}
+
+TEST(Fsm, SensorFailureFromAnyOperativeStateRecoversToSafe) {
+  for (S s : {S::kSafe, S::kRunAuto, S::kRunManual, S::kCalibrating, S::kFailsafeLink}) {
+    EXPECT_EQ(NextState(s, E::kSensorFailed), S::kFailsafeSensor) << ToString(s);
+  }
+  EXPECT_EQ(NextState(S::kFailsafeSensor, E::kSensorsRecovered), S::kSafe);
+  EXPECT_FALSE(NextState(S::kFailsafeSensor, E::kSelectManual));
+}
+
+TEST(Fsm, CalibrationOnlyFromSafe) {
+  EXPECT_EQ(NextState(S::kSafe, E::kCalibrationStart), S::kCalibrating);
+  EXPECT_FALSE(NextState(S::kRunAuto, E::kCalibrationStart));
+  EXPECT_EQ(NextState(S::kCalibrating, E::kCalibrationDone), S::kSafe);
+}
+
+SystemFlags Healthy() {
+  SystemFlags f;
+  f.encoders_online = f.imu_online = f.magnetometer_online = f.magnetometer_calibrated = true;
+  f.pwm_active = true;
+  return f;
+}
+
+TEST(Commander, ArmsWhenAllChecksPass) {
+  Commander c;
+  c.Update([](SystemFlags& f) { f = Healthy(); });
+  EXPECT_TRUE(c.TryArm(S::kSafe).ok);
+  EXPECT_TRUE(c.armed());
+  c.Disarm();
+  EXPECT_FALSE(c.armed());
+}
+
+TEST(Commander, RefusalNamesTheFailingCheck) {
+  SystemFlags f = Healthy();
+  f.magnetometer_calibrated = false;
+  EXPECT_EQ(Commander::CheckArming(f, S::kSafe).reason, "magnetometer not calibrated");
+  f = Healthy();
+  f.imu_online = false;
+  EXPECT_EQ(Commander::CheckArming(f, S::kSafe).reason, "IMU offline");
+  f = Healthy();
+  f.encoders_online = false;
+  EXPECT_EQ(Commander::CheckArming(f, S::kRunAuto).reason, "encoders offline");
+  EXPECT_FALSE(Commander::CheckArming(Healthy(), S::kFailsafeLink).ok);
+  EXPECT_FALSE(Commander::CheckArming(Healthy(), S::kInit).ok);
+}
+
+TEST(Commander, RefusedArmLeavesDisarmed) {
+  Commander c;
+  EXPECT_FALSE(c.TryArm(S::kSafe).ok);
+  EXPECT_FALSE(c.armed());
+}
+
+}  // namespace
+}  // namespace ugv::firmware
