@@ -1,0 +1,232 @@
+// Robustness: a flood of garbage and valid frames over loopback, heap
+// allocations in the real-time loops, and a kill -9 of the logger.
+
+#include <gtest/gtest.h>
+
+#include <pthread.h>
+#include <signal.h>
+#include <sys/wait.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <new>
+
+#include "rig.h"
+#include "ugv/core/rng.h"
+
+// Counting allocations made by the sensing and actuation threads. The thread
+// name is looked up only while counting is enabled.
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_loop_allocations{0};
+
+void CountIfLoopThread() {
+  if (!g_counting.load(std::memory_order_relaxed)) return;
+  char name[16] = {};
+  pthread_getname_np(pthread_self(), name, sizeof(name));
+  if (std::strcmp(name, "sensing") == 0 || std::strcmp(name, "actuation") == 0) {
+    g_loop_allocations.fetch_add(1);
+  }
+}
+}  // namespace
+
+// GCC sees free() in the replaced delete and, inlining the replaced new, takes it
+// for a mismatch; here both sides use malloc/free on purpose.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+void* operator new(std::size_t n) {
+  CountIfLoopThread();
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) {
+  CountIfLoopThread();
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#pragma GCC diagnostic pop
+
+namespace ugv::firmware {
+namespace {
+
+namespace mav = ugv::mavlink;
+using testing::Rig;
+using testing::WaitUntil;
+
+TEST(FirmwareRealtime, NoHeapAllocationInSensingAndActuationLoopsAfterStartup) {
+  Rig rig("alloc");
+  rig.StartHeartbeats();
+  ASSERT_TRUE(rig.fw().Arm().ok);
+  ASSERT_TRUE(rig.fw().Request(FsmEvent::kSelectManual));
+  mav::ManualControl mc;
+  mc.x = 500;
+  mc.r = 100;
+  mc.target = 1;
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // start-up done
+  const std::uint64_t seq0 = rig.fw().sensors().seq;
+  g_loop_allocations.store(0);
+  g_counting.store(true);
+  for (int i = 0; i < 20; ++i) {
+    rig.peer().Send(mc);
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  g_counting.store(false);
+  const std::uint64_t periods = rig.fw().sensors().seq - seq0;
+  EXPECT_GE(periods, 80u) << "the sensing loop must have run during the window";
+  EXPECT_NE(rig.fw().actuation().pwm_left_us, 0.0) << "the actuation loop drove the motors";
+  EXPECT_EQ(g_loop_allocations.load(), 0);
+}
+
+TEST(FirmwareRobustness, FloodOfGarbageAndValidFramesDoesNotDelayTheLoops) {
+  // 21 000 datagrams/s for 5 s: 3 of 4 random garbage (with magic bytes), 1 of 4
+  // a valid frame (HEARTBEAT, MANUAL_CONTROL, unknown-id and bad-CRC variants).
+  Rig rig("flood");
+  testing::Peer flooder;
+  flooder.set_target(rig.hal().socket().local_port());
+  std::vector<std::vector<std::uint8_t>> valid;
+  valid.push_back(flooder.Pack(mav::Heartbeat{}));
+  mav::ManualControl mc;
+  mc.target = 1;
+  valid.push_back(flooder.Pack(mc));
+  valid.push_back(flooder.Pack(testing::Command(999, 0)));  // unsupported -> ACK traffic too
+  Rng rng(11);
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  rig.fw().ResetJitterStats();
+  const double rate_hz = 21000.0, duration_s = 5.0;
+  const auto start = std::chrono::steady_clock::now();
+  long sent = 0;
+  std::array<std::uint8_t, 300> garbage{};
+  while (true) {
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (t >= duration_s) break;
+    const long due = static_cast<long>(t * rate_hz);
+    for (; sent < due; ++sent) {
+      if (sent % 4 == 0) {
+        flooder.SendRaw(valid[static_cast<std::size_t>(sent / 4) % valid.size()]);
+      } else {
+        const std::size_t n = 1 + static_cast<std::size_t>(rng.Uniform() * 280);
+        for (std::size_t i = 0; i < n; ++i) {
+          garbage[i] = rng.Uniform() < 0.05 ? mav::kMagicV2 : static_cast<std::uint8_t>(rng.Uniform() * 256);
+        }
+        flooder.SendRaw(std::span(garbage.data(), n));
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const JitterStats j = rig.fw().sensing_jitter();
+  const double act_max = rig.fw().actuation_max_period_us();
+  std::printf("flood: %ld datagrams in %.2f s (%.0f /s); sensing jitter p99 %.0f us, max %.0f us; "
+              "actuation max period %.0f us; accepted %llu, bad checksum %llu\n",
+              sent, elapsed, static_cast<double>(sent) / elapsed, j.p99_us, j.max_us, act_max,
+              static_cast<unsigned long long>(rig.fw().link_stats().accepted),
+              static_cast<unsigned long long>(rig.fw().parser_stats().bad_checksum));
+  EXPECT_GE(static_cast<double>(sent) / elapsed, 20000.0);
+  EXPECT_TRUE(rig.fw().running());
+  EXPECT_GT(rig.fw().link_stats().accepted, 1000u);
+  // Documented bound (docs/firmware.md): no sensing or actuation period longer
+  // than 3 nominal periods (30 ms) under the flood, on a shared 2-core machine.
+  EXPECT_LT(j.max_us, 20000.0);
+  EXPECT_LT(act_max, 30000.0);
+  // Still answers afterwards.
+  rig.peer().Send(testing::Command(mav::kCmdComponentArmDisarm, 1));
+  EXPECT_EQ(rig.peer().WaitAck(mav::kCmdComponentArmDisarm), mav::kResultAccepted);
+}
+
+TEST(FirmwareLogger, KillDashNineLeavesEveryFileReadableAndKeepsFlushedRecords) {
+  const std::string dir = testing::TempDir("kill9");
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const std::string bin = std::string(UGV_BIN_DIR) + "/ugv-firmware";
+    ::execl(bin.c_str(), bin.c_str(), "--storage", dir.c_str(), "--udp-local", "127.0.0.1:0",
+            "--udp-remote", "127.0.0.1:9", "--shell-port", "-1", "--no-terminal", static_cast<char*>(nullptr));
+    std::_Exit(127);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status));
+  int files = 0;
+  long records = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    if (name.size() < 4 || name.substr(name.size() - 4) != ".csv") continue;
+    ++files;
+    std::ifstream in(e.path());
+    std::string header, line;
+    std::getline(in, header);
+    const auto columns = std::count(header.begin(), header.end(), ',');
+    EXPECT_GT(columns, 3) << name;
+    while (std::getline(in, line)) {
+      // A record cut by the kill would have fewer fields (or no newline, which
+      // getline also reports as a shorter last line).
+      EXPECT_EQ(std::count(line.begin(), line.end(), ','), columns) << name << ": " << line;
+      ++records;
+    }
+    std::ifstream raw(e.path(), std::ios::binary | std::ios::ate);
+    const auto size = static_cast<std::streamoff>(raw.tellg());
+    raw.seekg(size - 1);
+    EXPECT_EQ(raw.get(), '\n') << name << " ends inside a record";
+  }
+  EXPECT_EQ(files, 2);
+  EXPECT_GT(records, 100) << "about 1.4 s at 100 Hz of sensor and actuation records";
+}
+
+TEST(FirmwareShutdown, SigtermStopsAllThreadsCleanly) {
+  const std::string dir = testing::TempDir("sigterm");
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const std::string bin = std::string(UGV_BIN_DIR) + "/ugv-firmware";
+    ::execl(bin.c_str(), bin.c_str(), "--storage", dir.c_str(), "--udp-local", "127.0.0.1:0",
+            "--udp-remote", "127.0.0.1:9", "--shell-port", "0", "--no-terminal", static_cast<char*>(nullptr));
+    std::_Exit(127);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(700));
+  const auto t0 = std::chrono::steady_clock::now();
+  ::kill(pid, SIGTERM);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  const double stop_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  EXPECT_LT(stop_s, 1.0);
+}
+
+TEST(FirmwareApp, BadOptionsGiveOneLineErrors) {
+  const std::string bin = std::string(UGV_BIN_DIR) + "/ugv-firmware";
+  const std::string dir = testing::TempDir("badopt");
+  auto run = [&](const std::string& args) {
+    const std::string cmd = bin + " --no-terminal --storage " + dir + " " + args + " 2>&1";
+    FILE* p = ::popen(cmd.c_str(), "r");
+    std::string out;
+    char buf[512];
+    while (std::fgets(buf, sizeof(buf), p)) out += buf;
+    const int rc = ::pclose(p);
+    return std::make_pair(WEXITSTATUS(rc), out);
+  };
+  auto [rc1, out1] = run("--udp-local nonsense");
+  EXPECT_EQ(rc1, 1);
+  EXPECT_NE(out1.find("--udp-local: 'nonsense' is not HOST:PORT"), std::string::npos) << out1;
+  {
+    std::ofstream(dir + "/key.txt") << "abc\n";
+  }
+  auto [rc2, out2] = run("--signing-key " + dir + "/key.txt");
+  EXPECT_EQ(rc2, 1);
+  EXPECT_NE(out2.find("64 hexadecimal"), std::string::npos) << out2;
+  auto [rc3, out3] = run("--require-signing");
+  EXPECT_EQ(rc3, 1);
+  EXPECT_NE(out3.find("--require-signing needs --signing-key"), std::string::npos) << out3;
+}
+
+}  // namespace
+}  // namespace ugv::firmware
