@@ -713,6 +713,7 @@ void Firmware::SendTelemetry(std::int64_t now_us, int tick) {
     ss.errors_comm = static_cast<std::uint16_t>(std::min<std::uint64_t>(ps.bad_checksum, 65535));
     SendFrame(ss);
   }
+  if (s.seq == 0) return;  // no sensor sample yet: nothing true to report
   mav::HighresImu imu;
   imu.time_usec = t_us;
   for (int i = 0; i < 3; ++i) {
