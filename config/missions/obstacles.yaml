@@ -17,7 +17,7 @@ collision_radius_m: 0.16              # m, robot half-diagonal: closer to an obs
 apf:                                  # SPEC §5; the choice of these values is explained in docs/simulation.md
   k_att: 1                            # K, attractive gain
   d_m: 1                              # m, quadratic-to-conic switch distance
-  eta: 0.04                           # repulsive gain
+  eta: 0.2                            # repulsive gain
   rho0_m: 0.8                         # m, obstacle influence distance
   v_max_m_s: 0.45                     # m/s, V_max (the SMC's v_c cap: 45 % duty)
   theta_rad: 1                        # rad, heading error at which V_d = V_max / 2

@@ -41,7 +41,7 @@ struct Obstacle {
 struct ApfParams {
   double k_att = 1.0;          ///< K, attractive gain [1/s when F is read as a velocity], > 0
   double d_m = 1.0;            ///< d, quadratic-to-conic switch distance [m], > 0
-  double eta = 0.04;           ///< eta, repulsive gain [m^3/s], >= 0
+  double eta = 0.2;            ///< eta, repulsive gain [m^3/s], >= 0
   double rho0_m = 0.8;         ///< rho0, obstacle influence distance [m], > 0
   double v_max_m_s = 0.45;     ///< V_max, speed reference with no heading error [m/s], > 0
   double theta_rad = 1.0;      ///< theta, heading error at which V_d = V_max / 2 [rad], > 0

@@ -11,12 +11,7 @@
 #include "ugv/model/twin_plant.h"
 #include "ugv/sysid/csv.h"
 
-#if __has_include("ugv/sysid/model_file.h")
 #include "ugv/sysid/model_file.h"
-#define UGV_HAVE_MODEL_FILES 1
-#else
-#define UGV_HAVE_MODEL_FILES 0
-#endif
 
 namespace ugv {
 namespace {
@@ -43,10 +38,8 @@ double DeadBand(double u, double dz) { return std::fabs(u) < dz ? 0.0 : u; }
 
 std::string DefaultModelPath() { return std::string(UGV_SOURCE_DIR) + "/data/models/devastator_narx_thesis.json"; }
 
-bool ModelFilesSupported() { return UGV_HAVE_MODEL_FILES != 0; }
-
 PlantSpec DefaultPlantSpec() {
-  if (ModelFilesSupported() && std::filesystem::exists(DefaultModelPath())) return ResolvePlantSpec(DefaultModelPath());
+  if (std::filesystem::exists(DefaultModelPath())) return ResolvePlantSpec(DefaultModelPath());
   return ResolvePlantSpec("twin");
 }
 
@@ -56,11 +49,12 @@ PlantSpec ResolvePlantSpec(const std::string& source) {
   spec.twin = LoadTwinParams(DefaultTwinParamsPath());
   spec.geometry = spec.twin.geometry;
   if (!spec.IsTwin()) {
-    if (!ModelFilesSupported())
-      throw InputError(fmt::format("--plant {}: this build cannot load model files (src/ugv/sysid/model_file.h is "
-                                   "missing); use --plant twin",
-                                   source));
-    if (!std::filesystem::exists(source)) throw InputError(fmt::format("--plant {}: no such model file", source));
+    if (!std::filesystem::exists(source))
+      throw InputError(fmt::format("--plant {}: no such model file (or use --plant twin)", source));
+    auto model = std::make_shared<const NarxModel>(LoadModel(source));
+    if (model->inputs().size() != 2 || model->outputs().size() != 2)
+      throw InputError(fmt::format("{}: a plant model needs 2 inputs (PWM L/R) and 2 outputs (omega L/R)", source));
+    spec.make_model = [model]() -> std::unique_ptr<PlantModel> { return std::make_unique<ModelPlant>(*model); };
   }
   return spec;
 }
@@ -68,16 +62,12 @@ PlantSpec ResolvePlantSpec(const std::string& source) {
 std::unique_ptr<PlantModel> MakePlant(const PlantSpec& spec, const UncertaintySample& u, std::uint64_t seed,
                                       double sample_time_s, const Pose2& start) {
   if (spec.IsTwin()) return std::make_unique<TwinPlant>(ApplyToTwin(spec.twin, u), seed, sample_time_s, start);
-#if UGV_HAVE_MODEL_FILES
-  std::unique_ptr<PlantModel> plant = LoadPlantModel(spec.source);
+  UGV_DEMAND(spec.make_model);  // set by ResolvePlantSpec
+  std::unique_ptr<PlantModel> plant = spec.make_model();
   if (std::fabs(plant->sample_time_s() - sample_time_s) > 1e-9)
     throw InputError(fmt::format("{}: model sample time {} s differs from the mission's {} s", spec.source,
                                  plant->sample_time_s(), sample_time_s));
   return plant;
-#else
-  (void)seed;
-  throw InputError(fmt::format("{}: this build cannot load model files", spec.source));
-#endif
 }
 
 const char* TerminationName(Termination t) {
@@ -126,7 +116,7 @@ void ClosedLoopSim::Reset() {
 Pose2 ClosedLoopSim::TruthAfter(WheelSpeeds w) const {
   if (twin_ != nullptr) return twin_->truth().pose;
   // Ground contact of an identified plant: slip and an effective track width.
-  const WheelSpeeds moved{w.left_rad_s * (1.0 - u_.slip_left), w.right_rad_s * (1.0 - u_.slip_right)};
+  const WheelSpeeds moved{w.left_rad_s * (1.0 - u_.slip), w.right_rad_s * (1.0 - u_.slip)};
   const DiffDriveParams effective{geometry_.wheel_radius_m, geometry_.track_width_m * u_.track_width_scale};
   return IntegrateUnicycle(truth_, WheelsToTwist(effective, moved), mission_.sample_time_s);
 }

@@ -36,14 +36,15 @@ struct PlantSpec {
   std::string source = "twin";  ///< "twin" or a model file path
   TwinParams twin;              ///< used when source == "twin"
   DiffDriveParams geometry{0.025, 0.18};  ///< nominal r, B for odometry (config/devastator_twin.yaml)
+  /// For a model file: makes a fresh instance of the model loaded once by
+  /// ResolvePlantSpec (safe to call from several threads).
+  std::function<std::unique_ptr<PlantModel>()> make_model;
   bool IsTwin() const { return source == "twin"; }
 };
 
 /// The bundled identified model (data/models/devastator_narx_thesis.json in the source tree).
 std::string DefaultModelPath();
-/// True when this build can load identified model files (src/ugv/sysid/model_file.h present).
-bool ModelFilesSupported();
-/// The default plant: the bundled NARX model when this build can load it and it exists, else the twin.
+/// The default plant: the bundled NARX model (the twin if that file is missing).
 PlantSpec DefaultPlantSpec();
 /// "twin" or a model file path; twin parameters and geometry from config/devastator_twin.yaml.
 PlantSpec ResolvePlantSpec(const std::string& source);

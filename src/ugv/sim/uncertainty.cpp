@@ -24,8 +24,7 @@ double Draw(Range r, Rng& rng) { return r.lo == r.hi ? r.lo : rng.Uniform(r.lo, 
 }  // namespace
 
 bool UncertaintySample::IsNominal() const {
-  return gain_left == 1.0 && gain_right == 1.0 && dead_zone_us == 0.0 && friction_scale == 1.0 && slip_left == 0.0 &&
-         slip_right == 0.0 && track_width_scale == 1.0 && traction_scale == 1.0 && wheel_speed_noise_rad_s == 0.0;
+  return gain_left == 1.0 && gain_right == 1.0 && dead_zone_us == 0.0 && friction_scale == 1.0 && slip == 0.0 && track_width_scale == 1.0 && traction_scale == 1.0 && wheel_speed_noise_rad_s == 0.0;
 }
 
 void ValidateUncertainty(const UncertaintySpec& s, const std::string& where) {
@@ -63,8 +62,7 @@ UncertaintySample DrawUncertainty(const UncertaintySpec& spec, Rng& rng) {
   s.gain_right = Draw(gain, rng);
   s.dead_zone_us = Draw(spec.dead_zone_us, rng);
   s.friction_scale = Draw(spec.friction_scale, rng);
-  s.slip_left = Draw(spec.slip_fraction, rng);
-  s.slip_right = Draw(spec.slip_fraction, rng);
+  s.slip = Draw(spec.slip_fraction, rng);
   s.track_width_scale = Draw(spec.track_width_scale, rng);
   s.traction_scale = Draw(spec.traction_scale, rng);
   s.wheel_speed_noise_rad_s = spec.wheel_speed_noise_rad_s;

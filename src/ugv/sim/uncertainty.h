@@ -8,7 +8,9 @@
 //                twin: stiction and Coulomb friction scaled (TwinParams), which
 //                moves its break-away PWM.
 //   slip         identified plants: the ground moves the robot by (1 - slip) of
-//                the track speed and turns it with an effective track width
+//                the track speed (the same on both tracks: a per-side difference
+//                would be an unobservable heading drift for odometry, a
+//                navigation error rather than a control one) and turns it with an effective track width
 //                B * track_width_scale while odometry assumes the nominal
 //                geometry; twin: traction coefficient scaled (TwinParams).
 //   sensor noise Gaussian noise on the measured wheel speeds used by odometry
@@ -31,7 +33,7 @@ struct UncertaintySpec {
   double motor_gain_fraction = 0.20;          ///< per-side gain uniform in [1 - x, 1 + x], 0 <= x < 1
   Range dead_zone_us{0.0, 800.0};             ///< extra PWM dead band (identified plants), >= 0
   Range friction_scale{0.8, 1.25};            ///< twin stiction/Coulomb scale, > 0
-  Range slip_fraction{0.0, 0.10};             ///< per-side longitudinal slip (identified plants), in [0, 1)
+  Range slip_fraction{0.0, 0.10};             ///< longitudinal track slip (identified plants), in [0, 1)
   Range track_width_scale{1.0, 1.15};         ///< effective / nominal track width (identified plants), > 0
   Range traction_scale{0.7, 1.0};             ///< twin traction coefficient scale, > 0
   double wheel_speed_noise_rad_s = 0.2;       ///< 1-sigma noise on measured wheel speeds, >= 0
@@ -42,7 +44,7 @@ struct UncertaintySample {
   double gain_left = 1.0, gain_right = 1.0;
   double dead_zone_us = 0.0;
   double friction_scale = 1.0;
-  double slip_left = 0.0, slip_right = 0.0;
+  double slip = 0.0;
   double track_width_scale = 1.0;
   double traction_scale = 1.0;
   double wheel_speed_noise_rad_s = 0.0;

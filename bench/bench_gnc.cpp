@@ -1,0 +1,66 @@
+// Guidance, control and closed-loop simulation speed (docs/simulation.md).
+
+#include <benchmark/benchmark.h>
+
+#include "ugv/control/smc.h"
+#include "ugv/guidance/apf.h"
+#include "ugv/sim/mission.h"
+#include "ugv/sim/simulator.h"
+
+namespace {
+
+// One SMC step (eq. 4.4 preset) on a varying input, through the pure step function.
+void BM_SmcStep(benchmark::State& state) {
+  const ugv::SmcParams p = ugv::SmcEquationPreset();
+  ugv::SmcState s = ugv::SmcInitialState(p);
+  ugv::ControllerInput in;
+  in.pose = {1.0, 0.5, 0.3};
+  in.omega_rad_s = 0.05;
+  in.v_ref_m_s = 0.4;
+  double psi = 0.0;
+  for (auto _ : state) {
+    psi += 1e-3;
+    in.psi_ref_rad = psi;
+    ugv::SmcState next;
+    benchmark::DoNotOptimize(ugv::SmcStep(p, s, in, &next));
+    s = next;
+  }
+}
+BENCHMARK(BM_SmcStep);
+
+// One APF evaluation in the four-obstacle mission.
+void BM_ApfStep(benchmark::State& state) {
+  const ugv::Mission m = ugv::BuiltinMission("obstacles");
+  ugv::Pose2 q{2.9, 1.4, 0.4};
+  for (auto _ : state) {
+    q.x_m += 1e-6;
+    benchmark::DoNotOptimize(ugv::ComputeApf(m.apf, q, m.goal_m, m.obstacles));
+  }
+}
+BENCHMARK(BM_ApfStep);
+
+// One closed-loop step (plant + odometry + APF + SMC) on the default plant, obstacles mission.
+void BM_ClosedLoopStep(benchmark::State& state) {
+  const ugv::Mission m = ugv::BuiltinMission("obstacles");
+  const ugv::PlantSpec spec = ugv::DefaultPlantSpec();
+  ugv::ClosedLoopSim sim(m, ugv::MakePlant(spec, {}, 1, m.sample_time_s, m.start), ugv::MakeController("smc"),
+                         spec.geometry, {}, 1);
+  for (auto _ : state) {
+    if (sim.Step(nullptr) != ugv::Termination::kRunning) sim.Reset();  // once per ~480 steps
+  }
+  state.SetLabel(spec.IsTwin() ? "twin" : "narx");
+}
+BENCHMARK(BM_ClosedLoopStep);
+
+// The whole obstacle-free mission with smc on the default plant (no trace kept).
+void BM_MissionObstacleFree(benchmark::State& state) {
+  const ugv::Mission m = ugv::BuiltinMission("obstacle-free");
+  ugv::SimOptions o;
+  o.plant = ugv::DefaultPlantSpec();
+  o.record = false;
+  for (auto _ : state) benchmark::DoNotOptimize(ugv::RunMission(m, o).metrics);
+  state.SetLabel(o.plant.IsTwin() ? "twin" : "narx");
+}
+BENCHMARK(BM_MissionObstacleFree)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
