@@ -52,7 +52,7 @@ bool RunGnuplot(const std::string& dir, const std::string& script_name, const st
 }
 
 std::string Header() {
-  return fmt::format("set terminal {}\nset datafile separator ','\nset datafile columnheaders\nset grid\n",
+  return fmt::format("set terminal {}\nset datafile separator ','\nset datafile columnheaders\nset grid\nset offsets 0, 0, graph 0.05, graph 0.05\n",
                      PngTerminal().empty() ? "png" : PngTerminal());
 }
 
@@ -122,18 +122,18 @@ std::vector<std::string> WriteRunOutputs(const std::string& dir, const Mission& 
   };
   const std::vector<Figure> figures = {
       {"trajectory",
-       fmt::format("set title '{0}: trajectory (cf. thesis fig. 4.4 / 4.11)'\nset xlabel 'x [m]'\nset ylabel 'y [m]'\n"
+       fmt::format("set title '{0}: trajectory (cf. thesis fig. 4.4 / 4.11)' noenhanced\nset xlabel 'x [m]'\nset ylabel 'y [m]'\n"
                    "set size ratio -1\nset key outside bottom center horizontal\n"
                    "plot {1}, '{2}' using 'x_m':'y_m' with lines lw 2 lc rgb '#1f77b4' title 'true path', "
                    "'{2}' using 'x_nav_m':'y_nav_m' with lines dt 2 lc rgb '#ff7f0e' title 'odometry'\n",
                    title, scene, csv)},
       {"xy_time",
-       fmt::format("set title '{0}: x and y (cf. fig. 4.5 / 4.12)'\nset xlabel 't [s]'\nset ylabel '[m]'\n"
+       fmt::format("set title '{0}: x and y (cf. fig. 4.5 / 4.12)' noenhanced\nset xlabel 't [s]'\nset ylabel '[m]'\n"
                    "plot '{1}' using 't_s':'x_m' with lines lw 2 title 'x', '{1}' using 't_s':'y_m' with lines lw 2 "
                    "title 'y'\n",
                    title, csv)},
       {"references",
-       fmt::format("set multiplot layout 2,1 title '{0}: APF references vs actual (cf. fig. 4.6 / 4.14)'\n"
+       fmt::format("set multiplot layout 2,1 title '{0}: APF references vs actual (cf. fig. 4.6 / 4.14)' noenhanced\n"
                    "set ylabel 'V [m/s]'\nplot '{1}' using 't_s':'v_ref_m_s' with steps title 'V_d', "
                    "'{1}' using 't_s':'v_m_s' with lines lw 2 title 'v (odometry)'\n"
                    "set ylabel '{{/Symbol y}} [rad]'\nset xlabel 't [s]'\n"
@@ -142,7 +142,7 @@ std::vector<std::string> WriteRunOutputs(const std::string& dir, const Mission& 
                    "unset multiplot\n",
                    title, csv)},
       {"plant_io",
-       fmt::format("set multiplot layout 2,1 title '{0}: plant input/output (cf. fig. 4.7 / 4.13)'\n"
+       fmt::format("set multiplot layout 2,1 title '{0}: plant input/output (cf. fig. 4.7 / 4.13)' noenhanced\n"
                    "set ylabel 'PWM [us]'\nplot '{1}' using 't_s':'pwm_left_us' with steps title 'PWM_L', "
                    "'{1}' using 't_s':'pwm_right_us' with steps title 'PWM_R'\n"
                    "set ylabel '{{/Symbol w}} [rad/s]'\nset xlabel 't [s]'\n"
@@ -151,14 +151,14 @@ std::vector<std::string> WriteRunOutputs(const std::string& dir, const Mission& 
                    "unset multiplot\n",
                    title, csv)},
       {"errors",
-       fmt::format("set multiplot layout 2,1 title '{0}: controller errors (cf. fig. 4.8 / 4.15)'\n"
+       fmt::format("set multiplot layout 2,1 title '{0}: controller errors (cf. fig. 4.8 / 4.15)' noenhanced\n"
                    "set ylabel '[m]'\nplot '{1}' using 't_s':'x_e_m' with lines title 'x_e', "
                    "'{1}' using 't_s':'y_e_m' with lines title 'y_e'\n"
                    "set ylabel '[rad]'\nset xlabel 't [s]'\n"
                    "plot '{1}' using 't_s':'psi_e_rad' with lines title '{{/Symbol y}}_e'\nunset multiplot\n",
                    title, csv)},
       {"surfaces",
-       fmt::format("set title '{0}: sliding surfaces (cf. fig. 4.9 / 4.16)'\nset xlabel 't [s]'\n"
+       fmt::format("set title '{0}: sliding surfaces (cf. fig. 4.9 / 4.16)' noenhanced\nset xlabel 't [s]'\n"
                    "plot '{1}' using 't_s':'s1' with lines lw 2 title 's_1', '{1}' using 't_s':'s2' with lines lw 2 "
                    "title 's_2'\n",
                    title, csv)},
@@ -176,16 +176,18 @@ std::vector<std::string> WriteComparisonPlot(const std::string& dir, const Missi
   std::filesystem::create_directories(dir);
   std::vector<std::string> files;
   std::string plot = WriteScene(dir, m, "compare");
-  for (const SimResult& r : runs) {
+  static const char* kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b"};
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const SimResult& r = runs[i];
     const std::string csv = "compare_" + r.controller + ".csv";
     WriteTrace(dir + "/" + csv, r);
     files.push_back(dir + "/" + csv);
-    plot += fmt::format(", '{}' using 'x_m':'y_m' with lines lw 2 title '{} ({})'", csv, r.controller,
-                        TerminationName(r.metrics.termination));
+    plot += fmt::format(", '{}' using 'x_m':'y_m' with lines lw 2 lc rgb '{}' title '{} ({})'", csv,
+                        kColours[i % std::size(kColours)], r.controller, TerminationName(r.metrics.termination));
   }
   const std::string script =
       Header() + fmt::format("set output 'compare_trajectories.png'\nset title '{}: controllers compared on {} "
-                             "(cf. thesis fig. 4.10 / 4.17)'\nset xlabel 'x [m]'\nset ylabel 'y [m]'\n"
+                             "(cf. thesis fig. 4.10 / 4.17)' noenhanced\nset xlabel 'x [m]'\nset ylabel 'y [m]'\n"
                              "set size ratio -1\nset key outside bottom center horizontal\nplot {}\n",
                              m.name, runs.empty() ? "" : runs[0].plant_description, plot);
   if (RunGnuplot(dir, "compare_trajectories.gp", script)) files.push_back(dir + "/compare_trajectories.png");

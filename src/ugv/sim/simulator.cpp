@@ -227,7 +227,8 @@ SimResult RunMission(const Mission& mission, const SimOptions& options) {
   auto controller = MakeController(options.controller, settings, mission.sample_time_s);
   auto plant = MakePlant(options.plant, options.uncertainty, options.seed, mission.sample_time_s, mission.start);
   SimResult result;
-  result.plant_description = options.plant.IsTwin() ? "twin" : plant->Describe();
+  result.plant_description =
+      options.plant.IsTwin() ? "twin" : std::filesystem::path(options.plant.source).filename().string();
   result.controller = options.controller;
   ClosedLoopSim sim(mission, std::move(plant), std::move(controller), options.plant.geometry, options.uncertainty,
                     options.seed);
