@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <exception>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <numeric>
@@ -11,6 +12,7 @@
 
 #include <Eigen/QR>
 #include <ceres/ceres.h>
+#include <glog/logging.h>
 #include <fmt/format.h>
 
 #include "ugv/core/error.h"
@@ -485,10 +487,16 @@ struct RefineResult {
 /// if the cost did not grow (LM only accepts decreasing steps; this guards
 /// against a failed first evaluation).
 RefineResult RunLm(ceres::Problem& problem, int output, const NarxFitOptions& options) {
+  // Ceres reports rejected steps (e.g. a failed Cholesky on an ill-conditioned
+  // trial step) through glog on stderr; the outcome is in the summary already.
+  static std::once_flag quiet;
+  std::call_once(quiet, [] { FLAGS_minloglevel = google::GLOG_FATAL; });
   ceres::Solver::Options so;
   so.minimizer_type = ceres::TRUST_REGION;
   so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+  // Normal equations are much cheaper for the tall Jacobians of large
+  // networks; small problems afford the better-conditioned QR.
+  so.linear_solver_type = problem.NumParameters() > 200 ? ceres::DENSE_NORMAL_CHOLESKY : ceres::DENSE_QR;
   so.max_num_iterations = options.max_iterations;
   so.function_tolerance = 1e-7;
   so.gradient_tolerance = 1e-12;
@@ -585,6 +593,17 @@ std::vector<std::vector<int>> FeedbackGroups(const NarxOrders& o) {
   return out;
 }
 
+/// Sum of squared free-run errors over all outputs and experiments (inf if it diverges).
+double SimulationError(const NarxModel& m, const Dataset& d) {
+  double e = 0.0;
+  const Eigen::Index lag = m.layout().max_lag();
+  for (const auto& x : d.experiments()) {
+    if (x.samples() <= lag) continue;
+    e += (x.y - m.Simulate(x.u, x.y.topRows(lag))).squaredNorm();
+  }
+  return std::isfinite(e) ? e : std::numeric_limits<double>::infinity();
+}
+
 }  // namespace
 
 NarxModel FitArx(const Dataset& est, const NarxOrders& orders) {
@@ -626,8 +645,9 @@ NarxModel FitNarx(const Dataset& est, const NarxOrders& orders, const NarxFitOpt
     CheckSamples(est, i, data[static_cast<std::size_t>(i)].X.rows(), p);
   }
   std::vector<std::unique_ptr<Nonlinearity>> maps(static_cast<std::size_t>(ny));
+  std::vector<std::unique_ptr<Nonlinearity>> initial(static_cast<std::size_t>(ny));
   std::vector<RefineResult> refine(static_cast<std::size_t>(ny));
-  const bool refine_prediction = options.focus == Focus::kPrediction && options.max_iterations > 0;
+  const bool refine_prediction = options.max_iterations > 0;
   RunParallel(ny, options.threads, [&](int i) {
     const auto ui = static_cast<std::size_t>(i);
     const InitContext ctx{options.nonlinearity, options.max_candidates, options.seed, i, options.interrupt,
@@ -641,10 +661,19 @@ NarxModel FitNarx(const Dataset& est, const NarxOrders& orders, const NarxFitOpt
       units[ui] = ChooseUnits(ctx, a.X, a.y, b.X, b.y, options.max_units, what);
     }
     maps[ui] = InitializeMap(ctx, data[ui].X, data[ui].y, units[ui], what);
+    initial[ui] = maps[ui]->Clone();
     if (refine_prediction && !Interrupted(options.interrupt))
       refine[ui] = RefinePrediction(*maps[ui], data[ui].X, data[ui].y, i, options);
   });
   NarxModel model(ModelStructure::kNarx, est.sample_time_s(), est.inputs(), est.outputs(), orders, std::move(maps));
+  if (options.focus == Focus::kSimulation && refine_prediction) {
+    // The one-step optimum can be a poor (even unstable) start for the
+    // free-run search: start from whichever of it and the initialisation
+    // simulates the estimation data better.
+    NarxModel init_model(ModelStructure::kNarx, est.sample_time_s(), est.inputs(), est.outputs(), orders,
+                         std::move(initial));
+    if (SimulationError(init_model, est) < SimulationError(model, est)) model = std::move(init_model);
+  }
 
   FitSummary s;
   for (int i = 0; i < ny; ++i) s.units.push_back(units[static_cast<std::size_t>(i)]);
