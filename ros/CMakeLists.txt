@@ -1,0 +1,91 @@
+# catkin package ugv_ros: thin ROS 1 nodes over the project's core library.
+# Built by scripts/build-ros.sh into build/ros (devel space build/ros/devel);
+# the core build never needs ROS. UGV_CORE_BUILD_DIR points at a build of the
+# core (target ugv_core), by default ../build.
+cmake_minimum_required(VERSION 3.16)
+project(ugv_ros)
+
+# Debian's ROS 1 message headers do not compile as C++20 (std::allocator<void>::rebind),
+# the core is C++20: nodes are C++17 and reach the core through src/core_bridge.h,
+# whose implementation is the only C++20 translation unit (plus the tests' core_expected.cpp).
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_package(catkin REQUIRED COMPONENTS
+  roscpp std_msgs geometry_msgs nav_msgs sensor_msgs message_filters rosbag message_generation)
+
+add_message_files(FILES APF_cmd.msg PWM_cmd.msg)
+generate_messages(DEPENDENCIES std_msgs)
+catkin_package(CATKIN_DEPENDS message_runtime roscpp std_msgs geometry_msgs nav_msgs sensor_msgs message_filters)
+
+# ---- the core library, from the project's own build --------------------------
+get_filename_component(UGV_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/.. ABSOLUTE)
+set(UGV_CORE_BUILD_DIR ${UGV_SOURCE_DIR}/build CACHE PATH "Build directory of the core (contains lib/libugv_core.a)")
+find_library(UGV_CORE_LIBRARY ugv_core PATHS ${UGV_CORE_BUILD_DIR}/lib NO_DEFAULT_PATH REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Ceres REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(OpenSSL REQUIRED)
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+add_library(ugv_core STATIC IMPORTED)
+set_target_properties(ugv_core PROPERTIES
+  IMPORTED_LOCATION ${UGV_CORE_LIBRARY}
+  INTERFACE_INCLUDE_DIRECTORIES ${UGV_SOURCE_DIR}/src
+  INTERFACE_LINK_LIBRARIES "Eigen3::Eigen;fmt::fmt;yaml-cpp;nlohmann_json::nlohmann_json;Ceres::ceres;PkgConfig::MATIO;OpenSSL::Crypto;Threads::Threads")
+
+# ROS headers are third-party: include them as system headers so the
+# project's warnings-as-errors apply to our code only.
+include_directories(SYSTEM ${catkin_INCLUDE_DIRS})
+set(UGV_ROS_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Werror)
+
+add_library(ugv_bridge STATIC src/core_bridge.cpp)
+set_target_properties(ugv_bridge PROPERTIES CXX_STANDARD 20)
+target_include_directories(ugv_bridge PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(ugv_bridge PRIVATE ugv_core)
+target_compile_options(ugv_bridge PRIVATE ${UGV_ROS_WARNINGS})
+
+add_library(ugv_ros_common INTERFACE)
+target_include_directories(ugv_ros_common INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src ${CATKIN_DEVEL_PREFIX}/include)
+target_link_libraries(ugv_ros_common INTERFACE ugv_bridge ugv_core ${catkin_LIBRARIES})
+
+set(UGV_ROS_NODES apf_node smc_node ekf_node plant_node)
+if(EXISTS ${UGV_SOURCE_DIR}/src/ugv/mavlink/link.h)
+  list(APPEND UGV_ROS_NODES mavlink_bridge_node)
+endif()
+foreach(node IN LISTS UGV_ROS_NODES)
+  add_executable(${node} src/${node}.cpp)
+  target_link_libraries(${node} ugv_ros_common)
+  target_compile_options(${node} PRIVATE ${UGV_ROS_WARNINGS})
+  add_dependencies(${node} ${PROJECT_NAME}_generate_messages_cpp)
+endforeach()
+
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  find_package(GTest REQUIRED)
+  add_library(ugv_core_expected STATIC test/core_expected.cpp)
+  set_target_properties(ugv_core_expected PROPERTIES CXX_STANDARD 20)
+  target_include_directories(ugv_core_expected PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}/test)
+  target_link_libraries(ugv_core_expected PRIVATE ugv_core)
+  target_compile_options(ugv_core_expected PRIVATE ${UGV_ROS_WARNINGS})
+  foreach(t smc_equivalence apf_equivalence mission_monitor bag_readback)
+    add_executable(${t}_test EXCLUDE_FROM_ALL test/${t}.cpp)
+    target_link_libraries(${t}_test ugv_core_expected ugv_ros_common GTest::gtest)
+    add_dependencies(${t}_test ${PROJECT_NAME}_generate_messages_cpp)
+    target_compile_options(${t}_test PRIVATE ${UGV_ROS_WARNINGS})
+    add_dependencies(tests ${t}_test)
+  endforeach()
+  foreach(c smc smc-listing pid)
+    add_rostest(test/smc_equivalence.test ARGS controller:=${c})
+  endforeach()
+  add_rostest(test/apf_equivalence.test)
+  add_rostest(test/mission_real.test)
+  file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/test_bags)
+  add_rostest(test/bag_readback.test ARGS bag:=${CMAKE_BINARY_DIR}/test_bags/readback.bag)
+endif()

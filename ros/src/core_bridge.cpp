@@ -1,0 +1,236 @@
+// C++20 side of the seam (see core_bridge.h): direct calls of the core.
+#include "core_bridge.h"
+
+#include <cmath>
+
+#include <Eigen/Dense>
+
+#include "ugv/control/controller.h"
+#include "ugv/core/angles.h"
+#include "ugv/core/error.h"
+#include "ugv/core/rng.h"
+#include "ugv/guidance/apf.h"
+#include "ugv/model/twin_plant.h"
+#include "ugv/navigation/ekf.h"
+#include "ugv/sim/mission.h"
+#include "ugv/sim/simulator.h"
+
+namespace ugv_bridge {
+namespace {
+
+template <typename F>
+auto Translate(F&& f) -> decltype(f()) {
+  try {
+    return f();
+  } catch (const ugv::InputError& e) {
+    throw Error(e.what());
+  }
+}
+
+ugv::Pose2 ToCore(const Pose& p) { return {p.x_m, p.y_m, p.psi_rad}; }
+Pose FromCore(const ugv::Pose2& p) { return {p.x_m, p.y_m, p.psi_rad}; }
+
+}  // namespace
+
+double WrapAngle(double a_rad) { return ugv::WrapAngle(a_rad); }
+
+MissionInfo LoadMission(const std::string& name_or_path) {
+  const ugv::Mission m = Translate([&] { return ugv::ResolveMission(name_or_path); });
+  MissionInfo i;
+  i.name = m.name;
+  i.start = FromCore(m.start);
+  i.goal_x_m = m.goal_m.x;
+  i.goal_y_m = m.goal_m.y;
+  i.goal_tolerance_m = m.goal_tolerance_m;
+  i.sample_time_s = m.sample_time_s;
+  i.timeout_s = m.timeout_s;
+  i.obstacles = m.obstacles.size();
+  return i;
+}
+
+// ---- Guidance ---------------------------------------------------------------
+struct Guidance::Impl {
+  ugv::Mission mission;
+  ugv::Vec2 goal;
+  ugv::StuckState stuck;
+};
+
+Guidance::Guidance(const std::string& mission) : impl_(std::make_unique<Impl>()) {
+  impl_->mission = Translate([&] { return ugv::ResolveMission(mission); });
+  impl_->goal = impl_->mission.goal_m;
+}
+Guidance::~Guidance() = default;
+
+Guidance::Reference Guidance::Compute(const Pose& pose, double time_s) {
+  const ugv::Pose2 q = ToCore(pose);
+  ugv::StuckState next;
+  const ugv::StuckVerdict verdict =
+      ugv::StuckStep(impl_->mission.stuck, impl_->stuck, time_s, (q.Position() - impl_->goal).Norm(), &next);
+  impl_->stuck = next;
+  const bool escaping = verdict == ugv::StuckVerdict::kEscaping;
+  const ugv::ApfReference r = ugv::ComputeApf(impl_->mission.apf, q, impl_->goal, impl_->mission.obstacles, escaping);
+  return {r.v_ref_m_s, r.psi_ref_rad, verdict == ugv::StuckVerdict::kStuck, escaping};
+}
+void Guidance::SetGoal(double x_m, double y_m) { impl_->goal = {x_m, y_m}; }
+double Guidance::goal_x_m() const { return impl_->goal.x; }
+double Guidance::goal_y_m() const { return impl_->goal.y; }
+
+// ---- Controller -------------------------------------------------------------
+struct Controller::Impl {
+  std::unique_ptr<ugv::Controller> c;
+};
+
+Controller::Controller(const std::string& name, const std::map<std::string, double>& settings, double sample_time_s)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->c = Translate([&] { return ugv::MakeController(name, settings, sample_time_s); });
+}
+Controller::~Controller() = default;
+
+Controller::Output Controller::Compute(const Input& in) {
+  ugv::ControllerInput c;
+  c.pose = ToCore(in.pose);
+  c.v_m_s = in.v_m_s;
+  c.omega_rad_s = in.omega_rad_s;
+  c.velocity_world_m_s = {in.vx_world_m_s, in.vy_world_m_s};
+  c.v_ref_m_s = in.v_ref_m_s;
+  c.psi_ref_rad = in.psi_ref_rad;
+  const ugv::ControllerOutput out = impl_->c->Compute(c);
+  return {out.pwm.left_us, out.pwm.right_us};
+}
+std::string Controller::name() const { return impl_->c->Name(); }
+
+// ---- Filter -----------------------------------------------------------------
+struct Filter::Impl {
+  explicit Impl(ugv::EkfParams p) : ekf(std::move(p)) {}
+  ugv::Ekf ekf;
+};
+
+Filter::Filter(const std::string& config)
+    : impl_(std::make_unique<Impl>(
+          Translate([&] { return ugv::LoadEkfParams(config.empty() ? ugv::DefaultEkfParamsPath() : config); }))) {}
+Filter::~Filter() = default;
+
+void Filter::Reset(const Pose& start, double time_s) { impl_->ekf.Reset(ToCore(start), time_s); }
+bool Filter::PredictTo(double time_s) {
+  const auto late = impl_->ekf.stats().late_measurements;
+  impl_->ekf.PredictTo(time_s);
+  return impl_->ekf.stats().late_measurements == late;
+}
+std::string Filter::CorrectTwist(double v_m_s, double omega_rad_s, const std::array<double, 4>& cov) {
+  ugv::TwistMeasurement z;
+  z.twist = {v_m_s, omega_rad_s};
+  z.covariance << cov[0], cov[1], cov[2], cov[3];
+  return ugv::ToString(impl_->ekf.Correct(z).status);
+}
+std::string Filter::CorrectGyro(double yaw_rate_rad_s, double var) {
+  return ugv::ToString(impl_->ekf.Correct(ugv::GyroMeasurement{yaw_rate_rad_s, var}).status);
+}
+std::string Filter::CorrectHeading(double heading_rad, double var) {
+  return ugv::ToString(impl_->ekf.Correct(ugv::HeadingMeasurement{heading_rad, var}).status);
+}
+Filter::Estimate Filter::Output() const {
+  const ugv::OdometryEstimate o = impl_->ekf.Output();
+  Estimate e;
+  e.pose = FromCore(o.pose);
+  e.v_m_s = o.twist.v_m_s;
+  e.omega_rad_s = o.twist.omega_rad_s;
+  e.pose_covariance = o.pose_covariance;
+  e.twist_covariance = o.twist_covariance;
+  return e;
+}
+std::string Filter::StatsLine() const {
+  const ugv::EkfStats& s = impl_->ekf.stats();
+  return "accepted " + std::to_string(s.accepted) + ", gated " + std::to_string(s.gated) + ", non-finite " +
+         std::to_string(s.non_finite) + ", bad variance " + std::to_string(s.bad_variance) + ", late " +
+         std::to_string(s.late_measurements);
+}
+
+// ---- Plant ------------------------------------------------------------------
+struct Plant::Impl {
+  ugv::PlantSpec spec;
+  ugv::EkfParams ekf;
+  std::unique_ptr<ugv::PlantModel> plant;
+  const ugv::TwinPlant* twin = nullptr;
+  ugv::Pose2 truth;
+  std::unique_ptr<ugv::Odometry> odometry;
+  ugv::Rng rng{0};
+  double ts = 0.1;
+};
+
+namespace {
+/// Heading from a raw twin magnetometer sample, undoing the twin's own hard
+/// and soft iron exactly (an ideal calibration).
+double CalibratedHeading(const ugv::TwinParams& p, const Eigen::Vector3d& mag_ut) {
+  const auto& s = p.mag_soft_iron;
+  Eigen::Matrix2d soft;
+  soft << s[0], s[1], s[2], s[3];
+  const Eigen::Vector2d m(mag_ut.x() - p.mag_hard_iron_ut[0], mag_ut.y() - p.mag_hard_iron_ut[1]);
+  const Eigen::Vector2d b = soft.inverse() * m;
+  return ugv::WrapAngle(p.mag_north_rad - std::atan2(b.y(), b.x()));
+}
+}  // namespace
+
+Plant::Plant(const Config& c) : impl_(std::make_unique<Impl>()) {
+  Translate([&] {
+    const ugv::Mission mission = ugv::ResolveMission(c.mission);
+    impl_->ts = c.sample_time_s > 0.0 ? c.sample_time_s : mission.sample_time_s;
+    impl_->spec = ugv::ResolvePlantSpec(c.source);
+    if (!c.twin_config.empty()) impl_->spec.twin = ugv::LoadTwinParams(c.twin_config);
+    impl_->ekf = ugv::LoadEkfParams(c.ekf_config.empty() ? ugv::DefaultEkfParamsPath() : c.ekf_config);
+    const auto seed = static_cast<std::uint64_t>(c.seed);
+    impl_->rng = ugv::Rng(seed ^ 0x9e3779b97f4a7c15ULL);
+    impl_->plant = ugv::MakePlant(impl_->spec, ugv::UncertaintySample{}, seed, impl_->ts, mission.start);
+    impl_->twin = dynamic_cast<const ugv::TwinPlant*>(impl_->plant.get());
+    impl_->truth = mission.start;
+    impl_->odometry = std::make_unique<ugv::Odometry>(impl_->ekf.geometry, mission.start);
+    return 0;
+  });
+}
+Plant::~Plant() = default;
+
+Plant::Sample Plant::Step(double pwm_left_us, double pwm_right_us) {
+  Impl& m = *impl_;
+  const ugv::WheelSpeeds w = m.plant->Step({pwm_left_us, pwm_right_us});
+  Sample s;
+  s.wheel_left_rad_s = w.left_rad_s;
+  s.wheel_right_rad_s = w.right_rad_s;
+  const ugv::EkfSensorNoise& n = m.ekf.sensors;
+  s.gyro_var = n.gyro_rad_s * n.gyro_rad_s;
+  s.heading_var = n.heading_rad * n.heading_rad;
+  if (m.twin != nullptr) {
+    const ugv::DevastatorTwin& twin = m.twin->twin();
+    m.truth = twin.truth().pose;
+    s.truth_v_m_s = twin.truth().twist.v_m_s;
+    s.truth_omega_rad_s = twin.truth().twist.omega_rad_s;
+    s.gyro_rad_s = twin.sensors().gyro_rad_s.z();
+    s.heading_rad = CalibratedHeading(twin.params(), twin.sensors().mag_ut);
+    s.has_mag = true;
+    s.mag_ut = {twin.sensors().mag_ut.x(), twin.sensors().mag_ut.y(), twin.sensors().mag_ut.z()};
+  } else {
+    // An identified model predicts wheel speeds only: nominal kinematics for the
+    // pose, and gyro / heading as that truth plus the configured white noise.
+    const ugv::BodyTwist t = ugv::WheelsToTwist(m.spec.geometry, w);
+    m.truth = ugv::IntegrateUnicycle(m.truth, t, m.ts);
+    s.truth_v_m_s = t.v_m_s;
+    s.truth_omega_rad_s = t.omega_rad_s;
+    s.gyro_rad_s = t.omega_rad_s + n.gyro_rad_s * m.rng.Normal();
+    s.heading_rad = ugv::WrapAngle(m.truth.psi_rad + n.heading_rad * m.rng.Normal());
+  }
+  s.truth = FromCore(m.truth);
+  m.odometry->Update(w, m.ts);
+  s.odom_pose = FromCore(m.odometry->pose());
+  s.odom_v_m_s = m.odometry->twist().v_m_s;
+  s.odom_omega_rad_s = m.odometry->twist().omega_rad_s;
+  // (v, omega) = J (omega_L, omega_R): the wheel noise model mapped to the twist.
+  const ugv::WheelSpeedMeasurement z = ugv::MakeWheelSpeedMeasurement(n, w);
+  const double r = m.ekf.geometry.wheel_radius_m, b = m.ekf.geometry.track_width_m;
+  Eigen::Matrix2d J;
+  J << r / 2, r / 2, -r / b, r / b;
+  const Eigen::Matrix2d cov = J * Eigen::Vector2d(z.left_var_rad2_s2, z.right_var_rad2_s2).asDiagonal() * J.transpose();
+  s.odom_twist_cov = {cov(0, 0), cov(0, 1), cov(1, 0), cov(1, 1)};
+  return s;
+}
+double Plant::sample_time_s() const { return impl_->ts; }
+std::string Plant::Describe() const { return impl_->spec.IsTwin() ? "digital twin" : impl_->plant->Describe(); }
+
+}  // namespace ugv_bridge

@@ -1,0 +1,142 @@
+#pragma once
+// The seam between the ROS nodes and the core library.
+//
+// Debian's ROS 1 message headers do not compile as C++20 (they use
+// std::allocator<void>::rebind, removed in C++20) and the core is C++20
+// (std::numbers, std::span). So the nodes are C++17 and see the core only
+// through this header: plain values in, plain values out, each call a direct
+// call of the core function named in its comment (core_bridge.cpp, C++20).
+// No GNC is computed on the ROS side.
+
+#include <array>
+#include <map>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+namespace ugv_bridge {
+
+/// Bad user input (a parameter, a file): the core's InputError, re-thrown.
+class Error : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct Pose {
+  double x_m = 0.0, y_m = 0.0, psi_rad = 0.0;
+};
+
+double WrapAngle(double a_rad);  ///< ugv::WrapAngle
+
+/// ugv::ResolveMission: a built-in name or a mission YAML.
+struct MissionInfo {
+  std::string name;
+  Pose start;
+  double goal_x_m = 0.0, goal_y_m = 0.0, goal_tolerance_m = 0.1, sample_time_s = 0.1, timeout_s = 60.0;
+  std::size_t obstacles = 0;
+};
+MissionInfo LoadMission(const std::string& name_or_path);
+
+/// APF guidance of a mission: ugv::StuckStep + ugv::ComputeApf.
+class Guidance {
+ public:
+  explicit Guidance(const std::string& mission);
+  ~Guidance();
+  struct Reference {
+    double v_ref_m_s = 0.0, psi_ref_rad = 0.0;
+    bool stuck = false, escaping = false;
+  };
+  Reference Compute(const Pose& pose, double time_s);
+  void SetGoal(double x_m, double y_m);
+  double goal_x_m() const;
+  double goal_y_m() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// A controller by name: ugv::MakeController + Controller::Compute.
+class Controller {
+ public:
+  Controller(const std::string& name, const std::map<std::string, double>& settings, double sample_time_s);
+  ~Controller();
+  struct Input {
+    Pose pose;
+    double v_m_s = 0.0, omega_rad_s = 0.0;         ///< body-frame twist
+    double vx_world_m_s = 0.0, vy_world_m_s = 0.0;  ///< world-frame velocity
+    double v_ref_m_s = 0.0, psi_ref_rad = 0.0;
+  };
+  struct Output {
+    double pwm_left_us = 0.0, pwm_right_us = 0.0;
+  };
+  Output Compute(const Input& in);
+  std::string name() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// The EKF: ugv::Ekf with its YAML configuration (ugv::LoadEkfParams).
+class Filter {
+ public:
+  /// `config` empty: the bundled config/ekf.yaml.
+  explicit Filter(const std::string& config);
+  ~Filter();
+  void Reset(const Pose& start, double time_s);
+  /// Predicts to time_s; returns false for a late (earlier) time.
+  bool PredictTo(double time_s);
+  /// Each returns the correction status name ("accepted", "gated", "non-finite", "bad-variance").
+  std::string CorrectTwist(double v_m_s, double omega_rad_s, const std::array<double, 4>& cov_v_omega);
+  std::string CorrectGyro(double yaw_rate_rad_s, double var);
+  std::string CorrectHeading(double heading_rad, double var);
+  struct Estimate {
+    Pose pose;
+    double v_m_s = 0.0, omega_rad_s = 0.0;
+    std::array<double, 36> pose_covariance{}, twist_covariance{};  ///< nav_msgs layout
+  };
+  Estimate Output() const;
+  std::string StatsLine() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// The robot in simulation: ugv::MakePlant (twin or model file) plus the
+/// sensor outputs a driver would publish.
+class Plant {
+ public:
+  struct Config {
+    std::string source = "twin";  ///< "twin" or a model file
+    std::string twin_config;      ///< empty: config/devastator_twin.yaml
+    std::string ekf_config;       ///< effective geometry and sensor sigmas; empty: config/ekf.yaml
+    std::string mission = "real"; ///< start pose and sample time
+    double sample_time_s = 0.0;   ///< <= 0: the mission's
+    int seed = 1;
+  };
+  struct Sample {
+    double wheel_left_rad_s = 0.0, wheel_right_rad_s = 0.0;
+    Pose odom_pose;                      ///< wheel odometry (effective geometry)
+    double odom_v_m_s = 0.0, odom_omega_rad_s = 0.0;
+    std::array<double, 4> odom_twist_cov{};  ///< (v, omega) 2x2 row-major
+    double gyro_rad_s = 0.0, gyro_var = 0.0;
+    double heading_rad = 0.0, heading_var = 0.0;  ///< calibrated magnetometer heading
+    bool has_mag = false;
+    std::array<double, 3> mag_ut{};
+    Pose truth;
+    double truth_v_m_s = 0.0, truth_omega_rad_s = 0.0;
+  };
+  explicit Plant(const Config& c);
+  ~Plant();
+  Sample Step(double pwm_left_us, double pwm_right_us);
+  double sample_time_s() const;
+  std::string Describe() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace ugv_bridge
