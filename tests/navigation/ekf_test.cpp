@@ -1,6 +1,8 @@
 // EKF tests (SPEC §7). Twin-based tests use tests/navigation/twin_run.h; the
 // rest drive the filter with synthetic measurements.
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <limits>
 
@@ -36,14 +38,25 @@ TEST(EkfTwin, PoseAndBiasNeesInsideChiSquareBand) {
   const EkfParams p = DefaultParams();
   constexpr int kRuns = 20;
   constexpr int kStates = 4;
-  double sum = 0.0;
+  double sum = 0.0, sum_full = 0.0, sum_pose = 0.0, sum_sq_pos = 0.0, max_pos = 0.0;
   std::size_t count = 0;
   for (int m = 0; m < kRuns; ++m) {
     const test::TwinRunResult r = test::RunEkfOnTwin(p, 1000 + static_cast<std::uint64_t>(m));
-    for (const test::StepRecord& s : r.steps) sum += s.nees_pose_bias;
+    for (const test::StepRecord& s : r.steps) {
+      sum += s.nees_pose_bias;
+      sum_full += s.nees;
+      sum_pose += s.nees_pose;
+      sum_sq_pos += s.position_error_m * s.position_error_m;
+      max_pos = std::max(max_pos, s.position_error_m);
+    }
     count += r.steps.size();
   }
-  const double mean_nees = sum / static_cast<double>(count);
+  const double n = static_cast<double>(count);
+  const double mean_nees = sum / n;
+  // Reported for docs/navigation.md.
+  std::printf("mean NEES over %d runs x %zu steps: (x,y,psi,b) %.3f, (x,y,psi) %.3f, all 6 states %.3f; "
+              "position error RMS %.4f m, max %.4f m\n",
+              kRuns, count / kRuns, mean_nees, sum_pose / n, sum_full / n, std::sqrt(sum_sq_pos / n), max_pos);
   const double lo = ChiSquareQuantile(kStates * kRuns, 0.025) / kRuns;
   const double hi = ChiSquareQuantile(kStates * kRuns, 0.975) / kRuns;
   EXPECT_GT(mean_nees, lo) << "filter pessimistic: mean NEES " << mean_nees;
