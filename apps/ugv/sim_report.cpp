@@ -34,7 +34,8 @@ void WriteText(const std::string& path, const std::string& text) {
   if (!out) throw InputError(fmt::format("{}: cannot write file", path));
 }
 
-// Writes SCRIPT and runs gnuplot on it in DIR; returns false (with a warning) when it cannot.
+}  // namespace
+
 bool RunGnuplot(const std::string& dir, const std::string& script_name, const std::string& script) {
   WriteText(dir + "/" + script_name, script);
   if (PngTerminal().empty()) {
@@ -51,12 +52,11 @@ bool RunGnuplot(const std::string& dir, const std::string& script_name, const st
   return true;
 }
 
-std::string Header() {
+std::string PlotHeader() {
   return fmt::format("set terminal {}\nset datafile separator ','\nset datafile columnheaders\nset grid\nset offsets 0, 0, graph 0.05, graph 0.05\n",
                      PngTerminal().empty() ? "png" : PngTerminal());
 }
 
-// Obstacles (drawn at the collision radius) and the goal circle (the tolerance) for trajectory plots.
 std::string WriteScene(const std::string& dir, const Mission& m, const std::string& stem) {
   std::vector<double> ox, oy, orad, oinf;
   for (const Obstacle& o : m.obstacles) {
@@ -76,15 +76,17 @@ std::string WriteScene(const std::string& dir, const Mission& m, const std::stri
         "title 'obstacle + collision radius', ",
         stem, FormatDouble(m.apf.rho0_m));
   }
+  // Start and goal come from a file too: gnuplot's '+' pseudo-file would stretch the
+  // autoscaled axes to its default sampling range.
+  WriteCsv(dir + "/" + stem + "_goal.csv", {"x_m", "y_m", "r_m"},
+           {{m.goal_m.x, m.start.x_m}, {m.goal_m.y, m.start.y_m}, {m.goal_tolerance_m, 0.0}});
   plot += fmt::format(
-      "'+' using ({0}):({1}):({2}) every ::0::0 with circles lc rgb '#33aa33' fs solid 0.3 title 'goal ({2} m)', "
-      "'+' using ({3}):({4}) every ::0::0 with points pt 5 ps 1.5 lc rgb 'black' title 'start'",
-      FormatDouble(m.goal_m.x), FormatDouble(m.goal_m.y), FormatDouble(m.goal_tolerance_m), FormatDouble(m.start.x_m),
-      FormatDouble(m.start.y_m));
+      "'{0}_goal.csv' using 'x_m':'y_m':'r_m' every ::0::0 with circles lc rgb '#33aa33' fs solid 0.3 "
+      "title 'goal ({1} m)', "
+      "'{0}_goal.csv' using 'x_m':'y_m' every ::1::1 with points pt 5 ps 1.5 lc rgb 'black' title 'start'",
+      stem, FormatDouble(m.goal_tolerance_m));
   return plot;
 }
-
-}  // namespace
 
 PlantSpec PlantFromFlag(const std::string& flag) { return flag.empty() ? DefaultPlantSpec() : ResolvePlantSpec(flag); }
 
@@ -165,7 +167,7 @@ std::vector<std::string> WriteRunOutputs(const std::string& dir, const Mission& 
   };
   for (const Figure& f : figures) {
     const std::string png = stem + "_" + f.name + ".png";
-    const std::string script = Header() + fmt::format("set output '{}'\n", png) + f.body;
+    const std::string script = PlotHeader() + fmt::format("set output '{}'\n", png) + f.body;
     if (RunGnuplot(dir, stem + "_" + f.name + ".gp", script)) files.push_back(dir + "/" + png);
   }
   return files;
@@ -186,7 +188,7 @@ std::vector<std::string> WriteComparisonPlot(const std::string& dir, const Missi
                         kColours[i % std::size(kColours)], r.controller, TerminationName(r.metrics.termination));
   }
   const std::string script =
-      Header() + fmt::format("set output 'compare_trajectories.png'\nset title '{}: controllers compared on {} "
+      PlotHeader() + fmt::format("set output 'compare_trajectories.png'\nset title '{}: controllers compared on {} "
                              "(cf. thesis fig. 4.10 / 4.17)' noenhanced\nset xlabel 'x [m]'\nset ylabel 'y [m]'\n"
                              "set size ratio -1\nset key outside bottom center horizontal\nplot {}\n",
                              m.name, runs.empty() ? "" : runs[0].plant_description, plot);

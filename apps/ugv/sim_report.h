@@ -27,4 +27,11 @@ std::vector<std::string> WriteRunOutputs(const std::string& dir, const Mission& 
 std::vector<std::string> WriteComparisonPlot(const std::string& dir, const Mission& mission,
                                              const std::vector<SimResult>& runs);
 
+/// Writes SCRIPT into DIR and runs gnuplot on it there; false (with a warning) when it cannot.
+bool RunGnuplot(const std::string& dir, const std::string& script_name, const std::string& script);
+/// The common head of the plot scripts: PNG terminal, CSV with column headers, grid.
+std::string PlotHeader();
+/// Writes DIR/<stem>_obstacles.csv and returns the gnuplot plot terms drawing the obstacles
+/// (at the collision radius and the APF influence), the goal tolerance and the start.
+std::string WriteScene(const std::string& dir, const Mission& mission, const std::string& stem);
 }  // namespace ugv::cli

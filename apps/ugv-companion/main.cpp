@@ -1,0 +1,120 @@
+// ugv-companion: the companion computer's GNC process (EKF + APF + controller)
+// driving the firmware over MAVLink v2 / UDP. Argument parsing and wiring only.
+
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "ugv/companion/companion.h"
+#include "ugv/core/error.h"
+#include "ugv/firmware/host/twin_hal.h"
+#include "ugv/model/twin.h"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void OnSignal(int) { g_stop.store(true); }
+
+nlohmann::json ResultJson(const ugv::companion::CompanionResult& r) {
+  const ugv::SimMetrics& m = r.metrics;
+  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  return {{"success", r.ok()},
+          {"termination", r.termination},
+          {"message", r.message},
+          {"time_to_goal_s", r.ok() ? num(m.time_s) : nlohmann::json(nullptr)},
+          {"elapsed_s", m.time_s},
+          {"path_length_m", m.path_length_m},
+          {"max_abs_cross_track_m", m.max_abs_cross_track_m},
+          {"rms_cross_track_m", m.rms_cross_track_m},
+          {"min_clearance_m", num(m.min_clearance_m)},
+          {"saturation_fraction", m.saturation_fraction},
+          {"command_total_variation", m.command_total_variation},
+          {"control_effort_s", m.control_effort},
+          {"final_distance_m", m.final_distance_m},
+          {"true_goal_reached", m.true_goal_reached},
+          {"steps", m.steps},
+          {"truth_available", r.truth_available},
+          {"ekf_rms_position_error_m", r.truth_available ? num(r.ekf_rms_position_error_m) : nlohmann::json(nullptr)},
+          {"ekf_max_position_error_m", r.truth_available ? num(r.ekf_max_position_error_m) : nlohmann::json(nullptr)},
+          {"ekf_rejected_measurements", r.ekf_rejected},
+          {"calibrated_magnetometer", r.calibrated_here},
+          {"status_texts", r.status_texts}};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"ugv-companion: companion GNC (EKF + APF + controller) driving the ugv firmware over MAVLink/UDP"};
+  std::string mission = "real", controller = "smc", udp_local = "127.0.0.1:14550", udp_remote = "127.0.0.1:14556";
+  std::string key_file, ekf_file, out_dir;
+  bool json = false, no_calibrate = false, no_heading = false;
+  double link_wait_s = 10.0;
+  app.add_option("--mission", mission, "obstacle-free | obstacles | real | FILE.yaml")->capture_default_str();
+  app.add_option("--controller", controller, "smc | smc-listing | pid")->capture_default_str();
+  app.add_option("--udp-local", udp_local, "HOST:PORT where telemetry is received")->capture_default_str();
+  app.add_option("--udp-remote", udp_remote, "HOST:PORT of the firmware")->capture_default_str();
+  app.add_option("--signing-key", key_file, "File with the 32-byte signing secret as 64 hex characters");
+  app.add_option("--ekf", ekf_file, "EKF parameter file (default: config/ekf.yaml)");
+  app.add_option("--out", out_dir, "Directory for the trace (companion.csv) and result.json");
+  app.add_option("--link-wait", link_wait_s, "Seconds to wait for the firmware")->capture_default_str()->check(CLI::Range(0.1, 600.0));
+  app.add_flag("--no-calibrate", no_calibrate, "Do not calibrate the magnetometer (arming then needs a stored calibration)");
+  app.add_flag("--no-heading", no_heading, "No magnetometer heading in the EKF (encoders and gyro only)");
+  app.add_flag("--json", json, "Print the result as one JSON object");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    namespace host = ugv::firmware::host;
+    ugv::companion::CompanionOptions o;
+    o.mission = ugv::ResolveMission(mission);
+    o.controller = controller;
+    o.ekf = ugv::LoadEkfParams(ekf_file.empty() ? ugv::DefaultEkfParamsPath() : ekf_file);
+    o.wheel_radius_m = ugv::LoadTwinParams(ugv::DefaultTwinParamsPath()).geometry.wheel_radius_m;
+    o.calibrate = !no_calibrate;
+    o.use_heading = !no_heading;
+    o.link_wait_s = link_wait_s;
+    o.stop = &g_stop;
+    if (!key_file.empty()) {
+      std::ifstream in(key_file);
+      if (!in) throw ugv::InputError(fmt::format("--signing-key {}: cannot open the file", key_file));
+      std::stringstream ss;
+      ss << in.rdbuf();
+      o.link.key = ugv::mavlink::ParseHexKey(ss.str());
+      if (!o.link.key)
+        throw ugv::InputError(fmt::format("--signing-key {}: expected 64 hexadecimal characters", key_file));
+    }
+    host::UdpSocket socket(host::ParseSocketAddress(udp_local, "--udp-local"),
+                           host::ParseSocketAddress(udp_remote, "--udp-remote"));
+    struct sigaction sa{};
+    sa.sa_handler = OnSignal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
+    ugv::companion::Companion companion(socket, o);
+    const ugv::companion::CompanionResult r = companion.Run();
+    const nlohmann::json j = ResultJson(r);
+    if (!out_dir.empty()) {
+      std::filesystem::create_directories(out_dir);
+      ugv::companion::WriteCompanionTrace(out_dir + "/companion.csv", r);
+      std::ofstream(out_dir + "/result.json") << j.dump(2) << "\n";
+    }
+    if (json) {
+      std::printf("%s\n", j.dump().c_str());
+    } else {
+      std::printf("%s: %s%s%s\n", o.mission.name.c_str(), r.termination.c_str(), r.message.empty() ? "" : " — ",
+                  r.message.c_str());
+    }
+    return r.ok() ? 0 : 3;
+  } catch (const ugv::InputError& e) {
+    std::fprintf(stderr, "ugv-companion: error: %s\n", e.what());
+    return 1;
+  }
+}

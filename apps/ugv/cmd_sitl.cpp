@@ -1,0 +1,206 @@
+// ugv sitl: the deployed stack in software-in-the-loop. Starts ugv-firmware
+// (on the digital twin) and ugv-companion (EKF + APF + controller) as separate
+// processes talking MAVLink v2 over loopback UDP, runs a mission, stops both
+// whatever happens, and reports the mission metrics, the EKF's error against
+// the twin's ground truth, and plots beside the NARX-plant simulation.
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <thread>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "command.h"
+#include "process.h"
+#include "sim_report.h"
+#include "ugv/core/error.h"
+#include "ugv/firmware/fsm.h"
+#include "ugv/firmware/host/twin_hal.h"
+#include "ugv/mavlink/link.h"
+#include "ugv/sim/mission.h"
+#include "ugv/sim/simulator.h"
+#include "ugv/sysid/csv.h"
+
+namespace ugv::cli {
+namespace {
+
+namespace fs = std::filesystem;
+namespace mav = ugv::mavlink;
+
+struct Options {
+  std::string mission = "real";
+  std::string controller = "smc";
+  std::string out = "out/sitl";
+  std::uint64_t seed = 1;
+  double kill_companion_after_s = 0.0;
+  bool json = false;
+  bool no_plots = false;
+};
+
+// After the companion is killed, listens where it listened and reports when
+// the firmware shows its link-loss failsafe (mode) and zero PWM (servo outputs).
+nlohmann::json WatchFailsafe(int port, double window_s) {
+  namespace host = ugv::firmware::host;
+  host::UdpSocket sock({"127.0.0.1", port}, {"127.0.0.1", 9});
+  mav::Link link(mav::LinkConfig{});
+  const auto t0 = std::chrono::steady_clock::now();
+  double failsafe_at = -1.0, stopped_at = -1.0;
+  std::string status;
+  std::array<std::uint8_t, 2048> buf{};
+  while (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < window_s &&
+         (failsafe_at < 0 || stopped_at < 0)) {
+    const long n = sock.Receive(buf, 50);
+    if (n <= 0) continue;
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    link.Receive(std::span<const std::uint8_t>(buf.data(), static_cast<std::size_t>(n)), 0,
+                 [&](const mav::FrameView&, const mav::Message& m) {
+                   if (const auto* hb = std::get_if<mav::Heartbeat>(&m)) {
+                     if (hb->custom_mode == static_cast<std::uint32_t>(firmware::FsmState::kFailsafeLink) && failsafe_at < 0)
+                       failsafe_at = t;
+                   } else if (const auto* so = std::get_if<mav::ServoOutputRaw>(&m)) {
+                     if (so->servo_raw[0] == 20000 && so->servo_raw[1] == 20000 && stopped_at < 0) stopped_at = t;
+                   } else if (const auto* st = std::get_if<mav::Statustext>(&m)) {
+                     if (status.empty()) status = std::string(st->view());
+                   }
+                 });
+  }
+  nlohmann::json j;
+  j["failsafe_state_seen"] = failsafe_at >= 0;
+  j["motors_stopped"] = stopped_at >= 0;
+  j["failsafe_seen_after_kill_s"] = failsafe_at >= 0 ? nlohmann::json(failsafe_at) : nlohmann::json(nullptr);
+  j["motors_stopped_after_kill_s"] = stopped_at >= 0 ? nlohmann::json(stopped_at) : nlohmann::json(nullptr);
+  j["statustext"] = status;
+  return j;
+}
+
+void PlotSitl(const std::string& dir, const Mission& mission, const std::string& sim_csv) {
+  const std::string script = fmt::format(
+      "{}set output 'sitl_trajectory.png'\nset size ratio -1\nset xlabel 'x [m]'\nset ylabel 'y [m]'\n"
+      "set title 'mission {}: twin truth vs EKF (SITL) vs NARX-plant simulation'\nset key outside bottom center horizontal\n"
+      "plot {}, 'companion.csv' using 'truth_x_m':'truth_y_m' with lines lw 2 lc rgb '#1f77b4' title 'SITL truth (twin)', "
+      "'companion.csv' using 'ekf_x_m':'ekf_y_m' with lines lw 2 dt 2 lc rgb '#ff7f0e' title 'SITL EKF estimate', "
+      "'{}' using 'truth_x_m':'truth_y_m' with lines lw 2 lc rgb '#2ca02c' title 'simulation (NARX plant)'\n"
+      "set output 'sitl_ekf_error.png'\nset size noratio\nset xlabel 't [s]'\nset ylabel 'error [m], [rad]'\n"
+      "set title 'EKF error against the twin truth, with 1-sigma'\nset key inside top left\n"
+      "plot 'companion.csv' using 't_s':(sqrt(($2-$10)**2+($3-$11)**2)) with lines lw 2 title 'position error', "
+      "'companion.csv' using 't_s':(sqrt($7**2+$8**2)) with lines dt 2 title 'position 1-sigma', "
+      "'companion.csv' using 't_s':(abs($4-$12)) with lines lw 2 title '|heading error|', "
+      "'companion.csv' using 't_s':'ekf_sigma_psi_rad' with lines dt 2 title 'heading 1-sigma'\n"
+      "set output 'sitl_pwm.png'\nset ylabel 'PWM [us]'\nset title 'PWM commands sent to the firmware'\n"
+      "plot 'companion.csv' using 't_s':'pwm_left_us' with steps title 'PWM left', "
+      "'companion.csv' using 't_s':'pwm_right_us' with steps title 'PWM right'\n",
+      PlotHeader(), mission.name, WriteScene(dir, mission, "sitl"), fs::path(sim_csv).filename().string());
+  RunGnuplot(dir, "sitl.gp", script);
+}
+
+int RunSitl(const Options& o) {
+  const Mission mission = ResolveMission(o.mission);
+  MakeController(o.controller);  // unknown names fail before anything starts
+  fs::create_directories(o.out);
+  const std::string dir = fs::absolute(o.out).string();
+  fs::remove_all(dir + "/storage");
+  for (const char* f : {"firmware.log", "companion.log", "result.json"}) fs::remove(dir + "/" + f);
+  const std::string bin = ExecutableDir();
+  const int fw_port = FreeUdpPort();
+  int comp_port = FreeUdpPort();
+  while (comp_port == fw_port) comp_port = FreeUdpPort();
+
+  ChildProcess firmware({bin + "/ugv-firmware", "--udp-local", fmt::format("127.0.0.1:{}", fw_port), "--udp-remote",
+                         fmt::format("127.0.0.1:{}", comp_port), "--storage", dir + "/storage", "--shell-port", "0",
+                         "--no-terminal", "--seed", std::to_string(o.seed)},
+                        dir + "/firmware.log", dir + "/firmware.log");
+  ChildProcess companion({bin + "/ugv-companion", "--mission", o.mission, "--controller", o.controller, "--udp-local",
+                          fmt::format("127.0.0.1:{}", comp_port), "--udp-remote",
+                          fmt::format("127.0.0.1:{}", fw_port), "--out", dir},
+                         dir + "/companion.log", dir + "/companion.log");
+  nlohmann::json failsafe;
+  bool killed = false;
+  if (o.kill_companion_after_s > 0.0 && !companion.Wait(o.kill_companion_after_s)) {
+    companion.Kill();
+    killed = true;
+    failsafe = WatchFailsafe(comp_port, 3.0);
+  }
+  // Calibration (~5 s), the mission and the shutdown handshake.
+  const bool done = companion.Wait(mission.timeout_s + 90.0);
+  if (!done) companion.Stop(2.0);
+  const bool fw_clean = firmware.Stop(5.0);
+
+  nlohmann::json j;
+  if (killed) {
+    j["success"] = false;
+    j["termination"] = "companion-killed";
+    j["failsafe"] = failsafe;
+  } else if (fs::exists(dir + "/result.json")) {
+    std::ifstream in(dir + "/result.json");
+    j = nlohmann::json::parse(in);
+  } else {
+    j["success"] = false;
+    j["termination"] = done ? "companion-failed" : "companion-timeout";
+  }
+  j["mission"] = mission.name;
+  j["controller"] = o.controller;
+  j["firmware_stopped_cleanly"] = fw_clean;
+  j["companion_exit_status"] = companion.exit_status();
+
+  // The same mission on the identified plant, for the sim-vs-"real" comparison.
+  SimOptions so;
+  so.controller = o.controller;
+  so.plant = DefaultPlantSpec();
+  so.seed = o.seed;
+  const SimResult sim = RunMission(mission, so);
+  j["simulation"] = MetricsJson(sim.metrics);
+  j["simulation"]["plant"] = sim.plant_description;
+  if (!killed && !o.no_plots && fs::exists(dir + "/companion.csv")) {
+    WriteTrace(dir + "/simulation.csv", sim);
+    PlotSitl(dir, mission, dir + "/simulation.csv");
+  }
+  std::ofstream(dir + "/sitl.json") << j.dump(2) << "\n";
+  if (o.json) {
+    fmt::print("{}\n", j.dump());
+  } else {
+    auto num = [&](const nlohmann::json& v, const char* key) {
+      return v.contains(key) && v[key].is_number() ? fmt::format("{:.3f}", v[key].get<double>()) : std::string("-");
+    };
+    fmt::print("SITL mission '{}' with {}: {}{}\n", mission.name, o.controller, j.value("termination", "?"),
+               j.value("success", false) ? " (success)" : "");
+    if (killed) {
+      fmt::print("  companion killed after {:.1f} s; firmware failsafe state seen: {}, motors stopped: {} ({} s)\n",
+                 o.kill_companion_after_s, failsafe["failsafe_state_seen"].get<bool>(),
+                 failsafe["motors_stopped"].get<bool>(), num(failsafe, "motors_stopped_after_kill_s"));
+    } else {
+      fmt::print("  {:<28} {:>10} {:>14}\n", "", "SITL (twin)", "sim (NARX)");
+      for (const char* k : {"time_to_goal_s", "path_length_m", "max_abs_cross_track_m", "rms_cross_track_m",
+                            "final_distance_m", "saturation_fraction"})
+        fmt::print("  {:<28} {:>10} {:>14}\n", k, num(j, k), num(j["simulation"], k));
+      fmt::print("  {:<28} {:>10}\n  {:<28} {:>10}\n", "ekf_rms_position_error_m", num(j, "ekf_rms_position_error_m"),
+                 "ekf_max_position_error_m", num(j, "ekf_max_position_error_m"));
+    }
+    fmt::print("  outputs in {}\n", dir);
+  }
+  return j.value("success", false) || killed ? 0 : 3;
+}
+
+const bool kRegistered = RegisterCommand({
+    "sitl",
+    "Run a mission on the deployed stack: ugv-firmware on the twin + ugv-companion over MAVLink/UDP",
+    45,
+    [](CLI::App& app) -> RunFn {
+      auto o = std::make_shared<Options>();
+      app.add_option("--mission", o->mission, "obstacle-free | obstacles | real | FILE.yaml")->capture_default_str();
+      app.add_option("--controller", o->controller, "smc | smc-listing | pid")->capture_default_str();
+      app.add_option("--out", o->out, "Output directory (logs, traces, plots, sitl.json)")->capture_default_str();
+      app.add_option("--seed", o->seed, "Seed of the twin's sensor noise")->capture_default_str();
+      app.add_option("--kill-companion-after", o->kill_companion_after_s,
+                     "Kill the companion (SIGKILL) after this many seconds and check the firmware's failsafe")
+          ->check(CLI::Range(0.0, 600.0));
+      app.add_flag("--no-plots", o->no_plots, "Skip the plots");
+      app.add_flag("--json", o->json, "Print one JSON object");
+      return [o]() { return RunSitl(*o); };
+    },
+});
+
+}  // namespace
+}  // namespace ugv::cli

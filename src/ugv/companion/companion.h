@@ -1,0 +1,94 @@
+#pragma once
+// The companion computer's GNC process (SPEC §10, thesis ch. 5): it talks
+// MAVLink v2 to the firmware, estimates the pose with the EKF from the
+// telemetry (wheel distances, gyro, calibrated magnetometer heading), and runs
+// the mission — APF guidance and the controller chosen by name — through the
+// same MissionExecutor as the simulator, sending PWM commands at Ts.
+//
+// Sequence: wait for the firmware's HEARTBEAT -> magnetometer calibration
+// (COMMAND_LONG 241) if the firmware has none -> arm (400) -> auto mode (176)
+// -> control loop -> zero PWM, safe mode, disarm. Heartbeats go out at 1 Hz
+// throughout, so the firmware's link-loss failsafe sees a live companion.
+//
+// Frames: the mission frame is the robot's body frame at mission start
+// (SPEC §1). Headings from the magnetometer and the firmware's ground truth
+// (when it publishes UGV_TRUTH) are expressed in it relative to their values
+// at mission start.
+
+#include <atomic>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "ugv/firmware/hal.h"
+#include "ugv/mavlink/link.h"
+#include "ugv/navigation/ekf.h"
+#include "ugv/sim/mission_executor.h"
+
+namespace ugv::companion {
+
+/// The companion's MAVLink identity: system 2, MAV_COMP_ID_ONBOARD_COMPUTER (191).
+inline mavlink::LinkConfig CompanionLinkConfig() {
+  mavlink::LinkConfig c;
+  c.sysid = 2;
+  c.compid = 191;
+  return c;
+}
+
+struct CompanionOptions {
+  Mission mission;
+  std::string controller = "smc";
+  EkfParams ekf;
+  mavlink::LinkConfig link = CompanionLinkConfig();
+  std::uint8_t target_sysid = 1;
+  double wheel_radius_m = 0.025;        ///< radius the firmware's WHEEL_DISTANCE uses
+  double link_wait_s = 10.0;            ///< for the firmware's first HEARTBEAT
+  double ack_timeout_s = 1.0;           ///< per attempt
+  int command_attempts = 3;
+  bool calibrate = true;                ///< calibrate the magnetometer when the firmware has none
+  double calibration_timeout_s = 60.0;
+  double telemetry_timeout_s = 1.0;     ///< no telemetry this long during the mission = link lost
+  bool use_heading = true;              ///< EKF heading corrections from the magnetometer
+  const std::atomic<bool>* stop = nullptr;
+};
+
+struct CompanionSample {
+  SimSample sim;            ///< references, commands, true and estimated pose (mission frame)
+  OdometryEstimate ekf;     ///< the EKF's output at the step
+  bool truth_valid = false;
+};
+
+struct CompanionResult {
+  /// "goal", "collision", "timeout", "stuck" (the mission's end), or what stopped it
+  /// early: "no-link", "calibration-failed", "arming-refused", "mode-refused",
+  /// "link-lost", "firmware-failsafe", "interrupted".
+  std::string termination;
+  std::string message;           ///< the reason, e.g. the firmware's STATUSTEXT
+  SimMetrics metrics;
+  bool truth_available = false;
+  double ekf_rms_position_error_m = 0.0;
+  double ekf_max_position_error_m = 0.0;
+  int ekf_rejected = 0;          ///< gated or non-finite measurements
+  bool calibrated_here = false;  ///< this run calibrated the magnetometer
+  std::vector<CompanionSample> trace;
+  std::vector<std::string> status_texts;
+  bool ok() const { return termination == "goal"; }
+};
+
+class Companion {
+ public:
+  Companion(firmware::DatagramSocket& socket, CompanionOptions options);
+  CompanionResult Run();
+
+ private:
+  struct Telemetry;
+  class Session;
+  firmware::DatagramSocket& socket_;
+  CompanionOptions options_;
+};
+
+/// Writes the trace as CSV (one row per control step).
+void WriteCompanionTrace(const std::string& path, const CompanionResult& r);
+
+}  // namespace ugv::companion

@@ -1,0 +1,138 @@
+#include "ugv/sim/mission_executor.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "ugv/core/error.h"
+#include "ugv/guidance/apf.h"
+
+namespace ugv {
+
+double CrossTrackDistance(const Mission& m, Vec2 p) {
+  const Vec2 line = m.goal_m - m.start.Position();
+  const double len = line.Norm();
+  const Vec2 rel = p - m.start.Position();
+  if (len < 1e-12) return rel.Norm();
+  return std::fabs(line.x * rel.y - line.y * rel.x) / len;
+}
+
+double ObstacleClearance(const Mission& m, Vec2 p) {
+  double c = std::numeric_limits<double>::infinity();
+  for (const Obstacle& o : m.obstacles) c = std::min(c, (p - o.position_m).Norm() - o.radius_m);
+  return c;
+}
+
+MissionExecutor::MissionExecutor(Mission mission, std::unique_ptr<Controller> controller)
+    : mission_(std::move(mission)), controller_(std::move(controller)) {
+  UGV_DEMAND(controller_ != nullptr);
+  Reset();
+}
+
+void MissionExecutor::Reset() {
+  controller_->Reset();
+  stuck_ = StuckState{};
+  metrics_ = SimMetrics{};
+  metrics_.min_clearance_m = std::numeric_limits<double>::infinity();
+  sum_sq_cross_ = 0.0;
+  observed_ = 0;
+  commands_ = 0;
+  last_truth_ = mission_.start;
+  last_ = ControllerOutput{};
+}
+
+void MissionExecutor::Observe(const ExecutorMeasurement& m) {
+  const double cross = CrossTrackDistance(mission_, m.truth.Position());
+  metrics_.max_abs_cross_track_m = std::max(metrics_.max_abs_cross_track_m, cross);
+  sum_sq_cross_ += cross * cross;
+  metrics_.min_clearance_m = std::min(metrics_.min_clearance_m, ObstacleClearance(mission_, m.truth.Position()));
+  metrics_.path_length_m += (m.truth.Position() - last_truth_.Position()).Norm();
+  last_truth_ = m.truth;
+  ++observed_;
+}
+
+void MissionExecutor::Finish(Termination t, const ExecutorMeasurement& m) {
+  metrics_.termination = t;
+  metrics_.success = t == Termination::kGoal;
+  metrics_.time_s = m.t_s;
+  metrics_.final_distance_m = (m.truth.Position() - mission_.goal_m).Norm();
+  metrics_.steps = commands_;
+  metrics_.rms_cross_track_m = observed_ > 0 ? std::sqrt(sum_sq_cross_ / observed_) : 0.0;
+  metrics_.saturation_fraction = commands_ > 0 ? metrics_.saturation_fraction / commands_ : 0.0;
+  metrics_.omega_saturation_fraction = commands_ > 0 ? metrics_.omega_saturation_fraction / commands_ : 0.0;
+  metrics_.true_goal_reached = metrics_.final_distance_m <= mission_.goal_tolerance_m;
+  metrics_.escapes = stuck_.escapes;
+}
+
+void MissionExecutor::Abort(const ExecutorMeasurement& m) {
+  if (finished()) return;
+  Observe(m);
+  Finish(Termination::kTimeout, m);
+  metrics_.success = false;
+}
+
+Termination MissionExecutor::Step(const ExecutorMeasurement& m, SimSample* sample) {
+  UGV_DEMAND(!finished());
+  const double ts = mission_.sample_time_s;
+  Observe(m);
+  const double clearance = ObstacleClearance(mission_, m.truth.Position());
+  const double nav_distance = (m.nav.Position() - mission_.goal_m).Norm();
+
+  StuckState next_stuck;
+  const StuckVerdict verdict = StuckStep(mission_.stuck, stuck_, m.t_s, nav_distance, &next_stuck);
+  stuck_ = next_stuck;
+  Termination end = Termination::kRunning;
+  if (clearance < mission_.collision_radius_m) {
+    end = Termination::kCollision;
+  } else if (nav_distance <= mission_.goal_tolerance_m) {
+    end = Termination::kGoal;
+  } else if (m.t_s >= mission_.timeout_s - 1e-9) {
+    end = Termination::kTimeout;
+  } else if (verdict == StuckVerdict::kStuck) {
+    end = Termination::kStuck;
+  }
+
+  SimSample s;
+  s.t_s = m.t_s;
+  s.truth = m.truth;
+  s.nav = m.nav;
+  s.v_m_s = m.twist.v_m_s;
+  s.omega_rad_s = m.twist.omega_rad_s;
+  s.wheels = m.wheels;
+  s.cross_track_m = CrossTrackDistance(mission_, m.truth.Position());
+  s.clearance_m = clearance;
+  if (end != Termination::kRunning) {
+    Finish(end, m);
+    if (sample != nullptr) *sample = s;
+    return end;
+  }
+
+  s.escaping = verdict == StuckVerdict::kEscaping;
+  const ApfReference ref = ComputeApf(mission_.apf, m.nav, mission_.goal_m, mission_.obstacles, s.escaping);
+  s.v_ref_m_s = ref.v_ref_m_s;
+  s.psi_ref_rad = ref.psi_ref_rad;
+  s.tracking_point_m = TrackingPoint(m.nav, ref.v_ref_m_s, ref.psi_ref_rad, ts);
+
+  ControllerInput in;
+  in.pose = m.nav;
+  in.v_m_s = m.twist.v_m_s;
+  in.omega_rad_s = m.twist.omega_rad_s;
+  in.velocity_world_m_s = m.nav.BodyToWorld({m.twist.v_m_s, 0.0});
+  in.v_ref_m_s = ref.v_ref_m_s;
+  in.psi_ref_rad = ref.psi_ref_rad;
+  s.control = controller_->Compute(in);
+
+  const ControllerOutput& c = s.control;
+  if (c.diag.Saturated()) metrics_.saturation_fraction += 1.0;  // counts until Finish()
+  if (c.diag.omega_saturated) metrics_.omega_saturation_fraction += 1.0;
+  if (commands_ > 0)
+    metrics_.command_total_variation += std::fabs(c.v_cmd - last_.v_cmd) + std::fabs(c.omega_cmd - last_.omega_cmd);
+  const double dl = c.pwm.left_us / 20000.0, dr = c.pwm.right_us / 20000.0;
+  metrics_.control_effort += (dl * dl + dr * dr) * ts;
+  last_ = c;
+  ++commands_;
+  if (sample != nullptr) *sample = s;
+  return Termination::kRunning;
+}
+
+}  // namespace ugv
