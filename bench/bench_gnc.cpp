@@ -43,8 +43,8 @@ BENCHMARK(BM_ApfStep);
 void BM_ClosedLoopStep(benchmark::State& state) {
   const ugv::Mission m = ugv::BuiltinMission("obstacles");
   const ugv::PlantSpec spec = ugv::DefaultPlantSpec();
-  ugv::ClosedLoopSim sim(m, ugv::MakePlant(spec, {}, 1, m.sample_time_s, m.start), ugv::MakeController("smc"),
-                         spec.geometry, {}, 1);
+  ugv::ClosedLoopSim sim(m, ugv::MakePlant(spec, {}, 1, m.sample_time_s, m.start),
+                         ugv::MakeController("smc"), spec.geometry, {}, 1);
   for (auto _ : state) {
     if (sim.Step(nullptr) != ugv::Termination::kRunning) sim.Reset();  // once per ~480 steps
   }

@@ -1,8 +1,8 @@
 // ugv compare: several controllers on one mission, side by side (thesis figs 4.10, 4.17).
 
-#include <memory>
-
 #include <fmt/format.h>
+
+#include <memory>
 
 #include "command.h"
 #include "sim_report.h"
@@ -26,12 +26,16 @@ const bool kRegistered = RegisterCommand({
     41,
     [](CLI::App& app) -> RunFn {
       auto o = std::make_shared<Options>();
-      app.add_option("--mission", o->mission, "obstacle-free | obstacles | real | FILE.yaml")->required();
-      app.add_option("--controllers", o->controllers, "Comma-separated: smc,pid[,smc-listing]")->capture_default_str();
+      app.add_option("--mission", o->mission, "obstacle-free | obstacles | real | FILE.yaml")
+          ->required();
+      app.add_option("--controllers", o->controllers, "Comma-separated: smc,pid[,smc-listing]")
+          ->capture_default_str();
       app.add_option("--plant", o->plant, "MODEL.json | twin (default as for simulate)");
-      app.add_option("--seed", o->seed, "Seed of the plant's and sensors' noise")->capture_default_str();
+      app.add_option("--seed", o->seed, "Seed of the plant's and sensors' noise")
+          ->capture_default_str();
       app.add_option("--out", o->out, "Directory for the time series and the comparison plot");
-      app.add_flag("--json", o->json, "Print {\"controllers\": {name: metrics}} as one JSON object");
+      app.add_flag("--json", o->json,
+                   "Print {\"controllers\": {name: metrics}} as one JSON object");
       return [o]() {
         const Mission mission = ResolveMission(o->mission);
         const std::vector<std::string> names = SplitList(o->controllers);
@@ -49,7 +53,8 @@ const bool kRegistered = RegisterCommand({
         if (!o->out.empty()) {
           files = WriteComparisonPlot(o->out, mission, runs);
           for (const SimResult& r : runs) {
-            const auto more = WriteRunOutputs(o->out, mission, r, mission.name + "_" + r.controller);
+            const auto more =
+                WriteRunOutputs(o->out, mission, r, mission.name + "_" + r.controller);
             files.insert(files.end(), more.begin(), more.end());
           }
         }
@@ -63,14 +68,15 @@ const bool kRegistered = RegisterCommand({
           return 0;
         }
         fmt::print("mission {} / plant {}\n", mission.name, runs.front().plant_description);
-        fmt::print("{:<12} {:>8} {:>10} {:>8} {:>9} {:>9} {:>9} {:>8} {:>8}\n", "controller", "result", "time_s",
-                   "path_m", "max_ct_m", "rms_ct_m", "clear_m", "sat", "TV");
+        fmt::print("{:<12} {:>8} {:>10} {:>8} {:>9} {:>9} {:>9} {:>8} {:>8}\n", "controller",
+                   "result", "time_s", "path_m", "max_ct_m", "rms_ct_m", "clear_m", "sat", "TV");
         for (const SimResult& r : runs) {
           const SimMetrics& m = r.metrics;
-          fmt::print("{:<12} {:>8} {:>10.1f} {:>8.3f} {:>9.4f} {:>9.4f} {:>9} {:>8.3f} {:>8.3f}\n", r.controller,
-                     TerminationName(m.termination), m.time_s, m.path_length_m, m.max_abs_cross_track_m,
-                     m.rms_cross_track_m,
-                     std::isfinite(m.min_clearance_m) ? fmt::format("{:.3f}", m.min_clearance_m) : std::string("-"),
+          fmt::print("{:<12} {:>8} {:>10.1f} {:>8.3f} {:>9.4f} {:>9.4f} {:>9} {:>8.3f} {:>8.3f}\n",
+                     r.controller, TerminationName(m.termination), m.time_s, m.path_length_m,
+                     m.max_abs_cross_track_m, m.rms_cross_track_m,
+                     std::isfinite(m.min_clearance_m) ? fmt::format("{:.3f}", m.min_clearance_m)
+                                                      : std::string("-"),
                      m.saturation_fraction, m.command_total_variation);
         }
         for (const auto& f : files) fmt::print("wrote {}\n", f);

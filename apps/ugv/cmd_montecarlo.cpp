@@ -1,9 +1,9 @@
 // ugv montecarlo: robustness of one controller over plant and sensor uncertainty.
 
+#include <fmt/format.h>
+
 #include <cstdio>
 #include <memory>
-
-#include <fmt/format.h>
 
 #include "command.h"
 #include "sim_report.h"
@@ -33,18 +33,25 @@ nlohmann::json StatJson(const Statistic& s, const char* tail_name = "p95") {
 
 const bool kRegistered = RegisterCommand({
     "montecarlo",
-    "Monte-Carlo robustness: N missions over motor gain, dead zone, slip and sensor-noise uncertainty",
+    "Monte-Carlo robustness: N missions over motor gain, dead zone, slip and sensor-noise "
+    "uncertainty",
     42,
     [](CLI::App& app) -> RunFn {
       auto o = std::make_shared<Options>();
-      app.add_option("--mission", o->mission, "obstacle-free | obstacles | real | FILE.yaml")->required();
-      app.add_option("--controller", o->controller, "smc | smc-listing | pid")->capture_default_str();
-      app.add_option("--runs", o->runs, "Number of missions")->capture_default_str()->check(CLI::Range(1, 10000000));
+      app.add_option("--mission", o->mission, "obstacle-free | obstacles | real | FILE.yaml")
+          ->required();
+      app.add_option("--controller", o->controller, "smc | smc-listing | pid")
+          ->capture_default_str();
+      app.add_option("--runs", o->runs, "Number of missions")
+          ->capture_default_str()
+          ->check(CLI::Range(1, 10000000));
       app.add_option("--seed", o->seed, "Seed: run i uses a sub-seed of it")->capture_default_str();
-      app.add_option("--uncertainty", o->uncertainty,
-                     "Uncertainty YAML (default: the built-in ranges, as config/missions/uncertainty.yaml)");
+      app.add_option(
+          "--uncertainty", o->uncertainty,
+          "Uncertainty YAML (default: the built-in ranges, as config/missions/uncertainty.yaml)");
       app.add_option("--plant", o->plant, "MODEL.json | twin (default as for simulate)");
-      app.add_option("--threads", o->threads, "Worker threads (default: all cores)")->check(CLI::Range(0, 1024));
+      app.add_option("--threads", o->threads, "Worker threads (default: all cores)")
+          ->check(CLI::Range(0, 1024));
       app.add_flag("--json", o->json, "Print the summary as one JSON object");
       return [o]() {
         const Mission mission = ResolveMission(o->mission);
@@ -72,33 +79,41 @@ const bool kRegistered = RegisterCommand({
           j["seed"] = o->seed;
           j["success_rate"] = s.success_rate;
           j["successes"] = s.successes;
-          j["terminations"] = {{"goal", s.goal}, {"collision", s.collision}, {"timeout", s.timeout}, {"stuck", s.stuck}};
+          j["terminations"] = {{"goal", s.goal},
+                               {"collision", s.collision},
+                               {"timeout", s.timeout},
+                               {"stuck", s.stuck}};
           j["time_to_goal_s"] = StatJson(s.time_to_goal_s);
           j["max_abs_cross_track_m"] = StatJson(s.max_abs_cross_track_m);
           j["rms_cross_track_m"] = StatJson(s.rms_cross_track_m);
           j["final_distance_m"] = StatJson(s.final_distance_m);
-          j["min_clearance_m"] = s.min_clearance_m.count > 0 ? StatJson(s.min_clearance_m, "p05") : nlohmann::json(nullptr);
+          j["min_clearance_m"] = s.min_clearance_m.count > 0 ? StatJson(s.min_clearance_m, "p05")
+                                                             : nlohmann::json(nullptr);
           j["command_total_variation"] = StatJson(s.command_total_variation);
           j["threads"] = s.threads;
           j["wall_time_s"] = s.wall_time_s;
           j["missions_per_minute"] = s.wall_time_s > 0 ? 60.0 * s.runs / s.wall_time_s : 0.0;
           fmt::print("{}\n", j.dump());
         } else {
-          fmt::print("mission {} / controller {} / plant {}: {} runs, seed {}, {} threads, {:.1f} s ({:.0f} missions/min)\n",
-                     mission.name, o->controller, plant, s.runs, o->seed, s.threads, s.wall_time_s,
-                     s.wall_time_s > 0 ? 60.0 * s.runs / s.wall_time_s : 0.0);
-          fmt::print("  success rate          {:.1f} % (goal {}, collision {}, timeout {}, stuck {})\n",
-                     100.0 * s.success_rate, s.goal, s.collision, s.timeout, s.stuck);
-          fmt::print("  time to goal          mean {:.2f} s, p95 {:.2f} s\n", s.time_to_goal_s.mean, s.time_to_goal_s.p95);
-          fmt::print("  max |cross-track|     mean {:.4f} m, p95 {:.4f} m\n", s.max_abs_cross_track_m.mean,
-                     s.max_abs_cross_track_m.p95);
-          fmt::print("  rms cross-track       mean {:.4f} m, p95 {:.4f} m\n", s.rms_cross_track_m.mean,
-                     s.rms_cross_track_m.p95);
-          fmt::print("  final distance (true) mean {:.4f} m, p95 {:.4f} m\n", s.final_distance_m.mean,
-                     s.final_distance_m.p95);
+          fmt::print(
+              "mission {} / controller {} / plant {}: {} runs, seed {}, {} threads, {:.1f} s "
+              "({:.0f} missions/min)\n",
+              mission.name, o->controller, plant, s.runs, o->seed, s.threads, s.wall_time_s,
+              s.wall_time_s > 0 ? 60.0 * s.runs / s.wall_time_s : 0.0);
+          fmt::print(
+              "  success rate          {:.1f} % (goal {}, collision {}, timeout {}, stuck {})\n",
+              100.0 * s.success_rate, s.goal, s.collision, s.timeout, s.stuck);
+          fmt::print("  time to goal          mean {:.2f} s, p95 {:.2f} s\n", s.time_to_goal_s.mean,
+                     s.time_to_goal_s.p95);
+          fmt::print("  max |cross-track|     mean {:.4f} m, p95 {:.4f} m\n",
+                     s.max_abs_cross_track_m.mean, s.max_abs_cross_track_m.p95);
+          fmt::print("  rms cross-track       mean {:.4f} m, p95 {:.4f} m\n",
+                     s.rms_cross_track_m.mean, s.rms_cross_track_m.p95);
+          fmt::print("  final distance (true) mean {:.4f} m, p95 {:.4f} m\n",
+                     s.final_distance_m.mean, s.final_distance_m.p95);
           if (s.min_clearance_m.count > 0)
-            fmt::print("  min clearance         mean {:.3f} m, p05 {:.3f} m\n", s.min_clearance_m.mean,
-                       s.min_clearance_m.p95);
+            fmt::print("  min clearance         mean {:.3f} m, p05 {:.3f} m\n",
+                       s.min_clearance_m.mean, s.min_clearance_m.p95);
         }
         return 0;
       };

@@ -1,10 +1,10 @@
 // ugv replay-controller: run a controller step by step on recorded inputs
 // (one row per Ts = 0.1 s), as the companion process or a ROS node would call it.
 
+#include <fmt/format.h>
+
 #include <filesystem>
 #include <memory>
-
-#include <fmt/format.h>
 
 #include "command.h"
 #include "ugv/control/controller.h"
@@ -28,15 +28,18 @@ const bool kRegistered = RegisterCommand({
       auto o = std::make_shared<Options>();
       app.add_option("--controller", o->controller, "smc | smc-listing | pid")->required();
       app.add_option("--in", o->in,
-                     "CSV with columns x_m,y_m,psi_rad,v_m_s,omega_rad_s,vx_world_m_s,vy_world_m_s,v_ref_m_s,"
+                     "CSV with columns "
+                     "x_m,y_m,psi_rad,v_m_s,omega_rad_s,vx_world_m_s,vy_world_m_s,v_ref_m_s,"
                      "psi_ref_rad")
           ->required();
-      app.add_option("--out", o->out, "CSV with columns v_cmd,omega_cmd,pwm_left_us,pwm_right_us")->required();
+      app.add_option("--out", o->out, "CSV with columns v_cmd,omega_cmd,pwm_left_us,pwm_right_us")
+          ->required();
       return [o]() {
         constexpr double kTs = 0.1;
         auto controller = MakeController(o->controller, {}, kTs);
         const CsvTable table = CsvTable::Read(o->in);
-        const auto x = table.Numbers("x_m"), y = table.Numbers("y_m"), psi = table.Numbers("psi_rad");
+        const auto x = table.Numbers("x_m"), y = table.Numbers("y_m"),
+                   psi = table.Numbers("psi_rad");
         const auto v = table.Numbers("v_m_s"), w = table.Numbers("omega_rad_s");
         const auto vx = table.Numbers("vx_world_m_s"), vy = table.Numbers("vy_world_m_s");
         const auto vref = table.Numbers("v_ref_m_s"), psiref = table.Numbers("psi_ref_rad");
@@ -59,7 +62,8 @@ const bool kRegistered = RegisterCommand({
         const auto parent = std::filesystem::path(o->out).parent_path();
         if (!parent.empty()) std::filesystem::create_directories(parent);
         WriteCsv(o->out, {"v_cmd", "omega_cmd", "pwm_left_us", "pwm_right_us"}, cols);
-        fmt::print("{}: {} rows through {} -> {}\n", o->in, table.rows(), controller->Name(), o->out);
+        fmt::print("{}: {} rows through {} -> {}\n", o->in, table.rows(), controller->Name(),
+                   o->out);
         return 0;
       };
     },

@@ -1,8 +1,8 @@
 // ugv simulate: one closed-loop mission (plant + odometry + APF + controller).
 
-#include <memory>
-
 #include <fmt/format.h>
+
+#include <memory>
 
 #include "command.h"
 #include "sim_report.h"
@@ -25,11 +25,15 @@ const bool kRegistered = RegisterCommand({
     40,
     [](CLI::App& app) -> RunFn {
       auto o = std::make_shared<Options>();
-      app.add_option("--mission", o->mission, "obstacle-free | obstacles | real | FILE.yaml")->required();
-      app.add_option("--controller", o->controller, "smc | smc-listing | pid")->capture_default_str();
+      app.add_option("--mission", o->mission, "obstacle-free | obstacles | real | FILE.yaml")
+          ->required();
+      app.add_option("--controller", o->controller, "smc | smc-listing | pid")
+          ->capture_default_str();
       app.add_option("--plant", o->plant,
-                     "MODEL.json | twin (default: data/models/devastator_narx_thesis.json when available, else twin)");
-      app.add_option("--seed", o->seed, "Seed of the plant's and sensors' noise")->capture_default_str();
+                     "MODEL.json | twin (default: data/models/devastator_narx_thesis.json when "
+                     "available, else twin)");
+      app.add_option("--seed", o->seed, "Seed of the plant's and sensors' noise")
+          ->capture_default_str();
       app.add_option("--out", o->out, "Directory for the time series (CSV) and plots (PNG)");
       app.add_flag("--json", o->json, "Print the metrics as one JSON object");
       return [o]() {
@@ -40,7 +44,8 @@ const bool kRegistered = RegisterCommand({
         options.seed = o->seed;
         const SimResult r = RunMission(mission, options);
         std::vector<std::string> files;
-        if (!o->out.empty()) files = WriteRunOutputs(o->out, mission, r, mission.name + "_" + r.controller);
+        if (!o->out.empty())
+          files = WriteRunOutputs(o->out, mission, r, mission.name + "_" + r.controller);
         if (o->json) {
           nlohmann::json j = MetricsJson(r.metrics);
           j["mission"] = mission.name;
@@ -50,12 +55,16 @@ const bool kRegistered = RegisterCommand({
           fmt::print("{}\n", j.dump());
         } else {
           const SimMetrics& m = r.metrics;
-          fmt::print("mission {} / controller {} / plant {}\n", mission.name, r.controller, r.plant_description);
-          fmt::print("  termination            {}{}\n", TerminationName(m.termination), m.success ? " (success)" : "");
+          fmt::print("mission {} / controller {} / plant {}\n", mission.name, r.controller,
+                     r.plant_description);
+          fmt::print("  termination            {}{}\n", TerminationName(m.termination),
+                     m.success ? " (success)" : "");
           fmt::print("  time                   {:.1f} s\n", m.time_s);
           fmt::print("  path length            {:.3f} m\n", m.path_length_m);
-          fmt::print("  cross-track max / rms  {:.4f} / {:.4f} m\n", m.max_abs_cross_track_m, m.rms_cross_track_m);
-          if (std::isfinite(m.min_clearance_m)) fmt::print("  min clearance          {:.3f} m\n", m.min_clearance_m);
+          fmt::print("  cross-track max / rms  {:.4f} / {:.4f} m\n", m.max_abs_cross_track_m,
+                     m.rms_cross_track_m);
+          if (std::isfinite(m.min_clearance_m))
+            fmt::print("  min clearance          {:.3f} m\n", m.min_clearance_m);
           fmt::print("  final distance         {:.3f} m\n", m.final_distance_m);
           fmt::print("  saturation fraction    {:.3f}\n", m.saturation_fraction);
           fmt::print("  command total variation {:.3f}\n", m.command_total_variation);

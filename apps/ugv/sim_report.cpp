@@ -1,12 +1,12 @@
 #include "sim_report.h"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-
-#include <fmt/format.h>
 
 #include "ugv/core/error.h"
 #include "ugv/core/yaml_io.h"
@@ -15,7 +15,9 @@
 namespace ugv::cli {
 namespace {
 
-nlohmann::json NumberOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+nlohmann::json NumberOrNull(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
 
 // The PNG terminal this gnuplot has (pngcairo preferred), or "" without gnuplot.
 const std::string& PngTerminal() {
@@ -38,13 +40,15 @@ void WriteText(const std::string& path, const std::string& text) {
 bool RunGnuplot(const std::string& dir, const std::string& script_name, const std::string& script) {
   WriteText(dir + "/" + script_name, script);
   if (PngTerminal().empty()) {
-    std::fprintf(stderr, "warning: gnuplot not found; wrote %s/%s but no PNG\n", dir.c_str(), script_name.c_str());
+    std::fprintf(stderr, "warning: gnuplot not found; wrote %s/%s but no PNG\n", dir.c_str(),
+                 script_name.c_str());
     return false;
   }
-  const std::string cmd = fmt::format("cd '{}' && gnuplot '{}' 2>'{}.log'", dir, script_name, script_name);
+  const std::string cmd =
+      fmt::format("cd '{}' && gnuplot '{}' 2>'{}.log'", dir, script_name, script_name);
   if (std::system(cmd.c_str()) != 0) {
-    std::fprintf(stderr, "warning: gnuplot failed on %s/%s (see %s.log)\n", dir.c_str(), script_name.c_str(),
-                 script_name.c_str());
+    std::fprintf(stderr, "warning: gnuplot failed on %s/%s (see %s.log)\n", dir.c_str(),
+                 script_name.c_str(), script_name.c_str());
     return false;
   }
   std::filesystem::remove(dir + "/" + script_name + ".log");
@@ -52,11 +56,14 @@ bool RunGnuplot(const std::string& dir, const std::string& script_name, const st
 }
 
 std::string Header() {
-  return fmt::format("set terminal {}\nset datafile separator ','\nset datafile columnheaders\nset grid\nset offsets 0, 0, graph 0.05, graph 0.05\n",
-                     PngTerminal().empty() ? "png" : PngTerminal());
+  return fmt::format(
+      "set terminal {}\nset datafile separator ','\nset datafile columnheaders\nset grid\nset "
+      "offsets 0, 0, graph 0.05, graph 0.05\n",
+      PngTerminal().empty() ? "png" : PngTerminal());
 }
 
-// Obstacles (drawn at the collision radius) and the goal circle (the tolerance) for trajectory plots.
+// Obstacles (drawn at the collision radius) and the goal circle (the tolerance) for trajectory
+// plots.
 std::string WriteScene(const std::string& dir, const Mission& m, const std::string& stem) {
   std::vector<double> ox, oy, orad, oinf;
   for (const Obstacle& o : m.obstacles) {
@@ -70,23 +77,28 @@ std::string WriteScene(const std::string& dir, const Mission& m, const std::stri
     WriteCsv(dir + "/" + stem + "_obstacles.csv", {"x_m", "y_m", "collision_r_m", "influence_r_m"},
              {ox, oy, orad, oinf});
     plot += fmt::format(
-        "'{0}_obstacles.csv' using 'x_m':'y_m':'influence_r_m' with circles lc rgb '#dddddd' fs transparent solid 0.4 "
+        "'{0}_obstacles.csv' using 'x_m':'y_m':'influence_r_m' with circles lc rgb '#dddddd' fs "
+        "transparent solid 0.4 "
         "noborder title 'APF influence {1} m', "
-        "'{0}_obstacles.csv' using 'x_m':'y_m':'collision_r_m' with circles lc rgb '#cc3333' fs solid 0.6 "
+        "'{0}_obstacles.csv' using 'x_m':'y_m':'collision_r_m' with circles lc rgb '#cc3333' fs "
+        "solid 0.6 "
         "title 'obstacle + collision radius', ",
         stem, FormatDouble(m.apf.rho0_m));
   }
   plot += fmt::format(
-      "'+' using ({0}):({1}):({2}) every ::0::0 with circles lc rgb '#33aa33' fs solid 0.3 title 'goal ({2} m)', "
+      "'+' using ({0}):({1}):({2}) every ::0::0 with circles lc rgb '#33aa33' fs solid 0.3 title "
+      "'goal ({2} m)', "
       "'+' using ({3}):({4}) every ::0::0 with points pt 5 ps 1.5 lc rgb 'black' title 'start'",
-      FormatDouble(m.goal_m.x), FormatDouble(m.goal_m.y), FormatDouble(m.goal_tolerance_m), FormatDouble(m.start.x_m),
-      FormatDouble(m.start.y_m));
+      FormatDouble(m.goal_m.x), FormatDouble(m.goal_m.y), FormatDouble(m.goal_tolerance_m),
+      FormatDouble(m.start.x_m), FormatDouble(m.start.y_m));
   return plot;
 }
 
 }  // namespace
 
-PlantSpec PlantFromFlag(const std::string& flag) { return flag.empty() ? DefaultPlantSpec() : ResolvePlantSpec(flag); }
+PlantSpec PlantFromFlag(const std::string& flag) {
+  return flag.empty() ? DefaultPlantSpec() : ResolvePlantSpec(flag);
+}
 
 nlohmann::json MetricsJson(const SimMetrics& m) {
   nlohmann::json j;
@@ -109,8 +121,8 @@ nlohmann::json MetricsJson(const SimMetrics& m) {
   return j;
 }
 
-std::vector<std::string> WriteRunOutputs(const std::string& dir, const Mission& m, const SimResult& r,
-                                         const std::string& stem) {
+std::vector<std::string> WriteRunOutputs(const std::string& dir, const Mission& m,
+                                         const SimResult& r, const std::string& stem) {
   std::filesystem::create_directories(dir);
   const std::string csv = stem + ".csv";
   WriteTrace(dir + "/" + csv, r);
@@ -122,46 +134,56 @@ std::vector<std::string> WriteRunOutputs(const std::string& dir, const Mission& 
   };
   const std::vector<Figure> figures = {
       {"trajectory",
-       fmt::format("set title '{0}: trajectory (cf. thesis fig. 4.4 / 4.11)' noenhanced\nset xlabel 'x [m]'\nset ylabel 'y [m]'\n"
-                   "set size ratio -1\nset key outside bottom center horizontal\n"
-                   "plot {1}, '{2}' using 'x_m':'y_m' with lines lw 2 lc rgb '#1f77b4' title 'true path', "
-                   "'{2}' using 'x_nav_m':'y_nav_m' with lines dt 2 lc rgb '#ff7f0e' title 'odometry'\n",
-                   title, scene, csv)},
-      {"xy_time",
-       fmt::format("set title '{0}: x and y (cf. fig. 4.5 / 4.12)' noenhanced\nset xlabel 't [s]'\nset ylabel '[m]'\n"
-                   "plot '{1}' using 't_s':'x_m' with lines lw 2 title 'x', '{1}' using 't_s':'y_m' with lines lw 2 "
-                   "title 'y'\n",
-                   title, csv)},
+       fmt::format(
+           "set title '{0}: trajectory (cf. thesis fig. 4.4 / 4.11)' noenhanced\nset xlabel 'x "
+           "[m]'\nset ylabel 'y [m]'\n"
+           "set size ratio -1\nset key outside bottom center horizontal\n"
+           "plot {1}, '{2}' using 'x_m':'y_m' with lines lw 2 lc rgb '#1f77b4' title 'true path', "
+           "'{2}' using 'x_nav_m':'y_nav_m' with lines dt 2 lc rgb '#ff7f0e' title 'odometry'\n",
+           title, scene, csv)},
+      {"xy_time", fmt::format("set title '{0}: x and y (cf. fig. 4.5 / 4.12)' noenhanced\nset "
+                              "xlabel 't [s]'\nset ylabel '[m]'\n"
+                              "plot '{1}' using 't_s':'x_m' with lines lw 2 title 'x', '{1}' using "
+                              "'t_s':'y_m' with lines lw 2 "
+                              "title 'y'\n",
+                              title, csv)},
       {"references",
-       fmt::format("set multiplot layout 2,1 title '{0}: APF references vs actual (cf. fig. 4.6 / 4.14)' noenhanced\n"
-                   "set ylabel 'V [m/s]'\nplot '{1}' using 't_s':'v_ref_m_s' with steps title 'V_d', "
-                   "'{1}' using 't_s':'v_m_s' with lines lw 2 title 'v (odometry)'\n"
-                   "set ylabel '{{/Symbol y}} [rad]'\nset xlabel 't [s]'\n"
-                   "plot '{1}' using 't_s':'psi_ref_rad' with steps title '{{/Symbol y}}_d', "
-                   "'{1}' using 't_s':'psi_nav_rad' with lines lw 2 title '{{/Symbol y}} (odometry)'\n"
-                   "unset multiplot\n",
-                   title, csv)},
+       fmt::format(
+           "set multiplot layout 2,1 title '{0}: APF references vs actual (cf. fig. 4.6 / 4.14)' "
+           "noenhanced\n"
+           "set ylabel 'V [m/s]'\nplot '{1}' using 't_s':'v_ref_m_s' with steps title 'V_d', "
+           "'{1}' using 't_s':'v_m_s' with lines lw 2 title 'v (odometry)'\n"
+           "set ylabel '{{/Symbol y}} [rad]'\nset xlabel 't [s]'\n"
+           "plot '{1}' using 't_s':'psi_ref_rad' with steps title '{{/Symbol y}}_d', "
+           "'{1}' using 't_s':'psi_nav_rad' with lines lw 2 title '{{/Symbol y}} (odometry)'\n"
+           "unset multiplot\n",
+           title, csv)},
       {"plant_io",
-       fmt::format("set multiplot layout 2,1 title '{0}: plant input/output (cf. fig. 4.7 / 4.13)' noenhanced\n"
-                   "set ylabel 'PWM [us]'\nplot '{1}' using 't_s':'pwm_left_us' with steps title 'PWM_L', "
-                   "'{1}' using 't_s':'pwm_right_us' with steps title 'PWM_R'\n"
-                   "set ylabel '{{/Symbol w}} [rad/s]'\nset xlabel 't [s]'\n"
-                   "plot '{1}' using 't_s':'omega_left_rad_s' with lines title '{{/Symbol w}}_L', "
-                   "'{1}' using 't_s':'omega_right_rad_s' with lines title '{{/Symbol w}}_R'\n"
-                   "unset multiplot\n",
-                   title, csv)},
+       fmt::format(
+           "set multiplot layout 2,1 title '{0}: plant input/output (cf. fig. 4.7 / 4.13)' "
+           "noenhanced\n"
+           "set ylabel 'PWM [us]'\nplot '{1}' using 't_s':'pwm_left_us' with steps title 'PWM_L', "
+           "'{1}' using 't_s':'pwm_right_us' with steps title 'PWM_R'\n"
+           "set ylabel '{{/Symbol w}} [rad/s]'\nset xlabel 't [s]'\n"
+           "plot '{1}' using 't_s':'omega_left_rad_s' with lines title '{{/Symbol w}}_L', "
+           "'{1}' using 't_s':'omega_right_rad_s' with lines title '{{/Symbol w}}_R'\n"
+           "unset multiplot\n",
+           title, csv)},
       {"errors",
-       fmt::format("set multiplot layout 2,1 title '{0}: controller errors (cf. fig. 4.8 / 4.15)' noenhanced\n"
+       fmt::format("set multiplot layout 2,1 title '{0}: controller errors (cf. fig. 4.8 / 4.15)' "
+                   "noenhanced\n"
                    "set ylabel '[m]'\nplot '{1}' using 't_s':'x_e_m' with lines title 'x_e', "
                    "'{1}' using 't_s':'y_e_m' with lines title 'y_e'\n"
                    "set ylabel '[rad]'\nset xlabel 't [s]'\n"
-                   "plot '{1}' using 't_s':'psi_e_rad' with lines title '{{/Symbol y}}_e'\nunset multiplot\n",
+                   "plot '{1}' using 't_s':'psi_e_rad' with lines title '{{/Symbol y}}_e'\nunset "
+                   "multiplot\n",
                    title, csv)},
-      {"surfaces",
-       fmt::format("set title '{0}: sliding surfaces (cf. fig. 4.9 / 4.16)' noenhanced\nset xlabel 't [s]'\n"
-                   "plot '{1}' using 't_s':'s1' with lines lw 2 title 's_1', '{1}' using 't_s':'s2' with lines lw 2 "
-                   "title 's_2'\n",
-                   title, csv)},
+      {"surfaces", fmt::format("set title '{0}: sliding surfaces (cf. fig. 4.9 / 4.16)' "
+                               "noenhanced\nset xlabel 't [s]'\n"
+                               "plot '{1}' using 't_s':'s1' with lines lw 2 title 's_1', '{1}' "
+                               "using 't_s':'s2' with lines lw 2 "
+                               "title 's_2'\n",
+                               title, csv)},
   };
   for (const Figure& f : figures) {
     const std::string png = stem + "_" + f.name + ".png";
@@ -183,14 +205,18 @@ std::vector<std::string> WriteComparisonPlot(const std::string& dir, const Missi
     WriteTrace(dir + "/" + csv, r);
     files.push_back(dir + "/" + csv);
     plot += fmt::format(", '{}' using 'x_m':'y_m' with lines lw 2 lc rgb '{}' title '{} ({})'", csv,
-                        kColours[i % std::size(kColours)], r.controller, TerminationName(r.metrics.termination));
+                        kColours[i % std::size(kColours)], r.controller,
+                        TerminationName(r.metrics.termination));
   }
   const std::string script =
-      Header() + fmt::format("set output 'compare_trajectories.png'\nset title '{}: controllers compared on {} "
-                             "(cf. thesis fig. 4.10 / 4.17)' noenhanced\nset xlabel 'x [m]'\nset ylabel 'y [m]'\n"
-                             "set size ratio -1\nset key outside bottom center horizontal\nplot {}\n",
-                             m.name, runs.empty() ? "" : runs[0].plant_description, plot);
-  if (RunGnuplot(dir, "compare_trajectories.gp", script)) files.push_back(dir + "/compare_trajectories.png");
+      Header() +
+      fmt::format(
+          "set output 'compare_trajectories.png'\nset title '{}: controllers compared on {} "
+          "(cf. thesis fig. 4.10 / 4.17)' noenhanced\nset xlabel 'x [m]'\nset ylabel 'y [m]'\n"
+          "set size ratio -1\nset key outside bottom center horizontal\nplot {}\n",
+          m.name, runs.empty() ? "" : runs[0].plant_description, plot);
+  if (RunGnuplot(dir, "compare_trajectories.gp", script))
+    files.push_back(dir + "/compare_trajectories.png");
   return files;
 }
 

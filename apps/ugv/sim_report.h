@@ -2,10 +2,9 @@
 // Shared by the simulate / compare / montecarlo / replay-controller commands:
 // option resolution, JSON reports and gnuplot plots of simulation results.
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "ugv/sim/simulator.h"
 
@@ -20,8 +19,8 @@ nlohmann::json MetricsJson(const SimMetrics& m);
 /// Writes DIR/<stem>.csv, the gnuplot scripts and PNGs of one run (thesis figs 4.4-4.9).
 /// Returns the files written. Plots need gnuplot on PATH; without it a warning
 /// is printed and only the data and scripts are written.
-std::vector<std::string> WriteRunOutputs(const std::string& dir, const Mission& mission, const SimResult& r,
-                                         const std::string& stem);
+std::vector<std::string> WriteRunOutputs(const std::string& dir, const Mission& mission,
+                                         const SimResult& r, const std::string& stem);
 
 /// Writes the overlaid trajectories of several runs (thesis figs 4.10, 4.17).
 std::vector<std::string> WriteComparisonPlot(const std::string& dir, const Mission& mission,

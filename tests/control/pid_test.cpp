@@ -1,10 +1,11 @@
 // PID baseline and the controller factory.
 
-#include <cmath>
+#include "ugv/control/pid.h"
 
 #include <gtest/gtest.h>
 
-#include "ugv/control/pid.h"
+#include <cmath>
+
 #include "ugv/core/error.h"
 
 namespace ugv {
@@ -43,7 +44,8 @@ TEST(Pid, DerivativeIsOnFilteredMeasurement) {
   PidLoopState s, next;
   PidLoopStep(g, s, 0.0, 0.0, false, -10, 10, 0.1, &next);  // first sample: no derivative
   s = next;
-  // Measurement jumps by 0.1 in one sample: rate 1.0, filtered by Ts/(tau+Ts) = 0.25; D term = -kd d_f.
+  // Measurement jumps by 0.1 in one sample: rate 1.0, filtered by Ts/(tau+Ts) = 0.25; D term = -kd
+  // d_f.
   const PidStepResult r = PidLoopStep(g, s, 0.0, 0.1, false, -10, 10, 0.1, &next);
   EXPECT_NEAR(next.derivative, 0.25, 1e-12);
   EXPECT_NEAR(r.output, -0.25, 1e-12);

@@ -1,11 +1,12 @@
 // SMC (eq. 4.2-4.4, Appendix A) against hand-computed values. Expected numbers
 // were computed by hand-written arithmetic on the thesis's formulas, outside this code.
 
-#include <cmath>
+#include "ugv/control/smc.h"
 
 #include <gtest/gtest.h>
 
-#include "ugv/control/smc.h"
+#include <cmath>
+
 #include "ugv/model/kinematics.h"
 
 namespace ugv {
@@ -60,10 +61,12 @@ TEST(Smc, VelocitySaturatesAtBothLimitsAndOmegaAtLowerLimit) {
   ControllerInput in;
   in.v_ref_m_s = 0.8;
   SmcState next;
-  ControllerOutput out = SmcStep(SmcEquationPreset(), SmcInitialState(SmcEquationPreset()), in, &next);
+  ControllerOutput out =
+      SmcStep(SmcEquationPreset(), SmcInitialState(SmcEquationPreset()), in, &next);
   EXPECT_TRUE(out.diag.v_saturated);
   EXPECT_DOUBLE_EQ(out.v_cmd, 0.45);
-  // Reference behind the robot: v_d cos(psi_e) < 0 gives v_c < 0, clipped to 0; psi_e = -2.5 saturates omega low.
+  // Reference behind the robot: v_d cos(psi_e) < 0 gives v_c < 0, clipped to 0; psi_e = -2.5
+  // saturates omega low.
   in.v_ref_m_s = 0.3;
   in.psi_ref_rad = -2.5;
   out = SmcStep(SmcEquationPreset(), SmcInitialState(SmcEquationPreset()), in, &next);
@@ -105,7 +108,8 @@ TEST(Smc, ListingPresetMatchesAppendixAArithmeticOnFirstStep) {
 TEST(Smc, EquationPresetFirstStepUsesOwnReferences) {
   // No previous step: omega_d = v_d' = 0, i.e. the same as previous refs equal to the current ones.
   SmcState next;
-  const ControllerOutput first = SmcStep(SmcEquationPreset(), SmcInitialState(SmcEquationPreset()), Case(), &next);
+  const ControllerOutput first =
+      SmcStep(SmcEquationPreset(), SmcInitialState(SmcEquationPreset()), Case(), &next);
   const ControllerOutput same = SmcStep(SmcEquationPreset(), Previous(0.5, 0.3), Case(), &next);
   EXPECT_DOUBLE_EQ(first.diag.omega_unsat, same.diag.omega_unsat);
   EXPECT_DOUBLE_EQ(first.diag.v_unsat, same.diag.v_unsat);
@@ -140,7 +144,8 @@ TEST(Smc, DenominatorGuardKeepsOutputFinite) {
 }
 
 TEST(Smc, SurfacesConvergeOnNominalUnicycle) {
-  // Ideal unicycle driven by (v_c, omega_c); constant reference V_d = 0.3, psi_d = 0; start 0.5 rad off.
+  // Ideal unicycle driven by (v_c, omega_c); constant reference V_d = 0.3, psi_d = 0; start 0.5 rad
+  // off.
   SmcController smc(SmcEquationPreset());
   Pose2 q{0.0, 0.0, 0.5};
   BodyTwist twist;

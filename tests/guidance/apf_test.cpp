@@ -1,13 +1,14 @@
 // APF forces, references and stuck detection (SPEC §5).
 
-#include <cmath>
-#include <vector>
+#include "ugv/guidance/apf.h"
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <vector>
+
 #include "ugv/core/error.h"
 #include "ugv/core/rng.h"
-#include "ugv/guidance/apf.h"
 #include "ugv/model/kinematics.h"
 
 namespace ugv {
@@ -27,10 +28,15 @@ TEST(Apf, ForceIsMinusGradientOfPotential) {
       const double rho = (q - o.position_m).Norm() - o.radius_m;
       near_kink = near_kink || rho < 2.0 * p.min_distance_m || std::fabs(rho - p.rho0_m) < 1e-3;
     }
-    if (near_kink) continue;  // finite differences across the clamp or a switch are not a gradient check
+    if (near_kink)
+      continue;  // finite differences across the clamp or a switch are not a gradient check
     const double h = 1e-6;
-    const double gx = (Potential(p, {q.x + h, q.y}, goal, obstacles) - Potential(p, {q.x - h, q.y}, goal, obstacles)) / (2 * h);
-    const double gy = (Potential(p, {q.x, q.y + h}, goal, obstacles) - Potential(p, {q.x, q.y - h}, goal, obstacles)) / (2 * h);
+    const double gx = (Potential(p, {q.x + h, q.y}, goal, obstacles) -
+                       Potential(p, {q.x - h, q.y}, goal, obstacles)) /
+                      (2 * h);
+    const double gy = (Potential(p, {q.x, q.y + h}, goal, obstacles) -
+                       Potential(p, {q.x, q.y - h}, goal, obstacles)) /
+                      (2 * h);
     const Vec2 f = ComputeApf(p, {q.x, q.y, 0.0}, goal, obstacles).force;
     const double scale = std::max(1.0, std::hypot(gx, gy));
     EXPECT_NEAR(f.x, -gx, 1e-5 * scale) << q.x << "," << q.y;
@@ -47,7 +53,7 @@ TEST(Apf, AttractionIsQuadraticInsideDAndConicBeyond) {
   const Vec2 inside = AttractiveForce(p, {0.5, 0.0}, {0.0, 0.0});
   EXPECT_NEAR(inside.x, -1.0, 1e-15);  // -K (q - q_g)
   const Vec2 far = AttractiveForce(p, {0.0, 4.0}, {0.0, 0.0});
-  EXPECT_NEAR(far.y, -2.0, 1e-15);     // magnitude d K whatever the distance
+  EXPECT_NEAR(far.y, -2.0, 1e-15);  // magnitude d K whatever the distance
 }
 
 TEST(Apf, RepulsionVanishesBeyondInfluenceAndUsesSurfaceDistance) {
@@ -56,7 +62,7 @@ TEST(Apf, RepulsionVanishesBeyondInfluenceAndUsesSurfaceDistance) {
   p.rho0_m = 0.5;
   const Obstacle o{{0.0, 0.0}, 0.2};
   EXPECT_EQ(RepulsiveForce(p, {0.71, 0.0}, o).x, 0.0);  // surface distance 0.51 > rho0
-  const Vec2 f = RepulsiveForce(p, {0.45, 0.0}, o);       // rho = 0.25
+  const Vec2 f = RepulsiveForce(p, {0.45, 0.0}, o);     // rho = 0.25
   EXPECT_NEAR(f.x, 0.1 * (1 / 0.25 - 1 / 0.5) / (0.25 * 0.25), 1e-12);
   EXPECT_EQ(f.y, 0.0);
   const Vec2 v = RepulsiveForce(p, {0.45, 0.0}, o, /*vortex=*/true);
@@ -70,7 +76,7 @@ TEST(Apf, SpeedReferenceFallsWithHeadingError) {
   p.h = 2.0;
   const Vec2 goal{1.0, 0.0};
   EXPECT_NEAR(ComputeApf(p, {0, 0, 0.0}, goal, {}).v_ref_m_s, 0.4, 1e-15);
-  EXPECT_NEAR(ComputeApf(p, {0, 0, 0.5}, goal, {}).v_ref_m_s, 0.2, 1e-15);   // Delta = theta
+  EXPECT_NEAR(ComputeApf(p, {0, 0, 0.5}, goal, {}).v_ref_m_s, 0.2, 1e-15);  // Delta = theta
   EXPECT_NEAR(ComputeApf(p, {0, 0, -1.0}, goal, {}).v_ref_m_s, 0.4 * 0.25 / 1.25, 1e-15);
   EXPECT_NEAR(ComputeApf(p, {0, 0, 0.0}, {0.0, -1.0}, {}).psi_ref_rad, -M_PI / 2, 1e-15);
 }
@@ -119,9 +125,11 @@ TrapRun RunTrap(bool escape) {
     run.verdict = StuckStep(sp, s, t, dist, &next);
     s = next;
     if (run.verdict == StuckVerdict::kStuck) break;
-    const ApfReference r = ComputeApf(p, q, goal, obstacles, run.verdict == StuckVerdict::kEscaping);
+    const ApfReference r =
+        ComputeApf(p, q, goal, obstacles, run.verdict == StuckVerdict::kEscaping);
     // An ideal robot that follows the references: v = V_d, heading rate towards psi_d.
-    const BodyTwist twist{r.v_ref_m_s * 0.3, std::clamp(AngleDiff(r.psi_ref_rad, q.psi_rad) / 0.5, -1.0, 1.0)};
+    const BodyTwist twist{r.v_ref_m_s * 0.3,
+                          std::clamp(AngleDiff(r.psi_ref_rad, q.psi_rad) / 0.5, -1.0, 1.0)};
     q = IntegrateUnicycle(q, twist, 0.1);
   }
   run.escapes = s.escapes;

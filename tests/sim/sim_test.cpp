@@ -1,9 +1,9 @@
 // Closed-loop simulator: missions, end conditions, determinism.
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <fstream>
-
-#include <gtest/gtest.h>
 
 #include "ugv/core/error.h"
 #include "ugv/sim/mission.h"
@@ -41,7 +41,8 @@ TEST(Mission, YamlRoundTrips) {
 
 TEST(Mission, UnknownKeyNamesFileAndLine) {
   const std::string path = testing::TempDir() + "/bad.yaml";
-  std::ofstream(path) << "version: 1\nstart: {x_m: 0, y_m: 0}\ngoal: {x_m: 1, y_m: 0}\napf:\n  etta: 0.1\n";
+  std::ofstream(path)
+      << "version: 1\nstart: {x_m: 0, y_m: 0}\ngoal: {x_m: 1, y_m: 0}\napf:\n  etta: 0.1\n";
   try {
     LoadMission(path);
     FAIL();

@@ -1,9 +1,9 @@
 #include "ugv/control/controller.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
-
-#include <fmt/format.h>
 
 #include "ugv/control/pid.h"
 #include "ugv/control/smc.h"
@@ -11,7 +11,8 @@
 
 namespace ugv {
 
-PwmCommand MapToPwm(const ActuationParams& a, double v_cmd, double omega_cmd, ControllerDiagnostics* diag) {
+PwmCommand MapToPwm(const ActuationParams& a, double v_cmd, double omega_cmd,
+                    ControllerDiagnostics* diag) {
   const double left = a.pwm_scale_us * (v_cmd - omega_cmd);
   const double right = a.pwm_scale_us * (v_cmd + omega_cmd);
   PwmCommand pwm{std::clamp(left, -a.pwm_limit_us, a.pwm_limit_us),
@@ -20,7 +21,8 @@ PwmCommand MapToPwm(const ActuationParams& a, double v_cmd, double omega_cmd, Co
   return pwm;
 }
 
-std::unique_ptr<Controller> MakeController(const std::string& name, const ControllerSettings& settings,
+std::unique_ptr<Controller> MakeController(const std::string& name,
+                                           const ControllerSettings& settings,
                                            double sample_time_s) {
   std::unique_ptr<Controller> c;
   if (name == "smc") {
@@ -44,16 +46,19 @@ std::vector<std::string> ControllerNames() { return {"smc", "smc-listing", "pid"
 
 namespace detail {
 
-void ApplySettings(const ControllerSettings& settings, const SettingField* fields, std::size_t count,
-                   const std::string& who) {
+void ApplySettings(const ControllerSettings& settings, const SettingField* fields,
+                   std::size_t count, const std::string& who) {
   for (const auto& [key, value] : settings) {
-    const SettingField* f = std::find_if(fields, fields + count, [&](const SettingField& x) { return key == x.name; });
+    const SettingField* f =
+        std::find_if(fields, fields + count, [&](const SettingField& x) { return key == x.name; });
     if (f == fields + count) {
       std::string known;
-      for (std::size_t i = 0; i < count; ++i) known += (i ? ", " : "") + std::string(fields[i].name);
+      for (std::size_t i = 0; i < count; ++i)
+        known += (i ? ", " : "") + std::string(fields[i].name);
       throw InputError(fmt::format("{}: unknown setting '{}' (known: {})", who, key, known));
     }
-    if (!std::isfinite(value)) throw InputError(fmt::format("{}: setting '{}' must be finite", who, key));
+    if (!std::isfinite(value))
+      throw InputError(fmt::format("{}: setting '{}' must be finite", who, key));
     *f->value = value;
   }
 }

@@ -25,21 +25,21 @@ namespace ugv {
 
 /// What a controller sees at one sample (navigation estimate + APF references).
 struct ControllerInput {
-  Pose2 pose;                  ///< estimated pose (x_r, y_r, psi_r)
-  double v_m_s = 0.0;          ///< body-frame forward speed v_r
-  double omega_rad_s = 0.0;    ///< yaw rate omega_r
-  Vec2 velocity_world_m_s;     ///< world-frame velocity (v_x, v_y); kept for the listing's interface
-  double v_ref_m_s = 0.0;      ///< V_d from guidance
-  double psi_ref_rad = 0.0;    ///< psi_d from guidance
+  Pose2 pose;                ///< estimated pose (x_r, y_r, psi_r)
+  double v_m_s = 0.0;        ///< body-frame forward speed v_r
+  double omega_rad_s = 0.0;  ///< yaw rate omega_r
+  Vec2 velocity_world_m_s;   ///< world-frame velocity (v_x, v_y); kept for the listing's interface
+  double v_ref_m_s = 0.0;    ///< V_d from guidance
+  double psi_ref_rad = 0.0;  ///< psi_d from guidance
 };
 
 /// Internal quantities for logs and plots; zero where a controller has no such notion.
 struct ControllerDiagnostics {
   double x_e_m = 0.0, y_e_m = 0.0, psi_e_rad = 0.0;  ///< tracking error in the robot frame
-  double s1 = 0.0, s2 = 0.0;                          ///< sliding surfaces (SMC)
-  double v_unsat = 0.0, omega_unsat = 0.0;            ///< commands before saturation
+  double s1 = 0.0, s2 = 0.0;                         ///< sliding surfaces (SMC)
+  double v_unsat = 0.0, omega_unsat = 0.0;           ///< commands before saturation
   bool v_saturated = false, omega_saturated = false, pwm_clipped = false;
-  bool denominator_guarded = false;                   ///< SMC: 1 + x_e v_d / D was near zero
+  bool denominator_guarded = false;  ///< SMC: 1 + x_e v_d / D was near zero
   bool Saturated() const { return v_saturated || omega_saturated || pwm_clipped; }
 };
 
@@ -60,7 +60,8 @@ struct ActuationParams {
 };
 
 /// Applies PWM_L = scale (v - w), PWM_R = scale (v + w) with clipping; sets diag->pwm_clipped.
-PwmCommand MapToPwm(const ActuationParams& a, double v_cmd, double omega_cmd, ControllerDiagnostics* diag);
+PwmCommand MapToPwm(const ActuationParams& a, double v_cmd, double omega_cmd,
+                    ControllerDiagnostics* diag);
 
 /// Numeric settings by name, as a ROS parameter server, a YAML file or a CLI would give them.
 using ControllerSettings = std::map<std::string, double>;
@@ -85,7 +86,8 @@ class Controller {
 
 /// The controller called `name` ("smc", "smc-listing", "pid") with defaults,
 /// then `settings` applied. Throws InputError for an unknown name (listing the known ones).
-std::unique_ptr<Controller> MakeController(const std::string& name, const ControllerSettings& settings = {},
+std::unique_ptr<Controller> MakeController(const std::string& name,
+                                           const ControllerSettings& settings = {},
                                            double sample_time_s = 0.1);
 /// The names MakeController accepts.
 std::vector<std::string> ControllerNames();
@@ -100,7 +102,7 @@ struct SettingField {
 };
 /// Writes `settings` into `fields`; throws InputError "<who>: unknown setting 'x' (known: ...)"
 /// or for a non-finite value.
-void ApplySettings(const ControllerSettings& settings, const SettingField* fields, std::size_t count,
-                   const std::string& who);
+void ApplySettings(const ControllerSettings& settings, const SettingField* fields,
+                   std::size_t count, const std::string& who);
 ControllerSettings ReadSettings(const SettingField* fields, std::size_t count);
 }  // namespace ugv::detail

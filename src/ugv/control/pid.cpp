@@ -1,10 +1,10 @@
 #include "ugv/control/pid.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
-
-#include <fmt/format.h>
 
 #include "ugv/core/angles.h"
 #include "ugv/core/error.h"
@@ -35,12 +35,14 @@ void Check(bool ok, const char* name, double v, const char* range) {
 
 }  // namespace
 
-PidStepResult PidLoopStep(const PidGains& g, const PidLoopState& s, double error, double measurement, bool angular,
-                          double out_min, double out_max, double ts_s, PidLoopState* next) {
+PidStepResult PidLoopStep(const PidGains& g, const PidLoopState& s, double error,
+                          double measurement, bool angular, double out_min, double out_max,
+                          double ts_s, PidLoopState* next) {
   PidLoopState n = s;
   double rate = 0.0;
   if (s.has_previous) {
-    const double dm = angular ? AngleDiff(measurement, s.prev_measurement) : measurement - s.prev_measurement;
+    const double dm =
+        angular ? AngleDiff(measurement, s.prev_measurement) : measurement - s.prev_measurement;
     rate = dm / ts_s;
     n.derivative = s.derivative + ts_s / (g.tau_d_s + ts_s) * (rate - s.derivative);
   } else {
@@ -54,7 +56,8 @@ PidStepResult PidLoopStep(const PidGains& g, const PidLoopState& s, double error
   r.output = std::clamp(r.unsaturated, out_min, out_max);
   r.saturated = r.output != r.unsaturated;
   // Conditional integration: freeze while saturated in the direction the error pushes.
-  const bool deepens = (r.unsaturated > out_max && error > 0) || (r.unsaturated < out_min && error < 0);
+  const bool deepens =
+      (r.unsaturated > out_max && error > 0) || (r.unsaturated < out_min && error < 0);
   if (!deepens) n.integral = std::clamp(s.integral + g.ki * error * ts_s, out_min, out_max);
   *next = n;
   return r;
@@ -64,8 +67,8 @@ void ValidatePidParams(const PidParams& p) {
   for (const PidGains* g : {&p.speed, &p.heading}) {
     const char* which = g == &p.speed ? "speed" : "heading";
     if (!(g->kp >= 0 && g->ki >= 0 && g->kd >= 0 && g->tau_d_s >= 0))
-      throw InputError(fmt::format("pid: {} gains must be >= 0 (kp {}, ki {}, kd {}, tau_d_s {})", which, g->kp,
-                                   g->ki, g->kd, g->tau_d_s));
+      throw InputError(fmt::format("pid: {} gains must be >= 0 (kp {}, ki {}, kd {}, tau_d_s {})",
+                                   which, g->kp, g->ki, g->kd, g->tau_d_s));
   }
   Check(p.k_ff >= 0, "k_ff", p.k_ff, ">= 0");
   Check(p.sample_time_s > 0, "sample_time_s", p.sample_time_s, "> 0");
@@ -74,7 +77,8 @@ void ValidatePidParams(const PidParams& p) {
   Check(p.actuation.pwm_scale_us > 0, "pwm_scale_us", p.actuation.pwm_scale_us, "> 0");
 }
 
-ControllerOutput PidStep(const PidParams& p, const PidState& state, const ControllerInput& in, PidState* next) {
+ControllerOutput PidStep(const PidParams& p, const PidState& state, const ControllerInput& in,
+                         PidState* next) {
   const ActuationParams& a = p.actuation;
   ControllerOutput out;
   ControllerDiagnostics& d = out.diag;
@@ -84,10 +88,10 @@ ControllerOutput PidStep(const PidParams& p, const PidState& state, const Contro
   d.psi_e_rad = e_psi;
   // The speed loop's limits are those of v_c shifted by the feedforward, so the
   // anti-windup sees the real actuator limit.
-  const PidStepResult v = PidLoopStep(p.speed, state.speed, e_v, in.v_m_s, false, a.v_min - ff, a.v_max - ff,
-                                      p.sample_time_s, &next->speed);
-  const PidStepResult w = PidLoopStep(p.heading, state.heading, e_psi, in.pose.psi_rad, true, -a.omega_max,
-                                      a.omega_max, p.sample_time_s, &next->heading);
+  const PidStepResult v = PidLoopStep(p.speed, state.speed, e_v, in.v_m_s, false, a.v_min - ff,
+                                      a.v_max - ff, p.sample_time_s, &next->speed);
+  const PidStepResult w = PidLoopStep(p.heading, state.heading, e_psi, in.pose.psi_rad, true,
+                                      -a.omega_max, a.omega_max, p.sample_time_s, &next->heading);
   d.v_unsat = ff + v.unsaturated;
   d.omega_unsat = w.unsaturated;
   out.v_cmd = std::clamp(ff + v.output, a.v_min, a.v_max);

@@ -6,8 +6,9 @@
 //   heading:  e_psi = wrap(psi_d - psi_r)       omega_c = PID_psi(e_psi)
 // Each PID (parallel form), with derivative on the measurement through a
 // first-order filter (no derivative kick when a reference jumps):
-//   u = kp e + I - kd d_f,   I(k+1) = I(k) + ki e Ts   (only when that does not deepen a saturation)
-//   d_f(k) = d_f(k-1) + Ts / (tau_d + Ts) (dm/dt - d_f(k-1)),  dm/dt from the last two measurements
+//   u = kp e + I - kd d_f,   I(k+1) = I(k) + ki e Ts   (only when that does not deepen a
+//   saturation) d_f(k) = d_f(k-1) + Ts / (tau_d + Ts) (dm/dt - d_f(k-1)),  dm/dt from the last two
+//   measurements
 //            (wrapped for the heading loop)
 // Anti-windup is conditional integration (clamping): while the output is
 // saturated the integral is frozen if the error would drive it further into
@@ -19,36 +20,39 @@ namespace ugv {
 
 struct PidGains {
   double kp = 0.0;
-  double ki = 0.0;          ///< [1/s]
-  double kd = 0.0;          ///< [s]
-  double tau_d_s = 0.2;     ///< derivative filter time constant [s], >= 0
+  double ki = 0.0;       ///< [1/s]
+  double kd = 0.0;       ///< [s]
+  double tau_d_s = 0.2;  ///< derivative filter time constant [s], >= 0
 };
 
 struct PidLoopState {
   double integral = 0.0;
   double prev_measurement = 0.0;
-  double derivative = 0.0;   ///< d_f
+  double derivative = 0.0;  ///< d_f
   bool has_previous = false;
 };
 
 struct PidStepResult {
-  double output = 0.0;     ///< saturated
+  double output = 0.0;  ///< saturated
   double unsaturated = 0.0;
   bool saturated = false;
 };
 
 /// One PID step with output limits [out_min, out_max]; `angular` wraps the
 /// measurement difference. Pure function.
-PidStepResult PidLoopStep(const PidGains& g, const PidLoopState& s, double error, double measurement, bool angular,
-                          double out_min, double out_max, double ts_s, PidLoopState* next);
+PidStepResult PidLoopStep(const PidGains& g, const PidLoopState& s, double error,
+                          double measurement, bool angular, double out_min, double out_max,
+                          double ts_s, PidLoopState* next);
 
 /// Gains tuned on the identified plant (docs/simulation.md, "PID tuning").
 struct PidParams {
-  double k_ff = 1.0;  ///< speed feedforward: v_c includes k_ff V_d (the same duty-like mapping the SMC uses)
+  double k_ff =
+      1.0;  ///< speed feedforward: v_c includes k_ff V_d (the same duty-like mapping the SMC uses)
   PidGains speed{0.8, 1.0, 0.0, 0.2};
   PidGains heading{0.35, 0.02, 0.05, 0.2};
   double sample_time_s = 0.1;
-  ActuationParams actuation;  ///< v_min/v_max/omega_max here bound the loops' outputs as for the SMC
+  ActuationParams
+      actuation;  ///< v_min/v_max/omega_max here bound the loops' outputs as for the SMC
 };
 
 void ValidatePidParams(const PidParams& p);
@@ -58,7 +62,8 @@ struct PidState {
   PidLoopState heading;
 };
 
-ControllerOutput PidStep(const PidParams& p, const PidState& state, const ControllerInput& in, PidState* next);
+ControllerOutput PidStep(const PidParams& p, const PidState& state, const ControllerInput& in,
+                         PidState* next);
 
 class PidController final : public Controller {
  public:
@@ -73,7 +78,9 @@ class PidController final : public Controller {
     state_ = next;
     return out;
   }
-  std::unique_ptr<Controller> Clone() const override { return std::make_unique<PidController>(*this); }
+  std::unique_ptr<Controller> Clone() const override {
+    return std::make_unique<PidController>(*this);
+  }
   const PidParams& params() const { return params_; }
 
  private:

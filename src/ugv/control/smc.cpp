@@ -1,10 +1,10 @@
 #include "ugv/control/smc.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
-
-#include <fmt/format.h>
 
 #include "ugv/core/angles.h"
 #include "ugv/core/error.h"
@@ -61,7 +61,8 @@ void ValidateSmcParams(const SmcParams& p) {
   Check(p.p2 > 0, "p2", p.p2, "> 0");
   Check(p.eps2 > 0 && p.eps2 < 1, "eps2", p.eps2, "0 < eps2 < 1");
   Check(p.sample_time_s > 0, "sample_time_s", p.sample_time_s, "> 0");
-  Check(p.min_denominator > 0 && p.min_denominator < 1, "min_denominator", p.min_denominator, "0 < x < 1");
+  Check(p.min_denominator > 0 && p.min_denominator < 1, "min_denominator", p.min_denominator,
+        "0 < x < 1");
   Check(p.actuation.v_max > p.actuation.v_min, "v_max", p.actuation.v_max, "> v_min");
   Check(p.actuation.omega_max > 0, "omega_max", p.actuation.omega_max, "> 0");
   Check(p.actuation.pwm_scale_us > 0, "pwm_scale_us", p.actuation.pwm_scale_us, "> 0");
@@ -75,7 +76,8 @@ SmcState SmcInitialState(const SmcParams& p) {
   return s;
 }
 
-ControllerOutput SmcStep(const SmcParams& p, const SmcState& state, const ControllerInput& in, SmcState* next) {
+ControllerOutput SmcStep(const SmcParams& p, const SmcState& state, const ControllerInput& in,
+                         SmcState* next) {
   const bool listing = p.variant == SmcVariant::kListing;
   const double ts = p.sample_time_s;
   const double vd = in.v_ref_m_s;
@@ -104,9 +106,12 @@ ControllerOutput SmcStep(const SmcParams& p, const SmcState& state, const Contro
 
   // Control (eq. 4.4).
   const double big_d = 1.0 + (ye * vd) * (ye * vd);
-  d.v_unsat = p.q1 * s1 + p.p1 * s1 / (std::fabs(s1) + p.eps1) + in.omega_rad_s * ye + vd * std::cos(psie);
-  const double switching = listing ? p.p2 * s1 / (std::fabs(s2) + p.eps2) : p.p2 * s2 / (std::fabs(s2) + p.eps2);
-  const double numerator = p.q2 * s2 + switching + wd + (ye * vd_dot + vd * vd * std::sin(psie)) / big_d;
+  d.v_unsat =
+      p.q1 * s1 + p.p1 * s1 / (std::fabs(s1) + p.eps1) + in.omega_rad_s * ye + vd * std::cos(psie);
+  const double switching =
+      listing ? p.p2 * s1 / (std::fabs(s2) + p.eps2) : p.p2 * s2 / (std::fabs(s2) + p.eps2);
+  const double numerator =
+      p.q2 * s2 + switching + wd + (ye * vd_dot + vd * vd * std::sin(psie)) / big_d;
   double denominator = 1.0 + xe * vd / big_d;
   if (std::fabs(denominator) < p.min_denominator) {
     denominator = denominator < 0 ? -p.min_denominator : p.min_denominator;
@@ -133,7 +138,9 @@ SmcController::SmcController(SmcParams params) : params_(params) {
   Reset();
 }
 
-std::string SmcController::Name() const { return params_.variant == SmcVariant::kListing ? "smc-listing" : "smc"; }
+std::string SmcController::Name() const {
+  return params_.variant == SmcVariant::kListing ? "smc-listing" : "smc";
+}
 
 void SmcController::Configure(const ControllerSettings& settings) {
   SmcParams p = params_;

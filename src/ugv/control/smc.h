@@ -33,15 +33,15 @@ enum class SmcVariant { kEquation, kListing };
 
 struct SmcParams {
   SmcVariant variant = SmcVariant::kEquation;
-  double q1 = 0.90;    ///< proportional reaching gain of s1 [1/s], > 0
-  double p1 = 0.77;    ///< constant reaching gain of s1, > 0 (listing: 0.7)
-  double eps1 = 0.30;  ///< boundary layer of s1, in (0, 1)
-  double q2 = 0.01;    ///< proportional reaching gain of s2 [1/s], > 0
-  double p2 = 0.50;    ///< constant reaching gain of s2, > 0
-  double eps2 = 0.90;  ///< boundary layer of s2, in (0, 1)
+  double q1 = 0.90;               ///< proportional reaching gain of s1 [1/s], > 0
+  double p1 = 0.77;               ///< constant reaching gain of s1, > 0 (listing: 0.7)
+  double eps1 = 0.30;             ///< boundary layer of s1, in (0, 1)
+  double q2 = 0.01;               ///< proportional reaching gain of s2 [1/s], > 0
+  double p2 = 0.50;               ///< constant reaching gain of s2, > 0
+  double eps2 = 0.90;             ///< boundary layer of s2, in (0, 1)
   double sample_time_s = 0.1;     ///< Ts of the loop, > 0
   double min_denominator = 1e-3;  ///< guard on |1 + x_e v_d / D|, > 0
-  ActuationParams actuation;      ///< saturations (0 <= v_c <= 0.45, |omega_c| <= 0.10) and PWM mapping
+  ActuationParams actuation;  ///< saturations (0 <= v_c <= 0.45, |omega_c| <= 0.10) and PWM mapping
 };
 
 /// Table 4.1 / eq. 4.4 preset.
@@ -61,7 +61,8 @@ struct SmcState {
 SmcState SmcInitialState(const SmcParams& p);
 
 /// One controller step: a pure function. Writes the state for the next step to *next.
-ControllerOutput SmcStep(const SmcParams& p, const SmcState& state, const ControllerInput& in, SmcState* next);
+ControllerOutput SmcStep(const SmcParams& p, const SmcState& state, const ControllerInput& in,
+                         SmcState* next);
 
 class SmcController final : public Controller {
  public:
@@ -76,7 +77,9 @@ class SmcController final : public Controller {
     state_ = next;
     return out;
   }
-  std::unique_ptr<Controller> Clone() const override { return std::make_unique<SmcController>(*this); }
+  std::unique_ptr<Controller> Clone() const override {
+    return std::make_unique<SmcController>(*this);
+  }
   const SmcParams& params() const { return params_; }
   const SmcState& state() const { return state_; }
 

@@ -1,8 +1,8 @@
 #include "ugv/guidance/apf.h"
 
-#include <cmath>
-
 #include <fmt/format.h>
+
+#include <cmath>
 
 #include "ugv/core/angles.h"
 #include "ugv/core/error.h"
@@ -11,7 +11,8 @@ namespace ugv {
 namespace {
 
 void Require(bool ok, const char* where, const char* name, double value, const char* range) {
-  if (!ok) throw InputError(fmt::format("{}: {} = {} is out of range ({})", where, name, value, range));
+  if (!ok)
+    throw InputError(fmt::format("{}: {} = {} is out of range ({})", where, name, value, range));
 }
 
 // Surface distance rho and the unit gradient direction of one obstacle at q.
@@ -38,8 +39,8 @@ void ValidateApfParams(const ApfParams& p, const char* where) {
   Require(p.v_max_m_s > 0 && std::isfinite(p.v_max_m_s), where, "v_max_m_s", p.v_max_m_s, "> 0");
   Require(p.theta_rad > 0 && std::isfinite(p.theta_rad), where, "theta_rad", p.theta_rad, "> 0");
   Require(p.h > 0 && std::isfinite(p.h), where, "h", p.h, "> 0");
-  Require(p.min_distance_m > 0 && p.min_distance_m < p.rho0_m, where, "min_distance_m", p.min_distance_m,
-          "> 0 and < rho0_m");
+  Require(p.min_distance_m > 0 && p.min_distance_m < p.rho0_m, where, "min_distance_m",
+          p.min_distance_m, "> 0 and < rho0_m");
 }
 
 Vec2 AttractiveForce(const ApfParams& p, Vec2 q, Vec2 goal) {
@@ -59,7 +60,8 @@ Vec2 RepulsiveForce(const ApfParams& p, Vec2 q, const Obstacle& obs, bool vortex
 
 double Potential(const ApfParams& p, Vec2 q, Vec2 goal, std::span<const Obstacle> obstacles) {
   const double rho_f = (q - goal).Norm();
-  double u = rho_f <= p.d_m ? 0.5 * p.k_att * rho_f * rho_f : p.d_m * p.k_att * rho_f - 0.5 * p.k_att * p.d_m * p.d_m;
+  double u = rho_f <= p.d_m ? 0.5 * p.k_att * rho_f * rho_f
+                            : p.d_m * p.k_att * rho_f - 0.5 * p.k_att * p.d_m * p.d_m;
   for (const Obstacle& obs : obstacles) {
     const SurfaceDistance s = Surface(p, q, obs);
     if (s.rho_m > p.rho0_m) continue;
@@ -69,8 +71,8 @@ double Potential(const ApfParams& p, Vec2 q, Vec2 goal, std::span<const Obstacle
   return u;
 }
 
-ApfReference ComputeApf(const ApfParams& p, const Pose2& pose, Vec2 goal, std::span<const Obstacle> obstacles,
-                        bool vortex) {
+ApfReference ComputeApf(const ApfParams& p, const Pose2& pose, Vec2 goal,
+                        std::span<const Obstacle> obstacles, bool vortex) {
   ApfReference r;
   const Vec2 q = pose.Position();
   r.force_att = AttractiveForce(p, q, goal);
@@ -87,14 +89,15 @@ ApfReference ComputeApf(const ApfParams& p, const Pose2& pose, Vec2 goal, std::s
 
 void ValidateStuckParams(const StuckParams& p, const char* where) {
   Require(p.window_s > 0 && std::isfinite(p.window_s), where, "window_s", p.window_s, "> 0");
-  Require(p.progress_m > 0 && std::isfinite(p.progress_m), where, "progress_m", p.progress_m, "> 0");
+  Require(p.progress_m > 0 && std::isfinite(p.progress_m), where, "progress_m", p.progress_m,
+          "> 0");
   Require(p.escape_duration_s > 0 && std::isfinite(p.escape_duration_s), where, "escape_duration_s",
           p.escape_duration_s, "> 0");
   Require(p.max_escapes >= 0, where, "max_escapes", p.max_escapes, ">= 0");
 }
 
-StuckVerdict StuckStep(const StuckParams& p, const StuckState& s, double time_s, double distance_to_goal_m,
-                       StuckState* next) {
+StuckVerdict StuckStep(const StuckParams& p, const StuckState& s, double time_s,
+                       double distance_to_goal_m, StuckState* next) {
   StuckState n = s;
   if (!n.initialized) {
     n = StuckState{};

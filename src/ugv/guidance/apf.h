@@ -39,13 +39,13 @@ struct Obstacle {
 /// APF parameters. Defaults make the three thesis missions succeed on the
 /// identified plant and on the twin (see docs/simulation.md for the choice).
 struct ApfParams {
-  double k_att = 1.0;          ///< K, attractive gain [1/s when F is read as a velocity], > 0
-  double d_m = 1.0;            ///< d, quadratic-to-conic switch distance [m], > 0
-  double eta = 0.2;            ///< eta, repulsive gain [m^3/s], >= 0
-  double rho0_m = 0.8;         ///< rho0, obstacle influence distance [m], > 0
-  double v_max_m_s = 0.45;     ///< V_max, speed reference with no heading error [m/s], > 0
-  double theta_rad = 1.0;      ///< theta, heading error at which V_d = V_max / 2 [rad], > 0
-  double h = 2.0;              ///< h, sharpness of the speed roll-off, > 0
+  double k_att = 1.0;       ///< K, attractive gain [1/s when F is read as a velocity], > 0
+  double d_m = 1.0;         ///< d, quadratic-to-conic switch distance [m], > 0
+  double eta = 0.2;         ///< eta, repulsive gain [m^3/s], >= 0
+  double rho0_m = 0.8;      ///< rho0, obstacle influence distance [m], > 0
+  double v_max_m_s = 0.45;  ///< V_max, speed reference with no heading error [m/s], > 0
+  double theta_rad = 1.0;   ///< theta, heading error at which V_d = V_max / 2 [rad], > 0
+  double h = 2.0;           ///< h, sharpness of the speed roll-off, > 0
   /// Surface distance below which rho is clamped (the field is singular on the surface) [m], > 0.
   double min_distance_m = 0.02;
 };
@@ -81,11 +81,11 @@ inline Vec2 TrackingPoint(const Pose2& pose, double v_ref_m_s, double psi_ref_ra
 
 struct StuckParams {
   /// Stuck when the distance to the goal has not shrunk by progress_m within window_s.
-  double window_s = 6.0;         ///< > 0
-  double progress_m = 0.05;      ///< > 0
-  bool escape = false;           ///< on detection, run the vortex escape instead of giving up
+  double window_s = 6.0;           ///< > 0
+  double progress_m = 0.05;        ///< > 0
+  bool escape = false;             ///< on detection, run the vortex escape instead of giving up
   double escape_duration_s = 6.0;  ///< how long the repulsive field stays turned [s], > 0
-  int max_escapes = 3;           ///< further detections after this many escapes end the mission
+  int max_escapes = 3;             ///< further detections after this many escapes end the mission
 };
 
 void ValidateStuckParams(const StuckParams& p, const char* where);
@@ -102,7 +102,7 @@ enum class StuckVerdict { kProgressing, kEscaping, kStuck };
 
 /// One detector step at time t with the current distance to the goal; returns
 /// the verdict and the next state. kEscaping means: use the vortex field now.
-StuckVerdict StuckStep(const StuckParams& p, const StuckState& s, double time_s, double distance_to_goal_m,
-                       StuckState* next);
+StuckVerdict StuckStep(const StuckParams& p, const StuckState& s, double time_s,
+                       double distance_to_goal_m, StuckState* next);
 
 }  // namespace ugv

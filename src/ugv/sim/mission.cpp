@@ -1,8 +1,8 @@
 #include "ugv/sim/mission.h"
 
-#include <filesystem>
-
 #include <fmt/format.h>
+
+#include <filesystem>
 
 #include "ugv/core/error.h"
 #include "ugv/core/yaml_io.h"
@@ -47,17 +47,22 @@ StuckParams ReadStuck(const YamlMap& y) {
 
 void ValidateMission(const Mission& m, const std::string& where) {
   auto bad = [&](const std::string& what) { throw InputError(fmt::format("{}: {}", where, what)); };
-  if (!(m.goal_tolerance_m > 0)) bad(fmt::format("goal_tolerance_m = {} must be > 0", m.goal_tolerance_m));
+  if (!(m.goal_tolerance_m > 0))
+    bad(fmt::format("goal_tolerance_m = {} must be > 0", m.goal_tolerance_m));
   if (!(m.timeout_s > 0)) bad(fmt::format("timeout_s = {} must be > 0", m.timeout_s));
-  if (!(m.sample_time_s > 0 && m.sample_time_s <= 10)) bad(fmt::format("sample_time_s = {} must be in (0, 10]", m.sample_time_s));
-  if (!(m.collision_radius_m >= 0)) bad(fmt::format("collision_radius_m = {} must be >= 0", m.collision_radius_m));
+  if (!(m.sample_time_s > 0 && m.sample_time_s <= 10))
+    bad(fmt::format("sample_time_s = {} must be in (0, 10]", m.sample_time_s));
+  if (!(m.collision_radius_m >= 0))
+    bad(fmt::format("collision_radius_m = {} must be >= 0", m.collision_radius_m));
   for (std::size_t i = 0; i < m.obstacles.size(); ++i)
-    if (!(m.obstacles[i].radius_m >= 0)) bad(fmt::format("obstacles[{}]: radius_m must be >= 0", i));
+    if (!(m.obstacles[i].radius_m >= 0))
+      bad(fmt::format("obstacles[{}]: radius_m must be >= 0", i));
   const std::string apf_where = where + ": apf";
   ValidateApfParams(m.apf, apf_where.c_str());
   const std::string stuck_where = where + ": stuck";
   ValidateStuckParams(m.stuck, stuck_where.c_str());
-  for (const auto& [name, settings] : m.controller_settings) MakeController(name, settings, m.sample_time_s);
+  for (const auto& [name, settings] : m.controller_settings)
+    MakeController(name, settings, m.sample_time_s);
 }
 
 std::vector<std::string> BuiltinMissionNames() { return {"obstacle-free", "obstacles", "real"}; }
@@ -73,14 +78,16 @@ Mission BuiltinMission(const std::string& name) {
   if (name == "real") return Base(name, {1.0, -1.0}, 40.0);
   std::string known;
   for (const auto& n : BuiltinMissionNames()) known += (known.empty() ? "" : ", ") + n;
-  throw InputError(fmt::format("unknown mission '{}' (built-in: {}; or give a .yaml file)", name, known));
+  throw InputError(
+      fmt::format("unknown mission '{}' (built-in: {}; or give a .yaml file)", name, known));
 }
 
 Mission LoadMission(const std::string& path) {
   const YAML::Node root = LoadYamlFile(path);
   const YamlMap y(root, path);
   const int version = y.Integer("version");
-  if (version != 1) throw InputError(fmt::format("{}: unsupported mission version {} (expected 1)", path, version));
+  if (version != 1)
+    throw InputError(fmt::format("{}: unsupported mission version {} (expected 1)", path, version));
   Mission m;
   m.name = y.String("name", std::filesystem::path(path).stem().string());
   {
@@ -96,9 +103,11 @@ Mission LoadMission(const std::string& path) {
   if (y.Has("obstacles")) {
     const YAML::Node list = y.Raw("obstacles");
     if (!list.IsSequence() && !list.IsNull())
-      throw InputError(fmt::format("{} (line {}): 'obstacles' must be a list", path, list.Mark().line + 1));
+      throw InputError(
+          fmt::format("{} (line {}): 'obstacles' must be a list", path, list.Mark().line + 1));
     for (std::size_t i = 0; list.IsSequence() && i < list.size(); ++i) {
-      const YamlMap o(list[i], fmt::format("{}: obstacles[{}] (line {})", path, i, list[i].Mark().line + 1));
+      const YamlMap o(list[i],
+                      fmt::format("{}: obstacles[{}] (line {})", path, i, list[i].Mark().line + 1));
       m.obstacles.push_back({{o.Number("x_m"), o.Number("y_m")}, o.Number("radius_m", 0.0)});
       o.RejectUnknownKeys();
     }
@@ -111,7 +120,9 @@ Mission LoadMission(const std::string& path) {
   if (y.Has("stuck")) m.stuck = ReadStuck(y.Map("stuck"));
   if (y.Has("controllers")) {
     const YAML::Node c = y.Raw("controllers");
-    if (!c.IsMap()) throw InputError(fmt::format("{} (line {}): 'controllers' must be a mapping", path, c.Mark().line + 1));
+    if (!c.IsMap())
+      throw InputError(
+          fmt::format("{} (line {}): 'controllers' must be a mapping", path, c.Mark().line + 1));
     for (const auto& kv : c) {
       const std::string cname = kv.first.as<std::string>();
       const YamlMap cm(kv.second, fmt::format("{}: controllers: {}", path, cname));
@@ -131,7 +142,8 @@ Mission LoadMission(const std::string& path) {
 Mission ResolveMission(const std::string& name_or_path) {
   for (const auto& n : BuiltinMissionNames())
     if (n == name_or_path) return BuiltinMission(n);
-  if (!std::filesystem::exists(name_or_path)) BuiltinMission(name_or_path);  // throws, naming the built-ins
+  if (!std::filesystem::exists(name_or_path))
+    BuiltinMission(name_or_path);  // throws, naming the built-ins
   return LoadMission(name_or_path);
 }
 
@@ -139,25 +151,32 @@ std::string MissionToYaml(const Mission& m) {
   const auto f = [](double v) { return FormatDouble(v); };
   std::string out = "version: 1\n";
   out += fmt::format("name: {}\n", m.name);
-  out += fmt::format("start: {{x_m: {}, y_m: {}, psi_rad: {}}}\n", f(m.start.x_m), f(m.start.y_m), f(m.start.psi_rad));
+  out += fmt::format("start: {{x_m: {}, y_m: {}, psi_rad: {}}}\n", f(m.start.x_m), f(m.start.y_m),
+                     f(m.start.psi_rad));
   out += fmt::format("goal: {{x_m: {}, y_m: {}}}\n", f(m.goal_m.x), f(m.goal_m.y));
   if (m.obstacles.empty()) {
     out += "obstacles: []\n";
   } else {
     out += "obstacles:\n";
     for (const Obstacle& o : m.obstacles)
-      out += fmt::format("  - {{x_m: {}, y_m: {}, radius_m: {}}}\n", f(o.position_m.x), f(o.position_m.y), f(o.radius_m));
+      out += fmt::format("  - {{x_m: {}, y_m: {}, radius_m: {}}}\n", f(o.position_m.x),
+                         f(o.position_m.y), f(o.radius_m));
   }
-  out += fmt::format("goal_tolerance_m: {}\ntimeout_s: {}\nsample_time_s: {}\ncollision_radius_m: {}\n",
-                     f(m.goal_tolerance_m), f(m.timeout_s), f(m.sample_time_s), f(m.collision_radius_m));
+  out += fmt::format(
+      "goal_tolerance_m: {}\ntimeout_s: {}\nsample_time_s: {}\ncollision_radius_m: {}\n",
+      f(m.goal_tolerance_m), f(m.timeout_s), f(m.sample_time_s), f(m.collision_radius_m));
   const ApfParams& a = m.apf;
   out += fmt::format(
-      "apf: {{k_att: {}, d_m: {}, eta: {}, rho0_m: {}, v_max_m_s: {}, theta_rad: {}, h: {}, min_distance_m: {}}}\n",
-      f(a.k_att), f(a.d_m), f(a.eta), f(a.rho0_m), f(a.v_max_m_s), f(a.theta_rad), f(a.h), f(a.min_distance_m));
+      "apf: {{k_att: {}, d_m: {}, eta: {}, rho0_m: {}, v_max_m_s: {}, theta_rad: {}, h: {}, "
+      "min_distance_m: {}}}\n",
+      f(a.k_att), f(a.d_m), f(a.eta), f(a.rho0_m), f(a.v_max_m_s), f(a.theta_rad), f(a.h),
+      f(a.min_distance_m));
   const StuckParams& s = m.stuck;
-  out += fmt::format("stuck: {{window_s: {}, progress_m: {}, escape: {}, escape_duration_s: {}, max_escapes: {}}}\n",
-                     f(s.window_s), f(s.progress_m), s.escape ? "true" : "false", f(s.escape_duration_s),
-                     s.max_escapes);
+  out += fmt::format(
+      "stuck: {{window_s: {}, progress_m: {}, escape: {}, escape_duration_s: {}, max_escapes: "
+      "{}}}\n",
+      f(s.window_s), f(s.progress_m), s.escape ? "true" : "false", f(s.escape_duration_s),
+      s.max_escapes);
   if (!m.controller_settings.empty()) {
     out += "controllers:\n";
     for (const auto& [name, settings] : m.controller_settings) {

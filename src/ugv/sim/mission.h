@@ -19,10 +19,11 @@ struct Mission {
   Pose2 start;
   Vec2 goal_m;
   std::vector<Obstacle> obstacles;
-  double goal_tolerance_m = 0.1;    ///< goal reached when ||(x, y) - goal|| <= this
-  double timeout_s = 60.0;          ///< > 0
-  double sample_time_s = 0.1;       ///< Ts of guidance and control, > 0
-  double collision_radius_m = 0.16; ///< robot half-diagonal: closer to an obstacle surface is a collision
+  double goal_tolerance_m = 0.1;  ///< goal reached when ||(x, y) - goal|| <= this
+  double timeout_s = 60.0;        ///< > 0
+  double sample_time_s = 0.1;     ///< Ts of guidance and control, > 0
+  double collision_radius_m =
+      0.16;  ///< robot half-diagonal: closer to an obstacle surface is a collision
   ApfParams apf;
   StuckParams stuck;
   /// Settings by controller name (e.g. "pid" -> {"speed_kp": 0.8}), applied over the defaults.

@@ -1,5 +1,7 @@
 #include "ugv/sim/montecarlo.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -7,8 +9,6 @@
 #include <exception>
 #include <mutex>
 #include <thread>
-
-#include <fmt/format.h>
 
 #include "ugv/core/error.h"
 #include "ugv/sim/recording.h"
@@ -34,16 +34,19 @@ double Percentile(std::vector<double> values, double q) {
   if (values.empty()) return 0.0;
   std::sort(values.begin(), values.end());
   const double rank = std::ceil(q * static_cast<double>(values.size()));
-  const std::size_t idx = static_cast<std::size_t>(std::clamp(rank, 1.0, static_cast<double>(values.size()))) - 1;
+  const std::size_t idx =
+      static_cast<std::size_t>(std::clamp(rank, 1.0, static_cast<double>(values.size()))) - 1;
   return values[idx];
 }
 
 MonteCarloSummary RunMonteCarlo(const Mission& mission, const MonteCarloOptions& o) {
   if (o.runs < 1) throw InputError(fmt::format("--runs {}: must be >= 1", o.runs));
   ValidateUncertainty(o.uncertainty, "uncertainty");
-  MakeController(o.controller, {}, mission.sample_time_s);  // an unknown name fails before any thread starts
-  const int threads = std::max(1, std::min(o.runs, o.threads > 0 ? o.threads
-                                                                 : static_cast<int>(std::thread::hardware_concurrency())));
+  MakeController(o.controller, {},
+                 mission.sample_time_s);  // an unknown name fails before any thread starts
+  const int threads = std::max(
+      1, std::min(o.runs, o.threads > 0 ? o.threads
+                                        : static_cast<int>(std::thread::hardware_concurrency())));
   MonteCarloSummary summary;
   summary.runs = o.runs;
   summary.threads = threads;
@@ -83,16 +86,26 @@ MonteCarloSummary RunMonteCarlo(const Mission& mission, const MonteCarloOptions&
   for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
   for (auto& t : pool) t.join();
   if (error) std::rethrow_exception(error);
-  summary.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary.wall_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   std::vector<double> time, max_ct, rms_ct, final_d, clearance, tv;
   for (const SimMetrics& m : summary.per_run) {
     switch (m.termination) {
-      case Termination::kGoal: ++summary.goal; break;
-      case Termination::kCollision: ++summary.collision; break;
-      case Termination::kTimeout: ++summary.timeout; break;
-      case Termination::kStuck: ++summary.stuck; break;
-      case Termination::kRunning: break;
+      case Termination::kGoal:
+        ++summary.goal;
+        break;
+      case Termination::kCollision:
+        ++summary.collision;
+        break;
+      case Termination::kTimeout:
+        ++summary.timeout;
+        break;
+      case Termination::kStuck:
+        ++summary.stuck;
+        break;
+      case Termination::kRunning:
+        break;
     }
     if (m.success) {
       ++summary.successes;

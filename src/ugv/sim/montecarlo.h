@@ -18,9 +18,9 @@ struct MonteCarloOptions {
   std::string controller = "smc";
   PlantSpec plant;
   UncertaintySpec uncertainty;
-  int runs = 500;            ///< >= 1
+  int runs = 500;  ///< >= 1
   std::uint64_t seed = 1;
-  int threads = 0;           ///< 0: std::thread::hardware_concurrency()
+  int threads = 0;  ///< 0: std::thread::hardware_concurrency()
   /// Called (from worker threads, serialised) after each finished run with (done, total).
   std::function<void(int, int)> progress;
 };
@@ -42,7 +42,8 @@ struct MonteCarloSummary {
   Statistic max_abs_cross_track_m;  ///< over all runs
   Statistic rms_cross_track_m;
   Statistic final_distance_m;
-  Statistic min_clearance_m;        ///< over runs with obstacles (p95 is the 5th percentile: the bad tail)
+  Statistic
+      min_clearance_m;  ///< over runs with obstacles (p95 is the 5th percentile: the bad tail)
   Statistic command_total_variation;
   double wall_time_s = 0.0;
   int threads = 0;

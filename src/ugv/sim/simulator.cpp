@@ -1,16 +1,15 @@
 #include "ugv/sim/simulator.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <limits>
 
-#include <fmt/format.h>
-
 #include "ugv/core/error.h"
 #include "ugv/model/twin_plant.h"
 #include "ugv/sysid/csv.h"
-
 #include "ugv/sysid/model_file.h"
 
 namespace ugv {
@@ -36,7 +35,9 @@ double DeadBand(double u, double dz) { return std::fabs(u) < dz ? 0.0 : u; }
 
 }  // namespace
 
-std::string DefaultModelPath() { return std::string(UGV_SOURCE_DIR) + "/data/models/devastator_narx_thesis.json"; }
+std::string DefaultModelPath() {
+  return std::string(UGV_SOURCE_DIR) + "/data/models/devastator_narx_thesis.json";
+}
 
 PlantSpec DefaultPlantSpec() {
   if (std::filesystem::exists(DefaultModelPath())) return ResolvePlantSpec(DefaultModelPath());
@@ -53,37 +54,48 @@ PlantSpec ResolvePlantSpec(const std::string& source) {
       throw InputError(fmt::format("--plant {}: no such model file (or use --plant twin)", source));
     auto model = std::make_shared<const NarxModel>(LoadModel(source));
     if (model->inputs().size() != 2 || model->outputs().size() != 2)
-      throw InputError(fmt::format("{}: a plant model needs 2 inputs (PWM L/R) and 2 outputs (omega L/R)", source));
-    spec.make_model = [model]() -> std::unique_ptr<PlantModel> { return std::make_unique<ModelPlant>(*model); };
+      throw InputError(fmt::format(
+          "{}: a plant model needs 2 inputs (PWM L/R) and 2 outputs (omega L/R)", source));
+    spec.make_model = [model]() -> std::unique_ptr<PlantModel> {
+      return std::make_unique<ModelPlant>(*model);
+    };
   }
   return spec;
 }
 
-std::unique_ptr<PlantModel> MakePlant(const PlantSpec& spec, const UncertaintySample& u, std::uint64_t seed,
-                                      double sample_time_s, const Pose2& start) {
-  if (spec.IsTwin()) return std::make_unique<TwinPlant>(ApplyToTwin(spec.twin, u), seed, sample_time_s, start);
+std::unique_ptr<PlantModel> MakePlant(const PlantSpec& spec, const UncertaintySample& u,
+                                      std::uint64_t seed, double sample_time_s,
+                                      const Pose2& start) {
+  if (spec.IsTwin())
+    return std::make_unique<TwinPlant>(ApplyToTwin(spec.twin, u), seed, sample_time_s, start);
   UGV_DEMAND(spec.make_model);  // set by ResolvePlantSpec
   std::unique_ptr<PlantModel> plant = spec.make_model();
   if (std::fabs(plant->sample_time_s() - sample_time_s) > 1e-9)
-    throw InputError(fmt::format("{}: model sample time {} s differs from the mission's {} s", spec.source,
-                                 plant->sample_time_s(), sample_time_s));
+    throw InputError(fmt::format("{}: model sample time {} s differs from the mission's {} s",
+                                 spec.source, plant->sample_time_s(), sample_time_s));
   return plant;
 }
 
 const char* TerminationName(Termination t) {
   switch (t) {
-    case Termination::kRunning: return "running";
-    case Termination::kGoal: return "goal";
-    case Termination::kCollision: return "collision";
-    case Termination::kTimeout: return "timeout";
-    case Termination::kStuck: return "stuck";
+    case Termination::kRunning:
+      return "running";
+    case Termination::kGoal:
+      return "goal";
+    case Termination::kCollision:
+      return "collision";
+    case Termination::kTimeout:
+      return "timeout";
+    case Termination::kStuck:
+      return "stuck";
   }
   return "?";
 }
 
 ClosedLoopSim::ClosedLoopSim(const Mission& mission, std::unique_ptr<PlantModel> plant,
-                             std::unique_ptr<Controller> controller, const DiffDriveParams& geometry,
-                             const UncertaintySample& uncertainty, std::uint64_t seed)
+                             std::unique_ptr<Controller> controller,
+                             const DiffDriveParams& geometry, const UncertaintySample& uncertainty,
+                             std::uint64_t seed)
     : mission_(mission),
       plant_(std::move(plant)),
       controller_(std::move(controller)),
@@ -100,7 +112,8 @@ ClosedLoopSim::ClosedLoopSim(const Mission& mission, std::unique_ptr<PlantModel>
 void ClosedLoopSim::Reset() {
   plant_->Reset();
   controller_->Reset();
-  // An independent stream for sensor noise, so the twin's own noise (seeded by `seed`) is not correlated with it.
+  // An independent stream for sensor noise, so the twin's own noise (seeded by `seed`) is not
+  // correlated with it.
   noise_ = Rng(seed_ ^ 0x9e3779b97f4a7c15ULL);
   odometry_.Reset(mission_.start);
   truth_ = mission_.start;
@@ -117,7 +130,8 @@ Pose2 ClosedLoopSim::TruthAfter(WheelSpeeds w) const {
   if (twin_ != nullptr) return twin_->truth().pose;
   // Ground contact of an identified plant: slip and an effective track width.
   const WheelSpeeds moved{w.left_rad_s * (1.0 - u_.slip), w.right_rad_s * (1.0 - u_.slip)};
-  const DiffDriveParams effective{geometry_.wheel_radius_m, geometry_.track_width_m * u_.track_width_scale};
+  const DiffDriveParams effective{geometry_.wheel_radius_m,
+                                  geometry_.track_width_m * u_.track_width_scale};
   return IntegrateUnicycle(truth_, WheelsToTwist(effective, moved), mission_.sample_time_s);
 }
 
@@ -177,7 +191,8 @@ Termination ClosedLoopSim::Step(SimSample* sample) {
   }
 
   s.escaping = verdict == StuckVerdict::kEscaping;
-  const ApfReference ref = ComputeApf(mission_.apf, nav, mission_.goal_m, mission_.obstacles, s.escaping);
+  const ApfReference ref =
+      ComputeApf(mission_.apf, nav, mission_.goal_m, mission_.obstacles, s.escaping);
   s.v_ref_m_s = ref.v_ref_m_s;
   s.psi_ref_rad = ref.psi_ref_rad;
   s.tracking_point_m = TrackingPoint(nav, ref.v_ref_m_s, ref.psi_ref_rad, ts);
@@ -195,16 +210,19 @@ Termination ClosedLoopSim::Step(SimSample* sample) {
   if (c.diag.Saturated()) metrics_.saturation_fraction += 1.0;  // counts until Finish()
   if (c.diag.omega_saturated) metrics_.omega_saturation_fraction += 1.0;
   if (has_last_)
-    metrics_.command_total_variation += std::fabs(c.v_cmd - last_.v_cmd) + std::fabs(c.omega_cmd - last_.omega_cmd);
+    metrics_.command_total_variation +=
+        std::fabs(c.v_cmd - last_.v_cmd) + std::fabs(c.omega_cmd - last_.omega_cmd);
   const double dl = c.pwm.left_us / 20000.0, dr = c.pwm.right_us / 20000.0;
   metrics_.control_effort += (dl * dl + dr * dr) * ts;
   last_ = c;
   has_last_ = true;
 
-  // The motors see the command through the uncertain gain (and, for an identified plant, a dead band).
+  // The motors see the command through the uncertain gain (and, for an identified plant, a dead
+  // band).
   const double dz = twin_ != nullptr ? 0.0 : u_.dead_zone_us;
-  const PwmCommand applied{DeadBand(std::clamp(c.pwm.left_us * u_.gain_left, -20000.0, 20000.0), dz),
-                           DeadBand(std::clamp(c.pwm.right_us * u_.gain_right, -20000.0, 20000.0), dz)};
+  const PwmCommand applied{
+      DeadBand(std::clamp(c.pwm.left_us * u_.gain_left, -20000.0, 20000.0), dz),
+      DeadBand(std::clamp(c.pwm.right_us * u_.gain_right, -20000.0, 20000.0), dz)};
   const WheelSpeeds wheels = plant_->Step(applied);
   const Pose2 new_truth = TruthAfter(wheels);
   metrics_.path_length_m += (new_truth.Position() - truth_.Position()).Norm();
@@ -223,15 +241,18 @@ Termination ClosedLoopSim::Step(SimSample* sample) {
 
 SimResult RunMission(const Mission& mission, const SimOptions& options) {
   const auto it = mission.controller_settings.find(options.controller);
-  const ControllerSettings settings = it != mission.controller_settings.end() ? it->second : ControllerSettings{};
+  const ControllerSettings settings =
+      it != mission.controller_settings.end() ? it->second : ControllerSettings{};
   auto controller = MakeController(options.controller, settings, mission.sample_time_s);
-  auto plant = MakePlant(options.plant, options.uncertainty, options.seed, mission.sample_time_s, mission.start);
+  auto plant = MakePlant(options.plant, options.uncertainty, options.seed, mission.sample_time_s,
+                         mission.start);
   SimResult result;
-  result.plant_description =
-      options.plant.IsTwin() ? "twin" : std::filesystem::path(options.plant.source).filename().string();
+  result.plant_description = options.plant.IsTwin()
+                                 ? "twin"
+                                 : std::filesystem::path(options.plant.source).filename().string();
   result.controller = options.controller;
-  ClosedLoopSim sim(mission, std::move(plant), std::move(controller), options.plant.geometry, options.uncertainty,
-                    options.seed);
+  ClosedLoopSim sim(mission, std::move(plant), std::move(controller), options.plant.geometry,
+                    options.uncertainty, options.seed);
   const int max_steps = static_cast<int>(std::ceil(mission.timeout_s / mission.sample_time_s)) + 2;
   if (options.record) result.trace.reserve(static_cast<std::size_t>(max_steps));
   SimSample s;
@@ -245,12 +266,34 @@ SimResult RunMission(const Mission& mission, const SimOptions& options) {
 }
 
 void WriteTrace(const std::string& path, const SimResult& r) {
-  const std::vector<std::string> header = {
-      "t_s",          "x_m",           "y_m",          "psi_rad",       "x_nav_m",       "y_nav_m",
-      "psi_nav_rad",  "v_m_s",         "omega_rad_s",  "v_ref_m_s",     "psi_ref_rad",   "x_d_m",
-      "y_d_m",        "v_cmd",         "omega_cmd",    "pwm_left_us",   "pwm_right_us",  "omega_left_rad_s",
-      "omega_right_rad_s", "x_e_m",    "y_e_m",        "psi_e_rad",     "s1",            "s2",
-      "saturated",    "cross_track_m", "clearance_m",  "escaping"};
+  const std::vector<std::string> header = {"t_s",
+                                           "x_m",
+                                           "y_m",
+                                           "psi_rad",
+                                           "x_nav_m",
+                                           "y_nav_m",
+                                           "psi_nav_rad",
+                                           "v_m_s",
+                                           "omega_rad_s",
+                                           "v_ref_m_s",
+                                           "psi_ref_rad",
+                                           "x_d_m",
+                                           "y_d_m",
+                                           "v_cmd",
+                                           "omega_cmd",
+                                           "pwm_left_us",
+                                           "pwm_right_us",
+                                           "omega_left_rad_s",
+                                           "omega_right_rad_s",
+                                           "x_e_m",
+                                           "y_e_m",
+                                           "psi_e_rad",
+                                           "s1",
+                                           "s2",
+                                           "saturated",
+                                           "cross_track_m",
+                                           "clearance_m",
+                                           "escaping"};
   std::vector<std::vector<double>> cols(header.size());
   for (auto& c : cols) c.reserve(r.trace.size());
   for (const SimSample& s : r.trace) {

@@ -35,7 +35,8 @@ namespace ugv {
 struct PlantSpec {
   std::string source = "twin";  ///< "twin" or a model file path
   TwinParams twin;              ///< used when source == "twin"
-  DiffDriveParams geometry{0.025, 0.18};  ///< nominal r, B for odometry (config/devastator_twin.yaml)
+  DiffDriveParams geometry{0.025,
+                           0.18};  ///< nominal r, B for odometry (config/devastator_twin.yaml)
   /// For a model file: makes a fresh instance of the model loaded once by
   /// ResolvePlantSpec (safe to call from several threads).
   std::function<std::unique_ptr<PlantModel>()> make_model;
@@ -52,8 +53,8 @@ PlantSpec ResolvePlantSpec(const std::string& source);
 /// A plant instance for one run (the twin gets `seed` for its noise and starts
 /// at `start`). Throws InputError when a model file cannot be loaded or its
 /// sample time differs from `sample_time_s`.
-std::unique_ptr<PlantModel> MakePlant(const PlantSpec& spec, const UncertaintySample& u, std::uint64_t seed,
-                                      double sample_time_s, const Pose2& start);
+std::unique_ptr<PlantModel> MakePlant(const PlantSpec& spec, const UncertaintySample& u,
+                                      std::uint64_t seed, double sample_time_s, const Pose2& start);
 
 enum class Termination { kRunning, kGoal, kCollision, kTimeout, kStuck };
 const char* TerminationName(Termination t);
@@ -76,16 +77,16 @@ struct SimSample {
 struct SimMetrics {
   bool success = false;
   Termination termination = Termination::kRunning;
-  double time_s = 0.0;                  ///< elapsed at termination
-  double path_length_m = 0.0;           ///< true path
-  double max_abs_cross_track_m = 0.0;   ///< from the straight start-goal line
+  double time_s = 0.0;                 ///< elapsed at termination
+  double path_length_m = 0.0;          ///< true path
+  double max_abs_cross_track_m = 0.0;  ///< from the straight start-goal line
   double rms_cross_track_m = 0.0;
-  double min_clearance_m = 0.0;         ///< +inf without obstacles
-  double saturation_fraction = 0.0;     ///< steps with any controller saturation or PWM clip
+  double min_clearance_m = 0.0;            ///< +inf without obstacles
+  double saturation_fraction = 0.0;        ///< steps with any controller saturation or PWM clip
   double omega_saturation_fraction = 0.0;  ///< steps with omega_c at its limit
-  double command_total_variation = 0.0; ///< sum |dv_c| + |domega_c| (chattering)
-  double control_effort = 0.0;          ///< sum (duty_L^2 + duty_R^2) Ts [s]
-  double final_distance_m = 0.0;        ///< true distance to the goal at the end
+  double command_total_variation = 0.0;    ///< sum |dv_c| + |domega_c| (chattering)
+  double control_effort = 0.0;             ///< sum (duty_L^2 + duty_R^2) Ts [s]
+  double final_distance_m = 0.0;           ///< true distance to the goal at the end
   /// The true pose ends within the tolerance. `success` is judged, as on the robot, by
   /// the navigation estimate; on an identified plant without slip the two agree.
   bool true_goal_reached = false;
@@ -112,8 +113,9 @@ struct SimResult {
 class ClosedLoopSim {
  public:
   /// Takes ownership of the plant and the controller; resets both.
-  ClosedLoopSim(const Mission& mission, std::unique_ptr<PlantModel> plant, std::unique_ptr<Controller> controller,
-                const DiffDriveParams& geometry, const UncertaintySample& uncertainty, std::uint64_t seed);
+  ClosedLoopSim(const Mission& mission, std::unique_ptr<PlantModel> plant,
+                std::unique_ptr<Controller> controller, const DiffDriveParams& geometry,
+                const UncertaintySample& uncertainty, std::uint64_t seed);
   /// Back to the mission start (plant, controller, navigation, metrics).
   void Reset();
   /// One step; returns the termination state after it (kRunning to continue).

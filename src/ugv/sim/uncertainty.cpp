@@ -14,8 +14,10 @@ Range ReadRange(const YamlMap& y, const std::string& key, Range fallback) {
     return fallback;
   }
   const std::vector<double> v = y.Numbers(key);
-  if (v.size() != 2) throw InputError(fmt::format("{}: '{}' must be a list [lo, hi]", y.where(), key));
-  if (v[0] > v[1]) throw InputError(fmt::format("{}: '{}' has lo {} > hi {}", y.where(), key, v[0], v[1]));
+  if (v.size() != 2)
+    throw InputError(fmt::format("{}: '{}' must be a list [lo, hi]", y.where(), key));
+  if (v[0] > v[1])
+    throw InputError(fmt::format("{}: '{}' has lo {} > hi {}", y.where(), key, v[0], v[1]));
   return {v[0], v[1]};
 }
 
@@ -24,12 +26,15 @@ double Draw(Range r, Rng& rng) { return r.lo == r.hi ? r.lo : rng.Uniform(r.lo, 
 }  // namespace
 
 bool UncertaintySample::IsNominal() const {
-  return gain_left == 1.0 && gain_right == 1.0 && dead_zone_us == 0.0 && friction_scale == 1.0 && slip == 0.0 && track_width_scale == 1.0 && traction_scale == 1.0 && wheel_speed_noise_rad_s == 0.0;
+  return gain_left == 1.0 && gain_right == 1.0 && dead_zone_us == 0.0 && friction_scale == 1.0 &&
+         slip == 0.0 && track_width_scale == 1.0 && traction_scale == 1.0 &&
+         wheel_speed_noise_rad_s == 0.0;
 }
 
 void ValidateUncertainty(const UncertaintySpec& s, const std::string& where) {
   auto bad = [&](const std::string& what) { throw InputError(fmt::format("{}: {}", where, what)); };
-  if (!(s.motor_gain_fraction >= 0 && s.motor_gain_fraction < 1)) bad("motor_gain_fraction must be in [0, 1)");
+  if (!(s.motor_gain_fraction >= 0 && s.motor_gain_fraction < 1))
+    bad("motor_gain_fraction must be in [0, 1)");
   if (!(s.dead_zone_us.lo >= 0)) bad("dead_zone_us must be >= 0");
   if (!(s.friction_scale.lo > 0)) bad("friction_scale must be > 0");
   if (!(s.slip_fraction.lo >= 0 && s.slip_fraction.hi < 1)) bad("slip_fraction must be in [0, 1)");
@@ -41,7 +46,9 @@ void ValidateUncertainty(const UncertaintySpec& s, const std::string& where) {
 UncertaintySpec LoadUncertainty(const std::string& path) {
   const YamlMap y(LoadYamlFile(path), path);
   const int version = y.Integer("version");
-  if (version != 1) throw InputError(fmt::format("{}: unsupported uncertainty version {} (expected 1)", path, version));
+  if (version != 1)
+    throw InputError(
+        fmt::format("{}: unsupported uncertainty version {} (expected 1)", path, version));
   UncertaintySpec s;
   s.motor_gain_fraction = y.Number("motor_gain_fraction", s.motor_gain_fraction);
   s.dead_zone_us = ReadRange(y, "dead_zone_us", s.dead_zone_us);

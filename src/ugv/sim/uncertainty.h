@@ -10,9 +10,9 @@
 //   slip         identified plants: the ground moves the robot by (1 - slip) of
 //                the track speed (the same on both tracks: a per-side difference
 //                would be an unobservable heading drift for odometry, a
-//                navigation error rather than a control one) and turns it with an effective track width
-//                B * track_width_scale while odometry assumes the nominal
-//                geometry; twin: traction coefficient scaled (TwinParams).
+//                navigation error rather than a control one) and turns it with an effective track
+//                width B * track_width_scale while odometry assumes the nominal geometry; twin:
+//                traction coefficient scaled (TwinParams).
 //   sensor noise Gaussian noise on the measured wheel speeds used by odometry
 //                (the twin keeps its own encoder quantisation and IMU noise on top).
 
@@ -30,13 +30,13 @@ struct Range {
 };
 
 struct UncertaintySpec {
-  double motor_gain_fraction = 0.20;          ///< per-side gain uniform in [1 - x, 1 + x], 0 <= x < 1
-  Range dead_zone_us{0.0, 800.0};             ///< extra PWM dead band (identified plants), >= 0
-  Range friction_scale{0.8, 1.25};            ///< twin stiction/Coulomb scale, > 0
-  Range slip_fraction{0.0, 0.10};             ///< longitudinal track slip (identified plants), in [0, 1)
-  Range track_width_scale{1.0, 1.15};         ///< effective / nominal track width (identified plants), > 0
-  Range traction_scale{0.7, 1.0};             ///< twin traction coefficient scale, > 0
-  double wheel_speed_noise_rad_s = 0.2;       ///< 1-sigma noise on measured wheel speeds, >= 0
+  double motor_gain_fraction = 0.20;   ///< per-side gain uniform in [1 - x, 1 + x], 0 <= x < 1
+  Range dead_zone_us{0.0, 800.0};      ///< extra PWM dead band (identified plants), >= 0
+  Range friction_scale{0.8, 1.25};     ///< twin stiction/Coulomb scale, > 0
+  Range slip_fraction{0.0, 0.10};      ///< longitudinal track slip (identified plants), in [0, 1)
+  Range track_width_scale{1.0, 1.15};  ///< effective / nominal track width (identified plants), > 0
+  Range traction_scale{0.7, 1.0};      ///< twin traction coefficient scale, > 0
+  double wheel_speed_noise_rad_s = 0.2;  ///< 1-sigma noise on measured wheel speeds, >= 0
 };
 
 /// One draw of the uncertain quantities. The default is the nominal plant (no change).
