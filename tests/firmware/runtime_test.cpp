@@ -29,7 +29,8 @@ TEST(FirmwareTelemetry, HeartbeatAndSensorsFlowWithoutAnyPeerMessage) {
         if (const auto* h = std::get_if<mav::Heartbeat>(&m)) hb = *h, status = true;
         imu |= std::holds_alternative<mav::HighresImu>(m);
         wheels |= std::holds_alternative<mav::WheelDistance>(m);
-        return status && imu && wheels;
+        // The very first HEARTBEAT may still report SYS_STARTUP.
+        return status && imu && wheels && hb.custom_mode == static_cast<std::uint32_t>(FsmState::kSafe);
       },
       3.0));
   EXPECT_EQ(hb.type, mav::kMavTypeGroundRover);

@@ -140,7 +140,11 @@ void Firmware::Status(std::uint8_t severity, std::string_view text) {
 void Firmware::Queue(const mav::Message& m) {
   {
     std::lock_guard lock(outbox_mutex_);
-    if (outbox_count_ == kOutboxCapacity) return;  // the companion is not reading: drop
+    // Full (a flood of commands): drop the oldest, the newest answer matters most.
+    if (outbox_count_ == kOutboxCapacity) {
+      outbox_head_ = (outbox_head_ + 1) % kOutboxCapacity;
+      --outbox_count_;
+    }
     outbox_[(outbox_head_ + outbox_count_) % kOutboxCapacity] = m;
     ++outbox_count_;
   }
@@ -353,6 +357,7 @@ void Firmware::ResetJitterStats() {
 }
 
 void Firmware::SensingLoop() {
+  realtime_sensing_.store(hal_.platform->RequestRealtime(80));
   const std::int64_t period_us = static_cast<std::int64_t>(1e6 / options_.sensing_rate_hz);
   std::int64_t next = hal_.clock->MonotonicUs();
   std::int64_t last_wake = 0;
@@ -449,6 +454,7 @@ void Firmware::SensingLoop() {
 // --- Actuation and the link-loss failsafe. ---
 
 void Firmware::ActuationLoop() {
+  hal_.platform->RequestRealtime(79);
   const std::int64_t period_us = static_cast<std::int64_t>(1e6 / options_.actuation_rate_hz);
   const std::int64_t timeout_us = static_cast<std::int64_t>(options_.link_timeout_s * 1e6);
   std::int64_t next = hal_.clock->MonotonicUs();
@@ -520,7 +526,8 @@ void Firmware::ActuationLoop() {
 
 void Firmware::LoggerLoop() {
   StorageLogger logger(*hal_.storage, options_.logger);
-  std::vector<LogRecord> batch(256);
+  // Small pops keep the queue's lock short for the real-time producers.
+  std::vector<LogRecord> batch(32);
   bool reported = false;
   while (true) {
     const bool stopping = stop_.load();

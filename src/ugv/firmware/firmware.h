@@ -179,6 +179,11 @@ class Firmware {
   std::atomic<double> jitter_max_us_{0.0};
   std::atomic<double> actuation_max_period_us_{0.0};
   std::int64_t sensors_ok_since_us_ = 0;
+  std::atomic<bool> realtime_sensing_{false};
+
+ public:
+  /// Whether the OS granted real-time scheduling to the sensing thread.
+  bool realtime_sensing() const { return realtime_sensing_.load(); }
 };
 
 }  // namespace ugv::firmware

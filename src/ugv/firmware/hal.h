@@ -130,6 +130,9 @@ class Platform {
   /// Registers the calling thread under `name` (and names it for the OS).
   virtual void RegisterThread(std::string_view name) = 0;
   virtual void UnregisterThread() = 0;
+  /// Best effort: real-time scheduling for the calling thread (1..99, higher
+  /// first); false when the OS refuses (then the thread runs at normal priority).
+  virtual bool RequestRealtime(int priority) = 0;
   virtual std::vector<ThreadStat> Threads() = 0;
   virtual std::string HardwareInfo() = 0;  ///< CPU, OS, RAM, multi-line
   virtual std::uint64_t ResidentBytes() = 0;

@@ -127,12 +127,13 @@ void Shell::Execute(std::string_view raw, ShellIo& io, const std::atomic<bool>& 
     const SystemFlags f = fw_.flags();
     io.Write(fw_.hal().platform->HardwareInfo());
     io.Write(fmt::format(
-        "resident memory: {:.1f} MiB\nuptime: {:.1f} s\nsensing jitter: p50 {:.0f} us, p99 {:.0f} us, "
+        "resident memory: {:.1f} MiB\nuptime: {:.1f} s\nsensing scheduling: {}\nsensing jitter: p50 {:.0f} us, p99 {:.0f} us, "
         "max {:.0f} us over {} periods\nlink: {} accepted, {} unsigned dropped, {} bad signature, {} "
         "replayed, {} stale; parser {} bad checksum, {} bytes skipped\nstorage {}, logger {} "
         "({} records dropped)\ncalibration: {}\n",
         static_cast<double>(fw_.hal().platform->ResidentBytes()) / (1024.0 * 1024.0),
-        static_cast<double>(fw_.uptime_us()) * 1e-6, j.p50_us, j.p99_us, j.max_us, j.samples,
+        static_cast<double>(fw_.uptime_us()) * 1e-6,
+        fw_.realtime_sensing() ? "SCHED_FIFO 80" : "normal (real-time refused)", j.p50_us, j.p99_us, j.max_us, j.samples,
         ls.accepted, ls.dropped_unsigned, ls.dropped_bad_signature, ls.dropped_replayed, ls.dropped_stale,
         ps.bad_checksum, ps.skipped_bytes, f.storage_mounted ? "mounted" : "NOT MOUNTED",
         f.logger_running ? "running" : "off", fw_.logger_dropped(), fw_.last_calibration_message()));

@@ -6,6 +6,7 @@
 #include <netinet/in.h>
 #include <poll.h>
 #include <pthread.h>
+#include <sched.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/syscall.h>
@@ -395,6 +396,12 @@ void LinuxPlatform::RegisterThread(std::string_view name) {
 void LinuxPlatform::UnregisterThread() {
   std::lock_guard lock(mutex_);
   threads_.erase(static_cast<long>(::syscall(SYS_gettid)));
+}
+
+bool LinuxPlatform::RequestRealtime(int priority) {
+  sched_param sp{};
+  sp.sched_priority = priority;
+  return pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
 }
 
 std::vector<ThreadStat> LinuxPlatform::Threads() {

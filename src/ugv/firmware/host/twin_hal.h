@@ -163,6 +163,7 @@ class LinuxPlatform final : public Platform {
  public:
   void RegisterThread(std::string_view name) override;
   void UnregisterThread() override;
+  bool RequestRealtime(int priority) override;
   std::vector<ThreadStat> Threads() override;
   std::string HardwareInfo() override;
   std::uint64_t ResidentBytes() override;
