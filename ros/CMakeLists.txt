@@ -56,9 +56,6 @@ target_include_directories(ugv_ros_common INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/
 target_link_libraries(ugv_ros_common INTERFACE ugv_bridge ugv_core ${catkin_LIBRARIES})
 
 set(UGV_ROS_NODES apf_node smc_node ekf_node plant_node)
-if(EXISTS ${UGV_SOURCE_DIR}/src/ugv/mavlink/link.h)
-  list(APPEND UGV_ROS_NODES mavlink_bridge_node)
-endif()
 foreach(node IN LISTS UGV_ROS_NODES)
   add_executable(${node} src/${node}.cpp)
   target_link_libraries(${node} ugv_ros_common)
