@@ -60,8 +60,10 @@ echo "build-ros.sh: built; devel space $ros_build/devel/setup.bash"
 # 3. rostests (each starts its own roscore on a free port).
 rm -rf "$ros_build/test_results"
 make -C "$ros_build" -j 1 --no-print-directory tests
+set +u  # the ROS environment hooks read unset variables
 # shellcheck disable=SC1091
 source "$ros_build/devel/setup.bash"
+set -u
 export ROS_HOME="$ros_build/ros_home"
 export ROS_LOG_DIR="$ros_build/ros_home/log"
 make -C "$ros_build" -j 1 --no-print-directory run_tests || true
