@@ -27,7 +27,7 @@ echo "== build and test (Release)"
 echo "== unit tests under ASan + UBSan"
 "$root/scripts/build.sh" "$root/build-asan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DUGV_SANITIZE=ON -DUGV_BUILD_BENCH=OFF
 (cd "$root/build-asan" && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --output-on-failure -j"$jobs" --timeout 900 -LE 'interop|system')
+  ctest --output-on-failure -j"$jobs" --timeout 900 -LE 'interop|sitl|system')
 
 if [ -x "$root/scripts/run-fuzz.sh" ]; then
   echo "== fuzzing (short)"

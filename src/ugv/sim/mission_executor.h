@@ -17,7 +17,7 @@
 
 #include "ugv/control/controller.h"
 #include "ugv/sim/mission.h"
-#include "ugv/sim/simulator.h"
+#include "ugv/sim/sim_types.h"
 
 namespace ugv {
 

@@ -10,26 +10,13 @@
 #include "ugv/core/error.h"
 #include "ugv/model/twin_plant.h"
 #include "ugv/sysid/csv.h"
+#include "ugv/sim/mission_executor.h"
 #include "ugv/sysid/model_file.h"
 
 namespace ugv {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-
-double CrossTrack(const Mission& m, Vec2 p) {
-  const Vec2 line = m.goal_m - m.start.Position();
-  const double len = line.Norm();
-  const Vec2 rel = p - m.start.Position();
-  if (len < 1e-12) return rel.Norm();
-  return std::fabs(line.x * rel.y - line.y * rel.x) / len;
-}
-
-double Clearance(const Mission& m, Vec2 p) {
-  double c = kInf;
-  for (const Obstacle& o : m.obstacles) c = std::min(c, (p - o.position_m).Norm() - o.radius_m);
-  return c;
-}
 
 double DeadBand(double u, double dz) { return std::fabs(u) < dz ? 0.0 : u; }
 
@@ -98,30 +85,25 @@ ClosedLoopSim::ClosedLoopSim(const Mission& mission, std::unique_ptr<PlantModel>
                              std::uint64_t seed)
     : mission_(mission),
       plant_(std::move(plant)),
-      controller_(std::move(controller)),
+      executor_(mission, std::move(controller)),
       geometry_(geometry),
       u_(uncertainty),
       seed_(seed),
       noise_(seed),
       odometry_(geometry, mission.start) {
-  UGV_DEMAND(plant_ && controller_);
+  UGV_DEMAND(plant_ != nullptr);
   if (const auto* tp = dynamic_cast<const TwinPlant*>(plant_.get())) twin_ = &tp->twin();
   Reset();
 }
 
 void ClosedLoopSim::Reset() {
   plant_->Reset();
-  controller_->Reset();
+  executor_.Reset();
   // An independent stream for sensor noise, so the twin's own noise (seeded by `seed`) is not
   // correlated with it.
   noise_ = Rng(seed_ ^ 0x9e3779b97f4a7c15ULL);
   odometry_.Reset(mission_.start);
   truth_ = mission_.start;
-  stuck_ = StuckState{};
-  metrics_ = SimMetrics{};
-  metrics_.min_clearance_m = kInf;
-  sum_sq_cross_ = 0.0;
-  has_last_ = false;
   last_wheels_ = {};
   k_ = 0;
 }
@@ -135,98 +117,28 @@ Pose2 ClosedLoopSim::TruthAfter(WheelSpeeds w) const {
   return IntegrateUnicycle(truth_, WheelsToTwist(effective, moved), mission_.sample_time_s);
 }
 
-void ClosedLoopSim::Finish(Termination t) {
-  metrics_.termination = t;
-  metrics_.success = t == Termination::kGoal;
-  metrics_.time_s = k_ * mission_.sample_time_s;
-  metrics_.final_distance_m = (truth_.Position() - mission_.goal_m).Norm();
-  metrics_.steps = k_;
-  metrics_.rms_cross_track_m = std::sqrt(sum_sq_cross_ / (k_ + 1));
-  metrics_.saturation_fraction = k_ > 0 ? metrics_.saturation_fraction / k_ : 0.0;
-  metrics_.omega_saturation_fraction = k_ > 0 ? metrics_.omega_saturation_fraction / k_ : 0.0;
-  metrics_.true_goal_reached = metrics_.final_distance_m <= mission_.goal_tolerance_m;
-  metrics_.escapes = stuck_.escapes;
-}
-
 Termination ClosedLoopSim::Step(SimSample* sample) {
-  UGV_DEMAND(metrics_.termination == Termination::kRunning);
   const double ts = mission_.sample_time_s;
-  const double t = k_ * ts;
-  const Pose2 nav = odometry_.pose();
-  const BodyTwist twist = odometry_.twist();
-  const double cross = CrossTrack(mission_, truth_.Position());
-  const double clearance = Clearance(mission_, truth_.Position());
-  metrics_.max_abs_cross_track_m = std::max(metrics_.max_abs_cross_track_m, cross);
-  sum_sq_cross_ += cross * cross;
-  metrics_.min_clearance_m = std::min(metrics_.min_clearance_m, clearance);
-
-  const double nav_distance = (nav.Position() - mission_.goal_m).Norm();
-  Termination end = Termination::kRunning;
-  StuckState next_stuck;
-  const StuckVerdict verdict = StuckStep(mission_.stuck, stuck_, t, nav_distance, &next_stuck);
-  if (clearance < mission_.collision_radius_m) {
-    end = Termination::kCollision;
-  } else if (nav_distance <= mission_.goal_tolerance_m) {
-    end = Termination::kGoal;
-  } else if (t >= mission_.timeout_s - 1e-9) {
-    end = Termination::kTimeout;
-  } else if (verdict == StuckVerdict::kStuck) {
-    end = Termination::kStuck;
-  }
-  stuck_ = next_stuck;
-
+  ExecutorMeasurement m;
+  m.t_s = k_ * ts;
+  m.nav = odometry_.pose();
+  m.twist = odometry_.twist();
+  m.truth = truth_;
+  m.wheels = last_wheels_;
   SimSample s;
-  s.t_s = t;
-  s.truth = truth_;
-  s.nav = nav;
-  s.v_m_s = twist.v_m_s;
-  s.omega_rad_s = twist.omega_rad_s;
-  s.wheels = last_wheels_;
-  s.cross_track_m = cross;
-  s.clearance_m = clearance;
-  if (end != Termination::kRunning) {
-    Finish(end);
-    if (sample != nullptr) *sample = s;
-    return end;
-  }
-
-  s.escaping = verdict == StuckVerdict::kEscaping;
-  const ApfReference ref =
-      ComputeApf(mission_.apf, nav, mission_.goal_m, mission_.obstacles, s.escaping);
-  s.v_ref_m_s = ref.v_ref_m_s;
-  s.psi_ref_rad = ref.psi_ref_rad;
-  s.tracking_point_m = TrackingPoint(nav, ref.v_ref_m_s, ref.psi_ref_rad, ts);
-
-  ControllerInput in;
-  in.pose = nav;
-  in.v_m_s = twist.v_m_s;
-  in.omega_rad_s = twist.omega_rad_s;
-  in.velocity_world_m_s = nav.BodyToWorld({twist.v_m_s, 0.0});
-  in.v_ref_m_s = ref.v_ref_m_s;
-  in.psi_ref_rad = ref.psi_ref_rad;
-  s.control = controller_->Compute(in);
-
-  const ControllerOutput& c = s.control;
-  if (c.diag.Saturated()) metrics_.saturation_fraction += 1.0;  // counts until Finish()
-  if (c.diag.omega_saturated) metrics_.omega_saturation_fraction += 1.0;
-  if (has_last_)
-    metrics_.command_total_variation +=
-        std::fabs(c.v_cmd - last_.v_cmd) + std::fabs(c.omega_cmd - last_.omega_cmd);
-  const double dl = c.pwm.left_us / 20000.0, dr = c.pwm.right_us / 20000.0;
-  metrics_.control_effort += (dl * dl + dr * dr) * ts;
-  last_ = c;
-  has_last_ = true;
+  const Termination end = executor_.Step(m, &s);
+  if (sample != nullptr) *sample = s;
+  if (end != Termination::kRunning) return end;
 
   // The motors see the command through the uncertain gain (and, for an identified plant, a dead
   // band).
+  const ControllerOutput& c = s.control;
   const double dz = twin_ != nullptr ? 0.0 : u_.dead_zone_us;
   const PwmCommand applied{
       DeadBand(std::clamp(c.pwm.left_us * u_.gain_left, -20000.0, 20000.0), dz),
       DeadBand(std::clamp(c.pwm.right_us * u_.gain_right, -20000.0, 20000.0), dz)};
   const WheelSpeeds wheels = plant_->Step(applied);
-  const Pose2 new_truth = TruthAfter(wheels);
-  metrics_.path_length_m += (new_truth.Position() - truth_.Position()).Norm();
-  truth_ = new_truth;
+  truth_ = TruthAfter(wheels);
   WheelSpeeds measured = wheels;
   if (u_.wheel_speed_noise_rad_s > 0) {
     measured.left_rad_s += noise_.Normal(0.0, u_.wheel_speed_noise_rad_s);
@@ -235,7 +147,6 @@ Termination ClosedLoopSim::Step(SimSample* sample) {
   odometry_.Update(measured, ts);
   last_wheels_ = measured;
   ++k_;
-  if (sample != nullptr) *sample = s;
   return Termination::kRunning;
 }
 

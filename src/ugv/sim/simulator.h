@@ -27,6 +27,8 @@
 #include "ugv/model/plant.h"
 #include "ugv/model/twin.h"
 #include "ugv/sim/mission.h"
+#include "ugv/sim/mission_executor.h"
+#include "ugv/sim/sim_types.h"
 #include "ugv/sim/uncertainty.h"
 
 namespace ugv {
@@ -56,44 +58,6 @@ PlantSpec ResolvePlantSpec(const std::string& source);
 std::unique_ptr<PlantModel> MakePlant(const PlantSpec& spec, const UncertaintySample& u,
                                       std::uint64_t seed, double sample_time_s, const Pose2& start);
 
-enum class Termination { kRunning, kGoal, kCollision, kTimeout, kStuck };
-const char* TerminationName(Termination t);
-
-/// One logged sample (all at t_k; pwm is the command applied from t_k on,
-/// wheels what was measured over the preceding sample).
-struct SimSample {
-  double t_s = 0.0;
-  Pose2 truth, nav;
-  double v_m_s = 0.0, omega_rad_s = 0.0;
-  double v_ref_m_s = 0.0, psi_ref_rad = 0.0;
-  Vec2 tracking_point_m;
-  WheelSpeeds wheels;
-  ControllerOutput control;
-  double cross_track_m = 0.0;
-  double clearance_m = 0.0;  ///< +inf without obstacles
-  bool escaping = false;
-};
-
-struct SimMetrics {
-  bool success = false;
-  Termination termination = Termination::kRunning;
-  double time_s = 0.0;                 ///< elapsed at termination
-  double path_length_m = 0.0;          ///< true path
-  double max_abs_cross_track_m = 0.0;  ///< from the straight start-goal line
-  double rms_cross_track_m = 0.0;
-  double min_clearance_m = 0.0;            ///< +inf without obstacles
-  double saturation_fraction = 0.0;        ///< steps with any controller saturation or PWM clip
-  double omega_saturation_fraction = 0.0;  ///< steps with omega_c at its limit
-  double command_total_variation = 0.0;    ///< sum |dv_c| + |domega_c| (chattering)
-  double control_effort = 0.0;             ///< sum (duty_L^2 + duty_R^2) Ts [s]
-  double final_distance_m = 0.0;           ///< true distance to the goal at the end
-  /// The true pose ends within the tolerance. `success` is judged, as on the robot, by
-  /// the navigation estimate; on an identified plant without slip the two agree.
-  bool true_goal_reached = false;
-  int steps = 0;
-  int escapes = 0;
-};
-
 struct SimOptions {
   std::string controller = "smc";
   PlantSpec plant;
@@ -120,31 +84,24 @@ class ClosedLoopSim {
   void Reset();
   /// One step; returns the termination state after it (kRunning to continue).
   Termination Step(SimSample* sample);
-  const SimMetrics& metrics() const { return metrics_; }
+  const SimMetrics& metrics() const { return executor_.metrics(); }
   const Pose2& truth() const { return truth_; }
   const Pose2& nav() const { return odometry_.pose(); }
   const PlantModel& plant() const { return *plant_; }
 
  private:
   Pose2 TruthAfter(WheelSpeeds true_wheels) const;
-  void Measure(SimSample* sample);
-  void Finish(Termination t);
 
   Mission mission_;
   std::unique_ptr<PlantModel> plant_;
-  std::unique_ptr<Controller> controller_;
+  MissionExecutor executor_;  ///< guidance, control, end conditions, metrics
   DiffDriveParams geometry_;
   UncertaintySample u_;
   std::uint64_t seed_;
   Rng noise_;
   Odometry odometry_;
   Pose2 truth_;
-  StuckState stuck_;
-  SimMetrics metrics_;
-  double sum_sq_cross_ = 0.0;
   const DevastatorTwin* twin_ = nullptr;  ///< ground truth source when the plant is the twin
-  ControllerOutput last_;
-  bool has_last_ = false;
   WheelSpeeds last_wheels_;
   int k_ = 0;
 };

@@ -1,0 +1,59 @@
+// End-to-end software-in-the-loop: ugv-firmware on the twin and ugv-companion
+// as separate processes over loopback UDP, driven through `ugv sitl`.
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <unistd.h>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+nlohmann::json RunSitl(const std::string& args, const std::string& name) {
+  const fs::path dir = fs::path(::testing::TempDir()) / (name + "_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  const std::string cmd = std::string(UGV_BIN_DIR) + "/ugv sitl --json --no-plots --out " + dir.string() + " " + args +
+                          " > " + dir.string() + ".json 2> " + dir.string() + ".err";
+  std::system(cmd.c_str());
+  std::ifstream in(dir.string() + ".json");
+  nlohmann::json j;
+  try {
+    in >> j;
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "no JSON from `" << cmd << "`: " << e.what();
+  }
+  return j;
+}
+
+TEST(Sitl, RealMissionWithSmcReachesTheGoalWithAnAccurateEkf) {
+  const nlohmann::json j = RunSitl("--mission real --controller smc", "sitl_real");
+  ASSERT_TRUE(j.contains("success")) << j.dump();
+  EXPECT_TRUE(j["success"].get<bool>()) << j.dump();
+  EXPECT_EQ(j["termination"], "goal");
+  EXPECT_TRUE(j["true_goal_reached"].get<bool>()) << j.dump();
+  ASSERT_TRUE(j["ekf_rms_position_error_m"].is_number());
+  EXPECT_LT(j["ekf_rms_position_error_m"].get<double>(), 0.10);
+  EXPECT_LT(j["time_to_goal_s"].get<double>(), 30.0);
+  EXPECT_TRUE(j["firmware_stopped_cleanly"].get<bool>());
+  EXPECT_TRUE(j["calibrated_magnetometer"].get<bool>());  // fresh storage: the companion calibrates first
+}
+
+TEST(Sitl, KillingTheCompanionMidMissionTriggersTheFirmwareFailsafe) {
+  // Calibration takes ~5 s, so after 9 s the robot is driving the mission.
+  const nlohmann::json j = RunSitl("--mission real --controller smc --kill-companion-after 9", "sitl_kill");
+  ASSERT_TRUE(j.contains("failsafe")) << j.dump();
+  EXPECT_EQ(j["termination"], "companion-killed");
+  const auto& f = j["failsafe"];
+  EXPECT_TRUE(f["failsafe_state_seen"].get<bool>()) << j.dump();
+  EXPECT_TRUE(f["motors_stopped"].get<bool>()) << j.dump();
+  // T = 0.5 s link timeout + 50 ms, measured from a moment after the kill.
+  EXPECT_LT(f["motors_stopped_after_kill_s"].get<double>(), 0.55);
+  EXPECT_NE(f["statustext"].get<std::string>().find("FAILSAFE"), std::string::npos);
+}
+
+}  // namespace
