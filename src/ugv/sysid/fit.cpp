@@ -17,6 +17,7 @@
 
 #include "ugv/core/error.h"
 #include "ugv/core/rng.h"
+#include "ugv/sysid/metrics.h"
 #include "ugv/sysid/sigmoidnet.h"
 #include "ugv/sysid/wavenet.h"
 
@@ -636,6 +637,37 @@ NarxModel FitNarx(const Dataset& est, const NarxOrders& orders, const NarxFitOpt
   for (int u : units)
     if (u < -1 || u > 2000) throw InputError(fmt::format("--units: {} is outside 0 .. 2000", u));
   if (options.max_iterations < 0) throw InputError("maximum iterations must be >= 0");
+
+  if (options.focus == Focus::kSimulation && options.max_iterations > 0 &&
+      std::find(units.begin(), units.end(), -1) != units.end()) {
+    // Free-run behaviour is what this focus is for, and one-step scores
+    // predict it poorly: choose one count for all outputs by fitting with
+    // the full options on the head of each estimation experiment and
+    // simulating its held-out tail.
+    const auto [fit, hold] = est.SplitByFraction(1.0 - options.holdout_fraction);
+    double best_score = -std::numeric_limits<double>::infinity();
+    int best_units = 0;
+    for (int k : {0, 1, 2, 3, 5, 8, 12, 20, 30, 45, 60, 90, 120}) {
+      if (k > options.max_units || Interrupted(options.interrupt)) break;
+      NarxFitOptions trial = options;
+      trial.units = {k};
+      trial.progress = nullptr;
+      double score = -std::numeric_limits<double>::infinity();
+      try {
+        const DatasetMetrics m = EvaluateModel(FitNarx(fit, orders, trial), hold);
+        score = 0.0;
+        for (const auto& o : m.outputs) score += o.fit_simulation_pct / ny;
+      } catch (const InputError&) {
+        break;  // too few samples for this many units: larger counts fail too
+      }
+      if (std::isfinite(score) && score > best_score) {
+        best_score = score;
+        best_units = k;
+      }
+    }
+    for (auto& u : units)
+      if (u < 0) u = best_units;
+  }
 
   const RegressorLayout layout(orders);
   std::vector<RegressionData> data(static_cast<std::size_t>(ny));

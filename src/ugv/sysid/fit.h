@@ -53,7 +53,9 @@ struct FitProgress {
 struct NarxFitOptions {
   NonlinearityType nonlinearity = NonlinearityType::kWavenet;
   /// Units per output (one value for all, or one per output); empty: chosen
-  /// by the one-step RMSE on a held-out tail of each estimation experiment.
+  /// on a held-out tail of each estimation experiment, by the one-step RMSE
+  /// (focus prediction) or by the free-run fit of fully refined trial models
+  /// (focus simulation).
   std::vector<int> units;
   int max_units = 60;              ///< search bound when units are chosen
   double holdout_fraction = 0.25;  ///< tail of each estimation experiment held out for choosing
