@@ -214,10 +214,11 @@ const bool kRegistered = RegisterCommand({
       return [o, &app]() {
         std::string line = "ugv identify";
         for (const auto* opt : app.get_options()) {
-          if (opt->get_name() == "--help" || opt->count() == 0) continue;
+          // --json only changes what is printed, not the model: leave it out
+          // so that the recorded command is the same with or without it.
+          if (opt->get_name() == "--help" || opt->get_name() == "--json" || opt->count() == 0) continue;
           line += " " + opt->get_name();
-          if (opt->get_type_size() != 0)
-            for (const auto& r : opt->results()) line += " " + r;
+          for (const auto& r : opt->results()) line += " " + r;
         }
         return Run(*o, line);
       };

@@ -62,7 +62,8 @@ TEST(ModelFile, PlantStepEqualsFreeRunSimulationFromRest) {
   const std::string path = TempPath("plant.json");
   SaveModel(path, m);
   auto plant = LoadPlantModel(path);
-  const auto& e = TwoByTwo().experiments()[0];
+  const Dataset data = TwoByTwo();
+  const auto& e = data.experiments()[0];
   // Row 0 is the rest state; the plant's outputs before max_lag become the
   // simulation's initial conditions, after that both must agree.
   Eigen::MatrixXd plant_y = Eigen::MatrixXd::Zero(60, 2);

@@ -708,7 +708,12 @@ NarxModel FitNarx(const Dataset& est, const NarxOrders& orders, const NarxFitOpt
   }
 
   FitSummary s;
-  for (int i = 0; i < ny; ++i) s.units.push_back(units[static_cast<std::size_t>(i)]);
+  for (int i = 0; i < ny; ++i) {
+    // The units actually selected: fewer than asked when forward selection
+    // was interrupted or ran out of independent candidates.
+    const int q = model.map(i).projection().dim();
+    s.units.push_back((model.map(i).num_parameters() - 1 - q) / (2 + q));
+  }
   if (refine_prediction)
     for (const auto& r : refine) {
       s.termination.push_back(r.termination.empty() ? "interrupted before refinement" : r.termination);
