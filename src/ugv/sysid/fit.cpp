@@ -460,9 +460,9 @@ class SimulationCost final : public ceres::CostFunction {
 
 class Monitor final : public ceres::IterationCallback {
  public:
-  Monitor(int output, const NarxFitOptions& o) : output_(output), options_(o) {}
+  Monitor(std::string stage, int output, const NarxFitOptions& o) : stage_(std::move(stage)), output_(output), options_(o) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
-    if (options_.progress) options_.progress({"refine", output_, s.iteration, s.cost});
+    if (options_.progress) options_.progress({stage_, output_, s.iteration, s.cost});
     if (Interrupted(options_.interrupt)) {
       interrupted = true;
       return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
@@ -472,6 +472,7 @@ class Monitor final : public ceres::IterationCallback {
   bool interrupted = false;
 
  private:
+  std::string stage_;
   int output_;
   const NarxFitOptions& options_;
 };
@@ -487,7 +488,7 @@ struct RefineResult {
 /// Solves `problem` whose parameter blocks are `thetas`; writes them back only
 /// if the cost did not grow (LM only accepts decreasing steps; this guards
 /// against a failed first evaluation).
-RefineResult RunLm(ceres::Problem& problem, int output, const NarxFitOptions& options) {
+RefineResult RunLm(ceres::Problem& problem, const std::string& stage, int output, const NarxFitOptions& options) {
   // Ceres reports rejected steps (e.g. a failed Cholesky on an ill-conditioned
   // trial step) through glog on stderr; the outcome is in the summary already.
   static std::once_flag quiet;
@@ -505,7 +506,7 @@ RefineResult RunLm(ceres::Problem& problem, int output, const NarxFitOptions& op
   so.num_threads = 1;
   so.logging_type = ceres::SILENT;
   so.minimizer_progress_to_stdout = false;
-  Monitor monitor(output, options);
+  Monitor monitor(stage, output, options);
   so.callbacks.push_back(&monitor);
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
@@ -528,7 +529,7 @@ RefineResult RefinePrediction(Nonlinearity& f, const Eigen::MatrixXd& X, const E
     const int count = static_cast<int>(std::min<Eigen::Index>(kBlock, X.rows() - b));
     problem.AddResidualBlock(new PredictionCost(&f, &Xr, &y, b, count), nullptr, theta.data());
   }
-  RefineResult r = RunLm(problem, output, options);
+  RefineResult r = RunLm(problem, "lm-pred", output, options);
   if (r.final_cost <= r.initial_cost && theta.allFinite()) f.set_parameters(theta);
   return r;
 }
@@ -545,7 +546,7 @@ RefineResult RefineSimulation(NarxModel& model, const Dataset& data, const std::
   std::vector<double*> blocks;
   for (auto& t : thetas) blocks.push_back(t.data());
   problem.AddResidualBlock(new SimulationCost(&data, &model.layout(), group, maps), nullptr, blocks);
-  RefineResult r = RunLm(problem, group.front(), options);
+  RefineResult r = RunLm(problem, "lm-sim", group.front(), options);
   bool finite = true;
   for (const auto& t : thetas) finite = finite && t.allFinite();
   if (r.final_cost <= r.initial_cost && finite)

@@ -44,7 +44,7 @@ std::string ToString(Focus f);
 
 /// Reported from the fitting threads (the callback must be thread-safe).
 struct FitProgress {
-  std::string stage;  ///< "select", "refine"
+  std::string stage;  ///< "select" (forward selection), "lm-pred" / "lm-sim" (refinement by focus)
   int output = 0;     ///< first output of the group being fitted (0-based)
   int iteration = 0;
   double cost = 0.0;  ///< half sum of squared errors (refine), or residual norm^2 (select)
