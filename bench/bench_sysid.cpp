@@ -41,7 +41,8 @@ void BM_NarxFitThesis(benchmark::State& state) {
   const RoleSplit data = LoadManifestData(kData);
   NarxFitOptions o;
   o.units = {77, 87};
-  for (auto _ : state) benchmark::DoNotOptimize(FitNarx(data.estimation, NarxOrders::ThesisPreset(), o));
+  for (auto _ : state)
+    benchmark::DoNotOptimize(FitNarx(data.estimation, NarxOrders::ThesisPreset(), o));
 }
 BENCHMARK(BM_NarxFitThesis)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 

@@ -1,5 +1,6 @@
 // ugv identify: estimate an ARX or NARX model from a dataset and save it.
 
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -7,8 +8,6 @@
 #include <cstdio>
 #include <memory>
 #include <mutex>
-
-#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "command.h"
@@ -63,7 +62,8 @@ int Run(Options& o, const std::string& command_line) {
     throw InputError(fmt::format("--model: '{}' is not one of arx, narx", o.model));
   if (!o.preset.empty() && o.preset != "thesis")
     throw InputError(fmt::format("--preset: '{}' is unknown (presets: thesis)", o.preset));
-  if (!o.preset.empty() && o.model == "arx") throw InputError("--preset thesis is a NARX model; drop --model arx");
+  if (!o.preset.empty() && o.model == "arx")
+    throw InputError("--preset thesis is a NARX model; drop --model arx");
   const RoleSplit data = LoadDataSource(o.data);
   const Dataset& est = data.estimation;
   const int ny = est.ny(), nu = est.nu();
@@ -83,13 +83,15 @@ int Run(Options& o, const std::string& command_line) {
   if (!o.units.empty()) fit.units = ParseIntList(o.units, "--units");
   if (o.preset == "thesis") {
     if (ny != 2 || nu != 2)
-      throw InputError(fmt::format("--preset thesis needs 2 inputs and 2 outputs, the data has {} and {}", nu, ny));
+      throw InputError(fmt::format(
+          "--preset thesis needs 2 inputs and 2 outputs, the data has {} and {}", nu, ny));
     const NarxOrders t = NarxOrders::ThesisPreset();
     if (!search.na) search.na = t.na;
     if (!search.nb) search.nb = t.nb;
     if (!search.nk) search.nk = t.nk;
     if (o.units.empty()) fit.units = {77, 87};
-    if (o.nonlinearity != "wavenet") throw InputError("--preset thesis uses wavenet; drop --nonlinearity");
+    if (o.nonlinearity != "wavenet")
+      throw InputError("--preset thesis uses wavenet; drop --nonlinearity");
   }
 
   // Progress only on a terminal, so that pipes and --json stay clean.
@@ -98,8 +100,8 @@ int Run(Options& o, const std::string& command_line) {
   if (tty)
     fit.progress = [&](const FitProgress& p) {
       std::lock_guard<std::mutex> lock(print_mutex);
-      std::fprintf(stderr, "\r  output %d: %-6s %4d  cost %-12.6g (Ctrl-C keeps the best so far)", p.output + 1,
-                   p.stage.c_str(), p.iteration, p.cost);
+      std::fprintf(stderr, "\r  output %d: %-6s %4d  cost %-12.6g (Ctrl-C keeps the best so far)",
+                   p.output + 1, p.stage.c_str(), p.iteration, p.cost);
       std::fflush(stderr);
     };
   g_interrupt.store(false);
@@ -116,8 +118,10 @@ int Run(Options& o, const std::string& command_line) {
   }
   FitSummary summary;
   const auto start = std::chrono::steady_clock::now();
-  NarxModel model = structure == ModelStructure::kArx ? FitArx(est, orders) : FitNarx(est, orders, fit, &summary);
-  const double fit_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  NarxModel model =
+      structure == ModelStructure::kArx ? FitArx(est, orders) : FitNarx(est, orders, fit, &summary);
+  const double fit_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::signal(SIGINT, previous);
   if (tty) std::fprintf(stderr, "\r%90s\r", "");
 
@@ -142,7 +146,8 @@ int Run(Options& o, const std::string& command_line) {
   }
   if (!order_table.empty()) {
     nlohmann::json t = nlohmann::json::array();
-    for (const auto& s : order_table) t.push_back({{"orders", OrdersJson(s.orders)}, {"holdout_fit_pct", s.holdout_fit_pct}});
+    for (const auto& s : order_table)
+      t.push_back({{"orders", OrdersJson(s.orders)}, {"holdout_fit_pct", s.holdout_fit_pct}});
     summary_json["order_search"] = t;
   }
   nlohmann::json provenance = {{"command", command_line},
@@ -157,17 +162,19 @@ int Run(Options& o, const std::string& command_line) {
   SaveModel(o.out, model, provenance);
 
   if (o.json) {
-    nlohmann::json j = {{"estimation", MetricsToJson(est_metrics)},
-                        {"validation", has_val ? MetricsToJson(val_metrics) : nlohmann::json(nullptr)},
-                        {"model", summary_json},
-                        {"fit_time_s", fit_time_s}};
+    nlohmann::json j = {
+        {"estimation", MetricsToJson(est_metrics)},
+        {"validation", has_val ? MetricsToJson(val_metrics) : nlohmann::json(nullptr)},
+        {"model", summary_json},
+        {"fit_time_s", fit_time_s}};
     fmt::print("{}\n", j.dump(2));
   } else {
     fmt::print("{}\n", model.Describe());
     if (structure == ModelStructure::kNarx)
       for (std::size_t g = 0; g < summary.termination.size(); ++g)
-        fmt::print("  refinement {}: {} iterations, cost {:.6g} -> {:.6g}: {}\n", g + 1, summary.iterations[g],
-                   summary.initial_cost[g], summary.final_cost[g], summary.termination[g]);
+        fmt::print("  refinement {}: {} iterations, cost {:.6g} -> {:.6g}: {}\n", g + 1,
+                   summary.iterations[g], summary.initial_cost[g], summary.final_cost[g],
+                   summary.termination[g]);
     if (summary.interrupted) fmt::print("  interrupted: saved the best model so far\n");
     fmt::print("{}", FormatMetrics("estimation", est_metrics));
     if (has_val) fmt::print("{}", FormatMetrics("validation", val_metrics));
@@ -181,7 +188,8 @@ void AddDataOptions(CLI::App& app, Options& o) {
   app.add_option("--inputs", o.inputs, "Input columns COL[,COL] (CSV / .mat)");
   app.add_option("--outputs", o.outputs, "Output columns COL[,COL] (CSV / .mat)");
   app.add_option("--ts", o.data.sample_time_s, "Sample time in seconds (CSV / .mat)");
-  app.add_option("--val-data", o.data.val_path, "Validation file (may be the --data file with other columns)");
+  app.add_option("--val-data", o.data.val_path,
+                 "Validation file (may be the --data file with other columns)");
   app.add_option("--val-inputs", o.val_inputs, "Validation input columns (default: --inputs)");
   app.add_option("--val-outputs", o.val_outputs, "Validation output columns (default: --outputs)");
 }
@@ -194,21 +202,27 @@ const bool kRegistered = RegisterCommand({
       auto o = std::make_shared<Options>();
       AddDataOptions(app, *o);
       app.add_option("--model", o->model, "arx or narx")->capture_default_str();
-      app.add_option("--nonlinearity", o->nonlinearity, "wavenet, sigmoidnet or linear")->capture_default_str();
-      app.add_option("--units", o->units, "Units N[,N] per output (default: chosen on held-out estimation data)");
+      app.add_option("--nonlinearity", o->nonlinearity, "wavenet, sigmoidnet or linear")
+          ->capture_default_str();
+      app.add_option("--units", o->units,
+                     "Units N[,N] per output (default: chosen on held-out estimation data)");
       app.add_option("--na", o->na, "Output orders: one value or ny*ny values, row-major");
       app.add_option("--nb", o->nb, "Input orders: one value or ny*nu values, row-major");
       app.add_option("--nk", o->nk, "Input delays: one value or ny*nu values, row-major");
-      app.add_option("--preset", o->preset, "thesis: na=[1 0;0 1] nb=[2 2;2 2] nk=[1 0;0 1], wavenet 77/87 units");
+      app.add_option("--preset", o->preset,
+                     "thesis: na=[1 0;0 1] nb=[2 2;2 2] nk=[1 0;0 1], wavenet 77/87 units");
       app.add_option("--focus", o->focus, "prediction or simulation")->capture_default_str();
       app.add_option("--seed", o->seed, "Seed of the initialisation")->capture_default_str();
-      app.add_option("--max-iterations", o->max_iterations, "Levenberg-Marquardt iterations (0: none)")
+      app.add_option("--max-iterations", o->max_iterations,
+                     "Levenberg-Marquardt iterations (0: none)")
           ->capture_default_str()
           ->check(CLI::Range(0, 10000));
       app.add_option("--max-units", o->max_units, "Bound of the unit-count search")
           ->capture_default_str()
           ->check(CLI::Range(1, 2000));
-      app.add_option("--threads", o->threads, "Outputs fitted in parallel")->capture_default_str()->check(CLI::Range(1, 64));
+      app.add_option("--threads", o->threads, "Outputs fitted in parallel")
+          ->capture_default_str()
+          ->check(CLI::Range(1, 64));
       app.add_option("--out", o->out, "Model file to write (JSON)")->required();
       app.add_flag("--json", o->json, "Print one JSON object with the fit report on stdout");
       return [o, &app]() {
@@ -216,7 +230,8 @@ const bool kRegistered = RegisterCommand({
         for (const auto* opt : app.get_options()) {
           // --json only changes what is printed, not the model: leave it out
           // so that the recorded command is the same with or without it.
-          if (opt->get_name() == "--help" || opt->get_name() == "--json" || opt->count() == 0) continue;
+          if (opt->get_name() == "--help" || opt->get_name() == "--json" || opt->count() == 0)
+            continue;
           line += " " + opt->get_name();
           for (const auto& r : opt->results()) line += " " + r;
         }

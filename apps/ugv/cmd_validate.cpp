@@ -1,8 +1,8 @@
 // ugv validate: one-step and free-run fit of a saved model on a dataset.
 
-#include <memory>
-
 #include <fmt/format.h>
+
+#include <memory>
 #include <nlohmann/json.hpp>
 
 #include "command.h"
@@ -28,7 +28,8 @@ int Run(Options& o) {
   o.data.val_outputs = SplitList(o.val_outputs);
   const NarxModel model = LoadModel(o.model);
   const RoleSplit data = LoadDataSource(o.data);
-  if (std::abs(data.estimation.sample_time_s() - model.sample_time_s()) > 1e-9 * model.sample_time_s())
+  if (std::abs(data.estimation.sample_time_s() - model.sample_time_s()) >
+      1e-9 * model.sample_time_s())
     throw InputError(fmt::format("{}: the model's sample time is {} s, the data's {} s", o.model,
                                  model.sample_time_s(), data.estimation.sample_time_s()));
   const DatasetMetrics est = EvaluateModel(model, data.estimation);
@@ -59,13 +60,16 @@ const bool kRegistered = RegisterCommand({
     [](CLI::App& app) -> RunFn {
       auto o = std::make_shared<Options>();
       app.add_option("--model", o->model, "Model file written by `ugv identify`")->required();
-      app.add_option("--data", o->data.path, "dataset.yaml manifest, or a CSV / .mat file")->required();
+      app.add_option("--data", o->data.path, "dataset.yaml manifest, or a CSV / .mat file")
+          ->required();
       app.add_option("--inputs", o->inputs, "Input columns COL[,COL] (CSV / .mat)");
       app.add_option("--outputs", o->outputs, "Output columns COL[,COL] (CSV / .mat)");
       app.add_option("--ts", o->data.sample_time_s, "Sample time in seconds (CSV / .mat)");
-      app.add_option("--val-data", o->data.val_path, "Validation file (may be the --data file with other columns)");
+      app.add_option("--val-data", o->data.val_path,
+                     "Validation file (may be the --data file with other columns)");
       app.add_option("--val-inputs", o->val_inputs, "Validation input columns (default: --inputs)");
-      app.add_option("--val-outputs", o->val_outputs, "Validation output columns (default: --outputs)");
+      app.add_option("--val-outputs", o->val_outputs,
+                     "Validation output columns (default: --outputs)");
       app.add_flag("--json", o->json, "Print one JSON object with the report on stdout");
       return [o]() { return Run(*o); };
     },

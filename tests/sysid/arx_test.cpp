@@ -11,10 +11,14 @@ namespace {
 // y1(t) = 0.6 y1(t-1) - 0.1 y2(t-1) + 0.5 u1(t-1) + 0.2 u2(t)
 // y2(t) = 0.05 y1(t-1) + 0.7 y2(t-1) - 0.3 u1(t-1) + 0.8 u2(t)
 Dataset MimoArxData() {
-  return test::MakeDataset(3, 300, 2, 2, 7, 1.0, [](const Eigen::MatrixXd& u, const Eigen::MatrixXd& y, Eigen::Index t) {
-    return Eigen::Vector2d(0.6 * y(t - 1, 0) - 0.1 * y(t - 1, 1) + 0.5 * u(t - 1, 0) + 0.2 * u(t, 1),
-                           0.05 * y(t - 1, 0) + 0.7 * y(t - 1, 1) - 0.3 * u(t - 1, 0) + 0.8 * u(t, 1));
-  }, 1);
+  return test::MakeDataset(
+      3, 300, 2, 2, 7, 1.0,
+      [](const Eigen::MatrixXd& u, const Eigen::MatrixXd& y, Eigen::Index t) {
+        return Eigen::Vector2d(
+            0.6 * y(t - 1, 0) - 0.1 * y(t - 1, 1) + 0.5 * u(t - 1, 0) + 0.2 * u(t, 1),
+            0.05 * y(t - 1, 0) + 0.7 * y(t - 1, 1) - 0.3 * u(t - 1, 0) + 0.8 * u(t, 1));
+      },
+      1);
 }
 
 NarxOrders MimoOrders() {
@@ -35,7 +39,8 @@ TEST(Arx, RecoversKnownMimoCoefficientsFromNoiseFreeData) {
 TEST(Arx, FreeRunOfTheTrueModelFitsPerfectly) {
   const Dataset d = MimoArxData();
   const DatasetMetrics metrics = EvaluateModel(FitArx(d, MimoOrders()), d);
-  for (const auto& o : metrics.outputs) EXPECT_GT(o.fit_simulation_pct, 100.0 - 1e-6);  // noise-free: exact
+  for (const auto& o : metrics.outputs)
+    EXPECT_GT(o.fit_simulation_pct, 100.0 - 1e-6);  // noise-free: exact
 }
 
 TEST(Arx, SingularProblemIsAnInputError) {

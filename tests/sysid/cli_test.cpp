@@ -6,9 +6,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "ugv/core/error.h"
 #include "ugv/sysid/data_source.h"
@@ -16,7 +15,8 @@
 namespace ugv {
 namespace {
 
-const std::string kTanks = std::string(UGV_SOURCE_DIR) + "/data/benchmarks/cascaded_tanks/dataBenchmark.csv";
+const std::string kTanks =
+    std::string(UGV_SOURCE_DIR) + "/data/benchmarks/cascaded_tanks/dataBenchmark.csv";
 
 struct Result {
   int status;
@@ -40,14 +40,15 @@ std::string TankArgs() {
 
 TEST(Cli, IdentifyJsonHasTheDocumentedShape) {
   const std::string out = (std::filesystem::temp_directory_path() / "ugv_cli_arx.json").string();
-  const Result r = RunUgv("identify " + TankArgs() + " --model arx --na 2 --nb 2 --nk 1 --out " + out + " --json");
+  const Result r = RunUgv("identify " + TankArgs() + " --model arx --na 2 --nb 2 --nk 1 --out " +
+                          out + " --json");
   ASSERT_EQ(r.status, 0);
   const auto j = nlohmann::json::parse(r.out);
   for (const char* part : {"estimation", "validation"}) {
     ASSERT_TRUE(j[part]["outputs"].is_array());
     const auto& o = j[part]["outputs"][0];
-    for (const char* key : {"name", "fit_prediction_pct", "fit_simulation_pct", "rmse_prediction", "rmse_simulation",
-                            "nrmse_simulation"})
+    for (const char* key : {"name", "fit_prediction_pct", "fit_simulation_pct", "rmse_prediction",
+                            "rmse_simulation", "nrmse_simulation"})
       EXPECT_TRUE(o.contains(key)) << part << "." << key;
     EXPECT_TRUE(j[part].contains("fpe"));
   }
@@ -58,14 +59,16 @@ TEST(Cli, IdentifyJsonHasTheDocumentedShape) {
 
   const Result v = RunUgv("validate --model " + out + " " + TankArgs() + " --json");
   ASSERT_EQ(v.status, 0);
-  EXPECT_NEAR(nlohmann::json::parse(v.out)["validation"]["outputs"][0]["rmse_simulation"].get<double>(),
-              j["validation"]["outputs"][0]["rmse_simulation"].get<double>(), 1e-12);
+  EXPECT_NEAR(
+      nlohmann::json::parse(v.out)["validation"]["outputs"][0]["rmse_simulation"].get<double>(),
+      j["validation"]["outputs"][0]["rmse_simulation"].get<double>(), 1e-12);
   std::filesystem::remove(out);
 }
 
 TEST(Cli, UnknownColumnFailsWithExitStatusOne) {
-  EXPECT_EQ(RunUgv("identify --data " + kTanks + " --inputs nope --outputs yEst --ts 4 --model arx --na 1 --nb 1 "
-                "--nk 1 --out /dev/null")
+  EXPECT_EQ(RunUgv("identify --data " + kTanks +
+                   " --inputs nope --outputs yEst --ts 4 --model arx --na 1 --nb 1 "
+                   "--nk 1 --out /dev/null")
                 .status,
             1);
 }

@@ -37,14 +37,18 @@ void ExpectJacobiansMatch(const Nonlinearity& f, Rng& rng) {
       Eigen::VectorXd tp = theta, tm = theta;
       tp(k) += h;
       tm(k) -= h;
-      const double fd = (f.Evaluate(tp.data(), x.data(), nullptr, nullptr) - f.Evaluate(tm.data(), x.data(), nullptr, nullptr)) / (2 * h);
+      const double fd = (f.Evaluate(tp.data(), x.data(), nullptr, nullptr) -
+                         f.Evaluate(tm.data(), x.data(), nullptr, nullptr)) /
+                        (2 * h);
       EXPECT_NEAR(dtheta(k), fd, 1e-7 * std::max(1.0, std::abs(fd))) << "parameter " << k;
     }
     for (int i = 0; i < n; ++i) {
       Eigen::VectorXd xp = x, xm = x;
       xp(i) += h;
       xm(i) -= h;
-      const double fd = (f.Evaluate(theta.data(), xp.data(), nullptr, nullptr) - f.Evaluate(theta.data(), xm.data(), nullptr, nullptr)) / (2 * h);
+      const double fd = (f.Evaluate(theta.data(), xp.data(), nullptr, nullptr) -
+                         f.Evaluate(theta.data(), xm.data(), nullptr, nullptr)) /
+                        (2 * h);
       EXPECT_NEAR(dx(i), fd, 1e-7 * std::max(1.0, std::abs(fd))) << "regressor " << i;
     }
   }

@@ -13,10 +13,12 @@ namespace ugv {
 namespace {
 
 Dataset TwoByTwo() {
-  return test::MakeDataset(2, 300, 2, 2, 21, 1.0, [](const Eigen::MatrixXd& u, const Eigen::MatrixXd& y, Eigen::Index t) {
-    return Eigen::Vector2d(0.5 * y(t - 1, 0) + std::tanh(u(t - 1, 0) + 0.3 * u(t, 1)),
-                           0.4 * y(t - 1, 1) + std::tanh(u(t - 1, 1) - 0.2 * u(t, 0)));
-  });
+  return test::MakeDataset(2, 300, 2, 2, 21, 1.0,
+                           [](const Eigen::MatrixXd& u, const Eigen::MatrixXd& y, Eigen::Index t) {
+                             return Eigen::Vector2d(
+                                 0.5 * y(t - 1, 0) + std::tanh(u(t - 1, 0) + 0.3 * u(t, 1)),
+                                 0.4 * y(t - 1, 1) + std::tanh(u(t - 1, 1) - 0.2 * u(t, 0)));
+                           });
 }
 
 NarxModel Fit(NonlinearityType type, const NarxOrders& o) {
@@ -46,7 +48,8 @@ TEST_P(RoundTrip, SaveLoadPredictsTheSame) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllMaps, RoundTrip,
-                         ::testing::Values(NonlinearityType::kWavenet, NonlinearityType::kSigmoidnet,
+                         ::testing::Values(NonlinearityType::kWavenet,
+                                           NonlinearityType::kSigmoidnet,
                                            NonlinearityType::kLinear));
 
 TEST(ModelFile, ArxRoundTripKeepsCoefficients) {
@@ -92,21 +95,21 @@ TEST(ModelFile, PlantFeedsTheHeldCommandToDirectTerms) {
   EXPECT_NEAR(w.right_rad_s, sim(29, 1), 1e-6);
   plant.Reset();
   const WheelSpeeds first = plant.Step({0.0, 0.0});
-  EXPECT_NEAR(first.left_rad_s, m.map(0).Evaluate(Eigen::VectorXd::Zero(m.layout().dim(0)).eval().data()), 1e-12);
+  EXPECT_NEAR(first.left_rad_s,
+              m.map(0).Evaluate(Eigen::VectorXd::Zero(m.layout().dim(0)).eval().data()), 1e-12);
 }
 
 TEST(ModelFile, PlantNeedsTwoInputsAndTwoOutputs) {
-  const Dataset d = test::MakeDataset(1, 100, 1, 1, 1, 1.0, [](const Eigen::MatrixXd& u, const Eigen::MatrixXd& y, Eigen::Index t) {
-    return Eigen::VectorXd::Constant(1, 0.5 * y(t - 1, 0) + u(t - 1, 0));
-  });
+  const Dataset d = test::MakeDataset(
+      1, 100, 1, 1, 1, 1.0, [](const Eigen::MatrixXd& u, const Eigen::MatrixXd& y, Eigen::Index t) {
+        return Eigen::VectorXd::Constant(1, 0.5 * y(t - 1, 0) + u(t - 1, 0));
+      });
   EXPECT_THROW(ModelPlant(FitArx(d, NarxOrders::Uniform(1, 1, 1, 1, 1))), InputError);
 }
 
 TEST(ModelFile, MalformedFilesGiveClearErrors) {
   const std::string path = TempPath("bad.json");
-  auto write = [&](const std::string& text) {
-    std::ofstream(path) << text;
-  };
+  auto write = [&](const std::string& text) { std::ofstream(path) << text; };
   auto message = [&]() -> std::string {
     try {
       LoadModel(path);
@@ -132,7 +135,8 @@ TEST(ModelFile, MalformedFilesGiveClearErrors) {
 }
 
 TEST(ModelFile, CommittedThesisModelLoadsAsAPlant) {
-  auto plant = LoadPlantModel(std::string(UGV_SOURCE_DIR) + "/data/models/devastator_narx_thesis.json");
+  auto plant =
+      LoadPlantModel(std::string(UGV_SOURCE_DIR) + "/data/models/devastator_narx_thesis.json");
   EXPECT_DOUBLE_EQ(plant->sample_time_s(), 0.1);
   // 45 % duty on both sides: the robot moves forward, the right side slower.
   WheelSpeeds w;

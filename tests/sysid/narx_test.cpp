@@ -16,10 +16,13 @@ namespace {
 // y(t) = 0.6 y(t-1) + tanh(1.5 u(t-1)) (1 - 0.1 y(t-1)^2 / (1 + y(t-1)^2)).
 Eigen::VectorXd Step(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y, Eigen::Index t) {
   const double yp = y(t - 1, 0);
-  return Eigen::VectorXd::Constant(1, 0.6 * yp + std::tanh(1.5 * u(t - 1, 0)) * (1.0 - 0.1 * yp * yp / (1.0 + yp * yp)));
+  return Eigen::VectorXd::Constant(
+      1, 0.6 * yp + std::tanh(1.5 * u(t - 1, 0)) * (1.0 - 0.1 * yp * yp / (1.0 + yp * yp)));
 }
 
-Dataset NonlinearData(std::uint64_t seed) { return test::MakeDataset(2, 500, 1, 1, seed, 1.5, Step, 1); }
+Dataset NonlinearData(std::uint64_t seed) {
+  return test::MakeDataset(2, 500, 1, 1, seed, 1.5, Step, 1);
+}
 
 NarxFitOptions Options(NonlinearityType type, int units) {
   NarxFitOptions o;
@@ -31,25 +34,30 @@ NarxFitOptions Options(NonlinearityType type, int units) {
 }
 
 TEST(Narx, WavenetFitsAKnownNonlinearSystemOnFreshData) {
-  const NarxModel m = FitNarx(NonlinearData(1), NarxOrders::Uniform(1, 1, 1, 1, 1), Options(NonlinearityType::kWavenet, 20));
+  const NarxModel m = FitNarx(NonlinearData(1), NarxOrders::Uniform(1, 1, 1, 1, 1),
+                              Options(NonlinearityType::kWavenet, 20));
   const DatasetMetrics fresh = EvaluateModel(m, NonlinearData(2));
   EXPECT_GE(fresh.outputs[0].fit_prediction_pct, 99.0);
   EXPECT_GE(fresh.outputs[0].fit_simulation_pct, 99.0);
 }
 
 TEST(Narx, SigmoidnetFitsAKnownNonlinearSystemOnFreshData) {
-  const NarxModel m =
-      FitNarx(NonlinearData(1), NarxOrders::Uniform(1, 1, 1, 1, 1), Options(NonlinearityType::kSigmoidnet, 10));
+  const NarxModel m = FitNarx(NonlinearData(1), NarxOrders::Uniform(1, 1, 1, 1, 1),
+                              Options(NonlinearityType::kSigmoidnet, 10));
   EXPECT_GE(EvaluateModel(m, NonlinearData(2)).outputs[0].fit_simulation_pct, 99.0);
 }
 
 TEST(Narx, NonlinearModelBeatsLinearOnANonlinearSystem) {
   const Dataset d = NonlinearData(1);
   const NarxOrders o = NarxOrders::Uniform(1, 1, 1, 1, 1);
-  const double lin = EvaluateModel(FitNarx(d, o, Options(NonlinearityType::kLinear, 0)), NonlinearData(2))
-                         .outputs[0].fit_simulation_pct;
-  const double wav = EvaluateModel(FitNarx(d, o, Options(NonlinearityType::kWavenet, 20)), NonlinearData(2))
-                         .outputs[0].fit_simulation_pct;
+  const double lin =
+      EvaluateModel(FitNarx(d, o, Options(NonlinearityType::kLinear, 0)), NonlinearData(2))
+          .outputs[0]
+          .fit_simulation_pct;
+  const double wav =
+      EvaluateModel(FitNarx(d, o, Options(NonlinearityType::kWavenet, 20)), NonlinearData(2))
+          .outputs[0]
+          .fit_simulation_pct;
   EXPECT_GT(wav, lin + 5.0);
 }
 
@@ -59,7 +67,9 @@ TEST(Narx, RefinementDoesNotIncreaseTheEstimationError) {
   NarxFitOptions init = Options(NonlinearityType::kWavenet, 8);
   init.max_iterations = 0;
   const double before = EvaluateModel(FitNarx(d, o, init), d).outputs[0].rmse_prediction;
-  const double after = EvaluateModel(FitNarx(d, o, Options(NonlinearityType::kWavenet, 8)), d).outputs[0].rmse_prediction;
+  const double after = EvaluateModel(FitNarx(d, o, Options(NonlinearityType::kWavenet, 8)), d)
+                           .outputs[0]
+                           .rmse_prediction;
   EXPECT_LE(after, before * (1.0 + 1e-12));
 }
 
@@ -68,8 +78,10 @@ TEST(Narx, SimulationFocusDoesNotWorsenTheFreeRunError) {
   const NarxOrders o = NarxOrders::Uniform(1, 1, 1, 1, 1);
   NarxFitOptions sim = Options(NonlinearityType::kSigmoidnet, 6);
   sim.focus = Focus::kSimulation;
-  const double pred_focus = EvaluateModel(FitNarx(d, o, Options(NonlinearityType::kSigmoidnet, 6)), d)
-                                .outputs[0].rmse_simulation;
+  const double pred_focus =
+      EvaluateModel(FitNarx(d, o, Options(NonlinearityType::kSigmoidnet, 6)), d)
+          .outputs[0]
+          .rmse_simulation;
   const double sim_focus = EvaluateModel(FitNarx(d, o, sim), d).outputs[0].rmse_simulation;
   EXPECT_LE(sim_focus, pred_focus * (1.0 + 1e-9));
 }
@@ -96,9 +108,11 @@ TEST(Narx, UnitCountIsChosenOnEstimationDataWhenNotGiven) {
 
 TEST(Narx, OrderSelectionFindsTheTrueOrdersOfAnArxSystem) {
   // y(t) = 1.2 y(t-1) - 0.5 y(t-2) + u(t-1) + 0.4 u(t-2): na = 2, nb = 2, nk = 1.
-  const Dataset d = test::MakeDataset(2, 400, 1, 1, 5, 1.0, [](const Eigen::MatrixXd& u, const Eigen::MatrixXd& y, Eigen::Index t) {
-    return Eigen::VectorXd::Constant(1, 1.2 * y(t - 1, 0) - 0.5 * y(t - 2, 0) + u(t - 1, 0) + 0.4 * u(t - 2, 0));
-  });
+  const Dataset d = test::MakeDataset(
+      2, 400, 1, 1, 5, 1.0, [](const Eigen::MatrixXd& u, const Eigen::MatrixXd& y, Eigen::Index t) {
+        return Eigen::VectorXd::Constant(
+            1, 1.2 * y(t - 1, 0) - 0.5 * y(t - 2, 0) + u(t - 1, 0) + 0.4 * u(t - 2, 0));
+      });
   OrderSearch search;
   search.nk = Eigen::MatrixXi::Constant(1, 1, 1);
   const NarxOrders o = SelectOrders(d, ModelStructure::kArx, NarxFitOptions{}, search);

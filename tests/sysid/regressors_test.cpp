@@ -81,7 +81,8 @@ TEST(Regressors, BadOrdersAreRejectedWithTheirName) {
     EXPECT_NE(std::string(e.what()).find("nb"), std::string::npos);
   }
   EXPECT_THROW(ValidateOrders(NarxOrders::Uniform(2, 1, 1, 1, 1), 2, 2), InputError);  // wrong size
-  EXPECT_THROW(ValidateOrders(NarxOrders::Uniform(2, 2, 0, 0, 1), 2, 2), InputError);  // no regressor
+  EXPECT_THROW(ValidateOrders(NarxOrders::Uniform(2, 2, 0, 0, 1), 2, 2),
+               InputError);  // no regressor
   EXPECT_THROW(ParseOrderMatrix({1, 2, 3}, 2, 2, "--na"), InputError);
   EXPECT_EQ(ParseOrderMatrix({1, 0, 0, 1}, 2, 2, "--na"), Eigen::Matrix2i::Identity());
 }

@@ -1,10 +1,10 @@
 #pragma once
 // Small synthetic systems shared by the sysid tests.
 
-#include <functional>
+#include <fmt/format.h>
 
 #include <Eigen/Core>
-#include <fmt/format.h>
+#include <functional>
 
 #include "ugv/core/rng.h"
 #include "ugv/sysid/dataset.h"
@@ -14,10 +14,11 @@ namespace ugv::test {
 /// A dataset with `experiments` experiments of `n` samples of uniform random
 /// inputs in [-amp, amp], outputs from `step(y_prev, u_now, u_prev) -> y`
 /// applied for t >= first (rows before stay 0: the system starts at rest).
-inline Dataset MakeDataset(int experiments, int n, int nu, int ny, std::uint64_t seed, double amp,
-                           const std::function<Eigen::VectorXd(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y,
-                                                               Eigen::Index t)>& step,
-                           int first = 2) {
+inline Dataset MakeDataset(
+    int experiments, int n, int nu, int ny, std::uint64_t seed, double amp,
+    const std::function<Eigen::VectorXd(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y,
+                                        Eigen::Index t)>& step,
+    int first = 2) {
   std::vector<Channel> in, out;
   for (int k = 0; k < nu; ++k) in.push_back({fmt::format("u{}", k + 1), ""});
   for (int k = 0; k < ny; ++k) out.push_back({fmt::format("y{}", k + 1), ""});

@@ -1,8 +1,8 @@
 #include "ugv/sysid/data_source.h"
 
-#include <filesystem>
-
 #include <fmt/format.h>
+
+#include <filesystem>
 
 #include "ugv/core/error.h"
 
@@ -15,13 +15,15 @@ std::string Extension(const std::string& path) {
   return ext;
 }
 
-Experiment LoadFile(const std::string& path, const std::vector<std::string>& in, const std::vector<std::string>& out,
-                    double ts, const std::string& flag) {
-  if (!std::filesystem::exists(path)) throw InputError(fmt::format("{}: file '{}' not found", flag, path));
+Experiment LoadFile(const std::string& path, const std::vector<std::string>& in,
+                    const std::vector<std::string>& out, double ts, const std::string& flag) {
+  if (!std::filesystem::exists(path))
+    throw InputError(fmt::format("{}: file '{}' not found", flag, path));
   const std::string ext = Extension(path);
   if (ext == ".csv") return ExperimentFromCsv(path, in, out, ts);
   if (ext == ".mat") return ExperimentFromMat(path, in, out);
-  throw InputError(fmt::format("{}: '{}' is not a dataset manifest (.yaml), .csv or .mat file", flag, path));
+  throw InputError(
+      fmt::format("{}: '{}' is not a dataset manifest (.yaml), .csv or .mat file", flag, path));
 }
 
 }  // namespace
@@ -30,13 +32,16 @@ RoleSplit LoadDataSource(const DataSource& s) {
   const std::string ext = Extension(s.path);
   if (ext == ".yaml" || ext == ".yml") {
     if (!s.inputs.empty() || !s.outputs.empty() || s.sample_time_s > 0.0 || !s.val_path.empty())
-      throw InputError("--inputs/--outputs/--ts/--val-data do not apply to a dataset manifest (it names its channels, "
-                       "sample time and validation experiments)");
+      throw InputError(
+          "--inputs/--outputs/--ts/--val-data do not apply to a dataset manifest (it names its "
+          "channels, "
+          "sample time and validation experiments)");
     return LoadManifestData(s.path);
   }
   if (s.inputs.empty()) throw InputError("--inputs: name the input column(s) of " + s.path);
   if (s.outputs.empty()) throw InputError("--outputs: name the output column(s) of " + s.path);
-  if (!(s.sample_time_s > 0.0)) throw InputError("--ts: give the sample time in seconds (> 0) for " + s.path);
+  if (!(s.sample_time_s > 0.0))
+    throw InputError("--ts: give the sample time in seconds (> 0) for " + s.path);
   std::vector<Channel> in, out;
   for (const auto& c : s.inputs) in.push_back({c, ""});
   for (const auto& c : s.outputs) out.push_back({c, ""});
@@ -48,9 +53,10 @@ RoleSplit LoadDataSource(const DataSource& s) {
     const auto& vi = s.val_inputs.empty() ? s.inputs : s.val_inputs;
     const auto& vo = s.val_outputs.empty() ? s.outputs : s.val_outputs;
     if (vi.size() != s.inputs.size() || vo.size() != s.outputs.size())
-      throw InputError(fmt::format("--val-inputs/--val-outputs: give {} input and {} output columns like --inputs and "
-                                   "--outputs",
-                                   s.inputs.size(), s.outputs.size()));
+      throw InputError(fmt::format(
+          "--val-inputs/--val-outputs: give {} input and {} output columns like --inputs and "
+          "--outputs",
+          s.inputs.size(), s.outputs.size()));
     Experiment v = LoadFile(s.val_path, vi, vo, s.sample_time_s, "--val-data");
     v.name = "validation";
     split.validation.Add(std::move(v));

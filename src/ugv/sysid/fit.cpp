@@ -1,5 +1,10 @@
 #include "ugv/sysid/fit.h"
 
+#include <ceres/ceres.h>
+#include <fmt/format.h>
+#include <glog/logging.h>
+
+#include <Eigen/QR>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -9,11 +14,6 @@
 #include <mutex>
 #include <numeric>
 #include <thread>
-
-#include <Eigen/QR>
-#include <ceres/ceres.h>
-#include <glog/logging.h>
-#include <fmt/format.h>
 
 #include "ugv/core/error.h"
 #include "ugv/core/rng.h"
@@ -27,7 +27,8 @@ NonlinearityType ParseNonlinearityType(const std::string& text) {
   if (text == "wavenet") return NonlinearityType::kWavenet;
   if (text == "sigmoidnet") return NonlinearityType::kSigmoidnet;
   if (text == "linear") return NonlinearityType::kLinear;
-  throw InputError(fmt::format("--nonlinearity: '{}' is not one of wavenet, sigmoidnet, linear", text));
+  throw InputError(
+      fmt::format("--nonlinearity: '{}' is not one of wavenet, sigmoidnet, linear", text));
 }
 
 Focus ParseFocus(const std::string& text) {
@@ -38,9 +39,12 @@ Focus ParseFocus(const std::string& text) {
 
 std::string ToString(NonlinearityType t) {
   switch (t) {
-    case NonlinearityType::kWavenet: return "wavenet";
-    case NonlinearityType::kSigmoidnet: return "sigmoidnet";
-    case NonlinearityType::kLinear: return "linear";
+    case NonlinearityType::kWavenet:
+      return "wavenet";
+    case NonlinearityType::kSigmoidnet:
+      return "sigmoidnet";
+    case NonlinearityType::kLinear:
+      return "linear";
   }
   return "?";
 }
@@ -51,23 +55,28 @@ namespace {
 
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
-const std::string& OutputName(const Dataset& d, int i) { return d.outputs()[static_cast<std::size_t>(i)].name; }
+const std::string& OutputName(const Dataset& d, int i) {
+  return d.outputs()[static_cast<std::size_t>(i)].name;
+}
 
 void CheckSamples(const Dataset& d, int output, Eigen::Index rows, Eigen::Index params) {
   if (rows < std::max<Eigen::Index>(params, 2))
-    throw InputError(fmt::format("too few samples: output '{}' has {} usable samples (after the initial lags of each "
-                                 "experiment) for {} parameters",
-                                 OutputName(d, output), rows, params));
+    throw InputError(fmt::format(
+        "too few samples: output '{}' has {} usable samples (after the initial lags of each "
+        "experiment) for {} parameters",
+        OutputName(d, output), rows, params));
 }
 
 /// Least squares min |A x - b| by column-pivoting QR; throws if A is rank deficient.
-Eigen::VectorXd SolveLeastSquares(const Eigen::MatrixXd& A, const Eigen::VectorXd& b, const std::string& what) {
+Eigen::VectorXd SolveLeastSquares(const Eigen::MatrixXd& A, const Eigen::VectorXd& b,
+                                  const std::string& what) {
   Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(A);
   qr.setThreshold(1e-11);
   if (qr.rank() < A.cols())
-    throw InputError(fmt::format("singular problem: {}: the {} regressors are linearly dependent on this data "
-                                 "(rank {}); use other orders or more exciting data",
-                                 what, A.cols(), qr.rank()));
+    throw InputError(
+        fmt::format("singular problem: {}: the {} regressors are linearly dependent on this data "
+                    "(rank {}); use other orders or more exciting data",
+                    what, A.cols(), qr.rank()));
   return qr.solve(b);
 }
 
@@ -75,9 +84,9 @@ Eigen::VectorXd SolveLeastSquares(const Eigen::MatrixXd& A, const Eigen::VectorX
 // Candidate units.
 
 struct CandidateUnit {
-  bool scaling = false;     ///< wavenet: scaling function instead of wavelet
-  double scalar = 0.0;      ///< wavenet: dilation b;  sigmoidnet: translation c
-  Eigen::VectorXd vec;      ///< wavenet: translation c; sigmoidnet: dilation vector b
+  bool scaling = false;  ///< wavenet: scaling function instead of wavelet
+  double scalar = 0.0;   ///< wavenet: dilation b;  sigmoidnet: translation c
+  Eigen::VectorXd vec;   ///< wavenet: translation c; sigmoidnet: dilation vector b
 };
 
 double UnitValue(NonlinearityType type, const CandidateUnit& c, const double* xq, int q) {
@@ -122,20 +131,23 @@ std::vector<CandidateUnit> WaveletCandidates(const RowMatrix& XQ, int max_candid
     std::vector<int> key(static_cast<std::size_t>(q));
     for (Eigen::Index r = 0; r < XQ.rows(); ++r) {
       for (int i = 0; i < q; ++i)
-        key[static_cast<std::size_t>(i)] = static_cast<int>(std::lround((XQ(r, i) - lo(i)) / width(i) * cells));
+        key[static_cast<std::size_t>(i)] =
+            static_cast<int>(std::lround((XQ(r, i) - lo(i)) / width(i) * cells));
       ++count[key];
     }
     std::vector<std::pair<int, std::vector<int>>> nodes;
     for (const auto& [k, n] : count)
       if (n >= min_count) nodes.emplace_back(n, k);
     // Most populated first; ties by node index, so the order is deterministic.
-    std::stable_sort(nodes.begin(), nodes.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+    std::stable_sort(nodes.begin(), nodes.end(),
+                     [](const auto& a, const auto& b) { return a.first > b.first; });
     const double dilation = std::sqrt(static_cast<double>(q)) * cells / w_mean;
     int added = 0;
     for (const auto& node : nodes) {
       if (added >= per_level || static_cast<int>(out.size()) >= max_candidates) break;
       Eigen::VectorXd c(q);
-      for (int i = 0; i < q; ++i) c(i) = lo(i) + width(i) * node.second[static_cast<std::size_t>(i)] / cells;
+      for (int i = 0; i < q; ++i)
+        c(i) = lo(i) + width(i) * node.second[static_cast<std::size_t>(i)] / cells;
       out.push_back({false, dilation, c});
       ++added;
       if (level <= 1 && static_cast<int>(out.size()) < max_candidates) {
@@ -169,8 +181,9 @@ std::vector<CandidateUnit> SigmoidCandidates(const RowMatrix& XQ, int max_candid
 /// Greedy selection of up to `k` columns of `cand` (modified in place) that
 /// most reduce the residual of y after the `base` columns. `on_step` is called
 /// after each selection with the selected indices; returning false stops.
-std::vector<int> ForwardSelect(const Eigen::MatrixXd& base, Eigen::MatrixXd& cand, const Eigen::VectorXd& y, int k,
-                               const std::function<bool(const std::vector<int>&, double)>& on_step) {
+std::vector<int> ForwardSelect(
+    const Eigen::MatrixXd& base, Eigen::MatrixXd& cand, const Eigen::VectorXd& y, int k,
+    const std::function<bool(const std::vector<int>&, double)>& on_step) {
   const Eigen::Index n = y.size();
   Eigen::HouseholderQR<Eigen::MatrixXd> qr(base);
   const Eigen::MatrixXd Qb = qr.householderQ() * Eigen::MatrixXd::Identity(n, base.cols());
@@ -185,7 +198,9 @@ std::vector<int> ForwardSelect(const Eigen::MatrixXd& base, Eigen::MatrixXd& can
     int best = -1;
     double best_gain = 0.0;
     for (Eigen::Index m = 0; m < cand.cols(); ++m) {
-      if (used[static_cast<std::size_t>(m)] || !(norm2(m) > 1e-8 * norm2_start(m)) || norm2(m) <= 1e-300) continue;
+      if (used[static_cast<std::size_t>(m)] || !(norm2(m) > 1e-8 * norm2_start(m)) ||
+          norm2(m) <= 1e-300)
+        continue;
       const double gain = g(m) * g(m) / norm2(m);
       if (gain > best_gain) {
         best_gain = gain;
@@ -234,33 +249,39 @@ std::vector<CandidateUnit> MakeCandidates(const InitContext& ctx, const RowMatri
                                                 : SigmoidCandidates(XQ, ctx.max_candidates, rng);
 }
 
-Eigen::MatrixXd CandidateMatrix(const InitContext& ctx, const std::vector<CandidateUnit>& c, const RowMatrix& XQ) {
+Eigen::MatrixXd CandidateMatrix(const InitContext& ctx, const std::vector<CandidateUnit>& c,
+                                const RowMatrix& XQ) {
   Eigen::MatrixXd C(XQ.rows(), static_cast<Eigen::Index>(c.size()));
-  for (std::size_t m = 0; m < c.size(); ++m) C.col(static_cast<Eigen::Index>(m)) = UnitColumn(ctx.type, c[m], XQ);
+  for (std::size_t m = 0; m < c.size(); ++m)
+    C.col(static_cast<Eigen::Index>(m)) = UnitColumn(ctx.type, c[m], XQ);
   return C;
 }
 
 /// Coefficients [d, L, a_1..a_k] of the selected units by least squares.
-Eigen::VectorXd UnitCoefficients(const InitContext& ctx, const RowMatrix& XQ, const Eigen::VectorXd& y,
-                                 const std::vector<CandidateUnit>& cand, const std::vector<int>& sel,
-                                 const std::string& what) {
+Eigen::VectorXd UnitCoefficients(const InitContext& ctx, const RowMatrix& XQ,
+                                 const Eigen::VectorXd& y, const std::vector<CandidateUnit>& cand,
+                                 const std::vector<int>& sel, const std::string& what) {
   Eigen::MatrixXd A(XQ.rows(), XQ.cols() + 1 + static_cast<Eigen::Index>(sel.size()));
   A.leftCols(XQ.cols() + 1) = BaseColumns(XQ);
   for (std::size_t k = 0; k < sel.size(); ++k)
-    A.col(XQ.cols() + 1 + static_cast<Eigen::Index>(k)) = UnitColumn(ctx.type, cand[static_cast<std::size_t>(sel[k])], XQ);
+    A.col(XQ.cols() + 1 + static_cast<Eigen::Index>(k)) =
+        UnitColumn(ctx.type, cand[static_cast<std::size_t>(sel[k])], XQ);
   return SolveLeastSquares(A, y, what);
 }
 
 std::unique_ptr<Nonlinearity> AssembleMap(const InitContext& ctx, RegressorProjection proj,
-                                          const std::vector<CandidateUnit>& cand, std::vector<int> sel,
-                                          const Eigen::VectorXd& coef) {
+                                          const std::vector<CandidateUnit>& cand,
+                                          std::vector<int> sel, const Eigen::VectorXd& coef) {
   const int q = proj.dim();
-  if (ctx.type == NonlinearityType::kLinear) return std::make_unique<LinearMap>(std::move(proj), true, coef);
+  if (ctx.type == NonlinearityType::kLinear)
+    return std::make_unique<LinearMap>(std::move(proj), true, coef);
   std::vector<std::size_t> order(sel.size());
   std::iota(order.begin(), order.end(), 0);
-  if (ctx.type == NonlinearityType::kWavenet)  // scaling functions first, as the parameter layout wants
+  if (ctx.type ==
+      NonlinearityType::kWavenet)  // scaling functions first, as the parameter layout wants
     std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-      return cand[static_cast<std::size_t>(sel[a])].scaling && !cand[static_cast<std::size_t>(sel[b])].scaling;
+      return cand[static_cast<std::size_t>(sel[a])].scaling &&
+             !cand[static_cast<std::size_t>(sel[b])].scaling;
     });
   Eigen::VectorXd theta(1 + q + static_cast<Eigen::Index>(sel.size()) * (2 + q));
   theta.head(1 + q) = coef.head(1 + q);
@@ -275,25 +296,30 @@ std::unique_ptr<Nonlinearity> AssembleMap(const InitContext& ctx, RegressorProje
   }
   const int n = static_cast<int>(sel.size());
   if (ctx.type == NonlinearityType::kWavenet)
-    return std::make_unique<WaveletNetwork>(std::move(proj), scaling, n - scaling, std::move(theta));
+    return std::make_unique<WaveletNetwork>(std::move(proj), scaling, n - scaling,
+                                            std::move(theta));
   return std::make_unique<SigmoidNetwork>(std::move(proj), n, std::move(theta));
 }
 
-std::unique_ptr<Nonlinearity> InitializeMap(const InitContext& ctx, const Eigen::MatrixXd& X, const Eigen::VectorXd& y,
-                                            int units, const std::string& what) {
+std::unique_ptr<Nonlinearity> InitializeMap(const InitContext& ctx, const Eigen::MatrixXd& X,
+                                            const Eigen::VectorXd& y, int units,
+                                            const std::string& what) {
   RegressorProjection proj = RegressorProjection::Pca(X);
   const RowMatrix XQ = proj.Apply(X);
   if (ctx.type == NonlinearityType::kLinear || units == 0) {
     const Eigen::VectorXd coef = SolveLeastSquares(BaseColumns(XQ), y, what);
-    if (ctx.type == NonlinearityType::kLinear) return std::make_unique<LinearMap>(std::move(proj), true, coef);
+    if (ctx.type == NonlinearityType::kLinear)
+      return std::make_unique<LinearMap>(std::move(proj), true, coef);
     return AssembleMap(ctx, std::move(proj), {}, {}, coef);
   }
   const std::vector<CandidateUnit> cand = MakeCandidates(ctx, XQ);
   Eigen::MatrixXd C = CandidateMatrix(ctx, cand, XQ);
-  const std::vector<int> sel = ForwardSelect(BaseColumns(XQ), C, y, units, [&](const std::vector<int>& s, double r2) {
-    if (*ctx.progress) (*ctx.progress)({"select", ctx.output, static_cast<int>(s.size()), 0.5 * r2});
-    return !Interrupted(ctx.interrupt);
-  });
+  const std::vector<int> sel =
+      ForwardSelect(BaseColumns(XQ), C, y, units, [&](const std::vector<int>& s, double r2) {
+        if (*ctx.progress)
+          (*ctx.progress)({"select", ctx.output, static_cast<int>(s.size()), 0.5 * r2});
+        return !Interrupted(ctx.interrupt);
+      });
   C.resize(0, 0);
   const Eigen::VectorXd coef = UnitCoefficients(ctx, XQ, y, cand, sel, what);
   return AssembleMap(ctx, std::move(proj), cand, sel, coef);
@@ -302,7 +328,8 @@ std::unique_ptr<Nonlinearity> InitializeMap(const InitContext& ctx, const Eigen:
 /// Unit count with the smallest one-step RMSE on the held-out data, searched
 /// on a grid of about 20 counts up to max_units.
 int ChooseUnits(const InitContext& ctx, const Eigen::MatrixXd& Xfit, const Eigen::VectorXd& yfit,
-                const Eigen::MatrixXd& Xhold, const Eigen::VectorXd& yhold, int max_units, const std::string& what) {
+                const Eigen::MatrixXd& Xhold, const Eigen::VectorXd& yhold, int max_units,
+                const std::string& what) {
   const RegressorProjection proj = RegressorProjection::Pca(Xfit);
   const RowMatrix XQ = proj.Apply(Xfit), XQh = proj.Apply(Xhold);
   const std::vector<CandidateUnit> cand = MakeCandidates(ctx, XQ);
@@ -341,18 +368,20 @@ int ChooseUnits(const InitContext& ctx, const Eigen::MatrixXd& Xfit, const Eigen
 /// Residuals y(t) - F(phi(t); theta) of a block of rows (focus prediction).
 class PredictionCost final : public ceres::CostFunction {
  public:
-  PredictionCost(const Nonlinearity* f, const RowMatrix* X, const Eigen::VectorXd* y, Eigen::Index begin, int count)
+  PredictionCost(const Nonlinearity* f, const RowMatrix* X, const Eigen::VectorXd* y,
+                 Eigen::Index begin, int count)
       : f_(f), X_(X), y_(y), begin_(begin) {
     set_num_residuals(count);
     mutable_parameter_block_sizes()->push_back(f->num_parameters());
   }
-  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
     const int p = f_->num_parameters();
     double* J = jacobians ? jacobians[0] : nullptr;
     for (int r = 0; r < num_residuals(); ++r) {
       const Eigen::Index row = begin_ + r;
       double* jrow = J ? J + static_cast<std::ptrdiff_t>(r) * p : nullptr;
-      residuals[r] = (*y_)(row) - f_->Evaluate(parameters[0], X_->row(row).data(), jrow, nullptr);
+      residuals[r] = (*y_)(row)-f_->Evaluate(parameters[0], X_->row(row).data(), jrow, nullptr);
       if (!std::isfinite(residuals[r])) return false;
       if (jrow)
         for (int k = 0; k < p; ++k) jrow[k] = -jrow[k];
@@ -387,10 +416,12 @@ class SimulationCost final : public ceres::CostFunction {
       total_params_ += m->num_parameters();
     }
     slot_.assign(static_cast<std::size_t>(layout_->ny()), -1);
-    for (std::size_t g = 0; g < group_.size(); ++g) slot_[static_cast<std::size_t>(group_[g])] = static_cast<int>(g);
+    for (std::size_t g = 0; g < group_.size(); ++g)
+      slot_[static_cast<std::size_t>(group_[g])] = static_cast<int>(g);
   }
 
-  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
     const int ng = static_cast<int>(group_.size());
     const int lag = layout_->max_lag();
     const bool jac = jacobians != nullptr;
@@ -414,9 +445,11 @@ class SimulationCost final : public ceres::CostFunction {
           dtheta.resize(static_cast<std::size_t>(f->num_parameters()));
           for (std::size_t c = 0; c < terms.size(); ++c) {
             const auto& term = terms[c];
-            x[c] = term.is_output ? yhat(t - term.lag, term.channel) : e.u(t - term.lag, term.channel);
+            x[c] =
+                term.is_output ? yhat(t - term.lag, term.channel) : e.u(t - term.lag, term.channel);
           }
-          const double v = f->Evaluate(parameters[g], x.data(), jac ? dtheta.data() : nullptr, jac ? dx.data() : nullptr);
+          const double v = f->Evaluate(parameters[g], x.data(), jac ? dtheta.data() : nullptr,
+                                       jac ? dx.data() : nullptr);
           if (!std::isfinite(v)) return false;
           yhat(t, i) = v;
           residuals[res] = e.y(t, i) - v;
@@ -460,7 +493,8 @@ class SimulationCost final : public ceres::CostFunction {
 
 class Monitor final : public ceres::IterationCallback {
  public:
-  Monitor(std::string stage, int output, const NarxFitOptions& o) : stage_(std::move(stage)), output_(output), options_(o) {}
+  Monitor(std::string stage, int output, const NarxFitOptions& o)
+      : stage_(std::move(stage)), output_(output), options_(o) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
     if (options_.progress) options_.progress({stage_, output_, s.iteration, s.cost});
     if (Interrupted(options_.interrupt)) {
@@ -488,7 +522,8 @@ struct RefineResult {
 /// Solves `problem` whose parameter blocks are `thetas`; writes them back only
 /// if the cost did not grow (LM only accepts decreasing steps; this guards
 /// against a failed first evaluation).
-RefineResult RunLm(ceres::Problem& problem, const std::string& stage, int output, const NarxFitOptions& options) {
+RefineResult RunLm(ceres::Problem& problem, const std::string& stage, int output,
+                   const NarxFitOptions& options) {
   // Ceres reports rejected steps (e.g. a failed Cholesky on an ill-conditioned
   // trial step) through glog on stderr; the outcome is in the summary already.
   static std::once_flag quiet;
@@ -498,7 +533,8 @@ RefineResult RunLm(ceres::Problem& problem, const std::string& stage, int output
   so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
   // Normal equations are much cheaper for the tall Jacobians of large
   // networks; small problems afford the better-conditioned QR.
-  so.linear_solver_type = problem.NumParameters() > 200 ? ceres::DENSE_NORMAL_CHOLESKY : ceres::DENSE_QR;
+  so.linear_solver_type =
+      problem.NumParameters() > 200 ? ceres::DENSE_NORMAL_CHOLESKY : ceres::DENSE_QR;
   so.max_num_iterations = options.max_iterations;
   so.function_tolerance = 1e-7;
   so.gradient_tolerance = 1e-12;
@@ -519,8 +555,8 @@ RefineResult RunLm(ceres::Problem& problem, const std::string& stage, int output
   return r;
 }
 
-RefineResult RefinePrediction(Nonlinearity& f, const Eigen::MatrixXd& X, const Eigen::VectorXd& y, int output,
-                              const NarxFitOptions& options) {
+RefineResult RefinePrediction(Nonlinearity& f, const Eigen::MatrixXd& X, const Eigen::VectorXd& y,
+                              int output, const NarxFitOptions& options) {
   const RowMatrix Xr = X;
   Eigen::VectorXd theta = f.parameters();
   ceres::Problem problem;
@@ -545,12 +581,14 @@ RefineResult RefineSimulation(NarxModel& model, const Dataset& data, const std::
   ceres::Problem problem;
   std::vector<double*> blocks;
   for (auto& t : thetas) blocks.push_back(t.data());
-  problem.AddResidualBlock(new SimulationCost(&data, &model.layout(), group, maps), nullptr, blocks);
+  problem.AddResidualBlock(new SimulationCost(&data, &model.layout(), group, maps), nullptr,
+                           blocks);
   RefineResult r = RunLm(problem, "lm-sim", group.front(), options);
   bool finite = true;
   for (const auto& t : thetas) finite = finite && t.allFinite();
   if (r.final_cost <= r.initial_cost && finite)
-    for (std::size_t g = 0; g < group.size(); ++g) model.mutable_map(group[g]).set_parameters(thetas[g]);
+    for (std::size_t g = 0; g < group.size(); ++g)
+      model.mutable_map(group[g]).set_parameters(thetas[g]);
   return r;
 }
 
@@ -583,7 +621,9 @@ std::vector<std::vector<int>> FeedbackGroups(const NarxOrders& o) {
   std::vector<int> parent(static_cast<std::size_t>(ny));
   std::iota(parent.begin(), parent.end(), 0);
   std::function<int(int)> find = [&](int a) {
-    return parent[static_cast<std::size_t>(a)] == a ? a : parent[static_cast<std::size_t>(a)] = find(parent[static_cast<std::size_t>(a)]);
+    return parent[static_cast<std::size_t>(a)] == a
+               ? a
+               : parent[static_cast<std::size_t>(a)] = find(parent[static_cast<std::size_t>(a)]);
   };
   for (int i = 0; i < ny; ++i)
     for (int j = 0; j < ny; ++j)
@@ -615,13 +655,17 @@ NarxModel FitArx(const Dataset& est, const NarxOrders& orders) {
   for (int i = 0; i < est.ny(); ++i) {
     const RegressionData d = BuildRegressors(est, layout, i);
     CheckSamples(est, i, d.X.rows(), d.X.cols());
-    const Eigen::VectorXd theta = SolveLeastSquares(d.X, d.y, fmt::format("ARX output '{}'", OutputName(est, i)));
-    maps.push_back(std::make_unique<LinearMap>(RegressorProjection::Identity(layout.dim(i)), false, theta));
+    const Eigen::VectorXd theta =
+        SolveLeastSquares(d.X, d.y, fmt::format("ARX output '{}'", OutputName(est, i)));
+    maps.push_back(
+        std::make_unique<LinearMap>(RegressorProjection::Identity(layout.dim(i)), false, theta));
   }
-  return NarxModel(ModelStructure::kArx, est.sample_time_s(), est.inputs(), est.outputs(), orders, std::move(maps));
+  return NarxModel(ModelStructure::kArx, est.sample_time_s(), est.inputs(), est.outputs(), orders,
+                   std::move(maps));
 }
 
-NarxModel FitNarx(const Dataset& est, const NarxOrders& orders, const NarxFitOptions& options, FitSummary* summary) {
+NarxModel FitNarx(const Dataset& est, const NarxOrders& orders, const NarxFitOptions& options,
+                  FitSummary* summary) {
   const auto start = std::chrono::steady_clock::now();
   ValidateOrders(orders, est.ny(), est.nu());
   const int ny = est.ny();
@@ -633,7 +677,8 @@ NarxModel FitNarx(const Dataset& est, const NarxOrders& orders, const NarxFitOpt
   } else if (options.units.size() == static_cast<std::size_t>(ny)) {
     units = options.units;
   } else if (!options.units.empty()) {
-    throw InputError(fmt::format("--units: give one count or one per output ({}), got {}", ny, options.units.size()));
+    throw InputError(fmt::format("--units: give one count or one per output ({}), got {}", ny,
+                                 options.units.size()));
   }
   for (int u : units)
     if (u < -1 || u > 2000) throw InputError(fmt::format("--units: {} is outside 0 .. 2000", u));
@@ -674,7 +719,8 @@ NarxModel FitNarx(const Dataset& est, const NarxOrders& orders, const NarxFitOpt
   std::vector<RegressionData> data(static_cast<std::size_t>(ny));
   for (int i = 0; i < ny; ++i) {
     data[static_cast<std::size_t>(i)] = BuildRegressors(est, layout, i);
-    const Eigen::Index p = 1 + layout.dim(i) + std::max(units[static_cast<std::size_t>(i)], 0) * (2 + layout.dim(i));
+    const Eigen::Index p =
+        1 + layout.dim(i) + std::max(units[static_cast<std::size_t>(i)], 0) * (2 + layout.dim(i));
     CheckSamples(est, i, data[static_cast<std::size_t>(i)].X.rows(), p);
   }
   std::vector<std::unique_ptr<Nonlinearity>> maps(static_cast<std::size_t>(ny));
@@ -683,14 +729,16 @@ NarxModel FitNarx(const Dataset& est, const NarxOrders& orders, const NarxFitOpt
   const bool refine_prediction = options.max_iterations > 0;
   RunParallel(ny, options.threads, [&](int i) {
     const auto ui = static_cast<std::size_t>(i);
-    const InitContext ctx{options.nonlinearity, options.max_candidates, options.seed, i, options.interrupt,
-                          &options.progress};
+    const InitContext ctx{options.nonlinearity, options.max_candidates, options.seed, i,
+                          options.interrupt,    &options.progress};
     const std::string what = fmt::format("NARX output '{}'", OutputName(est, i));
     if (units[ui] < 0) {
       const auto [fit, hold] = est.SplitByFraction(1.0 - options.holdout_fraction);
-      const RegressionData a = BuildRegressors(fit, layout, i), b = BuildRegressors(hold, layout, i);
+      const RegressionData a = BuildRegressors(fit, layout, i),
+                           b = BuildRegressors(hold, layout, i);
       if (a.X.rows() < 2 || b.X.rows() < 1)
-        throw InputError(fmt::format("too few samples to choose the unit count of output '{}'", OutputName(est, i)));
+        throw InputError(fmt::format("too few samples to choose the unit count of output '{}'",
+                                     OutputName(est, i)));
       units[ui] = ChooseUnits(ctx, a.X, a.y, b.X, b.y, options.max_units, what);
     }
     maps[ui] = InitializeMap(ctx, data[ui].X, data[ui].y, units[ui], what);
@@ -698,14 +746,16 @@ NarxModel FitNarx(const Dataset& est, const NarxOrders& orders, const NarxFitOpt
     if (refine_prediction && !Interrupted(options.interrupt))
       refine[ui] = RefinePrediction(*maps[ui], data[ui].X, data[ui].y, i, options);
   });
-  NarxModel model(ModelStructure::kNarx, est.sample_time_s(), est.inputs(), est.outputs(), orders, std::move(maps));
+  NarxModel model(ModelStructure::kNarx, est.sample_time_s(), est.inputs(), est.outputs(), orders,
+                  std::move(maps));
   if (options.focus == Focus::kSimulation && refine_prediction) {
     // The one-step optimum can be a poor (even unstable) start for the
     // free-run search: start from whichever of it and the initialisation
     // simulates the estimation data better.
-    NarxModel init_model(ModelStructure::kNarx, est.sample_time_s(), est.inputs(), est.outputs(), orders,
-                         std::move(initial));
-    if (SimulationError(init_model, est) < SimulationError(model, est)) model = std::move(init_model);
+    NarxModel init_model(ModelStructure::kNarx, est.sample_time_s(), est.inputs(), est.outputs(),
+                         orders, std::move(initial));
+    if (SimulationError(init_model, est) < SimulationError(model, est))
+      model = std::move(init_model);
   }
 
   FitSummary s;
@@ -717,16 +767,19 @@ NarxModel FitNarx(const Dataset& est, const NarxOrders& orders, const NarxFitOpt
   }
   if (refine_prediction)
     for (const auto& r : refine) {
-      s.termination.push_back(r.termination.empty() ? "interrupted before refinement" : r.termination);
+      s.termination.push_back(r.termination.empty() ? "interrupted before refinement"
+                                                    : r.termination);
       s.iterations.push_back(r.iterations);
       s.initial_cost.push_back(r.initial_cost);
       s.final_cost.push_back(r.final_cost);
     }
-  if (options.focus == Focus::kSimulation && options.max_iterations > 0 && !Interrupted(options.interrupt)) {
+  if (options.focus == Focus::kSimulation && options.max_iterations > 0 &&
+      !Interrupted(options.interrupt)) {
     const auto groups = FeedbackGroups(orders);
     std::vector<RefineResult> results(groups.size());
     RunParallel(static_cast<int>(groups.size()), options.threads, [&](int g) {
-      results[static_cast<std::size_t>(g)] = RefineSimulation(model, est, groups[static_cast<std::size_t>(g)], options);
+      results[static_cast<std::size_t>(g)] =
+          RefineSimulation(model, est, groups[static_cast<std::size_t>(g)], options);
     });
     for (const auto& r : results) {
       s.termination.push_back(r.termination);

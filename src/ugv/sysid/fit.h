@@ -64,12 +64,13 @@ struct NarxFitOptions {
   int max_iterations = 25;  ///< Levenberg-Marquardt iterations (0: initialisation only)
   std::uint64_t seed = 1;
   int threads = 2;
-  const std::atomic<bool>* interrupt = nullptr;  ///< set (e.g. on Ctrl-C) to stop, keeping the best so far
+  const std::atomic<bool>* interrupt =
+      nullptr;  ///< set (e.g. on Ctrl-C) to stop, keeping the best so far
   std::function<void(const FitProgress&)> progress;
 };
 
 struct FitSummary {
-  std::vector<int> units;              ///< per output
+  std::vector<int> units;                ///< per output
   std::vector<std::string> termination;  ///< per refined group
   std::vector<int> iterations;
   std::vector<double> initial_cost;
@@ -83,7 +84,7 @@ struct FitSummary {
 NarxModel FitArx(const Dataset& estimation, const NarxOrders& orders);
 
 /// NARX with the chosen nonlinearity. Throws InputError as FitArx does.
-NarxModel FitNarx(const Dataset& estimation, const NarxOrders& orders, const NarxFitOptions& options,
-                  FitSummary* summary = nullptr);
+NarxModel FitNarx(const Dataset& estimation, const NarxOrders& orders,
+                  const NarxFitOptions& options, FitSummary* summary = nullptr);
 
 }  // namespace ugv

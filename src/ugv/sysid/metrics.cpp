@@ -1,10 +1,10 @@
 #include "ugv/sysid/metrics.h"
 
-#include <cmath>
-#include <limits>
+#include <fmt/format.h>
 
 #include <Eigen/LU>
-#include <fmt/format.h>
+#include <cmath>
+#include <limits>
 
 #include "ugv/core/error.h"
 
@@ -18,7 +18,9 @@ double Nrmse(const Eigen::VectorXd& y, const Eigen::VectorXd& yhat) {
   return num / den;
 }
 
-double FitPercent(const Eigen::VectorXd& y, const Eigen::VectorXd& yhat) { return 100.0 * (1.0 - Nrmse(y, yhat)); }
+double FitPercent(const Eigen::VectorXd& y, const Eigen::VectorXd& yhat) {
+  return 100.0 * (1.0 - Nrmse(y, yhat));
+}
 
 double Rmse(const Eigen::VectorXd& y, const Eigen::VectorXd& yhat) {
   UGV_DEMAND(y.size() == yhat.size() && y.size() > 0);
@@ -34,13 +36,14 @@ double Fpe(const Eigen::MatrixXd& errors, int d) {
 
 DatasetMetrics EvaluateModel(const NarxModel& model, const Dataset& data) {
   if (data.ny() != model.ny() || data.nu() != model.nu())
-    throw InputError(fmt::format("the model has {} inputs and {} outputs, the data {} and {}", model.nu(), model.ny(),
-                                 data.nu(), data.ny()));
+    throw InputError(fmt::format("the model has {} inputs and {} outputs, the data {} and {}",
+                                 model.nu(), model.ny(), data.nu(), data.ny()));
   const Eigen::Index lag = model.layout().max_lag();
   Eigen::Index rows = 0;
   for (const auto& e : data.experiments()) rows += std::max<Eigen::Index>(0, e.samples() - lag);
   if (rows == 0)
-    throw InputError(fmt::format("too few samples: no experiment is longer than the model's {} initial samples", lag));
+    throw InputError(fmt::format(
+        "too few samples: no experiment is longer than the model's {} initial samples", lag));
   Eigen::MatrixXd y(rows, model.ny()), pred(rows, model.ny()), sim(rows, model.ny());
   Eigen::Index at = 0;
   for (const auto& e : data.experiments()) {
@@ -83,11 +86,12 @@ nlohmann::json MetricsToJson(const DatasetMetrics& m) {
 
 std::string FormatMetrics(const std::string& title, const DatasetMetrics& m) {
   std::string s = fmt::format("{} ({} samples per output, FPE {:.4g})\n", title, m.samples, m.fpe);
-  s += fmt::format("  {:<22} {:>10} {:>10} {:>11} {:>11} {:>10}\n", "output", "fit pred %", "fit sim %", "RMSE pred",
-                   "RMSE sim", "NRMSE sim");
+  s += fmt::format("  {:<22} {:>10} {:>10} {:>11} {:>11} {:>10}\n", "output", "fit pred %",
+                   "fit sim %", "RMSE pred", "RMSE sim", "NRMSE sim");
   for (const auto& o : m.outputs)
-    s += fmt::format("  {:<22} {:>10.2f} {:>10.2f} {:>11.4g} {:>11.4g} {:>10.4f}\n", o.name, o.fit_prediction_pct,
-                     o.fit_simulation_pct, o.rmse_prediction, o.rmse_simulation, o.nrmse_simulation);
+    s += fmt::format("  {:<22} {:>10.2f} {:>10.2f} {:>11.4g} {:>11.4g} {:>10.4f}\n", o.name,
+                     o.fit_prediction_pct, o.fit_simulation_pct, o.rmse_prediction,
+                     o.rmse_simulation, o.nrmse_simulation);
   return s;
 }
 

@@ -10,11 +10,10 @@
 // samples of each experiment are the measured initial conditions of both the
 // one-step prediction and the free-run simulation and are left out.
 
-#include <string>
-#include <vector>
-
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 #include "ugv/sysid/dataset.h"
 #include "ugv/sysid/narx.h"

@@ -1,11 +1,11 @@
 #include "ugv/sysid/model_file.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-
-#include <fmt/format.h>
 
 #include "ugv/core/error.h"
 
@@ -30,14 +30,16 @@ Eigen::MatrixXi OrderFromJson(const nlohmann::json& j, const std::string& where)
   for (Eigen::Index r = 0; r < m.rows(); ++r)
     for (Eigen::Index c = 0; c < m.cols(); ++c) {
       if (m(r, c) != std::floor(m(r, c)) || m(r, c) < 0 || m(r, c) > 1000)
-        throw InputError(fmt::format("{}[{}][{}]: order must be an integer in 0 .. 1000", where, r, c));
+        throw InputError(
+            fmt::format("{}[{}][{}]: order must be an integer in 0 .. 1000", where, r, c));
       out(r, c) = static_cast<int>(m(r, c));
     }
   return out;
 }
 
 std::vector<Channel> ChannelsFromJson(const nlohmann::json& j, const std::string& where) {
-  if (!j.is_array() || j.empty()) throw InputError(fmt::format("{}: must be a non-empty array of channels", where));
+  if (!j.is_array() || j.empty())
+    throw InputError(fmt::format("{}: must be a non-empty array of channels", where));
   std::vector<Channel> out;
   for (std::size_t i = 0; i < j.size(); ++i) {
     const std::string w = fmt::format("{}[{}]", where, i);
@@ -83,15 +85,17 @@ NarxModel ModelFromJson(const nlohmann::json& j, const std::string& where) {
     throw InputError(fmt::format("{}: 'format' must be \"ugv-sysid-model\"", where));
   const auto& version = JsonField(j, "version", where);
   if (!version.is_number_integer() || version.get<int>() != kVersion)
-    throw InputError(fmt::format("{}: unsupported model file version {} (this build reads version {})", where,
-                                 version.dump(), kVersion));
+    throw InputError(
+        fmt::format("{}: unsupported model file version {} (this build reads version {})", where,
+                    version.dump(), kVersion));
   const auto& structure = JsonField(j, "structure", where);
   if (!structure.is_string() || (structure != "arx" && structure != "narx"))
     throw InputError(fmt::format("{}: 'structure' must be \"arx\" or \"narx\"", where));
   const double ts = JsonNumber(j, "sample_time_s", where);
   if (!(ts > 0.0)) throw InputError(fmt::format("{}.sample_time_s: must be > 0", where));
   std::vector<Channel> inputs = ChannelsFromJson(JsonField(j, "inputs", where), where + ".inputs");
-  std::vector<Channel> outputs = ChannelsFromJson(JsonField(j, "outputs", where), where + ".outputs");
+  std::vector<Channel> outputs =
+      ChannelsFromJson(JsonField(j, "outputs", where), where + ".outputs");
   const auto& o = JsonField(j, "orders", where);
   NarxOrders orders{OrderFromJson(JsonField(o, "na", where + ".orders"), where + ".orders.na"),
                     OrderFromJson(JsonField(o, "nb", where + ".orders"), where + ".orders.nb"),
@@ -99,12 +103,13 @@ NarxModel ModelFromJson(const nlohmann::json& j, const std::string& where) {
   ValidateOrders(orders, static_cast<int>(outputs.size()), static_cast<int>(inputs.size()));
   const auto& nl = JsonField(j, "nonlinearities", where);
   if (!nl.is_array() || nl.size() != outputs.size())
-    throw InputError(fmt::format("{}.nonlinearities: must hold one map per output ({})", where, outputs.size()));
+    throw InputError(
+        fmt::format("{}.nonlinearities: must hold one map per output ({})", where, outputs.size()));
   std::vector<std::unique_ptr<Nonlinearity>> maps;
   for (std::size_t i = 0; i < nl.size(); ++i)
     maps.push_back(NonlinearityFromJson(nl[i], fmt::format("{}.nonlinearities[{}]", where, i)));
-  return NarxModel(structure == "arx" ? ModelStructure::kArx : ModelStructure::kNarx, ts, std::move(inputs),
-                   std::move(outputs), std::move(orders), std::move(maps));
+  return NarxModel(structure == "arx" ? ModelStructure::kArx : ModelStructure::kNarx, ts,
+                   std::move(inputs), std::move(outputs), std::move(orders), std::move(maps));
 }
 
 void SaveModel(const std::string& path, const NarxModel& model, const nlohmann::json& provenance) {
@@ -132,9 +137,10 @@ NarxModel LoadModel(const std::string& path) {
 
 ModelPlant::ModelPlant(NarxModel model) : model_(std::move(model)) {
   if (model_.nu() != 2 || model_.ny() != 2)
-    throw InputError(fmt::format("a plant model needs 2 inputs (PWM left/right) and 2 outputs (wheel speeds); this "
-                                 "model has {} and {}",
-                                 model_.nu(), model_.ny()));
+    throw InputError(fmt::format(
+        "a plant model needs 2 inputs (PWM left/right) and 2 outputs (wheel speeds); this "
+        "model has {} and {}",
+        model_.nu(), model_.ny()));
   depth_ = model_.layout().max_lag() + 1;
   int dim = 0;
   for (int i = 0; i < 2; ++i) dim = std::max(dim, model_.layout().dim(i));
@@ -159,11 +165,13 @@ WheelSpeeds ModelPlant::Step(const PwmCommand& cmd) {
     for (std::size_t c = 0; c < terms.size(); ++c) {
       const auto& term = terms[c];
       if (!term.is_output && term.lag == 0) {
-        x_[c] = term.channel == 0 ? cmd.left_us : cmd.right_us;  // no newer command exists: the held one
+        x_[c] = term.channel == 0 ? cmd.left_us
+                                  : cmd.right_us;  // no newer command exists: the held one
         continue;
       }
       const int slot = ((now - term.lag) % depth_ + depth_) % depth_;
-      x_[c] = (term.is_output ? y_hist_ : u_hist_)[static_cast<std::size_t>(2 * slot + term.channel)];
+      x_[c] =
+          (term.is_output ? y_hist_ : u_hist_)[static_cast<std::size_t>(2 * slot + term.channel)];
     }
     y_new[i] = model_.map(i).Evaluate(x_.data());
   }

@@ -13,16 +13,16 @@
 // reproduces the predictions exactly.
 
 #include <memory>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "ugv/model/plant.h"
 #include "ugv/sysid/narx.h"
 
 namespace ugv {
 
-nlohmann::json ModelToJson(const NarxModel& model, const nlohmann::json& provenance = nlohmann::json::object());
+nlohmann::json ModelToJson(const NarxModel& model,
+                           const nlohmann::json& provenance = nlohmann::json::object());
 NarxModel ModelFromJson(const nlohmann::json& j, const std::string& where);
 
 /// Writes atomically (temporary file + rename).
@@ -45,11 +45,11 @@ class ModelPlant final : public PlantModel {
 
  private:
   NarxModel model_;
-  int depth_;                  ///< ring length: max_lag + 1
-  int head_ = 0;               ///< slot of the newest committed sample
-  std::vector<double> u_hist_; ///< depth_ x 2
-  std::vector<double> y_hist_; ///< depth_ x 2
-  std::vector<double> x_;      ///< regressor scratch
+  int depth_;                   ///< ring length: max_lag + 1
+  int head_ = 0;                ///< slot of the newest committed sample
+  std::vector<double> u_hist_;  ///< depth_ x 2
+  std::vector<double> y_hist_;  ///< depth_ x 2
+  std::vector<double> x_;       ///< regressor scratch
 };
 
 /// Loads a model file (ARX or NARX) as a PlantModel for the simulator.

@@ -7,7 +7,8 @@
 namespace ugv {
 
 NarxModel::NarxModel(ModelStructure structure, double sample_time_s, std::vector<Channel> inputs,
-                     std::vector<Channel> outputs, NarxOrders orders, std::vector<std::unique_ptr<Nonlinearity>> maps)
+                     std::vector<Channel> outputs, NarxOrders orders,
+                     std::vector<std::unique_ptr<Nonlinearity>> maps)
     : structure_(structure),
       sample_time_s_(sample_time_s),
       inputs_(std::move(inputs)),
@@ -17,12 +18,15 @@ NarxModel::NarxModel(ModelStructure structure, double sample_time_s, std::vector
   ValidateOrders(orders_, ny(), nu());
   layout_ = RegressorLayout(orders_);
   if (maps_.size() != outputs_.size())
-    throw InputError(fmt::format("model has {} outputs but {} nonlinearities", outputs_.size(), maps_.size()));
+    throw InputError(
+        fmt::format("model has {} outputs but {} nonlinearities", outputs_.size(), maps_.size()));
   for (int i = 0; i < ny(); ++i)
-    if (!maps_[static_cast<std::size_t>(i)] || maps_[static_cast<std::size_t>(i)]->input_dim() != layout_.dim(i))
-      throw InputError(fmt::format("output {}: nonlinearity expects {} regressors, the orders give {}", i + 1,
-                                   maps_[static_cast<std::size_t>(i)] ? maps_[static_cast<std::size_t>(i)]->input_dim() : 0,
-                                   layout_.dim(i)));
+    if (!maps_[static_cast<std::size_t>(i)] ||
+        maps_[static_cast<std::size_t>(i)]->input_dim() != layout_.dim(i))
+      throw InputError(fmt::format(
+          "output {}: nonlinearity expects {} regressors, the orders give {}", i + 1,
+          maps_[static_cast<std::size_t>(i)] ? maps_[static_cast<std::size_t>(i)]->input_dim() : 0,
+          layout_.dim(i)));
 }
 
 NarxModel::NarxModel(const NarxModel& other)
@@ -58,14 +62,15 @@ std::string FormatOrderMatrix(const Eigen::MatrixXi& m) {
 std::string NarxModel::Describe() const {
   std::string maps;
   for (const auto& m : maps_) maps += (maps.empty() ? "" : " | ") + m->Describe();
-  return fmt::format("{} ({}), na={} nb={} nk={}", structure_ == ModelStructure::kArx ? "arx" : "narx", maps,
-                     FormatOrderMatrix(orders_.na), FormatOrderMatrix(orders_.nb), FormatOrderMatrix(orders_.nk));
+  return fmt::format(
+      "{} ({}), na={} nb={} nk={}", structure_ == ModelStructure::kArx ? "arx" : "narx", maps,
+      FormatOrderMatrix(orders_.na), FormatOrderMatrix(orders_.nb), FormatOrderMatrix(orders_.nk));
 }
 
 namespace {
 // Gathers phi_i(t) from the output history `ysrc` and the inputs.
-void Gather(const std::vector<RegressorTerm>& terms, const Eigen::MatrixXd& u, const Eigen::MatrixXd& ysrc,
-            Eigen::Index t, double* x) {
+void Gather(const std::vector<RegressorTerm>& terms, const Eigen::MatrixXd& u,
+            const Eigen::MatrixXd& ysrc, Eigen::Index t, double* x) {
   for (std::size_t c = 0; c < terms.size(); ++c) {
     const auto& term = terms[c];
     x[c] = term.is_output ? ysrc(t - term.lag, term.channel) : u(t - term.lag, term.channel);
@@ -88,7 +93,8 @@ Eigen::MatrixXd NarxModel::Predict(const Eigen::MatrixXd& u, const Eigen::Matrix
   return yhat;
 }
 
-Eigen::MatrixXd NarxModel::Simulate(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y_initial) const {
+Eigen::MatrixXd NarxModel::Simulate(const Eigen::MatrixXd& u,
+                                    const Eigen::MatrixXd& y_initial) const {
   UGV_DEMAND(u.cols() == nu() && y_initial.cols() == ny());
   const Eigen::Index lag = layout_.max_lag();
   UGV_DEMAND(y_initial.rows() >= std::min<Eigen::Index>(lag, u.rows()));

@@ -12,11 +12,10 @@
 // samples of each experiment from the measured outputs (as MATLAB's `compare`
 // with measured initial conditions); those samples carry no error.
 
+#include <Eigen/Core>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "ugv/sysid/dataset.h"
 #include "ugv/sysid/nonlinearity.h"
@@ -30,7 +29,8 @@ class NarxModel {
  public:
   NarxModel() = default;
   NarxModel(ModelStructure structure, double sample_time_s, std::vector<Channel> inputs,
-            std::vector<Channel> outputs, NarxOrders orders, std::vector<std::unique_ptr<Nonlinearity>> maps);
+            std::vector<Channel> outputs, NarxOrders orders,
+            std::vector<std::unique_ptr<Nonlinearity>> maps);
   NarxModel(const NarxModel& other);
   NarxModel& operator=(const NarxModel& other);
   NarxModel(NarxModel&&) = default;

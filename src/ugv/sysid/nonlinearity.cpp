@@ -1,7 +1,8 @@
 #include "ugv/sysid/nonlinearity.h"
 
-#include <Eigen/Eigenvalues>
 #include <fmt/format.h>
+
+#include <Eigen/Eigenvalues>
 
 #include "ugv/core/error.h"
 #include "ugv/sysid/sigmoidnet.h"
@@ -100,8 +101,10 @@ nlohmann::json LinearMap::ToJson() const {
   return j;
 }
 
-const nlohmann::json& JsonField(const nlohmann::json& j, const std::string& key, const std::string& where) {
-  if (!j.is_object() || !j.contains(key)) throw InputError(fmt::format("{}: missing field '{}'", where, key));
+const nlohmann::json& JsonField(const nlohmann::json& j, const std::string& key,
+                                const std::string& where) {
+  if (!j.is_object() || !j.contains(key))
+    throw InputError(fmt::format("{}: missing field '{}'", where, key));
   return j.at(key);
 }
 
@@ -111,7 +114,8 @@ double JsonNumber(const nlohmann::json& j, const std::string& key, const std::st
   return v.get<double>();
 }
 
-Eigen::VectorXd JsonVector(const nlohmann::json& j, const std::string& where, Eigen::Index expected_size) {
+Eigen::VectorXd JsonVector(const nlohmann::json& j, const std::string& where,
+                           Eigen::Index expected_size) {
   if (!j.is_array()) throw InputError(fmt::format("{}: must be an array of numbers", where));
   Eigen::VectorXd v(static_cast<Eigen::Index>(j.size()));
   for (std::size_t i = 0; i < j.size(); ++i) {
@@ -119,16 +123,19 @@ Eigen::VectorXd JsonVector(const nlohmann::json& j, const std::string& where, Ei
     v(static_cast<Eigen::Index>(i)) = j[i].get<double>();
   }
   if (expected_size >= 0 && v.size() != expected_size)
-    throw InputError(fmt::format("{}: expected {} numbers, got {}", where, expected_size, v.size()));
+    throw InputError(
+        fmt::format("{}: expected {} numbers, got {}", where, expected_size, v.size()));
   return v;
 }
 
 Eigen::MatrixXd JsonMatrix(const nlohmann::json& j, const std::string& where) {
-  if (!j.is_array() || j.empty()) throw InputError(fmt::format("{}: must be a non-empty array of rows", where));
+  if (!j.is_array() || j.empty())
+    throw InputError(fmt::format("{}: must be a non-empty array of rows", where));
   const Eigen::VectorXd first = JsonVector(j[0], where + "[0]");
   Eigen::MatrixXd m(static_cast<Eigen::Index>(j.size()), first.size());
   for (std::size_t r = 0; r < j.size(); ++r)
-    m.row(static_cast<Eigen::Index>(r)) = JsonVector(j[r], fmt::format("{}[{}]", where, r), first.size()).transpose();
+    m.row(static_cast<Eigen::Index>(r)) =
+        JsonVector(j[r], fmt::format("{}[{}]", where, r), first.size()).transpose();
   return m;
 }
 
@@ -140,7 +147,8 @@ nlohmann::json ToJson(const Eigen::VectorXd& v) {
 
 nlohmann::json ToJson(const Eigen::MatrixXd& m) {
   nlohmann::json j = nlohmann::json::array();
-  for (Eigen::Index r = 0; r < m.rows(); ++r) j.push_back(ToJson(Eigen::VectorXd(m.row(r).transpose())));
+  for (Eigen::Index r = 0; r < m.rows(); ++r)
+    j.push_back(ToJson(Eigen::VectorXd(m.row(r).transpose())));
   return j;
 }
 
@@ -149,21 +157,24 @@ RegressorProjection ProjectionFromJson(const nlohmann::json& j, const std::strin
   p.mean = JsonVector(JsonField(j, "mean", where), where + ".mean");
   p.Q = JsonMatrix(JsonField(j, "projection", where), where + ".projection");
   if (p.Q.rows() != p.mean.size() || p.Q.cols() > p.Q.rows() || p.Q.cols() > 256)
-    throw InputError(fmt::format("{}: projection is {}x{} for {} regressors", where, p.Q.rows(), p.Q.cols(),
-                                 p.mean.size()));
+    throw InputError(fmt::format("{}: projection is {}x{} for {} regressors", where, p.Q.rows(),
+                                 p.Q.cols(), p.mean.size()));
   return p;
 }
 
-std::unique_ptr<Nonlinearity> NonlinearityFromJson(const nlohmann::json& j, const std::string& where) {
+std::unique_ptr<Nonlinearity> NonlinearityFromJson(const nlohmann::json& j,
+                                                   const std::string& where) {
   const auto& type_field = JsonField(j, "type", where);
   if (!type_field.is_string()) throw InputError(fmt::format("{}.type: must be a string", where));
   const std::string type = type_field.get<std::string>();
   RegressorProjection p = ProjectionFromJson(j, where);
   if (type == "linear") {
     const auto& ho = JsonField(j, "has_offset", where);
-    if (!ho.is_boolean()) throw InputError(fmt::format("{}.has_offset: must be true or false", where));
+    if (!ho.is_boolean())
+      throw InputError(fmt::format("{}.has_offset: must be true or false", where));
     const bool has_offset = ho.get<bool>();
-    const Eigen::VectorXd lin = JsonVector(JsonField(j, "linear", where), where + ".linear", p.dim());
+    const Eigen::VectorXd lin =
+        JsonVector(JsonField(j, "linear", where), where + ".linear", p.dim());
     Eigen::VectorXd theta(lin.size() + (has_offset ? 1 : 0));
     if (has_offset) theta(0) = JsonNumber(j, "offset", where);
     theta.tail(lin.size()) = lin;
@@ -171,7 +182,8 @@ std::unique_ptr<Nonlinearity> NonlinearityFromJson(const nlohmann::json& j, cons
   }
   if (type == "wavenet") return WaveletNetwork::FromJson(j, where);
   if (type == "sigmoidnet") return SigmoidNetwork::FromJson(j, where);
-  throw InputError(fmt::format("{}.type: unknown nonlinearity '{}' (wavenet, sigmoidnet, linear)", where, type));
+  throw InputError(
+      fmt::format("{}.type: unknown nonlinearity '{}' (wavenet, sigmoidnet, linear)", where, type));
 }
 
 }  // namespace ugv

@@ -10,11 +10,10 @@
 // are fixed at initialisation; the parameter vector theta holds only the
 // coefficients the Levenberg–Marquardt search refines.
 
-#include <memory>
-#include <string>
-
 #include <Eigen/Core>
+#include <memory>
 #include <nlohmann/json.hpp>
+#include <string>
 
 namespace ugv {
 
@@ -52,13 +51,15 @@ class Nonlinearity {
   double Evaluate(const double* x) const { return Evaluate(theta_.data(), x, nullptr, nullptr); }
   /// F(x; theta) at an explicit theta; fills dF/dtheta (num_parameters()) and
   /// dF/dx (input_dim()) when the pointers are not null. Allocation-free.
-  virtual double Evaluate(const double* theta, const double* x, double* dtheta, double* dx) const = 0;
+  virtual double Evaluate(const double* theta, const double* x, double* dtheta,
+                          double* dx) const = 0;
 
   /// The map as a JSON object (format in docs/identification.md).
   virtual nlohmann::json ToJson() const = 0;
 
  protected:
-  Nonlinearity(RegressorProjection p, Eigen::VectorXd theta) : projection_(std::move(p)), theta_(std::move(theta)) {}
+  Nonlinearity(RegressorProjection p, Eigen::VectorXd theta)
+      : projection_(std::move(p)), theta_(std::move(theta)) {}
   /// xq = (x - r) Q into `xq` (size projection().dim()).
   void Project(const double* x, double* xq) const;
   /// dF/dx = Q dF/dxq.
@@ -75,7 +76,9 @@ class LinearMap final : public Nonlinearity {
   LinearMap(RegressorProjection p, bool has_offset, Eigen::VectorXd theta);
   std::string type() const override { return "linear"; }
   std::string Describe() const override { return "linear"; }
-  std::unique_ptr<Nonlinearity> Clone() const override { return std::make_unique<LinearMap>(*this); }
+  std::unique_ptr<Nonlinearity> Clone() const override {
+    return std::make_unique<LinearMap>(*this);
+  }
   double Evaluate(const double* theta, const double* x, double* dtheta, double* dx) const override;
   using Nonlinearity::Evaluate;
   nlohmann::json ToJson() const override;
@@ -86,15 +89,18 @@ class LinearMap final : public Nonlinearity {
 };
 
 /// Reads a map written by ToJson; `where` names the file and field for errors.
-std::unique_ptr<Nonlinearity> NonlinearityFromJson(const nlohmann::json& j, const std::string& where);
+std::unique_ptr<Nonlinearity> NonlinearityFromJson(const nlohmann::json& j,
+                                                   const std::string& where);
 
 /// Reads the "mean" and "projection" fields of a map.
 RegressorProjection ProjectionFromJson(const nlohmann::json& j, const std::string& where);
 
 /// JSON helpers shared by the model file readers (throw InputError naming `where`).
-const nlohmann::json& JsonField(const nlohmann::json& j, const std::string& key, const std::string& where);
+const nlohmann::json& JsonField(const nlohmann::json& j, const std::string& key,
+                                const std::string& where);
 double JsonNumber(const nlohmann::json& j, const std::string& key, const std::string& where);
-Eigen::VectorXd JsonVector(const nlohmann::json& j, const std::string& where, Eigen::Index expected_size = -1);
+Eigen::VectorXd JsonVector(const nlohmann::json& j, const std::string& where,
+                           Eigen::Index expected_size = -1);
 Eigen::MatrixXd JsonMatrix(const nlohmann::json& j, const std::string& where);
 nlohmann::json ToJson(const Eigen::VectorXd& v);
 nlohmann::json ToJson(const Eigen::MatrixXd& m);

@@ -27,14 +27,16 @@ NarxOrders SelectOrders(const Dataset& est, ModelStructure structure, const Narx
   for (int na : values(search.na, 0, search.max_na))
     for (int nb : values(search.nb, 1, search.max_nb))
       for (int nk : values(search.nk, 0, search.max_nk)) {
-        NarxOrders o = NarxOrders::Uniform(ny, nu, std::max(na, 0), std::max(nb, 0), std::max(nk, 0));
+        NarxOrders o =
+            NarxOrders::Uniform(ny, nu, std::max(na, 0), std::max(nb, 0), std::max(nk, 0));
         if (search.na) o.na = *search.na;
         if (search.nb) o.nb = *search.nb;
         if (search.nk) o.nk = *search.nk;
         if (o.na.sum() + o.nb.sum() == 0) continue;
         double score = 0.0;
         try {
-          const NarxModel m = structure == ModelStructure::kArx ? FitArx(fit, o) : FitNarx(fit, o, quick);
+          const NarxModel m =
+              structure == ModelStructure::kArx ? FitArx(fit, o) : FitNarx(fit, o, quick);
           const DatasetMetrics metrics = EvaluateModel(m, hold);
           for (const auto& out : metrics.outputs) score += out.fit_simulation_pct / ny;
         } catch (const InputError&) {
@@ -49,7 +51,9 @@ NarxOrders SelectOrders(const Dataset& est, ModelStructure structure, const Narx
         if (options.interrupt && options.interrupt->load()) break;
       }
   if (!found)
-    throw InputError("order selection: no candidate order could be fitted on the estimation data (too few samples?)");
+    throw InputError(
+        "order selection: no candidate order could be fitted on the estimation data (too few "
+        "samples?)");
   return best.orders;
 }
 

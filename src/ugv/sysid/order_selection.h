@@ -7,10 +7,9 @@
 // For NARX the candidates are scored with quick networks (few units, no
 // refinement); the final model is then fitted with the full options.
 
+#include <Eigen/Core>
 #include <optional>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "ugv/sysid/dataset.h"
 #include "ugv/sysid/fit.h"
@@ -33,7 +32,8 @@ struct OrderScore {
 };
 
 /// Returns the best orders; `table` (if given) receives every candidate's score.
-NarxOrders SelectOrders(const Dataset& estimation, ModelStructure structure, const NarxFitOptions& options,
-                        const OrderSearch& search, std::vector<OrderScore>* table = nullptr);
+NarxOrders SelectOrders(const Dataset& estimation, ModelStructure structure,
+                        const NarxFitOptions& options, const OrderSearch& search,
+                        std::vector<OrderScore>* table = nullptr);
 
 }  // namespace ugv

@@ -1,8 +1,8 @@
 #include "ugv/sysid/regressors.h"
 
-#include <algorithm>
-
 #include <fmt/format.h>
+
+#include <algorithm>
 
 #include "ugv/core/error.h"
 
@@ -30,26 +30,30 @@ NarxOrders NarxOrders::ThesisPreset() {
 void ValidateOrders(const NarxOrders& o, int ny, int nu) {
   auto check = [](const Eigen::MatrixXi& m, const char* name, int rows, int cols) {
     if (m.rows() != rows || m.cols() != cols)
-      throw InputError(fmt::format("order '{}' must be {}x{} for {} outputs and {} inputs, got {}x{}", name, rows,
-                                   cols, rows, cols == rows ? cols : cols, m.rows(), m.cols()));
+      throw InputError(
+          fmt::format("order '{}' must be {}x{} for {} outputs and {} inputs, got {}x{}", name,
+                      rows, cols, rows, cols == rows ? cols : cols, m.rows(), m.cols()));
     for (Eigen::Index r = 0; r < m.rows(); ++r)
       for (Eigen::Index c = 0; c < m.cols(); ++c)
         if (m(r, c) < 0 || m(r, c) > 1000)
-          throw InputError(fmt::format("order '{}'({},{}) = {} must be in 0 .. 1000", name, r + 1, c + 1, m(r, c)));
+          throw InputError(fmt::format("order '{}'({},{}) = {} must be in 0 .. 1000", name, r + 1,
+                                       c + 1, m(r, c)));
   };
   check(o.na, "na", ny, ny);
   check(o.nb, "nb", ny, nu);
   check(o.nk, "nk", ny, nu);
   for (int i = 0; i < ny; ++i)
     if (o.na.row(i).sum() + o.nb.row(i).sum() == 0)
-      throw InputError(fmt::format("orders give output {} no regressor (all na and nb of its row are 0)", i + 1));
+      throw InputError(fmt::format(
+          "orders give output {} no regressor (all na and nb of its row are 0)", i + 1));
 }
 
-Eigen::MatrixXi ParseOrderMatrix(const std::vector<int>& values, int rows, int cols, const std::string& flag) {
+Eigen::MatrixXi ParseOrderMatrix(const std::vector<int>& values, int rows, int cols,
+                                 const std::string& flag) {
   if (values.size() == 1) return Eigen::MatrixXi::Constant(rows, cols, values[0]);
   if (values.size() != static_cast<std::size_t>(rows * cols))
-    throw InputError(fmt::format("{}: expected 1 or {} values ({}x{}, row-major), got {}", flag, rows * cols, rows,
-                                 cols, values.size()));
+    throw InputError(fmt::format("{}: expected 1 or {} values ({}x{}, row-major), got {}", flag,
+                                 rows * cols, rows, cols, values.size()));
   Eigen::MatrixXi m(rows, cols);
   for (int r = 0; r < rows; ++r)
     for (int c = 0; c < cols; ++c) m(r, c) = values[static_cast<std::size_t>(r * cols + c)];
@@ -57,8 +61,8 @@ Eigen::MatrixXi ParseOrderMatrix(const std::vector<int>& values, int rows, int c
 }
 
 RegressorLayout::RegressorLayout(const NarxOrders& o) {
-  UGV_DEMAND(o.na.rows() == o.na.cols() && o.nb.rows() == o.na.rows() && o.nk.rows() == o.na.rows() &&
-             o.nk.cols() == o.nb.cols());
+  UGV_DEMAND(o.na.rows() == o.na.cols() && o.nb.rows() == o.na.rows() &&
+             o.nk.rows() == o.na.rows() && o.nk.cols() == o.nb.cols());
   terms_.resize(static_cast<std::size_t>(o.ny()));
   for (int i = 0; i < o.ny(); ++i) {
     auto& t = terms_[static_cast<std::size_t>(i)];
@@ -88,12 +92,13 @@ std::vector<std::string> RegressorLayout::Names(int output, const std::vector<Ch
   return names;
 }
 
-RegressionData BuildRegressors(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y, const RegressorLayout& layout,
-                               int output) {
+RegressionData BuildRegressors(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y,
+                               const RegressorLayout& layout, int output) {
   const Eigen::Index n = y.rows(), lag = layout.max_lag();
   const Eigen::Index rows = std::max<Eigen::Index>(0, n - lag);
   const auto& terms = layout.terms(output);
-  RegressionData d{Eigen::MatrixXd(rows, static_cast<Eigen::Index>(terms.size())), Eigen::VectorXd(rows)};
+  RegressionData d{Eigen::MatrixXd(rows, static_cast<Eigen::Index>(terms.size())),
+                   Eigen::VectorXd(rows)};
   for (std::size_t c = 0; c < terms.size(); ++c) {
     const auto& t = terms[c];
     const Eigen::MatrixXd& src = t.is_output ? y : u;

@@ -10,10 +10,9 @@
 // lag of any term of any output), so that every output is predicted on the
 // same samples; regressors never reach across an experiment boundary.
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "ugv/sysid/dataset.h"
 
@@ -38,7 +37,8 @@ void ValidateOrders(const NarxOrders& orders, int ny, int nu);
 
 /// Parses a CLI order list: one number for all entries, or rows*cols numbers
 /// in row-major order (e.g. "1,0,0,1" for [1 0; 0 1]).
-Eigen::MatrixXi ParseOrderMatrix(const std::vector<int>& values, int rows, int cols, const std::string& flag);
+Eigen::MatrixXi ParseOrderMatrix(const std::vector<int>& values, int rows, int cols,
+                                 const std::string& flag);
 
 /// One regressor: a past output or a (possibly current) input.
 struct RegressorTerm {
@@ -53,7 +53,9 @@ class RegressorLayout {
   RegressorLayout() = default;
   explicit RegressorLayout(const NarxOrders& orders);
   int ny() const { return static_cast<int>(terms_.size()); }
-  const std::vector<RegressorTerm>& terms(int output) const { return terms_[static_cast<std::size_t>(output)]; }
+  const std::vector<RegressorTerm>& terms(int output) const {
+    return terms_[static_cast<std::size_t>(output)];
+  }
   int dim(int output) const { return static_cast<int>(terms(output).size()); }
   int max_lag() const { return max_lag_; }
   /// Human-readable names, e.g. "y1(t-1)", "u2(t)".
@@ -77,7 +79,7 @@ struct RegressionData {
 RegressionData BuildRegressors(const Dataset& data, const RegressorLayout& layout, int output);
 
 /// The same for one experiment's matrices.
-RegressionData BuildRegressors(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y, const RegressorLayout& layout,
-                               int output);
+RegressionData BuildRegressors(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y,
+                               const RegressorLayout& layout, int output);
 
 }  // namespace ugv

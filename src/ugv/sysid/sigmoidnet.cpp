@@ -1,8 +1,8 @@
 #include "ugv/sysid/sigmoidnet.h"
 
-#include <cmath>
-
 #include <fmt/format.h>
+
+#include <cmath>
 
 #include "ugv/core/error.h"
 
@@ -15,7 +15,8 @@ SigmoidNetwork::SigmoidNetwork(RegressorProjection p, int units, Eigen::VectorXd
 
 std::string SigmoidNetwork::Describe() const { return fmt::format("sigmoidnet {} units", units_); }
 
-double SigmoidNetwork::Evaluate(const double* theta, const double* x, double* dtheta, double* dx) const {
+double SigmoidNetwork::Evaluate(const double* theta, const double* x, double* dtheta,
+                                double* dx) const {
   const int q = projection_.dim();
   UGV_DEMAND(q <= 256);
   double xq[256];
@@ -71,7 +72,8 @@ nlohmann::json SigmoidNetwork::ToJson() const {
   return j;
 }
 
-std::unique_ptr<SigmoidNetwork> SigmoidNetwork::FromJson(const nlohmann::json& j, const std::string& where) {
+std::unique_ptr<SigmoidNetwork> SigmoidNetwork::FromJson(const nlohmann::json& j,
+                                                         const std::string& where) {
   RegressorProjection p = ProjectionFromJson(j, where);
   const int q = p.dim();
   const auto& units = JsonField(j, "units", where);

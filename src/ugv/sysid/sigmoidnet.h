@@ -16,11 +16,14 @@ class SigmoidNetwork final : public Nonlinearity {
   SigmoidNetwork(RegressorProjection p, int units, Eigen::VectorXd theta);
   std::string type() const override { return "sigmoidnet"; }
   std::string Describe() const override;
-  std::unique_ptr<Nonlinearity> Clone() const override { return std::make_unique<SigmoidNetwork>(*this); }
+  std::unique_ptr<Nonlinearity> Clone() const override {
+    return std::make_unique<SigmoidNetwork>(*this);
+  }
   double Evaluate(const double* theta, const double* x, double* dtheta, double* dx) const override;
   using Nonlinearity::Evaluate;
   nlohmann::json ToJson() const override;
-  static std::unique_ptr<SigmoidNetwork> FromJson(const nlohmann::json& j, const std::string& where);
+  static std::unique_ptr<SigmoidNetwork> FromJson(const nlohmann::json& j,
+                                                  const std::string& where);
 
   int units() const { return units_; }
   static int ParameterCount(int q, int units) { return 1 + q + units * (2 + q); }

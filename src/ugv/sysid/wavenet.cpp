@@ -1,24 +1,29 @@
 #include "ugv/sysid/wavenet.h"
 
-#include <cmath>
-
 #include <fmt/format.h>
+
+#include <cmath>
 
 #include "ugv/core/error.h"
 
 namespace ugv {
 
-WaveletNetwork::WaveletNetwork(RegressorProjection p, int scaling_units, int wavelet_units, Eigen::VectorXd theta)
-    : Nonlinearity(std::move(p), std::move(theta)), scaling_units_(scaling_units), wavelet_units_(wavelet_units) {
+WaveletNetwork::WaveletNetwork(RegressorProjection p, int scaling_units, int wavelet_units,
+                               Eigen::VectorXd theta)
+    : Nonlinearity(std::move(p), std::move(theta)),
+      scaling_units_(scaling_units),
+      wavelet_units_(wavelet_units) {
   UGV_DEMAND(scaling_units_ >= 0 && wavelet_units_ >= 0);
   UGV_DEMAND(theta_.size() == ParameterCount(projection_.dim(), units()));
 }
 
 std::string WaveletNetwork::Describe() const {
-  return fmt::format("wavenet {} units ({} scaling, {} wavelets)", units(), scaling_units_, wavelet_units_);
+  return fmt::format("wavenet {} units ({} scaling, {} wavelets)", units(), scaling_units_,
+                     wavelet_units_);
 }
 
-double WaveletNetwork::Evaluate(const double* theta, const double* x, double* dtheta, double* dx) const {
+double WaveletNetwork::Evaluate(const double* theta, const double* x, double* dtheta,
+                                double* dx) const {
   const int q = projection_.dim();
   UGV_DEMAND(q <= 256);
   double xq[256];
@@ -90,7 +95,8 @@ nlohmann::json WaveletNetwork::ToJson() const {
   return j;
 }
 
-std::unique_ptr<WaveletNetwork> WaveletNetwork::FromJson(const nlohmann::json& j, const std::string& where) {
+std::unique_ptr<WaveletNetwork> WaveletNetwork::FromJson(const nlohmann::json& j,
+                                                         const std::string& where) {
   RegressorProjection p = ProjectionFromJson(j, where);
   const int q = p.dim();
   const auto& scaling = JsonField(j, "scaling", where);
@@ -108,7 +114,8 @@ std::unique_ptr<WaveletNetwork> WaveletNetwork::FromJson(const nlohmann::json& j
       const std::string w = fmt::format("{}.{}[{}]", where, name, k);
       theta[at] = JsonNumber((*group)[k], "coefficient", w);
       theta[at + 1] = JsonNumber((*group)[k], "dilation", w);
-      theta.segment(at + 2, q) = JsonVector(JsonField((*group)[k], "translation", w), w + ".translation", q);
+      theta.segment(at + 2, q) =
+          JsonVector(JsonField((*group)[k], "translation", w), w + ".translation", q);
       at += 2 + q;
     }
   }

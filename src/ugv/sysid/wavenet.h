@@ -17,14 +17,18 @@ namespace ugv {
 
 class WaveletNetwork final : public Nonlinearity {
  public:
-  WaveletNetwork(RegressorProjection p, int scaling_units, int wavelet_units, Eigen::VectorXd theta);
+  WaveletNetwork(RegressorProjection p, int scaling_units, int wavelet_units,
+                 Eigen::VectorXd theta);
   std::string type() const override { return "wavenet"; }
   std::string Describe() const override;
-  std::unique_ptr<Nonlinearity> Clone() const override { return std::make_unique<WaveletNetwork>(*this); }
+  std::unique_ptr<Nonlinearity> Clone() const override {
+    return std::make_unique<WaveletNetwork>(*this);
+  }
   double Evaluate(const double* theta, const double* x, double* dtheta, double* dx) const override;
   using Nonlinearity::Evaluate;
   nlohmann::json ToJson() const override;
-  static std::unique_ptr<WaveletNetwork> FromJson(const nlohmann::json& j, const std::string& where);
+  static std::unique_ptr<WaveletNetwork> FromJson(const nlohmann::json& j,
+                                                  const std::string& where);
 
   int scaling_units() const { return scaling_units_; }
   int wavelet_units() const { return wavelet_units_; }
