@@ -44,7 +44,7 @@ std::string ToString(Focus f);
 
 /// Reported from the fitting threads (the callback must be thread-safe).
 struct FitProgress {
-  std::string stage;  ///< "select", "refine"
+  std::string stage;  ///< "select" (forward selection), "lm-pred" / "lm-sim" (refinement by focus)
   int output = 0;     ///< first output of the group being fitted (0-based)
   int iteration = 0;
   double cost = 0.0;  ///< half sum of squared errors (refine), or residual norm^2 (select)
@@ -53,7 +53,9 @@ struct FitProgress {
 struct NarxFitOptions {
   NonlinearityType nonlinearity = NonlinearityType::kWavenet;
   /// Units per output (one value for all, or one per output); empty: chosen
-  /// by the one-step RMSE on a held-out tail of each estimation experiment.
+  /// on a held-out tail of each estimation experiment, by the one-step RMSE
+  /// (focus prediction) or by the free-run fit of fully refined trial models
+  /// (focus simulation).
   std::vector<int> units;
   int max_units = 60;              ///< search bound when units are chosen
   double holdout_fraction = 0.25;  ///< tail of each estimation experiment held out for choosing
@@ -62,12 +64,13 @@ struct NarxFitOptions {
   int max_iterations = 25;  ///< Levenberg-Marquardt iterations (0: initialisation only)
   std::uint64_t seed = 1;
   int threads = 2;
-  const std::atomic<bool>* interrupt = nullptr;  ///< set (e.g. on Ctrl-C) to stop, keeping the best so far
+  const std::atomic<bool>* interrupt =
+      nullptr;  ///< set (e.g. on Ctrl-C) to stop, keeping the best so far
   std::function<void(const FitProgress&)> progress;
 };
 
 struct FitSummary {
-  std::vector<int> units;              ///< per output
+  std::vector<int> units;                ///< per output
   std::vector<std::string> termination;  ///< per refined group
   std::vector<int> iterations;
   std::vector<double> initial_cost;
@@ -81,7 +84,7 @@ struct FitSummary {
 NarxModel FitArx(const Dataset& estimation, const NarxOrders& orders);
 
 /// NARX with the chosen nonlinearity. Throws InputError as FitArx does.
-NarxModel FitNarx(const Dataset& estimation, const NarxOrders& orders, const NarxFitOptions& options,
-                  FitSummary* summary = nullptr);
+NarxModel FitNarx(const Dataset& estimation, const NarxOrders& orders,
+                  const NarxFitOptions& options, FitSummary* summary = nullptr);
 
 }  // namespace ugv
