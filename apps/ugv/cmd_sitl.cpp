@@ -82,7 +82,7 @@ void PlotSitl(const std::string& dir, const Mission& mission, const std::string&
       "set title 'mission {}: twin truth vs EKF (SITL) vs NARX-plant simulation'\nset key outside bottom center horizontal\n"
       "plot {}, 'companion.csv' using 'truth_x_m':'truth_y_m' with lines lw 2 lc rgb '#1f77b4' title 'SITL truth (twin)', "
       "'companion.csv' using 'ekf_x_m':'ekf_y_m' with lines lw 2 dt 2 lc rgb '#ff7f0e' title 'SITL EKF estimate', "
-      "'{}' using 'truth_x_m':'truth_y_m' with lines lw 2 lc rgb '#2ca02c' title 'simulation (NARX plant)'\n"
+      "'{}' using 'x_m':'y_m' with lines lw 2 lc rgb '#2ca02c' title 'simulation (NARX plant)'\n"
       "set output 'sitl_ekf_error.png'\nset size noratio\nset xlabel 't [s]'\nset ylabel 'error [m], [rad]'\n"
       "set title 'EKF error against the twin truth, with 1-sigma'\nset key inside top left\n"
       "plot 'companion.csv' using 't_s':(sqrt(($2-$10)**2+($3-$11)**2)) with lines lw 2 title 'position error', "
