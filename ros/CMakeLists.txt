@@ -7,7 +7,8 @@ project(ugv_ros)
 
 # Debian's ROS 1 message headers do not compile as C++20 (std::allocator<void>::rebind),
 # the core is C++20: nodes are C++17 and reach the core through src/core_bridge.h,
-# whose implementation is the only C++20 translation unit (plus the tests' core_expected.cpp).
+# and src/firmware_link.h, whose implementations are the only C++20 translation units
+# (plus the tests' core_expected.cpp).
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 if(NOT CMAKE_BUILD_TYPE)
@@ -34,6 +35,8 @@ find_package(OpenSSL REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+# The firmware layer (its UdpSocket) for mavlink_bridge_node.
+find_library(UGV_FIRMWARE_LIBRARY ugv_firmware PATHS ${UGV_CORE_BUILD_DIR}/lib NO_DEFAULT_PATH REQUIRED)
 add_library(ugv_core STATIC IMPORTED)
 set_target_properties(ugv_core PROPERTIES
   IMPORTED_LOCATION ${UGV_CORE_LIBRARY}
@@ -45,17 +48,23 @@ set_target_properties(ugv_core PROPERTIES
 include_directories(SYSTEM ${catkin_INCLUDE_DIRS})
 set(UGV_ROS_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Werror)
 
-add_library(ugv_bridge STATIC src/core_bridge.cpp)
+add_library(ugv_firmware STATIC IMPORTED)
+set_target_properties(ugv_firmware PROPERTIES
+  IMPORTED_LOCATION ${UGV_FIRMWARE_LIBRARY}
+  INTERFACE_LINK_LIBRARIES "ugv_core;Threads::Threads")
+
+# The C++20 side of the seams: core_bridge.cpp (GNC) and firmware_link.cpp (MAVLink).
+add_library(ugv_bridge STATIC src/core_bridge.cpp src/firmware_link.cpp)
 set_target_properties(ugv_bridge PROPERTIES CXX_STANDARD 20)
 target_include_directories(ugv_bridge PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(ugv_bridge PRIVATE ugv_core)
+target_link_libraries(ugv_bridge PRIVATE ugv_firmware ugv_core)
 target_compile_options(ugv_bridge PRIVATE ${UGV_ROS_WARNINGS})
 
 add_library(ugv_ros_common INTERFACE)
 target_include_directories(ugv_ros_common INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src ${CATKIN_DEVEL_PREFIX}/include)
-target_link_libraries(ugv_ros_common INTERFACE ugv_bridge ugv_core ${catkin_LIBRARIES})
+target_link_libraries(ugv_ros_common INTERFACE ugv_bridge ugv_firmware ugv_core ${catkin_LIBRARIES})
 
-set(UGV_ROS_NODES apf_node smc_node ekf_node plant_node)
+set(UGV_ROS_NODES apf_node smc_node ekf_node plant_node mavlink_bridge_node)
 foreach(node IN LISTS UGV_ROS_NODES)
   add_executable(${node} src/${node}.cpp)
   target_link_libraries(${node} ugv_ros_common)
@@ -71,7 +80,7 @@ if(CATKIN_ENABLE_TESTING)
   target_include_directories(ugv_core_expected PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}/test)
   target_link_libraries(ugv_core_expected PRIVATE ugv_core)
   target_compile_options(ugv_core_expected PRIVATE ${UGV_ROS_WARNINGS})
-  foreach(t smc_equivalence apf_equivalence mission_monitor bag_readback)
+  foreach(t smc_equivalence apf_equivalence mission_monitor bag_readback bridge_flow)
     add_executable(${t}_test EXCLUDE_FROM_ALL test/${t}.cpp)
     target_link_libraries(${t}_test ugv_core_expected ugv_ros_common GTest::gtest)
     add_dependencies(${t}_test ${PROJECT_NAME}_generate_messages_cpp)
@@ -84,6 +93,9 @@ if(CATKIN_ENABLE_TESTING)
   endforeach()
   add_rostest(test/apf_equivalence.test)
   add_rostest(test/mission_real.test)
+  # Through the firmware (build/bin/ugv-firmware, built by scripts/build-ros.sh).
+  add_rostest(test/bridge_flow.test)
+  add_rostest(test/mission_firmware.test)
   file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/test_bags)
   add_rostest(test/bag_readback.test ARGS bag:=${CMAKE_BINARY_DIR}/test_bags/readback.bag)
 endif()

@@ -34,13 +34,14 @@ for tool in cmake catkin_test_results rostest; do
   command -v "$tool" >/dev/null || { echo "build-ros.sh: '$tool' not found; run scripts/install-deps.sh" >&2; exit 1; }
 done
 
-# 1. The core library (only the target the nodes link).
+# 1. The core library and the firmware layer (the targets the nodes link), and
+#    the firmware binary the simulate:=false launch and its rostests run.
 if [ ! -f "$core_build/CMakeCache.txt" ]; then
   generator=()
   command -v ninja >/dev/null && generator=(-G Ninja)
   cmake -S "$root" -B "$core_build" "${generator[@]}" -DCMAKE_BUILD_TYPE=Release
 fi
-cmake --build "$core_build" --target ugv_core -j "$jobs"
+cmake --build "$core_build" --target ugv_core ugv_firmware ugv-firmware -j "$jobs"
 
 # 2. The catkin package. The second configure picks up the generated message
 #    modules (PYTHONPATH of the devel space), which the first cannot see yet.

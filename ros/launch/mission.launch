@@ -4,7 +4,10 @@
        apf_node  -> APF_output, goal
        smc_node  -> SMC_cmd -> plant_node
      and rosbag recording of the mission's topics.
-     simulate:=false leaves the plant out: run mavlink_bridge_node against the firmware instead
+     simulate:=false replaces plant_node with the firmware and mavlink_bridge_node:
+       firmware:=sitl (default) starts build/bin/ugv-firmware on the digital twin
+       (scripts/firmware_sitl.sh: fresh storage, so it calibrates the magnetometer first);
+       firmware:=external talks to a firmware already running (the robot) at udp_firmware.
      (docs/ros.md). -->
 <launch>
   <arg name="mission" default="real"/>            <!-- obstacle-free | obstacles | real | mission YAML -->
@@ -15,12 +18,27 @@
   <arg name="record" default="true"/>
   <arg name="bag" default="$(optenv UGV_BAG_DIR /tmp)/ugv_$(arg mission)_$(arg controller).bag"/>
   <arg name="record_args" default=""/>            <!-- e.g. "duration=60" limits as rosbag record options -->
+  <arg name="firmware" default="sitl"/>           <!-- simulate:=false: sitl (start ugv-firmware here) | external -->
+  <arg name="firmware_bin" default="$(find ugv_ros)/../build/bin/ugv-firmware"/>
+  <arg name="udp_firmware" default="127.0.0.1:14556"/>  <!-- the firmware's --udp-local -->
+  <arg name="udp_bridge" default="127.0.0.1:14550"/>    <!-- the bridge's socket = the firmware's --udp-remote -->
+  <arg name="signing_key_file" default=""/>       <!-- 64 hex characters; both ends sign with it -->
 
   <node pkg="ugv_ros" type="plant_node" name="plant" if="$(arg simulate)" required="true">
     <param name="mission" value="$(arg mission)"/>
     <param name="plant" value="$(arg plant)"/>
     <param name="seed" value="$(arg seed)"/>
   </node>
+  <group unless="$(arg simulate)">
+    <node pkg="ugv_ros" type="firmware_sitl.sh" name="firmware" if="$(eval firmware == 'sitl')" required="true"
+          args="$(arg firmware_bin) --udp-local $(arg udp_firmware) --udp-remote $(arg udp_bridge) --seed $(arg seed) --signing-key=$(arg signing_key_file)"/>
+    <node pkg="ugv_ros" type="mavlink_bridge_node" name="bridge" required="true">
+      <param name="mission" value="$(arg mission)"/>
+      <param name="udp_local" value="$(arg udp_bridge)"/>
+      <param name="udp_remote" value="$(arg udp_firmware)"/>
+      <param name="signing_key_file" value="$(arg signing_key_file)"/>
+    </node>
+  </group>
   <node pkg="ugv_ros" type="ekf_node" name="ekf" required="true">
     <param name="mission" value="$(arg mission)"/>
   </node>

@@ -6,6 +6,11 @@
   <arg name="record" default="true"/>
   <arg name="bag" default="$(optenv UGV_BAG_DIR /tmp)/ugv_obstacle-free_$(arg controller).bag"/>
   <arg name="record_args" default=""/>
+  <arg name="firmware" default="sitl"/>
+  <arg name="firmware_bin" default="$(find ugv_ros)/../build/bin/ugv-firmware"/>
+  <arg name="udp_firmware" default="127.0.0.1:14556"/>
+  <arg name="udp_bridge" default="127.0.0.1:14550"/>
+  <arg name="signing_key_file" default=""/>
   <include file="$(find ugv_ros)/launch/mission.launch">
     <arg name="mission" value="obstacle-free"/>
     <arg name="controller" value="$(arg controller)"/>
@@ -14,5 +19,10 @@
     <arg name="record" value="$(arg record)"/>
     <arg name="bag" value="$(arg bag)"/>
     <arg name="record_args" value="$(arg record_args)"/>
+    <arg name="firmware" value="$(arg firmware)"/>
+    <arg name="firmware_bin" value="$(arg firmware_bin)"/>
+    <arg name="udp_firmware" value="$(arg udp_firmware)"/>
+    <arg name="udp_bridge" value="$(arg udp_bridge)"/>
+    <arg name="signing_key_file" value="$(arg signing_key_file)"/>
   </include>
 </launch>

@@ -145,6 +145,49 @@ std::string Filter::StatsLine() const {
          std::to_string(s.late_measurements);
 }
 
+// ---- WheelOdometer ------------------------------------------------------------
+struct WheelOdometer::Impl {
+  explicit Impl(ugv::EkfParams p, const ugv::Pose2& start) : ekf(std::move(p)), odometry(ekf.geometry, start) {}
+  ugv::EkfParams ekf;
+  ugv::Odometry odometry;
+};
+
+WheelOdometer::WheelOdometer(const std::string& ekf_config, const Pose& start)
+    : impl_(std::make_unique<Impl>(
+          Translate([&] { return ugv::LoadEkfParams(ekf_config.empty() ? ugv::DefaultEkfParamsPath() : ekf_config); }),
+          ToCore(start))) {}
+WheelOdometer::~WheelOdometer() = default;
+void WheelOdometer::Reset(const Pose& start) { impl_->odometry.Reset(ToCore(start)); }
+
+WheelOdometer::Output WheelOdometer::Update(double left_rad_s, double right_rad_s, double dt_s) {
+  const ugv::WheelSpeeds w{left_rad_s, right_rad_s};
+  impl_->odometry.Update(w, dt_s);
+  Output o;
+  o.pose = FromCore(impl_->odometry.pose());
+  o.v_m_s = impl_->odometry.twist().v_m_s;
+  o.omega_rad_s = impl_->odometry.twist().omega_rad_s;
+  // (v, omega) = J (omega_L, omega_R): the wheel noise model mapped to the twist.
+  const ugv::WheelSpeedMeasurement z = ugv::MakeWheelSpeedMeasurement(impl_->ekf.sensors, w);
+  const double r = impl_->ekf.geometry.wheel_radius_m, b = impl_->ekf.geometry.track_width_m;
+  Eigen::Matrix2d J;
+  J << r / 2, r / 2, -r / b, r / b;
+  const Eigen::Matrix2d cov = J * Eigen::Vector2d(z.left_var_rad2_s2, z.right_var_rad2_s2).asDiagonal() * J.transpose();
+  o.twist_cov = {cov(0, 0), cov(0, 1), cov(1, 0), cov(1, 1)};
+  return o;
+}
+
+SensorVariances EkfSensorVariances(const std::string& ekf_config) {
+  const ugv::EkfParams p =
+      Translate([&] { return ugv::LoadEkfParams(ekf_config.empty() ? ugv::DefaultEkfParamsPath() : ekf_config); });
+  return {p.sensors.gyro_rad_s * p.sensors.gyro_rad_s, p.sensors.heading_rad * p.sensors.heading_rad};
+}
+
+double TwinWheelRadius(const std::string& twin_config) {
+  return Translate([&] {
+    return ugv::LoadTwinParams(twin_config.empty() ? ugv::DefaultTwinParamsPath() : twin_config).geometry.wheel_radius_m;
+  });
+}
+
 // ---- Plant ------------------------------------------------------------------
 struct Plant::Impl {
   ugv::PlantSpec spec;
@@ -152,7 +195,7 @@ struct Plant::Impl {
   std::unique_ptr<ugv::PlantModel> plant;
   const ugv::TwinPlant* twin = nullptr;
   ugv::Pose2 truth;
-  std::unique_ptr<ugv::Odometry> odometry;
+  std::unique_ptr<WheelOdometer> odometry;
   ugv::Rng rng{0};
   double ts = 0.1;
 };
@@ -182,7 +225,7 @@ Plant::Plant(const Config& c) : impl_(std::make_unique<Impl>()) {
     impl_->plant = ugv::MakePlant(impl_->spec, ugv::UncertaintySample{}, seed, impl_->ts, mission.start);
     impl_->twin = dynamic_cast<const ugv::TwinPlant*>(impl_->plant.get());
     impl_->truth = mission.start;
-    impl_->odometry = std::make_unique<ugv::Odometry>(impl_->ekf.geometry, mission.start);
+    impl_->odometry = std::make_unique<WheelOdometer>(c.ekf_config, FromCore(mission.start));
     return 0;
   });
 }
@@ -217,17 +260,11 @@ Plant::Sample Plant::Step(double pwm_left_us, double pwm_right_us) {
     s.heading_rad = ugv::WrapAngle(m.truth.psi_rad + n.heading_rad * m.rng.Normal());
   }
   s.truth = FromCore(m.truth);
-  m.odometry->Update(w, m.ts);
-  s.odom_pose = FromCore(m.odometry->pose());
-  s.odom_v_m_s = m.odometry->twist().v_m_s;
-  s.odom_omega_rad_s = m.odometry->twist().omega_rad_s;
-  // (v, omega) = J (omega_L, omega_R): the wheel noise model mapped to the twist.
-  const ugv::WheelSpeedMeasurement z = ugv::MakeWheelSpeedMeasurement(n, w);
-  const double r = m.ekf.geometry.wheel_radius_m, b = m.ekf.geometry.track_width_m;
-  Eigen::Matrix2d J;
-  J << r / 2, r / 2, -r / b, r / b;
-  const Eigen::Matrix2d cov = J * Eigen::Vector2d(z.left_var_rad2_s2, z.right_var_rad2_s2).asDiagonal() * J.transpose();
-  s.odom_twist_cov = {cov(0, 0), cov(0, 1), cov(1, 0), cov(1, 1)};
+  const WheelOdometer::Output o = m.odometry->Update(w.left_rad_s, w.right_rad_s, m.ts);
+  s.odom_pose = o.pose;
+  s.odom_v_m_s = o.v_m_s;
+  s.odom_omega_rad_s = o.omega_rad_s;
+  s.odom_twist_cov = o.twist_cov;
   return s;
 }
 double Plant::sample_time_s() const { return impl_->ts; }

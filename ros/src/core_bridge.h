@@ -104,6 +104,42 @@ class Filter {
   std::unique_ptr<Impl> impl_;
 };
 
+/// Wheel odometry as the EKF takes it (the same code for plant_node and
+/// mavlink_bridge_node): wheel speeds -> body twist through the EKF config's
+/// effective geometry (ugv::WheelsToTwist, eq. 2.2), its covariance
+/// J diag(var_L, var_R) J^T with J = [r/2 r/2; -r/b r/b] and the per-wheel
+/// variances of ugv::MakeWheelSpeedMeasurement, and the dead-reckoned pose
+/// (ugv::Odometry).
+class WheelOdometer {
+ public:
+  /// `ekf_config` empty: the bundled config/ekf.yaml.
+  WheelOdometer(const std::string& ekf_config, const Pose& start);
+  ~WheelOdometer();
+  struct Output {
+    Pose pose;
+    double v_m_s = 0.0, omega_rad_s = 0.0;
+    std::array<double, 4> twist_cov{};  ///< (v, omega) 2x2 row-major
+  };
+  /// Advances by dt_s with the wheel speeds measured over that step.
+  Output Update(double left_rad_s, double right_rad_s, double dt_s);
+  void Reset(const Pose& start);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// The EKF config's measurement variances for a driver to attach to its
+/// messages (sensors.gyro_rad_s^2, sensors.heading_rad^2; ugv::LoadEkfParams).
+struct SensorVariances {
+  double gyro_rad2_s2 = 0.0, heading_rad2 = 0.0;
+};
+SensorVariances EkfSensorVariances(const std::string& ekf_config);
+
+/// Sprocket radius r [m] of a twin parameter file (ugv::LoadTwinParams; empty:
+/// config/devastator_twin.yaml): the radius the firmware's WHEEL_DISTANCE uses.
+double TwinWheelRadius(const std::string& twin_config);
+
 /// The robot in simulation: ugv::MakePlant (twin or model file) plus the
 /// sensor outputs a driver would publish.
 class Plant {

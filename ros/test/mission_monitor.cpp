@@ -20,6 +20,8 @@ TEST(Mission, ReachesTheGoal) {
   const ugv_bridge::MissionInfo mission = ugv_bridge::LoadMission(ugv_ros::Param<std::string>(pnh, "mission", "real"));
   const double timeout_s = ugv_ros::NumberParam(pnh, "timeout", 40.0);
   const double max_ekf_error_m = ugv_ros::NumberParam(pnh, "max_ekf_error", 0.1);
+  const double max_true_distance_m =
+      ugv_ros::NumberParam(pnh, "max_true_distance", mission.goal_tolerance_m + max_ekf_error_m);
   std::mutex mu;
   std::map<double, ugv_bridge::Pose> truth;
   ugv_bridge::Pose last_truth, last_est;
@@ -56,7 +58,7 @@ TEST(Mission, ReachesTheGoal) {
   RecordProperty("max_ekf_position_error_m", std::to_string(worst_ekf_error));
   std::printf("mission %s: goal after %.2f s, true distance at rest %.3f m, max EKF error %.3f m\n",
               mission.name.c_str(), time_s, true_distance, worst_ekf_error);
-  EXPECT_LT(true_distance, mission.goal_tolerance_m + max_ekf_error_m);
+  EXPECT_LT(true_distance, max_true_distance_m);
   EXPECT_LT(worst_ekf_error, max_ekf_error_m);
 }
 
