@@ -20,8 +20,8 @@
   <arg name="record_args" default=""/>            <!-- e.g. "duration=60" limits as rosbag record options -->
   <arg name="firmware" default="sitl"/>           <!-- simulate:=false: sitl (start ugv-firmware here) | external -->
   <arg name="firmware_bin" default="$(find ugv_ros)/../build/bin/ugv-firmware"/>
-  <arg name="udp_firmware" default="127.0.0.1:14556"/>  <!-- the firmware's --udp-local -->
-  <arg name="udp_bridge" default="127.0.0.1:14550"/>    <!-- the bridge's socket = the firmware's --udp-remote -->
+  <arg name="udp_firmware" default="127.0.0.1:14556"/>  <!-- the firmware's udp-local option -->
+  <arg name="udp_bridge" default="127.0.0.1:14550"/>    <!-- the bridge's socket = the firmware's udp-remote option -->
   <arg name="signing_key_file" default=""/>       <!-- 64 hex characters; both ends sign with it -->
 
   <node pkg="ugv_ros" type="plant_node" name="plant" if="$(arg simulate)" required="true">
