@@ -5,7 +5,9 @@
 # adds --shell-port 0 --no-terminal and, unless --storage is given, a fresh
 # storage directory (so the magnetometer starts uncalibrated), removed at exit.
 # roslaunch's own arguments (__name:=, __log:=) and an empty --signing-key=
-# are dropped. SIGINT/SIGTERM are passed on; the firmware's exit status is returned.
+# are dropped. SIGINT/SIGTERM are passed on after 1 s: roslaunch signals every
+# node at once, and the delay lets mavlink_bridge_node's stop sequence (PWM 0,
+# safe mode, disarm) reach a running firmware. The firmware's exit status is returned.
 set -u
 if [ $# -lt 1 ]; then
   echo "firmware_sitl.sh: usage: firmware_sitl.sh FIRMWARE_BIN [options]" >&2
@@ -32,11 +34,15 @@ if [ "$have_storage" = 0 ]; then
   storage="$(mktemp -d "${TMPDIR:-/tmp}/ugv_fw_storage.XXXXXX")"
   args+=(--storage "$storage")
 fi
-cleanup() { [ -n "$storage" ] && rm -rf "$storage"; }
+cleanup() {
+  [ -n "${pid:-}" ] && kill -INT "$pid" 2>/dev/null
+  [ -n "$storage" ] && rm -rf "$storage"
+}
 trap cleanup EXIT
-"$bin" --shell-port 0 --no-terminal "${args[@]}" </dev/null &
+# Own process group (setsid): roslaunch signals the whole group of a node.
+setsid "$bin" --shell-port 0 --no-terminal "${args[@]}" </dev/null &
 pid=$!
-trap 'kill -INT "$pid" 2>/dev/null' INT TERM
+trap 'sleep 1; kill -INT "$pid" 2>/dev/null' INT TERM
 rc=0
 wait "$pid" || rc=$?
 # A trapped signal ends `wait` early: wait for the firmware itself to stop.
