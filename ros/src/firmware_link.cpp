@@ -35,33 +35,45 @@ mav::SecretKey ReadKey(const std::string& path) {
   std::stringstream ss;
   ss << in.rdbuf();
   const auto key = mav::ParseHexKey(ss.str());
-  if (!key) throw LinkError("signing key " + path + ": expected the 32-byte secret as 64 hexadecimal characters");
+  if (!key)
+    throw LinkError("signing key " + path +
+                    ": expected the 32-byte secret as 64 hexadecimal characters");
   return *key;
 }
 
 std::uint8_t Byte(int v, const char* what) {
-  if (v < 0 || v > 255) throw LinkError(std::string(what) + " = " + std::to_string(v) + " is not in 0..255");
+  if (v < 0 || v > 255)
+    throw LinkError(std::string(what) + " = " + std::to_string(v) + " is not in 0..255");
   return static_cast<std::uint8_t>(v);
 }
 
 }  // namespace
 
 std::string FwStateName(std::uint32_t m) {
-  static const char* const kNames[] = {"SYS_INIT", "SYS_STARTUP",  "SYS_SAFE",          "SYS_RUN_AUTO",
-                                       "SYS_RUN_MANUAL", "SYS_CALIBRATING", "SYS_FAILSAFE_LINK", "SYS_FAILSAFE_SENSOR"};
+  static const char* const kNames[] = {"SYS_INIT",          "SYS_STARTUP",        "SYS_SAFE",
+                                       "SYS_RUN_AUTO",      "SYS_RUN_MANUAL",     "SYS_CALIBRATING",
+                                       "SYS_FAILSAFE_LINK", "SYS_FAILSAFE_SENSOR"};
   return m < 8 ? kNames[m] : "state " + std::to_string(m);
 }
 
 std::string FwResultName(int r) {
   switch (r) {
-    case kFwNoAck: return "no answer";
-    case mav::kResultAccepted: return "ACCEPTED";
-    case mav::kResultTemporarilyRejected: return "TEMPORARILY_REJECTED";
-    case mav::kResultDenied: return "DENIED";
-    case mav::kResultUnsupported: return "UNSUPPORTED";
-    case mav::kResultFailed: return "FAILED";
-    case mav::kResultInProgress: return "IN_PROGRESS";
-    default: return "result " + std::to_string(r);
+    case kFwNoAck:
+      return "no answer";
+    case mav::kResultAccepted:
+      return "ACCEPTED";
+    case mav::kResultTemporarilyRejected:
+      return "TEMPORARILY_REJECTED";
+    case mav::kResultDenied:
+      return "DENIED";
+    case mav::kResultUnsupported:
+      return "UNSUPPORTED";
+    case mav::kResultFailed:
+      return "FAILED";
+    case mav::kResultInProgress:
+      return "IN_PROGRESS";
+    default:
+      return "result " + std::to_string(r);
   }
 }
 
@@ -92,7 +104,8 @@ struct FirmwareSession::Impl {
   void SendPwmLocked(double l, double r) {
     mav::SetActuatorControlTarget t;
     t.time_usec = static_cast<std::uint64_t>(
-        std::chrono::duration_cast<std::chrono::microseconds>(Clock::now().time_since_epoch()).count());
+        std::chrono::duration_cast<std::chrono::microseconds>(Clock::now().time_since_epoch())
+            .count());
     t.controls[0] = static_cast<float>(l / 20000.0);
     t.controls[1] = static_cast<float>(r / 20000.0);
     t.group_mlx = 0;
@@ -106,7 +119,8 @@ struct FirmwareSession::Impl {
     while (!st.stop_requested()) {
       const long n = socket.Receive(buf, 20);
       if (n <= 0) continue;
-      link.Receive(std::span<const std::uint8_t>(buf.data(), static_cast<std::size_t>(n)), SigningNow(),
+      link.Receive(std::span<const std::uint8_t>(buf.data(), static_cast<std::size_t>(n)),
+                   SigningNow(),
                    [this](const mav::FrameView& f, const mav::Message& m) { Handle(f, m); });
       std::lock_guard lock(state_mutex);
       stats = link.stats();
@@ -117,7 +131,8 @@ struct FirmwareSession::Impl {
   void Handle(const mav::FrameView& f, const mav::Message& m) {
     if (f.sysid != target_system) return;  // only the firmware's frames
     if (const auto* hb = std::get_if<mav::Heartbeat>(&m)) {
-      FwHeartbeat h{hb->custom_mode, hb->base_mode, (hb->base_mode & mav::kModeFlagSafetyArmed) != 0};
+      FwHeartbeat h{hb->custom_mode, hb->base_mode,
+                    (hb->base_mode & mav::kModeFlagSafetyArmed) != 0};
       {
         std::lock_guard lock(state_mutex);
         heartbeat = h;
@@ -152,8 +167,8 @@ struct FirmwareSession::Impl {
       if (sink) sink->OnMagHeading({mh->time_usec, static_cast<double>(mh->heading_rad), cal});
     } else if (const auto* t = std::get_if<mav::UgvTruth>(&m)) {
       if (sink)
-        sink->OnTruth({t->time_usec, t->x_m, t->y_m, t->psi_rad, t->v_m_s, t->omega_rad_s, t->omega_left_rad_s,
-                       t->omega_right_rad_s});
+        sink->OnTruth({t->time_usec, t->x_m, t->y_m, t->psi_rad, t->v_m_s, t->omega_rad_s,
+                       t->omega_left_rad_s, t->omega_right_rad_s});
     } else if (const auto* s = std::get_if<mav::Statustext>(&m)) {
       if (sink) sink->OnStatusText(s->severity, std::string(s->view()));
     }
@@ -173,7 +188,8 @@ struct FirmwareSession::Impl {
       }
       {
         std::unique_lock lock(cmd_mutex);
-        const std::chrono::duration<double> quiet = now - Clock::time_point(Clock::duration(last_send_ns.load()));
+        const std::chrono::duration<double> quiet =
+            now - Clock::time_point(Clock::duration(last_send_ns.load()));
         if (driving && quiet.count() >= config.keepalive_period_s) {
           const std::chrono::duration<double> age = now - cmd_time;
           const bool fresh = have_cmd && age.count() <= config.command_timeout_s;
@@ -239,7 +255,8 @@ FirmwareSession::~FirmwareSession() {
 
 std::optional<FwHeartbeat> FirmwareSession::WaitForHeartbeat(double timeout_s) {
   std::unique_lock lock(impl_->state_mutex);
-  impl_->cv.wait_for(lock, std::chrono::duration<double>(timeout_s), [&] { return impl_->heartbeat.has_value(); });
+  impl_->cv.wait_for(lock, std::chrono::duration<double>(timeout_s),
+                     [&] { return impl_->heartbeat.has_value(); });
   return impl_->heartbeat;
 }
 
@@ -250,7 +267,8 @@ std::optional<FwHeartbeat> FirmwareSession::last_heartbeat() const {
 
 std::optional<bool> FirmwareSession::WaitForMagStatus(double timeout_s) {
   std::unique_lock lock(impl_->state_mutex);
-  impl_->cv.wait_for(lock, std::chrono::duration<double>(timeout_s), [&] { return impl_->mag_calibrated.has_value(); });
+  impl_->cv.wait_for(lock, std::chrono::duration<double>(timeout_s),
+                     [&] { return impl_->mag_calibrated.has_value(); });
   return impl_->mag_calibrated;
 }
 
@@ -260,8 +278,8 @@ bool FirmwareSession::WaitForCalibrated(double timeout_s) {
                             [&] { return impl_->mag_calibrated.value_or(false); });
 }
 
-int FirmwareSession::Command(std::uint16_t command, const std::array<float, 7>& params, double ack_timeout_s,
-                             int attempts) {
+int FirmwareSession::Command(std::uint16_t command, const std::array<float, 7>& params,
+                             double ack_timeout_s, int attempts) {
   std::lock_guard one(impl_->command_mutex);
   mav::CommandLong c;
   c.command = command;
@@ -294,11 +312,14 @@ int FirmwareSession::Arm(bool arm, double t, int n) {
 
 int FirmwareSession::SetMode(std::uint32_t custom_mode, double t, int n) {
   return Command(mav::kCmdDoSetMode,
-                 {static_cast<float>(mav::kModeFlagCustomModeEnabled), static_cast<float>(custom_mode), 0, 0, 0, 0, 0}, t,
-                 n);
+                 {static_cast<float>(mav::kModeFlagCustomModeEnabled),
+                  static_cast<float>(custom_mode), 0, 0, 0, 0, 0},
+                 t, n);
 }
 
-int FirmwareSession::CalibrateMagnetometer() { return Command(mav::kCmdPreflightCalibration, {0, 1, 0, 0, 0, 0, 0}); }
+int FirmwareSession::CalibrateMagnetometer() {
+  return Command(mav::kCmdPreflightCalibration, {0, 1, 0, 0, 0, 0, 0});
+}
 
 void FirmwareSession::SendPwm(double l, double r) {
   std::lock_guard lock(impl_->cmd_mutex);
@@ -326,16 +347,21 @@ LinkCounters FirmwareSession::counters() const {
 }
 
 // ---- WheelSpeedEstimator --------------------------------------------------------
-WheelSpeedEstimator::WheelSpeedEstimator(double wheel_radius_m, double period_s) : r_m_(wheel_radius_m), period_s_(period_s) {
-  if (!(wheel_radius_m > 0)) throw LinkError("wheel_radius = " + std::to_string(wheel_radius_m) + " m must be > 0");
-  if (!(period_s > 0)) throw LinkError("odom_period = " + std::to_string(period_s) + " s must be > 0");
+WheelSpeedEstimator::WheelSpeedEstimator(double wheel_radius_m, double period_s)
+    : r_m_(wheel_radius_m), period_s_(period_s) {
+  if (!(wheel_radius_m > 0))
+    throw LinkError("wheel_radius = " + std::to_string(wheel_radius_m) + " m must be > 0");
+  if (!(period_s > 0))
+    throw LinkError("odom_period = " + std::to_string(period_s) + " s must be > 0");
 }
 
 void WheelSpeedEstimator::Reset() { have_ = false; }
 
-std::optional<WheelSpeedEstimator::Speeds> WheelSpeedEstimator::Update(std::uint64_t t_us, double l_m, double r_m) {
+std::optional<WheelSpeedEstimator::Speeds> WheelSpeedEstimator::Update(std::uint64_t t_us,
+                                                                       double l_m, double r_m) {
   if (!std::isfinite(l_m) || !std::isfinite(r_m)) return std::nullopt;
-  if (!have_ || t_us < t0_us_) {  // first sample, or the firmware restarted (time since boot went back)
+  if (!have_ ||
+      t_us < t0_us_) {  // first sample, or the firmware restarted (time since boot went back)
     have_ = true;
     t0_us_ = t_us;
     left0_m_ = l_m;
@@ -353,7 +379,9 @@ std::optional<WheelSpeedEstimator::Speeds> WheelSpeedEstimator::Update(std::uint
 
 // ---- MissionFrame ------------------------------------------------------------------
 MissionFrame::MissionFrame(const Pose2d& start, std::optional<double> psi_north_rad)
-    : start_(start), psi_north_rad_(psi_north_rad.value_or(0.0)), fixed_north_(psi_north_rad.has_value()) {}
+    : start_(start),
+      psi_north_rad_(psi_north_rad.value_or(0.0)),
+      fixed_north_(psi_north_rad.has_value()) {}
 
 void MissionFrame::Anchor(const std::optional<Pose2d>& truth_now, double heading_now_rad) {
   have_truth_anchor_ = truth_now.has_value();
@@ -372,6 +400,8 @@ MissionFrame::Pose2d MissionFrame::Truth(const Pose2d& p) const {
           ugv::WrapAngle(start_.psi_rad + p.psi_rad - anchor_.psi_rad)};
 }
 
-double MissionFrame::Heading(double heading_rad) const { return ugv::WrapAngle(heading_rad + psi_north_rad_); }
+double MissionFrame::Heading(double heading_rad) const {
+  return ugv::WrapAngle(heading_rad + psi_north_rad_);
+}
 
 }  // namespace ugv_bridge

@@ -34,8 +34,9 @@ class LinkError : public std::runtime_error {
 };
 
 struct FirmwareLinkConfig {
-  std::string udp_local = "127.0.0.1:14550";   ///< where telemetry arrives (the firmware's --udp-remote)
-  std::string udp_remote = "127.0.0.1:14556";  ///< the firmware (its --udp-local)
+  std::string udp_local =
+      "127.0.0.1:14550";  ///< where telemetry arrives (the firmware's --udp-remote)
+  std::string udp_remote = "127.0.0.1:14556";   ///< the firmware (its --udp-local)
   std::string signing_key_file;                 ///< empty: unsigned; else 64 hex characters
   bool require_signing = false;                 ///< drop unsigned telemetry (needs a key)
   int sysid = 255, compid = 190;                ///< this end
@@ -65,7 +66,8 @@ struct FwMagHeading {
 };
 struct FwTruth {
   std::uint64_t time_us = 0;
-  double x_m = 0, y_m = 0, psi_rad = 0, v_m_s = 0, omega_rad_s = 0, omega_left_rad_s = 0, omega_right_rad_s = 0;
+  double x_m = 0, y_m = 0, psi_rad = 0, v_m_s = 0, omega_rad_s = 0, omega_left_rad_s = 0,
+         omega_right_rad_s = 0;
 };
 
 /// Called from the receive thread, in arrival order.
@@ -89,7 +91,8 @@ std::string FwStateName(std::uint32_t custom_mode);
 std::string FwResultName(int result);
 
 struct LinkCounters {
-  std::uint64_t accepted = 0, bad_checksum = 0, dropped_unsigned = 0, dropped_bad_signature = 0, sent = 0;
+  std::uint64_t accepted = 0, bad_checksum = 0, dropped_unsigned = 0, dropped_bad_signature = 0,
+                sent = 0;
 };
 
 class FirmwareSession {
@@ -108,7 +111,8 @@ class FirmwareSession {
 
   /// COMMAND_LONG to the firmware; waits for its ACK (attempts x ack_timeout_s).
   /// Returns the MAV_RESULT or kFwNoAck.
-  int Command(std::uint16_t command, const std::array<float, 7>& params, double ack_timeout_s = 1.0, int attempts = 3);
+  int Command(std::uint16_t command, const std::array<float, 7>& params, double ack_timeout_s = 1.0,
+              int attempts = 3);
   int Arm(bool arm, double ack_timeout_s = 1.0, int attempts = 3);
   /// 176 with base_mode CUSTOM_MODE_ENABLED and custom_mode = state (2 safe, 3 auto).
   int SetMode(std::uint32_t custom_mode, double ack_timeout_s = 1.0, int attempts = 3);

@@ -33,11 +33,6 @@
 // or ~wheel_radius, ~ekf_config, ~odom_period (0.1 s), ~command_topic,
 // ~command_timeout (0.5 s), ~keepalive_period (0.2 s), ~connect_timeout (30 s),
 // ~calibration_timeout (60 s), ~settle_time (1 s), ~truth_frame (mission | firmware).
-#include <atomic>
-#include <cmath>
-#include <csignal>
-#include <mutex>
-
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 #include <sensor_msgs/Imu.h>
@@ -46,6 +41,11 @@
 #include <std_msgs/Bool.h>
 #include <std_msgs/String.h>
 #include <std_msgs/UInt32.h>
+
+#include <atomic>
+#include <cmath>
+#include <csignal>
+#include <mutex>
 
 #include "core_bridge.h"
 #include "firmware_link.h"
@@ -85,7 +85,8 @@ ugv_bridge::FirmwareLinkConfig ReadLinkConfig(const ros::NodeHandle& pnh) {
 
 ugv_bridge::Pose ReadStart(const ros::NodeHandle& pnh) {
   ugv_bridge::Pose start;
-  if (pnh.hasParam("mission")) start = ugv_bridge::LoadMission(ugv_ros::Param<std::string>(pnh, "mission", "")).start;
+  if (pnh.hasParam("mission"))
+    start = ugv_bridge::LoadMission(ugv_ros::Param<std::string>(pnh, "mission", "")).start;
   start.x_m = ugv_ros::NumberParam(pnh, "x0", start.x_m);
   start.y_m = ugv_ros::NumberParam(pnh, "y0", start.y_m);
   start.psi_rad = ugv_ros::NumberParam(pnh, "psi0", start.psi_rad);
@@ -104,13 +105,15 @@ class BridgeNode final : public ugv_bridge::TelemetrySink {
         start_(ReadStart(pnh_)),
         frame_({start_.x_m, start_.y_m, start_.psi_rad}, ReadNorth(pnh_)),
         odometer_(ugv_ros::Param<std::string>(pnh_, "ekf_config", ""), start_),
-        speeds_(pnh_.hasParam("wheel_radius")
-                    ? ugv_ros::NumberParam(pnh_, "wheel_radius", 0.025)
-                    : ugv_bridge::TwinWheelRadius(ugv_ros::Param<std::string>(pnh_, "twin_config", "")),
-                ugv_ros::NumberParam(pnh_, "odom_period", 0.1)) {
+        speeds_(
+            pnh_.hasParam("wheel_radius")
+                ? ugv_ros::NumberParam(pnh_, "wheel_radius", 0.025)
+                : ugv_bridge::TwinWheelRadius(ugv_ros::Param<std::string>(pnh_, "twin_config", "")),
+            ugv_ros::NumberParam(pnh_, "odom_period", 0.1)) {
     const std::string truth_frame = ugv_ros::Param<std::string>(pnh_, "truth_frame", "mission");
     if (truth_frame != "mission" && truth_frame != "firmware")
-      throw ugv_bridge::Error(pnh_.getNamespace() + "/truth_frame: '" + truth_frame + "' is not 'mission' or 'firmware'");
+      throw ugv_bridge::Error(pnh_.getNamespace() + "/truth_frame: '" + truth_frame +
+                              "' is not 'mission' or 'firmware'");
     truth_in_mission_frame_ = truth_frame == "mission";
     var_ = ugv_bridge::EkfSensorVariances(ugv_ros::Param<std::string>(pnh_, "ekf_config", ""));
     connect_timeout_s_ = ugv_ros::NumberParam(pnh_, "connect_timeout", 30.0);
@@ -130,25 +133,33 @@ class BridgeNode final : public ugv_bridge::TelemetrySink {
     } catch (const ugv_bridge::LinkError& e) {
       throw ugv_bridge::Error(pnh_.getNamespace() + ": " + e.what());
     }
-    cmd_sub_ = nh_.subscribe(ugv_ros::Param<std::string>(pnh_, "command_topic", "SMC_cmd"), 10, &BridgeNode::OnCommand, this);
-    ROS_INFO("mavlink_bridge_node: udp %s (local) <-> %s (firmware), signing %s, start (%.3f, %.3f, %.3f)",
-             lc.udp_local.c_str(), lc.udp_remote.c_str(),
-             lc.signing_key_file.empty() ? "off" : (lc.require_signing ? "required" : "on"), start_.x_m, start_.y_m,
-             start_.psi_rad);
+    cmd_sub_ = nh_.subscribe(ugv_ros::Param<std::string>(pnh_, "command_topic", "SMC_cmd"), 10,
+                             &BridgeNode::OnCommand, this);
+    ROS_INFO(
+        "mavlink_bridge_node: udp %s (local) <-> %s (firmware), signing %s, start (%.3f, %.3f, "
+        "%.3f)",
+        lc.udp_local.c_str(), lc.udp_remote.c_str(),
+        lc.signing_key_file.empty() ? "off" : (lc.require_signing ? "required" : "on"), start_.x_m,
+        start_.y_m, start_.psi_rad);
   }
 
   /// The start sequence; false (with the reason logged) when a step fails.
   bool Start() {
     auto& s = *session_;
-    if (!WaitUntil(connect_timeout_s_, [&](double t) { return s.WaitForHeartbeat(t).has_value(); })) {
-      if (!Stopping()) ROS_FATAL("mavlink_bridge_node: no HEARTBEAT from the firmware within %.0f s", connect_timeout_s_);
+    if (!WaitUntil(connect_timeout_s_,
+                   [&](double t) { return s.WaitForHeartbeat(t).has_value(); })) {
+      if (!Stopping())
+        ROS_FATAL("mavlink_bridge_node: no HEARTBEAT from the firmware within %.0f s",
+                  connect_timeout_s_);
       return false;
     }
     ROS_INFO("mavlink_bridge_node: firmware heartbeat, state %s",
              ugv_bridge::FwStateName(s.last_heartbeat()->custom_mode).c_str());
     std::optional<bool> calibrated;
-    if (!WaitUntil(5.0, [&](double t) { return (calibrated = s.WaitForMagStatus(t)).has_value(); })) {
-      if (!Stopping()) ROS_FATAL("mavlink_bridge_node: no UGV_MAG_HEADING from the firmware within 5 s");
+    if (!WaitUntil(5.0,
+                   [&](double t) { return (calibrated = s.WaitForMagStatus(t)).has_value(); })) {
+      if (!Stopping())
+        ROS_FATAL("mavlink_bridge_node: no UGV_MAG_HEADING from the firmware within 5 s");
       return false;
     }
     // The firmware must be in SYS_SAFE (it may still be starting up).
@@ -162,21 +173,28 @@ class BridgeNode final : public ugv_bridge::TelemetrySink {
       return false;
     }
     if (!*calibrated) {
-      ROS_INFO("mavlink_bridge_node: magnetometer uncalibrated: starting the calibration (the robot turns in place)");
+      ROS_INFO(
+          "mavlink_bridge_node: magnetometer uncalibrated: starting the calibration (the robot "
+          "turns in place)");
       const int r = s.CalibrateMagnetometer();
       if (r != ugv_bridge::kFwAccepted) {
-        ROS_FATAL("mavlink_bridge_node: calibration command: %s", ugv_bridge::FwResultName(r).c_str());
+        ROS_FATAL("mavlink_bridge_node: calibration command: %s",
+                  ugv_bridge::FwResultName(r).c_str());
         return false;
       }
       if (!WaitUntil(calibration_timeout_s_, [&](double t) { return s.WaitForCalibrated(t); })) {
-        if (!Stopping()) ROS_FATAL("mavlink_bridge_node: magnetometer not calibrated after %.0f s", calibration_timeout_s_);
+        if (!Stopping())
+          ROS_FATAL("mavlink_bridge_node: magnetometer not calibrated after %.0f s",
+                    calibration_timeout_s_);
         return false;
       }
       if (!WaitUntil(10.0, [&](double t) {
             ros::WallDuration(t).sleep();
             return s.last_heartbeat()->custom_mode == ugv_bridge::kFwSafe;
           })) {
-        if (!Stopping()) ROS_FATAL("mavlink_bridge_node: the firmware did not return to SYS_SAFE after the calibration");
+        if (!Stopping())
+          ROS_FATAL(
+              "mavlink_bridge_node: the firmware did not return to SYS_SAFE after the calibration");
         return false;
       }
       ROS_INFO("mavlink_bridge_node: magnetometer calibrated");
@@ -187,15 +205,17 @@ class BridgeNode final : public ugv_bridge::TelemetrySink {
     if (Stopping()) return false;
     int r = s.Arm(true);
     if (r != ugv_bridge::kFwAccepted) {
-      ROS_FATAL("mavlink_bridge_node: arming: %s (the firmware's reason is in its STATUSTEXT above)",
-                ugv_bridge::FwResultName(r).c_str());
+      ROS_FATAL(
+          "mavlink_bridge_node: arming: %s (the firmware's reason is in its STATUSTEXT above)",
+          ugv_bridge::FwResultName(r).c_str());
       return false;
     }
     {
       // Anchor before the first command can move the robot.
       std::lock_guard<std::mutex> lock(mu_);
-      frame_.Anchor(have_truth_ ? std::optional<ugv_bridge::MissionFrame::Pose2d>(last_truth_) : std::nullopt,
-                    last_heading_rad_);
+      frame_.Anchor(
+          have_truth_ ? std::optional<ugv_bridge::MissionFrame::Pose2d>(last_truth_) : std::nullopt,
+          last_heading_rad_);
       odometer_.Reset(start_);
       speeds_.Reset();
       anchored_ = true;
@@ -208,8 +228,9 @@ class BridgeNode final : public ugv_bridge::TelemetrySink {
     }
     s.SetDriving(true);
     driving_ = true;
-    ROS_INFO("mavlink_bridge_node: armed, SYS_RUN_AUTO; mission frame anchored (psi_north %.3f rad%s)",
-             frame_.psi_north_rad(), have_truth_ ? ", truth re-based" : "");
+    ROS_INFO(
+        "mavlink_bridge_node: armed, SYS_RUN_AUTO; mission frame anchored (psi_north %.3f rad%s)",
+        frame_.psi_north_rad(), have_truth_ ? ", truth re-based" : "");
     return true;
   }
 
@@ -224,10 +245,12 @@ class BridgeNode final : public ugv_bridge::TelemetrySink {
     const int disarm = s.Arm(false, 0.3, 2);
     const ugv_bridge::LinkCounters c = s.counters();
     std::fprintf(stderr,
-                 "mavlink_bridge_node: stop: PWM 0, safe mode %s, disarm %s; frames accepted %llu, sent %llu, bad "
+                 "mavlink_bridge_node: stop: PWM 0, safe mode %s, disarm %s; frames accepted %llu, "
+                 "sent %llu, bad "
                  "checksum %llu\n",
                  ugv_bridge::FwResultName(mode).c_str(), ugv_bridge::FwResultName(disarm).c_str(),
-                 static_cast<unsigned long long>(c.accepted), static_cast<unsigned long long>(c.sent),
+                 static_cast<unsigned long long>(c.accepted),
+                 static_cast<unsigned long long>(c.sent),
                  static_cast<unsigned long long>(c.bad_checksum));
   }
 
@@ -267,8 +290,8 @@ class BridgeNode final : public ugv_bridge::TelemetrySink {
         ROS_ERROR("mavlink_bridge_node: the firmware left SYS_RUN_AUTO: now %s%s",
                   ugv_bridge::FwStateName(h.custom_mode).c_str(), h.armed ? "" : ", disarmed");
       else
-        ROS_INFO("mavlink_bridge_node: firmware state %s%s", ugv_bridge::FwStateName(h.custom_mode).c_str(),
-                 h.armed ? ", armed" : "");
+        ROS_INFO("mavlink_bridge_node: firmware state %s%s",
+                 ugv_bridge::FwStateName(h.custom_mode).c_str(), h.armed ? ", armed" : "");
       last_state_ = h.custom_mode;
     }
   }
@@ -325,7 +348,8 @@ class BridgeNode final : public ugv_bridge::TelemetrySink {
     const std::optional<ugv_bridge::WheelSpeedEstimator::Speeds> w =
         speeds_.Update(last_wheels_.time_us, last_wheels_.left_m, last_wheels_.right_m);
     if (!w) return;
-    const ugv_bridge::WheelOdometer::Output o = odometer_.Update(w->left_rad_s, w->right_rad_s, w->dt_s);
+    const ugv_bridge::WheelOdometer::Output o =
+        odometer_.Update(w->left_rad_s, w->right_rad_s, w->dt_s);
     const ros::Time stamp = Stamp(last_wheels_.time_us);
 
     sensor_msgs::JointState js;
@@ -396,7 +420,8 @@ class BridgeNode final : public ugv_bridge::TelemetrySink {
   double connect_timeout_s_ = 30.0, calibration_timeout_s_ = 60.0, settle_time_s_ = 1.0;
   std::atomic<bool> driving_{false};
   std::unique_ptr<ugv_bridge::FirmwareSession> session_;
-  ros::Publisher wheel_pub_, imu_pub_, joint_pub_, mag_pub_, truth_pub_, state_pub_, armed_pub_, status_pub_;
+  ros::Publisher wheel_pub_, imu_pub_, joint_pub_, mag_pub_, truth_pub_, state_pub_, armed_pub_,
+      status_pub_;
   ros::Subscriber cmd_sub_;
 };
 

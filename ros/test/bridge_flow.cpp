@@ -4,15 +4,15 @@
 // forward PWM_cmd drives the twin and the wheel odometry follows the truth;
 // when the commands stop the keep-alive stops the robot without a link-loss
 // failsafe.
-#include <cmath>
-#include <mutex>
-
 #include <gtest/gtest.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 #include <sensor_msgs/Imu.h>
 #include <std_msgs/Bool.h>
 #include <std_msgs/UInt32.h>
+
+#include <cmath>
+#include <mutex>
 
 #include "ros_util.h"
 #include "test_util.h"
@@ -30,30 +30,35 @@ struct Observer {
   ros::Subscriber subs[5];
 
   explicit Observer(ros::NodeHandle& nh) {
-    subs[0] = nh.subscribe<std_msgs::UInt32>("firmware/state", 10, [this](const std_msgs::UInt32::ConstPtr& m) {
-      std::lock_guard<std::mutex> l(mu);
-      state = m->data;
-    });
-    subs[1] = nh.subscribe<std_msgs::Bool>("firmware/armed", 10, [this](const std_msgs::Bool::ConstPtr& m) {
-      std::lock_guard<std::mutex> l(mu);
-      armed = m->data;
-    });
-    subs[2] = nh.subscribe<nav_msgs::Odometry>("wheel_odom", 50, [this](const nav_msgs::Odometry::ConstPtr& m) {
-      std::lock_guard<std::mutex> l(mu);
-      wheel = *m;
-      ++wheel_count;
-    });
-    subs[3] = nh.subscribe<sensor_msgs::Imu>("imu/data", 50, [this](const sensor_msgs::Imu::ConstPtr& m) {
-      std::lock_guard<std::mutex> l(mu);
-      imu = *m;
-      ++imu_count;
-      if (m->orientation_covariance[0] != -1.0) ++imu_with_heading;
-    });
-    subs[4] = nh.subscribe<nav_msgs::Odometry>("ground_truth", 200, [this](const nav_msgs::Odometry::ConstPtr& m) {
-      std::lock_guard<std::mutex> l(mu);
-      truth = *m;
-      ++truth_count;
-    });
+    subs[0] = nh.subscribe<std_msgs::UInt32>("firmware/state", 10,
+                                             [this](const std_msgs::UInt32::ConstPtr& m) {
+                                               std::lock_guard<std::mutex> l(mu);
+                                               state = m->data;
+                                             });
+    subs[1] = nh.subscribe<std_msgs::Bool>("firmware/armed", 10,
+                                           [this](const std_msgs::Bool::ConstPtr& m) {
+                                             std::lock_guard<std::mutex> l(mu);
+                                             armed = m->data;
+                                           });
+    subs[2] = nh.subscribe<nav_msgs::Odometry>("wheel_odom", 50,
+                                               [this](const nav_msgs::Odometry::ConstPtr& m) {
+                                                 std::lock_guard<std::mutex> l(mu);
+                                                 wheel = *m;
+                                                 ++wheel_count;
+                                               });
+    subs[3] =
+        nh.subscribe<sensor_msgs::Imu>("imu/data", 50, [this](const sensor_msgs::Imu::ConstPtr& m) {
+          std::lock_guard<std::mutex> l(mu);
+          imu = *m;
+          ++imu_count;
+          if (m->orientation_covariance[0] != -1.0) ++imu_with_heading;
+        });
+    subs[4] = nh.subscribe<nav_msgs::Odometry>("ground_truth", 200,
+                                               [this](const nav_msgs::Odometry::ConstPtr& m) {
+                                                 std::lock_guard<std::mutex> l(mu);
+                                                 truth = *m;
+                                                 ++truth_count;
+                                               });
   }
 };
 
@@ -92,9 +97,11 @@ TEST(Bridge, TelemetryFlowsAtItsRatesInTheMissionFrame) {
   EXPECT_GE(g_obs->wheel_count - w0, 15);
   EXPECT_GE(g_obs->imu_count - i0, 15);
   EXPECT_GE(g_obs->truth_count - t0, 75);
-  EXPECT_EQ(g_obs->imu_with_heading, g_obs->imu_count) << "the heading was calibrated before arming";
+  EXPECT_EQ(g_obs->imu_with_heading, g_obs->imu_count)
+      << "the heading was calibrated before arming";
   // At rest at the anchor: the truth is the mission's start (0, 0, 0) to 5 mm / 0.01 rad,
-  // the magnetometer heading in the mission frame agrees with it to 0.06 rad (4 sigma of the 0.015 rad heading noise).
+  // the magnetometer heading in the mission frame agrees with it to 0.06 rad (4 sigma of the 0.015
+  // rad heading noise).
   const ugv_bridge::Pose t = ugv_ros::PoseFromMsg(g_obs->truth.pose.pose);
   EXPECT_NEAR(t.x_m, 0.0, 0.005);
   EXPECT_NEAR(t.y_m, 0.0, 0.005);
@@ -127,7 +134,8 @@ TEST(Bridge, StoppedCommandsStopTheRobotWithoutLinkLossFailsafe) {
   ros::WallDuration(2.5).sleep();
   std::lock_guard<std::mutex> l(g_obs->mu);
   EXPECT_NEAR(g_obs->truth.twist.twist.linear.x, 0.0, 0.01);
-  EXPECT_EQ(g_obs->state, 3u) << "still SYS_RUN_AUTO: the keep-alive held the 0.5 s link-loss failsafe off";
+  EXPECT_EQ(g_obs->state, 3u)
+      << "still SYS_RUN_AUTO: the keep-alive held the 0.5 s link-loss failsafe off";
   EXPECT_TRUE(g_obs->armed);
 }
 
