@@ -146,7 +146,7 @@ void DevastatorTwin::Reset(Pose2 start) {
   left_ = right_ = SideState{};
   v_m_s_ = omega_z_rad_s_ = accel_m_s2_ = 0.0;
   pose_ = start;
-  time_s_ = 0.0;
+  time_ns_ = 0;
   gyro_bias_rad_s_ = params_.gyro_bias_rad_s;
   supply_v_ = params_.supply_voltage_v - params_.bridge_drop_v;
   sensors_ = TwinSensors{};
@@ -167,7 +167,7 @@ void DevastatorTwin::Step(double pwm_left_us, double pwm_right_us, double dt_s) 
   const double v_before = v_m_s_;
   for (int i = 0; i < n; ++i) Substep(h);
   accel_m_s2_ = (v_m_s_ - v_before) / dt_s;
-  time_s_ += dt_s;
+  time_ns_ += std::llround(dt_s * 1e9);  // integer time: no drift from summing dt
   gyro_bias_rad_s_ += params_.gyro_bias_walk_rad_s2 * std::sqrt(dt_s) * rng_.Normal();
   SampleSensors(dt_s);
 }
@@ -255,7 +255,7 @@ void DevastatorTwin::SampleSensors(double dt_s) {
   }
   sensors_.encoder_left_counts = cl;
   sensors_.encoder_right_counts = cr;
-  sensors_.time_s = time_s_;
+  sensors_.time_s = static_cast<double>(time_ns_) * 1e-9;
 
   sensors_.gyro_rad_s = {p.gyro_noise_rad_s * rng_.Normal(), p.gyro_noise_rad_s * rng_.Normal(),
                          omega_z_rad_s_ + gyro_bias_rad_s_ + p.gyro_noise_rad_s * rng_.Normal()};
@@ -270,7 +270,7 @@ void DevastatorTwin::SampleSensors(double dt_s) {
                      s[2] * bx + s[3] * by + p.mag_hard_iron_ut[1] + p.mag_noise_ut * rng_.Normal(),
                      p.mag_vertical_ut + p.mag_hard_iron_ut[2] + p.mag_noise_ut * rng_.Normal()};
 
-  truth_.time_s = time_s_;
+  truth_.time_s = static_cast<double>(time_ns_) * 1e-9;
   truth_.pose = pose_;
   truth_.twist = {v_m_s_, omega_z_rad_s_};
   truth_.wheels = {left_.omega_rad_s, right_.omega_rad_s};

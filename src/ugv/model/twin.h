@@ -149,7 +149,7 @@ class DevastatorTwin {
   SideState left_, right_;
   double v_m_s_ = 0.0, omega_z_rad_s_ = 0.0, accel_m_s2_ = 0.0;
   Pose2 pose_;
-  double time_s_ = 0.0;
+  std::int64_t time_ns_ = 0;
   double gyro_bias_rad_s_ = 0.0;
   double supply_v_ = 0.0;
   TwinSensors sensors_;
