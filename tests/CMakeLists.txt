@@ -1,5 +1,6 @@
 # One GoogleTest binary per core module (tests/<module>/*.cpp) and per layer.
 include(GoogleTest)
+set(UGV_SERIAL_TEST_DIRS firmware sitl teleop)
 file(GLOB test_dirs LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir IN LISTS test_dirs)
   if(NOT IS_DIRECTORY ${dir})
@@ -21,6 +22,12 @@ foreach(dir IN LISTS test_dirs)
   endif()
   target_compile_definitions(test_${name} PRIVATE
     UGV_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+  # Tests with real-time expectations (threads at 100 Hz, link timeouts, whole
+  # processes) run alone, so a parallel CPU-heavy test cannot starve them.
+  set(serial FALSE)
+  if(name IN_LIST UGV_SERIAL_TEST_DIRS)
+    set(serial TRUE)
+  endif()
   gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60
-    PROPERTIES LABELS ${name})
+    PROPERTIES LABELS ${name} RUN_SERIAL ${serial})
 endforeach()

@@ -61,7 +61,12 @@ using testing::Rig;
 using testing::WaitUntil;
 
 TEST(FirmwareRealtime, NoHeapAllocationInSensingAndActuationLoopsAfterStartup) {
-  Rig rig("alloc");
+  // This test is about allocations, not the failsafe: a long link timeout keeps a
+  // scheduling stall on a loaded machine (ctest runs tests in parallel) from ending
+  // manual mode mid-window.
+  FirmwareOptions fo;
+  fo.link_timeout_s = 10.0;
+  Rig rig("alloc", fo);
   rig.StartHeartbeats();
   ASSERT_TRUE(rig.fw().Arm().ok);
   ASSERT_TRUE(rig.fw().Request(FsmEvent::kSelectManual));
