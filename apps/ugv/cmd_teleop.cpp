@@ -142,7 +142,7 @@ class Session {
   mutable std::mutex mutex_;
   std::condition_variable changed_;
   Telemetry t_;
-  std::atomic<bool> driving_{false};
+  std::atomic<bool> sending_stick_{false};  ///< MANUAL_CONTROL at 10 Hz
   std::atomic<int> stick_throttle_{0}, stick_steer_{0};
   std::jthread rx_, tx_;
   bool terminal_ = false;     ///< keys from a terminal (else scripted input)
@@ -202,7 +202,7 @@ void Session::SendLoop(const std::stop_token& st) {
       next_hb += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(kHeartbeatPeriod_s));
     }
     if (now >= next_control) {
-      if (driving_.load()) SendStick({stick_throttle_.load(), stick_steer_.load()});
+      if (sending_stick_.load()) SendStick({stick_throttle_.load(), stick_steer_.load()});
       next_control +=
           std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(kControlPeriod_s));
     }
@@ -387,10 +387,20 @@ void Session::Arm() {
   if (!r) throw std::runtime_error("no COMMAND_ACK for arming (COMMAND_LONG 400)");
   if (*r != mav::kResultAccepted) throw std::runtime_error(reason);
   armed_by_us_ = true;
+  // MANUAL_CONTROL (zero stick) from now on: once in SYS_RUN_MANUAL the firmware
+  // needs a valid message every link timeout (0.5 s), and HEARTBEAT is only 1 Hz.
+  stick_throttle_.store(0);
+  stick_steer_.store(0);
+  sending_stick_.store(true);
   const auto m = Command(mav::kCmdDoSetMode, static_cast<float>(mav::kModeFlagCustomModeEnabled),
                          static_cast<float>(FsmState::kRunManual), &reason);
   if (!m) throw std::runtime_error("no COMMAND_ACK for selecting SYS_RUN_MANUAL (COMMAND_LONG 176)");
   if (*m != mav::kResultAccepted) throw std::runtime_error(reason);
+  // The ACK says the firmware switched; its next HEARTBEAT (1 Hz) shows it, so
+  // the status line is right from the first key on.
+  WaitFor(
+      [](const Telemetry& t) { return t.armed && t.state == static_cast<std::uint32_t>(FsmState::kRunManual); },
+      1.5);
 }
 
 std::string Session::StatusLine(Stick s) const {
@@ -419,7 +429,6 @@ void Session::Drive() {
     std::lock_guard lock(mutex_);
     t_.measuring = true;
   }
-  driving_.store(true);
   fmt::print(stderr,
              "ugv teleop: armed, SYS_RUN_MANUAL: arrows/WASD step the stick by {}, space stops, q quits{}\n",
              options_.step, terminal_ ? "" : " (scripted input from stdin)");
@@ -484,13 +493,14 @@ bool Session::Shutdown() {
   // Zero the stick first (and tell the firmware at once), then leave the mode.
   stick_throttle_.store(0);
   stick_steer_.store(0);
-  if (driving_.load()) SendStick({});
-  driving_.store(false);
+  if (sending_stick_.load()) SendStick({});
   drive_end_ = Clock::now();
   bool ok = true;
   std::string reason;
+  // Zero-stick MANUAL_CONTROL keeps going until SYS_SAFE, so the link stays up.
   const auto safe = Command(mav::kCmdDoSetMode, static_cast<float>(mav::kModeFlagCustomModeEnabled),
                             static_cast<float>(FsmState::kSafe), &reason);
+  sending_stick_.store(false);
   if (!safe || *safe != mav::kResultAccepted) {
     fmt::print(stderr, "ugv teleop: selecting SYS_SAFE failed: {}\n", safe ? reason : "no COMMAND_ACK");
     ok = false;

@@ -35,7 +35,8 @@ std::vector<std::string> TeleopArgs(int gcs_port, int fw_port, bool json) {
 /// One row of the firmware's actuation log (actuation_NNNN.csv).
 struct ActuationRow {
   double time_s, pwm_left_us, pwm_right_us;
-  int state, armed;
+  std::string state;  ///< "SYS_RUN_MANUAL", ...
+  int armed;
 };
 
 std::vector<ActuationRow> ReadActuationLog(const fs::path& storage) {
@@ -51,8 +52,10 @@ std::vector<ActuationRow> ReadActuationLog(const fs::path& storage) {
     std::getline(in, line);  // header
     while (std::getline(in, line)) {
       ActuationRow r{};
-      if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%d,%d", &r.time_s, &r.pwm_left_us, &r.pwm_right_us, &r.state,
+      char state[32] = {};
+      if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%31[A-Z_],%d", &r.time_s, &r.pwm_left_us, &r.pwm_right_us, state,
                       &r.armed) == 5) {
+        r.state = state;
         rows.push_back(r);
       }
     }
@@ -60,7 +63,10 @@ std::vector<ActuationRow> ReadActuationLog(const fs::path& storage) {
   return rows;
 }
 
-constexpr int kRunManual = 4, kSafe = 2, kFailsafeLink = 6;
+constexpr const char* kRunManual = "SYS_RUN_MANUAL";
+constexpr const char* kSafe = "SYS_SAFE";
+constexpr const char* kFailsafeLink = "SYS_FAILSAFE_LINK";
+constexpr std::uint32_t kFailsafeLinkMode = 6;  // HEARTBEAT custom_mode
 
 // Scripted input: four forward presses (stick 800 -> PWM 9600 µs on both
 // tracks), 2.5 s of driving, space, 1 s standing, q. The storage starts empty,
@@ -162,7 +168,7 @@ TEST(TeleopEndToEnd, SigkillWhileDrivingTriggersTheFirmwareFailsafe) {
                    if (const auto* s = std::get_if<mav::ServoOutputRaw>(&m)) {
                      if (!zero_after_s && s->servo_raw[0] == 20000 && s->servo_raw[1] == 20000) zero_after_s = t;
                    } else if (const auto* hb = std::get_if<mav::Heartbeat>(&m)) {
-                     if (hb->custom_mode == kFailsafeLink) {
+                     if (hb->custom_mode == kFailsafeLinkMode) {
                        failsafe_heartbeat = true;
                        armed_in_failsafe = (hb->base_mode & mav::kModeFlagSafetyArmed) != 0;
                      }
@@ -251,6 +257,9 @@ TEST(TeleopTerminal, ArrowKeysInTmuxDriveAndQRestoresTheTerminal) {
             0);
   ASSERT_TRUE(WaitUntil([&] { return Slurp(dir / "teleop.err").find("SYS_RUN_MANUAL") != std::string::npos; }, 15.0))
       << Slurp(dir / "teleop.err");
+  ASSERT_TRUE(WaitUntil([&] { return StatusLine(tmux.Capture()).find("| armed SYS_RUN_MANUAL |") != std::string::npos; },
+                        3.0))
+      << tmux.Capture();
   tmux.Keys("Up Up Up Up Right");
   ASSERT_TRUE(WaitUntil([&] { return StatusLine(tmux.Capture()).find("throttle  +800 steer  +200") != std::string::npos; },
                         3.0))
