@@ -127,6 +127,7 @@ class Session {
   /// Sends COMMAND_LONG and waits for its ACK; returns the result, or nullopt
   /// without an answer. On DENIED `reason` gets the firmware's STATUSTEXT.
   std::optional<std::uint8_t> Command(std::uint16_t command, float p1, float p2, std::string* reason);
+  std::string NoAck(const std::string& what) const;  ///< the error text, with a signing hint
   void Connect();
   void CalibrateIfNeeded();
   void Arm();
@@ -142,6 +143,7 @@ class Session {
   mutable std::mutex mutex_;
   std::condition_variable changed_;
   Telemetry t_;
+  std::atomic<bool> signed_telemetry_{false};  ///< the firmware signs: it may require signing
   std::atomic<bool> sending_stick_{false};  ///< MANUAL_CONTROL at 10 Hz
   std::atomic<int> stick_throttle_{0}, stick_steer_{0};
   std::jthread rx_, tx_;
@@ -217,7 +219,9 @@ void Session::ReceiveLoop(const std::stop_token& st) {
     if (n <= 0) continue;
     link_.Receive(std::span<const std::uint8_t>(buf.data(), static_cast<std::size_t>(n)), NowSigning(),
                   [this](const mav::FrameView& f, const mav::Message& m) {
-                    if (f.sysid == 1) OnMessage(m);  // the firmware only
+                    if (f.sysid != 1) return;  // the firmware only
+                    if (f.is_signed()) signed_telemetry_.store(true);
+                    OnMessage(m);
                   });
   }
 }
@@ -329,13 +333,21 @@ std::optional<std::uint8_t> Session::Command(std::uint16_t command, float p1, fl
   return std::nullopt;
 }
 
+std::string Session::NoAck(const std::string& what) const {
+  std::string hint;
+  if (!link_.config().key && signed_telemetry_.load()) {
+    hint = ": the firmware signs its frames and may require signed commands (--signing-key FILE)";
+  }
+  return fmt::format("no COMMAND_ACK for {}{}", what, hint);
+}
+
 void Session::Connect() {
   fmt::print(stderr, "ugv teleop: waiting for the firmware's HEARTBEAT on udp {} (sending to {})\n",
              options_.udp_local, options_.udp_remote);
   if (!WaitFor([](const Telemetry& t) { return t.heartbeat; }, options_.connect_timeout_s)) {
     if (g_interrupted.load()) throw std::runtime_error("interrupted while waiting for the firmware");
     throw std::runtime_error(fmt::format(
-        "no HEARTBEAT from the firmware within {:.0f} s: is ugv-firmware running and sending to {} "
+        "no HEARTBEAT from the firmware within {:.1f} s: is ugv-firmware running and sending to {} "
         "(--udp-local), listening on {} (--udp-remote)?",
         options_.connect_timeout_s, options_.udp_local, options_.udp_remote));
   }
@@ -356,7 +368,7 @@ void Session::CalibrateIfNeeded() {
   }
   std::string reason;
   const auto r = Command(mav::kCmdPreflightCalibration, 0.0f, 1.0f, &reason);
-  if (!r) throw std::runtime_error("no COMMAND_ACK for the magnetometer calibration (COMMAND_LONG 241)");
+  if (!r) throw std::runtime_error(NoAck("the magnetometer calibration (COMMAND_LONG 241)"));
   if (*r != mav::kResultAccepted) throw std::runtime_error(reason);
   std::string outcome;
   const bool finished = WaitFor(
@@ -384,7 +396,7 @@ void Session::CalibrateIfNeeded() {
 void Session::Arm() {
   std::string reason;
   const auto r = Command(mav::kCmdComponentArmDisarm, 1.0f, 0.0f, &reason);
-  if (!r) throw std::runtime_error("no COMMAND_ACK for arming (COMMAND_LONG 400)");
+  if (!r) throw std::runtime_error(NoAck("arming (COMMAND_LONG 400)"));
   if (*r != mav::kResultAccepted) throw std::runtime_error(reason);
   armed_by_us_ = true;
   // MANUAL_CONTROL (zero stick) from now on: once in SYS_RUN_MANUAL the firmware
@@ -394,7 +406,7 @@ void Session::Arm() {
   sending_stick_.store(true);
   const auto m = Command(mav::kCmdDoSetMode, static_cast<float>(mav::kModeFlagCustomModeEnabled),
                          static_cast<float>(FsmState::kRunManual), &reason);
-  if (!m) throw std::runtime_error("no COMMAND_ACK for selecting SYS_RUN_MANUAL (COMMAND_LONG 176)");
+  if (!m) throw std::runtime_error(NoAck("selecting SYS_RUN_MANUAL (COMMAND_LONG 176)"));
   if (*m != mav::kResultAccepted) throw std::runtime_error(reason);
   // The ACK says the firmware switched; its next HEARTBEAT (1 Hz) shows it, so
   // the status line is right from the first key on.

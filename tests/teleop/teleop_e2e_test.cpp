@@ -88,6 +88,8 @@ TEST(TeleopEndToEnd, ScriptedDriveMovesForwardStopsAndDisarms) {
   EXPECT_TRUE(j["ok"].get<bool>());
   EXPECT_TRUE(j["calibrated_magnetometer"].get<bool>());
   EXPECT_EQ(j["keys"].get<int>(), 6);  // w w w w space q
+  std::printf("[ measured ] forward %.3f m, path %.3f m, max speed %.3f m/s\n", j["forward_m"].get<double>(),
+              j["distance_m"].get<double>(), j["max_speed_m_s"].get<double>());
   EXPECT_GT(j["forward_m"].get<double>(), 0.1) << j.dump();
   EXPECT_LE(j["distance_m"].get<double>(), j["forward_m"].get<double>() + 0.05) << "straight line, 5 cm";
   EXPECT_LT(std::abs(j["final_speed_m_s"].get<double>()), 0.01) << "stopped (twin truth), 1 cm/s";
@@ -122,6 +124,36 @@ TEST(TeleopEndToEnd, NoFirmwareIsAOneLineError) {
   const std::string err = Slurp(dir / "teleop.err");
   EXPECT_THAT(err, HasSubstr("ugv teleop: error: no HEARTBEAT from the firmware within"));
   EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 2) << err;  // "waiting ..." + the error
+}
+
+// A refused start is one error line carrying the firmware's STATUSTEXT reason:
+// the firmware is busy with a calibration started from its shell, so arming is
+// refused and teleop exits 1 without driving.
+TEST(TeleopEndToEnd, ArmingRefusalReportsTheFirmwaresReason) {
+  const fs::path dir = ScratchDir("refused");
+  WriteTwinCalibration(dir / "storage");
+  const int fw_port = FreeUdpPort(), gcs_port = FreeUdpPort();
+  FirmwareProcess fw(dir, fw_port, gcs_port);
+  std::smatch m;
+  std::string fw_err;
+  const std::regex shell(R"(shell tcp 127\.0\.0\.1:([0-9]+))");
+  ASSERT_TRUE(WaitUntil([&] { return std::regex_search(fw_err = Slurp(dir / "firmware.err"), m, shell); }, 5.0)) << fw_err;
+  const int shell_fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  a.sin_port = htons(static_cast<std::uint16_t>(std::stoi(m[1].str())));
+  ASSERT_EQ(::connect(shell_fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)), 0);
+  const std::string line = "calibration\n";
+  ASSERT_EQ(::write(shell_fd, line.data(), line.size()), static_cast<ssize_t>(line.size()));
+  Child teleop(TeleopArgs(gcs_port, fw_port, false), dir / "teleop.out", dir / "teleop.err", "/dev/null");
+  EXPECT_EQ(teleop.Wait(15.0), 1);
+  ::close(shell_fd);
+  const std::string err = Slurp(dir / "teleop.err");
+  // The firmware's words (commander.cpp), passed through unchanged.
+  EXPECT_THAT(err, HasSubstr("ugv teleop: error: arming refused: state does not allow arming\n")) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 2) << err;  // "waiting ..." + the error
+  EXPECT_EQ(Slurp(dir / "teleop.out"), "");
 }
 
 // Killing teleop (SIGKILL: no clean stop) while driving: the firmware's
@@ -179,6 +211,8 @@ TEST(TeleopEndToEnd, SigkillWhileDrivingTriggersTheFirmwareFailsafe) {
   }
   ::close(fd);
   ASSERT_TRUE(zero_after_s.has_value());
+  std::printf("[ measured ] SERVO_OUTPUT_RAW at 0 %.3f s after SIGKILL (link timeout %.1f s)\n", *zero_after_s,
+              kLinkTimeout_s);
   // T plus the SERVO_OUTPUT_RAW period (0.1 s) plus 0.2 s for a busy machine.
   EXPECT_LT(*zero_after_s, kLinkTimeout_s + 0.3);
   EXPECT_TRUE(failsafe_text);
