@@ -7,6 +7,7 @@
 // by one receiving thread and the senders (which serialise on a mutex), as
 // link.h allows.
 
+#include <fmt/format.h>
 #include <poll.h>
 #include <sys/ioctl.h>
 #include <unistd.h>
@@ -23,13 +24,11 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
-
-#include <fmt/format.h>
-#include <nlohmann/json.hpp>
 
 #include "command.h"
 #include "teleop_keys.h"
@@ -54,7 +53,8 @@ constexpr double kHeartbeatPeriod_s = 1.0;  // HEARTBEAT at 1 Hz
 constexpr double kAckTimeout_s = 1.0;       // per attempt; loopback answers in ms
 constexpr int kAckAttempts = 3;
 constexpr double kCalibrationTimeout_s = 60.0;  // the firmware's own limit is shorter
-constexpr double kWheelSpeedWindow_s = 0.2;     // encoder differences over >= 0.2 s (1 count = 0.44 mm)
+constexpr double kWheelSpeedWindow_s =
+    0.2;  // encoder differences over >= 0.2 s (1 count = 0.44 mm)
 
 std::atomic<bool> g_interrupted{false};
 extern "C" void OnTeleopSignal(int) { g_interrupted.store(true); }
@@ -69,7 +69,8 @@ struct Options {
 };
 
 std::string StateName(std::uint32_t custom_mode) {
-  if (custom_mode > static_cast<std::uint32_t>(FsmState::kFailsafeSensor)) return fmt::format("mode {}", custom_mode);
+  if (custom_mode > static_cast<std::uint32_t>(FsmState::kFailsafeSensor))
+    return fmt::format("mode {}", custom_mode);
   return std::string(firmware::ToString(static_cast<FsmState>(custom_mode)));
 }
 
@@ -126,7 +127,8 @@ class Session {
   bool WaitFor(Pred pred, double timeout_s, bool interruptible = true);
   /// Sends COMMAND_LONG and waits for its ACK; returns the result, or nullopt
   /// without an answer. On DENIED `reason` gets the firmware's STATUSTEXT.
-  std::optional<std::uint8_t> Command(std::uint16_t command, float p1, float p2, std::string* reason);
+  std::optional<std::uint8_t> Command(std::uint16_t command, float p1, float p2,
+                                      std::string* reason);
   std::string NoAck(const std::string& what) const;  ///< the error text, with a signing hint
   void Connect();
   void CalibrateIfNeeded();
@@ -144,7 +146,7 @@ class Session {
   std::condition_variable changed_;
   Telemetry t_;
   std::atomic<bool> signed_telemetry_{false};  ///< the firmware signs: it may require signing
-  std::atomic<bool> sending_stick_{false};  ///< MANUAL_CONTROL at 10 Hz
+  std::atomic<bool> sending_stick_{false};     ///< MANUAL_CONTROL at 10 Hz
   std::atomic<int> stick_throttle_{0}, stick_steer_{0};
   std::jthread rx_, tx_;
   bool terminal_ = false;     ///< keys from a terminal (else scripted input)
@@ -156,12 +158,15 @@ class Session {
 };
 
 std::uint64_t NowSigning() {
-  return mav::SigningTimestampFromUnixUs(static_cast<std::uint64_t>(
-      std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch())
-          .count()));
+  return mav::SigningTimestampFromUnixUs(
+      static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
+                                     std::chrono::system_clock::now().time_since_epoch())
+                                     .count()));
 }
 
-double SecondsSince(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double SecondsSince(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 void Session::StartThreads() {
   rx_ = std::jthread([this](std::stop_token st) { ReceiveLoop(st); });
@@ -201,12 +206,13 @@ void Session::SendLoop(const std::stop_token& st) {
       hb.autopilot = mav::kMavAutopilotInvalid;
       hb.system_status = mav::kMavStateActive;
       Send(hb);
-      next_hb += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(kHeartbeatPeriod_s));
+      next_hb += std::chrono::duration_cast<Clock::duration>(
+          std::chrono::duration<double>(kHeartbeatPeriod_s));
     }
     if (now >= next_control) {
       if (sending_stick_.load()) SendStick({stick_throttle_.load(), stick_steer_.load()});
-      next_control +=
-          std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(kControlPeriod_s));
+      next_control += std::chrono::duration_cast<Clock::duration>(
+          std::chrono::duration<double>(kControlPeriod_s));
     }
     std::this_thread::sleep_until(std::min(next_hb, next_control));
   }
@@ -217,8 +223,8 @@ void Session::ReceiveLoop(const std::stop_token& st) {
   while (!st.stop_requested()) {
     const long n = socket_.Receive(buf, 50);
     if (n <= 0) continue;
-    link_.Receive(std::span<const std::uint8_t>(buf.data(), static_cast<std::size_t>(n)), NowSigning(),
-                  [this](const mav::FrameView& f, const mav::Message& m) {
+    link_.Receive(std::span<const std::uint8_t>(buf.data(), static_cast<std::size_t>(n)),
+                  NowSigning(), [this](const mav::FrameView& f, const mav::Message& m) {
                     if (f.sysid != 1) return;  // the firmware only
                     if (f.is_signed()) signed_telemetry_.store(true);
                     OnMessage(m);
@@ -236,8 +242,10 @@ void Session::OnMessage(const mav::Message& m) {
       t.armed = (hb->base_mode & mav::kModeFlagSafetyArmed) != 0;
       ++t.heartbeats;
       t.last_heartbeat = Clock::now();
-      if (firmware::IsFailure(static_cast<FsmState>(std::min<std::uint32_t>(hb->custom_mode, 255)))) {
-        if (!t.failsafe_seen && t.failsafe_text.empty()) t.failsafe_text = StateName(hb->custom_mode);
+      if (firmware::IsFailure(
+              static_cast<FsmState>(std::min<std::uint32_t>(hb->custom_mode, 255)))) {
+        if (!t.failsafe_seen && t.failsafe_text.empty())
+          t.failsafe_text = StateName(hb->custom_mode);
         t.failsafe_seen = true;
       }
     } else if (const auto* mh = std::get_if<mav::UgvMagHeading>(&m)) {
@@ -286,7 +294,8 @@ void Session::OnMessage(const mav::Message& m) {
 
 template <class Pred>
 bool Session::WaitFor(Pred pred, double timeout_s, bool interruptible) {
-  const auto end = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(timeout_s));
+  const auto end = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                      std::chrono::duration<double>(timeout_s));
   std::unique_lock lock(mutex_);
   while (!pred(t_)) {
     if (interruptible && g_interrupted.load()) return false;
@@ -297,7 +306,8 @@ bool Session::WaitFor(Pred pred, double timeout_s, bool interruptible) {
   return true;
 }
 
-std::optional<std::uint8_t> Session::Command(std::uint16_t command, float p1, float p2, std::string* reason) {
+std::optional<std::uint8_t> Session::Command(std::uint16_t command, float p1, float p2,
+                                             std::string* reason) {
   mav::CommandLong c;
   c.command = command;
   c.param[0] = p1;
@@ -313,8 +323,8 @@ std::optional<std::uint8_t> Session::Command(std::uint16_t command, float p1, fl
     }
     c.confirmation = static_cast<std::uint8_t>(attempt);
     Send(c);
-    if (!WaitFor([&](const Telemetry& t) { return t.acks.at(command).second > acks_before; }, kAckTimeout_s,
-                 false)) {
+    if (!WaitFor([&](const Telemetry& t) { return t.acks.at(command).second > acks_before; },
+                 kAckTimeout_s, false)) {
       continue;
     }
     std::uint8_t result = 0;
@@ -326,7 +336,8 @@ std::optional<std::uint8_t> Session::Command(std::uint16_t command, float p1, fl
       // The firmware queues the STATUSTEXT with the reason right after the ACK.
       WaitFor([&](const Telemetry& t) { return t.statustexts > texts_before; }, 0.5, false);
       std::lock_guard lock(mutex_);
-      *reason = t_.statustexts > texts_before ? t_.statustext : fmt::format("COMMAND_ACK result {}", result);
+      *reason = t_.statustexts > texts_before ? t_.statustext
+                                              : fmt::format("COMMAND_ACK result {}", result);
     }
     return result;
   }
@@ -345,7 +356,8 @@ void Session::Connect() {
   fmt::print(stderr, "ugv teleop: waiting for the firmware's HEARTBEAT on udp {} (sending to {})\n",
              options_.udp_local, options_.udp_remote);
   if (!WaitFor([](const Telemetry& t) { return t.heartbeat; }, options_.connect_timeout_s)) {
-    if (g_interrupted.load()) throw std::runtime_error("interrupted while waiting for the firmware");
+    if (g_interrupted.load())
+      throw std::runtime_error("interrupted while waiting for the firmware");
     throw std::runtime_error(fmt::format(
         "no HEARTBEAT from the firmware within {:.1f} s: is ugv-firmware running and sending to {} "
         "(--udp-local), listening on {} (--udp-remote)?",
@@ -360,7 +372,8 @@ void Session::CalibrateIfNeeded() {
     std::lock_guard lock(mutex_);
     if (!t_.mag_calibrated || *t_.mag_calibrated) return;
   }
-  fmt::print(stderr, "ugv teleop: magnetometer uncalibrated: calibrating (the robot turns in place)\n");
+  fmt::print(stderr,
+             "ugv teleop: magnetometer uncalibrated: calibrating (the robot turns in place)\n");
   std::uint64_t texts_before = 0;
   {
     std::lock_guard lock(mutex_);
@@ -373,8 +386,8 @@ void Session::CalibrateIfNeeded() {
   std::string outcome;
   const bool finished = WaitFor(
       [&](const Telemetry& t) {
-        if (t.statustexts > texts_before &&
-            (t.statustext.rfind("calibration done", 0) == 0 || t.statustext.rfind("calibration failed", 0) == 0)) {
+        if (t.statustexts > texts_before && (t.statustext.rfind("calibration done", 0) == 0 ||
+                                             t.statustext.rfind("calibration failed", 0) == 0)) {
           outcome = t.statustext;
           return true;
         }
@@ -382,13 +395,15 @@ void Session::CalibrateIfNeeded() {
       },
       kCalibrationTimeout_s);
   if (!finished) {
-    if (g_interrupted.load()) throw std::runtime_error("interrupted during the magnetometer calibration");
-    throw std::runtime_error(fmt::format("the magnetometer calibration did not finish within {:.0f} s",
-                                         kCalibrationTimeout_s));
+    if (g_interrupted.load())
+      throw std::runtime_error("interrupted during the magnetometer calibration");
+    throw std::runtime_error(fmt::format(
+        "the magnetometer calibration did not finish within {:.0f} s", kCalibrationTimeout_s));
   }
   if (outcome.rfind("calibration failed", 0) == 0) throw std::runtime_error(outcome);
   // Arming needs the firmware back in SYS_SAFE.
-  WaitFor([](const Telemetry& t) { return t.state == static_cast<std::uint32_t>(FsmState::kSafe); }, 3.0);
+  WaitFor([](const Telemetry& t) { return t.state == static_cast<std::uint32_t>(FsmState::kSafe); },
+          3.0);
   calibrated_now_ = true;
   fmt::print(stderr, "ugv teleop: {}\n", outcome);
 }
@@ -411,16 +426,18 @@ void Session::Arm() {
   // The ACK says the firmware switched; its next HEARTBEAT (1 Hz) shows it, so
   // the status line is right from the first key on.
   WaitFor(
-      [](const Telemetry& t) { return t.armed && t.state == static_cast<std::uint32_t>(FsmState::kRunManual); },
+      [](const Telemetry& t) {
+        return t.armed && t.state == static_cast<std::uint32_t>(FsmState::kRunManual);
+      },
       1.5);
 }
 
 std::string Session::StatusLine(Stick s) const {
   std::lock_guard lock(mutex_);
   const bool stale = !t_.heartbeat || SecondsSince(t_.last_heartbeat) > 3.0;
-  return fmt::format("throttle {:+5d} steer {:+5d} | {} {} | wheels L {:+.3f} R {:+.3f} m/s | {}", s.throttle,
-                     s.steer, stale ? "NO LINK" : (t_.armed ? "armed" : "disarmed"), StateName(t_.state),
-                     t_.wheel_left_m_s, t_.wheel_right_m_s, t_.statustext);
+  return fmt::format("throttle {:+5d} steer {:+5d} | {} {} | wheels L {:+.3f} R {:+.3f} m/s | {}",
+                     s.throttle, s.steer, stale ? "NO LINK" : (t_.armed ? "armed" : "disarmed"),
+                     StateName(t_.state), t_.wheel_left_m_s, t_.wheel_right_m_s, t_.statustext);
 }
 
 int TerminalColumns() {
@@ -442,7 +459,8 @@ void Session::Drive() {
     t_.measuring = true;
   }
   fmt::print(stderr,
-             "ugv teleop: armed, SYS_RUN_MANUAL: arrows/WASD step the stick by {}, space stops, q quits{}\n",
+             "ugv teleop: armed, SYS_RUN_MANUAL: arrows/WASD step the stick by {}, space stops, q "
+             "quits{}\n",
              options_.step, terminal_ ? "" : " (scripted input from stdin)");
   std::array<char, 256> buf{};
   while (!g_interrupted.load()) {
@@ -476,7 +494,8 @@ void Session::Drive() {
     int timeout_ms = 50;
     if (!pending.empty()) {
       timeout_ms = static_cast<int>(std::clamp<long>(
-          std::chrono::duration_cast<std::chrono::milliseconds>(resume_at - Clock::now()).count(), 0, 50));
+          std::chrono::duration_cast<std::chrono::milliseconds>(resume_at - Clock::now()).count(),
+          0, 50));
     }
     if (eof) {
       std::this_thread::sleep_for(std::chrono::milliseconds(timeout_ms));
@@ -489,6 +508,9 @@ void Session::Drive() {
       continue;
     }
     const ssize_t n = ::read(STDIN_FILENO, buf.data(), buf.size());
+    // A terminal in VMIN = 0 mode reads 0 bytes when nothing is there; only a
+    // hang-up ends it. For a pipe or file, 0 is the end of the script.
+    if (n == 0 && terminal_ && (p.revents & (POLLHUP | POLLERR)) == 0) continue;
     if (n == 0 || (n < 0 && errno != EINTR && errno != EAGAIN)) {
       eof = true;
       continue;
@@ -514,7 +536,8 @@ bool Session::Shutdown() {
                             static_cast<float>(FsmState::kSafe), &reason);
   sending_stick_.store(false);
   if (!safe || *safe != mav::kResultAccepted) {
-    fmt::print(stderr, "ugv teleop: selecting SYS_SAFE failed: {}\n", safe ? reason : "no COMMAND_ACK");
+    fmt::print(stderr, "ugv teleop: selecting SYS_SAFE failed: {}\n",
+               safe ? reason : "no COMMAND_ACK");
     ok = false;
   }
   const auto disarm = Command(mav::kCmdComponentArmDisarm, 0.0f, 0.0f, &reason);
@@ -539,17 +562,21 @@ bool Session::Shutdown() {
 
 void Session::PrintSummary(bool clean) const {
   std::lock_guard lock(mutex_);
-  const double duration_s =
-      drive_end_ > drive_start_ ? std::chrono::duration<double>(drive_end_ - drive_start_).count() : 0.0;
+  const double duration_s = drive_end_ > drive_start_
+                                ? std::chrono::duration<double>(drive_end_ - drive_start_).count()
+                                : 0.0;
   double forward_m = 0.0;
   if (t_.start_pose && t_.truth) {
     // Displacement along the heading at the start of driving.
     const Pose& a = *t_.start_pose;
-    forward_m = (t_.last_pose.x_m - a.x_m) * std::cos(a.psi_rad) + (t_.last_pose.y_m - a.y_m) * std::sin(a.psi_rad);
+    forward_m = (t_.last_pose.x_m - a.x_m) * std::cos(a.psi_rad) +
+                (t_.last_pose.y_m - a.y_m) * std::sin(a.psi_rad);
   }
   if (options_.json) {
     nlohmann::json j;
-    auto pose = [](const Pose& p) { return nlohmann::json{{"x_m", p.x_m}, {"y_m", p.y_m}, {"psi_rad", p.psi_rad}}; };
+    auto pose = [](const Pose& p) {
+      return nlohmann::json{{"x_m", p.x_m}, {"y_m", p.y_m}, {"psi_rad", p.psi_rad}};
+    };
     j["ok"] = clean;
     j["keys"] = keys_;
     j["drive_duration_s"] = duration_s;
@@ -575,8 +602,9 @@ void Session::PrintSummary(bool clean) const {
   }
   std::string truth = "no UGV_TRUTH received (firmware started with --no-truth?)";
   if (t_.start_pose) {
-    truth = fmt::format("drove {:.3f} m ({:+.3f} m forward), final pose ({:.3f}, {:.3f}) m, {:.3f} rad", t_.path_m,
-                        forward_m, t_.last_pose.x_m, t_.last_pose.y_m, WrapAngle(t_.last_pose.psi_rad));
+    truth = fmt::format(
+        "drove {:.3f} m ({:+.3f} m forward), final pose ({:.3f}, {:.3f}) m, {:.3f} rad", t_.path_m,
+        forward_m, t_.last_pose.x_m, t_.last_pose.y_m, WrapAngle(t_.last_pose.psi_rad));
   }
   fmt::print("teleop: {} keys in {:.1f} s, {}; {}, {}{}\n", keys_, duration_s, truth,
              t_.armed ? "armed" : "disarmed", StateName(t_.state),
@@ -605,7 +633,8 @@ int Session::Run() {
   StopThreads();
   PrintSummary(clean);
   if (!clean) {
-    throw std::runtime_error("the firmware did not confirm SYS_SAFE and disarmed: check it (shell `disarm`)");
+    throw std::runtime_error(
+        "the firmware did not confirm SYS_SAFE and disarmed: check it (shell `disarm`)");
   }
   return 0;
 }
@@ -617,7 +646,8 @@ mav::SecretKey ReadKeyFile(const std::string& path) {
   ss << in.rdbuf();
   const auto key = mav::ParseHexKey(ss.str());
   if (!key) {
-    throw InputError(fmt::format("--signing-key {}: expected the 32-byte secret as 64 hexadecimal characters", path));
+    throw InputError(fmt::format(
+        "--signing-key {}: expected the 32-byte secret as 64 hexadecimal characters", path));
   }
   return *key;
 }
@@ -627,7 +657,7 @@ mav::SecretKey ReadKeyFile(const std::string& path) {
 class SignalGuard {
  public:
   SignalGuard() {
-    struct sigaction sa{};
+    struct sigaction sa {};
     sa.sa_handler = OnTeleopSignal;
     sigemptyset(&sa.sa_mask);
     ::sigaction(SIGINT, &sa, &old_int_);
@@ -641,7 +671,8 @@ class SignalGuard {
   SignalGuard& operator=(const SignalGuard&) = delete;
 
  private:
-  struct sigaction old_int_{}, old_term_{};
+  struct sigaction old_int_ {
+  }, old_term_{};
 };
 
 const bool kRegistered = RegisterCommand({
@@ -651,25 +682,33 @@ const bool kRegistered = RegisterCommand({
     [](CLI::App& app) -> RunFn {
       auto o = std::make_shared<Options>();
       app.footer(
-          "Keys: arrow up/w and down/s step the throttle, arrow left/a and right/d step the steering,\n"
-          "space zeroes both (stop), q (or Ctrl-C, Ctrl-D) quits. A terminal sends no key-up events,\n"
+          "Keys: arrow up/w and down/s step the throttle, arrow left/a and right/d step the "
+          "steering,\n"
+          "space zeroes both (stop), q (or Ctrl-C, Ctrl-D) quits. A terminal sends no key-up "
+          "events,\n"
           "so the stick is not held: each press moves it one --step and it stays there.\n"
-          "On start: waits for the firmware's HEARTBEAT, runs the magnetometer calibration when the\n"
+          "On start: waits for the firmware's HEARTBEAT, runs the magnetometer calibration when "
+          "the\n"
           "firmware reports it uncalibrated (the robot turns in place ~3 s), arms and selects\n"
           "SYS_RUN_MANUAL. On q, end of input or Ctrl-C: zero stick, SYS_SAFE, disarm.\n"
-          "When stdin is not a terminal, its bytes are the keys (scripted input): the same keys and\n"
-          "escape sequences, '.' waits 0.1 s, other bytes are ignored, end of input quits; a summary\n"
+          "When stdin is not a terminal, its bytes are the keys (scripted input): the same keys "
+          "and\n"
+          "escape sequences, '.' waits 0.1 s, other bytes are ignored, end of input quits; a "
+          "summary\n"
           "line (or with --json a JSON object) is printed at the end, e.g.\n"
           "  printf 'www..........  q' | ugv teleop --json");
-      app.add_option("--udp-local", o->udp_local, "HOST:PORT where the firmware's telemetry is received")
+      app.add_option("--udp-local", o->udp_local,
+                     "HOST:PORT where the firmware's telemetry is received")
           ->capture_default_str();
       app.add_option("--udp-remote", o->udp_remote, "HOST:PORT of the firmware (its --udp-local)")
           ->capture_default_str();
-      app.add_option("--signing-key", o->key_file, "File with the 32-byte signing secret as 64 hex characters");
+      app.add_option("--signing-key", o->key_file,
+                     "File with the 32-byte signing secret as 64 hex characters");
       app.add_option("--step", o->step, "Stick step per key press (stick units, full stick = 1000)")
           ->capture_default_str()
           ->check(CLI::Range(1, 1000));
-      app.add_option("--connect-timeout", o->connect_timeout_s, "Seconds to wait for the firmware's HEARTBEAT")
+      app.add_option("--connect-timeout", o->connect_timeout_s,
+                     "Seconds to wait for the firmware's HEARTBEAT")
           ->capture_default_str()
           ->check(CLI::Range(0.1, 3600.0));
       app.add_flag("--json", o->json, "Print the final summary as a JSON object");
@@ -677,7 +716,7 @@ const bool kRegistered = RegisterCommand({
         const host::SocketAddress local = host::ParseSocketAddress(o->udp_local, "--udp-local");
         const host::SocketAddress remote = host::ParseSocketAddress(o->udp_remote, "--udp-remote");
         mav::LinkConfig cfg;
-        cfg.sysid = 255;  // a ground station
+        cfg.sysid = 255;   // a ground station
         cfg.compid = 190;  // MAV_COMP_ID_MISSIONPLANNER
         if (!o->key_file.empty()) cfg.key = ReadKeyFile(o->key_file);
         host::UdpSocket socket(local, remote);

@@ -8,27 +8,49 @@ namespace ugv::cli::teleop {
 
 const char* ToString(Key k) {
   switch (k) {
-    case Key::kUp: return "up";
-    case Key::kDown: return "down";
-    case Key::kLeft: return "left";
-    case Key::kRight: return "right";
-    case Key::kStop: return "stop";
-    case Key::kQuit: return "quit";
-    case Key::kPause: return "pause";
+    case Key::kUp:
+      return "up";
+    case Key::kDown:
+      return "down";
+    case Key::kLeft:
+      return "left";
+    case Key::kRight:
+      return "right";
+    case Key::kStop:
+      return "stop";
+    case Key::kQuit:
+      return "quit";
+    case Key::kPause:
+      return "pause";
   }
   return "?";
 }
 
 std::optional<Key> KeyDecoder::Plain(char c) const {
   switch (c) {
-    case 'w': case 'W': return Key::kUp;
-    case 's': case 'S': return Key::kDown;
-    case 'a': case 'A': return Key::kLeft;
-    case 'd': case 'D': return Key::kRight;
-    case ' ': return Key::kStop;
-    case 'q': case 'Q': case 0x03: case 0x04: return Key::kQuit;
-    case '.': return Key::kPause;
-    default: return std::nullopt;
+    case 'w':
+    case 'W':
+      return Key::kUp;
+    case 's':
+    case 'S':
+      return Key::kDown;
+    case 'a':
+    case 'A':
+      return Key::kLeft;
+    case 'd':
+    case 'D':
+      return Key::kRight;
+    case ' ':
+      return Key::kStop;
+    case 'q':
+    case 'Q':
+    case 0x03:
+    case 0x04:
+      return Key::kQuit;
+    case '.':
+      return Key::kPause;
+    default:
+      return std::nullopt;
   }
 }
 
@@ -66,10 +88,14 @@ std::vector<Key> KeyDecoder::Feed(std::string_view bytes) {
         }
         state_ = State::kIdle;
         if (u >= 0x40 && u <= 0x7e) {  // final byte
-          if (c == 'A') keys.push_back(Key::kUp);
-          else if (c == 'B') keys.push_back(Key::kDown);
-          else if (c == 'C') keys.push_back(Key::kRight);
-          else if (c == 'D') keys.push_back(Key::kLeft);
+          if (c == 'A')
+            keys.push_back(Key::kUp);
+          else if (c == 'B')
+            keys.push_back(Key::kDown);
+          else if (c == 'C')
+            keys.push_back(Key::kRight);
+          else if (c == 'D')
+            keys.push_back(Key::kLeft);
           // other final bytes: Home, End, F-keys, ...: not ours
         } else if (c == '\x1b') {
           state_ = State::kEscape;  // a broken sequence followed by a new one
@@ -84,13 +110,24 @@ std::vector<Key> KeyDecoder::Feed(std::string_view bytes) {
 Stick ApplyKey(Stick s, Key k, int step) {
   step = std::clamp(step, 1, kStickMax);
   switch (k) {
-    case Key::kUp: s.throttle += step; break;
-    case Key::kDown: s.throttle -= step; break;
-    case Key::kLeft: s.steer -= step; break;
-    case Key::kRight: s.steer += step; break;
-    case Key::kStop: s = Stick{}; break;
+    case Key::kUp:
+      s.throttle += step;
+      break;
+    case Key::kDown:
+      s.throttle -= step;
+      break;
+    case Key::kLeft:
+      s.steer -= step;
+      break;
+    case Key::kRight:
+      s.steer += step;
+      break;
+    case Key::kStop:
+      s = Stick{};
+      break;
     case Key::kQuit:
-    case Key::kPause: break;
+    case Key::kPause:
+      break;
   }
   s.throttle = std::clamp(s.throttle, -kStickMax, kStickMax);
   s.steer = std::clamp(s.steer, -kStickMax, kStickMax);
@@ -101,8 +138,8 @@ RawTerminal::RawTerminal(int fd) : fd_(fd) {
   if (!::isatty(fd_) || ::tcgetattr(fd_, &saved_) != 0) return;
   termios raw = saved_;
   raw.c_lflag &= ~static_cast<tcflag_t>(ICANON | ECHO);  // byte by byte, no echo; ISIG stays
-  raw.c_iflag &= ~static_cast<tcflag_t>(IXON | ICRNL);   // Ctrl-S/Ctrl-Q are bytes, not flow control
-  raw.c_cc[VMIN] = 0;                                    // reads never block (poll decides)
+  raw.c_iflag &= ~static_cast<tcflag_t>(IXON | ICRNL);  // Ctrl-S/Ctrl-Q are bytes, not flow control
+  raw.c_cc[VMIN] = 0;                                   // reads never block (poll decides)
   raw.c_cc[VTIME] = 0;
   active_ = ::tcsetattr(fd_, TCSANOW, &raw) == 0;
 }

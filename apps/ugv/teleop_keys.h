@@ -11,9 +11,10 @@
 // byte; RawTerminal is the termios side (non-canonical, no echo), restored by
 // its destructor.
 
+#include <termios.h>
+
 #include <optional>
 #include <string_view>
-#include <termios.h>
 #include <vector>
 
 namespace ugv::cli::teleop {

@@ -14,14 +14,17 @@ using Keys = std::vector<Key>;
 
 TEST(TeleopKeys, WasdAndSpaceAndQuitInBothCases) {
   KeyDecoder d;
-  EXPECT_EQ(d.Feed("wasdWASD q.Q"), (Keys{Key::kUp, Key::kLeft, Key::kDown, Key::kRight, Key::kUp, Key::kLeft,
-                                         Key::kDown, Key::kRight, Key::kStop, Key::kQuit, Key::kPause, Key::kQuit}));
+  EXPECT_EQ(d.Feed("wasdWASD q.Q"),
+            (Keys{Key::kUp, Key::kLeft, Key::kDown, Key::kRight, Key::kUp, Key::kLeft, Key::kDown,
+                  Key::kRight, Key::kStop, Key::kQuit, Key::kPause, Key::kQuit}));
 }
 
 TEST(TeleopKeys, ArrowEscapeSequencesInNormalAndApplicationCursorMode) {
   KeyDecoder d;
-  EXPECT_EQ(d.Feed("\x1b[A\x1b[B\x1b[C\x1b[D"), (Keys{Key::kUp, Key::kDown, Key::kRight, Key::kLeft}));
-  EXPECT_EQ(d.Feed("\x1bOA\x1bOB\x1bOC\x1bOD"), (Keys{Key::kUp, Key::kDown, Key::kRight, Key::kLeft}));
+  EXPECT_EQ(d.Feed("\x1b[A\x1b[B\x1b[C\x1b[D"),
+            (Keys{Key::kUp, Key::kDown, Key::kRight, Key::kLeft}));
+  EXPECT_EQ(d.Feed("\x1bOA\x1bOB\x1bOC\x1bOD"),
+            (Keys{Key::kUp, Key::kDown, Key::kRight, Key::kLeft}));
 }
 
 TEST(TeleopKeys, ArrowWithModifierParametersIsStillAnArrow) {

@@ -31,7 +31,8 @@ inline std::string Slurp(const fs::path& p) {
 }
 
 inline fs::path ScratchDir(const std::string& tag) {
-  const fs::path p = fs::temp_directory_path() / ("ugv_teleop_" + tag + "_" + std::to_string(::getpid()));
+  const fs::path p =
+      fs::temp_directory_path() / ("ugv_teleop_" + tag + "_" + std::to_string(::getpid()));
   fs::remove_all(p);
   fs::create_directories(p);
   return p;
@@ -64,8 +65,8 @@ inline bool WaitUntil(const std::function<bool()>& pred, double timeout_s) {
 class Child {
  public:
   /// stdin_file empty: stdin is a pipe (see WriteStdin/CloseStdin).
-  Child(const std::vector<std::string>& argv, const fs::path& stdout_file, const fs::path& stderr_file,
-        const std::string& stdin_file = "") {
+  Child(const std::vector<std::string>& argv, const fs::path& stdout_file,
+        const fs::path& stderr_file, const std::string& stdin_file = "") {
     int pipe_fds[2] = {-1, -1};
     if (stdin_file.empty() && ::pipe(pipe_fds) != 0) return;
     pid_ = ::fork();
@@ -145,9 +146,11 @@ inline void WriteTwinCalibration(const fs::path& storage_dir) {
 /// The real firmware on loopback: MAVLink in on `fw_port`, telemetry to `gcs_port`.
 struct FirmwareProcess {
   FirmwareProcess(const fs::path& dir, int fw_port, int gcs_port, double link_timeout_s = 0.5)
-      : child({std::string(UGV_BIN_DIR) + "/ugv-firmware", "--udp-local", "127.0.0.1:" + std::to_string(fw_port),
-               "--udp-remote", "127.0.0.1:" + std::to_string(gcs_port), "--storage", (dir / "storage").string(),
-               "--shell-port", "0", "--no-terminal", "--link-timeout", std::to_string(link_timeout_s)},
+      : child({std::string(UGV_BIN_DIR) + "/ugv-firmware", "--udp-local",
+               "127.0.0.1:" + std::to_string(fw_port), "--udp-remote",
+               "127.0.0.1:" + std::to_string(gcs_port), "--storage", (dir / "storage").string(),
+               "--shell-port", "0", "--no-terminal", "--link-timeout",
+               std::to_string(link_timeout_s)},
               dir / "firmware.out", dir / "firmware.err", "/dev/null") {}
   ~FirmwareProcess() { Stop(); }
   int Stop() {

@@ -2,17 +2,16 @@
 // loopback UDP, driven by scripted input, killed mid-drive (failsafe), and
 // driven through a real terminal (tmux).
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
 #include <poll.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdlib>
-#include <regex>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <regex>
 
 #include "process.h"
 #include "ugv/mavlink/link.h"
@@ -26,7 +25,8 @@ using ::testing::HasSubstr;
 std::string Ugv() { return std::string(UGV_BIN_DIR) + "/ugv"; }
 
 std::vector<std::string> TeleopArgs(int gcs_port, int fw_port, bool json) {
-  std::vector<std::string> a = {Ugv(), "teleop", "--udp-local", "127.0.0.1:" + std::to_string(gcs_port),
+  std::vector<std::string> a = {Ugv(),          "teleop",
+                                "--udp-local",  "127.0.0.1:" + std::to_string(gcs_port),
                                 "--udp-remote", "127.0.0.1:" + std::to_string(fw_port)};
   if (json) a.push_back("--json");
   return a;
@@ -53,8 +53,8 @@ std::vector<ActuationRow> ReadActuationLog(const fs::path& storage) {
     while (std::getline(in, line)) {
       ActuationRow r{};
       char state[32] = {};
-      if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%31[A-Z_],%d", &r.time_s, &r.pwm_left_us, &r.pwm_right_us, state,
-                      &r.armed) == 5) {
+      if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%31[A-Z_],%d", &r.time_s, &r.pwm_left_us,
+                      &r.pwm_right_us, state, &r.armed) == 5) {
         r.state = state;
         rows.push_back(r);
       }
@@ -76,7 +76,8 @@ TEST(TeleopEndToEnd, ScriptedDriveMovesForwardStopsAndDisarms) {
   const int fw_port = FreeUdpPort(), gcs_port = FreeUdpPort();
   FirmwareProcess fw(dir, fw_port, gcs_port);
   ASSERT_TRUE(fw.child.started());
-  std::ofstream(dir / "keys.txt") << "wwww" << std::string(25, '.') << " " << std::string(10, '.') << "q";
+  std::ofstream(dir / "keys.txt") << "wwww" << std::string(25, '.') << " " << std::string(10, '.')
+                                  << "q";
   Child teleop(TeleopArgs(gcs_port, fw_port, true), dir / "teleop.out", dir / "teleop.err",
                (dir / "keys.txt").string());
   const int status = teleop.Wait(40.0);
@@ -88,10 +89,12 @@ TEST(TeleopEndToEnd, ScriptedDriveMovesForwardStopsAndDisarms) {
   EXPECT_TRUE(j["ok"].get<bool>());
   EXPECT_TRUE(j["calibrated_magnetometer"].get<bool>());
   EXPECT_EQ(j["keys"].get<int>(), 6);  // w w w w space q
-  std::printf("[ measured ] forward %.3f m, path %.3f m, max speed %.3f m/s\n", j["forward_m"].get<double>(),
-              j["distance_m"].get<double>(), j["max_speed_m_s"].get<double>());
+  std::printf("[ measured ] forward %.3f m, path %.3f m, max speed %.3f m/s\n",
+              j["forward_m"].get<double>(), j["distance_m"].get<double>(),
+              j["max_speed_m_s"].get<double>());
   EXPECT_GT(j["forward_m"].get<double>(), 0.1) << j.dump();
-  EXPECT_LE(j["distance_m"].get<double>(), j["forward_m"].get<double>() + 0.05) << "straight line, 5 cm";
+  EXPECT_LE(j["distance_m"].get<double>(), j["forward_m"].get<double>() + 0.05)
+      << "straight line, 5 cm";
   EXPECT_LT(std::abs(j["final_speed_m_s"].get<double>()), 0.01) << "stopped (twin truth), 1 cm/s";
   EXPECT_FALSE(j["armed"].get<bool>());
   EXPECT_EQ(j["state"].get<std::string>(), "SYS_SAFE");
@@ -137,7 +140,9 @@ TEST(TeleopEndToEnd, ArmingRefusalReportsTheFirmwaresReason) {
   std::smatch m;
   std::string fw_err;
   const std::regex shell(R"(shell tcp 127\.0\.0\.1:([0-9]+))");
-  ASSERT_TRUE(WaitUntil([&] { return std::regex_search(fw_err = Slurp(dir / "firmware.err"), m, shell); }, 5.0)) << fw_err;
+  ASSERT_TRUE(WaitUntil(
+      [&] { return std::regex_search(fw_err = Slurp(dir / "firmware.err"), m, shell); }, 5.0))
+      << fw_err;
   const int shell_fd = ::socket(AF_INET, SOCK_STREAM, 0);
   sockaddr_in a{};
   a.sin_family = AF_INET;
@@ -146,12 +151,14 @@ TEST(TeleopEndToEnd, ArmingRefusalReportsTheFirmwaresReason) {
   ASSERT_EQ(::connect(shell_fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)), 0);
   const std::string line = "calibration\n";
   ASSERT_EQ(::write(shell_fd, line.data(), line.size()), static_cast<ssize_t>(line.size()));
-  Child teleop(TeleopArgs(gcs_port, fw_port, false), dir / "teleop.out", dir / "teleop.err", "/dev/null");
+  Child teleop(TeleopArgs(gcs_port, fw_port, false), dir / "teleop.out", dir / "teleop.err",
+               "/dev/null");
   EXPECT_EQ(teleop.Wait(15.0), 1);
   ::close(shell_fd);
   const std::string err = Slurp(dir / "teleop.err");
   // The firmware's words (commander.cpp), passed through unchanged.
-  EXPECT_THAT(err, HasSubstr("ugv teleop: error: arming refused: state does not allow arming\n")) << err;
+  EXPECT_THAT(err, HasSubstr("ugv teleop: error: arming refused: state does not allow arming\n"))
+      << err;
   EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 2) << err;  // "waiting ..." + the error
   EXPECT_EQ(Slurp(dir / "teleop.out"), "");
 }
@@ -167,7 +174,8 @@ TEST(TeleopEndToEnd, SigkillWhileDrivingTriggersTheFirmwareFailsafe) {
   constexpr double kLinkTimeout_s = 0.5;
   FirmwareProcess fw(dir, fw_port, gcs_port, kLinkTimeout_s);
   Child teleop(TeleopArgs(gcs_port, fw_port, false), dir / "teleop.out", dir / "teleop.err");
-  ASSERT_TRUE(WaitUntil([&] { return Slurp(dir / "teleop.err").find("SYS_RUN_MANUAL") != std::string::npos; }, 15.0))
+  ASSERT_TRUE(WaitUntil(
+      [&] { return Slurp(dir / "teleop.err").find("SYS_RUN_MANUAL") != std::string::npos; }, 15.0))
       << Slurp(dir / "teleop.err");
   teleop.WriteStdin("wwww");
   std::this_thread::sleep_for(std::chrono::milliseconds(800));
@@ -181,7 +189,8 @@ TEST(TeleopEndToEnd, SigkillWhileDrivingTriggersTheFirmwareFailsafe) {
   a.sin_family = AF_INET;
   a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
   a.sin_port = htons(static_cast<std::uint16_t>(gcs_port));
-  ASSERT_TRUE(WaitUntil([&] { return ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)) == 0; }, 2.0));
+  ASSERT_TRUE(
+      WaitUntil([&] { return ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)) == 0; }, 2.0));
   mav::LinkConfig cfg;
   cfg.sysid = 254;
   mav::Link link(cfg);
@@ -194,25 +203,29 @@ TEST(TeleopEndToEnd, SigkillWhileDrivingTriggersTheFirmwareFailsafe) {
     if (::poll(&p, 1, 20) <= 0) continue;
     const ssize_t n = ::recv(fd, buf.data(), buf.size(), 0);
     if (n <= 0) continue;
-    link.Receive(std::span<const std::uint8_t>(buf.data(), static_cast<std::size_t>(n)), 0,
-                 [&](const mav::FrameView&, const mav::Message& m) {
-                   const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count();
-                   if (const auto* s = std::get_if<mav::ServoOutputRaw>(&m)) {
-                     if (!zero_after_s && s->servo_raw[0] == 20000 && s->servo_raw[1] == 20000) zero_after_s = t;
-                   } else if (const auto* hb = std::get_if<mav::Heartbeat>(&m)) {
-                     if (hb->custom_mode == kFailsafeLinkMode) {
-                       failsafe_heartbeat = true;
-                       armed_in_failsafe = (hb->base_mode & mav::kModeFlagSafetyArmed) != 0;
-                     }
-                   } else if (const auto* txt = std::get_if<mav::Statustext>(&m)) {
-                     if (txt->view().find("FAILSAFE: link lost") != std::string_view::npos) failsafe_text = true;
-                   }
-                 });
+    link.Receive(
+        std::span<const std::uint8_t>(buf.data(), static_cast<std::size_t>(n)), 0,
+        [&](const mav::FrameView&, const mav::Message& m) {
+          const double t =
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count();
+          if (const auto* s = std::get_if<mav::ServoOutputRaw>(&m)) {
+            if (!zero_after_s && s->servo_raw[0] == 20000 && s->servo_raw[1] == 20000)
+              zero_after_s = t;
+          } else if (const auto* hb = std::get_if<mav::Heartbeat>(&m)) {
+            if (hb->custom_mode == kFailsafeLinkMode) {
+              failsafe_heartbeat = true;
+              armed_in_failsafe = (hb->base_mode & mav::kModeFlagSafetyArmed) != 0;
+            }
+          } else if (const auto* txt = std::get_if<mav::Statustext>(&m)) {
+            if (txt->view().find("FAILSAFE: link lost") != std::string_view::npos)
+              failsafe_text = true;
+          }
+        });
   }
   ::close(fd);
   ASSERT_TRUE(zero_after_s.has_value());
-  std::printf("[ measured ] SERVO_OUTPUT_RAW at 0 %.3f s after SIGKILL (link timeout %.1f s)\n", *zero_after_s,
-              kLinkTimeout_s);
+  std::printf("[ measured ] SERVO_OUTPUT_RAW at 0 %.3f s after SIGKILL (link timeout %.1f s)\n",
+              *zero_after_s, kLinkTimeout_s);
   // T plus the SERVO_OUTPUT_RAW period (0.1 s) plus 0.2 s for a busy machine.
   EXPECT_LT(*zero_after_s, kLinkTimeout_s + 0.3);
   EXPECT_TRUE(failsafe_text);
@@ -226,7 +239,8 @@ TEST(TeleopEndToEnd, SigkillWhileDrivingTriggersTheFirmwareFailsafe) {
     return r.state == kRunManual && r.pwm_left_us > 9000;
   });
   ASSERT_NE(driving, rows.end());
-  const auto failsafe = std::find_if(driving, rows.end(), [](const ActuationRow& r) { return r.state == kFailsafeLink; });
+  const auto failsafe = std::find_if(
+      driving, rows.end(), [](const ActuationRow& r) { return r.state == kFailsafeLink; });
   ASSERT_NE(failsafe, rows.end());
   EXPECT_EQ(failsafe->armed, 0);
   EXPECT_EQ(failsafe->pwm_left_us, 0.0);
@@ -235,7 +249,8 @@ TEST(TeleopEndToEnd, SigkillWhileDrivingTriggersTheFirmwareFailsafe) {
   const auto last_drive = std::find_if(std::make_reverse_iterator(failsafe), rows.rend(),
                                        [](const ActuationRow& r) { return r.pwm_left_us != 0.0; });
   ASSERT_NE(last_drive, rows.rend());
-  EXPECT_LT(failsafe->time_s - last_drive->time_s, 0.1) << "the motors ran until the failsafe stopped them";
+  EXPECT_LT(failsafe->time_s - last_drive->time_s, 0.1)
+      << "the motors ran until the failsafe stopped them";
 }
 
 // ---- A real terminal: tmux. ----
@@ -247,12 +262,14 @@ int Sh(const std::string& cmd) {
 
 class Tmux {
  public:
-  explicit Tmux(const fs::path& dir) : socket_("ugv_teleop_" + std::to_string(::getpid())), dir_(dir) {}
+  explicit Tmux(const fs::path& dir)
+      : socket_("ugv_teleop_" + std::to_string(::getpid())), dir_(dir) {}
   ~Tmux() { Sh(Prefix() + "kill-server >/dev/null 2>&1"); }
   std::string Prefix() const { return "tmux -L " + socket_ + " "; }
   int Start(const std::string& command) {
     std::ofstream(dir_ / "run.sh") << command << "\n";
-    return Sh(Prefix() + "new-session -d -s teleop -x 180 -y 20 'sh " + (dir_ / "run.sh").string() + "'");
+    return Sh(Prefix() + "new-session -d -s teleop -x 180 -y 20 'sh " + (dir_ / "run.sh").string() +
+              "'");
   }
   void Keys(const std::string& keys) { Sh(Prefix() + "send-keys -t teleop " + keys); }
   std::string Capture() {
@@ -277,7 +294,8 @@ std::string StatusLine(const std::string& pane) {
 }
 
 TEST(TeleopTerminal, ArrowKeysInTmuxDriveAndQRestoresTheTerminal) {
-  if (Sh("tmux -V >/dev/null 2>&1") != 0) GTEST_SKIP() << "tmux is not installed (scripts/install-deps.sh)";
+  if (Sh("tmux -V >/dev/null 2>&1") != 0)
+    GTEST_SKIP() << "tmux is not installed (scripts/install-deps.sh)";
   const fs::path dir = ScratchDir("tmux");
   WriteTwinCalibration(dir / "storage");
   const int fw_port = FreeUdpPort(), gcs_port = FreeUdpPort();
@@ -286,17 +304,25 @@ TEST(TeleopTerminal, ArrowKeysInTmuxDriveAndQRestoresTheTerminal) {
   std::string cmd;
   for (const auto& a : TeleopArgs(gcs_port, fw_port, false)) cmd += a + " ";
   // After teleop: its exit status and the terminal settings it left behind.
-  ASSERT_EQ(tmux.Start(cmd + "2>" + (dir / "teleop.err").string() + "; echo $? > " + (dir / "exit").string() +
-                       "; stty -a > " + (dir / "stty").string() + "; sleep 30"),
-            0);
-  ASSERT_TRUE(WaitUntil([&] { return Slurp(dir / "teleop.err").find("SYS_RUN_MANUAL") != std::string::npos; }, 15.0))
+  ASSERT_EQ(
+      tmux.Start(cmd + "2>" + (dir / "teleop.err").string() + "; echo $? > " +
+                 (dir / "exit").string() + "; stty -a > " + (dir / "stty").string() + "; sleep 30"),
+      0);
+  ASSERT_TRUE(WaitUntil(
+      [&] { return Slurp(dir / "teleop.err").find("SYS_RUN_MANUAL") != std::string::npos; }, 15.0))
       << Slurp(dir / "teleop.err");
-  ASSERT_TRUE(WaitUntil([&] { return StatusLine(tmux.Capture()).find("| armed SYS_RUN_MANUAL |") != std::string::npos; },
-                        3.0))
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        return StatusLine(tmux.Capture()).find("| armed SYS_RUN_MANUAL |") != std::string::npos;
+      },
+      3.0))
       << tmux.Capture();
   tmux.Keys("Up Up Up Up Right");
-  ASSERT_TRUE(WaitUntil([&] { return StatusLine(tmux.Capture()).find("throttle  +800 steer  +200") != std::string::npos; },
-                        3.0))
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        return StatusLine(tmux.Capture()).find("throttle  +800 steer  +200") != std::string::npos;
+      },
+      3.0))
       << tmux.Capture();
   // The status line shows the firmware armed in manual mode and the tracks turning.
   const std::regex wheels(R"(wheels L ([-+][0-9.]+) R ([-+][0-9.]+) m/s)");
@@ -305,7 +331,8 @@ TEST(TeleopTerminal, ArrowKeysInTmuxDriveAndQRestoresTheTerminal) {
   const bool moving = WaitUntil(
       [&] {
         line = StatusLine(tmux.Capture());
-        return std::regex_search(line, m, wheels) && std::stod(m[1].str()) > 0.05 && std::stod(m[2].str()) > 0.02;
+        return std::regex_search(line, m, wheels) && std::stod(m[1].str()) > 0.05 &&
+               std::stod(m[2].str()) > 0.02;
       },
       4.0);
   EXPECT_TRUE(moving) << line;
@@ -314,13 +341,14 @@ TEST(TeleopTerminal, ArrowKeysInTmuxDriveAndQRestoresTheTerminal) {
   EXPECT_TRUE(WaitUntil(
       [&] {
         line = StatusLine(tmux.Capture());
-        return line.find("throttle    +0 steer    +0") != std::string::npos && std::regex_search(line, m, wheels) &&
-               std::abs(std::stod(m[1].str())) < 0.01;
+        return line.find("throttle    +0 steer    +0") != std::string::npos &&
+               std::regex_search(line, m, wheels) && std::abs(std::stod(m[1].str())) < 0.01;
       },
       4.0))
       << line;
   tmux.Keys("q");
-  ASSERT_TRUE(WaitUntil([&] { return fs::exists(dir / "stty") && !Slurp(dir / "stty").empty(); }, 10.0))
+  ASSERT_TRUE(
+      WaitUntil([&] { return fs::exists(dir / "stty") && !Slurp(dir / "stty").empty(); }, 10.0))
       << tmux.Capture();
   EXPECT_EQ(Slurp(dir / "exit"), "0\n") << Slurp(dir / "teleop.err");
   const std::string pane = tmux.Capture();
