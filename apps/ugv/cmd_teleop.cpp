@@ -535,7 +535,14 @@ bool Session::Shutdown() {
   const auto safe = Command(mav::kCmdDoSetMode, static_cast<float>(mav::kModeFlagCustomModeEnabled),
                             static_cast<float>(FsmState::kSafe), &reason);
   sending_stick_.store(false);
-  if (!safe || *safe != mav::kResultAccepted) {
+  bool in_failure = false;
+  {
+    std::lock_guard lock(mutex_);
+    in_failure = firmware::IsFailure(static_cast<FsmState>(std::min<std::uint32_t>(t_.state, 255)));
+  }
+  // A failure state has stopped the motors and disarmed already; it leaves to
+  // SYS_SAFE by itself (docs/firmware.md), so a refused select_safe is no fault.
+  if (!safe || (*safe != mav::kResultAccepted && !in_failure)) {
     fmt::print(stderr, "ugv teleop: selecting SYS_SAFE failed: {}\n",
                safe ? reason : "no COMMAND_ACK");
     ok = false;
