@@ -11,7 +11,6 @@
 #include <cmath>
 #include <cstdlib>
 #include <nlohmann/json.hpp>
-#include <regex>
 
 #include "process.h"
 #include "ugv/mavlink/link.h"
@@ -23,6 +22,21 @@ namespace mav = ugv::mavlink;
 using ::testing::HasSubstr;
 
 std::string Ugv() { return std::string(UGV_BIN_DIR) + "/ugv"; }
+
+/// The shell port the firmware printed ("shell tcp 127.0.0.1:PORT"), or 0.
+int ShellPort(const std::string& firmware_err) {
+  const std::string tag = "shell tcp 127.0.0.1:";
+  const std::size_t at = firmware_err.find(tag);
+  if (at == std::string::npos) return 0;
+  return std::atoi(firmware_err.c_str() + at + tag.size());
+}
+
+/// The track speeds of a status line ("wheels L +0.135 R +0.063 m/s").
+bool WheelSpeeds(const std::string& line, double* left_m_s, double* right_m_s) {
+  const std::size_t at = line.find("wheels L ");
+  return at != std::string::npos &&
+         std::sscanf(line.c_str() + at, "wheels L %lf R %lf", left_m_s, right_m_s) == 2;
+}
 
 std::vector<std::string> TeleopArgs(int gcs_port, int fw_port, bool json) {
   std::vector<std::string> a = {Ugv(),          "teleop",
@@ -137,17 +151,16 @@ TEST(TeleopEndToEnd, ArmingRefusalReportsTheFirmwaresReason) {
   WriteTwinCalibration(dir / "storage");
   const int fw_port = FreeUdpPort(), gcs_port = FreeUdpPort();
   FirmwareProcess fw(dir, fw_port, gcs_port);
-  std::smatch m;
   std::string fw_err;
-  const std::regex shell(R"(shell tcp 127\.0\.0\.1:([0-9]+))");
+  int shell_port = 0;
   ASSERT_TRUE(WaitUntil(
-      [&] { return std::regex_search(fw_err = Slurp(dir / "firmware.err"), m, shell); }, 5.0))
+      [&] { return (shell_port = ShellPort(fw_err = Slurp(dir / "firmware.err"))) > 0; }, 5.0))
       << fw_err;
   const int shell_fd = ::socket(AF_INET, SOCK_STREAM, 0);
   sockaddr_in a{};
   a.sin_family = AF_INET;
   a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  a.sin_port = htons(static_cast<std::uint16_t>(std::stoi(m[1].str())));
+  a.sin_port = htons(static_cast<std::uint16_t>(shell_port));
   ASSERT_EQ(::connect(shell_fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)), 0);
   const std::string line = "calibration\n";
   ASSERT_EQ(::write(shell_fd, line.data(), line.size()), static_cast<ssize_t>(line.size()));
@@ -325,14 +338,13 @@ TEST(TeleopTerminal, ArrowKeysInTmuxDriveAndQRestoresTheTerminal) {
       3.0))
       << tmux.Capture();
   // The status line shows the firmware armed in manual mode and the tracks turning.
-  const std::regex wheels(R"(wheels L ([-+][0-9.]+) R ([-+][0-9.]+) m/s)");
-  std::smatch m;
   std::string line;
+  double left_m_s = 0, right_m_s = 0;
+  // Stick (800, 200) turns right: the left track faster (both forward).
   const bool moving = WaitUntil(
       [&] {
         line = StatusLine(tmux.Capture());
-        return std::regex_search(line, m, wheels) && std::stod(m[1].str()) > 0.05 &&
-               std::stod(m[2].str()) > 0.02;
+        return WheelSpeeds(line, &left_m_s, &right_m_s) && left_m_s > 0.05 && right_m_s > 0.02;
       },
       4.0);
   EXPECT_TRUE(moving) << line;
@@ -342,7 +354,8 @@ TEST(TeleopTerminal, ArrowKeysInTmuxDriveAndQRestoresTheTerminal) {
       [&] {
         line = StatusLine(tmux.Capture());
         return line.find("throttle    +0 steer    +0") != std::string::npos &&
-               std::regex_search(line, m, wheels) && std::abs(std::stod(m[1].str())) < 0.01;
+               WheelSpeeds(line, &left_m_s, &right_m_s) && std::abs(left_m_s) < 0.01 &&
+               std::abs(right_m_s) < 0.01;
       },
       4.0))
       << line;
