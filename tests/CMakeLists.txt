@@ -1,6 +1,6 @@
 # One GoogleTest binary per core module (tests/<module>/*.cpp) and per layer.
 include(GoogleTest)
-set(UGV_SERIAL_TEST_DIRS firmware sitl teleop)
+set(UGV_SERIAL_TEST_DIRS firmware sitl)
 file(GLOB test_dirs LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir IN LISTS test_dirs)
   if(NOT IS_DIRECTORY ${dir})

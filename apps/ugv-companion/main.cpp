@@ -82,15 +82,7 @@ int main(int argc, char** argv) {
     o.use_heading = !no_heading;
     o.link_wait_s = link_wait_s;
     o.stop = &g_stop;
-    if (!key_file.empty()) {
-      std::ifstream in(key_file);
-      if (!in) throw ugv::InputError(fmt::format("--signing-key {}: cannot open the file", key_file));
-      std::stringstream ss;
-      ss << in.rdbuf();
-      o.link.key = ugv::mavlink::ParseHexKey(ss.str());
-      if (!o.link.key)
-        throw ugv::InputError(fmt::format("--signing-key {}: expected 64 hexadecimal characters", key_file));
-    }
+    if (!key_file.empty()) o.link.key = host::ReadSigningKeyFile(key_file);
     host::UdpSocket socket(host::ParseSocketAddress(udp_local, "--udp-local"),
                            host::ParseSocketAddress(udp_remote, "--udp-remote"));
     struct sigaction sa{};

@@ -19,18 +19,6 @@ namespace {
 std::atomic<bool> g_stop{false};
 extern "C" void OnSignal(int) { g_stop.store(true); }
 
-ugv::mavlink::SecretKey ReadKey(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw ugv::InputError(fmt::format("--signing-key {}: cannot open the file", path));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const auto key = ugv::mavlink::ParseHexKey(ss.str());
-  if (!key) {
-    throw ugv::InputError(
-        fmt::format("--signing-key {}: expected the 32-byte secret as 64 hexadecimal characters", path));
-  }
-  return *key;
-}
 
 }  // namespace
 
@@ -78,7 +66,7 @@ int main(int argc, char** argv) {
     ho.truth = !no_truth;
     fw::FirmwareOptions fo;
     fo.link_timeout_s = link_timeout_s;
-    if (!key_file.empty()) fo.link.key = ReadKey(key_file);
+    if (!key_file.empty()) fo.link.key = fw::host::ReadSigningKeyFile(key_file);
     if (require_signing && !fo.link.key) {
       throw ugv::InputError("--require-signing needs --signing-key FILE");
     }

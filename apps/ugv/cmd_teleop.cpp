@@ -646,18 +646,6 @@ int Session::Run() {
   return 0;
 }
 
-mav::SecretKey ReadKeyFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(fmt::format("--signing-key {}: cannot open the file", path));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const auto key = mav::ParseHexKey(ss.str());
-  if (!key) {
-    throw InputError(fmt::format(
-        "--signing-key {}: expected the 32-byte secret as 64 hexadecimal characters", path));
-  }
-  return *key;
-}
 
 /// SIGINT/SIGTERM set a flag (the session then stops cleanly); the previous
 /// handlers come back when this goes out of scope.
@@ -725,7 +713,7 @@ const bool kRegistered = RegisterCommand({
         mav::LinkConfig cfg;
         cfg.sysid = 255;   // a ground station
         cfg.compid = 190;  // MAV_COMP_ID_MISSIONPLANNER
-        if (!o->key_file.empty()) cfg.key = ReadKeyFile(o->key_file);
+        if (!o->key_file.empty()) cfg.key = firmware::host::ReadSigningKeyFile(o->key_file);
         host::UdpSocket socket(local, remote);
         g_interrupted.store(false);
         SignalGuard signals;

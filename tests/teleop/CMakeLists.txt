@@ -9,4 +9,4 @@ target_link_libraries(test_teleop PRIVATE ugv_core ugv_firmware GTest::gtest_mai
 target_compile_definitions(test_teleop PRIVATE UGV_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 # The end-to-end tests run these binaries.
 add_dependencies(test_teleop ugv ugv-firmware)
-gtest_discover_tests(test_teleop DISCOVERY_TIMEOUT 60 PROPERTIES LABELS teleop)
+gtest_discover_tests(test_teleop DISCOVERY_TIMEOUT 60 PROPERTIES LABELS teleop RUN_SERIAL TRUE)

@@ -221,6 +221,19 @@ void DirectoryStorage::Close(int handle) { ::close(handle); }
 
 // --- UDP. ---
 
+ugv::mavlink::SecretKey ReadSigningKeyFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(fmt::format("--signing-key {}: cannot open the file", path));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const auto key = ugv::mavlink::ParseHexKey(ss.str());
+  if (!key) {
+    throw InputError(fmt::format(
+        "--signing-key {}: expected the 32-byte secret as 64 hexadecimal characters", path));
+  }
+  return *key;
+}
+
 SocketAddress ParseSocketAddress(const std::string& text, const std::string& what) {
   const std::size_t colon = text.rfind(':');
   if (colon == std::string::npos || colon == 0) {

@@ -16,6 +16,7 @@
 #include <string>
 
 #include "ugv/firmware/hal.h"
+#include "ugv/mavlink/signing.h"
 #include "ugv/model/twin.h"
 
 namespace ugv::firmware::host {
@@ -112,6 +113,10 @@ struct SocketAddress {
   int port = 0;
 };
 SocketAddress ParseSocketAddress(const std::string& text, const std::string& what);
+
+/// Reads a MAVLink signing secret: a file holding the 32-byte key as 64 hex characters.
+/// Throws InputError "--signing-key FILE: ..." when it cannot be opened or parsed.
+ugv::mavlink::SecretKey ReadSigningKeyFile(const std::string& path);
 
 class UdpSocket final : public DatagramSocket {
  public:
