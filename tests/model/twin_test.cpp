@@ -3,6 +3,8 @@
 
 #include "ugv/model/twin.h"
 
+#include <unistd.h>
+
 #include <cmath>
 #include <fstream>
 #include <set>
@@ -145,7 +147,10 @@ TEST(Twin, NonFiniteCommandIsTreatedAsStop) {
 class TwinFile : public ::testing::Test {
  protected:
   std::string Write(const std::string& text) {
-    path_ = ::testing::TempDir() + "/twin_test.yaml";
+    // ctest runs these tests as parallel processes: one file per test and process.
+    path_ = ::testing::TempDir() + "/twin_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name() + "_" +
+            std::to_string(getpid()) + ".yaml";
     std::ofstream(path_) << text;
     return path_;
   }
