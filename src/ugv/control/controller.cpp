@@ -49,8 +49,9 @@ namespace detail {
 void ApplySettings(const ControllerSettings& settings, const SettingField* fields,
                    std::size_t count, const std::string& who) {
   for (const auto& [key, value] : settings) {
+    const std::string& name = key;  // clang 14 cannot capture a structured binding
     const SettingField* f =
-        std::find_if(fields, fields + count, [&](const SettingField& x) { return key == x.name; });
+        std::find_if(fields, fields + count, [&](const SettingField& x) { return name == x.name; });
     if (f == fields + count) {
       std::string known;
       for (std::size_t i = 0; i < count; ++i)
