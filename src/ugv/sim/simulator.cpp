@@ -16,7 +16,6 @@
 namespace ugv {
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 double DeadBand(double u, double dz) { return std::fabs(u) < dz ? 0.0 : u; }
 
