@@ -18,6 +18,7 @@ struct Options {
   std::uint64_t seed = 1;
   std::string out;
   bool json = false;
+  bool strict = false;
 };
 
 const bool kRegistered = RegisterCommand({
@@ -36,8 +37,10 @@ const bool kRegistered = RegisterCommand({
       app.add_option("--out", o->out, "Directory for the time series and the comparison plot");
       app.add_flag("--json", o->json,
                    "Print {\"controllers\": {name: metrics}} as one JSON object");
+      app.add_flag("--strict", o->strict,
+                   "Exit 3 when a controller does not reach the goal (default: 0, the table says it)");
       return [o]() {
-        const Mission mission = ResolveMission(o->mission);
+        const Mission mission = LoadMissionFlag("compare", o->mission);
         const std::vector<std::string> names = SplitList(o->controllers);
         if (names.empty()) throw InputError("--controllers: give at least one controller name");
         for (const auto& n : names) MakeController(n);  // unknown names fail before any run
@@ -65,7 +68,7 @@ const bool kRegistered = RegisterCommand({
           j["seed"] = o->seed;
           for (const SimResult& r : runs) j["controllers"][r.controller] = MetricsJson(r.metrics);
           fmt::print("{}\n", j.dump());
-          return 0;
+          return MissionExitStatus("compare", runs, o->strict);
         }
         fmt::print("mission {} / plant {}\n", mission.name, runs.front().plant_description);
         fmt::print("{:<12} {:>8} {:>10} {:>8} {:>9} {:>9} {:>9} {:>8} {:>8}\n", "controller",
@@ -80,7 +83,7 @@ const bool kRegistered = RegisterCommand({
                      m.saturation_fraction, m.command_total_variation);
         }
         for (const auto& f : files) fmt::print("wrote {}\n", f);
-        return 0;
+        return MissionExitStatus("compare", runs, o->strict);
       };
     },
 });

@@ -3,10 +3,12 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -14,6 +16,7 @@
 
 #include "command.h"
 #include "data_flags.h"
+#include "interrupt.h"
 #include "ugv/core/error.h"
 #include "ugv/sysid/auto_select.h"
 #include "ugv/sysid/data_source.h"
@@ -27,9 +30,6 @@
 
 namespace ugv::cli {
 namespace {
-
-std::atomic<bool> g_interrupt{false};
-extern "C" void OnSigint(int) { g_interrupt.store(true); }
 
 struct Options {
   DataFlags data;
@@ -106,6 +106,13 @@ int Run(Options& o, const std::string& command_line,
         throw InputError(fmt::format("{} applies to --model narx, not --model {}", f, o.model));
   if (o.no_intercept && o.model == "narx")
     throw InputError("--no-intercept applies to ARX (--model arx or auto)");
+  // Where the model goes is checked before minutes of fitting.
+  if (o.out.empty()) throw InputError("--out: the model file name is empty");
+  if (std::filesystem::is_directory(o.out))
+    throw InputError(fmt::format("--out {}: is a directory, not a model file", o.out));
+  if (const auto parent = std::filesystem::path(o.out).parent_path();
+      !parent.empty() && !std::filesystem::is_directory(parent))
+    throw InputError(fmt::format("--out {}: the directory {} does not exist", o.out, parent.string()));
   const RoleSplit data = LoadDataSource(o.data.Resolve());
   const Dataset& est = data.estimation;
   const int ny = est.ny(), nu = est.nu();
@@ -117,7 +124,7 @@ int Run(Options& o, const std::string& command_line,
   fit.max_iterations = o.max_iterations;
   fit.max_units = o.max_units;
   fit.threads = o.threads;
-  fit.interrupt = &g_interrupt;
+  fit.interrupt = InterruptScope::flag();
   fit.polynomial.degree = o.degree;
   fit.polynomial.criterion = ParseInformationCriterion(o.criterion);
   fit.polynomial.max_terms = o.max_terms;
@@ -132,6 +139,19 @@ int Run(Options& o, const std::string& command_line,
   if (!o.na.empty()) search.na = ParseOrderMatrix(ParseIntList(o.na, "--na"), ny, ny, "--na");
   if (!o.nb.empty()) search.nb = ParseOrderMatrix(ParseIntList(o.nb, "--nb"), ny, nu, "--nb");
   if (!o.nk.empty()) search.nk = ParseOrderMatrix(ParseIntList(o.nk, "--nk"), ny, nu, "--nk");
+  {
+    // Lags that leave the data nothing to fit are a mistake in the flags, not in the data.
+    int lag = 0;
+    if (search.na) lag = std::max(lag, search.na->maxCoeff());
+    if (search.nb) lag = std::max(lag, search.nb->maxCoeff() + (search.nk ? search.nk->maxCoeff() : 1));
+    Eigen::Index longest = 0;
+    for (const auto& e : est.experiments()) longest = std::max(longest, e.samples());
+    if (2 * static_cast<Eigen::Index>(lag) >= longest)
+      throw InputError(fmt::format(
+          "--na/--nb/--nk: a lag of {} samples leaves too few samples to fit: the longest "
+          "estimation experiment has {} (lags must stay below half of it)",
+          lag, longest));
+  }
   if (!o.units.empty()) fit.units = ParseIntList(o.units, "--units");
   if (o.preset == "thesis") {
     if (ny != 2 || nu != 2)
@@ -159,8 +179,7 @@ int Run(Options& o, const std::string& command_line,
                      p.output + 1, p.stage.c_str(), p.iteration, p.cost);
       std::fflush(stderr);
     };
-  g_interrupt.store(false);
-  auto previous = std::signal(SIGINT, OnSigint);
+  auto interrupt_scope = std::make_unique<InterruptScope>();
 
   ModelStructure structure = o.model == "arx" ? ModelStructure::kArx : ModelStructure::kNarx;
   NarxModel model;
@@ -211,13 +230,16 @@ int Run(Options& o, const std::string& command_line,
   }
   const double fit_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::signal(SIGINT, previous);
+  interrupt_scope.reset();
   if (tty) std::fprintf(stderr, "\r%90s\r", "");
 
   const DatasetMetrics est_metrics = EvaluateModel(model, est);
   const bool has_val = !data.validation.empty();
   DatasetMetrics val_metrics;
   if (has_val) val_metrics = EvaluateModel(model, data.validation);
+  // A model whose outputs overflow is not written ("fit -nan, model written").
+  RejectNonFiniteMetrics(est_metrics, "estimation", "the fitted model");
+  if (has_val) RejectNonFiniteMetrics(val_metrics, "validation", "the fitted model");
   const ResidualAnalysis residuals = AnalyseResiduals(model, has_val ? data.validation : est);
 
   const bool narx = structure == ModelStructure::kNarx;
@@ -311,10 +333,14 @@ int Run(Options& o, const std::string& command_line,
     if (narx)
       for (std::size_t g = 0; g < summary.termination.size() && g < summary.iterations.size() &&
                               g < summary.initial_cost.size() && g < summary.final_cost.size();
-           ++g)
-        fmt::print("  refinement {}: {} iterations, cost {:.6g} -> {:.6g}: {}\n", g + 1,
-                   summary.iterations[g], summary.initial_cost[g], summary.final_cost[g],
-                   summary.termination[g]);
+           ++g) {
+        if (summary.iterations[g] == 0 && summary.interrupted)
+          fmt::print("  refinement {}: not run (interrupted)\n", g + 1);
+        else
+          fmt::print("  refinement {}: {} iterations, cost {:.6g} -> {:.6g}: {}\n", g + 1,
+                     summary.iterations[g], summary.initial_cost[g], summary.final_cost[g],
+                     summary.termination[g]);
+      }
     for (const auto& g : summary.guard) fmt::print("  divergence guard: {}\n", g);
     if (summary.interrupted) fmt::print("  interrupted: saved the best model so far\n");
     fmt::print("{}", FormatMetrics("estimation", est_metrics));
@@ -323,7 +349,13 @@ int Run(Options& o, const std::string& command_line,
                                      residuals));
     fmt::print("fit time {:.2f} s; model written to {}\n", fit_time_s, o.out);
   }
-  return 0;
+  if (summary.interrupted || InterruptScope::requested()) {
+    std::fflush(stdout);
+    std::fprintf(stderr, "ugv identify: interrupted: the best model so far was written to %s\n",
+                 o.out.c_str());
+    return InterruptScope::signal_number() ? InterruptScope::exit_code() : kExitInterrupted + SIGINT;
+  }
+  return kExitOk;
 }
 
 const bool kRegistered = RegisterCommand({

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "command.h"
+#include "interrupt.h"
 #include "sim_report.h"
 #include "ugv/sim/montecarlo.h"
 
@@ -23,12 +24,20 @@ struct Options {
   bool json = false;
 };
 
+// A statistic over no run has no value: null, not 0.
 nlohmann::json StatJson(const Statistic& s, const char* tail_name = "p95") {
   nlohmann::json j;
-  j["mean"] = s.mean;
-  j[tail_name] = s.p95;
+  j["mean"] = s.count > 0 ? nlohmann::json(s.mean) : nlohmann::json(nullptr);
+  j[tail_name] = s.count > 0 ? nlohmann::json(s.p95) : nlohmann::json(nullptr);
   j["count"] = s.count;
   return j;
+}
+
+// "mean 1.23 s, p95 2.34 s" with the given precision, or "- (no run)" over no run.
+std::string StatText(const Statistic& s, int digits, const char* unit, const char* tail = "p95") {
+  if (s.count == 0) return "- (no run)";
+  return fmt::format("mean {:.{}f} {}, {} {:.{}f} {}", s.mean, digits, unit, tail, s.p95, digits,
+                     unit);
 }
 
 const bool kRegistered = RegisterCommand({
@@ -54,7 +63,7 @@ const bool kRegistered = RegisterCommand({
           ->check(CLI::Range(0, 1024));
       app.add_flag("--json", o->json, "Print the summary as one JSON object");
       return [o]() {
-        const Mission mission = ResolveMission(o->mission);
+        const Mission mission = LoadMissionFlag("montecarlo", o->mission);
         MonteCarloOptions mc;
         mc.controller = o->controller;
         mc.plant = PlantFromFlag(o->plant);
@@ -68,7 +77,10 @@ const bool kRegistered = RegisterCommand({
             if (done == total) std::fprintf(stderr, "\n");
           };
         }
+        InterruptScope interrupt;
+        mc.stop = InterruptScope::flag();
         const MonteCarloSummary s = RunMonteCarlo(mission, mc);
+        if (s.partial && !o->json) std::fprintf(stderr, "\n");
         const std::string plant = mc.plant.IsTwin() ? "twin" : mc.plant.source;
         if (o->json) {
           nlohmann::json j;
@@ -76,6 +88,8 @@ const bool kRegistered = RegisterCommand({
           j["controller"] = o->controller;
           j["plant"] = plant;
           j["runs"] = s.runs;
+          j["requested_runs"] = s.requested_runs;
+          j["partial"] = s.partial;
           j["seed"] = o->seed;
           j["success_rate"] = s.success_rate;
           j["successes"] = s.successes;
@@ -97,25 +111,34 @@ const bool kRegistered = RegisterCommand({
           fmt::print("{}\n", j.dump());
         } else {
           fmt::print(
-              "mission {} / controller {} / plant {}: {} runs, seed {}, {} threads, {:.1f} s "
+              "mission {} / controller {} / plant {}: {} runs{}, seed {}, {} threads, {:.1f} s "
               "({:.0f} missions/min)\n",
-              mission.name, o->controller, plant, s.runs, o->seed, s.threads, s.wall_time_s,
+              mission.name, o->controller, plant, s.runs,
+              s.partial ? fmt::format(" (PARTIAL: interrupted, {} requested)", s.requested_runs)
+                        : std::string(),
+              o->seed, s.threads, s.wall_time_s,
               s.wall_time_s > 0 ? 60.0 * s.runs / s.wall_time_s : 0.0);
           fmt::print(
               "  success rate          {:.1f} % (goal {}, collision {}, timeout {}, stuck {}, "
               "plant fault {})\n",
               100.0 * s.success_rate, s.goal, s.collision, s.timeout, s.stuck, s.plant_fault);
-          fmt::print("  time to goal          mean {:.2f} s, p95 {:.2f} s\n", s.time_to_goal_s.mean,
-                     s.time_to_goal_s.p95);
-          fmt::print("  max |cross-track|     mean {:.4f} m, p95 {:.4f} m\n",
-                     s.max_abs_cross_track_m.mean, s.max_abs_cross_track_m.p95);
-          fmt::print("  rms cross-track       mean {:.4f} m, p95 {:.4f} m\n",
-                     s.rms_cross_track_m.mean, s.rms_cross_track_m.p95);
-          fmt::print("  final distance (true) mean {:.4f} m, p95 {:.4f} m\n",
-                     s.final_distance_m.mean, s.final_distance_m.p95);
+          fmt::print("  time to goal          {}\n", StatText(s.time_to_goal_s, 2, "s"));
+          fmt::print("  max |cross-track|     {}\n", StatText(s.max_abs_cross_track_m, 4, "m"));
+          fmt::print("  rms cross-track       {}\n", StatText(s.rms_cross_track_m, 4, "m"));
+          fmt::print("  final distance (true) {}\n", StatText(s.final_distance_m, 4, "m"));
           if (s.min_clearance_m.count > 0)
-            fmt::print("  min clearance         mean {:.3f} m, p05 {:.3f} m\n",
-                       s.min_clearance_m.mean, s.min_clearance_m.p95);
+            fmt::print("  min clearance         {}\n", StatText(s.min_clearance_m, 3, "m", "p05"));
+        }
+        if (s.plant_fault > 0)
+          std::fprintf(stderr,
+                       "ugv montecarlo: warning: in %d of %d runs the plant returned a non-finite "
+                       "wheel speed (its free run diverged under the drawn uncertainty)\n",
+                       s.plant_fault, s.runs);
+        if (s.partial) {
+          std::fflush(stdout);
+          std::fprintf(stderr, "ugv montecarlo: interrupted: the statistics cover the %d of %d runs that finished\n",
+                       s.runs, s.requested_runs);
+          return InterruptScope::exit_code();
         }
         return 0;
       };

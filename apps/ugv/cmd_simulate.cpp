@@ -17,6 +17,7 @@ struct Options {
   std::uint64_t seed = 1;
   std::string out;
   bool json = false;
+  bool strict = false;
 };
 
 const bool kRegistered = RegisterCommand({
@@ -36,8 +37,10 @@ const bool kRegistered = RegisterCommand({
           ->capture_default_str();
       app.add_option("--out", o->out, "Directory for the time series (CSV) and plots (PNG)");
       app.add_flag("--json", o->json, "Print the metrics as one JSON object");
+      app.add_flag("--strict", o->strict,
+                   "Exit 3 when the mission does not reach its goal (default: 0, the metrics say it)");
       return [o]() {
-        const Mission mission = ResolveMission(o->mission);
+        const Mission mission = LoadMissionFlag("simulate", o->mission);
         SimOptions options;
         options.controller = o->controller;
         options.plant = PlantFromFlag(o->plant);
@@ -74,7 +77,7 @@ const bool kRegistered = RegisterCommand({
           fmt::print("  command total variation {:.3f}\n", m.command_total_variation);
           for (const auto& f : files) fmt::print("  wrote {}\n", f);
         }
-        return 0;
+        return MissionExitStatus("simulate", {r}, o->strict);
       };
     },
 });

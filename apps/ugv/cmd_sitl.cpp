@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.h"
+#include "interrupt.h"
 #include "process.h"
 #include "sim_report.h"
 #include "ugv/core/error.h"
@@ -97,7 +98,7 @@ void PlotSitl(const std::string& dir, const Mission& mission, const std::string&
 }
 
 int RunSitl(const Options& o) {
-  const Mission mission = ResolveMission(o.mission);
+  const Mission mission = LoadMissionFlag("sitl", o.mission);
   MakeController(o.controller);  // unknown names fail before anything starts
   fs::create_directories(o.out);
   const std::string dir = fs::absolute(o.out).string();
@@ -180,7 +181,11 @@ int RunSitl(const Options& o) {
     }
     fmt::print("  outputs in {}\n", dir);
   }
-  return j.value("success", false) || killed ? 0 : 3;
+  if (j.value("success", false) || killed) return kExitOk;
+  std::fflush(stdout);
+  std::fprintf(stderr, "ugv sitl: mission failed: '%s' (companion exit status %d; logs in %s)\n",
+               j.value("termination", std::string("?")).c_str(), companion.exit_status(), dir.c_str());
+  return kExitMissionFailed;
 }
 
 const bool kRegistered = RegisterCommand({

@@ -1,5 +1,6 @@
 // ugv twin: drive the digital twin with a constant PWM and report what it does.
 
+#include <cmath>
 #include <memory>
 
 #include <fmt/format.h>
@@ -38,6 +39,10 @@ const bool kRegistered = RegisterCommand({
         p.wheels_lifted = p.wheels_lifted || o->lifted;
         const std::vector<double> pwm = ParseDoubleList(o->pwm, "--pwm");
         if (pwm.size() != 2) throw InputError("--pwm: expected two values LEFT,RIGHT");
+        for (const double v : pwm)
+          if (!(std::abs(v) <= p.pwm_period_us))
+            throw InputError(fmt::format("--pwm: {} us is outside -{} .. {} us (the PWM period)", v,
+                                         p.pwm_period_us, p.pwm_period_us));
         DevastatorTwin twin(p, o->seed);
         const int steps = static_cast<int>(o->duration_s / 0.1 + 0.5);
         for (int k = 0; k < steps; ++k) twin.Step(pwm[0], pwm[1], 0.1);

@@ -15,6 +15,7 @@
 #include "data_flags.h"
 #include "sim_report.h"
 #include "ugv/core/error.h"
+#include "ugv/core/files.h"
 #include "ugv/sysid/csv.h"
 #include "ugv/sysid/data_source.h"
 #include "ugv/sysid/metrics.h"
@@ -29,15 +30,8 @@ struct Options {
   DataFlags data;
   std::string plots_dir;
   bool json = false;
+  bool allow_channel_rename = false;
 };
-
-// Channel and experiment names become parts of file names: keep them portable.
-std::string FileStem(const std::string& name) {
-  std::string s = name.empty() ? "unnamed" : name;
-  for (char& c : s)
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.')) c = '_';
-  return s;
-}
 
 // A name inside a single-quoted gnuplot string ('' is gnuplot's escaped quote).
 std::string GpQuote(const std::string& s) {
@@ -89,7 +83,7 @@ void WriteComparePlots(const std::string& dir, const NarxModel& model, const Dat
           x.start_time_s + static_cast<double>(k) * data.sample_time_s();
     for (int i = 0; i < model.ny(); ++i) {
       const Channel& out = data.outputs()[static_cast<std::size_t>(i)];
-      const std::string stem = "compare_" + FileStem(out.name) + "_" + FileStem(x.name);
+      const std::string stem = "compare_" + SafeFileStem(out.name) + "_" + SafeFileStem(x.name);
       WriteCsv(dir + "/" + stem + ".csv", {"t_s", "measured", "simulated", "predicted"},
                {t_s, Column(x.y, i), Column(sim, i), Column(pred, i)});
       files.push_back(dir + "/" + stem + ".csv");
@@ -122,7 +116,7 @@ void WriteResidualPlots(const std::string& dir, const ResidualAnalysis& r, const
       std::vector<double> tau, upper(static_cast<std::size_t>(m + 1), r.bound_99),
           lower(static_cast<std::size_t>(m + 1), -r.bound_99);
       for (int k = 0; k <= m; ++k) tau.push_back(k);
-      const std::string stem = "resid_autocorr_" + FileStem(o.output.name);
+      const std::string stem = "resid_autocorr_" + SafeFileStem(o.output.name);
       WriteCsv(dir + "/" + stem + ".csv", {"tau", "r_ee", "bound_99_upper", "bound_99_lower"},
                {tau,
                 std::vector<double>(o.autocorrelation.data(),
@@ -149,13 +143,13 @@ void WriteResidualPlots(const std::string& dir, const ResidualAnalysis& r, const
     std::vector<std::vector<double>> cols(1);
     for (int k = -m; k <= m; ++k) cols[0].push_back(k);
     for (const auto& c : o.cross) {
-      header.push_back("r_" + FileStem(c.input.name));
+      header.push_back("r_" + SafeFileStem(c.input.name));
       cols.emplace_back(c.r.data(), c.r.data() + c.r.size());
     }
     header.insert(header.end(), {"bound_99_upper", "bound_99_lower"});
     cols.emplace_back(rows, r.bound_99);
     cols.emplace_back(rows, -r.bound_99);
-    const std::string stem = "resid_crosscorr_" + FileStem(o.output.name);
+    const std::string stem = "resid_crosscorr_" + SafeFileStem(o.output.name);
     WriteCsv(dir + "/" + stem + ".csv", header, cols);
     files.push_back(dir + "/" + stem + ".csv");
     const std::size_t nu = o.cross.size();
@@ -185,7 +179,17 @@ void WriteResidualPlots(const std::string& dir, const ResidualAnalysis& r, const
 
 int Run(Options& o) {
   const NarxModel model = LoadModel(o.model);
-  const RoleSplit data = LoadDataSource(o.data.Resolve());
+  DataSource source = o.data.Resolve();
+  // A CSV / .mat file is read by the model's channel names unless told otherwise.
+  const std::string ext = std::filesystem::path(source.path).extension().string();
+  if (ext != ".yaml" && ext != ".yml") {
+    if (source.inputs.empty())
+      for (const auto& c : model.inputs()) source.inputs.push_back(c.name);
+    if (source.outputs.empty())
+      for (const auto& c : model.outputs()) source.outputs.push_back(c.name);
+  }
+  const RoleSplit data = LoadDataSource(source);
+  CheckModelChannels(model, data.estimation, o.model, o.allow_channel_rename);
   if (std::abs(data.estimation.sample_time_s() - model.sample_time_s()) >
       1e-9 * model.sample_time_s())
     throw InputError(fmt::format("{}: the model's sample time is {} s, the data's {} s", o.model,
@@ -197,6 +201,8 @@ int Run(Options& o) {
   if (has_val) val = EvaluateModel(model, data.validation);
   WarnDiverged("validate", est, "estimation");
   if (has_val) WarnDiverged("validate", val, "validation");
+  RejectNonFiniteMetrics(est, "estimation", o.model);
+  if (has_val) RejectNonFiniteMetrics(val, "validation", o.model);
   // Residuals of data the model was not fitted on say more about it; the
   // estimation data stands in only when there is nothing else.
   const std::string role = has_val ? "validation" : "estimation";
@@ -242,6 +248,11 @@ const bool kRegistered = RegisterCommand({
                      "Write comparison and residual plots (PNG, with CSV data) into DIR")
           ->type_name("DIR");
       app.add_flag("--json", o->json, "Print one JSON object with the report on stdout");
+      app.add_flag("--allow-channel-rename", o->allow_channel_rename,
+                   "Accept data channels whose names or units differ from the model's (by position)");
+      app.footer(
+          "For a CSV / .mat file, --inputs and --outputs default to the model's channel names; "
+          "the data's channels must match the model's in order, name and unit.");
       return [o]() { return Run(*o); };
     },
 });

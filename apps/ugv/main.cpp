@@ -1,12 +1,17 @@
 // ugv: the command-line entry point. Argument parsing and wiring only.
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <map>
+#include <regex>
 
 #include <fmt/format.h>
 
 #include "command.h"
+#include "interrupt.h"
 #include "ugv/core/error.h"
 
 namespace ugv::cli {
@@ -66,6 +71,7 @@ std::vector<double> ParseDoubleList(const std::string& text, const std::string& 
       used = 0;
     }
     if (used != item.size() || item.empty()) throw InputError(fmt::format("{}: '{}' is not a number", flag, item));
+    if (!std::isfinite(v)) throw InputError(fmt::format("{}: '{}' is not a finite number", flag, item));
     out.push_back(v);
   }
   if (out.empty()) throw InputError(fmt::format("{}: expected a comma-separated list of numbers", flag));
@@ -73,6 +79,49 @@ std::vector<double> ParseDoubleList(const std::string& text, const std::string& 
 }
 
 }  // namespace ugv::cli
+
+namespace {
+
+bool IsNonFiniteNumber(const std::string& text) {
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  return !text.empty() && end == text.c_str() + text.size() && !std::isfinite(v);
+}
+
+// Numeric options (CLI11 types them INT/UINT/FLOAT, or a unit name such as HZ;
+// strings are TEXT or DIR)
+// must be finite: CLI11 itself accepts "nan" and "inf" for a double.
+void RejectNonFiniteValues(const CLI::App& sub) {
+  for (const CLI::Option* opt : sub.get_options()) {
+    const std::string type = opt->get_type_name();
+    if (type == "TEXT" || type == "DIR" || type.empty() || type.find('|') != std::string::npos) continue;
+    for (const std::string& r : opt->results())
+      if (IsNonFiniteNumber(r))
+        throw CLI::ValidationError(opt->get_name(), fmt::format("'{}' is not a finite number", r));
+  }
+}
+
+// CLI11's messages name neither the command nor always the option; one line
+// "ugv COMMAND: error: ..." names both.
+std::string DescribeParseError(const CLI::ParseError& e) {
+  std::string what = e.what();
+  while (!what.empty() && (what.back() == '\n' || what.back() == ' ')) what.pop_back();
+  for (char& c : what)
+    if (c == '\n') c = ' ';
+  // CLI11's range check says "Value abc not in range 1 to 10" for a word too.
+  static const std::regex kRange("Value (.*) not in range (.*)");
+  std::smatch m;
+  if (std::regex_search(what, m, kRange)) {
+    char* end = nullptr;
+    const std::string value = m[1].str();
+    std::strtod(value.c_str(), &end);
+    if (value.empty() || end != value.c_str() + value.size())
+      what = m.prefix().str() + "'" + value + "' is not a number (expected " + m[2].str() + ")";
+  }
+  return what;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace ugv::cli;
@@ -82,15 +131,44 @@ int main(int argc, char** argv) {
       "firmware/companion stack in software-in-the-loop."};
   app.require_subcommand(1);
   app.set_version_flag("--version", "ugv 0.1.0");
+  app.footer("Exit status: 0 success, 1 error, 2 bad command line, 3 mission failed, 130/143 "
+             "interrupted (docs/cli.md). 'ugv help COMMAND' = 'ugv COMMAND --help'.");
   std::vector<Command> commands = Commands();
   std::stable_sort(commands.begin(), commands.end(), [](const Command& a, const Command& b) { return a.order < b.order; });
   std::map<CLI::App*, RunFn> runners;
+  std::string names;
   for (const Command& c : commands) {
     CLI::App* sub = app.add_subcommand(c.name, c.description);
     runners[sub] = c.setup(*sub);
+    names += (names.empty() ? "" : ", ") + c.name;
   }
+  std::vector<std::string> args(argv + 1, argv + argc);
+  // `ugv help [COMMAND]` is `ugv [COMMAND] --help`.
+  if (!args.empty() && args[0] == "help") {
+    args.erase(args.begin());
+    if (args.size() > 1) {
+      std::fprintf(stderr, "ugv: error: 'ugv help' takes at most one command (see 'ugv --help')\n");
+      return kExitUsage;
+    }
+    args.push_back("--help");
+  }
+  const bool known = std::any_of(commands.begin(), commands.end(),
+                                 [&](const Command& c) { return !args.empty() && c.name == args[0]; });
+  if (!args.empty() && !args[0].empty() && args[0][0] != '-' && !known) {
+    std::fprintf(stderr, "ugv: error: unknown command '%s' (commands: %s; see 'ugv --help')\n",
+                 args[0].c_str(), names.c_str());
+    return kExitUsage;
+  }
+  // CLI11 parses a reversed vector.
+  std::vector<std::string> reversed(args.rbegin(), args.rend());
+  CLI::App* active = nullptr;
   try {
-    app.parse(argc, argv);
+    app.parse(reversed);
+    for (auto& [sub, run] : runners)
+      if (sub->parsed()) {
+        active = sub;
+        RejectNonFiniteValues(*sub);
+      }
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
@@ -98,20 +176,22 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::fprintf(stderr, "ugv: error: %s (see 'ugv --help')\n", e.what());
-    return e.get_exit_code() == 0 ? 2 : e.get_exit_code();
+    std::string command = "ugv";
+    for (auto& [sub, run] : runners)
+      if (sub->parsed()) command = "ugv " + sub->get_name();
+    if (dynamic_cast<const CLI::RequiredError*>(&e) != nullptr && command == "ugv")
+      std::fprintf(stderr, "ugv: error: give a command (commands: %s; see 'ugv --help')\n", names.c_str());
+    else
+      std::fprintf(stderr, "%s: error: %s (see '%s --help')\n", command.c_str(),
+                   DescribeParseError(e).c_str(), command.c_str());
+    return kExitUsage;
   }
-  for (auto& [sub, run] : runners) {
-    if (!sub->parsed()) continue;
-    try {
-      return run();
-    } catch (const ugv::InputError& e) {
-      std::fprintf(stderr, "ugv %s: error: %s\n", sub->get_name().c_str(), e.what());
-      return 1;
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "ugv %s: error: %s\n", sub->get_name().c_str(), e.what());
-      return 1;
-    }
+  if (active == nullptr) return kExitUsage;
+  try {
+    return runners[active]();
+  } catch (const std::exception& e) {
+    std::fflush(stdout);
+    std::fprintf(stderr, "ugv %s: error: %s\n", active->get_name().c_str(), e.what());
+    return kExitError;
   }
-  return 0;
 }

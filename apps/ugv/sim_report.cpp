@@ -7,10 +7,13 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "ugv/core/error.h"
+#include "ugv/core/files.h"
 #include "ugv/core/yaml_io.h"
 #include "ugv/sysid/csv.h"
+#include "interrupt.h"
 
 namespace ugv::cli {
 namespace {
@@ -30,10 +33,33 @@ const std::string& PngTerminal() {
   return terminal;
 }
 
-void WriteText(const std::string& path, const std::string& text) {
-  std::ofstream out(path);
-  out << text;
-  if (!out) throw InputError(fmt::format("{}: cannot write file", path));
+void WriteText(const std::string& path, const std::string& text) { WriteFileAtomically(path, text); }
+
+// Outputs are named after the mission; the mission's own YAML beside them says
+// whose they are, so that a different mission of the same name (or a name
+// that sanitises to the same stem) is refused instead of overwriting them.
+// Rerunning the same mission into the same directory replaces its files.
+std::string ClaimStem(const std::string& dir, const Mission& m, const std::string& raw_stem) {
+  const std::string stem = SafeFileStem(raw_stem);
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (!std::filesystem::is_directory(dir))
+    throw InputError(fmt::format("--out {}: cannot create the directory ({})", dir,
+                                 ec ? ec.message() : "a file of that name exists"));
+  const std::string marker = dir + "/" + stem + "_mission.yaml";
+  const std::string yaml = MissionToYaml(m);
+  if (std::filesystem::exists(marker)) {
+    std::ifstream in(marker, std::ios::binary);
+    std::stringstream old;
+    old << in.rdbuf();
+    if (old.str() != yaml)
+      throw InputError(fmt::format(
+          "--out {}: already holds the outputs '{}*' of a different mission named '{}' (see {}); "
+          "choose another --out or remove those files",
+          dir, stem, m.name, marker));
+  }
+  WriteText(marker, yaml);
+  return stem;
 }
 
 }  // namespace
@@ -101,6 +127,37 @@ PlantSpec PlantFromFlag(const std::string& flag) {
   return flag.empty() ? DefaultPlantSpec() : ResolvePlantSpec(flag);
 }
 
+Mission LoadMissionFlag(const std::string& command, const std::string& flag) {
+  Mission m = ResolveMission(flag);
+  for (const std::string& w : MissionWarnings(m))
+    std::fprintf(stderr, "ugv %s: warning: mission %s: %s\n", command.c_str(), m.name.c_str(),
+                 w.c_str());
+  return m;
+}
+
+int MissionExitStatus(const std::string& command, const std::vector<SimResult>& runs,
+                      bool strict) {
+  std::fflush(stdout);
+  for (const SimResult& r : runs)
+    if (r.metrics.termination == Termination::kPlantFault) {
+      std::fprintf(stderr,
+                   "ugv %s: error: plant %s returned a non-finite wheel speed at t = %.2f s with "
+                   "%s (its free run diverged): the model cannot be used as a plant\n",
+                   command.c_str(), r.plant_description.c_str(), r.metrics.time_s,
+                   r.controller.c_str());
+      return kExitError;
+    }
+  int status = kExitOk;
+  for (const SimResult& r : runs)
+    if (!r.metrics.success && strict) {
+      std::fprintf(stderr, "ugv %s: mission failed: %s ended '%s' after %.1f s, %.3f m from the goal\n",
+                   command.c_str(), r.controller.c_str(), TerminationName(r.metrics.termination),
+                   r.metrics.time_s, r.metrics.final_distance_m);
+      status = kExitMissionFailed;
+    }
+  return status;
+}
+
 nlohmann::json MetricsJson(const SimMetrics& m) {
   nlohmann::json j;
   j["success"] = m.success;
@@ -123,11 +180,11 @@ nlohmann::json MetricsJson(const SimMetrics& m) {
 }
 
 std::vector<std::string> WriteRunOutputs(const std::string& dir, const Mission& m,
-                                         const SimResult& r, const std::string& stem) {
-  std::filesystem::create_directories(dir);
+                                         const SimResult& r, const std::string& raw_stem) {
+  const std::string stem = ClaimStem(dir, m, raw_stem);
   const std::string csv = stem + ".csv";
   WriteTrace(dir + "/" + csv, r);
-  std::vector<std::string> files = {dir + "/" + csv};
+  std::vector<std::string> files = {dir + "/" + stem + "_mission.yaml", dir + "/" + csv};
   const std::string title = fmt::format("{} / {} / {}", m.name, r.controller, r.plant_description);
   const std::string scene = WriteScene(dir, m, stem);
   struct Figure {
@@ -196,8 +253,8 @@ std::vector<std::string> WriteRunOutputs(const std::string& dir, const Mission& 
 
 std::vector<std::string> WriteComparisonPlot(const std::string& dir, const Mission& m,
                                              const std::vector<SimResult>& runs) {
-  std::filesystem::create_directories(dir);
-  std::vector<std::string> files;
+  ClaimStem(dir, m, "compare");
+  std::vector<std::string> files = {dir + "/compare_mission.yaml"};
   std::string plot = WriteScene(dir, m, "compare");
   static const char* kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b"};
   for (std::size_t i = 0; i < runs.size(); ++i) {

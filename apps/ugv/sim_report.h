@@ -13,10 +13,23 @@ namespace ugv::cli {
 /// The --plant value: empty means the default plant (DefaultPlantSpec()).
 PlantSpec PlantFromFlag(const std::string& flag);
 
+/// The mission of --mission (built-in name or file), with MissionWarnings on
+/// stderr as "ugv COMMAND: warning: ...".
+Mission LoadMissionFlag(const std::string& command, const std::string& flag);
+
+/// The exit status of `simulate` / `compare` after their report (docs/cli.md):
+/// a plant fault is an error (1, the model is broken) with one stderr line; a
+/// run that did not reach its goal is kExitMissionFailed with --strict, else 0.
+int MissionExitStatus(const std::string& command, const std::vector<SimResult>& runs,
+                      bool strict);
+
 /// The `ugv simulate --json` object (keys as documented in docs/simulation.md).
 nlohmann::json MetricsJson(const SimMetrics& m);
 
-/// Writes DIR/<stem>.csv, the gnuplot scripts and PNGs of one run (thesis figs 4.4-4.9).
+/// Writes DIR/<stem>.csv, the gnuplot scripts and PNGs of one run (thesis figs 4.4-4.9),
+/// and DIR/<stem>_mission.yaml, the mission they belong to. `stem` is sanitised
+/// (SafeFileStem); DIR holding the outputs of a different mission under that stem
+/// is an InputError (rerunning the same mission replaces them).
 /// Returns the files written. Plots need gnuplot on PATH; without it a warning
 /// is printed and only the data and scripts are written.
 std::vector<std::string> WriteRunOutputs(const std::string& dir, const Mission& mission,

@@ -1,6 +1,9 @@
 // Closed-loop simulator: missions, end conditions, determinism.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <atomic>
 
 #include <cmath>
 #include <fstream>
@@ -171,6 +174,63 @@ TEST(MonteCarlo, DeterministicForSeedWhateverTheThreadCount) {
   EXPECT_EQ(one.success_rate, three.success_rate);
   // The draws differ between runs: not every run is the same mission.
   EXPECT_NE(one.per_run[0].max_abs_cross_track_m, one.per_run[1].max_abs_cross_track_m);
+}
+
+TEST(MonteCarlo, AStopSummarisesTheFinishedRunsAsPartial) {
+  MonteCarloOptions o;
+  o.plant = ResolvePlantSpec("twin");
+  o.runs = 1000;
+  o.threads = 2;
+  std::atomic<bool> stop{false};
+  o.stop = &stop;
+  o.progress = [&](int done, int) {
+    if (done >= 6) stop.store(true);
+  };
+  const MonteCarloSummary s = RunMonteCarlo(BuiltinMission("obstacle-free"), o);
+  EXPECT_TRUE(s.partial);
+  EXPECT_EQ(s.requested_runs, 1000);
+  EXPECT_GE(s.runs, 6);
+  EXPECT_LE(s.runs, 8);  // at most one more run per thread
+  EXPECT_EQ(s.goal + s.collision + s.timeout + s.stuck + s.plant_fault, s.runs);
+  EXPECT_EQ(s.max_abs_cross_track_m.count, s.runs);
+  EXPECT_NEAR(s.success_rate, static_cast<double>(s.successes) / s.runs, 1e-12);
+}
+
+std::string MissionError(const Mission& m) {
+  try {
+    ValidateMission(m, "m.yaml");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Mission, MissionsThatCannotSucceedAreRefused) {
+  Mission m = BuiltinMission("obstacle-free");
+  EXPECT_EQ(MissionError(m), "");
+  Mission start = m;
+  start.obstacles = {{{0.1, 0.0}, 0.0}};
+  EXPECT_THAT(MissionError(start), ::testing::HasSubstr("the start (0, 0) is in collision with obstacles[0]"));
+  Mission goal = m;
+  goal.obstacles = {{{5.0, 5.0}, 0.0}, {{1.0, 0.05}, 0.2}};
+  EXPECT_THAT(MissionError(goal), ::testing::HasSubstr("the goal (1, 0) is inside obstacles[1]"));
+  // Part of the goal tolerance is clear: allowed, with a warning.
+  Mission edge = m;
+  edge.obstacles = {{{1.0, 0.15}, 0.0}};
+  EXPECT_EQ(MissionError(edge), "");
+  ASSERT_EQ(MissionWarnings(edge).size(), 1u);
+  EXPECT_THAT(MissionWarnings(edge)[0], ::testing::HasSubstr("only part of the goal tolerance"));
+  Mission far = m;
+  far.goal_m = {20.0, 0.0};
+  far.timeout_s = 30.0;
+  EXPECT_THAT(MissionError(far), ::testing::HasSubstr("needs at least 44.2 s, more than timeout_s = 30"));
+  Mission steps = m;
+  steps.timeout_s = 1e8;
+  EXPECT_THAT(MissionError(steps), ::testing::HasSubstr("at most 2000000 are supported"));
+  for (const auto& name : BuiltinMissionNames()) {
+    EXPECT_EQ(MissionError(BuiltinMission(name)), "") << name;
+    EXPECT_TRUE(MissionWarnings(BuiltinMission(name)).empty()) << name;
+  }
 }
 
 TEST(Uncertainty, BundledFileEqualsDefaults) {

@@ -1,9 +1,13 @@
 // End-to-end software-in-the-loop: ugv-firmware on the twin and ugv-companion
 // as separate processes over loopback UDP, driven through `ugv sitl`.
 
+#include <sys/wait.h>
+
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -54,6 +58,27 @@ TEST(Sitl, KillingTheCompanionMidMissionTriggersTheFirmwareFailsafe) {
   // T = 0.5 s link timeout + 50 ms, measured from a moment after the kill.
   EXPECT_LT(f["motors_stopped_after_kill_s"].get<double>(), 0.55);
   EXPECT_NE(f["statustext"].get<std::string>().find("FAILSAFE"), std::string::npos);
+}
+
+TEST(Sitl, AFailedMissionExits3WithOneLineSayingSo) {
+  // Feasible on paper (1.41 m at 0.45 m/s is 3.1 s), too short for the robot.
+  const fs::path dir = fs::path(::testing::TempDir()) / ("sitl_fail_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::ofstream(dir / "short.yaml") << "version: 1\nname: short\nstart: {x_m: 0, y_m: 0}\n"
+                                       "goal: {x_m: 1, y_m: -1}\ntimeout_s: 3.5\n";
+  const std::string cmd = std::string(UGV_BIN_DIR) + "/ugv sitl --no-plots --mission " +
+                          (dir / "short.yaml").string() + " --out " + (dir / "out").string() + " > " +
+                          (dir / "stdout").string() + " 2> " + (dir / "stderr").string();
+  const int raw = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(raw));
+  EXPECT_EQ(WEXITSTATUS(raw), 3);
+  std::ifstream in(dir / "stderr");
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string err = text.str();
+  EXPECT_NE(err.find("ugv sitl: mission failed: 'timeout'"), std::string::npos) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
 }
 
 }  // namespace

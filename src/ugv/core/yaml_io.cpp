@@ -2,20 +2,54 @@
 
 #include <charconv>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
+#include <map>
 
 #include <fmt/format.h>
 
 #include "ugv/core/error.h"
 
 namespace ugv {
+namespace {
+
+// yaml-cpp keeps both entries of a repeated key and lookups see the first, so a
+// second `goal:` would be silently ignored: refuse it, naming both lines.
+void RejectDuplicateKeys(const YAML::Node& node, const std::string& path) {
+  if (node.IsSequence()) {
+    for (const auto& item : node) RejectDuplicateKeys(item, path);
+    return;
+  }
+  if (!node.IsMap()) return;
+  std::map<std::string, int> first_line;
+  for (const auto& kv : node) {
+    const int line = kv.first.Mark().line + 1;
+    if (kv.first.IsScalar()) {
+      const auto [it, inserted] = first_line.emplace(kv.first.Scalar(), line);
+      if (!inserted)
+        throw InputError(fmt::format("{}:{}: duplicate key '{}' (first given at line {})", path, line,
+                                     kv.first.Scalar(), it->second));
+    }
+    RejectDuplicateKeys(kv.second, path);
+  }
+}
+
+}  // namespace
 
 YAML::Node LoadYamlFile(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw InputError(fmt::format("{}: is a directory, not a YAML file", path));
+  const auto size = std::filesystem::file_size(path, ec);
+  if (!ec && size > kMaxYamlFileBytes)
+    throw InputError(fmt::format("{}: {:.1f} MiB is more than the {} MiB a YAML file may have", path,
+                                 static_cast<double>(size) / (1 << 20), kMaxYamlFileBytes >> 20));
   std::ifstream in(path);
   if (!in) throw InputError(fmt::format("{}: cannot open file", path));
   try {
     YAML::Node node = YAML::Load(in);
     if (!node.IsDefined() || node.IsNull()) throw InputError(fmt::format("{}: empty YAML file", path));
+    RejectDuplicateKeys(node, path);
     return node;
   } catch (const YAML::Exception& e) {
     throw InputError(fmt::format("{}:{}: YAML syntax error: {}", path, e.mark.line + 1, e.msg));

@@ -11,8 +11,12 @@
 
 namespace ugv {
 
-/// Parses a YAML file; throws InputError "FILE:LINE: ..." on a syntax error or
-/// a missing file.
+/// Configuration files (missions, manifests, uncertainty, twin parameters) are
+/// small; a larger file is refused before it is parsed.
+inline constexpr unsigned long long kMaxYamlFileBytes = 16ull << 20;
+
+/// Parses a YAML file; throws InputError "FILE:LINE: ..." on a syntax error, a
+/// duplicate key in any mapping, a missing file or one above kMaxYamlFileBytes.
 YAML::Node LoadYamlFile(const std::string& path);
 
 /// A YAML mapping read key by key, remembering which keys were consumed.

@@ -1,5 +1,7 @@
 #include "ugv/sim/mission.h"
 
+#include <limits>
+
 #include <fmt/format.h>
 
 #include <filesystem>
@@ -54,6 +56,12 @@ void ValidateMission(const Mission& m, const std::string& where) {
     bad(fmt::format("sample_time_s = {} must be in (0, 10]", m.sample_time_s));
   if (!(m.collision_radius_m >= 0))
     bad(fmt::format("collision_radius_m = {} must be >= 0", m.collision_radius_m));
+  if (m.obstacles.size() > kMaxMissionObstacles)
+    bad(fmt::format("{} obstacles: at most {} are supported", m.obstacles.size(),
+                    kMaxMissionObstacles));
+  if (!(m.timeout_s / m.sample_time_s <= kMaxMissionSteps))
+    bad(fmt::format("timeout_s = {} at sample_time_s = {} is {:.3g} steps: at most {:.0f} are supported",
+                    m.timeout_s, m.sample_time_s, m.timeout_s / m.sample_time_s, kMaxMissionSteps));
   for (std::size_t i = 0; i < m.obstacles.size(); ++i)
     if (!(m.obstacles[i].radius_m >= 0))
       bad(fmt::format("obstacles[{}]: radius_m must be >= 0", i));
@@ -63,6 +71,58 @@ void ValidateMission(const Mission& m, const std::string& where) {
   ValidateStuckParams(m.stuck, stuck_where.c_str());
   for (const auto& [name, settings] : m.controller_settings)
     MakeController(name, settings, m.sample_time_s);
+
+  // Missions that cannot succeed are refused before they run.
+  std::size_t i = 0;
+  const double start_clearance = ObstacleClearance(m, m.start.Position(), &i);
+  if (start_clearance < m.collision_radius_m)
+    bad(fmt::format("the start ({}, {}) is in collision with obstacles[{}]: {:.3f} m from its "
+                    "surface, closer than collision_radius_m = {}",
+                    m.start.x_m, m.start.y_m, i, start_clearance, m.collision_radius_m));
+  // Every point within the goal tolerance collides with one obstacle.
+  const double goal_clearance = ObstacleClearance(m, m.goal_m, &i);
+  if (goal_clearance + m.goal_tolerance_m < m.collision_radius_m)
+    bad(fmt::format("the goal ({}, {}) is inside obstacles[{}]: {:.3f} m from its surface, so no "
+                    "point within goal_tolerance_m = {} of it is farther than "
+                    "collision_radius_m = {}",
+                    m.goal_m.x, m.goal_m.y, i, goal_clearance, m.goal_tolerance_m,
+                    m.collision_radius_m));
+  const double distance = (m.goal_m - m.start.Position()).Norm() - m.goal_tolerance_m;
+  if (distance > m.apf.v_max_m_s * m.timeout_s)
+    bad(fmt::format("the goal is {:.3f} m from the start: at apf.v_max_m_s = {} m/s the mission "
+                    "needs at least {:.1f} s, more than timeout_s = {}",
+                    distance + m.goal_tolerance_m, m.apf.v_max_m_s, distance / m.apf.v_max_m_s,
+                    m.timeout_s));
+}
+
+double ObstacleClearance(const Mission& m, Vec2 p, std::size_t* index) {
+  double c = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < m.obstacles.size(); ++i) {
+    const double d = (p - m.obstacles[i].position_m).Norm() - m.obstacles[i].radius_m;
+    if (d < c) {
+      c = d;
+      if (index != nullptr) *index = i;
+    }
+  }
+  return c;
+}
+
+std::vector<std::string> MissionWarnings(const Mission& m) {
+  std::vector<std::string> out;
+  std::size_t i = 0;
+  const double goal_clearance = ObstacleClearance(m, m.goal_m, &i);
+  if (goal_clearance < m.collision_radius_m)
+    out.push_back(fmt::format(
+        "the goal is {:.3f} m from the surface of obstacles[{}], closer than collision_radius_m "
+        "= {}: only part of the goal tolerance can be reached",
+        goal_clearance, i, m.collision_radius_m));
+  else if (goal_clearance < m.apf.rho0_m)
+    out.push_back(fmt::format(
+        "the goal is {:.3f} m from the surface of obstacles[{}], inside the APF influence "
+        "distance apf.rho0_m = {}: the repulsion opposes the attraction there and the robot may "
+        "stop short of the goal",
+        goal_clearance, i, m.apf.rho0_m));
+  return out;
 }
 
 std::vector<std::string> BuiltinMissionNames() { return {"obstacle-free", "obstacles", "real"}; }

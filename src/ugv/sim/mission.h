@@ -30,8 +30,23 @@ struct Mission {
   std::map<std::string, ControllerSettings> controller_settings;
 };
 
-/// Throws InputError naming the first bad field; `where` names the source.
+/// Resource bounds of a mission (a file that exceeds them is refused, naming the bound).
+inline constexpr std::size_t kMaxMissionObstacles = 10000;
+inline constexpr double kMaxMissionSteps = 2e6;  ///< timeout_s / sample_time_s
+
+/// Throws InputError naming the first bad field; `where` names the source. Besides
+/// the ranges of the fields, refuses missions that cannot succeed: the start in
+/// collision, no point within the goal tolerance free of an obstacle, or a goal
+/// farther than V_max x timeout_s (the fastest straight run would time out).
 void ValidateMission(const Mission& m, const std::string& where);
+
+/// What makes a valid mission likely to fail, in words (e.g. the goal within an
+/// obstacle's APF influence distance, where the repulsion opposes the attraction).
+std::vector<std::string> MissionWarnings(const Mission& m);
+
+/// Distance from p to the nearest obstacle surface [m] (+inf without obstacles);
+/// `index` (optional) receives that obstacle's index.
+double ObstacleClearance(const Mission& m, Vec2 p, std::size_t* index = nullptr);
 
 /// The thesis's missions: "obstacle-free", "obstacles", "real" (SPEC §8).
 std::vector<std::string> BuiltinMissionNames();

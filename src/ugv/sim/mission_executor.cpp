@@ -17,12 +17,6 @@ double CrossTrackDistance(const Mission& m, Vec2 p) {
   return std::fabs(line.x * rel.y - line.y * rel.x) / len;
 }
 
-double ObstacleClearance(const Mission& m, Vec2 p) {
-  double c = std::numeric_limits<double>::infinity();
-  for (const Obstacle& o : m.obstacles) c = std::min(c, (p - o.position_m).Norm() - o.radius_m);
-  return c;
-}
-
 MissionExecutor::MissionExecutor(Mission mission, std::unique_ptr<Controller> controller)
     : mission_(std::move(mission)), controller_(std::move(controller)) {
   UGV_DEMAND(controller_ != nullptr);

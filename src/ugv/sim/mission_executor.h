@@ -31,8 +31,6 @@ struct ExecutorMeasurement {
 
 /// Straight-line cross-track distance of p from the mission's start-goal line [m].
 double CrossTrackDistance(const Mission& m, Vec2 p);
-/// Distance from p to the nearest obstacle surface [m] (+inf without obstacles).
-double ObstacleClearance(const Mission& m, Vec2 p);
 
 class MissionExecutor {
  public:

@@ -48,7 +48,7 @@ MonteCarloSummary RunMonteCarlo(const Mission& mission, const MonteCarloOptions&
       1, std::min(o.runs, o.threads > 0 ? o.threads
                                         : static_cast<int>(std::thread::hardware_concurrency())));
   MonteCarloSummary summary;
-  summary.runs = o.runs;
+  summary.requested_runs = o.runs;
   summary.threads = threads;
   summary.per_run.resize(static_cast<std::size_t>(o.runs));
   std::atomic<int> next{0};
@@ -59,6 +59,7 @@ MonteCarloSummary RunMonteCarlo(const Mission& mission, const MonteCarloOptions&
 
   auto worker = [&]() {
     for (int i = next.fetch_add(1); i < o.runs; i = next.fetch_add(1)) {
+      if (o.stop != nullptr && o.stop->load()) return;
       try {
         const std::uint64_t run_seed = MixSeed(o.seed, static_cast<std::uint64_t>(i));
         Rng rng(run_seed);
@@ -91,6 +92,8 @@ MonteCarloSummary RunMonteCarlo(const Mission& mission, const MonteCarloOptions&
 
   std::vector<double> time, max_ct, rms_ct, final_d, clearance, tv;
   for (const SimMetrics& m : summary.per_run) {
+    if (m.termination == Termination::kRunning) continue;  // not run (stopped)
+    ++summary.runs;
     switch (m.termination) {
       case Termination::kGoal:
         ++summary.goal;
@@ -120,7 +123,9 @@ MonteCarloSummary RunMonteCarlo(const Mission& mission, const MonteCarloOptions&
     if (std::isfinite(m.min_clearance_m)) clearance.push_back(m.min_clearance_m);
     tv.push_back(m.command_total_variation);
   }
-  summary.success_rate = static_cast<double>(summary.successes) / summary.runs;
+  summary.partial = summary.runs < summary.requested_runs;
+  summary.success_rate =
+      summary.runs > 0 ? static_cast<double>(summary.successes) / summary.runs : 0.0;
   summary.time_to_goal_s = Summarise(time);
   summary.max_abs_cross_track_m = Summarise(max_ct);
   summary.rms_cross_track_m = Summarise(rms_ct);

@@ -5,6 +5,7 @@
 // and results are kept by index, so the summary is identical for a seed on
 // any number of threads.
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -23,6 +24,9 @@ struct MonteCarloOptions {
   int threads = 0;  ///< 0: std::thread::hardware_concurrency()
   /// Called (from worker threads, serialised) after each finished run with (done, total).
   std::function<void(int, int)> progress;
+  /// When set (e.g. by SIGINT), no new run starts; the summary covers the runs
+  /// that finished and says it is partial.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 /// Mean and 95th percentile (nearest rank) of one metric over the runs.
@@ -34,7 +38,9 @@ struct Statistic {
 };
 
 struct MonteCarloSummary {
-  int runs = 0;
+  int runs = 0;            ///< runs completed (and summarised)
+  int requested_runs = 0;  ///< MonteCarloOptions::runs
+  bool partial = false;    ///< stopped before every requested run finished
   int successes = 0;
   double success_rate = 0.0;
   int goal = 0, collision = 0, timeout = 0, stuck = 0, plant_fault = 0;
@@ -47,7 +53,7 @@ struct MonteCarloSummary {
   Statistic command_total_variation;
   double wall_time_s = 0.0;
   int threads = 0;
-  std::vector<SimMetrics> per_run;  ///< by run index
+  std::vector<SimMetrics> per_run;  ///< by run index (termination kRunning: not run)
 };
 
 MonteCarloSummary RunMonteCarlo(const Mission& mission, const MonteCarloOptions& options);

@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "ugv/core/error.h"
+#include "ugv/core/files.h"
 #include "ugv/core/yaml_io.h"
 
 namespace ugv {
@@ -132,28 +133,18 @@ void WriteCsv(const std::string& path, const std::vector<std::string>& header,
   UGV_DEMAND(header.size() == columns.size());
   const std::size_t n = columns.empty() ? 0 : columns[0].size();
   for (const auto& c : columns) UGV_DEMAND(c.size() == n);
-  const std::string tmp = path + ".tmp";
-  {
-    std::FILE* f = std::fopen(tmp.c_str(), "w");
-    if (!f) throw InputError(fmt::format("{}: cannot write file", path));
-    std::string buf;
-    for (std::size_t j = 0; j < header.size(); ++j) buf += (j ? "," : "") + header[j];
+  std::string buf;
+  for (std::size_t j = 0; j < header.size(); ++j) buf += (j ? "," : "") + header[j];
+  buf += '\n';
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < columns.size(); ++j) {
+      if (j) buf += ',';
+      const int d = j < decimals.size() ? decimals[j] : -1;
+      buf += d >= 0 ? fmt::format("{:.{}f}", columns[j][i], d) : FormatDouble(columns[j][i]);
+    }
     buf += '\n';
-    for (std::size_t i = 0; i < n; ++i) {
-      for (std::size_t j = 0; j < columns.size(); ++j) {
-        if (j) buf += ',';
-        const int d = j < decimals.size() ? decimals[j] : -1;
-        buf += d >= 0 ? fmt::format("{:.{}f}", columns[j][i], d) : FormatDouble(columns[j][i]);
-      }
-      buf += '\n';
-    }
-    const bool ok = std::fwrite(buf.data(), 1, buf.size(), f) == buf.size();
-    if (std::fclose(f) != 0 || !ok) {
-      std::remove(tmp.c_str());
-      throw InputError(fmt::format("{}: write failed", path));
-    }
   }
-  std::filesystem::rename(tmp, path);
+  WriteFileAtomically(path, buf);
 }
 
 }  // namespace ugv

@@ -34,7 +34,9 @@ void CheckFlags(const Preprocessing& p, const DataSource::Given& given, bool all
 
 }  // namespace
 
-RoleSplit LoadDataSource(const DataSource& s) {
+namespace {
+
+RoleSplit LoadUnchecked(const DataSource& s) {
   const std::string ext = Extension(s.path);
   if (ext == ".yaml" || ext == ".yml") {
     if (!s.inputs.empty() || !s.outputs.empty() || s.sample_time_s > 0.0 || !s.val_path.empty())
@@ -84,6 +86,15 @@ RoleSplit LoadDataSource(const DataSource& s) {
       Preprocess(split.estimation, s.preprocess, "--detrend/--lowpass/--clip-outliers");
   split.validation =
       Preprocess(split.validation, s.preprocess, "--detrend/--lowpass/--clip-outliers");
+  return split;
+}
+
+}  // namespace
+
+RoleSplit LoadDataSource(const DataSource& s) {
+  RoleSplit split = LoadUnchecked(s);
+  RejectGrossOutliers(split.estimation, s.path);
+  RejectGrossOutliers(split.validation, s.val_path.empty() ? s.path : s.val_path);
   return split;
 }
 

@@ -2,6 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <memory>
 
 #include <fmt/format.h>
 #include <matio.h>
@@ -128,14 +133,58 @@ Experiment ExperimentFromCsv(const std::string& path, const std::vector<std::str
 
 namespace {
 
+// A MAT 5 / 7 file is a 128-byte header and a sequence of data elements, each
+// an 8-byte tag (type, byte count) and its data. matio reads a truncated last
+// element without complaint (the missing bytes become zeros), so the tags are
+// walked first: an element that runs past the end of the file is an error.
+// MAT 7.3 files are HDF5 (version 0x0200), whose library checks itself.
+void CheckMat5Elements(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  unsigned char header[128];
+  if (ec || !in.read(reinterpret_cast<char*>(header), sizeof header)) return;  // matio says why
+  const bool little = header[126] == 'I' && header[127] == 'M';
+  const bool big = header[126] == 'M' && header[127] == 'I';
+  if (!little && !big) return;
+  auto u32 = [&](const unsigned char* b) {
+    return little ? std::uint32_t{b[0]} | std::uint32_t{b[1]} << 8 | std::uint32_t{b[2]} << 16 | std::uint32_t{b[3]} << 24
+                  : std::uint32_t{b[3]} | std::uint32_t{b[2]} << 8 | std::uint32_t{b[1]} << 16 | std::uint32_t{b[0]} << 24;
+  };
+  const unsigned version = little ? header[124] | header[125] << 8 : header[125] | header[124] << 8;
+  if (version != 0x0100) return;
+  constexpr std::uint32_t kCompressed = 15;
+  std::uint64_t pos = 128;
+  unsigned char tag[8];
+  while (pos < size) {
+    if (pos + 8 > size || !in.seekg(static_cast<std::streamoff>(pos)) ||
+        !in.read(reinterpret_cast<char*>(tag), 8))
+      throw InputError(fmt::format("{}: truncated: a data element's tag at byte {} is cut off (file size {})",
+                                   path, pos, size));
+    const std::uint32_t type = u32(tag), bytes = u32(tag + 4);
+    std::uint64_t total = 8;
+    if ((type >> 16) == 0) {  // not the 4-byte "small data element" form
+      total += bytes;
+      if (type != kCompressed) total = (total + 7) / 8 * 8;
+    }
+    if ((type >> 16) == 0 && pos + 8 + bytes > size)  // the last element may lack its padding
+      throw InputError(fmt::format(
+          "{}: truncated: the data element at byte {} declares {} bytes, the file ends after {}", path,
+          pos, bytes, size - pos - 8));
+    pos += total;
+  }
+}
+
 struct MatFile {
-  explicit MatFile(const std::string& path) : mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY)) {
+  explicit MatFile(const std::string& path) {
+    CheckMat5Elements(path);
+    mat = Mat_Open(path.c_str(), MAT_ACC_RDONLY);
     if (!mat) throw InputError(fmt::format("{}: cannot open as a MATLAB .mat file", path));
   }
   ~MatFile() { Mat_Close(mat); }
   MatFile(const MatFile&) = delete;
   MatFile& operator=(const MatFile&) = delete;
-  mat_t* mat;
+  mat_t* mat = nullptr;
 };
 
 std::vector<double> ReadMatColumn(mat_t* mat, const std::string& path, const std::string& spec) {
@@ -150,16 +199,45 @@ std::vector<double> ReadMatColumn(mat_t* mat, const std::string& path, const std
     }
     if (column < 1) throw InputError(fmt::format("{}: '{}': column after ':' must be >= 1", path, spec));
   }
-  matvar_t* var = Mat_VarRead(mat, name.c_str());
-  if (!var) {
+  // The header first: its dimensions are checked against the file's size before
+  // anything is allocated (a corrupt header may claim 10^9 rows).
+  matvar_t* info = Mat_VarReadInfo(mat, name.c_str());
+  if (!info) {
     std::string names;
     Mat_Rewind(mat);
-    while (matvar_t* info = Mat_VarReadNextInfo(mat)) {
-      names += (names.empty() ? "" : ", ") + std::string(info->name ? info->name : "?");
-      Mat_VarFree(info);
+    while (matvar_t* next = Mat_VarReadNextInfo(mat)) {
+      names += (names.empty() ? "" : ", ") + std::string(next->name ? next->name : "?");
+      Mat_VarFree(next);
     }
-    throw InputError(fmt::format("{}: no variable '{}' (variables: {})", path, name, names.empty() ? "none" : names));
+    throw InputError(fmt::format("{}: no variable '{}' (variables: {})", path, name,
+                                 names.empty() ? "none" : names));
   }
+  {
+    std::unique_ptr<matvar_t, void (*)(matvar_t*)> info_guard(info, Mat_VarFree);
+    std::size_t elements = 1;
+    for (int d = 0; d < info->rank; ++d) {
+      const std::size_t dim = info->dims[d];
+      if (dim != 0 && elements > std::numeric_limits<std::size_t>::max() / dim)
+        throw InputError(fmt::format("{}: variable '{}': its dimensions overflow (corrupt header)", path, name));
+      elements *= dim;
+    }
+    const std::size_t element_bytes = std::max<std::size_t>(1, Mat_SizeOfClass(info->class_type));
+    std::error_code ec;
+    const auto file_bytes = std::filesystem::file_size(path, ec);
+    // Deflate cannot compress more than 1032:1, so no valid file holds more.
+    constexpr double kMaxCompression = 1032.0;
+    const double claimed = static_cast<double>(elements) * static_cast<double>(element_bytes);
+    if (!ec && claimed > kMaxCompression * static_cast<double>(file_bytes) + 4096.0)
+      throw InputError(fmt::format(
+          "{}: variable '{}' claims {} elements ({:.3g} bytes) but the file has {} bytes: corrupt "
+          "or truncated header",
+          path, name, elements, claimed, file_bytes));
+  }
+  matvar_t* var = Mat_VarRead(mat, name.c_str());
+  if (!var)
+    throw InputError(fmt::format("{}: variable '{}' is listed but its data cannot be read: the file is "
+                                 "truncated or corrupt",
+                                 path, name));
   std::unique_ptr<matvar_t, void (*)(matvar_t*)> guard(var, Mat_VarFree);
   if (var->rank != 2 || var->isComplex || var->class_type == MAT_C_CELL || var->class_type == MAT_C_STRUCT ||
       var->class_type == MAT_C_CHAR || var->class_type == MAT_C_SPARSE)
@@ -225,6 +303,40 @@ Experiment ExperimentFromMat(const std::string& path, const std::vector<std::str
     e.y.col(static_cast<Eigen::Index>(j)) = Eigen::Map<const Eigen::VectorXd>(cols_y[j].data(), static_cast<Eigen::Index>(n));
   }
   return e;
+}
+
+void RejectGrossOutliers(const Dataset& d, const std::string& where) {
+  auto check = [&](bool is_output, int channel) {
+    std::vector<double> v;
+    for (const auto& e : d.experiments()) {
+      const auto col = (is_output ? e.y : e.u).col(channel);
+      v.insert(v.end(), col.data(), col.data() + col.size());
+    }
+    if (v.size() < 3) return;
+    auto median = [](std::vector<double> x) {
+      const auto mid = x.begin() + static_cast<std::ptrdiff_t>(x.size() / 2);
+      std::nth_element(x.begin(), mid, x.end());
+      return *mid;
+    };
+    const double med = median(v);
+    std::vector<double> dev(v.size());
+    for (std::size_t i = 0; i < v.size(); ++i) dev[i] = std::abs(v[i] - med);
+    const double spread = 1.4826 * median(dev);
+    if (!(spread > 0.0)) return;
+    const Channel& c = (is_output ? d.outputs() : d.inputs())[static_cast<std::size_t>(channel)];
+    for (const auto& e : d.experiments()) {
+      const auto col = (is_output ? e.y : e.u).col(channel);
+      for (Eigen::Index t = 0; t < col.size(); ++t)
+        if (std::abs(col[t] - med) > 1e6 * spread)
+          throw InputError(fmt::format(
+              "{}: {} '{}', experiment '{}', sample {}: value {:g} is more than 1e6 robust "
+              "spreads (1.4826 MAD = {:g}) from the channel's median {:g}: a glitch or a unit "
+              "error; remove it or clip it (--clip-outliers K)",
+              where, is_output ? "output" : "input", c.name, e.name, t + 1, col[t], spread, med));
+    }
+  };
+  for (int k = 0; k < d.nu(); ++k) check(false, k);
+  for (int i = 0; i < d.ny(); ++i) check(true, i);
 }
 
 }  // namespace ugv

@@ -75,4 +75,11 @@ Experiment ExperimentFromCsv(const std::string& path, const std::vector<std::str
 Experiment ExperimentFromMat(const std::string& path, const std::vector<std::string>& inputs,
                              const std::vector<std::string>& outputs);
 
+/// Refuses a channel holding a value more than 1e6 robust spreads (1.4826 MAD)
+/// from its median: a logging glitch or a unit error that would dominate any
+/// fit (1e20 among values near 1). Channels whose MAD is 0 (steps, sparse
+/// pulses) are not judged. The message names `where`, the channel, the
+/// experiment and the sample, and points to --clip-outliers.
+void RejectGrossOutliers(const Dataset& d, const std::string& where);
+
 }  // namespace ugv

@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "ugv/core/error.h"
+#include "ugv/core/files.h"
 #include "ugv/core/yaml_io.h"
 
 namespace ugv {
@@ -21,6 +22,10 @@ std::vector<Channel> ReadChannels(const YamlMap& root, const std::string& key) {
     YamlMap c(list[i], fmt::format("{}: {}[{}]", root.where(), key, i));
     out.push_back({c.String("name"), c.String("unit", "")});
     c.RejectUnknownKeys();
+    for (std::size_t k = 0; k + 1 < out.size(); ++k)
+      if (out[k].name == out.back().name)
+        throw InputError(fmt::format("{} (line {}): {}[{}]: duplicate channel name '{}'", root.where(),
+                                     list[i].Mark().line + 1, key, i, out.back().name));
   }
   return out;
 }
@@ -105,6 +110,11 @@ Manifest LoadManifest(const std::string& path) {
     }
     entry.kind = e.String("kind", "");
     e.RejectUnknownKeys();
+    for (std::size_t k = 0; k < m.experiments.size(); ++k)
+      if (m.experiments[k].name == entry.name)
+        throw InputError(fmt::format("{}:{}: experiments[{}]: duplicate experiment name '{}' (also "
+                                     "experiments[{}])",
+                                     path, list[i].Mark().line + 1, i, entry.name, k));
     if (!std::filesystem::exists(dir / entry.file))
       throw InputError(fmt::format("{}: experiments[{}]: file '{}' not found", path, i,
                                    (dir / entry.file).string()));
@@ -141,14 +151,7 @@ void WriteManifest(const std::string& path, const Manifest& m) {
                      ToString(m.preprocessing.detrend), FormatDouble(m.preprocessing.lowpass_hz),
                      FormatDouble(m.preprocessing.clip_outliers));
   s += m.extra_yaml;
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw InputError(fmt::format("{}: cannot write file", path));
-    out << s;
-    if (!out.flush()) throw InputError(fmt::format("{}: write failed", path));
-  }
-  std::filesystem::rename(tmp, path);
+  WriteFileAtomically(path, s);
 }
 
 namespace {

@@ -109,4 +109,22 @@ std::vector<std::string> DivergedOutputs(const DatasetMetrics& m) {
   return out;
 }
 
+std::vector<std::string> NonFiniteMetrics(const DatasetMetrics& m) {
+  std::vector<std::string> out;
+  for (const auto& o : m.outputs) {
+    const std::pair<const char*, double> values[] = {
+        {"fit_prediction_pct", o.fit_prediction_pct}, {"fit_simulation_pct", o.fit_simulation_pct},
+        {"rmse_prediction", o.rmse_prediction},       {"rmse_simulation", o.rmse_simulation},
+        {"nrmse_prediction", o.nrmse_prediction},     {"nrmse_simulation", o.nrmse_simulation}};
+    for (const auto& [name, v] : values) {
+      // A free run flagged as diverged is reported as such (DivergedOutputs).
+      const bool simulation = std::string(name).find("simulation") != std::string::npos;
+      if (!std::isfinite(v) && !(simulation && !o.stable_free_run))
+        out.push_back(fmt::format("output '{}': {} = {}", o.name, name, v));
+    }
+  }
+  if (std::isnan(m.fpe)) out.push_back("fpe = nan");
+  return out;
+}
+
 }  // namespace ugv

@@ -56,5 +56,11 @@ nlohmann::json MetricsToJson(const DatasetMetrics& m);
 std::string FormatMetrics(const std::string& title, const DatasetMetrics& m);
 /// Names of the outputs whose free run diverged (empty: all bounded).
 std::vector<std::string> DivergedOutputs(const DatasetMetrics& m);
+/// "output 'y': fit_prediction_pct = nan" for every metric that is not a finite
+/// number (FPE only when NaN: it is +inf by definition when d >= N; the
+/// simulation metrics of a free run already flagged as diverged are left to
+/// DivergedOutputs). A model with such a metric overflows on the data:
+/// callers treat it as an error.
+std::vector<std::string> NonFiniteMetrics(const DatasetMetrics& m);
 
 }  // namespace ugv

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "ugv/core/error.h"
+#include "ugv/core/files.h"
 
 namespace ugv {
 namespace {
@@ -136,48 +137,121 @@ NarxModel ModelFromJson(const nlohmann::json& j, const std::string& where) {
   return model;
 }
 
+namespace {
+
+// JSON has no NaN or infinity (the library would write null): a model or a
+// report holding one is broken and is not written. Names the first such value.
+void RejectNonFinite(const nlohmann::json& j, const std::string& where) {
+  if (j.is_number_float()) {
+    if (!std::isfinite(j.get<double>()))
+      throw InputError(fmt::format("{}: is not a finite number", where));
+  } else if (j.is_object()) {
+    for (auto it = j.begin(); it != j.end(); ++it) RejectNonFinite(it.value(), where + "." + it.key());
+  } else if (j.is_array()) {
+    for (std::size_t i = 0; i < j.size(); ++i) RejectNonFinite(j[i], fmt::format("{}[{}]", where, i));
+  }
+}
+
+}  // namespace
+
 void SaveModel(const std::string& path, const NarxModel& model, const nlohmann::json& provenance) {
-  // A device or pipe (/dev/null, a FIFO) is written in place: renaming a
-  // temporary file over it would replace the device with a regular file.
-  std::error_code ec;
-  const auto status = std::filesystem::status(path, ec);
-  if (!ec && std::filesystem::exists(status) && !std::filesystem::is_regular_file(status)) {
-    if (std::filesystem::is_directory(status))
-      throw InputError(fmt::format("{}: is a directory, not a model file", path));
-    std::ofstream out(path, std::ios::binary);
-    if (!out) throw InputError(fmt::format("{}: cannot write file", path));
-    out << ModelToJson(model, provenance).dump(1) << '\n';
-    if (!out.flush()) throw InputError(fmt::format("{}: write failed", path));
-    return;
-  }
-  const std::string tmp = path + ".tmp";
+  if (path.empty()) throw InputError("the model file name is empty");
+  const nlohmann::json content = ModelToJson(model, provenance);
   {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw InputError(fmt::format("{}: cannot write file", path));
-    out << ModelToJson(model, provenance).dump(1) << '\n';
-    if (!out.flush()) throw InputError(fmt::format("{}: write failed", path));
+    // The model itself must be finite; the provenance's metrics may be null.
+    nlohmann::json parameters = content;
+    parameters.erase("provenance");
+    RejectNonFinite(parameters, fmt::format("{}: refusing to write the model: field ", path) + "model");
   }
-  std::filesystem::rename(tmp, path);
+  WriteFileAtomically(path, content.dump(1) + "\n");
 }
 
 NarxModel LoadModel(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw InputError(fmt::format("{}: is a directory, not a model file", path));
+  const auto size = std::filesystem::file_size(path, ec);
+  if (!ec && size > kMaxModelFileBytes)
+    throw InputError(fmt::format("{}: {:.0f} MiB is more than the {} MiB a model file may have", path,
+                                 static_cast<double>(size) / (1 << 20), kMaxModelFileBytes >> 20));
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(fmt::format("{}: cannot open model file", path));
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::out_of_range& e) {
+    throw InputError(fmt::format("{}: a number is not a finite number ({})", path, e.what()));
+  } catch (const nlohmann::json::exception& e) {
     throw InputError(fmt::format("{}: not valid JSON: {}", path, e.what()));
   }
-  return ModelFromJson(j, path);
+  nlohmann::json parameters = j;
+  if (parameters.is_object()) parameters.erase("provenance");
+  RejectNonFinite(parameters, path + ": field model");
+  try {
+    return ModelFromJson(j, path);
+  } catch (const nlohmann::json::exception& e) {
+    // A field of the wrong JSON type deep inside a map.
+    throw InputError(fmt::format("{}: malformed model file: {}", path, e.what()));
+  }
 }
 
-ModelPlant::ModelPlant(NarxModel model) : model_(std::move(model)) {
-  if (model_.nu() != 2 || model_.ny() != 2)
+void CheckModelChannels(const NarxModel& model, const Dataset& data, const std::string& where,
+                        bool allow_rename) {
+  auto names = [](const std::vector<Channel>& c) {
+    std::string s;
+    for (const auto& x : c) s += (s.empty() ? "" : ", ") + x.name + (x.unit.empty() ? "" : " [" + x.unit + "]");
+    return "(" + s + ")";
+  };
+  auto check = [&](const std::vector<Channel>& m, const std::vector<Channel>& d, const char* kind) {
+    if (m.size() != d.size())
+      throw InputError(fmt::format("{}: the model has {} {}s {}, the data {} {}", where, m.size(), kind,
+                                   names(m), d.size(), names(d)));
+    if (allow_rename) return;
+    for (std::size_t k = 0; k < m.size(); ++k)
+      if (m[k].name != d[k].name || (!m[k].unit.empty() && !d[k].unit.empty() && m[k].unit != d[k].unit))
+        throw InputError(fmt::format(
+            "{}: {} {} of the data is '{}'{} where the model's is '{}'{}: the model's {}s are {}, "
+            "the data's {} (give the columns in the model's order, or --allow-channel-rename)",
+            where, kind, k + 1, d[k].name, d[k].unit.empty() ? "" : " [" + d[k].unit + "]", m[k].name,
+            m[k].unit.empty() ? "" : " [" + m[k].unit + "]", kind, names(m), names(d)));
+  };
+  check(model.inputs(), data.inputs(), "input");
+  check(model.outputs(), data.outputs(), "output");
+}
+
+namespace {
+
+// A plant is driven with (left, right) PWM and read as (left, right) wheel speeds:
+// a model whose channels say otherwise would silently swap the tracks.
+void CheckPlantChannels(const NarxModel& m) {
+  if (m.nu() != 2 || m.ny() != 2)
     throw InputError(fmt::format(
         "a plant model needs 2 inputs (PWM left/right) and 2 outputs (wheel speeds); this "
         "model has {} and {}",
-        model_.nu(), model_.ny()));
+        m.nu(), m.ny()));
+  auto side = [](const std::string& name) {
+    const bool l = name.find("left") != std::string::npos;
+    const bool r = name.find("right") != std::string::npos;
+    return l == r ? 0 : (l ? -1 : 1);
+  };
+  auto check = [&](const std::vector<Channel>& c, const char* kind, const char* unit) {
+    if (side(c[0].name) == 1 || side(c[1].name) == -1)
+      throw InputError(fmt::format(
+          "a plant model's {}s must be (left, right); this model's are ({}, {})", kind, c[0].name,
+          c[1].name));
+    for (const auto& x : c)
+      if (!x.unit.empty() && x.unit != unit)
+        throw InputError(fmt::format("a plant model's {}s must be in {}; '{}' is in {}", kind, unit,
+                                     x.name, x.unit));
+  };
+  check(m.inputs(), "input", "us");
+  check(m.outputs(), "output", "rad/s");
+}
+
+}  // namespace
+
+ModelPlant::ModelPlant(NarxModel model) : model_(std::move(model)) {
+  CheckPlantChannels(model_);
   depth_ = model_.layout().max_lag() + 1;
   int dim = 0;
   for (int i = 0; i < 2; ++i) dim = std::max(dim, model_.layout().dim(i));
@@ -222,7 +296,12 @@ WheelSpeeds ModelPlant::Step(const PwmCommand& cmd) {
 }
 
 std::unique_ptr<PlantModel> LoadPlantModel(const std::string& path) {
-  return std::make_unique<ModelPlant>(LoadModel(path));
+  NarxModel model = LoadModel(path);
+  try {
+    return std::make_unique<ModelPlant>(std::move(model));
+  } catch (const InputError& e) {
+    throw InputError(fmt::format("{}: {}", path, e.what()));
+  }
 }
 
 }  // namespace ugv

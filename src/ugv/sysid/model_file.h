@@ -17,6 +17,7 @@
 #include <string>
 
 #include "ugv/model/plant.h"
+#include "ugv/sysid/dataset.h"
 #include "ugv/sysid/narx.h"
 
 namespace ugv {
@@ -25,11 +26,23 @@ nlohmann::json ModelToJson(const NarxModel& model,
                            const nlohmann::json& provenance = nlohmann::json::object());
 NarxModel ModelFromJson(const nlohmann::json& j, const std::string& where);
 
-/// Writes atomically (temporary file + rename).
+/// Model files above this size are refused before they are parsed.
+inline constexpr unsigned long long kMaxModelFileBytes = 256ull << 20;
+
+/// Writes atomically (temporary file + rename; the temporary is removed on any
+/// failure). Throws InputError for an empty path, a directory, or a model
+/// holding a non-finite number (named by its field).
 void SaveModel(const std::string& path, const NarxModel& model,
                const nlohmann::json& provenance = nlohmann::json::object());
-/// Throws InputError naming the file and field for anything malformed.
+/// Throws InputError naming the file and field for anything malformed,
+/// including a non-finite number (1e999) anywhere outside the provenance.
 NarxModel LoadModel(const std::string& path);
+
+/// Throws InputError unless `data` has the model's channels: the same number,
+/// and, in order, the same names and (where both give one) units. `where`
+/// names the model file. With `allow_rename` only the counts must agree.
+void CheckModelChannels(const NarxModel& model, const Dataset& data, const std::string& where,
+                        bool allow_rename);
 
 /// An identified 2-input/2-output model (u = PWM_L, PWM_R; y = omega_L, omega_R)
 /// as a PlantModel. Step(u) holds u over one sample: u becomes u(t-1) of the
@@ -53,7 +66,9 @@ class ModelPlant final : public PlantModel {
 };
 
 /// Loads a model file (ARX or NARX) as a PlantModel for the simulator.
-/// Throws InputError unless the model has 2 inputs and 2 outputs.
+/// Throws InputError unless the model has 2 inputs and 2 outputs in the
+/// order left, right (by the channel names when they say left/right) and
+/// units us / rad/s where the file gives units.
 std::unique_ptr<PlantModel> LoadPlantModel(const std::string& path);
 
 }  // namespace ugv

@@ -25,6 +25,7 @@ NarxOrders SelectOrders(const Dataset& est, ModelStructure structure, const Narx
   quick.progress = nullptr;
   quick.focus = Focus::kPrediction;
   bool found = false;
+  std::string last_error;
   OrderScore best;
   for (int na : values(search.na, 0, search.max_na))
     for (int nb : values(search.nb, 1, search.max_nb))
@@ -44,7 +45,8 @@ NarxOrders SelectOrders(const Dataset& est, ModelStructure structure, const Narx
             if (!out.stable_free_run) score = std::numeric_limits<double>::quiet_NaN();
             score += out.fit_simulation_pct / ny;
           }
-        } catch (const InputError&) {
+        } catch (const InputError& e) {
+          last_error = e.what();
           continue;  // too few samples or singular at this order: not a candidate
         }
         if (!std::isfinite(score)) continue;
@@ -57,8 +59,9 @@ NarxOrders SelectOrders(const Dataset& est, ModelStructure structure, const Narx
       }
   if (!found)
     throw InputError(
-        "order selection: no candidate order could be fitted on the estimation data (too few "
-        "samples?)");
+        "order selection: no candidate order could be fitted on the estimation data" +
+        (last_error.empty() ? std::string(" (every candidate's free run diverged)")
+                            : " (last candidate: " + last_error + ")"));
   return best.orders;
 }
 

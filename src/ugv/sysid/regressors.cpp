@@ -50,10 +50,12 @@ void ValidateOrders(const NarxOrders& o, int ny, int nu) {
 
 Eigen::MatrixXi ParseOrderMatrix(const std::vector<int>& values, int rows, int cols,
                                  const std::string& flag) {
-  if (values.size() == 1) return Eigen::MatrixXi::Constant(rows, cols, values[0]);
-  if (values.size() != static_cast<std::size_t>(rows * cols))
+  if (values.size() != 1 && values.size() != static_cast<std::size_t>(rows * cols))
     throw InputError(fmt::format("{}: expected 1 or {} values ({}x{}, row-major), got {}", flag,
                                  rows * cols, rows, cols, values.size()));
+  for (const int v : values)
+    if (v < 0 || v > 1000) throw InputError(fmt::format("{}: order {} must be in 0 .. 1000", flag, v));
+  if (values.size() == 1) return Eigen::MatrixXi::Constant(rows, cols, values[0]);
   Eigen::MatrixXi m(rows, cols);
   for (int r = 0; r < rows; ++r)
     for (int c = 0; c < cols; ++c) m(r, c) = values[static_cast<std::size_t>(r * cols + c)];

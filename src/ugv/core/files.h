@@ -1,0 +1,25 @@
+#pragma once
+// Output files: names built from user-given names (mission, channel and
+// experiment names) stay inside the output directory, and files are written
+// atomically so that a failure never leaves a half-written file or a
+// temporary behind.
+
+#include <string>
+
+namespace ugv {
+
+/// `name` with every character outside [A-Za-z0-9_.-] replaced by '_', leading
+/// dots and underscores dropped and ".." turned into "._", so the result has no
+/// separator, no "..", does not start with a dot, and stays a file name in the
+/// directory it is joined to ("../../escaped" -> "escaped"); "unnamed" for an
+/// empty result.
+std::string SafeFileStem(const std::string& name);
+
+/// Writes `text` to `path` through a temporary file renamed over it; the
+/// temporary is removed on any failure. A device or pipe (/dev/null, a FIFO) is
+/// written in place: renaming over it would replace the device with a regular
+/// file. Throws InputError naming `path` for an empty path, a directory, or a
+/// failed write or rename.
+void WriteFileAtomically(const std::string& path, const std::string& text);
+
+}  // namespace ugv

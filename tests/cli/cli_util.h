@@ -1,0 +1,128 @@
+#pragma once
+// Running the `ugv` executable from tests: exit status, stdout and stderr.
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+namespace ugv::testing_cli {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int status;  ///< exit status, or 128 + signal
+  std::string out;
+  std::string err;
+};
+
+inline std::string Slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// A scratch folder of this test process (ctest runs the tests of a binary as parallel processes).
+inline fs::path Scratch(const std::string& name) {
+  const fs::path dir =
+      fs::path(::testing::TempDir()) / ("ugv_cli_" + std::to_string(getpid())) / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+inline int DecodeStatus(int raw) {
+  if (WIFEXITED(raw)) return WEXITSTATUS(raw);
+  if (WIFSIGNALED(raw)) return 128 + WTERMSIG(raw);
+  return -1;
+}
+
+/// Runs `ugv ARGS` through the shell (ARGS may hold quoting and redirections).
+inline Result RunUgv(const std::string& args) {
+  const fs::path dir = fs::path(::testing::TempDir()) / ("ugv_cli_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  const std::string out = (dir / "stdout").string(), err = (dir / "stderr").string();
+  const std::string cmd = std::string(UGV_BIN_DIR) + "/ugv " + args + " >" + out + " 2>" + err;
+  const int raw = std::system(cmd.c_str());
+  return {DecodeStatus(raw), Slurp(out), Slurp(err)};
+}
+
+inline int Lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+
+/// Polls `done` every 20 ms until it holds or `timeout_s` passes.
+inline bool WaitFor(const std::function<bool()>& done, double timeout_s) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (done()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return done();
+}
+
+/// True once process `pid` catches `signo` (its handler is installed): read
+/// from the SigCgt mask of /proc/PID/status.
+inline bool Catches(pid_t pid, int signo) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("SigCgt:", 0) == 0) {
+      const unsigned long long mask = std::stoull(line.substr(7), nullptr, 16);
+      return (mask >> (signo - 1)) & 1ull;
+    }
+  return false;
+}
+
+/// `ugv ARGS...` as a child process with stdout/stderr in files, for signal tests.
+class UgvProcess {
+ public:
+  UgvProcess(const std::vector<std::string>& args, const fs::path& dir)
+      : out_(dir / "stdout"), err_(dir / "stderr") {
+    pid_ = fork();
+    if (pid_ == 0) {
+      std::vector<std::string> all = {std::string(UGV_BIN_DIR) + "/ugv"};
+      all.insert(all.end(), args.begin(), args.end());
+      std::vector<char*> argv;
+      for (auto& a : all) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      if (!freopen(out_.c_str(), "w", stdout) || !freopen(err_.c_str(), "w", stderr)) _exit(127);
+      execv(argv[0], argv.data());
+      _exit(127);
+    }
+  }
+  ~UgvProcess() {
+    if (pid_ > 0 && status_ < 0) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+    }
+  }
+  pid_t pid() const { return pid_; }
+  /// Waits for the exit; returns the status (128 + signal), -1 after `timeout_s`.
+  int Wait(double timeout_s) {
+    WaitFor([&] {
+      int raw = 0;
+      if (waitpid(pid_, &raw, WNOHANG) == pid_) status_ = DecodeStatus(raw);
+      return status_ >= 0;
+    }, timeout_s);
+    return status_;
+  }
+  std::string out() const { return Slurp(out_); }
+  std::string err() const { return Slurp(err_); }
+
+ private:
+  fs::path out_, err_;
+  pid_t pid_ = -1;
+  int status_ = -1;
+};
+
+}  // namespace ugv::testing_cli
