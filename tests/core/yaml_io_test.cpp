@@ -60,10 +60,10 @@ TEST(YamlIo, OversizedAndDirectoryInputsAreRefusedBeforeParsing) {
 
 TEST(FileNames, SafeFileStemHasNoSeparatorOrDotDot) {
   EXPECT_EQ(ugv::SafeFileStem("../../escaped"), "escaped");
-  EXPECT_EQ(ugv::SafeFileStem("a..b"), "a._b");
+  EXPECT_EQ(ugv::SafeFileStem("a..b"), "a_b");
   EXPECT_EQ(ugv::SafeFileStem(".."), "unnamed");
   EXPECT_EQ(ugv::SafeFileStem(""), "unnamed");
-  EXPECT_EQ(ugv::SafeFileStem("/etc/passwd"), "_etc_passwd");
+  EXPECT_EQ(ugv::SafeFileStem("/etc/passwd"), "etc_passwd");
   EXPECT_EQ(ugv::SafeFileStem("obstacle-free_smc.v2"), "obstacle-free_smc.v2");
   EXPECT_EQ(ugv::SafeFileStem("a b\\c"), "a_b_c");
   for (const std::string s : {"../x", "..", "a/../b", "./.", "~/x"}) {

@@ -9,7 +9,7 @@
 namespace ugv {
 
 /// `name` with every character outside [A-Za-z0-9_.-] replaced by '_', leading
-/// dots and underscores dropped and ".." turned into "._", so the result has no
+/// dots and underscores dropped and ".." turned into "_", so the result has no
 /// separator, no "..", does not start with a dot, and stays a file name in the
 /// directory it is joined to ("../../escaped" -> "escaped"); "unnamed" for an
 /// empty result.

@@ -8,6 +8,10 @@
 
 namespace ugv {
 
+/// CSV files above this size are refused before they are read (the table is
+/// held in memory as text, several times the file's size).
+inline constexpr unsigned long long kMaxCsvFileBytes = 1ull << 30;
+
 class CsvTable {
  public:
   /// Reads a comma-separated file with a header row. Quoted header names and a
