@@ -6,6 +6,7 @@
 //   4. one summary table with the thesis's numbers beside ours.
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -14,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.h"
+#include "interrupt.h"
 #include "process.h"
 #include "ugv/core/error.h"
 
@@ -29,6 +31,11 @@ struct Options {
   bool skip_sitl = false;
 };
 
+// Thrown by RunStep when SIGINT/SIGTERM stopped the step.
+struct Interrupted {
+  std::string step;
+};
+
 // Runs `ugv ARGS... --json`, its stdout into DIR/NAME.json; returns the parsed object.
 json RunStep(const std::string& dir, const std::string& name, std::vector<std::string> args, double timeout_s) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -38,8 +45,9 @@ json RunStep(const std::string& dir, const std::string& name, std::vector<std::s
   fs::remove(out);
   fs::remove(err);
   ChildProcess p(args, out, err);
-  if (!p.Wait(timeout_s)) {
-    p.Stop(2.0);
+  if (!p.Wait(timeout_s, InterruptScope::flag())) {
+    p.Stop(5.0);
+    if (InterruptScope::requested()) throw Interrupted{name};
     throw InputError(fmt::format("demo step '{}' did not finish within {} s (log: {})", name, timeout_s, err));
   }
   std::ifstream in(out);
@@ -137,10 +145,28 @@ int RunDemo(const Options& o) {
   }
   fmt::print("\nplots and data in {} (simulate/*/, sitl/), total {:.0f} s\n", dir,
              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-  bool ok = true;
-  for (const Run& r : runs) ok = ok && r.r.value("success", false);
-  if (!o.skip_sitl) ok = ok && sitl.value("success", false);
-  return ok ? 0 : 3;
+  std::vector<std::string> failed;
+  for (const Run& r : runs)
+    if (!r.r.value("success", false)) failed.push_back(r.mission + "/" + r.controller);
+  if (!o.skip_sitl && !sitl.value("success", false)) failed.push_back("sitl real/smc");
+  if (failed.empty()) return kExitOk;
+  std::string list;
+  for (const auto& f : failed) list += (list.empty() ? "" : ", ") + f;
+  std::fflush(stdout);
+  std::fprintf(stderr, "ugv demo: mission failed: %s (details in %s)\n", list.c_str(), dir.c_str());
+  return kExitMissionFailed;
+}
+
+int RunDemoInterruptible(const Options& o) {
+  InterruptScope interrupt;
+  try {
+    return RunDemo(o);
+  } catch (const Interrupted& i) {
+    std::fflush(stdout);
+    std::fprintf(stderr, "ugv demo: interrupted during step '%s'; the finished steps are in %s\n", i.step.c_str(),
+                 o.out.c_str());
+    return InterruptScope::exit_code();
+  }
 }
 
 const bool kRegistered = RegisterCommand({
@@ -152,7 +178,7 @@ const bool kRegistered = RegisterCommand({
       app.add_option("--out", o->out, "Output directory")->capture_default_str();
       app.add_option("--data", o->data, "Dataset manifest to identify from")->capture_default_str();
       app.add_flag("--skip-sitl", o->skip_sitl, "Leave out the software-in-the-loop step");
-      return [o]() { return RunDemo(*o); };
+      return [o]() { return RunDemoInterruptible(*o); };
     },
 });
 

@@ -5,6 +5,7 @@
 // the twin's ground truth, and plots beside the NARX-plant simulation.
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -117,17 +118,25 @@ int RunSitl(const Options& o) {
                           fmt::format("127.0.0.1:{}", comp_port), "--udp-remote",
                           fmt::format("127.0.0.1:{}", fw_port), "--out", dir},
                          dir + "/companion.log", dir + "/companion.log");
+  InterruptScope interrupt;
   nlohmann::json failsafe;
   bool killed = false;
-  if (o.kill_companion_after_s > 0.0 && !companion.Wait(o.kill_companion_after_s)) {
+  if (o.kill_companion_after_s > 0.0 && !companion.Wait(o.kill_companion_after_s, InterruptScope::flag()) &&
+      !InterruptScope::requested()) {
     companion.Kill();
     killed = true;
     failsafe = WatchFailsafe(comp_port, 3.0);
   }
   // Calibration (~5 s), the mission and the shutdown handshake.
-  const bool done = companion.Wait(mission.timeout_s + 90.0);
+  const bool done = companion.Wait(mission.timeout_s + 90.0, InterruptScope::flag());
   if (!done) companion.Stop(2.0);
   const bool fw_clean = firmware.Stop(5.0);
+  if (InterruptScope::requested()) {
+    std::fflush(stdout);
+    std::fprintf(stderr, "ugv sitl: interrupted: stopped the companion and the firmware (logs in %s)\n",
+                 dir.c_str());
+    return InterruptScope::exit_code();
+  }
 
   nlohmann::json j;
   if (killed) {

@@ -42,7 +42,7 @@ ChildProcess::~ChildProcess() {
   if (running_) Kill();
 }
 
-bool ChildProcess::Wait(double timeout_s) {
+bool ChildProcess::Wait(double timeout_s, const std::atomic<bool>* interrupt) {
   if (!running_) return true;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
   for (;;) {
@@ -54,6 +54,7 @@ bool ChildProcess::Wait(double timeout_s) {
       return true;
     }
     if (std::chrono::steady_clock::now() >= deadline) return false;
+    if (interrupt != nullptr && interrupt->load()) return false;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
 }

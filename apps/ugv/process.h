@@ -2,6 +2,7 @@
 // Child processes for `ugv sitl` (POSIX): spawn with redirected output, wait
 // with a deadline, stop politely then firmly.
 
+#include <atomic>
 #include <string>
 #include <vector>
 
@@ -17,7 +18,8 @@ class ChildProcess {
   ChildProcess& operator=(const ChildProcess&) = delete;
 
   /// Waits up to timeout_s; true when it exited (exit_status() is then valid).
-  bool Wait(double timeout_s);
+  /// Returns false early when `interrupt` is set (e.g. InterruptScope::flag()).
+  bool Wait(double timeout_s, const std::atomic<bool>* interrupt = nullptr);
   /// SIGTERM, up to grace_s to exit, then SIGKILL. Returns true when it stopped within the grace.
   bool Stop(double grace_s);
   /// SIGKILL at once (a crash, as far as the peers can tell).

@@ -11,6 +11,8 @@
 #include <string>
 
 #include <gtest/gtest.h>
+
+#include "../cli/cli_util.h"
 #include <nlohmann/json.hpp>
 #include <unistd.h>
 
@@ -79,6 +81,23 @@ TEST(Sitl, AFailedMissionExits3WithOneLineSayingSo) {
   const std::string err = text.str();
   EXPECT_NE(err.find("ugv sitl: mission failed: 'timeout'"), std::string::npos) << err;
   EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+}
+
+TEST(Sitl, SigtermStopsBothProcessesAndExits143) {
+  using namespace ugv::testing_cli;
+  const fs::path dir = Scratch("sitl_sigterm");
+  const fs::path out = dir / "out";
+  UgvProcess p({"sitl", "--no-plots", "--mission", "real", "--out", out.string()}, dir);
+  // The companion logs once it runs; the mission is then under way.
+  ASSERT_TRUE(WaitFor([&] { return fs::exists(out / "companion.log") && fs::file_size(out / "companion.log") > 0; },
+                      60.0));
+  ASSERT_EQ(kill(p.pid(), SIGTERM), 0);
+  EXPECT_EQ(p.Wait(30.0), 143) << p.err();
+  EXPECT_NE(p.err().find("ugv sitl: interrupted"), std::string::npos) << p.err();
+  // No ugv-firmware or ugv-companion of this run is left behind.
+  // (The pattern does not match its own shell's command line.)
+  const std::string probe = "pgrep -f 'ugv-(firmware|companion).*" + out.string() + "' >/dev/null";
+  EXPECT_NE(std::system(probe.c_str()), 0);
 }
 
 }  // namespace
