@@ -1,10 +1,12 @@
 // ugv record: run the thesis's recording protocol on the digital twin.
 
+#include <filesystem>
 #include <memory>
 
 #include <fmt/format.h>
 
 #include "command.h"
+#include "ugv/core/error.h"
 #include "ugv/model/twin.h"
 #include "ugv/sim/recording.h"
 #include "ugv/sysid/manifest.h"
@@ -29,9 +31,14 @@ const bool kRegistered = RegisterCommand({
       app.add_option("--out", o->out, "Output directory (CSV per experiment + dataset.yaml)")->required();
       app.add_option("--twin", o->twin, "Twin parameter file (default: config/devastator_twin.yaml)");
       app.add_option("--seed", o->seed, "Seed for the protocol and the twin's noise")->capture_default_str();
-      app.add_option("--samples", o->samples, "Samples per experiment")->capture_default_str()->check(CLI::Range(10, 10000000));
+      app.add_option("--samples", o->samples, "Samples per experiment")->capture_default_str()->check(CLI::Range(10, 1000000));
       app.add_flag("--force", o->force, "Overwrite an existing dataset in --out");
       return [o]() {
+        // Where the dataset goes is checked before the protocol runs.
+        if (o->out.empty()) throw InputError("--out: the directory name is empty");
+        if (!o->force && std::filesystem::exists(o->out + "/dataset.yaml"))
+          throw InputError(fmt::format("{}/dataset.yaml: a dataset already exists there (pass --force to overwrite)",
+                                       o->out));
         const TwinParams params = LoadTwinParams(o->twin.empty() ? DefaultTwinParamsPath() : o->twin);
         RecordingProtocol protocol;
         protocol.samples_per_experiment = o->samples;

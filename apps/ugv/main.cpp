@@ -95,9 +95,13 @@ void RejectNonFiniteValues(const CLI::App& sub) {
   for (const CLI::Option* opt : sub.get_options()) {
     const std::string type = opt->get_type_name();
     if (type == "TEXT" || type == "DIR" || type.empty() || type.find('|') != std::string::npos) continue;
-    for (const std::string& r : opt->results())
+    for (const std::string& r : opt->results()) {
       if (IsNonFiniteNumber(r))
         throw CLI::ValidationError(opt->get_name(), fmt::format("'{}' is not a finite number", r));
+      // CLI11 wraps "-1" into 2^64 - 1 for an unsigned option.
+      if (type == "UINT" && r.find('-') != std::string::npos)
+        throw CLI::ValidationError(opt->get_name(), fmt::format("'{}' must not be negative", r));
+    }
   }
 }
 

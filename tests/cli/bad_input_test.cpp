@@ -317,6 +317,11 @@ TEST(BadInput, CommandLineErrorsNameCommandAndOption) {
   EXPECT_THAT(nan.err, HasSubstr("--duration"));
   const Result lowpass = RunUgv("identify --data x.csv --lowpass inf --out m.json");
   ExpectOneLineError(lowpass, 2, "--lowpass");
+  // An unsigned option does not wrap "-1" into 2^64 - 1.
+  ExpectOneLineError(RunUgv("simulate --mission real --seed -1"), 2, "--seed: '-1' must not be negative");
+  // record checks where the dataset goes before running the protocol.
+  ExpectOneLineError(RunUgv("record --out ''"), 1, "--out: the directory name is empty");
+  ExpectOneLineError(RunUgv("record --samples 2000000 --out x"), 2, "--samples");
 }
 
 // Row 14: simulate/compare --strict exit 3 on a failed mission; 0 without.
