@@ -1,15 +1,15 @@
-# Digital twin of the DFRobot Devastator (SPEC §3). Every parameter, its unit
-# and where its default comes from. Motor data (SPEC §0, DFRobot FIT0186-style
+# Digital twin of the DFRobot Devastator (docs/twin.md). Every parameter, its unit
+# and where its default comes from. Motor data (docs/twin.md, DFRobot FIT0186-style
 # 6 V 45:1 gear motor): 133 rpm no-load at 6 V, 0.13 A no-load, 4.5 kg*cm and
 # 2.3 A at stall. Torques are referred to the sprocket (gearbox output) shaft.
 # Any key may be left out (the built-in default applies); unknown keys are errors.
 version: 1
 name: devastator-default
 power:
-  supply_voltage_v: 7.4        # V, 2S Li-ion/LiPo pack nominal; with the values below the SMC's 45 % duty cap gives ~0.15 m/s (SPEC §3)
+  supply_voltage_v: 7.4        # V, 2S Li-ion/LiPo pack nominal; with the values below the SMC's 45 % duty cap gives ~0.15 m/s (docs/twin.md)
   bridge_drop_v: 0.2           # V, MOSFET H-bridge drop at the currents involved (assumed)
   battery_resistance_ohm: 0.0  # ohm, > 0 enables battery sag (off by default)
-  pwm_period_us: 20000         # us, PWM period (SPEC §0)
+  pwm_period_us: 20000         # us, PWM period (docs/twin.md)
 left:
   resistance_ohm: 2.61         # ohm, R = 6 V / 2.3 A stall current
   inductance_h: 0.0015         # H, typical for a 130-size brushed motor (assumed); L/R = 0.6 ms

@@ -1,4 +1,4 @@
-# EKF parameters (SPEC §7, src/ugv/navigation/ekf.h, docs/navigation.md).
+# EKF parameters (src/ugv/navigation/ekf.h, docs/navigation.md).
 # Tuned on the digital twin (config/devastator_twin.yaml); every key optional,
 # unknown keys are errors.
 version: 1

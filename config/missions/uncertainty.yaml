@@ -1,4 +1,4 @@
-# Monte-Carlo uncertainty (SPEC §8), the built-in default of `ugv montecarlo`.
+# Monte-Carlo uncertainty (docs/simulation.md), the built-in default of `ugv montecarlo`.
 # Each run draws every quantity uniformly from its range (docs/simulation.md).
 version: 1
 motor_gain_fraction: 0.20          # per-side PWM -> motor gain in [1 - 0.2, 1 + 0.2] (both plants)

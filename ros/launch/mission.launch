@@ -1,4 +1,4 @@
-<!-- A thesis mission (SPEC §8) on the ugv_ros nodes:
+<!-- A thesis mission (docs/simulation.md) on the ugv_ros nodes:
        plant_node (twin / identified model) -> wheel_odom, imu/data
        ekf_node  -> odometry/filtered
        apf_node  -> APF_output, goal

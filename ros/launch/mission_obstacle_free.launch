@@ -1,4 +1,4 @@
-<!-- Thesis mission 'obstacle-free' (SPEC §8). Arguments as launch/mission.launch. -->
+<!-- Thesis mission 'obstacle-free' (docs/simulation.md). Arguments as launch/mission.launch. -->
 <launch>
   <arg name="controller" default="smc"/>
   <arg name="plant" default="twin"/>

@@ -1,4 +1,4 @@
-// apf_node: artificial potential field guidance (thesis §3.2.1, SPEC §5) as a
+// apf_node: artificial potential field guidance (thesis §3.2.1, docs/simulation.md) as a
 // thin ROS node over ugv::ComputeApf.
 //
 //   in:  odometry/filtered (nav_msgs/Odometry), goal (geometry_msgs/Pose) when ~goal_source = topic

@@ -1,4 +1,4 @@
-// ekf_node: the project's EKF (SPEC §7, src/ugv/navigation/ekf.h) as a ROS
+// ekf_node: the project's EKF (docs/navigation.md, src/ugv/navigation/ekf.h) as a ROS
 // node, in the role robot_localization's ekf_localization_node had on the
 // thesis's robot.
 //

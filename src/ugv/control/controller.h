@@ -1,5 +1,5 @@
 #pragma once
-// The controller role (SPEC §6 "Interface"): one small interface so that SMC,
+// The controller role (docs/simulation.md, "One controller interface"): one small interface so that SMC,
 // PID and future controllers swap by name everywhere (simulator, companion
 // process, ROS node), as Nav2's controller plugins do.
 //

@@ -1,5 +1,5 @@
 #pragma once
-// PID baseline (SPEC §6; the earlier controllers the thesis compares against).
+// PID baseline (docs/simulation.md; the earlier controllers the thesis compares against).
 //
 // Two loops, the same actuation mapping as the SMC (control/controller.h):
 //   speed:    e_v   = V_d - v_r                 v_c     = k_ff V_d + PID_v(e_v)

@@ -1,5 +1,5 @@
 #pragma once
-// Trajectory-tracking sliding mode controller (thesis §4.2-4.3, Appendix A; SPEC §6).
+// Trajectory-tracking sliding mode controller (thesis §4.2-4.3, Appendix A; docs/simulation.md).
 //
 // Reference point from the APF output (thesis §4.2):
 //   x_d = x_r + Ts V_d cos(psi_d),   y_d = y_r + Ts V_d sin(psi_d)
@@ -16,7 +16,7 @@
 // Saturation v_c in [v_min, v_max], omega_c in [-omega_max, omega_max], then the
 // shared PWM mapping (control/controller.h).
 //
-// Two presets (SPEC §6):
+// Two presets (docs/simulation.md):
 //   kEquation (name "smc"): the text above, Table 4.1 gains (p1 = 0.77); the
 //     previous-step references start at the first step's own values.
 //   kListing ("smc-listing"): the Appendix A code exactly: p1 = 0.7, the omega_c

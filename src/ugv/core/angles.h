@@ -1,5 +1,5 @@
 #pragma once
-// Angle helpers. Convention (SPEC §1): angles in rad, wrapped to (-pi, pi].
+// Angle helpers. Convention (docs/conventions.md): angles in rad, wrapped to (-pi, pi].
 
 #include <cmath>
 #include <numbers>

@@ -1,5 +1,5 @@
 #pragma once
-// Error policy (STYLE habit 6): bad user input throws InputError with a message
+// Error policy: bad user input throws InputError with a message
 // naming what and where; a broken internal invariant aborts via UGV_DEMAND.
 
 #include <cstdio>

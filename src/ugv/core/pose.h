@@ -1,6 +1,6 @@
 #pragma once
 // Planar pose q = (x, y, psi) in the world frame O-xyz (x forward at start,
-// y to the left, psi counter-clockwise from x), SPEC §1.
+// y to the left, psi counter-clockwise from x), docs/conventions.md.
 
 #include <cmath>
 

@@ -1,5 +1,5 @@
 #pragma once
-// Artificial potential field guidance (thesis §3.2.1, SPEC §5).
+// Artificial potential field guidance (thesis §3.2.1, docs/simulation.md).
 //
 // Symbols: q robot position, q_g goal, rho_f = ||q - q_g||, rho = distance from
 // q to an obstacle's surface (centre distance minus the obstacle radius).
@@ -10,11 +10,11 @@
 //   repulsive, per obstacle (zero beyond the influence distance rho0):
 //     U_rep = 1/2 eta (1/rho - 1/rho0)^2    F_rep = eta (1/rho - 1/rho0) (1/rho^2) grad(rho)
 //     grad(rho) = (q - q_obs) / ||q - q_obs||                              rho <= rho0
-//   (the thesis writes rho_f^2 <= d and rho_f^2 <= rho0: typos, SPEC §5)
+//   (the thesis writes rho_f^2 <= d and rho_f^2 <= rho0: typos, docs/simulation.md)
 //   F = F_att + sum F_rep
 //   references:  psi_d = atan2(F_y, F_x)
 //                V_d   = V_max theta^h / (theta^h + Delta^h),  Delta = |wrap(psi_d - psi)|
-//   so the robot slows down to turn (Delta is left undefined by the thesis; this is SPEC's choice).
+//   so the robot slows down to turn (Delta is left undefined by the thesis; this is the project's choice).
 //
 // Known weakness of the method: local minima (F = 0 away from the goal). The
 // StuckDetector below reports a lack of progress; the optional escape turns
@@ -60,7 +60,7 @@ struct ApfReference {
   Vec2 force_att;            ///< F_att alone
 };
 
-/// F_att at q (SPEC §5).
+/// F_att at q.
 Vec2 AttractiveForce(const ApfParams& p, Vec2 q, Vec2 goal);
 /// F_rep of one obstacle at q; zero beyond rho0. `vortex` turns it by +90 degrees (escape mode).
 Vec2 RepulsiveForce(const ApfParams& p, Vec2 q, const Obstacle& obs, bool vortex = false);

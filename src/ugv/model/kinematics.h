@@ -1,5 +1,5 @@
 #pragma once
-// Differential-drive and unicycle kinematics (thesis §2.2, SPEC §2).
+// Differential-drive and unicycle kinematics (thesis §2.2, docs/conventions.md).
 //
 //   unicycle:     x' = v cos(psi),  y' = v sin(psi),  psi' = omega
 //   diff. drive:  v = r (omega_L + omega_R) / 2,  omega = r (omega_R - omega_L) / B

@@ -1,5 +1,5 @@
 #pragma once
-// Digital twin of the DFRobot Devastator (SPEC §3): the "real robot" of this
+// Digital twin of the DFRobot Devastator (docs/twin.md): the "real robot" of this
 // project. Deliberately richer than anything the identification or the
 // controllers assume.
 //

@@ -1,5 +1,5 @@
 #pragma once
-// Extended Kalman filter for the planar pose of the Devastator (SPEC §7,
+// Extended Kalman filter for the planar pose of the Devastator (docs/navigation.md,
 // thesis §3.2.2), in the spirit of robot_localization's two_d_mode: the filter
 // core depends only on Eigen; ROS and the companion are thin wrappers.
 //
@@ -8,7 +8,7 @@
 // with (x, y, psi) the pose in the world frame, v the forward speed and omega
 // the yaw rate in the body frame, b the additive bias of the yaw-rate gyro.
 //
-// Prediction over dt (unicycle of thesis §2.2 / SPEC §2, second order: the
+// Prediction over dt (unicycle of thesis §2.2, docs/conventions.md, second order: the
 // mid-step heading, exact for a straight line and O(omega^2 dt^3) on an arc):
 //   psi_m = psi + omega dt / 2
 //   x'    = x + v dt cos(psi_m)        y' = y + v dt sin(psi_m)

@@ -1,6 +1,6 @@
 #pragma once
 // Magnetometer hard- and soft-iron calibration from a rotation in place
-// (SPEC §7). In the horizontal plane the measured field is
+// (docs/navigation.md). In the horizontal plane the measured field is
 //   m = S b(psi) + h,   |b| = B_h (constant),
 // with hard iron h (an offset) and soft iron S (a 2x2 distortion), so the
 // samples lie on the ellipse (m - h)^T M (m - h) = 1, M = (S S^T)^-1 / B_h^2.
@@ -15,7 +15,7 @@
 // S is not observable from a rotation in place (it is a constant heading
 // offset, absorbed by the heading reference).
 //
-// Heading (SPEC §1, counter-clockwise): heading = atan2(-m_y, m_x) of the
+// Heading (docs/conventions.md, counter-clockwise): heading = atan2(-m_y, m_x) of the
 // calibrated field, the body heading relative to magnetic north.
 
 #include <span>

@@ -128,7 +128,7 @@ std::vector<std::string> MissionWarnings(const Mission& m) {
 std::vector<std::string> BuiltinMissionNames() { return {"obstacle-free", "obstacles", "real"}; }
 
 Mission BuiltinMission(const std::string& name) {
-  // SPEC §8 / thesis §4.3.1, §4.3.2, §5.2. All start at q0 = (0, 0, 0).
+  // docs/simulation.md / thesis §4.3.1, §4.3.2, §5.2. All start at q0 = (0, 0, 0).
   if (name == "obstacle-free") return Base(name, {1.0, 0.0}, 30.0);
   if (name == "obstacles") {
     Mission m = Base(name, {6.0, 3.0}, 120.0);

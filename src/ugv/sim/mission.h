@@ -1,5 +1,5 @@
 #pragma once
-// Missions (SPEC §8): start pose, goal, obstacles, end conditions, APF and
+// Missions (docs/simulation.md): start pose, goal, obstacles, end conditions, APF and
 // stuck-detection parameters, and optional per-controller settings. Read from
 // YAML (config/missions/*.yaml documents every key) or one of the thesis's
 // built-in missions.
@@ -48,7 +48,7 @@ std::vector<std::string> MissionWarnings(const Mission& m);
 /// `index` (optional) receives that obstacle's index.
 double ObstacleClearance(const Mission& m, Vec2 p, std::size_t* index = nullptr);
 
-/// The thesis's missions: "obstacle-free", "obstacles", "real" (SPEC §8).
+/// The thesis's missions: "obstacle-free", "obstacles", "real" (docs/simulation.md).
 std::vector<std::string> BuiltinMissionNames();
 /// Throws InputError for an unknown name.
 Mission BuiltinMission(const std::string& name);

@@ -1,5 +1,5 @@
 #pragma once
-// Monte-Carlo robustness runs (SPEC §8): N missions, each with its own draw of
+// Monte-Carlo robustness runs (docs/simulation.md): N missions, each with its own draw of
 // plant and sensor uncertainty and its own noise seed, spread over all cores
 // with std::thread. Run i uses seed MixSeed(seed, i) whatever thread runs it
 // and results are kept by index, so the summary is identical for a seed on

@@ -1,5 +1,5 @@
 #pragma once
-// The thesis's data-collection protocol (§2.3, SPEC §4) run on the digital
+// The thesis's data-collection protocol (§2.3, docs/data.md) run on the digital
 // twin: constant-PWM experiments (plateaus at several levels, both signs,
 // equal and unequal left/right) and joystick experiments (an operator's
 // band-limited stick motion mixed into left/right PWM). Each experiment starts

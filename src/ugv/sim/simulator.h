@@ -1,5 +1,5 @@
 #pragma once
-// Closed-loop simulator (SPEC §5-§8): plant + odometry navigation + APF
+// Closed-loop simulator (docs/simulation.md): plant + odometry navigation + APF
 // guidance + a controller, all at the mission's sample time (Ts = 0.1 s by default).
 //
 // One step k (t_k = k Ts):

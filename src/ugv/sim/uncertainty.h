@@ -1,5 +1,5 @@
 #pragma once
-// Plant and sensor uncertainty for Monte-Carlo robustness runs (SPEC §8).
+// Plant and sensor uncertainty for Monte-Carlo robustness runs (docs/simulation.md).
 //
 // A spec gives ranges; a sample is one draw. How a sample acts on the plant:
 //   motor gain   per side, multiplies the PWM reaching the motor (the gain of the
