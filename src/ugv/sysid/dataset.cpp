@@ -175,9 +175,65 @@ void CheckMat5Elements(const std::string& path) {
   }
 }
 
+// A MAT 4 file is a sequence of matrices, each a 20-byte header (type MOPT,
+// rows, columns, imaginary flag, name length), the name and the data. matio
+// trusts the header's sizes (a corrupt one makes it clear gigabytes), so every
+// matrix is checked to fit in the file first.
+void CheckMat4Matrices(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec) return;
+  std::uint64_t pos = 0;
+  unsigned char h[20];
+  while (pos < size) {
+    if (pos + 20 > size || !in.seekg(static_cast<std::streamoff>(pos)) || !in.read(reinterpret_cast<char*>(h), 20))
+      throw InputError(fmt::format("{}: truncated: a matrix header at byte {} is cut off (file size {})", path, pos, size));
+    auto le = [&](int k) {
+      return std::uint32_t{h[k]} | std::uint32_t{h[k + 1]} << 8 | std::uint32_t{h[k + 2]} << 16 | std::uint32_t{h[k + 3]} << 24;
+    };
+    auto be = [&](int k) {
+      return std::uint32_t{h[k + 3]} | std::uint32_t{h[k + 2]} << 8 | std::uint32_t{h[k + 1]} << 16 | std::uint32_t{h[k]} << 24;
+    };
+    const bool little = le(0) < 5000;
+    auto u32 = [&](int k) { return little ? le(k) : be(k); };
+    const std::uint32_t type = u32(0);
+    if (type >= 5000) return;  // not a MAT 4 layout: matio judges
+    static constexpr std::uint64_t kElementBytes[] = {8, 4, 4, 2, 2, 1};
+    const std::uint32_t precision = (type / 10) % 10;
+    if (precision > 5) throw InputError(fmt::format("{}: matrix at byte {}: unknown element type {}", path, pos, type));
+    const std::uint64_t elements = std::uint64_t{u32(4)} * u32(8) * (u32(12) != 0 ? 2 : 1);
+    const std::uint64_t total = 20 + std::uint64_t{u32(16)} + elements * kElementBytes[precision];
+    if (pos + total > size)
+      throw InputError(fmt::format(
+          "{}: the matrix at byte {} claims {}x{} elements and a {}-byte name, more than the {} bytes left: "
+          "corrupt or truncated",
+          path, pos, u32(4), u32(8), u32(16), size - pos));
+    pos += total;
+  }
+}
+
+// The layout of a .mat file: MAT 5/7 carries "IM"/"MI" at byte 126, MAT 7.3 is
+// HDF5 (signature at byte 0 or 512), anything else is read as MAT 4.
+void CheckMatLayout(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  char head[520] = {};
+  in.read(head, sizeof head);
+  const auto got = in.gcount();
+  static const char kHdf5[] = "\x89HDF\r\n\x1a\n";
+  const bool hdf5 = (got >= 8 && std::equal(kHdf5, kHdf5 + 8, head)) ||
+                    (got >= 520 && std::equal(kHdf5, kHdf5 + 8, head + 512));
+  if (hdf5) return;
+  if (got >= 128 && ((head[126] == 'I' && head[127] == 'M') || (head[126] == 'M' && head[127] == 'I'))) {
+    CheckMat5Elements(path);
+    return;
+  }
+  CheckMat4Matrices(path);
+}
+
 struct MatFile {
   explicit MatFile(const std::string& path) {
-    CheckMat5Elements(path);
+    CheckMatLayout(path);
     mat = Mat_Open(path.c_str(), MAT_ACC_RDONLY);
     if (!mat) throw InputError(fmt::format("{}: cannot open as a MATLAB .mat file", path));
   }
