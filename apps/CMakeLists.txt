@@ -3,6 +3,8 @@
 file(GLOB ugv_cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ugv/*.cpp)
 add_executable(ugv ${ugv_cli_sources})
 target_link_libraries(ugv PRIVATE ugv_core CLI11::CLI11 ugv_warnings)
+# One version for every program: the project's (answer to --version).
+target_compile_definitions(ugv PRIVATE UGV_VERSION="${PROJECT_VERSION}")
 foreach(layer firmware companion)
   if(TARGET ugv_${layer})
     target_link_libraries(ugv PRIVATE ugv_${layer})
@@ -14,5 +16,8 @@ foreach(app firmware companion)
   if(app_sources)
     add_executable(ugv-${app} ${app_sources})
     target_link_libraries(ugv-${app} PRIVATE ugv_${app} CLI11::CLI11 ugv_warnings)
+    # The command-line contract shared by the two programs (common/program_cli.h).
+    target_include_directories(ugv-${app} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/common)
+    target_compile_definitions(ugv-${app} PRIVATE UGV_VERSION="${PROJECT_VERSION}")
   endif()
 endforeach()

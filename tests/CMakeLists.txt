@@ -21,7 +21,7 @@ foreach(dir IN LISTS test_dirs)
     target_link_libraries(test_${name} PRIVATE ugv_${name})
   endif()
   target_compile_definitions(test_${name} PRIVATE
-    UGV_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+    UGV_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}" UGV_VERSION="${PROJECT_VERSION}")
   # Tests with real-time expectations (threads at 100 Hz, link timeouts, whole
   # processes) run alone, so a parallel CPU-heavy test cannot starve them.
   set(serial FALSE)

@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "program_cli.h"
 #include "ugv/companion/companion.h"
 #include "ugv/core/error.h"
 #include "ugv/firmware/host/twin_hal.h"
@@ -23,25 +24,33 @@ extern "C" void OnSignal(int) { g_stop.store(true); }
 
 nlohmann::json ResultJson(const ugv::companion::CompanionResult& r) {
   const ugv::SimMetrics& m = r.metrics;
-  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  const auto null = nlohmann::json(nullptr);
+  auto num = [&](double v) { return std::isfinite(v) ? nlohmann::json(v) : null; };
+  // A metric is reported only when it was measured: the mission metrics once the
+  // mission ran (not when the firmware never answered or refused to arm), the
+  // command metrics once a command was computed, the EKF errors against a truth.
+  const bool ran = r.mission_started;
+  const bool commanded = ran && m.steps > 0;
+  auto mission = [&](double v) { return ran ? num(v) : null; };
+  auto command = [&](double v) { return commanded ? num(v) : null; };
   return {{"success", r.ok()},
           {"termination", r.termination},
           {"message", r.message},
-          {"time_to_goal_s", r.ok() ? num(m.time_s) : nlohmann::json(nullptr)},
-          {"elapsed_s", m.time_s},
-          {"path_length_m", m.path_length_m},
-          {"max_abs_cross_track_m", m.max_abs_cross_track_m},
-          {"rms_cross_track_m", m.rms_cross_track_m},
-          {"min_clearance_m", num(m.min_clearance_m)},
-          {"saturation_fraction", m.saturation_fraction},
-          {"command_total_variation", m.command_total_variation},
-          {"control_effort_s", m.control_effort},
-          {"final_distance_m", m.final_distance_m},
-          {"true_goal_reached", m.true_goal_reached},
+          {"time_to_goal_s", r.ok() ? num(m.time_s) : null},
+          {"elapsed_s", mission(m.time_s)},
+          {"path_length_m", mission(m.path_length_m)},
+          {"max_abs_cross_track_m", mission(m.max_abs_cross_track_m)},
+          {"rms_cross_track_m", mission(m.rms_cross_track_m)},
+          {"min_clearance_m", mission(m.min_clearance_m)},
+          {"saturation_fraction", command(m.saturation_fraction)},
+          {"command_total_variation", command(m.command_total_variation)},
+          {"control_effort_s", command(m.control_effort)},
+          {"final_distance_m", mission(m.final_distance_m)},
+          {"true_goal_reached", ran ? nlohmann::json(m.true_goal_reached) : null},
           {"steps", m.steps},
           {"truth_available", r.truth_available},
-          {"ekf_rms_position_error_m", r.truth_available ? num(r.ekf_rms_position_error_m) : nlohmann::json(nullptr)},
-          {"ekf_max_position_error_m", r.truth_available ? num(r.ekf_max_position_error_m) : nlohmann::json(nullptr)},
+          {"ekf_rms_position_error_m", r.truth_available ? num(r.ekf_rms_position_error_m) : null},
+          {"ekf_max_position_error_m", r.truth_available ? num(r.ekf_max_position_error_m) : null},
           {"ekf_rejected_measurements", r.ekf_rejected},
           {"calibrated_magnetometer", r.calibrated_here},
           {"status_texts", r.status_texts}};
@@ -50,7 +59,9 @@ nlohmann::json ResultJson(const ugv::companion::CompanionResult& r) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  constexpr const char* kProgram = "ugv-companion";
   CLI::App app{"ugv-companion: companion GNC (EKF + APF + controller) driving the ugv firmware over MAVLink/UDP"};
+  app.set_version_flag("--version", ugv::cli::VersionLine(kProgram), "Print the version and exit");
   std::string mission = "real", controller = "smc", udp_local = "127.0.0.1:14550", udp_remote = "127.0.0.1:14556";
   std::string key_file, ekf_file, out_dir;
   bool json = false, no_calibrate = false, no_heading = false;
@@ -62,15 +73,13 @@ int main(int argc, char** argv) {
   app.add_option("--signing-key", key_file, "File with the 32-byte signing secret as 64 hex characters");
   app.add_option("--ekf", ekf_file, "EKF parameter file (default: config/ekf.yaml)");
   app.add_option("--out", out_dir, "Directory for the trace (companion.csv) and result.json");
-  app.add_option("--link-wait", link_wait_s, "Seconds to wait for the firmware")->capture_default_str()->check(CLI::Range(0.1, 600.0));
+  app.add_option("--link-wait", link_wait_s, "Seconds to wait for the firmware")
+      ->capture_default_str()
+      ->check(ugv::cli::FiniteRange(0.1, 600.0, "s"));
   app.add_flag("--no-calibrate", no_calibrate, "Do not calibrate the magnetometer (arming then needs a stored calibration)");
   app.add_flag("--no-heading", no_heading, "No magnetometer heading in the EKF (encoders and gyro only)");
   app.add_flag("--json", json, "Print the result as one JSON object");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
+  if (const auto exit_code = ugv::cli::ParseCommandLine(app, argc, argv, kProgram)) return *exit_code;
   try {
     namespace host = ugv::firmware::host;
     ugv::companion::CompanionOptions o;
@@ -91,10 +100,17 @@ int main(int argc, char** argv) {
     sigaction(SIGINT, &sa, nullptr);
     sigaction(SIGTERM, &sa, nullptr);
     ugv::companion::Companion companion(socket, o);
+    if (!out_dir.empty()) {
+      std::error_code ec;
+      std::filesystem::create_directories(out_dir, ec);
+      if (ec || !std::filesystem::is_directory(out_dir)) {
+        throw ugv::InputError(fmt::format("--out {}: cannot create the directory{}", out_dir,
+                                          ec ? ": " + ec.message() : std::string()));
+      }
+    }
     const ugv::companion::CompanionResult r = companion.Run();
     const nlohmann::json j = ResultJson(r);
     if (!out_dir.empty()) {
-      std::filesystem::create_directories(out_dir);
       ugv::companion::WriteCompanionTrace(out_dir + "/companion.csv", r);
       std::ofstream(out_dir + "/result.json") << j.dump(2) << "\n";
     }
@@ -106,7 +122,10 @@ int main(int argc, char** argv) {
     }
     return r.ok() ? 0 : 3;
   } catch (const ugv::InputError& e) {
-    std::fprintf(stderr, "ugv-companion: error: %s\n", e.what());
+    ugv::cli::PrintError(kProgram, e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    ugv::cli::PrintError(kProgram, e.what());
     return 1;
   }
 }

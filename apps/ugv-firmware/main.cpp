@@ -5,11 +5,13 @@
 #include <csignal>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "program_cli.h"
 #include "ugv/core/error.h"
 #include "ugv/firmware/firmware.h"
 #include "ugv/firmware/host/twin_hal.h"
@@ -23,42 +25,52 @@ extern "C" void OnSignal(int) { g_stop.store(true); }
 }  // namespace
 
 int main(int argc, char** argv) {
+  constexpr const char* kProgram = "ugv-firmware";
   CLI::App app{"ugv-firmware: Devastator firmware (state machine, commander, shell, logger, "
                "MAVLink v2 over UDP) running on the digital twin"};
+  app.set_version_flag("--version", ugv::cli::VersionLine(kProgram), "Print the version and exit");
   std::string udp_local = "127.0.0.1:14556", udp_remote = "127.0.0.1:14550", storage = "ugv_storage";
   int shell_port = 5770;
   std::string key_file, twin;
-  bool require_signing = false, no_terminal = false, no_truth = false;
+  bool require_signing = false, no_terminal = false, no_truth = false, no_storage = false;
   std::uint64_t seed = 1;
   double link_timeout_s = 0.5;
   app.add_option("--udp-local", udp_local, "HOST:PORT where MAVLink is received")->capture_default_str();
   app.add_option("--udp-remote", udp_remote, "HOST:PORT where telemetry is sent")->capture_default_str();
-  app.add_option("--storage", storage, "Storage directory (the SD card)")->capture_default_str();
+  CLI::Option* storage_opt =
+      app.add_option("--storage", storage,
+                     "Storage directory (the SD card); not / nor a system directory such as /etc or /proc")
+          ->capture_default_str();
+  app.add_flag("--no-storage", no_storage, "Run without storage: no logging, calibration kept in memory only")
+      ->excludes(storage_opt);
   app.add_option("--shell-port", shell_port, "Loopback TCP port of the shell (0: any free port, -1: none)")
       ->capture_default_str()
-      ->check(CLI::Range(-1, 65535));
+      ->check(ugv::cli::IntegerRange(-1, 65535));
   app.add_option("--signing-key", key_file, "File with the 32-byte signing secret as 64 hex characters");
   app.add_flag("--require-signing", require_signing,
                "Drop unsigned or badly signed frames without an answer (needs --signing-key)");
   app.add_option("--twin", twin, "Twin parameter file (default: config/devastator_twin.yaml)");
-  app.add_option("--seed", seed, "Seed of the twin's sensor noise")->capture_default_str();
+  app.add_option("--seed", seed, "Seed of the twin's sensor noise")
+      ->capture_default_str()
+      ->check(ugv::cli::IntegerRange(0, std::numeric_limits<std::uint64_t>::max()));
   app.add_option("--link-timeout", link_timeout_s, "Link-loss failsafe timeout T [s]")
       ->capture_default_str()
-      ->check(CLI::Range(0.05, 60.0));
+      ->check(ugv::cli::FiniteRange(0.05, 60.0, "s"));
   app.add_flag("--no-terminal", no_terminal, "No shell on stdin/stdout (the TCP shell stays)");
   app.add_flag("--no-truth", no_truth, "Do not publish the twin's ground truth (UGV_TRUTH)");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
+  if (const auto exit_code = ugv::cli::ParseCommandLine(app, argc, argv, kProgram)) return *exit_code;
 
   try {
     namespace fw = ugv::firmware;
+    if (!no_storage) {
+      if (const std::string problem = fw::host::StorageDirProblem(storage); !problem.empty()) {
+        throw ugv::InputError(fmt::format("--storage '{}': {}", storage, problem));
+      }
+    }
     fw::host::HostHalOptions ho;
     ho.twin_params_path = twin;
     ho.seed = seed;
-    ho.storage_dir = storage;
+    ho.storage_dir = no_storage ? std::string() : storage;
     ho.udp_local = fw::host::ParseSocketAddress(udp_local, "--udp-local");
     ho.udp_remote = fw::host::ParseSocketAddress(udp_remote, "--udp-remote");
     ho.shell_port = shell_port;
@@ -66,6 +78,7 @@ int main(int argc, char** argv) {
     ho.truth = !no_truth;
     fw::FirmwareOptions fo;
     fo.link_timeout_s = link_timeout_s;
+    fo.storage_enabled = !no_storage;
     if (!key_file.empty()) fo.link.key = fw::host::ReadSigningKeyFile(key_file);
     if (require_signing && !fo.link.key) {
       throw ugv::InputError("--require-signing needs --signing-key FILE");
@@ -81,11 +94,13 @@ int main(int argc, char** argv) {
     sigaction(SIGINT, &sa, nullptr);
     sigaction(SIGTERM, &sa, nullptr);
     std::signal(SIGPIPE, SIG_IGN);
-    std::fprintf(stderr,
-                 "ugv-firmware: MAVLink on udp %s (local) -> %s (remote), shell tcp 127.0.0.1:%d, "
-                 "storage %s, signing %s\n",
-                 udp_local.c_str(), udp_remote.c_str(),
-                 hal.shell_server() ? hal.shell_server()->port() : -1, storage.c_str(),
+    const std::string shell =
+        hal.shell_server() ? fmt::format("shell tcp 127.0.0.1:{}", hal.shell_server()->port()) : "shell off";
+    const std::string storage_text =
+        no_storage ? std::string("storage off (--no-storage): not logging, calibration not stored")
+                   : "storage " + storage;
+    std::fprintf(stderr, "ugv-firmware: MAVLink on udp %s (local) -> %s (remote), %s, %s, signing %s\n",
+                 udp_local.c_str(), udp_remote.c_str(), shell.c_str(), storage_text.c_str(),
                  fo.link.key ? (require_signing ? "required" : "on") : "off");
     for (;;) {
       fw::Firmware firmware(hal.hal(), fo);
@@ -96,7 +111,10 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "ugv-firmware: stopped\n");
     return 0;
   } catch (const ugv::InputError& e) {
-    std::fprintf(stderr, "ugv-firmware: error: %s\n", e.what());
+    ugv::cli::PrintError(kProgram, e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    ugv::cli::PrintError(kProgram, e.what());
     return 1;
   }
 }

@@ -49,6 +49,7 @@ nlohmann::json WatchFailsafe(int port, double window_s) {
   const auto t0 = std::chrono::steady_clock::now();
   double failsafe_at = -1.0, stopped_at = -1.0;
   std::string status;
+  mav::StatustextAssembler texts;
   std::array<std::uint8_t, 2048> buf{};
   while (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < window_s &&
          (failsafe_at < 0 || stopped_at < 0)) {
@@ -56,14 +57,16 @@ nlohmann::json WatchFailsafe(int port, double window_s) {
     if (n <= 0) continue;
     const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     link.Receive(std::span<const std::uint8_t>(buf.data(), static_cast<std::size_t>(n)), 0,
-                 [&](const mav::FrameView&, const mav::Message& m) {
+                 [&](const mav::FrameView& f, const mav::Message& m) {
                    if (const auto* hb = std::get_if<mav::Heartbeat>(&m)) {
                      if (hb->custom_mode == static_cast<std::uint32_t>(firmware::FsmState::kFailsafeLink) && failsafe_at < 0)
                        failsafe_at = t;
                    } else if (const auto* so = std::get_if<mav::ServoOutputRaw>(&m)) {
                      if (so->servo_raw[0] == 20000 && so->servo_raw[1] == 20000 && stopped_at < 0) stopped_at = t;
                    } else if (const auto* st = std::get_if<mav::Statustext>(&m)) {
-                     if (status.empty()) status = std::string(st->view());
+                     for (auto& text : texts.Add(f.sysid, f.compid, *st)) {
+                       if (status.empty()) status = std::move(text.text);
+                     }
                    }
                  });
   }

@@ -69,7 +69,7 @@ struct Options {
 };
 
 std::string StateName(std::uint32_t custom_mode) {
-  if (custom_mode > static_cast<std::uint32_t>(FsmState::kFailsafeSensor))
+  if (custom_mode > static_cast<std::uint32_t>(FsmState::kFailsafeStorage))
     return fmt::format("mode {}", custom_mode);
   return std::string(firmware::ToString(static_cast<FsmState>(custom_mode)));
 }
@@ -119,6 +119,7 @@ class Session {
   void ReceiveLoop(const std::stop_token& st);
   void SendLoop(const std::stop_token& st);
   void OnMessage(const mav::Message& m);
+  void OnText(std::string text);  ///< a whole STATUSTEXT (chunks reassembled)
   void Send(const mav::Message& m);
   void SendStick(Stick s);
 
@@ -141,6 +142,7 @@ class Session {
   const Options& options_;
   host::UdpSocket& socket_;
   mav::Link link_;
+  mav::StatustextAssembler texts_;  ///< used by the receiving thread only
   std::mutex send_mutex_;
   mutable std::mutex mutex_;
   std::condition_variable changed_;
@@ -227,6 +229,11 @@ void Session::ReceiveLoop(const std::stop_token& st) {
                   NowSigning(), [this](const mav::FrameView& f, const mav::Message& m) {
                     if (f.sysid != 1) return;  // the firmware only
                     if (f.is_signed()) signed_telemetry_.store(true);
+                    if (const auto* txt = std::get_if<mav::Statustext>(&m)) {
+                      // Chunked texts are reassembled: the handler sees each text whole.
+                      for (auto& t : texts_.Add(f.sysid, f.compid, *txt)) OnText(std::move(t.text));
+                      return;
+                    }
                     OnMessage(m);
                   });
   }
@@ -277,16 +284,23 @@ void Session::OnMessage(const mav::Message& m) {
       }
       t.truth = p;
       t.truth_v_m_s = tr->v_m_s;
-    } else if (const auto* txt = std::get_if<mav::Statustext>(&m)) {
-      t.statustext = std::string(txt->view());
-      ++t.statustexts;
-      if (t.statustext.rfind("FAILSAFE", 0) == 0) {
-        t.failsafe_seen = true;
-        t.failsafe_text = t.statustext;
-      }
     } else if (const auto* ack = std::get_if<mav::CommandAck>(&m)) {
       auto& slot = t.acks[ack->command];
       slot = {ack->result, slot.second + 1};
+    }
+  }
+  changed_.notify_all();
+}
+
+void Session::OnText(std::string text) {
+  {
+    std::lock_guard lock(mutex_);
+    Telemetry& t = t_;
+    t.statustext = std::move(text);
+    ++t.statustexts;
+    if (t.statustext.rfind("FAILSAFE", 0) == 0) {
+      t.failsafe_seen = true;
+      t.failsafe_text = t.statustext;
     }
   }
   changed_.notify_all();

@@ -81,7 +81,7 @@ int main(int argc, char** argv) {
       "twin, identify ARX/NARX plant models, simulate APF guidance with SMC/PID control, and run the\n"
       "firmware/companion stack in software-in-the-loop."};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "ugv 0.1.0");
+  app.set_version_flag("--version", std::string("ugv ") + UGV_VERSION);
   std::vector<Command> commands = Commands();
   std::stable_sort(commands.begin(), commands.end(), [](const Command& a, const Command& b) { return a.order < b.order; });
   std::map<CLI::App*, RunFn> runners;

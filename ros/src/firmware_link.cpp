@@ -52,8 +52,8 @@ std::uint8_t Byte(int v, const char* what) {
 std::string FwStateName(std::uint32_t m) {
   static const char* const kNames[] = {"SYS_INIT",          "SYS_STARTUP",        "SYS_SAFE",
                                        "SYS_RUN_AUTO",      "SYS_RUN_MANUAL",     "SYS_CALIBRATING",
-                                       "SYS_FAILSAFE_LINK", "SYS_FAILSAFE_SENSOR"};
-  return m < 8 ? kNames[m] : "state " + std::to_string(m);
+                                       "SYS_FAILSAFE_LINK", "SYS_FAILSAFE_SENSOR", "SYS_FAILSAFE_STORAGE"};
+  return m < std::size(kNames) ? kNames[m] : "state " + std::to_string(m);
 }
 
 std::string FwResultName(int r) {
@@ -170,7 +170,10 @@ struct FirmwareSession::Impl {
         sink->OnTruth({t->time_usec, t->x_m, t->y_m, t->psi_rad, t->v_m_s, t->omega_rad_s,
                        t->omega_left_rad_s, t->omega_right_rad_s});
     } else if (const auto* s = std::get_if<mav::Statustext>(&m)) {
-      if (sink) sink->OnStatusText(s->severity, std::string(s->view()));
+      // Chunked texts (MAVLink 2 id/chunk_seq) reach the sink whole.
+      for (const auto& text : texts.Add(f.sysid, f.compid, *s)) {
+        if (sink) sink->OnStatusText(text.severity, text.text);
+      }
     }
   }
 
@@ -203,6 +206,7 @@ struct FirmwareSession::Impl {
   FirmwareLinkConfig config;
   host::UdpSocket socket;
   mav::Link link;
+  mav::StatustextAssembler texts;  ///< used by the receiving thread only
   TelemetrySink* sink;
   std::uint8_t target_system = 1, target_component = 1;
 

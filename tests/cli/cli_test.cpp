@@ -51,6 +51,14 @@ TEST(Cli, HelpListsCommands) {
   EXPECT_THAT(r.out, HasSubstr("demo"));
 }
 
+TEST(Cli, VersionIsTheProjectVersion) {
+  // ugv-firmware and ugv-companion answer --version with the same version.
+  const Result r = RunUgv("--version");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_EQ(r.out, std::string("ugv ") + UGV_VERSION + "\n");
+  EXPECT_EQ(r.err, "");
+}
+
 // The subcommand names listed by `ugv --help`.
 std::vector<std::string> ListedCommands() {
   std::istringstream help(RunUgv("--help").out);

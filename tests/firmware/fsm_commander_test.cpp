@@ -45,6 +45,20 @@ TEST(Fsm, CalibrationOnlyFromSafe) {
   EXPECT_EQ(NextState(S::kCalibrating, E::kCalibrationDone), S::kSafe);
 }
 
+TEST(Fsm, StorageFailureAtStartupIsAFailureStateWithNoWayOutButARestart) {
+  EXPECT_EQ(NextState(S::kStartup, E::kStorageFailed), S::kFailsafeStorage);
+  EXPECT_TRUE(IsFailure(S::kFailsafeStorage));
+  EXPECT_EQ(ToString(S::kFailsafeStorage), "SYS_FAILSAFE_STORAGE");
+  for (S s : {S::kInit, S::kSafe, S::kRunAuto, S::kCalibrating, S::kFailsafeSensor}) {
+    EXPECT_FALSE(NextState(s, E::kStorageFailed)) << ToString(s);
+  }
+  for (E e : {E::kInitDone, E::kStartupDone, E::kSelectSafe, E::kSelectAuto, E::kSelectManual,
+              E::kCalibrationStart, E::kCalibrationDone, E::kLinkLost, E::kLinkRestored, E::kSensorFailed,
+              E::kSensorsRecovered, E::kStorageFailed}) {
+    EXPECT_FALSE(NextState(S::kFailsafeStorage, e)) << ToString(e);
+  }
+}
+
 SystemFlags Healthy() {
   SystemFlags f;
   f.encoders_online = f.imu_online = f.magnetometer_online = f.magnetometer_calibrated = true;
@@ -73,6 +87,18 @@ TEST(Commander, RefusalNamesTheFailingCheck) {
   EXPECT_EQ(Commander::CheckArming(f, S::kRunAuto).reason, "encoders offline");
   EXPECT_FALSE(Commander::CheckArming(Healthy(), S::kFailsafeLink).ok);
   EXPECT_FALSE(Commander::CheckArming(Healthy(), S::kInit).ok);
+}
+
+TEST(Commander, FailedStorageRefusesArmingFirst) {
+  SystemFlags f = Healthy();
+  f.storage_failed = true;
+  EXPECT_EQ(Commander::CheckArming(f, S::kSafe).reason, kArmRefusalStorage);
+  f.imu_online = false;
+  EXPECT_EQ(Commander::CheckArming(f, S::kFailsafeStorage).reason, kArmRefusalStorage);
+  // No storage at all (disabled) is not a failure: storage_mounted alone does not matter.
+  f = Healthy();
+  f.storage_mounted = false;
+  EXPECT_TRUE(Commander::CheckArming(f, S::kSafe).ok);
 }
 
 TEST(Commander, RefusedArmLeavesDisarmed) {

@@ -126,13 +126,14 @@ inline mavlink::CommandLong Command(std::uint16_t cmd, float p1 = 0, float p2 = 
   return c;
 }
 
-/// The firmware running in a thread on the host HAL.
+/// The firmware running in a thread on the host HAL. The storage is a fresh
+/// temporary directory, or `storage_dir` when given (then nothing is written to it).
 class Rig {
  public:
   Rig(const std::string& tag, FirmwareOptions fo = {}, bool calibrated = true,
-      mavlink::LinkConfig peer_cfg = Peer::DefaultConfig())
-      : dir_(TempDir(tag)), peer_(peer_cfg) {
-    if (calibrated) WriteCalibration(dir_);
+      mavlink::LinkConfig peer_cfg = Peer::DefaultConfig(), const std::string& storage_dir = {})
+      : dir_(storage_dir.empty() ? TempDir(tag) : storage_dir), peer_(peer_cfg) {
+    if (calibrated && storage_dir.empty()) WriteCalibration(dir_);
     host::HostHalOptions ho;
     ho.storage_dir = dir_;
     ho.udp_local = {"127.0.0.1", 0};

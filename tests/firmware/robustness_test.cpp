@@ -1,8 +1,10 @@
 // Robustness: a flood of garbage and valid frames over loopback, heap
-// allocations in the real-time loops, and a kill -9 of the logger.
+// allocations in the real-time loops, a kill -9 of the logger, and the
+// command-line contract of the ugv-firmware program.
 
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
 #include <pthread.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -13,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <new>
+#include <sstream>
 
 #include "rig.h"
 #include "ugv/core/rng.h"
@@ -214,30 +217,150 @@ TEST(FirmwareShutdown, SigtermStopsAllThreadsCleanly) {
   EXPECT_LT(stop_s, 1.0);
 }
 
-TEST(FirmwareApp, BadOptionsGiveOneLineErrors) {
-  const std::string bin = std::string(UGV_BIN_DIR) + "/ugv-firmware";
+struct AppResult {
+  int status = -1;
+  std::string out, err;
+};
+
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// Runs ugv-firmware with `args` (a shell word list) to its end, stdout and stderr
+/// apart. A firmware that starts instead of refusing is killed after 20 s (status 137).
+AppResult RunFirmwareApp(const std::string& args) {
+  const std::string dir = testing::TempDir("app_io");
+  const std::string cmd = "timeout -s KILL 20 " + std::string(UGV_BIN_DIR) + "/ugv-firmware " + args + " >" + dir +
+                          "/out 2>" + dir + "/err </dev/null";
+  const int raw = std::system(cmd.c_str());
+  return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, Slurp(dir + "/out"), Slurp(dir + "/err")};
+}
+
+int Lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+
+/// The contract of a bad option: exit 1, nothing on stdout, one stderr line
+/// "ugv-firmware: error: ..." containing `expected`.
+void ExpectOneLineError(const std::string& args, const std::string& expected) {
+  const AppResult r = RunFirmwareApp(args);
+  EXPECT_EQ(r.status, 1) << args << "\n" << r.err;
+  EXPECT_EQ(Lines(r.err), 1) << args << "\n" << r.err;
+  EXPECT_EQ(r.err.rfind("ugv-firmware: error: ", 0), 0u) << args << "\n" << r.err;
+  EXPECT_NE(r.err.find(expected), std::string::npos) << args << "\n" << r.err;
+  EXPECT_EQ(r.out, "") << args;
+}
+
+TEST(FirmwareApp, BadOptionsGiveOneLineErrorsAndExitOne) {
   const std::string dir = testing::TempDir("badopt");
-  auto run = [&](const std::string& args) {
-    const std::string cmd = bin + " --no-terminal --storage " + dir + " " + args + " 2>&1";
-    FILE* p = ::popen(cmd.c_str(), "r");
-    std::string out;
-    char buf[512];
-    while (std::fgets(buf, sizeof(buf), p)) out += buf;
-    const int rc = ::pclose(p);
-    return std::make_pair(WEXITSTATUS(rc), out);
-  };
-  auto [rc1, out1] = run("--udp-local nonsense");
-  EXPECT_EQ(rc1, 1);
-  EXPECT_NE(out1.find("--udp-local: 'nonsense' is not HOST:PORT"), std::string::npos) << out1;
+  const std::string base = "--no-terminal --storage " + dir + " ";
+  ExpectOneLineError(base + "--udp-local nonsense", "--udp-local: 'nonsense' is not HOST:PORT");
   {
     std::ofstream(dir + "/key.txt") << "abc\n";
   }
-  auto [rc2, out2] = run("--signing-key " + dir + "/key.txt");
-  EXPECT_EQ(rc2, 1);
-  EXPECT_NE(out2.find("64 hexadecimal"), std::string::npos) << out2;
-  auto [rc3, out3] = run("--require-signing");
-  EXPECT_EQ(rc3, 1);
-  EXPECT_NE(out3.find("--require-signing needs --signing-key"), std::string::npos) << out3;
+  ExpectOneLineError(base + "--signing-key " + dir + "/key.txt", "64 hexadecimal");
+  ExpectOneLineError(base + "--require-signing", "--require-signing needs --signing-key");
+  // What the option parser itself rejects follows the same contract.
+  ExpectOneLineError(base + "--bogus", "--bogus");
+  ExpectOneLineError(base + "--udp-local", "--udp-local");
+  ExpectOneLineError(base + "--shell-port 70000", "--shell-port: 70000 is out of range (an integer from -1 to 65535)");
+  ExpectOneLineError(base + "--shell-port=-2", "--shell-port: -2 is out of range");
+  ExpectOneLineError(base + "--shell-port abc", "--shell-port: 'abc' is not an integer from -1 to 65535");
+  ExpectOneLineError(base + "--shell-port nan", "--shell-port: 'nan' is not an integer");
+  // An unsigned option: "-1" must not wrap to the largest value.
+  ExpectOneLineError(base + "--seed=-1", "--seed: '-1' is not an integer from 0 to 18446744073709551615");
+  ExpectOneLineError(base + "--seed nan", "--seed: 'nan' is not an integer");
+  ExpectOneLineError(base + "--seed 1.5", "--seed: '1.5' is not an integer");
+  ExpectOneLineError(base + "--seed 18446744073709551616", "--seed: 18446744073709551616 is out of range");
+  ExpectOneLineError(base + "--no-storage", "--storage excludes --no-storage");
+}
+
+TEST(FirmwareApp, LinkTimeoutMustBeAFiniteNumberInRange) {
+  const std::string base = "--no-terminal --storage " + testing::TempDir("badtimeout") + " --link-timeout=";
+  for (const char* v : {"nan", "NaN", "inf", "-inf", "1e400"}) {
+    ExpectOneLineError(base + v, "--link-timeout: '" + std::string(v) + "' is not");
+  }
+  for (const char* v : {"0", "-1", "0.01", "61"}) {
+    ExpectOneLineError(base + v, "--link-timeout: " + std::string(v) + " is out of range (0.05 to 60 s)");
+  }
+  ExpectOneLineError(base + "abc", "--link-timeout: 'abc' is not a number");
+  ExpectOneLineError("--no-terminal --link-timeout nan", "--link-timeout: 'nan' is not a finite number");
+}
+
+TEST(FirmwareApp, StorageRootSystemAndEmptyPathsAreRefusedAtArgumentValidation) {
+  ExpectOneLineError("--no-terminal --storage /proc/nope", "--storage '/proc/nope': refused: inside the system directory /proc");
+  ExpectOneLineError("--no-terminal --storage /", "--storage '/': refused: the root directory cannot be the storage");
+  ExpectOneLineError("--no-terminal --storage ''", "--storage '': the storage directory must be a path, not empty");
+  ExpectOneLineError("--no-terminal --storage /etc", "system directory /etc");
+  ExpectOneLineError("--no-terminal --storage /usr/share/ugv", "system directory /usr");
+  ExpectOneLineError("--no-terminal --storage /run/ugv", "system directory /run");
+  EXPECT_FALSE(std::filesystem::exists("/proc/nope"));
+}
+
+TEST(FirmwareApp, VersionAndHelpExitZero) {
+  const AppResult v = RunFirmwareApp("--version");
+  EXPECT_EQ(v.status, 0);
+  EXPECT_EQ(v.out, std::string("ugv-firmware ") + UGV_VERSION + "\n");
+  EXPECT_EQ(v.err, "");
+  const AppResult h = RunFirmwareApp("--help");
+  EXPECT_EQ(h.status, 0);
+  EXPECT_NE(h.out.find("--no-storage"), std::string::npos) << h.out;
+  EXPECT_NE(h.out.find("--version"), std::string::npos) << h.out;
+  EXPECT_EQ(h.err, "");
+}
+
+/// Starts ugv-firmware with `args`, waits until its stderr holds `marker`, stops it
+/// with SIGTERM; returns its stderr and exit status.
+AppResult RunFirmwareUntil(const std::vector<std::string>& args, const std::string& marker, double timeout_s = 10.0) {
+  const std::string dir = testing::TempDir("app_until");
+  const std::string err_path = dir + "/err";
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const std::string bin = std::string(UGV_BIN_DIR) + "/ugv-firmware";
+    std::vector<char*> argv{const_cast<char*>(bin.c_str())};
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    const int fd = ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(fd, STDERR_FILENO);
+    ::execv(bin.c_str(), argv.data());
+    std::_Exit(127);
+  }
+  AppResult r;
+  WaitUntil([&] { return Slurp(err_path).find(marker) != std::string::npos; }, timeout_s);
+  ::kill(pid, SIGTERM);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.err = Slurp(err_path);
+  return r;
+}
+
+TEST(FirmwareApp, BannerSaysShellOffAndNoStorage) {
+  const AppResult r = RunFirmwareUntil({"--no-terminal", "--shell-port", "-1", "--no-storage", "--udp-local",
+                                        "127.0.0.1:0", "--udp-remote", "127.0.0.1:9"},
+                                       "ugv-firmware ready");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.err.find(", shell off, storage off (--no-storage): not logging, calibration not stored,"),
+            std::string::npos)
+      << r.err;
+  EXPECT_EQ(r.err.find(":-1"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("ugv-firmware ready: SYS_SAFE, no storage: not logging"), std::string::npos) << r.err;
+}
+
+TEST(FirmwareApp, StorageThatIsARegularFileIsReportedAsAFailure) {
+  const std::string file = testing::TempDir("app_storage_file") + "/file";
+  std::ofstream(file) << "x";
+  const AppResult r = RunFirmwareUntil({"--no-terminal", "--shell-port", "0", "--storage", file, "--udp-local",
+                                        "127.0.0.1:0", "--udp-remote", "127.0.0.1:9"},
+                                       "SYS_FAILSAFE_STORAGE");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.err.find("ugv-firmware: FAILSAFE: storage not mounted (path '" + file +
+                       "' is not a directory): SYS_FAILSAFE_STORAGE, arming refused until a restart mounts it\n"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("shell tcp 127.0.0.1:"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("ready"), std::string::npos) << r.err;
 }
 
 }  // namespace

@@ -287,5 +287,109 @@ TEST(MavlinkSigning, TamperedPayloadFailsSignatureEvenWithFixedChecksum) {
   EXPECT_EQ(rx.stats().dropped_bad_signature, 1u);
 }
 
+
+// --- STATUSTEXT chunking (MAVLink 2 id / chunk_seq). ---
+
+std::string Text(std::size_t n) {
+  std::string t;
+  for (std::size_t i = 0; i < n; ++i) t += static_cast<char>('a' + (i * 7 + i / 26) % 26);
+  return t;
+}
+
+/// Sends the chunks over the wire (truncation and zero-fill included) and reassembles.
+std::vector<std::string> OverTheWire(const std::vector<Statustext>& chunks) {
+  Link tx({}), rx({});
+  StatustextAssembler texts;
+  std::vector<std::string> out;
+  for (const Statustext& c : chunks) {
+    rx.Receive(PackOne(tx, c), 1000, [&](const FrameView& f, const Message& m) {
+      for (auto& t : texts.Add(f.sysid, f.compid, std::get<Statustext>(m))) out.push_back(t.text);
+    });
+  }
+  return out;
+}
+
+std::vector<Statustext> Split(std::string_view text, std::uint16_t id = 7, std::size_t capacity = 16) {
+  std::vector<Statustext> buf(capacity);
+  buf.resize(SplitStatustext(kSeverityWarning, text, id, buf));
+  return buf;
+}
+
+TEST(MavlinkStatustext, LongTextsGoOutInChunksAndComeBackWhole) {
+  for (std::size_t n : {0u, 1u, 49u, 50u, 51u, 99u, 100u, 101u, 149u, 150u, 151u, 399u}) {
+    const std::string text = Text(n);
+    const std::vector<Statustext> chunks = Split(text);
+    if (n <= 50) {
+      ASSERT_EQ(chunks.size(), 1u) << n;
+      EXPECT_EQ(chunks[0].id, 0) << "a text that fits is not chunked";
+    } else {
+      ASSERT_EQ(chunks.size(), n / 50 + 1) << n;
+      for (std::size_t i = 0; i < chunks.size(); ++i) {
+        EXPECT_EQ(chunks[i].id, 7);
+        EXPECT_EQ(chunks[i].chunk_seq, i);
+        EXPECT_EQ(chunks[i].severity, kSeverityWarning);
+        EXPECT_EQ(chunks[i].has_terminator(), i + 1 == chunks.size()) << "only the last chunk holds a NUL";
+      }
+    }
+    const std::vector<std::string> got = OverTheWire(chunks);
+    ASSERT_EQ(got.size(), 1u) << n;
+    EXPECT_EQ(got[0], text) << n;
+  }
+}
+
+TEST(MavlinkStatustext, TextBeyondTheChunkBudgetIsCutWithAMark) {
+  const std::string text = Text(1000);
+  const std::vector<Statustext> chunks = Split(text, 3, 8);
+  ASSERT_EQ(chunks.size(), 8u);
+  const std::vector<std::string> got = OverTheWire(chunks);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0].size(), 8u * 50 - 1);
+  EXPECT_EQ(got[0].substr(0, 396), text.substr(0, 396));
+  EXPECT_EQ(got[0].substr(396), "...");
+  // A long text without an id (or room for one chunk) is one cut message.
+  const std::vector<Statustext> one = Split(text, 0);
+  ASSERT_EQ(one.size(), 1u);
+  EXPECT_EQ(one[0].id, 0);
+  EXPECT_EQ(one[0].view(), text.substr(0, 47) + "...");
+}
+
+TEST(MavlinkStatustext, LostChunkIsMarkedAndDuplicatesAreIgnored) {
+  const std::string text = Text(160);  // 4 chunks
+  std::vector<Statustext> chunks = Split(text);
+  ASSERT_EQ(chunks.size(), 4u);
+  std::vector<Statustext> lossy = {chunks[0], chunks[0], chunks[2], chunks[3]};
+  const std::vector<std::string> got = OverTheWire(lossy);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0], text.substr(0, 50) + "..." + text.substr(100));
+}
+
+TEST(MavlinkStatustext, SendersAndIdsAreReassembledApart) {
+  StatustextAssembler texts;
+  const std::string a = Text(120), b = std::string(70, 'B');
+  const std::vector<Statustext> ca = Split(a, 1), cb = Split(b, 1);  // the same id, two senders
+  std::vector<std::string> out;
+  auto add = [&](std::uint8_t sysid, const Statustext& m) {
+    for (auto& t : texts.Add(sysid, 1, m)) out.push_back(t.text);
+  };
+  add(1, ca[0]);
+  add(2, cb[0]);
+  add(1, Statustext::Make(kSeverityInfo, "short"));  // not chunked: given out at once
+  add(1, ca[1]);
+  add(2, cb[1]);
+  add(1, ca[2]);
+  EXPECT_EQ(out, (std::vector<std::string>{"short", b, a}));
+}
+
+TEST(MavlinkStatustext, IncompleteTextsAreGivenOutWhenTooManyWait) {
+  StatustextAssembler texts;
+  std::vector<std::string> out;
+  for (std::uint16_t id = 1; id <= StatustextAssembler::kMaxPending + 1; ++id) {
+    const std::vector<Statustext> c = Split(Text(80), id);
+    for (auto& t : texts.Add(1, 1, c[0])) out.push_back(t.text);  // the last chunk never comes
+  }
+  ASSERT_EQ(out.size(), 1u) << "the oldest gives way to the newest";
+  EXPECT_EQ(out[0], Text(50) + "...");
+}
+
 }  // namespace
 }  // namespace ugv::mavlink

@@ -83,7 +83,7 @@ class Companion::Session {
   }
   // Receives and handles telemetry until `deadline` (heartbeats keep going out).
   void Pump(Clock::time_point deadline);
-  void Handle(const mav::Message& m);
+  void Handle(const mav::FrameView& f, const mav::Message& m);
   void OnWheelDistance(const mav::WheelDistance& wd);
   void OnImu(const mav::HighresImu& imu);
   void OnMagHeading(const mav::UgvMagHeading& mh);
@@ -115,6 +115,7 @@ class Companion::Session {
   Pose2 truth_anchor_;
   int ekf_rejected_ = 0;
   std::vector<std::string> status_texts_;
+  mav::StatustextAssembler texts_;
 };
 
 void Companion::Session::Pump(Clock::time_point deadline) {
@@ -127,13 +128,13 @@ void Companion::Session::Pump(Clock::time_point deadline) {
     if (n > 0) {
       link_.Receive(std::span<const std::uint8_t>(buf.data(), static_cast<std::size_t>(n)), NowSigningTs(),
                     [this](const mav::FrameView& f, const mav::Message& m) {
-                      if (f.sysid == o_.target_sysid) Handle(m);
+                      if (f.sysid == o_.target_sysid) Handle(f, m);
                     });
     }
   } while (Clock::now() < deadline && !Stopped());
 }
 
-void Companion::Session::Handle(const mav::Message& m) {
+void Companion::Session::Handle(const mav::FrameView& f, const mav::Message& m) {
   tel_.any_at = Clock::now();
   if (const auto* hb = std::get_if<mav::Heartbeat>(&m)) {
     tel_.heartbeat = true;
@@ -144,8 +145,10 @@ void Companion::Session::Handle(const mav::Message& m) {
   } else if (const auto* ack = std::get_if<mav::CommandAck>(&m)) {
     tel_.ack = *ack;
   } else if (const auto* st = std::get_if<mav::Statustext>(&m)) {
-    tel_.last_status = std::string(st->view());
-    status_texts_.push_back(tel_.last_status);
+    for (auto& t : texts_.Add(f.sysid, f.compid, *st)) {
+      tel_.last_status = t.text;
+      status_texts_.push_back(std::move(t.text));
+    }
   } else if (const auto* wd = std::get_if<mav::WheelDistance>(&m)) {
     OnWheelDistance(*wd);
   } else if (const auto* imu = std::get_if<mav::HighresImu>(&m)) {
@@ -288,6 +291,7 @@ CompanionResult Companion::Session::Run() {
   ekf_ = MakeInitialEkfState(o_.ekf, o_.mission.start);
   last_fw_time_s_ = -1.0;
   mission_started_ = true;
+  res.mission_started = true;
   MissionExecutor exec(o_.mission, MakeController(o_.controller, o_.mission.controller_settings.count(o_.controller)
                                                                       ? o_.mission.controller_settings.at(o_.controller)
                                                                       : ControllerSettings{},
@@ -322,7 +326,7 @@ CompanionResult Companion::Session::Run() {
     if (tel_.truth_valid) {
       const double e = (m.nav.Position() - m.truth.Position()).Norm();
       sum_sq_err += e * e;
-      res.ekf_max_position_error_m = std::max(res.ekf_max_position_error_m, e);
+      res.ekf_max_position_error_m = steps == 0 ? e : std::max(res.ekf_max_position_error_m, e);
       ++steps;
     }
     res.trace.push_back(sample);
@@ -333,7 +337,7 @@ CompanionResult Companion::Session::Run() {
     SendPwm(sample.sim.control.pwm.left_us, sample.sim.control.pwm.right_us);
   }
   res.metrics = exec.metrics();
-  res.ekf_rms_position_error_m = steps > 0 ? std::sqrt(sum_sq_err / steps) : 0.0;
+  res.ekf_rms_position_error_m = steps > 0 ? std::sqrt(sum_sq_err / steps) : NAN;
   res.ekf_rejected = ekf_rejected_;
   if (res.termination != "link-lost") Shutdown();
   res.status_texts = status_texts_;

@@ -16,6 +16,7 @@
 // at mission start.
 
 #include <atomic>
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -65,14 +66,16 @@ struct CompanionResult {
   /// "link-lost", "firmware-failsafe", "interrupted".
   std::string termination;
   std::string message;           ///< the reason, e.g. the firmware's STATUSTEXT
+  /// The mission ran (armed, auto mode): only then do `metrics` hold measurements.
+  bool mission_started = false;
   SimMetrics metrics;
   bool truth_available = false;
-  double ekf_rms_position_error_m = 0.0;
-  double ekf_max_position_error_m = 0.0;
+  double ekf_rms_position_error_m = NAN;  ///< NaN: not measured (no truth or no step)
+  double ekf_max_position_error_m = NAN;
   int ekf_rejected = 0;          ///< gated or non-finite measurements
   bool calibrated_here = false;  ///< this run calibrated the magnetometer
   std::vector<CompanionSample> trace;
-  std::vector<std::string> status_texts;
+  std::vector<std::string> status_texts;  ///< whole texts (chunked STATUSTEXTs reassembled)
   bool ok() const { return termination == "goal"; }
 };
 

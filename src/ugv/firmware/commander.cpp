@@ -3,6 +3,7 @@
 namespace ugv::firmware {
 
 ArmResult Commander::CheckArming(const SystemFlags& f, FsmState state) {
+  if (f.storage_failed) return {false, kArmRefusalStorage};
   if (!f.encoders_online) return {false, "encoders offline"};
   if (!f.imu_online) return {false, "IMU offline"};
   if (!f.magnetometer_online) return {false, "magnetometer offline"};

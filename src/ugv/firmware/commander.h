@@ -13,6 +13,7 @@ namespace ugv::firmware {
 
 struct SystemFlags {
   bool storage_mounted = false;
+  bool storage_failed = false;  ///< the storage was required but could not be mounted at start
   bool encoders_online = false;
   bool imu_online = false;
   bool magnetometer_online = false;
@@ -21,6 +22,9 @@ struct SystemFlags {
   bool logger_running = false;
   bool armed = false;
 };
+
+/// The reason of an arming refusal for a storage that failed at start.
+inline constexpr std::string_view kArmRefusalStorage = "storage not mounted";
 
 struct ArmResult {
   bool ok = false;

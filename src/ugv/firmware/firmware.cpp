@@ -124,7 +124,12 @@ bool Firmware::Request(FsmEvent event, std::string* reason) {
   return true;
 }
 
-ArmResult Firmware::Arm() { return commander_.TryArm(state()); }
+ArmResult Firmware::Arm() {
+  ArmResult r = commander_.TryArm(state());
+  // The storage's reason names the path: storage_problem_ lives as long as the firmware.
+  if (!r.ok && r.reason == kArmRefusalStorage && !storage_problem_.empty()) r.reason = storage_problem_;
+  return r;
+}
 void Firmware::Disarm() { commander_.Disarm(); }
 
 void Firmware::EnterFailure(FsmEvent event, std::string_view text) {
@@ -134,19 +139,37 @@ void Firmware::EnterFailure(FsmEvent event, std::string_view text) {
 }
 
 void Firmware::Status(std::uint8_t severity, std::string_view text) {
-  Queue(mav::Statustext::Make(severity, text));
+  std::array<mav::Statustext, kMaxStatusChunks> chunks;
+  std::uint16_t id = 0;
+  if (text.size() > mav::kStatustextChunkChars) {
+    // A new non-zero id per chunked text (0 means "not chunked").
+    do {
+      id = static_cast<std::uint16_t>(status_id_.fetch_add(1) + 1);
+    } while (id == 0);
+  }
+  const std::size_t n = mav::SplitStatustext(severity, text, id, chunks);
+  {
+    // One lock for all chunks: texts from different threads do not interleave.
+    std::lock_guard lock(outbox_mutex_);
+    for (std::size_t i = 0; i < n; ++i) PushOutboxLocked(chunks[i]);
+  }
+  outbox_cv_.notify_one();
+}
+
+void Firmware::PushOutboxLocked(const mav::Message& m) {
+  // Full (a flood of commands): drop the oldest, the newest answer matters most.
+  if (outbox_count_ == kOutboxCapacity) {
+    outbox_head_ = (outbox_head_ + 1) % kOutboxCapacity;
+    --outbox_count_;
+  }
+  outbox_[(outbox_head_ + outbox_count_) % kOutboxCapacity] = m;
+  ++outbox_count_;
 }
 
 void Firmware::Queue(const mav::Message& m) {
   {
     std::lock_guard lock(outbox_mutex_);
-    // Full (a flood of commands): drop the oldest, the newest answer matters most.
-    if (outbox_count_ == kOutboxCapacity) {
-      outbox_head_ = (outbox_head_ + 1) % kOutboxCapacity;
-      --outbox_count_;
-    }
-    outbox_[(outbox_head_ + outbox_count_) % kOutboxCapacity] = m;
-    ++outbox_count_;
+    PushOutboxLocked(m);
   }
   outbox_cv_.notify_one();
 }
@@ -156,10 +179,16 @@ void Firmware::Queue(const mav::Message& m) {
 StopReason Firmware::Run() {
   start_us_ = hal_.clock->MonotonicUs();
   state_.store(FsmState::kInit);
-  // SYS_INIT: storage, sensors, calibration, commander, logger.
-  std::string reason;
-  const bool mounted = hal_.storage->Mount(&reason);
-  if (!mounted) std::fprintf(stderr, "ugv-firmware: storage not mounted: %s\n", reason.c_str());
+  // SYS_INIT: storage, sensors, calibration, commander, logger. A storage that
+  // cannot be mounted is a failure (reported once the link is up, below).
+  bool mounted = false;
+  storage_problem_.clear();
+  if (options_.storage_enabled) {
+    std::string reason;
+    mounted = hal_.storage->Mount(&reason);
+    if (!mounted) storage_problem_ = fmt::format("{} ({})", kArmRefusalStorage, reason);
+  }
+  const bool storage_failed = options_.storage_enabled && !mounted;
   EncoderReading enc;
   ImuReading imu;
   MagReading mag;
@@ -182,18 +211,24 @@ StopReason Firmware::Run() {
     } else {
       cal_message_ = "no calibration stored: run `calibration`";
     }
+  } else if (!options_.storage_enabled) {
+    cal_message_ = "no storage: run `calibration` (the result is kept in memory only)";
+  } else {
+    cal_message_ = "no calibration: " + storage_problem_;
   }
   calibration_valid_.store(calibrated);
   commander_.Update([&](SystemFlags& f) {
     f = SystemFlags{};
     f.storage_mounted = mounted;
+    f.storage_failed = storage_failed;
     f.encoders_online = enc_ok;
     f.imu_online = imu_ok;
     f.magnetometer_online = mag_ok;
     f.magnetometer_calibrated = calibrated;
     f.armed = false;
   });
-  if (mounted && options_.logger_enabled) {
+  logging_ = mounted && options_.logger_enabled;
+  if (logging_) {
     StartThread("logger", &Firmware::LoggerLoop);
     commander_.Update([](SystemFlags& f) { f.logger_running = true; });
   }
@@ -207,8 +242,16 @@ StopReason Firmware::Run() {
   StartThread("sensing", &Firmware::SensingLoop);
   StartThread("net_rx", &Firmware::ReceiveLoop);
   StartThread("net_tx", &Firmware::SendLoop);
-  Transition(FsmEvent::kStartupDone);
-  Status(mav::kSeverityInfo, "ugv-firmware ready: SYS_SAFE");
+  if (storage_failed) {
+    Transition(FsmEvent::kStorageFailed);
+    Status(mav::kSeverityCritical,
+           fmt::format("FAILSAFE: {}: SYS_FAILSAFE_STORAGE, arming refused until a restart mounts it",
+                       storage_problem_));
+  } else {
+    Transition(FsmEvent::kStartupDone);
+    Status(mav::kSeverityInfo, options_.storage_enabled ? "ugv-firmware ready: SYS_SAFE"
+                                                        : "ugv-firmware ready: SYS_SAFE, no storage: not logging");
+  }
   if (hal_.terminal) StartThread("shell", &Firmware::TerminalLoop);
   if (hal_.shell_server) StartThread("shell_tcp", &Firmware::ShellServerLoop);
   started_.store(true);
@@ -302,7 +345,7 @@ void Firmware::FinishCalibration() {
     const MagFitResult fit = FitMagCalibration(samples);
     if (!fit.ok) {
       msg = "calibration failed: " + fit.message;
-    } else if (!hal_.storage->WriteFileAtomic(kCalibrationFile, CalibrationToJson(fit))) {
+    } else if (options_.storage_enabled && !hal_.storage->WriteFileAtomic(kCalibrationFile, CalibrationToJson(fit))) {
       msg = fmt::format("calibration failed: cannot write {}", kCalibrationFile);
     } else {
       {
@@ -314,6 +357,7 @@ void Firmware::FinishCalibration() {
       msg = fmt::format("calibration done: hard iron ({:.2f}, {:.2f}) uT, rms {:.2f} uT, {} samples",
                         fit.calibration.hard_iron_ut.x(), fit.calibration.hard_iron_ut.y(),
                         fit.rms_residual_ut, fit.samples);
+      if (!options_.storage_enabled) msg += " (kept in memory: no storage)";
     }
   }
   {
@@ -420,7 +464,8 @@ void Firmware::SensingLoop() {
     if (!all_ok) {
       sensors_ok_since_us_ = 0;
       const FsmState st = state();
-      if (st != FsmState::kFailsafeSensor && st != FsmState::kInit && st != FsmState::kStartup) {
+      if (st != FsmState::kFailsafeSensor && st != FsmState::kFailsafeStorage && st != FsmState::kInit &&
+          st != FsmState::kStartup) {
         const char* which = !s.encoders_ok ? "FAILSAFE: encoders offline, motors stopped, disarmed"
                             : !s.imu_ok    ? "FAILSAFE: IMU offline, motors stopped, disarmed"
                                            : "FAILSAFE: magnetometer offline, motors stopped, disarmed";
@@ -447,7 +492,7 @@ void Firmware::SensingLoop() {
     LogRecord rec;
     rec.kind = LogRecord::Kind::kSensor;
     rec.sensor = s;
-    if (options_.logger_enabled) log_queue_.Push(rec);
+    if (logging_) log_queue_.Push(rec);
   }
 }
 
@@ -517,7 +562,7 @@ void Firmware::ActuationLoop() {
     LogRecord rec;
     rec.kind = LogRecord::Kind::kActuation;
     rec.actuation = a;
-    if (options_.logger_enabled) log_queue_.Push(rec);
+    if (logging_) log_queue_.Push(rec);
   }
   hal_.pwm->Write(0.0, 0.0);
 }
@@ -770,6 +815,7 @@ void Firmware::SendLoop() {
   const std::int64_t period_us = static_cast<std::int64_t>(1e6 / options_.telemetry_rate_hz);
   std::int64_t next = hal_.clock->MonotonicUs();
   int tick = 0;
+  mav::StatustextAssembler texts;  // the console shows each text whole, as the ground does
   while (!stop_.load()) {
     // Drain the outbox promptly (ACKs), then telemetry at the tick.
     for (;;) {
@@ -782,7 +828,9 @@ void Firmware::SendLoop() {
         --outbox_count_;
       }
       if (const auto* st = std::get_if<mav::Statustext>(&m)) {
-        std::fprintf(stderr, "ugv-firmware: %.*s\n", static_cast<int>(st->view().size()), st->view().data());
+        for (const auto& t : texts.Add(options_.link.sysid, options_.link.compid, *st)) {
+          std::fprintf(stderr, "ugv-firmware: %s\n", t.text.c_str());
+        }
       }
       SendFrame(m);
     }
@@ -807,25 +855,47 @@ void Firmware::TerminalLoop() {
 }
 
 void Firmware::ShellServerLoop() {
-  std::vector<std::thread> sessions;
-  std::vector<std::shared_ptr<ShellIo>> ios;
+  // Each session runs in its own thread; a finished one (the client closed) is
+  // joined and its slot reused before the next client is admitted.
+  struct Session {
+    std::thread thread;
+    std::shared_ptr<std::atomic<bool>> done;
+  };
+  std::vector<Session> sessions;
+  auto reap = [&] {
+    for (auto it = sessions.begin(); it != sessions.end();) {
+      if (it->done->load()) {
+        it->thread.join();
+        it = sessions.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    shell_sessions_.store(static_cast<int>(sessions.size()));
+  };
   while (!stop_.load()) {
     std::unique_ptr<ShellIo> io = hal_.shell_server->Accept(100);
+    reap();
     if (!io) continue;
-    if (sessions.size() >= 8) {
-      io->Write("too many shell sessions\n");
-      continue;
+    if (sessions.size() >= static_cast<std::size_t>(kMaxShellSessions)) {
+      io->Write(fmt::format("too many shell sessions: {} are open, the limit; close one and retry\n",
+                            kMaxShellSessions));
+      continue;  // closes the connection
     }
+    auto done = std::make_shared<std::atomic<bool>>(false);
     std::shared_ptr<ShellIo> shared(std::move(io));
-    ios.push_back(shared);
-    sessions.emplace_back([this, shared] {
-      hal_.platform->RegisterThread("shell_session");
-      Shell shell(*this);
-      shell.RunSession(*shared, stop_);
-      hal_.platform->UnregisterThread();
-    });
+    sessions.push_back({std::thread([this, shared, done] {
+                          hal_.platform->RegisterThread("shell_session");
+                          Shell shell(*this);
+                          shell.RunSession(*shared, stop_);
+                          hal_.platform->UnregisterThread();
+                          done->store(true);
+                        }),
+                        done});
+    shell_sessions_.store(static_cast<int>(sessions.size()));
   }
-  for (auto& t : sessions) t.join();
+  for (auto& s : sessions) s.thread.join();
+  shell_sessions_.store(0);
 }
 
 }  // namespace ugv::firmware

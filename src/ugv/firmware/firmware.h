@@ -21,6 +21,10 @@
 //              disarm, SYS_FAILSAFE_SENSOR, STATUSTEXT; all sensors online for
 //              sensor_recovery_s -> SYS_SAFE. Arming is refused while a sensor is
 //              offline or the magnetometer is uncalibrated.
+//   storage    the storage cannot be mounted at start -> SYS_FAILSAFE_STORAGE,
+//              STATUSTEXT with the reason; arming is refused until a restart
+//              mounts it. FirmwareOptions::storage_enabled = false runs without
+//              any storage instead (no logging, calibration kept in memory).
 // The sensing and actuation loops do not allocate after start-up.
 
 #include <array>
@@ -54,6 +58,9 @@ struct FirmwareOptions {
   double manual_max_pwm_us = 12000.0; ///< full stick in manual mode
   double wheel_radius_m = 0.025;      ///< sprocket radius for WHEEL_DISTANCE
   bool logger_enabled = true;
+  /// false: no storage at all (never mounted): no logging, no stored calibration.
+  /// true: a storage that cannot be mounted at start is a failure (SYS_FAILSAFE_STORAGE).
+  bool storage_enabled = true;
   LoggerOptions logger;
   mavlink::LinkConfig link;           ///< our sysid/compid, signing key and policy
   // Magnetometer calibration: rotate in place until the gyro has integrated
@@ -70,6 +77,9 @@ struct JitterStats {
   std::uint64_t samples = 0;
   double p50_us = 0, p99_us = 0, max_us = 0;  ///< |actual period - nominal period|
 };
+
+/// Concurrent sessions of the shell server; one more is refused with a message.
+inline constexpr int kMaxShellSessions = 8;
 
 /// File of the magnetometer calibration in the storage.
 inline constexpr const char* kCalibrationFile = "mag_calibration.json";
@@ -110,9 +120,16 @@ class Firmware {
   std::uint64_t logger_dropped() const { return log_queue_.dropped(); }
   const Hal& hal() const { return hal_; }
   const FirmwareOptions& options() const { return options_; }
-  /// Queues a STATUSTEXT for the companion (no allocation).
+  /// Queues a STATUSTEXT for the companion (no allocation); a text longer than
+  /// 50 characters goes out in MAVLink 2 chunks (up to kMaxStatusChunks).
   void Status(std::uint8_t severity, std::string_view text);
+  static constexpr std::size_t kMaxStatusChunks = 8;
   std::int64_t uptime_us() const;
+  /// Why the storage is not usable ("storage not mounted (path ...)"); empty when it is
+  /// mounted or disabled.
+  const std::string& storage_problem() const { return storage_problem_; }
+  /// Open sessions of the shell server.
+  int shell_sessions() const { return shell_sessions_.load(); }
 
  private:
   bool Transition(FsmEvent event);
@@ -129,6 +146,7 @@ class Firmware {
   void HandleMessage(const mavlink::FrameView& frame, const mavlink::Message& m);
   void HandleCommand(const mavlink::FrameView& frame, const mavlink::CommandLong& c);
   void Queue(const mavlink::Message& m);
+  void PushOutboxLocked(const mavlink::Message& m);
   void SendTelemetry(std::int64_t now_us, int tick);
   void SendFrame(const mavlink::Message& m);
   void StartThread(const char* name, void (Firmware::*loop)());
@@ -151,6 +169,10 @@ class Firmware {
   std::atomic<StopReason> stop_reason_{StopReason::kNone};
   std::int64_t start_us_ = 0;
   std::vector<std::thread> threads_;
+  std::string storage_problem_;  ///< set in SYS_INIT, constant afterwards
+  bool logging_ = false;         ///< set in SYS_INIT before the loops start
+  std::atomic<int> shell_sessions_{0};
+  std::atomic<std::uint16_t> status_id_{0};  ///< id of the last chunked STATUSTEXT
 
   // Calibration state: sensing collects, the supervisor fits.
   static constexpr std::size_t kMaxCalSamples = 6000;

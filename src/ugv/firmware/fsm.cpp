@@ -12,6 +12,7 @@ std::string_view ToString(FsmState s) {
     case FsmState::kCalibrating: return "SYS_CALIBRATING";
     case FsmState::kFailsafeLink: return "SYS_FAILSAFE_LINK";
     case FsmState::kFailsafeSensor: return "SYS_FAILSAFE_SENSOR";
+    case FsmState::kFailsafeStorage: return "SYS_FAILSAFE_STORAGE";
   }
   return "?";
 }
@@ -29,6 +30,7 @@ std::string_view ToString(FsmEvent e) {
     case FsmEvent::kLinkRestored: return "link_restored";
     case FsmEvent::kSensorFailed: return "sensor_failed";
     case FsmEvent::kSensorsRecovered: return "sensors_recovered";
+    case FsmEvent::kStorageFailed: return "storage_failed";
   }
   return "?";
 }
@@ -70,6 +72,9 @@ std::optional<FsmState> NextState(FsmState s, FsmEvent e) {
       break;
     case E::kSensorsRecovered:
       if (s == S::kFailsafeSensor) return S::kSafe;
+      break;
+    case E::kStorageFailed:
+      if (s == S::kStartup) return S::kFailsafeStorage;
       break;
   }
   return std::nullopt;

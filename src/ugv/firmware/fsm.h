@@ -9,10 +9,13 @@
 //   SYS_FAILSAFE_LINK --link_restored--> SYS_SAFE
 //   SAFE | RUN_* | CALIBRATING | FAILSAFE_LINK --sensor_failed--> SYS_FAILSAFE_SENSOR
 //   SYS_FAILSAFE_SENSOR --sensors_recovered--> SYS_SAFE
+//   SYS_STARTUP --storage_failed--> SYS_FAILSAFE_STORAGE (no way out but a restart)
 //
 // Entering a failure state stops the motors and disarms (firmware.cpp);
 // recovery always lands in SYS_SAFE, disarmed, so driving again needs an
-// explicit arm and mode selection. The transition function is pure.
+// explicit arm and mode selection. SYS_FAILSAFE_STORAGE (the storage could not
+// be mounted at start) is left only by a restart, which mounts it again. The
+// transition function is pure.
 
 #include <cstdint>
 #include <optional>
@@ -29,6 +32,7 @@ enum class FsmState : std::uint8_t {
   kCalibrating = 5,
   kFailsafeLink = 6,
   kFailsafeSensor = 7,
+  kFailsafeStorage = 8,
 };
 
 enum class FsmEvent : std::uint8_t {
@@ -43,6 +47,7 @@ enum class FsmEvent : std::uint8_t {
   kLinkRestored,
   kSensorFailed,
   kSensorsRecovered,
+  kStorageFailed,
 };
 
 std::string_view ToString(FsmState s);  ///< "SYS_SAFE", ...
@@ -54,7 +59,7 @@ std::optional<FsmState> NextState(FsmState state, FsmEvent event);
 /// States in which the motors may be driven by commands.
 constexpr bool IsRunning(FsmState s) { return s == FsmState::kRunAuto || s == FsmState::kRunManual; }
 constexpr bool IsFailure(FsmState s) {
-  return s == FsmState::kFailsafeLink || s == FsmState::kFailsafeSensor;
+  return s == FsmState::kFailsafeLink || s == FsmState::kFailsafeSensor || s == FsmState::kFailsafeStorage;
 }
 
 }  // namespace ugv::firmware

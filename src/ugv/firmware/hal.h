@@ -70,14 +70,18 @@ struct FileInfo {
   std::uint64_t size_bytes = 0;
 };
 
-/// The "SD card": a flat directory of files.
+/// The "SD card": a flat directory of files. Files are plain names; a name that is
+/// a symbolic link is followed only when it leads to a file inside the storage.
 class Storage {
  public:
   virtual ~Storage() = default;
-  /// Checks presence and makes the storage usable; false with a reason.
+  /// Checks presence and makes the storage usable; false with a reason naming the path.
   virtual bool Mount(std::string* reason) = 0;
   virtual std::vector<FileInfo> List() = 0;
-  virtual bool ReadFile(std::string_view name, std::string* content) = 0;
+  /// Reads a whole file; false when it cannot, with the reason in `reason` when not
+  /// null ("no such file in the storage", a refused symbolic link, ...).
+  virtual bool ReadFile(std::string_view name, std::string* content, std::string* reason) = 0;
+  bool ReadFile(std::string_view name, std::string* content) { return ReadFile(name, content, nullptr); }
   /// Replaces a file atomically (a crash leaves the old or the new content).
   virtual bool WriteFileAtomic(std::string_view name, std::string_view content) = 0;
   virtual bool Remove(std::string_view name) = 0;
@@ -105,8 +109,11 @@ class ShellIo {
   enum class ReadStatus { kLine, kTimeout, kClosed };
   /// Waits up to timeout_ms for a full line (without the newline).
   virtual ReadStatus ReadLine(std::string* line, int timeout_ms) = 0;
-  /// True when any input (a key) arrived within timeout_ms; consumes it.
+  /// True when any input (a key) arrived within timeout_ms; consumes it. A closed
+  /// terminal counts as a key (it ends repeating commands).
   virtual bool KeyPressed(int timeout_ms) = 0;
+  /// Whether the other end closed the terminal.
+  virtual bool closed() const = 0;
 };
 
 /// Accepts shell clients (the loopback TCP port on the host).

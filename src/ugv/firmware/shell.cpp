@@ -66,6 +66,12 @@ std::string Shell::Display() const {
   return out;
 }
 
+std::string Shell::StorageStatus() const {
+  if (!fw_.options().storage_enabled) return "storage off (disabled at start: --no-storage)";
+  if (!fw_.flags().storage_mounted) return fw_.storage_problem();
+  return "storage mounted";
+}
+
 std::string Shell::Top() const {
   // CPU share per thread over the last second, from consecutive samples.
   static thread_local std::map<long, double> last_cpu;
@@ -129,14 +135,14 @@ void Shell::Execute(std::string_view raw, ShellIo& io, const std::atomic<bool>& 
     io.Write(fmt::format(
         "resident memory: {:.1f} MiB\nuptime: {:.1f} s\nsensing scheduling: {}\nsensing jitter: p50 {:.0f} us, p99 {:.0f} us, "
         "max {:.0f} us over {} periods\nlink: {} accepted, {} unsigned dropped, {} bad signature, {} "
-        "replayed, {} stale; parser {} bad checksum, {} bytes skipped\nstorage {}, logger {} "
-        "({} records dropped)\ncalibration: {}\n",
+        "replayed, {} stale; parser {} bad checksum, {} bytes skipped\n{}, logger {} "
+        "({} records dropped)\ncalibration: {}\nshell sessions: {} open (limit {})\n",
         static_cast<double>(fw_.hal().platform->ResidentBytes()) / (1024.0 * 1024.0),
         static_cast<double>(fw_.uptime_us()) * 1e-6,
         fw_.realtime_sensing() ? "SCHED_FIFO 80" : "normal (real-time refused)", j.p50_us, j.p99_us, j.max_us, j.samples,
         ls.accepted, ls.dropped_unsigned, ls.dropped_bad_signature, ls.dropped_replayed, ls.dropped_stale,
-        ps.bad_checksum, ps.skipped_bytes, f.storage_mounted ? "mounted" : "NOT MOUNTED",
-        f.logger_running ? "running" : "off", fw_.logger_dropped(), fw_.last_calibration_message()));
+        ps.bad_checksum, ps.skipped_bytes, StorageStatus(), f.logger_running ? "running" : "off",
+        fw_.logger_dropped(), fw_.last_calibration_message(), fw_.shell_sessions(), kMaxShellSessions));
   } else if (cmd == "thread") {
     for (const ThreadStat& th : fw_.hal().platform->Threads()) {
       io.Write(fmt::format("{:<16} tid {}\n", th.name, th.tid));
@@ -164,20 +170,27 @@ void Shell::Execute(std::string_view raw, ShellIo& io, const std::atomic<bool>& 
       return;
     }
     io.Write("rotating in place...\n");
-    while (!stop.load() && fw_.state() == FsmState::kCalibrating) {
-      if (io.KeyPressed(500)) continue;  // the calibration is not interruptible by a key: it ends itself
-    }
+    // The calibration is not interruptible by a key: it ends itself. A terminal
+    // that closes meanwhile ends the wait (the session ends, the calibration goes on).
+    while (!stop.load() && fw_.state() == FsmState::kCalibrating && !io.closed()) io.KeyPressed(500);
+    if (io.closed()) return;
     io.Write(fw_.last_calibration_message() + "\n");
-  } else if (cmd == "ls") {
-    for (const FileInfo& f : storage.List()) io.Write(fmt::format("{:>10}  {}\n", f.size_bytes, f.name));
-  } else if (cmd == "cat") {
+  } else if (cmd == "ls" || cmd == "cat") {
+    if (!fw_.flags().storage_mounted) {
+      io.Write(fmt::format("{}: {}\n", cmd, StorageStatus()));
+      return;
+    }
+    if (cmd == "ls") {
+      for (const FileInfo& f : storage.List()) io.Write(fmt::format("{:>10}  {}\n", f.size_bytes, f.name));
+      return;
+    }
     if (arg.empty()) {
       io.Write("usage: cat <file>\n");
       return;
     }
-    std::string content;
-    if (!storage.ReadFile(arg, &content)) {
-      io.Write(fmt::format("cat: {}: no such file in the storage\n", arg));
+    std::string content, why;
+    if (!storage.ReadFile(arg, &content, &why)) {
+      io.Write(fmt::format("cat: {}: {}\n", arg, why.empty() ? "cannot read the file" : why));
       return;
     }
     io.Write(content);

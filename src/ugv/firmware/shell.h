@@ -2,7 +2,8 @@
 // The firmware's command line (SPEC §9, thesis §3.3.3), identical on the
 // terminal and on the loopback TCP port: top info thread clear help display
 // display_r arm calibration ls cat reset auto manual, plus disarm and safe.
-// `top` and `display_r` repeat until a key is pressed.
+// `top` and `display_r` repeat until a key is pressed. `ls` and `cat` see only
+// the storage's files: a symbolic link leading out of it is refused.
 
 #include <atomic>
 #include <string>
@@ -26,6 +27,7 @@ class Shell {
  private:
   std::string Display() const;
   std::string Top() const;
+  std::string StorageStatus() const;
   Firmware& fw_;
 };
 

@@ -14,8 +14,11 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <span>
+#include <string>
 #include <string_view>
 #include <variant>
+#include <vector>
 
 #include "ugv/mavlink/crc.h"
 #include "ugv/mavlink/frame.h"
@@ -212,11 +215,13 @@ struct Statustext {
   static_assert(kCrcExtra == 83);
   std::uint8_t severity = kSeverityInfo;
   std::array<char, 50> text{};  ///< not NUL-terminated when all 50 are used
-  std::uint16_t id = 0;         ///< extension
-  std::uint8_t chunk_seq = 0;   ///< extension
-  /// Copies (and truncates to 50 characters) `s`.
+  std::uint16_t id = 0;         ///< extension: 0 = the whole text, else the id shared by its chunks
+  std::uint8_t chunk_seq = 0;   ///< extension: index of this chunk (from 0)
+  /// Copies (and truncates to 50 characters) `s`; SplitStatustext sends longer texts whole.
   static Statustext Make(std::uint8_t severity, std::string_view s);
   std::string_view view() const;
+  /// Whether the text field holds a NUL: for a chunk, the last one of its text.
+  bool has_terminator() const;
   void Encode(PayloadWriter& w) const;
   static Statustext Decode(PayloadReader& r);
 };
@@ -280,6 +285,45 @@ struct UgvTruth {
   float omega_left_rad_s = 0, omega_right_rad_s = 0;
   void Encode(PayloadWriter& w) const;
   static UgvTruth Decode(PayloadReader& r);
+};
+
+/// STATUSTEXT chunking (MAVLink 2, common.xml): a text of up to 50 characters is one
+/// message with id 0; a longer text is sent as chunks of 50 characters sharing one
+/// non-zero id, with chunk_seq 0, 1, ..., and the last chunk holds a NUL (a text whose
+/// length is a multiple of 50 ends with an empty chunk).
+inline constexpr std::size_t kStatustextChunkChars = 50;
+/// Writes the chunks of `text` into `out` (id 0 for a short text, else `id`) and returns
+/// how many it wrote. A text needing more chunks than `out` holds (or than chunk_seq can
+/// number), or a long text with `id` 0, is cut to fit and ends with "...". Does not allocate.
+std::size_t SplitStatustext(std::uint8_t severity, std::string_view text, std::uint16_t id,
+                            std::span<Statustext> out);
+
+/// The receiving side of the chunking: reassembles the texts of each sender
+/// (sysid, compid) by id. A text is given out when its last chunk arrives; a missing
+/// chunk is marked "..." in it. At most kMaxPending texts wait for chunks: beyond that
+/// the oldest incomplete one is given out as it is (marked "..." at the end).
+class StatustextAssembler {
+ public:
+  struct Text {
+    std::uint8_t severity = kSeverityInfo;
+    std::string text;
+  };
+  static constexpr std::size_t kMaxPending = 8;
+  /// Feeds one STATUSTEXT received from (sysid, compid); returns the texts it completes
+  /// (usually none or one).
+  std::vector<Text> Add(std::uint8_t sysid, std::uint8_t compid, const Statustext& m);
+
+ private:
+  struct Pending {
+    std::uint8_t sysid = 0, compid = 0;
+    std::uint16_t id = 0;
+    std::uint8_t severity = kSeverityInfo;
+    unsigned next_seq = 0;
+    std::string text;
+    std::uint64_t started = 0;  ///< arrival order of the first chunk seen
+  };
+  std::vector<Pending> pending_;
+  std::uint64_t arrivals_ = 0;
 };
 
 using Message = std::variant<Heartbeat, SysStatus, HighresImu, ServoOutputRaw, CommandLong,

@@ -4,6 +4,7 @@
 #include <dirent.h>
 #include <fcntl.h>
 #include <netinet/in.h>
+#include <netinet/tcp.h>
 #include <poll.h>
 #include <pthread.h>
 #include <sched.h>
@@ -17,7 +18,9 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <climits>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <thread>
@@ -135,24 +138,79 @@ bool ValidName(std::string_view name) {
 }
 }  // namespace
 
+std::string StorageDirProblem(const std::string& dir) {
+  namespace fs = std::filesystem;
+  if (dir.empty()) return "the storage directory must be a path, not empty";
+  std::error_code ec;
+  const fs::path absolute = fs::absolute(dir, ec);
+  if (ec) return fmt::format("cannot resolve the path: {}", ec.message());
+  const fs::path lexical = absolute.lexically_normal();
+  // Symbolic links in the existing part of the path are resolved too.
+  fs::path canonical = fs::weakly_canonical(absolute, ec);
+  if (ec) canonical = lexical;
+  const fs::path candidates[] = {lexical, canonical.lexically_normal()};
+  for (std::size_t i = 0; i < std::size(candidates); ++i) {
+    std::string s = candidates[i].string();
+    while (s.size() > 1 && s.back() == '/') s.pop_back();
+    const std::string via = i == 0 ? "" : fmt::format("resolves to '{}', ", s);
+    if (s == "/" || s.empty()) return fmt::format("refused: {}the root directory cannot be the storage", via);
+    for (const std::string_view sys : kSystemDirs) {
+      if (s == sys || (s.size() > sys.size() && s.compare(0, sys.size(), sys) == 0 && s[sys.size()] == '/')) {
+        return fmt::format("refused: {}inside the system directory {} (choose a directory of its own, "
+                           "e.g. ugv_storage)",
+                           via, sys);
+      }
+    }
+  }
+  return "";
+}
+
 std::string DirectoryStorage::Path(std::string_view name) const { return dir_ + "/" + std::string(name); }
 
 bool DirectoryStorage::Mount(std::string* reason) {
+  auto fail = [&](std::string why) {
+    if (reason) *reason = std::move(why);
+    return false;
+  };
+  if (const std::string problem = StorageDirProblem(dir_); !problem.empty()) {
+    return fail(fmt::format("path '{}': {}", dir_, problem));
+  }
   struct stat st{};
   if (stat(dir_.c_str(), &st) != 0) {
     if (mkdir(dir_.c_str(), 0755) != 0) {
-      if (reason) *reason = fmt::format("cannot create storage directory '{}': {}", dir_, std::strerror(errno));
-      return false;
+      return fail(fmt::format("path '{}' cannot be created: {}", dir_, std::strerror(errno)));
     }
   } else if (!S_ISDIR(st.st_mode)) {
-    if (reason) *reason = fmt::format("storage '{}' is not a directory", dir_);
-    return false;
+    return fail(fmt::format("path '{}' is not a directory", dir_));
   }
   if (access(dir_.c_str(), W_OK | R_OK | X_OK) != 0) {
-    if (reason) *reason = fmt::format("storage directory '{}' is not writable", dir_);
-    return false;
+    return fail(fmt::format("path '{}' is not a writable directory", dir_));
   }
   return true;
+}
+
+std::string DirectoryStorage::Resolve(std::string_view name, std::string* reason) const {
+  auto fail = [&](const char* why) {
+    if (reason) *reason = why;
+    return std::string();
+  };
+  if (!ValidName(name)) return fail("no such file in the storage");
+  const std::string path = Path(name);
+  struct stat st{};
+  if (lstat(path.c_str(), &st) != 0) return fail("no such file in the storage");
+  if (!S_ISLNK(st.st_mode)) {
+    if (!S_ISREG(st.st_mode)) return fail("not a regular file");
+    return path;
+  }
+  char dir_real[PATH_MAX], target[PATH_MAX];
+  if (!realpath(dir_.c_str(), dir_real)) return fail("no such file in the storage");
+  if (!realpath(path.c_str(), target)) return fail("refused: a symbolic link to nothing");
+  const std::string_view t(target), d(dir_real);
+  const bool inside = t.size() > d.size() + 1 && t.compare(0, d.size(), d) == 0 && t[d.size()] == '/' &&
+                      t.find('/', d.size() + 1) == std::string_view::npos;
+  if (!inside) return fail("refused: a symbolic link leading out of the storage directory");
+  if (stat(target, &st) != 0 || !S_ISREG(st.st_mode)) return fail("not a regular file");
+  return target;
 }
 
 std::vector<FileInfo> DirectoryStorage::List() {
@@ -160,9 +218,10 @@ std::vector<FileInfo> DirectoryStorage::List() {
   DIR* d = opendir(dir_.c_str());
   if (!d) return out;
   while (dirent* e = readdir(d)) {
-    if (!ValidName(e->d_name)) continue;
+    // Only what `cat` would show: regular files, and links to files of the storage.
+    const std::string file = Resolve(e->d_name, nullptr);
     struct stat st{};
-    if (stat(Path(e->d_name).c_str(), &st) == 0 && S_ISREG(st.st_mode)) {
+    if (!file.empty() && stat(file.c_str(), &st) == 0) {
       out.push_back({e->d_name, static_cast<std::uint64_t>(st.st_size)});
     }
   }
@@ -171,13 +230,30 @@ std::vector<FileInfo> DirectoryStorage::List() {
   return out;
 }
 
-bool DirectoryStorage::ReadFile(std::string_view name, std::string* content) {
-  if (!ValidName(name)) return false;
-  std::ifstream in(Path(name), std::ios::binary);
-  if (!in) return false;
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  *content = ss.str();
+bool DirectoryStorage::ReadFile(std::string_view name, std::string* content, std::string* reason) {
+  const std::string file = Resolve(name, reason);
+  if (file.empty()) return false;
+  // The resolved path has no symbolic link left: O_NOFOLLOW refuses one swapped in since.
+  const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW);
+  if (fd < 0) {
+    if (reason) *reason = errno == ELOOP ? "refused: a symbolic link" : std::strerror(errno);
+    return false;
+  }
+  std::string data;
+  char buf[8192];
+  for (;;) {
+    const ssize_t n = ::read(fd, buf, sizeof(buf));
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      if (reason) *reason = std::strerror(errno);
+      ::close(fd);
+      return false;
+    }
+    if (n == 0) break;
+    data.append(buf, static_cast<std::size_t>(n));
+  }
+  ::close(fd);
+  *content = std::move(data);
   return true;
 }
 
@@ -187,7 +263,7 @@ bool DirectoryStorage::WriteFileAtomic(std::string_view name, std::string_view c
   tmp_name.append(name.data(), name.size());
   tmp_name.append(".tmp");
   const std::string tmp = Path(tmp_name);
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC | O_NOFOLLOW, 0644);
   if (fd < 0) return false;
   const bool ok = ::write(fd, content.data(), content.size()) == static_cast<ssize_t>(content.size()) &&
                   ::fsync(fd) == 0;
@@ -201,7 +277,7 @@ bool DirectoryStorage::Remove(std::string_view name) {
 
 int DirectoryStorage::OpenAppend(std::string_view name) {
   if (!ValidName(name)) return -1;
-  return ::open(Path(name).c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  return ::open(Path(name).c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC | O_NOFOLLOW, 0644);
 }
 
 bool DirectoryStorage::Append(int handle, std::span<const char> bytes) {
@@ -394,6 +470,10 @@ std::unique_ptr<ShellIo> TcpShellServer::Accept(int timeout_ms) {
   if (::poll(&p, 1, timeout_ms) <= 0) return nullptr;
   const int c = ::accept4(fd_, nullptr, nullptr, SOCK_CLOEXEC);
   if (c < 0) return nullptr;
+  // An answer and the prompt after it are separate small writes: without this
+  // the prompt waits for the client's delayed acknowledgement (~40 ms).
+  const int one = 1;
+  setsockopt(c, IPPROTO_TCP, TCP_NODELAY, &one, sizeof(one));
   return std::make_unique<FdShellIo>(c, c, true);
 }
 

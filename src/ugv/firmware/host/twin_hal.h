@@ -87,14 +87,27 @@ class TwinTruthSource final : public TruthSource {
   TwinWorld& w_;
 };
 
-/// The "SD card": a directory (created when missing). File names are plain
-/// names; anything with a path separator or starting with '.' is refused.
+/// Why `dir` cannot be the storage directory, or "" when it can: it must not be
+/// empty, the root directory or (also after resolving symbolic links) one of the
+/// system directories /proc /sys /dev /etc /usr /bin /sbin /lib /boot /run or
+/// inside them.
+std::string StorageDirProblem(const std::string& dir);
+/// The system directories StorageDirProblem refuses (with everything inside).
+inline constexpr const char* kSystemDirs[] = {"/proc", "/sys", "/dev", "/etc", "/usr", "/bin",
+                                              "/sbin", "/lib", "/boot", "/run"};
+
+/// The "SD card": a directory (created when missing; StorageDirProblem decides
+/// which directories may be one). File names are plain names; anything with a
+/// path separator or starting with '.' is refused. A name that is a symbolic link
+/// is read (and listed) only when it resolves to a regular file inside the
+/// directory; files are never written or appended through a symbolic link.
 class DirectoryStorage final : public Storage {
  public:
   explicit DirectoryStorage(std::string dir) : dir_(std::move(dir)) {}
   bool Mount(std::string* reason) override;
   std::vector<FileInfo> List() override;
-  bool ReadFile(std::string_view name, std::string* content) override;
+  using Storage::ReadFile;
+  bool ReadFile(std::string_view name, std::string* content, std::string* reason) override;
   bool WriteFileAtomic(std::string_view name, std::string_view content) override;
   bool Remove(std::string_view name) override;
   int OpenAppend(std::string_view name) override;
@@ -104,6 +117,9 @@ class DirectoryStorage final : public Storage {
 
  private:
   std::string Path(std::string_view name) const;
+  /// The file `name` stands for: itself, or the target of a symbolic link when that
+  /// lies inside the directory; "" (reason set) otherwise.
+  std::string Resolve(std::string_view name, std::string* reason) const;
   std::string dir_;
 };
 
@@ -141,6 +157,7 @@ class FdShellIo final : public ShellIo {
   void Write(std::string_view text) override;
   ReadStatus ReadLine(std::string* line, int timeout_ms) override;
   bool KeyPressed(int timeout_ms) override;
+  bool closed() const override { return closed_; }
 
  private:
   bool Fill(int timeout_ms);  // false on timeout; sets closed_
