@@ -134,7 +134,7 @@ int main(int argc, char** argv) {
       "twin, identify ARX/NARX plant models, simulate APF guidance with SMC/PID control, and run the\n"
       "firmware/companion stack in software-in-the-loop."};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "ugv 0.1.0");
+  app.set_version_flag("--version", std::string("ugv ") + UGV_VERSION);
   app.footer("Exit status: 0 success, 1 error, 2 bad command line, 3 mission failed, 130/143 "
              "interrupted (docs/cli.md). 'ugv help COMMAND' = 'ugv COMMAND --help'.");
   std::vector<Command> commands = Commands();
