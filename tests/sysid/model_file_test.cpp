@@ -1,6 +1,7 @@
 #include "ugv/sysid/model_file.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -29,8 +30,11 @@ NarxModel Fit(NonlinearityType type, const NarxOrders& o) {
   return FitNarx(TwoByTwo(), o, opt);
 }
 
+// ctest runs the tests of this binary as parallel processes: one name per process.
 std::string TempPath(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("ugv_sysid_" + name)).string();
+  return (std::filesystem::temp_directory_path() /
+          ("ugv_sysid_" + std::to_string(::getpid()) + "_" + name))
+      .string();
 }
 
 class RoundTrip : public ::testing::TestWithParam<NonlinearityType> {};

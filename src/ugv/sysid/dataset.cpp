@@ -187,6 +187,7 @@ void CheckMat4Matrices(const std::string& path) {
   std::uint64_t pos = 0;
   unsigned char h[20];
   while (pos < size) {
+    if (pos + 20 > size && pos == 0) return;  // too short for MAT 4: matio says it is no .mat file
     if (pos + 20 > size || !in.seekg(static_cast<std::streamoff>(pos)) || !in.read(reinterpret_cast<char*>(h), 20))
       throw InputError(fmt::format("{}: truncated: a matrix header at byte {} is cut off (file size {})", path, pos, size));
     auto le = [&](int k) {
@@ -198,10 +199,12 @@ void CheckMat4Matrices(const std::string& path) {
     const bool little = le(0) < 5000;
     auto u32 = [&](int k) { return little ? le(k) : be(k); };
     const std::uint32_t type = u32(0);
-    if (type >= 5000) return;  // not a MAT 4 layout: matio judges
     static constexpr std::uint64_t kElementBytes[] = {8, 4, 4, 2, 2, 1};
     const std::uint32_t precision = (type / 10) % 10;
-    if (precision > 5) throw InputError(fmt::format("{}: matrix at byte {}: unknown element type {}", path, pos, type));
+    // MOPT: M machine 0-4, O 0, P precision 0-5, T 0-2 (full, text, sparse).
+    const bool valid = type < 5000 && (type / 100) % 10 == 0 && precision <= 5 && type % 10 <= 2;
+    if (!valid && pos == 0) return;  // not a MAT 4 file: matio judges
+    if (!valid) throw InputError(fmt::format("{}: matrix at byte {}: unknown type {}", path, pos, type));
     const std::uint64_t elements = std::uint64_t{u32(4)} * u32(8) * (u32(12) != 0 ? 2 : 1);
     const std::uint64_t total = 20 + std::uint64_t{u32(16)} + elements * kElementBytes[precision];
     if (pos + total > size)
