@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
@@ -95,6 +97,22 @@ TEST(FirmwareCommands, SetModeSwitchesAutoAndManual) {
                           static_cast<float>(FsmState::kRunManual)));
   EXPECT_EQ(rig.peer().WaitAck(mav::kCmdDoSetMode), mav::kResultAccepted);
   EXPECT_EQ(rig.fw().state(), FsmState::kRunManual);
+}
+
+// Mode numbers arrive as floats: negative, fractional, huge or NaN ones are
+// denied (a cast to an integer would be undefined behaviour; found by fuzzing).
+TEST(FirmwareCommands, SetModeWithANonWholeParameterIsDenied) {
+  Rig rig("mode_bad");
+  for (const float bad : {-4.0f, 2.5f, 1e30f, std::numeric_limits<float>::quiet_NaN(),
+                          std::numeric_limits<float>::infinity()}) {
+    rig.peer().Send(Command(mav::kCmdDoSetMode, bad, static_cast<float>(FsmState::kRunAuto)));
+    EXPECT_EQ(rig.peer().WaitAck(mav::kCmdDoSetMode), mav::kResultDenied) << bad;
+    rig.peer().Send(Command(mav::kCmdDoSetMode, mav::kModeFlagCustomModeEnabled, bad));
+    EXPECT_EQ(rig.peer().WaitAck(mav::kCmdDoSetMode), mav::kResultDenied) << bad;
+  }
+  EXPECT_EQ(rig.fw().state(), FsmState::kSafe);
+  rig.peer().Send(Command(mav::kCmdPreflightRebootShutdown, std::numeric_limits<float>::quiet_NaN()));
+  EXPECT_EQ(rig.peer().WaitAck(mav::kCmdPreflightRebootShutdown), mav::kResultUnsupported);
 }
 
 TEST(FirmwareActuation, AutoModeAppliesThePwmCommand) {

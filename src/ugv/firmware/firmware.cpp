@@ -646,6 +646,19 @@ void Firmware::HandleMessage(const mav::FrameView& f, const mav::Message& m) {
   }
 }
 
+namespace {
+
+// A COMMAND_LONG parameter that must hold a whole number in [0, 2^24] (MAVLink
+// sends mode numbers and flags as floats): false for a negative, fractional,
+// huge or non-finite value, which a cast would turn into undefined behaviour.
+bool WholeParam(float p, std::uint32_t* out) {
+  if (!(p >= 0.0f && p <= 16777216.0f) || p != std::floor(p)) return false;
+  *out = static_cast<std::uint32_t>(p);
+  return true;
+}
+
+}  // namespace
+
 void Firmware::HandleCommand(const mav::FrameView& f, const mav::CommandLong& c) {
   mav::CommandAck ack;
   ack.command = c.command;
@@ -672,8 +685,10 @@ void Firmware::HandleCommand(const mav::FrameView& f, const mav::CommandLong& c)
       return;
     }
     case mav::kCmdDoSetMode: {
-      const auto base = static_cast<std::uint32_t>(c.param[0]);
-      const auto custom = static_cast<std::uint32_t>(c.param[1]);
+      std::uint32_t base = 0, custom = 0;
+      if (!WholeParam(c.param[0], &base) || !WholeParam(c.param[1], &custom))
+        return deny(fmt::format("mode change refused: base mode {} / custom mode {} are not whole numbers >= 0",
+                                c.param[0], c.param[1]));
       FsmEvent e = FsmEvent::kSelectSafe;
       if (base & mav::kModeFlagCustomModeEnabled) {
         if (custom == static_cast<std::uint32_t>(FsmState::kRunAuto)) e = FsmEvent::kSelectAuto;
@@ -705,7 +720,8 @@ void Firmware::HandleCommand(const mav::FrameView& f, const mav::CommandLong& c)
       return;
     }
     case mav::kCmdPreflightRebootShutdown: {
-      if (std::lround(c.param[0]) != 1) {
+      std::uint32_t what = 0;
+      if (!WholeParam(c.param[0], &what) || what != 1) {
         ack.result = mav::kResultUnsupported;
         Queue(ack);
         return;
