@@ -235,6 +235,14 @@ TEST(BadInput, DuplicateYamlKeysAreErrorsWithTheLine) {
   ExpectOneLineError(RunUgv("identify --model arx --data " + (dir / "data/dataset.yaml").string() + " --out " +
                             (dir / "m.json").string()),
                      1, "duplicate key 'version'");
+  {
+    const auto s = manifest.find("seed: ");
+    ASSERT_NE(s, std::string::npos);
+    std::ofstream(dir / "data/dataset.yaml") << manifest.substr(0, s) << "seed: 2n" << manifest.substr(s + 7);
+    ExpectOneLineError(RunUgv("identify --model arx --data " + (dir / "data/dataset.yaml").string() + " --out " +
+                              (dir / "m.json").string()),
+                       1, "dataset.yaml (line 6): 'seed': expected a whole number");
+  }
   const auto at = manifest.find("name: const_02");
   ASSERT_NE(at, std::string::npos);
   manifest.replace(at, 14, "name: const_01");

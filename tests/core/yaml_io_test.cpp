@@ -35,6 +35,9 @@ TEST(YamlIo, DuplicateKeysAreErrorsNamingBothLines) {
   EXPECT_THAT(LoadError("dup_seq.yaml", "list:\n  - {x: 1, x: 2}\n"),
               ::testing::HasSubstr("duplicate key 'x'"));
   EXPECT_EQ(LoadError("ok.yaml", "a: 1\nb: {a: 2}\nc: [{a: 1}, {a: 2}]\n"), "");
+  // Keys are names: a list or mapping as a key is refused with its line.
+  EXPECT_THAT(LoadError("map_key.yaml", "a: 1\n? [x, y]\n: 2\n"),
+              ::testing::HasSubstr("map_key.yaml:2: a key must be a plain name"));
 }
 
 TEST(YamlIo, OversizedAndDirectoryInputsAreRefusedBeforeParsing) {

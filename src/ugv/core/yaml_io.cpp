@@ -15,6 +15,7 @@ namespace {
 
 // yaml-cpp keeps both entries of a repeated key and lookups see the first, so a
 // second `goal:` would be silently ignored: refuse it, naming both lines.
+// Non-scalar keys are refused too.
 void RejectDuplicateKeys(const YAML::Node& node, const std::string& path) {
   if (node.IsSequence()) {
     for (const auto& item : node) RejectDuplicateKeys(item, path);
@@ -24,12 +25,13 @@ void RejectDuplicateKeys(const YAML::Node& node, const std::string& path) {
   std::map<std::string, int> first_line;
   for (const auto& kv : node) {
     const int line = kv.first.Mark().line + 1;
-    if (kv.first.IsScalar()) {
-      const auto [it, inserted] = first_line.emplace(kv.first.Scalar(), line);
-      if (!inserted)
-        throw InputError(fmt::format("{}:{}: duplicate key '{}' (first given at line {})", path, line,
-                                     kv.first.Scalar(), it->second));
-    }
+    // Keys are names: a list or mapping as a key is a mistake (and readers take keys as text).
+    if (!kv.first.IsScalar())
+      throw InputError(fmt::format("{}:{}: a key must be a plain name, not a list or mapping", path, line));
+    const auto [it, inserted] = first_line.emplace(kv.first.Scalar(), line);
+    if (!inserted)
+      throw InputError(fmt::format("{}:{}: duplicate key '{}' (first given at line {})", path, line,
+                                   kv.first.Scalar(), it->second));
     RejectDuplicateKeys(kv.second, path);
   }
 }

@@ -87,7 +87,17 @@ Manifest LoadManifest(const std::string& path) {
   m.outputs = ReadChannels(root, "outputs");
   if (root.Has("seed")) {
     m.has_seed = true;
-    m.seed = static_cast<unsigned long long>(root.Raw("seed").as<long long>());
+    const YAML::Node seed = root.Raw("seed");
+    const std::string text = seed.IsScalar() ? seed.Scalar() : std::string();
+    std::size_t used = 0;
+    try {
+      m.seed = std::stoull(text, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (text.empty() || used != text.size() || text[0] == '-')
+      throw InputError(fmt::format("{} (line {}): 'seed': expected a whole number >= 0, got '{}'", path,
+                                   seed.Mark().line + 1, text));
   }
   YAML::Node list = root.Raw("experiments");
   if (!list.IsSequence() || list.size() == 0)
