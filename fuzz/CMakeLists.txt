@@ -1,11 +1,48 @@
-# libFuzzer targets for the parsers of untrusted bytes (-DUGV_BUILD_FUZZ=ON,
-# clang only). scripts/run-fuzz.sh builds and runs them briefly on fuzz/corpus.
+# libFuzzer targets for the readers of untrusted bytes (-DUGV_BUILD_FUZZ=ON,
+# clang only). scripts/run-fuzz.sh builds them and runs each briefly on the
+# committed corpus (fuzz/corpus/<name>/) plus what fuzz_make_corpus generates.
+#
+# A fuzzer only sees the code that is instrumented for coverage, so in a tree
+# configured with UGV_BUILD_FUZZ the libraries under test (ugv_core,
+# ugv_firmware) are compiled with -fsanitize=fuzzer-no-link plus ASan and UBSan,
+# and everything linking them links the sanitizer runtimes. Use a build tree of
+# its own for fuzzing (scripts/run-fuzz.sh uses build-fuzz/).
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "UGV_BUILD_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
 endif()
-foreach(target parser signature)
-  add_executable(fuzz_mavlink_${target} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_mavlink_${target}.cpp)
-  target_compile_options(fuzz_mavlink_${target} PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_options(fuzz_mavlink_${target} PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_libraries(fuzz_mavlink_${target} PRIVATE ugv_core ugv_warnings)
+
+set(UGV_FUZZ_SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=undefined
+                        -fno-omit-frame-pointer)
+foreach(lib ugv_core ugv_firmware)
+  target_compile_options(${lib} PRIVATE -fsanitize=fuzzer-no-link ${UGV_FUZZ_SANITIZERS})
+  target_link_options(${lib} INTERFACE -fsanitize=address,undefined)
 endforeach()
+
+# name -> target fuzz_<name>, corpus fuzz/corpus/<name>/
+set(UGV_FUZZ_TARGETS
+  mavlink_parser     # parser + decoders + re-encode
+  mavlink_signature  # signature / replay check under require-signing
+  mavlink_receive    # datagrams -> Link::Receive -> firmware command handling, FSM, telemetry
+  mission            # mission YAML reader
+  manifest           # dataset manifest + its CSV experiments + preprocessing
+  model_file         # model file (JSON) reader + ModelPlant
+  mat                # .mat reader (matio)
+  csv)               # CSV table reader
+foreach(name IN LISTS UGV_FUZZ_TARGETS)
+  add_executable(fuzz_${name} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_${name}.cpp)
+  target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer ${UGV_FUZZ_SANITIZERS})
+  target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer ${UGV_FUZZ_SANITIZERS})
+  target_link_libraries(fuzz_${name} PRIVATE ugv_core ugv_warnings)
+endforeach()
+# The receive target drives the firmware's private receive and step functions
+# single-threaded (no access to them otherwise without changing the firmware).
+target_compile_options(fuzz_mavlink_receive PRIVATE -fno-access-control)
+target_link_libraries(fuzz_mavlink_receive PRIVATE ugv_firmware)
+target_link_libraries(fuzz_mat PRIVATE PkgConfig::MATIO)
+
+# Seed generator: writes fuzz/corpus/<name>/ from the project's own encoders
+# (MAVLink Link::Pack, MissionToYaml, WriteManifest, SaveModel, matio).
+add_executable(fuzz_make_corpus ${CMAKE_CURRENT_SOURCE_DIR}/make_corpus.cpp)
+target_compile_options(fuzz_make_corpus PRIVATE ${UGV_FUZZ_SANITIZERS})
+target_link_options(fuzz_make_corpus PRIVATE ${UGV_FUZZ_SANITIZERS})
+target_link_libraries(fuzz_make_corpus PRIVATE ugv_core ugv_warnings PkgConfig::MATIO)

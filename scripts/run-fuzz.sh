@@ -1,18 +1,90 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets with clang and runs each briefly on the
-# committed corpus (CI calls this). Usage: scripts/run-fuzz.sh [seconds per target]
+# Builds the libFuzzer targets with clang (fuzz/CMakeLists.txt), generates the
+# seeds with fuzz_make_corpus and runs each target briefly on the committed
+# corpus (fuzz/corpus/<name>/) plus the generated seeds (CI calls this).
+# Usage: scripts/run-fuzz.sh [seconds per target, default 20] [target names...]
+#   names: mavlink_parser mavlink_signature mavlink_receive mission manifest
+#          model_file mat csv (default: all; the binary is fuzz_<name>)
+# Prints each target's final coverage (libFuzzer `cov:` of its DONE line) and
+# fails when any target crashed, hit UB or a sanitizer report, exceeded the
+# per-input timeout or the memory limits. The failing input is kept as
+# build-fuzz/fuzz-artifacts/<name>/crash-* (or timeout-*, oom-*, leak-*);
+# replay it with build-fuzz/bin/fuzz_<name> FILE. Logs: build-fuzz/fuzz-logs/.
 set -euo pipefail
-seconds="${1:-30}"
+seconds="${1:-20}"
+[ $# -gt 0 ] && shift
 root="$(cd "$(dirname "$0")/.." && pwd)"
 build="${root}/build-fuzz"
+all=(mavlink_parser mavlink_signature mavlink_receive mission manifest model_file mat csv)
+if [ $# -gt 0 ]; then targets=("$@"); else targets=("${all[@]}"); fi
+
+# Largest input per target (the seeds fit well below).
+declare -A max_len=([mavlink_parser]=2048 [mavlink_signature]=2048 [mavlink_receive]=4096
+                    [mission]=4096 [manifest]=8192 [model_file]=16384 [mat]=16384 [csv]=4096)
+
 cmake -S "${root}" -B "${build}" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DCMAKE_CXX_COMPILER=clang++ -DUGV_BUILD_FUZZ=ON -DUGV_BUILD_BENCH=OFF -DBUILD_TESTING=OFF
-ninja -C "${build}" -j2 fuzz_mavlink_parser fuzz_mavlink_signature
-for target in parser signature; do
-  work="$(mktemp -d)"
-  cp "${root}/fuzz/corpus/${target}/"* "${work}/"
-  echo "== fuzz_mavlink_${target}: ${seconds} s"
-  "${build}/bin/fuzz_mavlink_${target}" -max_total_time="${seconds}" -max_len=2048 \
-    -print_final_stats=1 "${work}"
-  rm -rf "${work}"
+  -DCMAKE_CXX_COMPILER=clang++ -DUGV_BUILD_FUZZ=ON -DUGV_BUILD_BENCH=OFF -DBUILD_TESTING=OFF >/dev/null
+bins=(fuzz_make_corpus)
+for name in "${targets[@]}"; do bins+=("fuzz_${name}"); done
+ninja -C "${build}" -j2 "${bins[@]}"
+
+generated="${build}/fuzz-generated"
+rm -rf "${generated}"
+"${build}/bin/fuzz_make_corpus" "${generated}"
+# The committed seeds should be what the generator writes today.
+stale=0
+while IFS= read -r -d '' f; do
+  rel="${f#"${generated}/"}"
+  # HDF5 (v7.3) files hold modification times: never byte-identical.
+  [ "${rel}" = mat/v73.mat ] && continue
+  cmp -s "${f}" "${root}/fuzz/corpus/${rel}" || stale=$((stale + 1))
+done < <(find "${generated}" -type f -print0)
+if [ "${stale}" -gt 0 ]; then
+  echo "note: ${stale} committed seed(s) differ from fuzz_make_corpus's output" \
+       "(refresh: ${build}/bin/fuzz_make_corpus ${root}/fuzz/corpus)"
+fi
+
+logs="${build}/fuzz-logs"
+artifacts="${build}/fuzz-artifacts"
+mkdir -p "${logs}"
+export ASAN_OPTIONS="${ASAN_OPTIONS:-abort_on_error=1}"
+export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
+summary=()
+failed=()
+for name in "${targets[@]}"; do
+  work="${build}/fuzz-work/${name}"
+  rm -rf "${work}" "${artifacts:?}/${name}"
+  mkdir -p "${work}" "${artifacts}/${name}"
+  for dir in "${root}/fuzz/corpus/${name}" "${generated}/${name}"; do
+    if [ -d "${dir}" ]; then cp "${dir}"/* "${work}/"; fi
+  done
+  dict=()
+  if [ -f "${root}/fuzz/dict/${name}.dict" ]; then dict=(-dict="${root}/fuzz/dict/${name}.dict"); fi
+  echo "== fuzz_${name}: ${seconds} s, $(ls "${work}" | wc -l) seeds"
+  start=$(date +%s)
+  rc=0
+  "${build}/bin/fuzz_${name}" -max_total_time="${seconds}" -max_len="${max_len[${name}]:-4096}" \
+    -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=1024 -print_final_stats=1 \
+    -artifact_prefix="${artifacts}/${name}/" "${dict[@]}" "${work}" >"${logs}/${name}.log" 2>&1 || rc=$?
+  wall=$(( $(date +%s) - start ))
+  done_line="$(grep -E '^#[0-9]+[[:space:]]+DONE' "${logs}/${name}.log" | tail -n 1 || true)"
+  cov="$(grep -oE 'cov: [0-9]+' "${logs}/${name}.log" | tail -n 1 | grep -oE '[0-9]+' || echo '?')"
+  runs="$(grep -oE '^stat::number_of_executed_units: [0-9]+' "${logs}/${name}.log" | grep -oE '[0-9]+$' || echo '?')"
+  if [ "${rc}" -eq 0 ]; then
+    echo "${done_line}"
+    summary+=("$(printf '%-18s ok      cov %6s  runs %9s  %3d s' "${name}" "${cov}" "${runs}" "${wall}")")
+  else
+    echo "fuzz_${name} FAILED (exit ${rc}) after ${wall} s; end of ${logs}/${name}.log:"
+    grep -vE '^#[0-9]+[[:space:]]+(NEW|REDUCE|pulse)' "${logs}/${name}.log" | tail -n 60
+    echo "reproducer(s): $(ls "${artifacts}/${name}" 2>/dev/null | sed "s|^|${artifacts}/${name}/|" | tr '\n' ' ')"
+    summary+=("$(printf '%-18s FAILED  cov %6s  runs %9s  %3d s  (exit %d)' "${name}" "${cov}" "${runs}" "${wall}" "${rc}")")
+    failed+=("${name}")
+  fi
 done
+
+echo "== fuzz summary (${seconds} s per target; cov = libFuzzer edges covered at the end)"
+printf '%s\n' "${summary[@]}"
+if [ "${#failed[@]}" -gt 0 ]; then
+  echo "fuzzing found problems in: ${failed[*]} (reproducers in ${artifacts}/)" >&2
+  exit 1
+fi
