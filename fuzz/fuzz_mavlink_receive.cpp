@@ -318,7 +318,6 @@ class FirmwareSlot {
     if (f_ != nullptr) f_->~Firmware();
     f_ = nullptr;
   }
-  fw::Firmware* get() const { return f_; }
 
  private:
   alignas(fw::Firmware) static inline unsigned char storage_[sizeof(fw::Firmware)];
