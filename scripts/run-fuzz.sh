@@ -69,13 +69,18 @@ for name in "${targets[@]}"; do
   wall=$(( $(date +%s) - start ))
   done_line="$(grep -E '^#[0-9]+[[:space:]]+DONE' "${logs}/${name}.log" | tail -n 1 || true)"
   cov="$(grep -oE 'cov: [0-9]+' "${logs}/${name}.log" | tail -n 1 | grep -oE '[0-9]+' || echo '?')"
-  runs="$(grep -oE '^stat::number_of_executed_units: [0-9]+' "${logs}/${name}.log" | grep -oE '[0-9]+$' || echo '?')"
+  runs="$(grep -oE '^stat::number_of_executed_units: [0-9]+' "${logs}/${name}.log" | tail -n 1 | grep -oE '[0-9]+$' || echo '?')"
   if [ "${rc}" -eq 0 ]; then
     echo "${done_line}"
     summary+=("$(printf '%-18s ok      cov %6s  runs %9s  %3d s' "${name}" "${cov}" "${runs}" "${wall}")")
   else
-    echo "fuzz_${name} FAILED (exit ${rc}) after ${wall} s; end of ${logs}/${name}.log:"
-    grep -vE '^#[0-9]+[[:space:]]+(NEW|REDUCE|pulse)' "${logs}/${name}.log" | tail -n 60
+    # The report: from the first error line, the message and the top of its stack.
+    first="$(grep -nE 'runtime error|ERROR:|ALARM:|out-of-memory|fuzz_[a-z_]+: ' "${logs}/${name}.log" \
+             | head -n 1 | cut -d: -f1 || true)"
+    echo "fuzz_${name} FAILED (exit ${rc}) after ${wall} s; from ${logs}/${name}.log:"
+    sed -n "${first:-1},+40p" "${logs}/${name}.log" | grep -vE '^(0x|MS: |Base64|artifact_prefix|SUMMARY)|\\[0-9]{3}' \
+      | head -n 16 || true
+    grep -E '^SUMMARY' "${logs}/${name}.log" | sort -u || true
     echo "reproducer(s): $(ls "${artifacts}/${name}" 2>/dev/null | sed "s|^|${artifacts}/${name}/|" | tr '\n' ' ')"
     summary+=("$(printf '%-18s FAILED  cov %6s  runs %9s  %3d s  (exit %d)' "${name}" "${cov}" "${runs}" "${wall}" "${rc}")")
     failed+=("${name}")
