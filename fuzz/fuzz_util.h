@@ -10,8 +10,10 @@
 // round-trip checks some targets make, so that such policy gaps can be hunted
 // separately from crashes.
 
+#include <signal.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
@@ -43,6 +45,17 @@ inline const std::filesystem::path& ScratchDir() {
     std::filesystem::path base = env != nullptr                    ? env
                                  : ::access("/dev/shm", W_OK) == 0 ? "/dev/shm"
                                                                    : "/tmp";
+    // Directories of processes that died without their atexit (a crash, a
+    // timeout, a fork-mode child) are removed here.
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator(base, ec)) {
+      const std::string n = e.path().filename().string();
+      if (n.rfind("ugv-fuzz-", 0) != 0) continue;
+      const long pid = std::strtol(n.c_str() + 9, nullptr, 10);
+      if (pid > 0 && ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH) {
+        std::filesystem::remove_all(e.path(), ec);
+      }
+    }
     std::filesystem::path p = base / ("ugv-fuzz-" + std::to_string(::getpid()));
     std::filesystem::remove_all(p);
     std::filesystem::create_directories(p);
