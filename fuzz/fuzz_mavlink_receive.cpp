@@ -175,9 +175,13 @@ class MemoryStorage final : public fw::Storage {
     for (const auto& [name, content] : files_) out.push_back({name, content.size()});
     return out;
   }
-  bool ReadFile(std::string_view name, std::string* content) override {
+  using fw::Storage::ReadFile;
+  bool ReadFile(std::string_view name, std::string* content, std::string* reason) override {
     const auto it = files_.find(std::string(name));
-    if (it == files_.end()) return false;
+    if (it == files_.end()) {
+      if (reason != nullptr) *reason = "no such file in the storage";
+      return false;
+    }
     *content = it->second;
     return true;
   }
