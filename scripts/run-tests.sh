@@ -30,8 +30,8 @@ echo "== unit tests under ASan + UBSan"
   ctest --output-on-failure -j"$jobs" --timeout 900 -LE 'interop|sitl|system')
 
 if [ -x "$root/scripts/run-fuzz.sh" ]; then
-  echo "== fuzzing (short)"
-  "$root/scripts/run-fuzz.sh"
+  echo "== fuzzing (short: 10 s per target)"
+  "$root/scripts/run-fuzz.sh" 10
 fi
 if [ -x "$root/scripts/build-ros.sh" ]; then
   echo "== ROS 1 package and rostests"
