@@ -156,7 +156,7 @@ class WheelSpeedEstimator {
 /// moment; then
 ///   truth in the mission frame  T_m = start (+) anchor^-1 (+) T_twin   (SE(2) composition)
 ///   heading in the mission frame psi = heading - heading_anchor + start.psi
-/// (or psi = heading + psi_north when psi_north is given: SPEC §1, docs/firmware.md).
+/// (or psi = heading + psi_north when psi_north is given: docs/conventions.md, docs/firmware.md).
 class MissionFrame {
  public:
   struct Pose2d {

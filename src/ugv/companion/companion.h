@@ -1,5 +1,5 @@
 #pragma once
-// The companion computer's GNC process (SPEC §10, thesis ch. 5): it talks
+// The companion computer's GNC process (docs/sitl.md, thesis ch. 5): it talks
 // MAVLink v2 to the firmware, estimates the pose with the EKF from the
 // telemetry (wheel distances, gyro, calibrated magnetometer heading), and runs
 // the mission — APF guidance and the controller chosen by name — through the
@@ -11,7 +11,7 @@
 // throughout, so the firmware's link-loss failsafe sees a live companion.
 //
 // Frames: the mission frame is the robot's body frame at mission start
-// (SPEC §1). Headings from the magnetometer and the firmware's ground truth
+// (docs/conventions.md). Headings from the magnetometer and the firmware's ground truth
 // (when it publishes UGV_TRUTH) are expressed in it relative to their values
 // at mission start.
 

@@ -1,5 +1,5 @@
 #pragma once
-// The firmware runtime (SPEC §9, thesis §3.3): state machine, commander,
+// The firmware runtime (docs/firmware.md, thesis §3.3): state machine, commander,
 // GlobalData, logger, MAVLink link to the companion, failsafes and the
 // magnetometer calibration, on top of the HAL only.
 //

@@ -1,5 +1,5 @@
 #pragma once
-// Finite state machine of the firmware (SPEC §9, thesis §3.3.1, fig. 3.3),
+// Finite state machine of the firmware (docs/firmware.md, thesis §3.3.1, fig. 3.3),
 // with the two failure states the thesis left unimplemented:
 //
 //   SYS_INIT --init_done--> SYS_STARTUP --startup_done--> SYS_SAFE

@@ -1,5 +1,5 @@
 #pragma once
-// Hardware abstraction layer of the firmware (SPEC §9): everything the core
+// Hardware abstraction layer of the firmware (docs/firmware.md): everything the core
 // needs from the board and the OS. The host build implements it on the
 // digital twin (host/twin_hal.h); a microcontroller port (Mbed OS on the
 // K64F) would implement these interfaces and reuse the core unchanged.
@@ -28,7 +28,7 @@ class Clock {
   virtual void SleepUntilUs(std::int64_t monotonic_us) = 0;
 };
 
-/// H-bridge PWM: signed pulse width per side [µs], |pwm| <= period (SPEC §1).
+/// H-bridge PWM: signed pulse width per side [µs], |pwm| <= period (docs/conventions.md).
 class PwmOut {
  public:
   virtual ~PwmOut() = default;

@@ -1,5 +1,5 @@
 #pragma once
-// Storage logger (SPEC §9 "SD card"): sensor and actuation records as CSV
+// Storage logger (docs/firmware.md, "Storage and logger"): sensor and actuation records as CSV
 // files in the storage, rotated by size. The sensing and actuation loops push
 // fixed-size records into a bounded queue (no allocation, never blocking for
 // long); the logging thread formats them and appends whole lines with one

@@ -1,5 +1,5 @@
 #pragma once
-// The firmware's command line (SPEC §9, thesis §3.3.3), identical on the
+// The firmware's command line (docs/firmware.md, thesis §3.3.3), identical on the
 // terminal and on the loopback TCP port: top info thread clear help display
 // display_r arm calibration ls cat reset auto manual, plus disarm and safe.
 // `top` and `display_r` repeat until a key is pressed. `ls` and `cat` see only

@@ -257,7 +257,7 @@ struct SetActuatorControlTarget {
 
 /// Dialect "ugv": calibrated magnetometer heading.
 /// heading_rad = atan2(-m_y, m_x) of the calibrated horizontal field m: the body
-/// heading relative to magnetic north, counter-clockwise positive (SPEC §1), so
+/// heading relative to magnetic north, counter-clockwise positive (docs/conventions.md), so
 /// psi = heading_rad + psi_north in the world frame.
 struct UgvMagHeading {
   static constexpr std::uint32_t kId = 52000;
