@@ -6,7 +6,6 @@
 #include <cstdlib>
 #include <exception>
 #include <map>
-#include <regex>
 
 #include <fmt/format.h>
 
@@ -113,14 +112,15 @@ std::string DescribeParseError(const CLI::ParseError& e) {
   for (char& c : what)
     if (c == '\n') c = ' ';
   // CLI11's range check says "Value abc not in range 1 to 10" for a word too.
-  static const std::regex kRange("Value (.*) not in range (.*)");
-  std::smatch m;
-  if (std::regex_search(what, m, kRange)) {
+  const std::string head = "Value ", mid = " not in range ";
+  const auto at = what.find(head);
+  const auto in = at == std::string::npos ? std::string::npos : what.find(mid, at + head.size());
+  if (in != std::string::npos) {
+    const std::string value = what.substr(at + head.size(), in - at - head.size());
     char* end = nullptr;
-    const std::string value = m[1].str();
     std::strtod(value.c_str(), &end);
     if (value.empty() || end != value.c_str() + value.size())
-      what = m.prefix().str() + "'" + value + "' is not a number (expected " + m[2].str() + ")";
+      what = what.substr(0, at) + "'" + value + "' is not a number (expected " + what.substr(in + mid.size()) + ")";
   }
   return what;
 }
