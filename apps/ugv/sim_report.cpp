@@ -33,8 +33,6 @@ const std::string& PngTerminal() {
   return terminal;
 }
 
-void WriteText(const std::string& path, const std::string& text) { WriteFileAtomically(path, text); }
-
 // Outputs are named after the mission; the mission's own YAML beside them says
 // whose they are, so that a different mission of the same name (or a name
 // that sanitises to the same stem) is refused instead of overwriting them.
@@ -58,14 +56,14 @@ std::string ClaimStem(const std::string& dir, const Mission& m, const std::strin
           "choose another --out or remove those files",
           dir, stem, m.name, marker));
   }
-  WriteText(marker, yaml);
+  WriteFileAtomically(marker, yaml);
   return stem;
 }
 
 }  // namespace
 
 bool RunGnuplot(const std::string& dir, const std::string& script_name, const std::string& script) {
-  WriteText(dir + "/" + script_name, script);
+  WriteFileAtomically(dir + "/" + script_name, script);
   if (PngTerminal().empty()) {
     std::fprintf(stderr, "warning: gnuplot not found; wrote %s/%s but no PNG\n", dir.c_str(),
                  script_name.c_str());

@@ -37,6 +37,16 @@ bool WriteAll(const std::string& path, const std::string& text) {
 
 }  // namespace
 
+void CheckInputFile(const std::string& path, unsigned long long max_bytes, const char* kind) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw InputError(fmt::format("{}: is a directory, not {}", path, kind));
+  const auto size = std::filesystem::file_size(path, ec);
+  if (!ec && size > max_bytes)
+    throw InputError(fmt::format("{}: {:.1f} MiB is more than the {} MiB {} may have", path,
+                                 static_cast<double>(size) / (1 << 20), max_bytes >> 20, kind));
+}
+
 void WriteFileAtomically(const std::string& path, const std::string& text) {
   if (path.empty()) throw InputError("the output file name is empty");
   std::error_code ec;

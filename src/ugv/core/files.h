@@ -15,6 +15,11 @@ namespace ugv {
 /// empty result.
 std::string SafeFileStem(const std::string& name);
 
+/// Refuses, before a reader opens it, a `path` that is a directory or larger than
+/// `max_bytes`; `kind` names the file type in the message ("a YAML file").
+/// A missing file is left to the reader (its own "cannot open" message).
+void CheckInputFile(const std::string& path, unsigned long long max_bytes, const char* kind);
+
 /// Writes `text` to `path` through a temporary file renamed over it; the
 /// temporary is removed on any failure. A device or pipe (/dev/null, a FIFO) is
 /// written in place: renaming over it would replace the device with a regular

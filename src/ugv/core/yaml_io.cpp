@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "ugv/core/error.h"
+#include "ugv/core/files.h"
 
 namespace ugv {
 namespace {
@@ -39,13 +40,7 @@ void RejectDuplicateKeys(const YAML::Node& node, const std::string& path) {
 }  // namespace
 
 YAML::Node LoadYamlFile(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec))
-    throw InputError(fmt::format("{}: is a directory, not a YAML file", path));
-  const auto size = std::filesystem::file_size(path, ec);
-  if (!ec && size > kMaxYamlFileBytes)
-    throw InputError(fmt::format("{}: {:.1f} MiB is more than the {} MiB a YAML file may have", path,
-                                 static_cast<double>(size) / (1 << 20), kMaxYamlFileBytes >> 20));
+  CheckInputFile(path, kMaxYamlFileBytes, "a YAML file");
   std::ifstream in(path);
   if (!in) throw InputError(fmt::format("{}: cannot open file", path));
   try {

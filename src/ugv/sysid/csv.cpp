@@ -40,13 +40,7 @@ std::vector<std::string> SplitFields(const std::string& line) {
 }  // namespace
 
 CsvTable CsvTable::Read(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec))
-    throw InputError(fmt::format("{}: is a directory, not a CSV file", path));
-  const auto size = std::filesystem::file_size(path, ec);
-  if (!ec && size > kMaxCsvFileBytes)
-    throw InputError(fmt::format("{}: {:.1f} GiB is more than the {} GiB a CSV file may have (split it into experiments)",
-                                 path, static_cast<double>(size) / (1ull << 30), kMaxCsvFileBytes >> 30));
+  CheckInputFile(path, kMaxCsvFileBytes, "a CSV file");
   std::ifstream in(path);
   if (!in) throw InputError(fmt::format("{}: cannot open file", path));
   CsvTable t;

@@ -141,12 +141,14 @@ namespace {
 
 // JSON has no NaN or infinity (the library would write null): a model or a
 // report holding one is broken and is not written. Names the first such value.
-void RejectNonFinite(const nlohmann::json& j, const std::string& where) {
+// `skip` is a key of `j` left out (the free-form provenance, whose metrics may be null).
+void RejectNonFinite(const nlohmann::json& j, const std::string& where, const char* skip = nullptr) {
   if (j.is_number_float()) {
     if (!std::isfinite(j.get<double>()))
       throw InputError(fmt::format("{}: is not a finite number", where));
   } else if (j.is_object()) {
-    for (auto it = j.begin(); it != j.end(); ++it) RejectNonFinite(it.value(), where + "." + it.key());
+    for (auto it = j.begin(); it != j.end(); ++it)
+      if (skip == nullptr || it.key() != skip) RejectNonFinite(it.value(), where + "." + it.key());
   } else if (j.is_array()) {
     for (std::size_t i = 0; i < j.size(); ++i) RejectNonFinite(j[i], fmt::format("{}[{}]", where, i));
   }
@@ -157,23 +159,12 @@ void RejectNonFinite(const nlohmann::json& j, const std::string& where) {
 void SaveModel(const std::string& path, const NarxModel& model, const nlohmann::json& provenance) {
   if (path.empty()) throw InputError("the model file name is empty");
   const nlohmann::json content = ModelToJson(model, provenance);
-  {
-    // The model itself must be finite; the provenance's metrics may be null.
-    nlohmann::json parameters = content;
-    parameters.erase("provenance");
-    RejectNonFinite(parameters, fmt::format("{}: refusing to write the model: field ", path) + "model");
-  }
+  RejectNonFinite(content, fmt::format("{}: refusing to write the model: field model", path), "provenance");
   WriteFileAtomically(path, content.dump(1) + "\n");
 }
 
 NarxModel LoadModel(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec))
-    throw InputError(fmt::format("{}: is a directory, not a model file", path));
-  const auto size = std::filesystem::file_size(path, ec);
-  if (!ec && size > kMaxModelFileBytes)
-    throw InputError(fmt::format("{}: {:.0f} MiB is more than the {} MiB a model file may have", path,
-                                 static_cast<double>(size) / (1 << 20), kMaxModelFileBytes >> 20));
+  CheckInputFile(path, kMaxModelFileBytes, "a model file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(fmt::format("{}: cannot open model file", path));
   nlohmann::json j;
@@ -184,9 +175,7 @@ NarxModel LoadModel(const std::string& path) {
   } catch (const nlohmann::json::exception& e) {
     throw InputError(fmt::format("{}: not valid JSON: {}", path, e.what()));
   }
-  nlohmann::json parameters = j;
-  if (parameters.is_object()) parameters.erase("provenance");
-  RejectNonFinite(parameters, path + ": field model");
+  RejectNonFinite(j, path + ": field model", "provenance");
   try {
     return ModelFromJson(j, path);
   } catch (const nlohmann::json::exception& e) {
