@@ -5,7 +5,7 @@ add_executable(ugv ${ugv_cli_sources})
 target_link_libraries(ugv PRIVATE ugv_core CLI11::CLI11 ugv_warnings)
 # One version for every program: the project's (answer to --version).
 target_compile_definitions(ugv PRIVATE UGV_VERSION="${PROJECT_VERSION}")
-foreach(layer io client firmware companion)
+foreach(layer io client firmware companion rosbag)
   if(TARGET ugv_${layer})
     target_link_libraries(ugv PRIVATE ugv_${layer})
   endif()

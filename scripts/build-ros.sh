@@ -34,14 +34,15 @@ for tool in cmake catkin_test_results rostest; do
   command -v "$tool" >/dev/null || { echo "build-ros.sh: '$tool' not found; run scripts/install-deps.sh" >&2; exit 1; }
 done
 
-# 1. The core library and the firmware layer (the targets the nodes link), and
-#    the firmware binary the simulate:=false launch and its rostests run.
+# 1. The core library and the firmware layer (the targets the nodes link), the
+#    firmware binary the simulate:=false launch and its rostests run, and ugv (the
+#    bag rostest imports its bag with `ugv import rosbag`).
 if [ ! -f "$core_build/CMakeCache.txt" ]; then
   generator=()
   command -v ninja >/dev/null && generator=(-G Ninja)
   cmake -S "$root" -B "$core_build" "${generator[@]}" -DCMAKE_BUILD_TYPE=Release
 fi
-cmake --build "$core_build" --target ugv_core ugv_io ugv_client ugv-firmware -j "$jobs"
+cmake --build "$core_build" --target ugv_core ugv_io ugv_client ugv-firmware ugv -j "$jobs"
 
 # 2. The catkin package. The second configure picks up the generated message
 #    modules (PYTHONPATH of the devel space), which the first cannot see yet.

@@ -57,5 +57,5 @@
   </node>
   <node pkg="rviz" type="rviz" name="rviz" if="$(arg rviz)" args="-d $(arg rviz_config)" required="false"/>
   <node pkg="rosbag" type="record" name="record" if="$(arg record)"
-        args="$(arg record_args) -O $(arg bag) /APF_output /SMC_cmd /odometry/filtered /goal /wheel_odom /imu/data /wheel_speeds /ground_truth"/>
+        args="$(arg record_args) -O $(arg bag) /APF_output /SMC_cmd /odometry/filtered /goal /wheel_odom /imu/data /wheel_speeds /ground_truth /firmware/state /firmware/armed"/>
 </launch>

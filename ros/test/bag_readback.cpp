@@ -1,6 +1,10 @@
 // The launch file's rosbag recording of a mission closes into a bag whose
-// mission topics read back with the project's message types.
+// mission topics read back with the project's message types, and which `ugv import
+// rosbag` turns into an identification dataset (the commands and wheel speeds of
+// the recorded stretch, one experiment).
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <fstream>
 
 #include <gtest/gtest.h>
@@ -53,6 +57,30 @@ TEST(Bag, RecordedMissionReadsBack) {
   EXPECT_GE(pwm, 20);
   EXPECT_GE(odom, 20);
   std::printf("bag %s: %d APF_output, %d SMC_cmd, %d odometry/filtered\n", path.c_str(), apf, pwm, odom);
+
+  const std::string ugv = ugv_ros::Param<std::string>(pnh, "ugv", "");
+  ASSERT_TRUE(FileExists(ugv)) << "no ugv executable at '" << ugv << "'";
+  const std::string out = path + ".dataset";
+  const std::string cmd = ugv + " import rosbag " + path + " --out " + out + " --force --min-duration 1 --validation-every 0";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  std::ifstream csv(out + "/bag_01.csv");
+  ASSERT_TRUE(csv.good()) << "no experiment bag_01 in " << out;
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line, "time_s,pwm_left_us,pwm_right_us,omega_left_rad_s,omega_right_rad_s,firmware_time_s");
+  int rows = 0, moving = 0;
+  while (std::getline(csv, line)) {
+    ++rows;
+    double t = 0, pl = 0, pr = 0, wl = 0, wr = 0;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf", &t, &pl, &pr, &wl, &wr), 5) << line;
+    EXPECT_LE(std::abs(pl), 20000.0);
+    EXPECT_TRUE(std::isfinite(wl) && std::isfinite(wr));
+    moving += std::abs(wl) + std::abs(wr) > 1.0;
+  }
+  // At least 1 s at 10 Hz, most of it driving.
+  EXPECT_GE(rows, 10);
+  EXPECT_GE(moving, rows / 2);
+  std::printf("ugv import rosbag: %d rows, %d moving\n", rows, moving);
 }
 
 }  // namespace

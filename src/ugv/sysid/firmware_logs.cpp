@@ -25,8 +25,7 @@ struct SensorRecord {
 };
 struct ActuationRecord {
   double t_s = 0.0, left_us = 0.0, right_us = 0.0;
-  std::string state;
-  bool armed = false;
+  std::string mode;  ///< "" = not driven
   int session = 0;
 };
 
@@ -143,13 +142,15 @@ void AssignSessions(std::vector<Record>& records) {
   }
 }
 
-bool Driven(const ActuationRecord& a) {
-  return a.armed && (a.state == "SYS_RUN_AUTO" || a.state == "SYS_RUN_MANUAL");
+// What a logged firmware state means for the import: "auto", "manual", or "" (not driven).
+std::string DrivenMode(const std::string& state, bool armed) {
+  if (!armed) return "";
+  if (state == "SYS_RUN_AUTO") return "auto";
+  if (state == "SYS_RUN_MANUAL") return "manual";
+  return "";
 }
 
-}  // namespace
-
-FirmwareLogImport ImportFirmwareLogs(const std::string& dir, const FirmwareLogImportOptions& o) {
+void CheckOptions(const FirmwareLogImportOptions& o) {
   if (!(o.sample_time_s > 0.0 && std::isfinite(o.sample_time_s)))
     throw InputError(fmt::format("sample time {} s must be > 0", o.sample_time_s));
   if (!(o.max_gap_s > 0.0 && std::isfinite(o.max_gap_s)))
@@ -157,6 +158,18 @@ FirmwareLogImport ImportFirmwareLogs(const std::string& dir, const FirmwareLogIm
   if (!(o.min_duration_s >= 0.0 && std::isfinite(o.min_duration_s)))
     throw InputError(fmt::format("minimum duration {} s must be >= 0", o.min_duration_s));
   if (o.validation_every < 0) throw InputError("validation_every must be >= 0");
+}
+
+// The join, resampling, split and roles shared by every source (the records in the
+// order they were logged). Adds the experiments and notes to `out`.
+void BuildExperiments(std::vector<SensorRecord> sensors, std::vector<ActuationRecord> actuation,
+                      const FirmwareLogImportOptions& o, const std::string& source, const std::string& kind_prefix,
+                      FirmwareLogImport& out);
+
+}  // namespace
+
+FirmwareLogImport ImportFirmwareLogs(const std::string& dir, const FirmwareLogImportOptions& o) {
+  CheckOptions(o);
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw InputError(fmt::format("{}: not a directory (the firmware's storage)", dir));
 
@@ -184,14 +197,38 @@ FirmwareLogImport ImportFirmwareLogs(const std::string& dir, const FirmwareLogIm
               a.t_s = Field(f, 0, path, line, "time_s");
               a.left_us = Field(f, 1, path, line, "pwm_left_us");
               a.right_us = Field(f, 2, path, line, "pwm_right_us");
-              a.state = f[3];
               const double armed = Field(f, 4, path, line, "armed");
               if (armed != 0.0 && armed != 1.0)
                 throw InputError(fmt::format("{}:{}: column 'armed': '{}' is not 0 or 1", path, line, f[4]));
-              a.armed = armed == 1.0;
+              a.mode = DrivenMode(f[3], armed == 1.0);
               actuation.push_back(std::move(a));
             });
   }
+  BuildExperiments(std::move(sensors), std::move(actuation), o, dir, "firmware-", out);
+  return out;
+}
+
+FirmwareLogImport ExperimentsFromRecords(const std::vector<WheelSpeedLogRecord>& wheels,
+                                         const std::vector<CommandLogRecord>& commands,
+                                         const FirmwareLogImportOptions& o, const std::string& source,
+                                         const std::string& kind_prefix) {
+  CheckOptions(o);
+  std::vector<SensorRecord> sensors;
+  sensors.reserve(wheels.size());
+  for (const WheelSpeedLogRecord& w : wheels) sensors.push_back({w.t_s, w.left_rad_s, w.right_rad_s});
+  std::vector<ActuationRecord> actuation;
+  actuation.reserve(commands.size());
+  for (const CommandLogRecord& c : commands) actuation.push_back({c.t_s, c.left_us, c.right_us, c.mode});
+  FirmwareLogImport out;
+  BuildExperiments(std::move(sensors), std::move(actuation), o, source, kind_prefix, out);
+  return out;
+}
+
+namespace {
+
+void BuildExperiments(std::vector<SensorRecord> sensors, std::vector<ActuationRecord> actuation,
+                      const FirmwareLogImportOptions& o, const std::string& source, const std::string& kind_prefix,
+                      FirmwareLogImport& out) {
   AssignSessions(sensors);
   AssignSessions(actuation);
 
@@ -216,7 +253,7 @@ FirmwareLogImport ImportFirmwareLogs(const std::string& dir, const FirmwareLogIm
   // The rows of one driven stretch [a_first, a_last] of the actuation records.
   auto emit = [&](std::size_t a_first, std::size_t a_last) {
     const ActuationRecord& first = actuation[a_first];
-    const std::string mode = first.state == "SYS_RUN_AUTO" ? "auto" : "manual";
+    const std::string mode = first.mode;
     const double t_end = actuation[a_last].t_s;
     FirmwareExperiment e;
     auto close = [&](double at_s) {
@@ -224,7 +261,7 @@ FirmwareLogImport ImportFirmwareLogs(const std::string& dir, const FirmwareLogIm
       if (!e.time_s.empty() && duration + eps >= o.min_duration_s) {
         e.name = fmt::format("{}_{:02d}", mode, ++count);
         e.mode = mode;
-        e.kind = "firmware-" + mode;
+        e.kind = kind_prefix + mode;
         out.experiments.push_back(std::move(e));
       } else if (!e.time_s.empty()) {
         out.notes.push_back(fmt::format("{} stretch at firmware time {:.3f} s: {:.1f} s < the minimum {:.1f} s, left out",
@@ -278,15 +315,15 @@ FirmwareLogImport ImportFirmwareLogs(const std::string& dir, const FirmwareLogIm
   // Driven stretches: same mode, same session, no gap longer than max_gap_s.
   std::size_t i = 0;
   while (i < actuation.size()) {
-    if (!Driven(actuation[i])) {
+    if (actuation[i].mode.empty()) {
       ++i;
       continue;
     }
     std::size_t j = i;
-    while (j + 1 < actuation.size() && Driven(actuation[j + 1]) && actuation[j + 1].state == actuation[i].state &&
+    while (j + 1 < actuation.size() && actuation[j + 1].mode == actuation[i].mode &&
            actuation[j + 1].session == actuation[i].session && actuation[j + 1].t_s - actuation[j].t_s <= o.max_gap_s)
       ++j;
-    if (j + 1 < actuation.size() && Driven(actuation[j + 1]) && actuation[j + 1].state == actuation[i].state &&
+    if (j + 1 < actuation.size() && actuation[j + 1].mode == actuation[i].mode &&
         actuation[j + 1].session == actuation[i].session)
       out.notes.push_back(fmt::format("gap of {:.3f} s in the actuation log at firmware time {:.3f} s",
                                       actuation[j + 1].t_s - actuation[j].t_s, actuation[j].t_s));
@@ -296,7 +333,7 @@ FirmwareLogImport ImportFirmwareLogs(const std::string& dir, const FirmwareLogIm
   if (out.experiments.empty())
     throw InputError(fmt::format("{}: no driven stretch (armed, SYS_RUN_AUTO or SYS_RUN_MANUAL) of at least {:.1f} s "
                                  "in the logs",
-                                 dir, o.min_duration_s));
+                                 source, o.min_duration_s));
 
   // Roles: the rule, then the overrides by name.
   for (std::size_t k = 0; k < out.experiments.size(); ++k) {
@@ -315,8 +352,9 @@ FirmwareLogImport ImportFirmwareLogs(const std::string& dir, const FirmwareLogIm
     }
     it->role = role;
   }
-  return out;
 }
+
+}  // namespace
 
 std::string YamlQuoted(const std::string& s) {
   std::string out = "\"";

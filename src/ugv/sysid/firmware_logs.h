@@ -57,6 +57,28 @@ struct FirmwareLogImport {
 /// was driven in them.
 FirmwareLogImport ImportFirmwareLogs(const std::string& storage_dir, const FirmwareLogImportOptions& options = {});
 
+/// One logged wheel-speed sample: each speed is the count difference over the
+/// period since the previous sample (an encoder's mean speed over that period).
+struct WheelSpeedLogRecord {
+  double t_s = 0.0, left_rad_s = 0.0, right_rad_s = 0.0;
+};
+/// One logged motor command, applied from t_s on. `mode` names what the robot was
+/// doing ("auto", "manual", ...): consecutive driven commands of one mode make a
+/// stretch; empty = not driven (disarmed, safe, a failsafe).
+struct CommandLogRecord {
+  double t_s = 0.0, left_us = 0.0, right_us = 0.0;
+  std::string mode;
+};
+
+/// The join, resampling, split and roles of ImportFirmwareLogs for records from
+/// any other source (a rosbag, ...), each list in the order it was logged (a time
+/// going back is a restart). Experiments are named MODE_NN, of kind
+/// kind_prefix + MODE. Throws InputError naming `source` when nothing was driven.
+FirmwareLogImport ExperimentsFromRecords(const std::vector<WheelSpeedLogRecord>& wheels,
+                                         const std::vector<CommandLogRecord>& commands,
+                                         const FirmwareLogImportOptions& options, const std::string& source,
+                                         const std::string& kind_prefix);
+
 /// Writes the experiments as a dataset (one CSV each, columns time_s,
 /// pwm_left_us, pwm_right_us, omega_left_rad_s, omega_right_rad_s,
 /// firmware_time_s, and DIR/dataset.yaml with the import's provenance). Refuses to
