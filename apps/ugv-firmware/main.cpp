@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   bool require_signing = false, no_terminal = false, no_truth = false, no_storage = false;
   std::uint64_t seed = 1;
   double link_timeout_s = 0.5;
+  double time_scale = 1.0;
   app.add_option("--udp-local", udp_local, "HOST:PORT where MAVLink is received")->capture_default_str();
   app.add_option("--udp-remote", udp_remote, "HOST:PORT where telemetry is sent")->capture_default_str();
   CLI::Option* storage_opt =
@@ -58,6 +59,11 @@ int main(int argc, char** argv) {
   app.add_option("--link-timeout", link_timeout_s, "Link-loss failsafe timeout T [s]")
       ->capture_default_str()
       ->check(ugv::cli::FiniteRange(0.05, 60.0, "s"));
+  app.add_option("--time-scale", time_scale,
+                 "Run the twin and the firmware's clock K times faster than real time (recordings and tests "
+                 "in simulation; every period and timeout, --link-timeout too, is in the firmware's time)")
+      ->capture_default_str()
+      ->check(ugv::cli::FiniteRange(1.0, 64.0, ""));
   app.add_flag("--no-terminal", no_terminal, "No shell on stdin/stdout (the TCP shell stays)");
   app.add_flag("--no-truth", no_truth, "Do not publish the twin's ground truth (UGV_TRUTH)");
   if (const auto exit_code = ugv::cli::ParseCommandLine(app, argc, argv, kProgram)) return *exit_code;
@@ -78,6 +84,7 @@ int main(int argc, char** argv) {
     ho.shell_port = shell_port;
     ho.terminal = !no_terminal;
     ho.truth = !no_truth;
+    ho.time_scale = time_scale;
     fw::FirmwareOptions fo;
     fo.link_timeout_s = link_timeout_s;
     fo.storage_enabled = !no_storage;
@@ -101,9 +108,10 @@ int main(int argc, char** argv) {
     const std::string storage_text =
         no_storage ? std::string("storage off (--no-storage): not logging, calibration not stored")
                    : "storage " + storage;
-    std::fprintf(stderr, "ugv-firmware: MAVLink on udp %s (local) -> %s (remote), %s, %s, signing %s\n",
+    std::fprintf(stderr, "ugv-firmware: MAVLink on udp %s (local) -> %s (remote), %s, %s, signing %s%s\n",
                  udp_local.c_str(), udp_remote.c_str(), shell.c_str(), storage_text.c_str(),
-                 fo.link.key ? (require_signing ? "required" : "on") : "off");
+                 fo.link.key ? (require_signing ? "required" : "on") : "off",
+                 time_scale == 1.0 ? "" : fmt::format(", time x{:g} (faster than real time)", time_scale).c_str());
     for (;;) {
       fw::Firmware firmware(hal.hal(), fo);
       const fw::StopReason r = firmware.Run();

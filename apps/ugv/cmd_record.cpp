@@ -66,15 +66,18 @@ int RecordFirmware(const Options& o, const RecordingProtocol& protocol) {
     const std::string provenance = fmt::format(
         "protocol:\n  generator: ugv record --firmware\n  seed: {}\n  samples_per_experiment: {}\n"
         "  constant_estimation: {}\n  constant_validation: {}\n  joystick_estimation: {}\n  joystick_validation: {}\n"
-        "  firmware: {}\n  signed: {}\n  complete: {}\n  max_command_lag_s: {:.4f}\n",
+        "  firmware: {}\n  signed: {}\n  complete: {}\n  max_command_lag_s: {:.4f}\n  late_slots: {}\n"
+        "  max_slot_delay_s: {:.4f}\n  repeated_experiments: {}\n",
         o.seed, protocol.samples_per_experiment, protocol.constant_estimation, protocol.constant_validation,
         protocol.joystick_estimation, protocol.joystick_validation, YamlQuoted(o.udp_remote),
-        fo.link.key ? "true" : "false", r.complete ? "true" : "false", r.max_command_lag_s);
+        fo.link.key ? "true" : "false", r.complete ? "true" : "false", r.max_command_lag_s, r.late_slots,
+        r.max_slot_delay_s, r.repeated);
     WriteFirmwareDataset(o.out, r.experiments, protocol.sample_time_s, provenance, o.force);
   }
-  fmt::print("recorded {} of {} experiments through the firmware into {} (worst command lag {:.1f} ms)\n",
+  fmt::print("recorded {} of {} experiments through the firmware into {} (worst command lag {:.1f} ms, {} late "
+             "slots, {} experiments recorded again)\n",
              r.experiments.size(), plan.size(), r.experiments.empty() ? std::string("nothing") : o.out,
-             1e3 * r.max_command_lag_s);
+             1e3 * r.max_command_lag_s, r.late_slots, r.repeated);
   if (r.complete) return kExitOk;
   fmt::print(stderr, "ugv record: stopped: {}{}\n", r.stopped_by,
              r.experiments.empty() ? "" : " (the complete experiments are written)");

@@ -2,7 +2,8 @@
 // (on the digital twin) and ugv-companion (EKF + APF + controller) as separate
 // processes talking MAVLink v2 over loopback UDP, runs a mission, stops both
 // whatever happens, and reports the mission metrics, the EKF's error against
-// the twin's ground truth, and plots beside the NARX-plant simulation.
+// the twin's ground truth, and plots beside the simulation on a plant model
+// (--plant, by default the bundled NARX).
 
 #include <chrono>
 #include <cstdio>
@@ -86,10 +87,10 @@ nlohmann::json WatchFailsafe(int port, double window_s) {
 void PlotSitl(const std::string& dir, const Mission& mission, const std::string& sim_csv) {
   const std::string script = fmt::format(
       "{}set output 'sitl_trajectory.png'\nset size ratio -1\nset xlabel 'x [m]'\nset ylabel 'y [m]'\n"
-      "set title 'mission {}: twin truth vs EKF (SITL) vs NARX-plant simulation'\nset key outside bottom center horizontal\n"
+      "set title 'mission {}: twin truth vs EKF (SITL) vs simulation'\nset key outside bottom center horizontal\n"
       "plot {}, 'companion.csv' using 'truth_x_m':'truth_y_m' with lines lw 2 lc rgb '#1f77b4' title 'SITL truth (twin)', "
       "'companion.csv' using 'ekf_x_m':'ekf_y_m' with lines lw 2 dt 2 lc rgb '#ff7f0e' title 'SITL EKF estimate', "
-      "'{}' using 'x_m':'y_m' with lines lw 2 lc rgb '#2ca02c' title 'simulation (NARX plant)'\n"
+      "'{}' using 'x_m':'y_m' with lines lw 2 lc rgb '#2ca02c' title 'simulation (--plant)'\n"
       "set output 'sitl_ekf_error.png'\nset size noratio\nset xlabel 't [s]'\nset ylabel 'error [m], [rad]'\n"
       "set title 'EKF error against the twin truth, with 1-sigma'\nset key inside top left\n"
       "plot 'companion.csv' using 't_s':(sqrt(($2-$10)**2+($3-$11)**2)) with lines lw 2 title 'position error', "
@@ -160,8 +161,8 @@ int RunSitl(const Options& o) {
   j["firmware_stopped_cleanly"] = fw_clean;
   j["companion_exit_status"] = companion.exit_status();
 
-  // The same mission on the identified plant, for the sim-vs-"real" comparison.
-  const SimOptions so = SimOptionsFromFlags(o.sim);  // the default plant (sitl has no --plant)
+  // The same mission on the identified plant (--plant), for the sim-vs-"real" comparison.
+  const SimOptions so = SimOptionsFromFlags(o.sim);
   const SimResult sim = RunMission(mission, so);
   j["simulation"] = MetricsJson(sim.metrics);
   j["simulation"]["plant"] = sim.plant_description;
@@ -183,12 +184,13 @@ int RunSitl(const Options& o) {
                  o.kill_companion_after_s, failsafe["failsafe_state_seen"].get<bool>(),
                  failsafe["motors_stopped"].get<bool>(), num(failsafe, "motors_stopped_after_kill_s"));
     } else {
-      fmt::print("  {:<28} {:>10} {:>14}\n", "", "SITL (twin)", "sim (NARX)");
+      fmt::print("  {:<28} {:>10} {:>14}\n", "", "SITL (twin)", "simulation");
       for (const char* k : {"time_to_goal_s", "path_length_m", "max_abs_cross_track_m", "rms_cross_track_m",
                             "final_distance_m", "saturation_fraction"})
         fmt::print("  {:<28} {:>10} {:>14}\n", k, num(j, k), num(j["simulation"], k));
       fmt::print("  {:<28} {:>10}\n  {:<28} {:>10}\n", "ekf_rms_position_error_m", num(j, "ekf_rms_position_error_m"),
                  "ekf_max_position_error_m", num(j, "ekf_max_position_error_m"));
+      fmt::print("  simulation plant: {}\n", sim.plant_description);
     }
     fmt::print("  outputs in {}\n", dir);
   }
@@ -207,7 +209,8 @@ const bool kRegistered = RegisterCommand({
       auto o = std::make_shared<Options>();
       MissionOptionSpec spec;
       spec.mission_required = false;
-      spec.plant = false;
+      spec.plant_help =
+          "Plant of the simulation the SITL run is compared with: MODEL.json | twin (default as for simulate)";
       spec.seed_help = "Seed of the twin's sensor noise";
       AddMissionOptions(app, o->sim, spec);
       app.add_option("--out", o->out, "Output directory (logs, traces, plots, sitl.json)")->capture_default_str();

@@ -1,6 +1,8 @@
 #include "record_firmware.h"
 
+#include <algorithm>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -24,6 +26,99 @@ client::FirmwareClientConfig ClientConfig(const FirmwareRecordingOptions& o) {
   c.command_timeout_s = 0.5;
   c.stop = o.stop;
   return c;
+}
+
+// How well the host kept the slots of one experiment.
+struct SlotTiming {
+  int late = 0;
+  double worst_s = 0.0;
+};
+
+// One experiment from rest (see the header comment); nullopt when the recording must
+// stop (out.stopped_by says why).
+template <class Problem>
+std::optional<FirmwareExperiment> RecordOne(client::FirmwareClient& fw, const PlannedExperiment& e, double ts,
+                                            const FirmwareRecordingOptions& o, const Problem& problem,
+                                            FirmwareRecording& out, SlotTiming& timing) {
+  // From rest: PWM 0 until both sprockets stay slower than the rest speed.
+  fw.SendPwm(0.0, 0.0);
+  Steady::time_point rest_since{};
+  const bool at_rest = fw.WaitFor(
+      [&](const client::Telemetry& t) {
+        const bool still = t.wheels && std::abs(t.wheels->left_rad_s) < o.rest_speed_rad_s &&
+                           std::abs(t.wheels->right_rad_s) < o.rest_speed_rad_s;
+        if (!still) rest_since = {};
+        else if (rest_since == Steady::time_point{}) rest_since = Steady::now();
+        return !problem(t).empty() ||
+               (still && Steady::now() - rest_since >= std::chrono::duration<double>(o.rest_hold_s));
+      },
+      o.rest_timeout_s);
+  if (const std::string p = problem(fw.telemetry()); !p.empty()) {
+    out.stopped_by = p;
+    return std::nullopt;
+  }
+  if (!at_rest) {
+    out.stopped_by = fmt::format("{}: the robot did not come to rest within {:.0f} s", e.name, o.rest_timeout_s);
+    return std::nullopt;
+  }
+  FirmwareExperiment x;
+  x.name = e.name;
+  x.mode = "auto";
+  x.kind = e.kind;
+  x.role = e.validation ? ExperimentRole::kValidation : ExperimentRole::kEstimation;
+  // The slots run on the firmware's clock: row k is taken at the first WHEEL_DISTANCE
+  // stamped at or after T0 + k Ts (the telemetry ticks at 50 Hz, five per 0.1 s slot),
+  // and its command goes out as soon as that sample is here. So every row's wheel speed
+  // is a count difference over one Ts of the firmware's time, and the command changes
+  // at the slot's start, as the twin recording has it.
+  const client::Telemetry at_start = fw.telemetry();
+  if (!at_start.wheel_distance) {
+    out.stopped_by = fmt::format("{}: no WHEEL_DISTANCE from the firmware", e.name);
+    return std::nullopt;
+  }
+  client::WheelDistanceSample prev = *at_start.wheel_distance;
+  const std::uint64_t t0_us = prev.time_us;
+  const auto ts_us = static_cast<std::uint64_t>(std::llround(ts * 1e6));
+  double last_l = 0.0, last_r = 0.0;
+  bool whole = true;
+  for (std::size_t k = 0; k < e.pwm_us.size(); ++k) {
+    // Half a telemetry tick of slack: the stamps jitter by the firmware's scheduling.
+    const std::uint64_t due_us = t0_us + k * ts_us - (k > 0 ? 10'000 : 0);
+    fw.WaitFor(
+        [&](const client::Telemetry& t) {
+          return !problem(t).empty() || (t.wheel_distance && t.wheel_distance->time_us >= due_us);
+        },
+        o.telemetry_timeout_s + ts);
+    const client::Telemetry t = fw.telemetry();
+    if (std::string p = problem(t); !p.empty() || !t.wheel_distance || t.wheel_distance->time_us < due_us) {
+      if (p.empty()) p = fmt::format("no WHEEL_DISTANCE for {:.1f} s", o.telemetry_timeout_s + ts);
+      out.stopped_by = fmt::format("{} at row {}: {}", e.name, k, p);
+      whole = false;
+      break;
+    }
+    const client::WheelDistanceSample now = *t.wheel_distance;
+    const double delay_s = 1e-6 * static_cast<double>(now.time_us - std::min(now.time_us, t0_us + k * ts_us));
+    timing.worst_s = std::max(timing.worst_s, delay_s);
+    timing.late += delay_s > o.late_slot_s;
+    out.max_command_lag_s =
+        std::max(out.max_command_lag_s, std::chrono::duration<double>(Steady::now() - now.received).count());
+    if (now.time_us > prev.time_us) {
+      const double dt = 1e-6 * static_cast<double>(now.time_us - prev.time_us);
+      last_l = (now.left_m - prev.left_m) / dt / o.wheel_radius_m;
+      last_r = (now.right_m - prev.right_m) / dt / o.wheel_radius_m;
+    }
+    prev = now;
+    x.time_s.push_back(static_cast<double>(k) * ts);
+    x.firmware_time_s.push_back(1e-6 * static_cast<double>(now.time_us));
+    x.pwm_left_us.push_back(e.pwm_us[k].first);
+    x.pwm_right_us.push_back(e.pwm_us[k].second);
+    x.omega_left_rad_s.push_back(last_l);
+    x.omega_right_rad_s.push_back(last_r);
+    fw.SendPwm(e.pwm_us[k].first, e.pwm_us[k].second);
+  }
+  fw.SendPwm(0.0, 0.0);
+  if (!whole) return std::nullopt;
+  return x;
 }
 
 }  // namespace
@@ -63,83 +158,32 @@ FirmwareRecording RecordThroughFirmware(const std::vector<PlannedExperiment>& pl
     return "";
   };
   for (const PlannedExperiment& e : plan) {
-    // From rest: PWM 0 until both sprockets stay slower than the rest speed.
-    fw.SendPwm(0.0, 0.0);
-    Steady::time_point rest_since{};
-    const bool at_rest = fw.WaitFor(
-        [&](const client::Telemetry& t) {
-          const bool still = t.wheels && std::abs(t.wheels->left_rad_s) < o.rest_speed_rad_s &&
-                             std::abs(t.wheels->right_rad_s) < o.rest_speed_rad_s;
-          if (!still) rest_since = {};
-          else if (rest_since == Steady::time_point{}) rest_since = Steady::now();
-          return !problem(t).empty() ||
-                 (still && Steady::now() - rest_since >= std::chrono::duration<double>(o.rest_hold_s));
-        },
-        o.rest_timeout_s);
-    if (const std::string p = problem(fw.telemetry()); !p.empty()) {
-      out.stopped_by = p;
-      break;
-    }
-    if (!at_rest) {
-      out.stopped_by = fmt::format("{}: the robot did not come to rest within {:.0f} s", e.name, o.rest_timeout_s);
-      break;
-    }
-    FirmwareExperiment x;
-    x.name = e.name;
-    x.mode = "auto";
-    x.kind = e.kind;
-    x.role = e.validation ? ExperimentRole::kValidation : ExperimentRole::kEstimation;
-    // The slots run on the firmware's clock: row k is taken at the first WHEEL_DISTANCE
-    // stamped at or after T0 + k Ts (the telemetry ticks at 50 Hz, five per 0.1 s slot),
-    // and its command goes out as soon as that sample is here. So every row's wheel speed
-    // is a count difference over one Ts of the firmware's time, and the command changes
-    // at the slot's start, as the twin recording has it.
-    const client::Telemetry at_start = fw.telemetry();
-    if (!at_start.wheel_distance) {
-      out.stopped_by = fmt::format("{}: no WHEEL_DISTANCE from the firmware", e.name);
-      break;
-    }
-    client::WheelDistanceSample prev = *at_start.wheel_distance;
-    const std::uint64_t t0_us = prev.time_us;
-    const auto ts_us = static_cast<std::uint64_t>(std::llround(ts * 1e6));
-    double last_l = 0.0, last_r = 0.0;
-    bool whole = true;
-    for (std::size_t k = 0; k < e.pwm_us.size(); ++k) {
-      // Half a telemetry tick of slack: the stamps jitter by the firmware's scheduling.
-      const std::uint64_t due_us = t0_us + k * ts_us - (k > 0 ? 10'000 : 0);
-      fw.WaitFor(
-          [&](const client::Telemetry& t) {
-            return !problem(t).empty() || (t.wheel_distance && t.wheel_distance->time_us >= due_us);
-          },
-          o.telemetry_timeout_s + ts);
-      const client::Telemetry t = fw.telemetry();
-      if (std::string p = problem(t); !p.empty() || !t.wheel_distance || t.wheel_distance->time_us < due_us) {
-        if (p.empty()) p = fmt::format("no WHEEL_DISTANCE for {:.1f} s", o.telemetry_timeout_s + ts);
-        out.stopped_by = fmt::format("{} at row {}: {}", e.name, k, p);
-        whole = false;
+    bool stop = false;
+    for (int attempt = 1;; ++attempt) {
+      SlotTiming timing;
+      std::optional<FirmwareExperiment> x = RecordOne(fw, e, ts, o, problem, out, timing);
+      if (!x) {
+        stop = true;
         break;
       }
-      const client::WheelDistanceSample now = *t.wheel_distance;
-      out.max_command_lag_s =
-          std::max(out.max_command_lag_s, std::chrono::duration<double>(Steady::now() - now.received).count());
-      if (now.time_us > prev.time_us) {
-        const double dt = 1e-6 * static_cast<double>(now.time_us - prev.time_us);
-        last_l = (now.left_m - prev.left_m) / dt / o.wheel_radius_m;
-        last_r = (now.right_m - prev.right_m) / dt / o.wheel_radius_m;
+      const int allowed = static_cast<int>(o.max_late_fraction * static_cast<double>(e.pwm_us.size()));
+      if (timing.late > allowed && attempt < o.max_attempts) {
+        fmt::print(stderr, "ugv record: {}: {} of {} slots late (worst {:.0f} ms after the slot's start): the host "
+                   "fell behind the firmware's clock; recording it again ({} of {})\n",
+                   e.name, timing.late, e.pwm_us.size(), 1e3 * timing.worst_s, attempt + 1, o.max_attempts);
+        ++out.repeated;
+        continue;
       }
-      prev = now;
-      x.time_s.push_back(static_cast<double>(k) * ts);
-      x.firmware_time_s.push_back(1e-6 * static_cast<double>(now.time_us));
-      x.pwm_left_us.push_back(e.pwm_us[k].first);
-      x.pwm_right_us.push_back(e.pwm_us[k].second);
-      x.omega_left_rad_s.push_back(last_l);
-      x.omega_right_rad_s.push_back(last_r);
-      fw.SendPwm(e.pwm_us[k].first, e.pwm_us[k].second);
+      if (timing.late > allowed)
+        fmt::print(stderr, "ugv record: warning: {}: {} of {} slots late (worst {:.0f} ms), kept after {} attempts\n",
+                   e.name, timing.late, e.pwm_us.size(), 1e3 * timing.worst_s, attempt);
+      out.late_slots += timing.late;
+      out.max_slot_delay_s = std::max(out.max_slot_delay_s, timing.worst_s);
+      fmt::print(stderr, "ugv record: {} done ({} samples)\n", e.name, x->time_s.size());
+      out.experiments.push_back(std::move(*x));
+      break;
     }
-    fw.SendPwm(0.0, 0.0);
-    if (!whole) break;
-    fmt::print(stderr, "ugv record: {} done ({} samples)\n", e.name, x.time_s.size());
-    out.experiments.push_back(std::move(x));
+    if (stop) break;
   }
   out.complete = out.experiments.size() == plan.size();
   const client::StopResult stopped = fw.Stop();

@@ -26,6 +26,13 @@ struct FirmwareRecordingOptions {
   double rest_hold_s = 1.0;          ///< ... for this long
   double rest_timeout_s = 20.0;
   double telemetry_timeout_s = 1.0;  ///< no telemetry this long = link lost: the recording stops
+  /// A slot is late when its WHEEL_DISTANCE sample is stamped more than this after the
+  /// slot's start (the host fell behind the firmware's clock: the row's wheel speed and
+  /// the command's start are off by as much).
+  double late_slot_s = 0.03;
+  /// An experiment with more than this fraction of late slots is recorded again ...
+  double max_late_fraction = 0.01;
+  int max_attempts = 3;  ///< ... up to this many times in all (then kept, and reported)
   const std::atomic<bool>* stop = nullptr;
 };
 
@@ -35,6 +42,9 @@ struct FirmwareRecording {
   std::string stopped_by;  ///< why not ("interrupted", "link lost at ...", the firmware's failsafe)
   /// Worst delay from the arrival of a slot's WHEEL_DISTANCE to its command going out.
   double max_command_lag_s = 0.0;
+  int late_slots = 0;            ///< in the experiments kept
+  double max_slot_delay_s = 0.0;  ///< worst stamp of a slot's sample after the slot's start (kept experiments)
+  int repeated = 0;              ///< experiments recorded again because too many slots were late
 };
 
 /// Runs `plan` through the firmware. Throws std::runtime_error when the firmware

@@ -858,7 +858,7 @@ void Firmware::SendLoop() {
     }
     std::unique_lock lock(outbox_mutex_);
     const std::int64_t wait = std::max<std::int64_t>(0, next - hal_.clock->MonotonicUs());
-    outbox_cv_.wait_for(lock, std::chrono::microseconds(wait),
+    outbox_cv_.wait_for(lock, std::chrono::microseconds(hal_.clock->RealDurationUs(wait)),
                         [this] { return outbox_count_ > 0 || stop_.load(); });
   }
 }

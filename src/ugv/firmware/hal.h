@@ -28,6 +28,10 @@ class Clock {
   /// Wall-clock UNIX time [µs] (for signing timestamps).
   virtual std::uint64_t UnixUs() = 0;
   virtual void SleepUntilUs(std::int64_t monotonic_us) = 0;
+  /// The real (wall-clock) length of `duration_us` of this clock, for waits that the
+  /// OS times (a condition variable's timeout): the same on a board; shorter for a
+  /// host clock that runs faster than real time (ugv-firmware --time-scale).
+  virtual std::int64_t RealDurationUs(std::int64_t duration_us) const { return duration_us; }
 };
 
 /// H-bridge PWM: signed pulse width per side [µs], |pwm| <= period (docs/conventions.md).

@@ -33,10 +33,25 @@ namespace ugv::firmware::host {
 
 // --- Clock. ---
 
-std::int64_t HostClock::MonotonicUs() {
+namespace {
+std::int64_t RawMonotonicUs() {
   timespec ts{};
   clock_gettime(CLOCK_MONOTONIC, &ts);
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000 + ts.tv_nsec / 1000;
+}
+}  // namespace
+
+HostClock::HostClock(double time_scale) : scale_(time_scale), origin_us_(RawMonotonicUs()) {
+  if (!(time_scale >= 1.0 && time_scale <= 64.0))
+    throw InputError(fmt::format("time scale {} must be in [1, 64]", time_scale));
+}
+std::int64_t HostClock::MonotonicUs() {
+  const std::int64_t raw = RawMonotonicUs();
+  if (scale_ == 1.0) return raw;
+  return origin_us_ + static_cast<std::int64_t>(static_cast<double>(raw - origin_us_) * scale_);
+}
+std::int64_t HostClock::RealDurationUs(std::int64_t duration_us) const {
+  return scale_ == 1.0 ? duration_us : static_cast<std::int64_t>(static_cast<double>(duration_us) / scale_);
 }
 std::uint64_t HostClock::UnixUs() {
   timespec ts{};
@@ -44,6 +59,7 @@ std::uint64_t HostClock::UnixUs() {
   return static_cast<std::uint64_t>(ts.tv_sec) * 1'000'000 + static_cast<std::uint64_t>(ts.tv_nsec / 1000);
 }
 void HostClock::SleepUntilUs(std::int64_t t_us) {
+  if (scale_ != 1.0) t_us = origin_us_ + RealDurationUs(t_us - origin_us_);
   timespec ts{};
   ts.tv_sec = t_us / 1'000'000;
   ts.tv_nsec = (t_us % 1'000'000) * 1000;

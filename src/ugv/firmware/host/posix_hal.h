@@ -16,11 +16,22 @@
 
 namespace ugv::firmware::host {
 
+/// CLOCK_MONOTONIC, or with time_scale K > 1 a clock running K times faster from
+/// its creation on (a simulator's speed factor: the twin and every period and
+/// timeout of the firmware run K times faster than real time; docs/firmware.md,
+/// "Faster than real time"). UnixUs (signing timestamps) stays real time.
 class HostClock final : public Clock {
  public:
+  explicit HostClock(double time_scale = 1.0);
   std::int64_t MonotonicUs() override;
   std::uint64_t UnixUs() override;
   void SleepUntilUs(std::int64_t monotonic_us) override;
+  std::int64_t RealDurationUs(std::int64_t duration_us) const override;
+  double time_scale() const { return scale_; }
+
+ private:
+  double scale_;
+  std::int64_t origin_us_;  ///< CLOCK_MONOTONIC at creation: the scaled clock's fixed point
 };
 
 /// Why `dir` cannot be the storage directory, or "" when it can: it must not be

@@ -90,7 +90,8 @@ bool TwinTruthSource::Read(TruthReading& out) {
 // --- Wiring. ---
 
 HostHal::HostHal(const HostHalOptions& o)
-    : world_(LoadTwinParams(o.twin_params_path.empty() ? DefaultTwinParamsPath() : o.twin_params_path),
+    : clock_(o.time_scale),
+      world_(LoadTwinParams(o.twin_params_path.empty() ? DefaultTwinParamsPath() : o.twin_params_path),
              o.seed, clock_),
       pwm_(world_),
       encoders_(world_),

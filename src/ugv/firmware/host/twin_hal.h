@@ -90,6 +90,7 @@ struct HostHalOptions {
   int shell_port = -1;           ///< -1: no TCP shell; 0: any free port
   bool terminal = false;         ///< shell on stdin/stdout
   bool truth = true;             ///< publish the twin's ground truth
+  double time_scale = 1.0;       ///< HostClock: K times faster than real time, [1, 64]
 };
 
 class HostHal {
