@@ -8,12 +8,10 @@
 // checksums and signatures of mutated frames are made valid again, so the
 // mutations reach the message fields and the command handling.
 //
-// The firmware keeps these steps private (its threads call them); this file is
-// compiled with -fno-access-control to call them one iteration at a time: the
-// fake clock's SleepUntilUs, which every loop calls once per iteration, and the
-// fake socket's Receive raise the stop flag, so each loop returns after one pass.
-// Firmware::Run() itself is not used (it starts threads): Init() below does its
-// SYS_INIT and SYS_STARTUP steps.
+// The firmware's tasks are step functions (firmware.h); this file calls them one
+// period at a time. It is compiled with -fno-access-control for the firmware's
+// private state (Init, telemetry, the outbox). Firmware::Run() itself is not
+// used (it starts threads): Init() below does its SYS_INIT and SYS_STARTUP steps.
 //
 // Oracles (each a finding when violated):
 //   - the motors are driven only when armed in SYS_RUN_AUTO / SYS_RUN_MANUAL or
@@ -79,7 +77,7 @@ class FakeClock final : public fw::Clock {
     return rx::kUnixStartUs + static_cast<std::uint64_t>(w_.mono_us);
   }
   // Every firmware loop sleeps once per iteration: end the loop after it.
-  void SleepUntilUs(std::int64_t) override { w_.firmware->stop_.store(true); }
+  void SleepUntilUs(std::int64_t) override {}
 
  private:
   World& w_;
@@ -232,9 +230,8 @@ class FakeSocket final : public fw::DatagramSocket {
       Finding("a frame the firmware sent was not accepted");
     return true;
   }
-  // net_rx: hands over the pending datagram, then ends the loop.
+  // net_rx: hands over the pending datagram.
   long Receive(std::span<std::uint8_t> buffer, int) override {
-    w_.firmware->stop_.store(true);
     const std::size_t n = std::min(buffer.size(), w_.pending.size());
     std::copy_n(w_.pending.begin(), n, buffer.begin());
     w_.pending = {};
@@ -361,13 +358,6 @@ void RepairFrames(std::span<std::uint8_t> d, bool repair, mav::FrameSigner* sign
   }
 }
 
-/// One pass of a firmware loop.
-void Step(fw::Firmware& f, void (fw::Firmware::*loop)()) {
-  f.stop_.store(false);
-  (f.*loop)();
-  f.stop_.store(false);
-}
-
 /// The net_tx thread's outbox drain (its loop waits on a condition variable).
 void DrainOutbox(fw::Firmware& f) {
   for (;;) {
@@ -446,7 +436,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                  rx::SigningTs(w.mono_us));
     w.pending = std::span(datagram.data(), len);
 
-    Step(*firmware, &fw::Firmware::ReceiveLoop);
+    firmware->ReceiveStep(0);
     DrainOutbox(*firmware);
 
     w.mag_offline = (ctl & rx::kCtlMagOffline) != 0;
@@ -455,12 +445,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       w.mono_us += rx::kTimeStepUs;
       if (w.mono_us < next_tick_us) continue;
       next_tick_us += rx::kLoopPeriodUs;
-      Step(*firmware, &fw::Firmware::SensingLoop);
+      firmware->SensingStep(w.mono_us);
       w.in_actuation_step = true;
-      Step(*firmware, &fw::Firmware::ActuationLoop);
+      firmware->ActuationStep(w.mono_us);
       w.in_actuation_step = false;
       w.ApplyPwm(/*held=*/true);
-      Step(*firmware, &fw::Firmware::Supervise);
+      firmware->SuperviseStep(w.mono_us);
       DrainOutbox(*firmware);
       firmware->SendTelemetry(w.mono_us, tick++);
       if (firmware->stop_reason_.load() == fw::StopReason::kReset) {

@@ -32,6 +32,9 @@ foreach(dir IN LISTS test_dirs)
     PROPERTIES LABELS ${name} RUN_SERIAL ${serial})
 endforeach()
 
+# The SHA-256 of MAVLink signing is checked against OpenSSL's.
+target_link_libraries(test_mavlink PRIVATE OpenSSL::Crypto)
+
 # The layers of src/ugv include one way (core <- io <- client, firmware <- companion).
 add_test(NAME Layering.IncludesRunOneWay COMMAND /usr/bin/python3 ${UGV_SOURCE_DIR}/scripts/check-layers.py ${UGV_SOURCE_DIR})
 set_tests_properties(Layering.IncludesRunOneWay PROPERTIES LABELS layering)

@@ -15,6 +15,17 @@ class InputError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// Throws InputError(what); where exceptions are off (the microcontroller build)
+/// bad input cannot reach the code, so it is an invariant failure there.
+[[noreturn]] inline void RaiseInputError(const std::string& what) {
+#if defined(__cpp_exceptions)
+  throw InputError(what);
+#else
+  std::fprintf(stderr, "ugv: input error: %s\n", what.c_str());
+  std::abort();
+#endif
+}
+
 [[noreturn]] inline void DemandFailed(const char* cond, const char* file, int line) {
   std::fprintf(stderr, "ugv: internal invariant failed: %s at %s:%d\n", cond, file, line);
   std::abort();

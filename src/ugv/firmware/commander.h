@@ -8,6 +8,7 @@
 #include <string_view>
 
 #include "ugv/firmware/fsm.h"
+#include "ugv/firmware/sync.h"
 
 namespace ugv::firmware {
 
@@ -55,7 +56,7 @@ class Commander {
   static ArmResult CheckArming(const SystemFlags& f, FsmState state);
 
  private:
-  mutable std::shared_mutex mutex_;
+  mutable SharedMutex mutex_;
   SystemFlags flags_;
 };
 

@@ -73,36 +73,14 @@ Firmware::Firmware(const Hal& hal, FirmwareOptions options)
              hal_.storage && hal_.socket && hal_.platform);
 }
 
-Firmware::~Firmware() {
-  RequestStop(StopReason::kExternal);
-  StopThreads();
-}
-
 void Firmware::RequestStop(StopReason reason) {
   StopReason expected = StopReason::kNone;
   stop_reason_.compare_exchange_strong(expected, reason);
   stop_.store(true);
-  outbox_cv_.notify_all();
+  outbox_signal_.Notify();
 }
 
 std::int64_t Firmware::uptime_us() const { return hal_.clock->MonotonicUs() - start_us_; }
-
-void Firmware::StartThread(const char* name, void (Firmware::*loop)()) {
-  threads_.emplace_back([this, name, loop] {
-    hal_.platform->RegisterThread(name);
-    (this->*loop)();
-    hal_.platform->UnregisterThread();
-  });
-}
-
-void Firmware::StopThreads() {
-  stop_.store(true);
-  outbox_cv_.notify_all();
-  for (auto& t : threads_) {
-    if (t.joinable()) t.join();
-  }
-  threads_.clear();
-}
 
 bool Firmware::Transition(FsmEvent event) {
   std::lock_guard lock(fsm_mutex_);
@@ -153,7 +131,7 @@ void Firmware::Status(std::uint8_t severity, std::string_view text) {
     std::lock_guard lock(outbox_mutex_);
     for (std::size_t i = 0; i < n; ++i) PushOutboxLocked(chunks[i]);
   }
-  outbox_cv_.notify_one();
+  outbox_signal_.Notify();
 }
 
 void Firmware::PushOutboxLocked(const mav::Message& m) {
@@ -171,12 +149,22 @@ void Firmware::Queue(const mav::Message& m) {
     std::lock_guard lock(outbox_mutex_);
     PushOutboxLocked(m);
   }
-  outbox_cv_.notify_one();
+  outbox_signal_.Notify();
 }
 
-// --- Run: SYS_INIT, SYS_STARTUP, supervision. ---
+// --- Start: SYS_INIT, SYS_STARTUP; Finish; supervision. ---
 
-StopReason Firmware::Run() {
+std::array<TaskSpec, kTaskCount> Firmware::tasks() const {
+  auto period = [](double hz) { return static_cast<std::int64_t>(1e6 / hz); };
+  return {{{"sensing", period(options_.sensing_rate_hz), 80},
+           {"actuation", period(options_.actuation_rate_hz), 79},
+           {"net_rx", 0, 0},
+           {"net_tx", period(options_.telemetry_rate_hz), 0},
+           {"logger", 50000, 0},
+           {"supervise", 20000, 0}}};
+}
+
+bool Firmware::Start() {
   start_us_ = hal_.clock->MonotonicUs();
   state_.store(FsmState::kInit);
   // SYS_INIT: storage, sensors, calibration, commander, logger. A storage that
@@ -229,7 +217,8 @@ StopReason Firmware::Run() {
   });
   logging_ = mounted && options_.logger_enabled;
   if (logging_) {
-    StartThread("logger", &Firmware::LoggerLoop);
+    logger_ = std::make_unique<StorageLogger>(*hal_.storage, options_.logger);
+    logger_reported_ = false;
     commander_.Update([](SystemFlags& f) { f.logger_running = true; });
   }
   Transition(FsmEvent::kInitDone);
@@ -238,10 +227,12 @@ StopReason Firmware::Run() {
   // is accepted), network, then the shell in SYS_SAFE.
   const bool pwm_ok = hal_.pwm->Write(0.0, 0.0);
   commander_.Update([pwm_ok](SystemFlags& f) { f.pwm_active = pwm_ok; });
-  StartThread("actuation", &Firmware::ActuationLoop);
-  StartThread("sensing", &Firmware::SensingLoop);
-  StartThread("net_rx", &Firmware::ReceiveLoop);
-  StartThread("net_tx", &Firmware::SendLoop);
+  pwm_ok_seen_ = pwm_ok;
+  sensing_last_wake_us_ = actuation_last_wake_us_ = 0;
+  sensing_sample_ = SensorData{};
+  sensing_seen_ = commander_.flags();
+  telemetry_next_us_ = hal_.clock->MonotonicUs();
+  telemetry_tick_ = 0;
   if (storage_failed) {
     Transition(FsmEvent::kStorageFailed);
     Status(mav::kSeverityCritical,
@@ -252,26 +243,27 @@ StopReason Firmware::Run() {
     Status(mav::kSeverityInfo, options_.storage_enabled ? "ugv-firmware ready: SYS_SAFE"
                                                         : "ugv-firmware ready: SYS_SAFE, no storage: not logging");
   }
-  if (hal_.terminal) StartThread("shell", &Firmware::TerminalLoop);
-  if (hal_.shell_server) StartThread("shell_tcp", &Firmware::ShellServerLoop);
   started_.store(true);
+  return logging_;
+}
 
-  Supervise();
-
-  StopThreads();
+StopReason Firmware::Finish() {
+  if (logger_) {
+    LoggerStep();  // what the tasks queued last
+    logger_.reset();
+  }
   hal_.pwm->Write(0.0, 0.0);
   commander_.Disarm();
   started_.store(false);
   return stop_reason_.load();
 }
 
-void Firmware::Supervise() {
-  while (!stop_.load()) {
+void Firmware::SuperviseStep(std::int64_t now) {
+  {
     if (options_.external_stop && options_.external_stop->load()) {
       RequestStop(StopReason::kExternal);
-      break;
+      return;
     }
-    const std::int64_t now = hal_.clock->MonotonicUs();
     const int phase = cal_phase_.load(std::memory_order_acquire);
     if (phase == kCalCollected || phase == kCalTimedOut) FinishCalibration();
     if (state() == FsmState::kFailsafeLink) {
@@ -288,10 +280,9 @@ void Firmware::Supervise() {
     }
     const std::int64_t reboot = reboot_at_us_.load();
     if (reboot > 0 && now >= reboot) {
+      reboot_at_us_.store(0);
       RequestStop(StopReason::kReset);
-      break;
     }
-    hal_.clock->SleepUntilUs(now + 20000);
   }
 }
 
@@ -400,17 +391,12 @@ void Firmware::ResetJitterStats() {
   actuation_max_period_us_.store(0.0);
 }
 
-void Firmware::SensingLoop() {
-  realtime_sensing_.store(hal_.platform->RequestRealtime(80));
+void Firmware::SensingStep(std::int64_t now) {
   const std::int64_t period_us = static_cast<std::int64_t>(1e6 / options_.sensing_rate_hz);
-  std::int64_t next = hal_.clock->MonotonicUs();
-  std::int64_t last_wake = 0;
-  SensorData s;
-  SystemFlags seen = commander_.flags();
-  while (!stop_.load(std::memory_order_relaxed)) {
-    next += period_us;
-    hal_.clock->SleepUntilUs(next);
-    const std::int64_t now = hal_.clock->MonotonicUs();
+  std::int64_t& last_wake = sensing_last_wake_us_;
+  SensorData& s = sensing_sample_;
+  SystemFlags& seen = sensing_seen_;
+  {
     if (last_wake > 0) {
       const double dev = std::abs(static_cast<double>(now - last_wake - period_us));
       const std::size_t bin = std::min(kJitterBins - 1, static_cast<std::size_t>(dev / 10.0));
@@ -418,7 +404,6 @@ void Firmware::SensingLoop() {
       if (dev > jitter_max_us_.load(std::memory_order_relaxed)) jitter_max_us_.store(dev);
     }
     last_wake = now;
-    if (now - next > 10 * period_us) next = now;  // overrun: do not try to catch up in a burst
 
     s.time_us = now - start_us_;
     ++s.seq;
@@ -498,24 +483,17 @@ void Firmware::SensingLoop() {
 
 // --- Actuation and the link-loss failsafe. ---
 
-void Firmware::ActuationLoop() {
-  hal_.platform->RequestRealtime(79);
-  const std::int64_t period_us = static_cast<std::int64_t>(1e6 / options_.actuation_rate_hz);
+void Firmware::ActuationStep(std::int64_t now) {
   const std::int64_t timeout_us = static_cast<std::int64_t>(options_.link_timeout_s * 1e6);
-  std::int64_t next = hal_.clock->MonotonicUs();
-  std::int64_t last_wake = 0;
-  bool pwm_ok_seen = commander_.flags().pwm_active;
+  std::int64_t& last_wake = actuation_last_wake_us_;
+  bool& pwm_ok_seen = pwm_ok_seen_;
   ActuationData a;
-  while (!stop_.load(std::memory_order_relaxed)) {
-    next += period_us;
-    hal_.clock->SleepUntilUs(next);
-    const std::int64_t now = hal_.clock->MonotonicUs();
+  {
     if (last_wake > 0) {
       const double p = static_cast<double>(now - last_wake);
       if (p > actuation_max_period_us_.load(std::memory_order_relaxed)) actuation_max_period_us_.store(p);
     }
     last_wake = now;
-    if (now - next > 10 * period_us) next = now;
 
     const CommandData c = data_.commands();
     bool armed = commander_.armed();
@@ -564,27 +542,19 @@ void Firmware::ActuationLoop() {
     rec.actuation = a;
     if (logging_) log_queue_.Push(rec);
   }
-  hal_.pwm->Write(0.0, 0.0);
 }
 
 // --- Logger. ---
 
-void Firmware::LoggerLoop() {
-  StorageLogger logger(*hal_.storage, options_.logger);
+void Firmware::LoggerStep() {
+  if (!logger_) return;
   // Small pops keep the queue's lock short for the real-time producers.
-  std::vector<LogRecord> batch(32);
-  bool reported = false;
-  while (true) {
-    const bool stopping = stop_.load();
-    std::size_t n;
-    while ((n = log_queue_.Pop(batch)) > 0) {
-      if (!logger.Write(std::span(batch.data(), n)) && !reported) {
-        Status(mav::kSeverityError, "logger: storage write failed");
-        reported = true;
-      }
+  std::size_t n;
+  while ((n = log_queue_.Pop(log_batch_)) > 0) {
+    if (!logger_->Write(std::span(log_batch_.data(), n)) && !logger_reported_) {
+      Status(mav::kSeverityError, "logger: storage write failed");
+      logger_reported_ = true;
     }
-    if (stopping) break;
-    hal_.clock->SleepUntilUs(hal_.clock->MonotonicUs() + 50000);
   }
 }
 
@@ -599,11 +569,11 @@ mav::ParserStats Firmware::parser_stats() const {
   return parser_stats_snapshot_;
 }
 
-void Firmware::ReceiveLoop() {
-  std::array<std::uint8_t, 2048> buf{};
-  while (!stop_.load()) {
-    const long n = hal_.socket->Receive(buf, 50);
-    if (n <= 0) continue;
+void Firmware::ReceiveStep(int timeout_ms) {
+  std::array<std::uint8_t, 512> buf{};
+  {
+    const long n = hal_.socket->Receive(buf, timeout_ms);
+    if (n <= 0) return;
     const std::uint64_t now_ts = mav::SigningTimestampFromUnixUs(hal_.clock->UnixUs());
     link_.Receive(std::span<const std::uint8_t>(buf.data(), static_cast<std::size_t>(n)), now_ts,
                   [this](const mav::FrameView& f, const mav::Message& m) { HandleMessage(f, m); });
@@ -827,91 +797,34 @@ void Firmware::SendTelemetry(std::int64_t now_us, int tick) {
   }
 }
 
-void Firmware::SendLoop() {
+std::int64_t Firmware::SendStep(std::int64_t now) {
   const std::int64_t period_us = static_cast<std::int64_t>(1e6 / options_.telemetry_rate_hz);
-  std::int64_t next = hal_.clock->MonotonicUs();
-  int tick = 0;
-  mav::StatustextAssembler texts;  // the console shows each text whole, as the ground does
-  while (!stop_.load()) {
-    // Drain the outbox promptly (ACKs), then telemetry at the tick.
-    for (;;) {
-      mav::Message m;
-      {
-        std::unique_lock lock(outbox_mutex_);
-        if (outbox_count_ == 0) break;
-        m = outbox_[outbox_head_];
-        outbox_head_ = (outbox_head_ + 1) % kOutboxCapacity;
-        --outbox_count_;
-      }
-      if (const auto* st = std::get_if<mav::Statustext>(&m)) {
-        for (const auto& t : texts.Add(options_.link.sysid, options_.link.compid, *st)) {
-          std::fprintf(stderr, "ugv-firmware: %s\n", t.text.c_str());
-        }
-      }
-      SendFrame(m);
+  // Drain the outbox promptly (ACKs), then telemetry at the tick.
+  for (;;) {
+    mav::Message m;
+    {
+      std::lock_guard lock(outbox_mutex_);
+      if (outbox_count_ == 0) break;
+      m = outbox_[outbox_head_];
+      outbox_head_ = (outbox_head_ + 1) % kOutboxCapacity;
+      --outbox_count_;
     }
-    const std::int64_t now = hal_.clock->MonotonicUs();
-    if (now >= next) {
-      SendTelemetry(now, tick++);
-      next += period_us;
-      if (now - next > 10 * period_us) next = now + period_us;
+#if !defined(UGV_BARE_METAL)
+    if (const auto* st = std::get_if<mav::Statustext>(&m)) {
+      for (const auto& t : console_texts_.Add(options_.link.sysid, options_.link.compid, *st)) {
+        std::fprintf(stderr, "ugv-firmware: %s\n", t.text.c_str());
+      }
     }
-    std::unique_lock lock(outbox_mutex_);
-    const std::int64_t wait = std::max<std::int64_t>(0, next - hal_.clock->MonotonicUs());
-    outbox_cv_.wait_for(lock, std::chrono::microseconds(wait),
-                        [this] { return outbox_count_ > 0 || stop_.load(); });
+#endif
+    SendFrame(m);
   }
-}
-
-// --- Shell threads. ---
-
-void Firmware::TerminalLoop() {
-  Shell shell(*this);
-  shell.RunSession(*hal_.terminal, stop_);
-}
-
-void Firmware::ShellServerLoop() {
-  // Each session runs in its own thread; a finished one (the client closed) is
-  // joined and its slot reused before the next client is admitted.
-  struct Session {
-    std::thread thread;
-    std::shared_ptr<std::atomic<bool>> done;
-  };
-  std::vector<Session> sessions;
-  auto reap = [&] {
-    for (auto it = sessions.begin(); it != sessions.end();) {
-      if (it->done->load()) {
-        it->thread.join();
-        it = sessions.erase(it);
-      } else {
-        ++it;
-      }
-    }
-    shell_sessions_.store(static_cast<int>(sessions.size()));
-  };
-  while (!stop_.load()) {
-    std::unique_ptr<ShellIo> io = hal_.shell_server->Accept(100);
-    reap();
-    if (!io) continue;
-    if (sessions.size() >= static_cast<std::size_t>(kMaxShellSessions)) {
-      io->Write(fmt::format("too many shell sessions: {} are open, the limit; close one and retry\n",
-                            kMaxShellSessions));
-      continue;  // closes the connection
-    }
-    auto done = std::make_shared<std::atomic<bool>>(false);
-    std::shared_ptr<ShellIo> shared(std::move(io));
-    sessions.push_back({std::thread([this, shared, done] {
-                          hal_.platform->RegisterThread("shell_session");
-                          Shell shell(*this);
-                          shell.RunSession(*shared, stop_);
-                          hal_.platform->UnregisterThread();
-                          done->store(true);
-                        }),
-                        done});
-    shell_sessions_.store(static_cast<int>(sessions.size()));
+  std::int64_t& next = telemetry_next_us_;
+  if (now >= next) {
+    SendTelemetry(now, telemetry_tick_++);
+    next += period_us;
+    if (now - next > 10 * period_us) next = now + period_us;
   }
-  for (auto& s : sessions) s.thread.join();
-  shell_sessions_.store(0);
+  return next;
 }
 
 }  // namespace ugv::firmware

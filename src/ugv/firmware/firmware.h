@@ -3,15 +3,19 @@
 // GlobalData, logger, MAVLink link to the companion, failsafes and the
 // magnetometer calibration, on top of the HAL only.
 //
-// Threads (all stop cleanly on RequestStop):
-//   sensing    (>= 100 Hz) HAL sensors -> GlobalData, logger queue, sensor health
+// Tasks: each loop of the runtime is a step function with a period (kTasks
+// below); the core (firmware.cpp) has no thread of its own. The host runs each
+// task on a thread (host/firmware_threads.cpp: Run); the microcontroller runs
+// them on a fixed-priority run-to-completion scheduler driven by SysTick
+// (mcu/common/scheduler.h). All stop cleanly on RequestStop.
+//   sensing    (100 Hz)    HAL sensors -> GlobalData, logger queue, sensor health
 //   actuation  (100 Hz)    state + commands -> PWM; link-loss failsafe
-//   net_rx                 UDP -> MAVLink parser/signing policy -> commands, ACKs
-//   net_tx     (50 Hz)     telemetry and the outbox (ACK, STATUSTEXT) -> UDP
-//   logger                 queue -> storage (CSV, rotation)
-//   shell, shell_tcp       the command line (shell.h)
-//   the caller's thread    SYS_INIT, SYS_STARTUP, then supervision (calibration
-//                          fit, failure recovery, reboot)
+//   net_rx                 datagrams (UDP, UART) -> MAVLink parser/signing policy -> commands, ACKs
+//   net_tx     (50 Hz)     telemetry and the outbox (ACK, STATUSTEXT) -> link
+//   logger     (20 Hz)     queue -> storage (CSV, rotation)
+//   supervise  (50 Hz)     calibration fit, failure recovery, reboot
+//   shell, shell_tcp       the command line (shell.h; threads on the host only)
+// Start() runs SYS_INIT and SYS_STARTUP before the tasks; Finish() after them.
 //
 // Failsafes (docs/firmware.md has the table):
 //   link loss  armed in RUN_AUTO/RUN_MANUAL and no valid HEARTBEAT or command for
@@ -29,20 +33,22 @@
 
 #include <array>
 #include <atomic>
-#include <condition_variable>
 #include <cstdint>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
-#include <thread>
 #include <vector>
+#if !defined(UGV_BARE_METAL)
+#include <thread>
+#endif
 
+#include "ugv/firmware/capacity.h"
 #include "ugv/firmware/commander.h"
 #include "ugv/firmware/fsm.h"
 #include "ugv/firmware/global_data.h"
 #include "ugv/firmware/hal.h"
 #include "ugv/firmware/logger.h"
+#include "ugv/firmware/sync.h"
 #include "ugv/mavlink/link.h"
 #include "ugv/navigation/mag_calibration.h"
 
@@ -78,6 +84,16 @@ struct JitterStats {
   double p50_us = 0, p99_us = 0, max_us = 0;  ///< |actual period - nominal period|
 };
 
+/// One loop of the runtime: its nominal period (0 = event driven: as often as
+/// the scheduler can) and its priority (higher runs first on the MCU; the
+/// host's SCHED_FIFO priority when not 0).
+struct TaskSpec {
+  const char* name;
+  std::int64_t period_us;
+  int priority;
+};
+enum TaskId : int { kTaskSensing, kTaskActuation, kTaskReceive, kTaskSend, kTaskLogger, kTaskSupervise, kTaskCount };
+
 /// Concurrent sessions of the shell server; one more is refused with a message.
 inline constexpr int kMaxShellSessions = 8;
 
@@ -94,10 +110,33 @@ class Firmware {
   Firmware(const Firmware&) = delete;
   Firmware& operator=(const Firmware&) = delete;
 
-  /// Runs SYS_INIT, SYS_STARTUP and then the operative states until stopped.
+  /// Runs SYS_INIT, SYS_STARTUP and then the tasks on threads until stopped
+  /// (host only: host/firmware_threads.cpp).
   StopReason Run();
   void RequestStop(StopReason reason);
   bool running() const { return started_.load() && !stop_.load(); }
+  bool stop_requested() const { return stop_.load(std::memory_order_relaxed); }
+
+  // --- The tasks, for a scheduler (Run on the host, mcu/common on the MCU). ---
+  /// Periods and priorities of the tasks (from the options), indexed by TaskId.
+  std::array<TaskSpec, kTaskCount> tasks() const;
+  /// SYS_INIT and SYS_STARTUP; the tasks may run afterwards. Returns whether the
+  /// logger task has work (a mounted storage with logging on).
+  bool Start();
+  /// One period of sensing / actuation at monotonic time now_us.
+  void SensingStep(std::int64_t now_us);
+  void ActuationStep(std::int64_t now_us);
+  /// One read of the link (waits up to timeout_ms; 0 polls) and its messages.
+  void ReceiveStep(int timeout_ms);
+  /// Sends the outbox, then telemetry when due; returns the monotonic time the
+  /// next telemetry is due.
+  std::int64_t SendStep(std::int64_t now_us);
+  /// Writes the queued log records to the storage.
+  void LoggerStep();
+  /// Supervision: calibration fit, failure recovery, reboot, external stop.
+  void SuperviseStep(std::int64_t now_us);
+  /// After the tasks stopped: PWM 0, disarmed.
+  StopReason Finish();
 
   // --- The API of the shell and of the MAVLink command handler. ---
   FsmState state() const { return state_.load(); }
@@ -134,14 +173,8 @@ class Firmware {
  private:
   bool Transition(FsmEvent event);
   void EnterFailure(FsmEvent event, std::string_view text);
-  void SensingLoop();
-  void ActuationLoop();
-  void ReceiveLoop();
-  void SendLoop();
-  void LoggerLoop();
   void TerminalLoop();
   void ShellServerLoop();
-  void Supervise();
   void FinishCalibration();
   void HandleMessage(const mavlink::FrameView& frame, const mavlink::Message& m);
   void HandleCommand(const mavlink::FrameView& frame, const mavlink::CommandLong& c);
@@ -149,8 +182,12 @@ class Firmware {
   void PushOutboxLocked(const mavlink::Message& m);
   void SendTelemetry(std::int64_t now_us, int tick);
   void SendFrame(const mavlink::Message& m);
-  void StartThread(const char* name, void (Firmware::*loop)());
+#if !defined(UGV_BARE_METAL)
+  template <class Step>
+  void StartThread(const char* name, Step step);
   void StopThreads();
+  std::vector<std::thread> threads_;
+#endif
 
   Hal hal_;
   FirmwareOptions options_;
@@ -158,50 +195,58 @@ class Firmware {
   GlobalData data_;
   RecordQueue log_queue_;
   mavlink::Link link_;
-  mutable std::mutex link_stats_mutex_;
+  mutable Mutex link_stats_mutex_;
   mavlink::LinkStats link_stats_snapshot_;
   mavlink::ParserStats parser_stats_snapshot_;
 
   std::atomic<FsmState> state_{FsmState::kInit};
-  std::mutex fsm_mutex_;
+  Mutex fsm_mutex_;
   std::atomic<bool> stop_{false};
   std::atomic<bool> started_{false};
   std::atomic<StopReason> stop_reason_{StopReason::kNone};
   std::int64_t start_us_ = 0;
-  std::vector<std::thread> threads_;
   std::string storage_problem_;  ///< set in SYS_INIT, constant afterwards
   bool logging_ = false;         ///< set in SYS_INIT before the loops start
   std::atomic<int> shell_sessions_{0};
   std::atomic<std::uint16_t> status_id_{0};  ///< id of the last chunked STATUSTEXT
 
   // Calibration state: sensing collects, the supervisor fits.
-  static constexpr std::size_t kMaxCalSamples = 6000;
   std::array<std::array<double, 2>, kMaxCalSamples> cal_samples_{};
   std::size_t cal_count_ = 0;
   double cal_turned_rad_ = 0.0;
   std::int64_t cal_start_us_ = 0;
   enum CalPhase : int { kCalIdle, kCalCollecting, kCalCollected, kCalTimedOut };
   std::atomic<int> cal_phase_{kCalIdle};
-  mutable std::mutex cal_mutex_;
+  mutable Mutex cal_mutex_;
   MagCalibration calibration_;  ///< guarded by cal_mutex_ (read by sensing with try-free copy below)
   std::atomic<bool> calibration_valid_{false};
   std::string cal_message_;
   std::atomic<std::int64_t> reboot_at_us_{0};
 
-  // Outbox to the sender thread.
-  static constexpr std::size_t kOutboxCapacity = 64;
-  std::mutex outbox_mutex_;
-  std::condition_variable outbox_cv_;
+  // Outbox to the sender task.
+  Mutex outbox_mutex_;
+  Signal outbox_signal_;
   std::array<mavlink::Message, kOutboxCapacity> outbox_{};
   std::size_t outbox_head_ = 0, outbox_count_ = 0;
 
   // Sensing-period jitter histogram (10 µs bins), written by the sensing thread.
-  static constexpr std::size_t kJitterBins = 10000;
   std::array<std::atomic<std::uint32_t>, kJitterBins> jitter_bins_{};
   std::atomic<double> jitter_max_us_{0.0};
   std::atomic<double> actuation_max_period_us_{0.0};
   std::int64_t sensors_ok_since_us_ = 0;
   std::atomic<bool> realtime_sensing_{false};
+
+  // State of the steps between periods.
+  std::int64_t sensing_last_wake_us_ = 0, actuation_last_wake_us_ = 0;
+  SensorData sensing_sample_;
+  SystemFlags sensing_seen_;
+  bool pwm_ok_seen_ = false;
+  std::int64_t telemetry_next_us_ = 0;
+  int telemetry_tick_ = 0;
+  mavlink::StatustextAssembler console_texts_;  ///< the console shows each text whole
+  std::unique_ptr<StorageLogger> logger_;
+  std::array<LogRecord, 32> log_batch_{};
+  bool logger_reported_ = false;
 
  public:
   /// Whether the OS granted real-time scheduling to the sensing thread.

@@ -9,6 +9,7 @@
 
 #include "ugv/firmware/fsm.h"
 #include "ugv/firmware/hal.h"
+#include "ugv/firmware/sync.h"
 
 namespace ugv::firmware {
 
@@ -71,7 +72,7 @@ class GlobalData {
   }
 
  private:
-  mutable std::mutex mutex_;
+  mutable Mutex mutex_;
   SensorData sensors_;
   ActuationData actuation_;
   CommandData commands_;

@@ -15,8 +15,10 @@
 #include <mutex>
 #include <string>
 
+#include "ugv/firmware/capacity.h"
 #include "ugv/firmware/global_data.h"
 #include "ugv/firmware/hal.h"
+#include "ugv/firmware/sync.h"
 
 namespace ugv::firmware {
 
@@ -29,14 +31,14 @@ struct LogRecord {
 /// Bounded multi-producer queue; when full, new records are counted as dropped.
 class RecordQueue {
  public:
-  static constexpr std::size_t kCapacity = 1024;
+  static constexpr std::size_t kCapacity = kLogQueueCapacity;
   bool Push(const LogRecord& r);
   /// Moves up to out.size() records into out; returns how many.
   std::size_t Pop(std::span<LogRecord> out);
   std::uint64_t dropped() const;
 
  private:
-  mutable std::mutex mutex_;
+  mutable Mutex mutex_;
   std::array<LogRecord, kCapacity> ring_{};
   std::size_t head_ = 0, count_ = 0;
   std::uint64_t dropped_ = 0;

@@ -6,7 +6,7 @@ namespace ugv::mavlink {
 
 Link::Link(const LinkConfig& config) : config_(config), parser_(&KnownCrcExtra) {
   if (config.require_signing && !config.key) {
-    throw InputError("MAVLink link: require_signing needs a signing key");
+    RaiseInputError("MAVLink link: require_signing needs a signing key");
   }
   if (config.key) {
     signer_.emplace(*config.key, config.link_id);

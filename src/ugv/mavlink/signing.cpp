@@ -1,7 +1,5 @@
 #include "ugv/mavlink/signing.h"
 
-#include <openssl/evp.h>
-
 #include <algorithm>
 #include <cstring>
 
@@ -32,27 +30,13 @@ std::optional<SecretKey> ParseHexKey(std::string_view text) {
   return key;
 }
 
-Sha256::Sha256() {
-  ctx_ = EVP_MD_CTX_new();
-  md_ = EVP_MD_fetch(nullptr, "SHA256", nullptr);
-  UGV_DEMAND(ctx_ != nullptr && md_ != nullptr);
-}
-
-Sha256::~Sha256() {
-  EVP_MD_free(static_cast<EVP_MD*>(md_));
-  EVP_MD_CTX_free(static_cast<EVP_MD_CTX*>(ctx_));
-}
-
 void Sha256::Signature48(const SecretKey& key, const std::uint8_t* data, std::size_t len,
                          std::uint8_t out[6]) {
-  auto* ctx = static_cast<EVP_MD_CTX*>(ctx_);
-  unsigned char digest[EVP_MAX_MD_SIZE];
-  unsigned int digest_len = 0;
-  const bool ok = EVP_DigestInit_ex(ctx, static_cast<EVP_MD*>(md_), nullptr) == 1 &&
-                  EVP_DigestUpdate(ctx, key.data(), key.size()) == 1 &&
-                  EVP_DigestUpdate(ctx, data, len) == 1 &&
-                  EVP_DigestFinal_ex(ctx, digest, &digest_len) == 1;
-  UGV_DEMAND(ok && digest_len == 32);
+  std::uint8_t digest[Sha256Digest::kDigestLen];
+  digest_.Reset();
+  digest_.Update(key.data(), key.size());
+  digest_.Update(data, len);
+  digest_.Final(digest);
   std::memcpy(out, digest, 6);
 }
 

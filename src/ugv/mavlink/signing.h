@@ -18,7 +18,8 @@
 //     (else kStale); the local timestamp is max(own clock, newest accepted).
 // What to do with unsigned frames is the caller's policy (see link.h).
 //
-// SHA-256 comes from OpenSSL (libcrypto); no OpenSSL type leaks into this header.
+// SHA-256 is the project's own (sha256.h): no library, so the same code signs on
+// the microcontroller.
 
 #include <array>
 #include <cstdint>
@@ -27,6 +28,7 @@
 #include <string_view>
 
 #include "ugv/mavlink/frame.h"
+#include "ugv/mavlink/sha256.h"
 
 namespace ugv::mavlink {
 
@@ -46,20 +48,15 @@ constexpr std::uint64_t SigningTimestampFromUnixUs(std::uint64_t unix_us) {
   return unix_us > epoch_us ? (unix_us - epoch_us) / 10 : 0;
 }
 
-/// A reusable SHA-256 context (one per thread that signs or verifies).
+/// The MAVLink signature hash (one per thread that signs or verifies).
 class Sha256 {
  public:
-  Sha256();
-  ~Sha256();
-  Sha256(const Sha256&) = delete;
-  Sha256& operator=(const Sha256&) = delete;
   /// The first 6 bytes of SHA-256(key + data).
   void Signature48(const SecretKey& key, const std::uint8_t* data, std::size_t len,
                    std::uint8_t out[6]);
 
  private:
-  void* ctx_;  // EVP_MD_CTX
-  void* md_;   // EVP_MD (fetched once)
+  Sha256Digest digest_;
 };
 
 class FrameSigner {

@@ -7,7 +7,9 @@
 #include <fmt/format.h>
 
 #include "ugv/core/error.h"
+#if !defined(UGV_BARE_METAL)  // the microcontroller image uses the compiled-in defaults
 #include "ugv/core/yaml_io.h"
+#endif
 
 namespace ugv {
 namespace {
@@ -79,16 +81,17 @@ void ValidateTwinParams(const TwinParams& p_in) {
   TwinParams p = p_in;
   for (const ParamRef& r : ParamTable(p)) {
     if (!std::isfinite(*r.value) || *r.value < r.min || *r.value > r.max)
-      throw InputError(fmt::format("twin parameter {}.{} = {} is outside [{}, {}]", r.group, r.key,
-                                   *r.value, r.min, r.max));
+      RaiseInputError(fmt::format("twin parameter {}.{} = {} is outside [{}, {}]", r.group, r.key,
+                                  *r.value, r.min, r.max));
   }
   for (const TwinSideParams* s : {&p.left, &p.right}) {
     if (s->stiction_n_m < s->coulomb_friction_n_m)
-      throw InputError("twin parameter stiction_n_m must be >= coulomb_friction_n_m");
+      RaiseInputError("twin parameter stiction_n_m must be >= coulomb_friction_n_m");
   }
-  if (p.encoder_counts_per_rev < 1) throw InputError("twin parameter sensors.encoder_counts_per_rev must be >= 1");
+  if (p.encoder_counts_per_rev < 1) RaiseInputError("twin parameter sensors.encoder_counts_per_rev must be >= 1");
 }
 
+#if !defined(UGV_BARE_METAL)
 TwinParams LoadTwinParams(const std::string& path) {
   YamlMap root(LoadYamlFile(path), path);
   TwinParams p;
@@ -133,6 +136,7 @@ std::string TwinParamsToYaml(const TwinParams& p_in, int indent) {
 }
 
 std::string DefaultTwinParamsPath() { return std::string(UGV_SOURCE_DIR) + "/config/devastator_twin.yaml"; }
+#endif
 
 DevastatorTwin::DevastatorTwin(TwinParams params, std::uint64_t seed)
     : params_(std::move(params)), seed_(seed), rng_(seed) {

@@ -1,84 +1,27 @@
 #pragma once
 // The host HAL: the firmware's hardware implemented on the digital twin (software
-// in the loop; this file) and POSIX (posix_hal.h), with the UDP link of io/, wired
-// into one Hal by HostHal.
-//
-// The twin advances in real time: every sensor read first integrates the twin
-// from the previous read to now with the PWM last written (reads within 1 ms
-// share one sample), so sensing, actuation and the twin stay consistent
-// without a thread of their own.
+// in the loop; ../twin_devices.h, shared with the emulated microcontroller) and
+// POSIX (posix_hal.h), with the UDP link of io/, wired into one Hal by HostHal.
 
-#include <atomic>
 #include <cstdint>
 #include <memory>
-#include <mutex>
 #include <string>
 
 #include "ugv/firmware/hal.h"
 #include "ugv/firmware/host/posix_hal.h"
+#include "ugv/firmware/twin_devices.h"
 #include "ugv/io/udp_socket.h"
 #include "ugv/model/twin.h"
 
 namespace ugv::firmware::host {
 
-enum class SensorKind { kEncoders, kImu, kMagnetometer };
-
-/// The simulated robot shared by the HAL parts below.
-class TwinWorld {
- public:
-  TwinWorld(TwinParams params, std::uint64_t seed, Clock& clock);
-  void SetPwm(double left_us, double right_us);
-  /// Integrates the twin up to now and returns a copy of its sensors and truth.
-  void Sample(TwinSensors* sensors, TwinTruth* truth);
-  /// Fault injection for tests: an offline sensor's reads fail.
-  void SetOffline(SensorKind kind, bool offline);
-  bool offline(SensorKind kind) const;
-  const TwinParams& params() const { return twin_.params(); }
-
- private:
-  Clock& clock_;
-  mutable std::mutex mutex_;
-  DevastatorTwin twin_;
-  double pwm_left_us_ = 0.0, pwm_right_us_ = 0.0;
-  std::int64_t last_us_ = 0;
-  std::atomic<bool> offline_[3] = {false, false, false};
-};
-
-class TwinPwm final : public PwmOut {
- public:
-  explicit TwinPwm(TwinWorld& w) : w_(w) {}
-  bool Write(double left_us, double right_us) override;
- private:
-  TwinWorld& w_;
-};
-class TwinEncoders final : public Encoders {
- public:
-  explicit TwinEncoders(TwinWorld& w) : w_(w) {}
-  bool Read(EncoderReading& out) override;
- private:
-  TwinWorld& w_;
-};
-class TwinImu final : public Imu {
- public:
-  explicit TwinImu(TwinWorld& w) : w_(w) {}
-  bool Read(ImuReading& out) override;
- private:
-  TwinWorld& w_;
-};
-class TwinMagnetometer final : public Magnetometer {
- public:
-  explicit TwinMagnetometer(TwinWorld& w) : w_(w) {}
-  bool Read(MagReading& out) override;
- private:
-  TwinWorld& w_;
-};
-class TwinTruthSource final : public TruthSource {
- public:
-  explicit TwinTruthSource(TwinWorld& w) : w_(w) {}
-  bool Read(TruthReading& out) override;
- private:
-  TwinWorld& w_;
-};
+using firmware::SensorKind;
+using firmware::TwinEncoders;
+using firmware::TwinImu;
+using firmware::TwinMagnetometer;
+using firmware::TwinPwm;
+using firmware::TwinTruthSource;
+using firmware::TwinWorld;
 
 /// Everything of the host HAL in one object, wired to a Hal.
 struct HostHalOptions {
