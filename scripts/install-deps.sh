@@ -18,6 +18,8 @@ packages=(
   libfmt-dev libspdlog-dev libmatio-dev libssl-dev libboost-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox tmux
+  # The Cortex-M4F firmware images and their emulation (docs/firmware.md).
+  gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
 )
 # node-mavlink (the MAVLink interoperability peer in tests) needs Node.js and npm;
 # machines that already carry a Node.js outside Debian's packages keep theirs.

@@ -741,12 +741,12 @@ void Firmware::SendTelemetry(std::int64_t now_us, int tick) {
                                   mav::kSensorLogging | mav::kSensorPrearmCheck;
     ss.sensors_present = present;
     ss.sensors_enabled = present;
-    ss.sensors_health = (fl.imu_online ? mav::kSensor3dGyro | mav::kSensor3dAccel : 0u) |
-                        (fl.magnetometer_online && fl.magnetometer_calibrated ? mav::kSensor3dMag : 0u) |
-                        (fl.pwm_active ? mav::kSensorMotorOutputs : 0u) |
-                        (fl.encoders_online ? mav::kSensorPropulsion : 0u) |
-                        (fl.logger_running ? mav::kSensorLogging : 0u) |
-                        (Commander::CheckArming(fl, st).ok ? mav::kSensorPrearmCheck : 0u);
+    ss.sensors_health = (fl.imu_online ? mav::kSensor3dGyro | mav::kSensor3dAccel : std::uint32_t{0}) |
+                        (fl.magnetometer_online && fl.magnetometer_calibrated ? mav::kSensor3dMag : std::uint32_t{0}) |
+                        (fl.pwm_active ? mav::kSensorMotorOutputs : std::uint32_t{0}) |
+                        (fl.encoders_online ? mav::kSensorPropulsion : std::uint32_t{0}) |
+                        (fl.logger_running ? mav::kSensorLogging : std::uint32_t{0}) |
+                        (Commander::CheckArming(fl, st).ok ? mav::kSensorPrearmCheck : std::uint32_t{0});
     const mav::ParserStats ps = parser_stats();
     ss.errors_comm = static_cast<std::uint16_t>(std::min<std::uint64_t>(ps.bad_checksum, 65535));
     SendFrame(ss);

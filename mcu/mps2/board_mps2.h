@@ -1,0 +1,27 @@
+#pragma once
+// QEMU mps2-an386 board: CMSDK APB UARTs (ARM DDI 0479C, "Cortex-M System
+// Design Kit", §4.3 UART) at 0x40004000 + 0x1000·n; in QEMU UART n is the n-th
+// -serial chardev. UART0 carries MAVLink; the console is semihosting.
+
+#include "../common/uart_link.h"
+
+namespace ugv::mcu::mps2 {
+
+class CmsdkUart final : public UartPort {
+ public:
+  explicit CmsdkUart(std::uintptr_t base) : base_(base) {}
+  /// Enables TX, RX and the RX interrupt (IRQ rx_irq).
+  void Init(int rx_irq);
+  void WriteBlocking(const std::uint8_t* data, std::size_t len) override;
+  /// Drains the receive register into the socket's ring (the RX interrupt).
+  void ServiceRx(UartDatagramSocket& sink);
+
+ private:
+  std::uintptr_t base_;
+};
+
+CmsdkUart& MavlinkUart();
+/// The socket fed by UART0's receive interrupt.
+UartDatagramSocket& MavlinkSocket();
+
+}  // namespace ugv::mcu::mps2
