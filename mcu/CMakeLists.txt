@@ -73,3 +73,6 @@ endfunction()
 # QEMU mps2-an386: the firmware on the twin (simulation in hardware).
 ugv_mcu_image(ugv_fw_mps2 ${CMAKE_CURRENT_SOURCE_DIR}/mps2/mps2.ld mps2/board_mps2.cpp mps2/sih_main.cpp)
 target_link_libraries(ugv_fw_mps2 PRIVATE ugv_mcu_twin)
+
+# NXP FRDM-K64F: the board-support layer (compiled and linked; untested on hardware).
+ugv_mcu_image(ugv_fw_k64f ${CMAKE_CURRENT_SOURCE_DIR}/k64f/k64f.ld k64f/board_k64f.cpp)

@@ -4,7 +4,10 @@
 // whatever happens, and reports the mission metrics, the EKF's error against
 // the twin's ground truth, and plots beside the NARX-plant simulation.
 
+#include <unistd.h>
+
 #include <chrono>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -17,6 +20,7 @@
 #include "command.h"
 #include "interrupt.h"
 #include "process.h"
+#include "serial_bridge.h"
 #include "sim_options.h"
 #include "sim_report.h"
 #include "ugv/core/error.h"
@@ -43,6 +47,8 @@ struct Options {
   double kill_companion_after_s = 0.0;
   bool json = false;
   bool no_plots = false;
+  std::string firmware = "host";  ///< host: ugv-firmware; qemu: the Cortex-M4F image in QEMU
+  std::string firmware_image;     ///< qemu: the image (default: the build's mcu/ugv_fw_mps2.elf)
 };
 
 // After the companion is killed, listens where it listened and reports when
@@ -115,10 +121,38 @@ int RunSitl(const Options& o) {
   int comp_port = io::FreeUdpPort();
   while (comp_port == fw_port) comp_port = io::FreeUdpPort();
 
-  ChildProcess firmware({bin + "/ugv-firmware", "--udp-local", fmt::format("127.0.0.1:{}", fw_port), "--udp-remote",
-                         fmt::format("127.0.0.1:{}", comp_port), "--storage", dir + "/storage", "--shell-port", "0",
-                         "--no-terminal", "--seed", std::to_string(o.sim.seed)},
-                        dir + "/firmware.log", dir + "/firmware.log");
+  std::vector<std::string> fw_args = {bin + "/ugv-firmware", "--udp-local", fmt::format("127.0.0.1:{}", fw_port),
+                                      "--udp-remote", fmt::format("127.0.0.1:{}", comp_port), "--storage",
+                                      dir + "/storage", "--shell-port", "0", "--no-terminal", "--seed",
+                                      std::to_string(o.sim.seed)};
+  int serial_port = 0;
+  if (o.firmware == "qemu") {
+    // The emulated Cortex-M4 board: the image's UART0 is a TCP server the bridge
+    // connects to; no -icount: the guest runs on the host's real-time clock.
+    const std::string image = o.firmware_image.empty() ? bin + "/../mcu/ugv_fw_mps2.elf" : o.firmware_image;
+    if (!fs::exists(image)) {
+      RaiseInputError(fmt::format("firmware image '{}' not found (build it with scripts/build-mcu.sh)", image));
+    }
+    std::string qemu;
+    for (std::string_view path = std::getenv("PATH") ? std::getenv("PATH") : "/usr/bin"; qemu.empty();) {
+      const std::size_t colon = path.find(':');
+      const std::string candidate = std::string(path.substr(0, colon)) + "/qemu-system-arm";
+      if (::access(candidate.c_str(), X_OK) == 0) qemu = candidate;
+      if (colon == std::string_view::npos) break;
+      path.remove_prefix(colon + 1);
+    }
+    if (qemu.empty()) RaiseInputError("qemu-system-arm not found on PATH (scripts/install-deps.sh installs it)");
+    serial_port = io::FreeUdpPort();
+    fw_args = {qemu, "-M", "mps2-an386", "-kernel", image, "-nographic", "-monitor", "none",
+               "-semihosting-config", "enable=on,target=native", "-serial",
+               fmt::format("tcp:127.0.0.1:{},server=on,wait=off", serial_port)};
+  }
+  ChildProcess firmware(fw_args, dir + "/firmware.log", dir + "/firmware.log");
+  std::unique_ptr<SerialBridge> bridge;
+  if (serial_port > 0) {
+    bridge = std::make_unique<SerialBridge>(serial_port, io::SocketAddress{"127.0.0.1", fw_port},
+                                            io::SocketAddress{"127.0.0.1", comp_port}, 10.0);
+  }
   ChildProcess companion({bin + "/ugv-companion", "--mission", o.sim.mission, "--controller",
                           o.sim.controller, "--udp-local", fmt::format("127.0.0.1:{}", comp_port), "--udp-remote",
                           fmt::format("127.0.0.1:{}", fw_port), "--out", dir},
@@ -135,6 +169,7 @@ int RunSitl(const Options& o) {
   // Calibration (~5 s), the mission and the shutdown handshake.
   const bool done = companion.Wait(mission.timeout_s + 90.0, InterruptScope::flag());
   if (!done) companion.Stop(2.0);
+  bridge.reset();
   const bool fw_clean = firmware.Stop(5.0);
   if (InterruptScope::requested()) {
     std::fflush(stdout);
@@ -157,6 +192,7 @@ int RunSitl(const Options& o) {
   }
   j["mission"] = mission.name;
   j["controller"] = o.sim.controller;
+  j["firmware"] = o.firmware;
   j["firmware_stopped_cleanly"] = fw_clean;
   j["companion_exit_status"] = companion.exit_status();
 
@@ -216,6 +252,12 @@ const bool kRegistered = RegisterCommand({
           ->check(CLI::Range(0.0, 600.0));
       app.add_flag("--no-plots", o->no_plots, "Skip the plots");
       app.add_flag("--json", o->json, "Print one JSON object");
+      app.add_option("--firmware", o->firmware,
+                     "host: ugv-firmware on the twin; qemu: the Cortex-M4F image (twin compiled in) in QEMU")
+          ->capture_default_str()
+          ->check(CLI::IsMember({"host", "qemu"}));
+      app.add_option("--firmware-image", o->firmware_image,
+                     "With --firmware qemu: the image (default: mcu/ugv_fw_mps2.elf of the build)");
       return [o]() { return RunSitl(*o); };
     },
 });

@@ -31,14 +31,16 @@ namespace mps2 {
 
 void CmsdkUart::Init(int rx_irq) {
   cm::Reg(base_ + kBaudDiv) = kSysClkHz / 115200;
-  cm::Reg(base_ + kCtrl) = 0x1 | 0x2 | 0x8;
+  cm::Reg(base_ + kCtrl) = 0x1 | 0x2 | 0x4 | 0x8;  // TX, RX, TX and RX interrupts
   cm::EnableIrq(rx_irq);
+  cm::EnableIrq(rx_irq + 1);  // TX: wakes the writer below
 }
 
 void CmsdkUart::WriteBlocking(const std::uint8_t* data, std::size_t len) {
   for (std::size_t i = 0; i < len; ++i) {
-    while (cm::Reg(base_ + kState) & 0x1) {
-    }
+    // Sleep until the TX interrupt says the register is free: spinning on the
+    // register would keep the emulator's device thread from serving the line.
+    while (cm::Reg(base_ + kState) & 0x1) cm::WaitForInterrupt();
     cm::Reg(base_ + kData) = data[i];
   }
 }
@@ -88,4 +90,5 @@ const char* BoardDescription() { return "ARM MPS2 AN386 (Cortex-M4F), emulated b
 
 }  // namespace ugv::mcu
 
+extern "C" void Irq1_Handler() { ugv::mcu::cm::Reg(0x40004000 + 0x0C) = 0x1; }  // UART0 TX: clear
 extern "C" void Irq0_Handler() { ugv::mcu::mps2::MavlinkUart().ServiceRx(ugv::mcu::mps2::MavlinkSocket()); }
