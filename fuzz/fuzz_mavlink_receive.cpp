@@ -366,7 +366,7 @@ void DrainOutbox(fw::Firmware& f) {
       std::lock_guard lock(f.outbox_mutex_);
       if (f.outbox_count_ == 0) break;
       m = f.outbox_[f.outbox_head_];
-      f.outbox_head_ = (f.outbox_head_ + 1) % fw::Firmware::kOutboxCapacity;
+      f.outbox_head_ = (f.outbox_head_ + 1) % fw::kOutboxCapacity;
       --f.outbox_count_;
     }
     f.SendFrame(m);
