@@ -72,9 +72,9 @@ void PrintImport(const FirmwareLogImport& r, const ImportOptions& o, const std::
     validation += e.role == ExperimentRole::kValidation;
     seconds += static_cast<double>(e.time_s.size()) * o.import.sample_time_s;
   }
-  fmt::print("imported {} experiments ({} estimation, {} validation, {:.1f} s) from {} into {}\n",
-             r.experiments.size(), r.experiments.size() - static_cast<std::size_t>(validation), validation, seconds,
-             what, o.out);
+  fmt::print("imported {} experiment{} ({} estimation, {} validation, {:.1f} s) from {} into {}\n",
+             r.experiments.size(), r.experiments.size() == 1 ? "" : "s",
+             r.experiments.size() - static_cast<std::size_t>(validation), validation, seconds, what, o.out);
   for (const FirmwareExperiment& e : r.experiments) {
     fmt::print("  {:<10} {:<10} {:6.1f} s from {} time {:.3f} s\n", e.name,
                e.role == ExperimentRole::kValidation ? "validation" : "estimation",

@@ -1,0 +1,63 @@
+// `ugv demo --deployed`, short: the thesis's workflow on the deployed stack —
+// the identification protocol recorded through ugv-firmware (on the twin, 4 times
+// faster than real time), the thesis preset identified from it, the thesis
+// missions simulated on that model and the 'real' mission flown in SITL beside
+// the simulation on it — and the round trip against the same protocol recorded
+// directly on the twin.
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "../cli/cli_util.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+TEST(DeployedDemo, ShortProtocolRecordsThroughTheFirmwareIdentifiesAndFliesTheModel) {
+  const fs::path dir = fs::path(::testing::TempDir()) / ("ugv_deployed_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  // 6 experiments of 250 samples (25 s each in the firmware's time, about 6 s at x4):
+  // 1000 estimation samples, the fewest the thesis preset's 545 parameters allow with margin.
+  const auto r = ugv::testing_cli::RunUgv("demo --deployed --time-scale 4 --samples 250 --experiments 2,1,2,1 --out " +
+                                          dir.string());
+  // 0, or 3 when a simulated mission on this small model fails; the checks below say which.
+  ASSERT_TRUE(r.status == 0 || r.status == 3) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("== 1/5 record 6 experiments of 250 samples through ugv-firmware"));
+  EXPECT_THAT(r.out, HasSubstr("== summary"));
+  EXPECT_THAT(r.out, HasSubstr("round trip omega_left_rad_s (validation free run)"));
+
+  std::ifstream in(dir / "summary.json");
+  nlohmann::json j;
+  ASSERT_NO_THROW(in >> j) << "no summary.json in " << dir;
+  // The firmware recording is complete and identifies a model with finite fits.
+  const std::string manifest = ugv::testing_cli::Slurp(dir / "data_firmware" / "dataset.yaml");
+  EXPECT_THAT(manifest, HasSubstr("generator: ugv record --firmware"));
+  EXPECT_THAT(manifest, HasSubstr("complete: true"));
+  for (const char* id : {"identify", "identify_twin"})
+    for (const auto& o : j[id]["validation"]["outputs"]) {
+      ASSERT_TRUE(o["fit_prediction_pct"].is_number()) << id << ": " << o.dump();
+      EXPECT_GT(o["fit_prediction_pct"].get<double>(), 50.0) << id << ": " << o.dump();
+    }
+  ASSERT_TRUE(j["round_trip"]["max_abs_difference_pp"].is_number());
+  // Every thesis mission was simulated on the model from the firmware recording...
+  for (const char* run : {"obstacle-free/smc", "obstacle-free/pid", "obstacles/smc", "obstacles/pid", "real/smc",
+                          "real/pid"})
+    EXPECT_TRUE(j["simulate"].contains(run)) << run;
+  EXPECT_TRUE(j["simulate"]["real/smc"]["success"].get<bool>()) << j["simulate"]["real/smc"].dump();
+  // ... and the SITL mission flew beside the simulation on that model.
+  EXPECT_TRUE(j["sitl"]["success"].get<bool>()) << j["sitl"].dump();
+  EXPECT_THAT(j["sitl"]["simulation"]["plant"].get<std::string>(), HasSubstr("narx_from_firmware.json"));
+}
+
+}  // namespace
