@@ -7,6 +7,10 @@ foreach(dir IN LISTS test_dirs)
     continue()
   endif()
   get_filename_component(name ${dir} NAME)
+  # The sanitizer stage runs no sitl test (whole processes in real time): it need not build them.
+  if(UGV_SANITIZE AND name STREQUAL "sitl")
+    continue()
+  endif()
   if(EXISTS ${dir}/CMakeLists.txt)
     add_subdirectory(${dir})  # a folder with special needs defines its own tests
     continue()
