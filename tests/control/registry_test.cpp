@@ -51,7 +51,7 @@ const bool kRegistered =
 TEST(ControllerRegistry, ListsTheBuiltInControllersFirstThenRegisteredOnes) {
   ASSERT_TRUE(kRegistered);
   EXPECT_THAT(ControllerNames(),
-              ::testing::ElementsAre("smc", "smc-listing", "pid", "test-heading-p"));
+              ::testing::ElementsAre("smc", "smc-listing", "pid", "smc-robust", "test-heading-p"));
   for (const ControllerEntry& e : RegisteredControllers()) {
     EXPECT_EQ(MakeController(e.name)->Name(), e.name);
     EXPECT_FALSE(e.summary.empty()) << e.name;

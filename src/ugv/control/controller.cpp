@@ -8,6 +8,7 @@
 
 #include "ugv/control/pid.h"
 #include "ugv/control/smc.h"
+#include "ugv/control/smc_robust.h"
 #include "ugv/core/error.h"
 
 namespace ugv {
@@ -48,6 +49,7 @@ class ControllerRegistry {
     AddLocked(SmcControllerEntry());
     AddLocked(SmcListingControllerEntry());
     AddLocked(PidControllerEntry());
+    AddLocked(SmcRobustControllerEntry());
   }
 
   void AddLocked(ControllerEntry e) {

@@ -34,6 +34,9 @@ struct ControllerInput {
   double psi_ref_rad = 0.0;  ///< psi_d from guidance
 };
 
+/// What a controller is doing (logs, and the explanation of a mission's end).
+enum class ControlMode : unsigned char { kTrack, kTurnInPlace };
+
 /// Internal quantities for logs and plots; zero where a controller has no such notion.
 struct ControllerDiagnostics {
   double x_e_m = 0.0, y_e_m = 0.0, psi_e_rad = 0.0;  ///< tracking error in the robot frame
@@ -41,6 +44,7 @@ struct ControllerDiagnostics {
   double v_unsat = 0.0, omega_unsat = 0.0;           ///< commands before saturation
   bool v_saturated = false, omega_saturated = false, pwm_clipped = false;
   bool denominator_guarded = false;  ///< SMC: 1 + x_e v_d / D was near zero
+  ControlMode mode = ControlMode::kTrack;
   bool Saturated() const { return v_saturated || omega_saturated || pwm_clipped; }
 };
 

@@ -1,0 +1,113 @@
+#include "ugv/sim/mission_set.h"
+
+#include <fmt/format.h>
+
+#include <charconv>
+#include <filesystem>
+
+#include "ugv/core/error.h"
+#include "ugv/sim/random_obstacles.h"
+
+namespace ugv {
+namespace {
+
+std::vector<std::string> SplitColons(const std::string& s) {
+  std::vector<std::string> parts;
+  std::size_t begin = 0;
+  for (std::size_t i = 0; i <= s.size(); ++i)
+    if (i == s.size() || s[i] == ':') {
+      parts.push_back(s.substr(begin, i - begin));
+      begin = i + 1;
+    }
+  return parts;
+}
+
+// A whole-string unsigned integer, or InputError naming the set and the argument.
+std::uint64_t ParseUnsigned(const std::string& text, const char* set, const char* what) {
+  std::uint64_t v = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (text.empty() || ec != std::errc() || end != text.data() + text.size())
+    throw InputError(
+        fmt::format("mission set {}: {} '{}' is not a non-negative integer", set, what, text));
+  return v;
+}
+
+std::vector<Mission> AnyHeadingFromArgs(const std::vector<std::string>& args) {
+  if (!args.empty())
+    throw InputError("mission set any-heading takes no arguments");
+  return AnyHeadingMissions();
+}
+
+std::vector<Mission> RandomObstaclesFromArgs(const std::vector<std::string>& args) {
+  if (args.size() > 2)
+    throw InputError(
+        "mission set random-obstacles: at most COUNT and SEED (random-obstacles:COUNT:SEED)");
+  const std::uint64_t count =
+      args.empty() ? 20 : ParseUnsigned(args[0], "random-obstacles", "COUNT");
+  const std::uint64_t seed =
+      args.size() < 2 ? 1 : ParseUnsigned(args[1], "random-obstacles", "SEED");
+  if (count < 1 || count > static_cast<std::uint64_t>(kMaxRandomMissions))
+    throw InputError(fmt::format("mission set random-obstacles: COUNT = {} must be in [1, {}]",
+                                 count, kMaxRandomMissions));
+  return RandomObstacleMissions(static_cast<int>(count), seed);
+}
+
+std::string Head(const std::string& spec) { return spec.substr(0, spec.find(':')); }
+
+}  // namespace
+
+std::vector<MissionSetEntry> MissionSets() {
+  return {{"any-heading", "any-heading",
+           "16 obstacle-free missions: start heading 0, +-90, 180 deg x a goal in each quadrant",
+           AnyHeadingFromArgs},
+          {"random-obstacles", "random-obstacles[:COUNT[:SEED]]",
+           "COUNT (20) seeded random obstacle fields with a guaranteed free path (seed 1)",
+           RandomObstaclesFromArgs}};
+}
+
+bool IsMissionSet(const std::string& spec) {
+  const std::string head = Head(spec);
+  for (const MissionSetEntry& e : MissionSets())
+    if (e.name == head) return true;
+  return false;
+}
+
+std::vector<Mission> ResolveMissionSet(const std::string& spec) {
+  if (!std::filesystem::exists(spec)) {
+    const std::vector<std::string> parts = SplitColons(spec);
+    for (const MissionSetEntry& e : MissionSets())
+      if (e.name == parts.front())
+        return e.make(std::vector<std::string>(parts.begin() + 1, parts.end()));
+    bool builtin = false;
+    for (const std::string& n : BuiltinMissionNames()) builtin = builtin || n == spec;
+    if (!builtin) {
+      std::string known;
+      for (const std::string& n : BuiltinMissionNames()) known += (known.empty() ? "" : ", ") + n;
+      std::string sets;
+      for (const MissionSetEntry& e : MissionSets()) sets += (sets.empty() ? "" : ", ") + e.syntax;
+      throw InputError(fmt::format(
+          "unknown mission '{}' (built-in: {}; sets: {}; or give a .yaml file)", spec, known,
+          sets));
+    }
+  }
+  return {ResolveMission(spec)};
+}
+
+std::vector<Mission> AnyHeadingMissions() {
+  const double headings_deg[] = {0.0, 90.0, 180.0, -90.0};
+  const Vec2 goals[] = {{1.6, 0.9}, {-0.85, 0.85}, {-0.85, -1.8}, {0.95, -1.15}};
+  std::vector<Mission> out;
+  for (double h : headings_deg)
+    for (const Vec2& g : goals) {
+      Mission m;
+      m.name = fmt::format("any-heading_psi{:+04.0f}_goal{:+.1f}{:+.1f}", h, g.x, g.y);
+      m.start = {0.0, 0.0, h * kPi / 180.0};
+      m.goal_m = g;
+      m.timeout_s = 60.0;
+      ValidateMission(m, m.name);
+      out.push_back(m);
+    }
+  return out;
+}
+
+}  // namespace ugv
