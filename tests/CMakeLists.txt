@@ -35,3 +35,22 @@ endforeach()
 # The layers of src/ugv include one way (core <- io <- client, firmware <- companion).
 add_test(NAME Layering.IncludesRunOneWay COMMAND /usr/bin/python3 ${UGV_SOURCE_DIR}/scripts/check-layers.py ${UGV_SOURCE_DIR})
 set_tests_properties(Layering.IncludesRunOneWay PROPERTIES LABELS layering)
+
+# Mission sets from the command line (docs/simulation.md, "Mission sets"): whole
+# processes, so labelled `system`. --strict exits 3 unless every mission reaches its goal.
+add_test(NAME CliSets.SmcRobustReachesEveryAnyHeadingGoalOnTheNarxPlant
+  COMMAND $<TARGET_FILE:ugv> simulate --mission any-heading --controller smc-robust --strict)
+add_test(NAME CliSets.SmcRobustReachesEveryAnyHeadingGoalOnTheTwin
+  COMMAND $<TARGET_FILE:ugv> simulate --mission any-heading --controller smc-robust --plant twin --strict)
+add_test(NAME CliSets.CompareRunsARandomObstacleSetWithATotalPerController
+  COMMAND $<TARGET_FILE:ugv> compare --mission random-obstacles:3:7 --controllers smc,smc-robust)
+set_tests_properties(CliSets.CompareRunsARandomObstacleSetWithATotalPerController PROPERTIES
+  PASS_REGULAR_EXPRESSION "mission random-obstacles-7-2 / plant.*total random-obstacles:3:7 / smc-robust / [^:]*: [0-3] of 3 missions")
+add_test(NAME CliSets.MontecarloRunsEveryMissionOfASetAndATotal
+  COMMAND $<TARGET_FILE:ugv> montecarlo --mission any-heading --controller smc-robust --runs 2 --json)
+set_tests_properties(CliSets.MontecarloRunsEveryMissionOfASetAndATotal PROPERTIES
+  PASS_REGULAR_EXPRESSION "\"mission_set\":\"any-heading\".*\"total\":{\"missions\":16,\"runs\":32")
+set_tests_properties(CliSets.SmcRobustReachesEveryAnyHeadingGoalOnTheNarxPlant
+  CliSets.SmcRobustReachesEveryAnyHeadingGoalOnTheTwin
+  CliSets.CompareRunsARandomObstacleSetWithATotalPerController
+  CliSets.MontecarloRunsEveryMissionOfASetAndATotal PROPERTIES LABELS "system;cli")

@@ -38,6 +38,59 @@ std::string StatText(const Statistic& s, int digits, const char* unit, const cha
                      unit);
 }
 
+nlohmann::json SummaryJson(const std::string& mission, const MonteCarloOptions& mc,
+                           const std::string& plant, const MonteCarloSummary& s) {
+  nlohmann::json j;
+  j["mission"] = mission;
+  j["controller"] = mc.controller;
+  j["plant"] = plant;
+  j["runs"] = s.runs;
+  j["requested_runs"] = s.requested_runs;
+  j["partial"] = s.partial;
+  j["seed"] = mc.seed;
+  j["success_rate"] = s.success_rate;
+  j["successes"] = s.successes;
+  j["terminations"] = {{"goal", s.goal},
+                       {"collision", s.collision},
+                       {"timeout", s.timeout},
+                       {"stuck", s.stuck},
+                       {"plant_fault", s.plant_fault}};
+  j["stuck_causes"] = StuckCausesJson(s.per_run);
+  j["time_to_goal_s"] = StatJson(s.time_to_goal_s);
+  j["max_abs_cross_track_m"] = StatJson(s.max_abs_cross_track_m);
+  j["rms_cross_track_m"] = StatJson(s.rms_cross_track_m);
+  j["final_distance_m"] = StatJson(s.final_distance_m);
+  j["min_clearance_m"] = s.min_clearance_m.count > 0 ? StatJson(s.min_clearance_m, "p05")
+                                                     : nlohmann::json(nullptr);
+  j["command_total_variation"] = StatJson(s.command_total_variation);
+  j["threads"] = s.threads;
+  j["wall_time_s"] = s.wall_time_s;
+  j["missions_per_minute"] = s.wall_time_s > 0 ? 60.0 * s.runs / s.wall_time_s : 0.0;
+  return j;
+}
+
+void PrintSummary(const std::string& mission, const MonteCarloOptions& mc,
+                  const std::string& plant, const MonteCarloSummary& s) {
+  fmt::print(
+      "mission {} / controller {} / plant {}: {} runs{}, seed {}, {} threads, {:.1f} s "
+      "({:.0f} missions/min)\n",
+      mission, mc.controller, plant, s.runs,
+      s.partial ? fmt::format(" (PARTIAL: interrupted, {} requested)", s.requested_runs)
+                : std::string(),
+      mc.seed, s.threads, s.wall_time_s, s.wall_time_s > 0 ? 60.0 * s.runs / s.wall_time_s : 0.0);
+  fmt::print(
+      "  success rate          {:.1f} % (goal {}, collision {}, timeout {}, stuck {}, "
+      "plant fault {})\n",
+      100.0 * s.success_rate, s.goal, s.collision, s.timeout, s.stuck, s.plant_fault);
+  if (s.stuck > 0) fmt::print("  stuck because         {}\n", StuckCausesText(s.per_run));
+  fmt::print("  time to goal          {}\n", StatText(s.time_to_goal_s, 2, "s"));
+  fmt::print("  max |cross-track|     {}\n", StatText(s.max_abs_cross_track_m, 4, "m"));
+  fmt::print("  rms cross-track       {}\n", StatText(s.rms_cross_track_m, 4, "m"));
+  fmt::print("  final distance (true) {}\n", StatText(s.final_distance_m, 4, "m"));
+  if (s.min_clearance_m.count > 0)
+    fmt::print("  min clearance         {}\n", StatText(s.min_clearance_m, 3, "m", "p05"));
+}
+
 const bool kRegistered = RegisterCommand({
     "montecarlo",
     "Monte-Carlo robustness: N missions over motor gain, dead zone, slip and sensor-noise "
@@ -46,9 +99,10 @@ const bool kRegistered = RegisterCommand({
     [](CLI::App& app) -> RunFn {
       auto o = std::make_shared<Options>();
       MissionOptionSpec spec;
+      spec.mission_sets = true;
       spec.seed_help = "Seed: run i uses a sub-seed of it";
       AddMissionOptions(app, o->sim, spec);
-      app.add_option("--runs", o->runs, "Number of missions")
+      app.add_option("--runs", o->runs, "Number of missions (for a set: per mission)")
           ->capture_default_str()
           ->check(CLI::Range(1, 10000000));
       app.add_option(
@@ -58,7 +112,8 @@ const bool kRegistered = RegisterCommand({
           ->check(CLI::Range(0, 1024));
       app.add_flag("--json", o->json, "Print the summary as one JSON object");
       return [o]() {
-        const Mission mission = MissionFromFlags("montecarlo", o->sim);
+        const std::vector<Mission> missions = MissionsFromFlags("montecarlo", o->sim);
+        const bool set = MissionIsSet(o->sim);
         const SimOptions sim = SimOptionsFromFlags(o->sim);
         MonteCarloOptions mc;
         mc.controller = sim.controller;
@@ -75,65 +130,80 @@ const bool kRegistered = RegisterCommand({
         }
         InterruptScope interrupt;
         mc.stop = InterruptScope::flag();
-        const MonteCarloSummary s = RunMonteCarlo(mission, mc);
-        if (s.partial && !o->json) std::fprintf(stderr, "\n");
         const std::string plant = mc.plant.IsTwin() ? "twin" : mc.plant.source;
-        if (o->json) {
-          nlohmann::json j;
-          j["mission"] = mission.name;
-          j["controller"] = mc.controller;
-          j["plant"] = plant;
-          j["runs"] = s.runs;
-          j["requested_runs"] = s.requested_runs;
-          j["partial"] = s.partial;
-          j["seed"] = mc.seed;
-          j["success_rate"] = s.success_rate;
-          j["successes"] = s.successes;
-          j["terminations"] = {{"goal", s.goal},
-                               {"collision", s.collision},
-                               {"timeout", s.timeout},
-                               {"stuck", s.stuck},
-                               {"plant_fault", s.plant_fault}};
-          j["time_to_goal_s"] = StatJson(s.time_to_goal_s);
-          j["max_abs_cross_track_m"] = StatJson(s.max_abs_cross_track_m);
-          j["rms_cross_track_m"] = StatJson(s.rms_cross_track_m);
-          j["final_distance_m"] = StatJson(s.final_distance_m);
-          j["min_clearance_m"] = s.min_clearance_m.count > 0 ? StatJson(s.min_clearance_m, "p05")
-                                                             : nlohmann::json(nullptr);
-          j["command_total_variation"] = StatJson(s.command_total_variation);
-          j["threads"] = s.threads;
-          j["wall_time_s"] = s.wall_time_s;
-          j["missions_per_minute"] = s.wall_time_s > 0 ? 60.0 * s.runs / s.wall_time_s : 0.0;
-          fmt::print("{}\n", j.dump());
-        } else {
-          fmt::print(
-              "mission {} / controller {} / plant {}: {} runs{}, seed {}, {} threads, {:.1f} s "
-              "({:.0f} missions/min)\n",
-              mission.name, mc.controller, plant, s.runs,
-              s.partial ? fmt::format(" (PARTIAL: interrupted, {} requested)", s.requested_runs)
-                        : std::string(),
-              mc.seed, s.threads, s.wall_time_s,
-              s.wall_time_s > 0 ? 60.0 * s.runs / s.wall_time_s : 0.0);
-          fmt::print(
-              "  success rate          {:.1f} % (goal {}, collision {}, timeout {}, stuck {}, "
-              "plant fault {})\n",
-              100.0 * s.success_rate, s.goal, s.collision, s.timeout, s.stuck, s.plant_fault);
-          fmt::print("  time to goal          {}\n", StatText(s.time_to_goal_s, 2, "s"));
-          fmt::print("  max |cross-track|     {}\n", StatText(s.max_abs_cross_track_m, 4, "m"));
-          fmt::print("  rms cross-track       {}\n", StatText(s.rms_cross_track_m, 4, "m"));
-          fmt::print("  final distance (true) {}\n", StatText(s.final_distance_m, 4, "m"));
-          if (s.min_clearance_m.count > 0)
-            fmt::print("  min clearance         {}\n", StatText(s.min_clearance_m, 3, "m", "p05"));
+        std::vector<SimMetrics> all;
+        nlohmann::json per_mission = nlohmann::json::array();
+        int runs = 0, requested = 0, plant_faults = 0;
+        bool partial = false;
+        double wall_s = 0.0;
+        if (set && !o->json)
+          fmt::print("mission set {} / controller {} / plant {}: {} runs per mission, seed {}\n",
+                     o->sim.mission, mc.controller, plant, mc.runs, mc.seed);
+        for (const Mission& mission : missions) {
+          if (partial) break;
+          const MonteCarloSummary s = RunMonteCarlo(mission, mc);
+          if (s.partial && !o->json) std::fprintf(stderr, "\n");
+          runs += s.runs;
+          requested += s.requested_runs;
+          plant_faults += s.plant_fault;
+          partial = s.partial;
+          wall_s += s.wall_time_s;
+          for (const SimMetrics& m : s.per_run)
+            if (m.termination != Termination::kRunning) all.push_back(m);
+          if (o->json) {
+            nlohmann::json j = SummaryJson(mission.name, mc, plant, s);
+            if (!set) {
+              fmt::print("{}\n", j.dump());
+              break;
+            }
+            per_mission.push_back(j);
+          } else if (set) {
+            const std::string causes = StuckCausesText(s.per_run);
+            fmt::print("  {:<36} success {:5.1f} % (goal {}, collision {}, timeout {}, stuck {}{})\n",
+                       mission.name, 100.0 * s.success_rate, s.goal, s.collision, s.timeout,
+                       s.stuck, causes.empty() ? std::string() : ": " + causes);
+          } else {
+            PrintSummary(mission.name, mc, plant, s);
+          }
         }
-        if (s.plant_fault > 0)
+        if (set) {
+          int successes = 0;
+          for (const SimMetrics& m : all) successes += m.success;
+          const double rate = all.empty() ? 0.0 : static_cast<double>(successes) / all.size();
+          if (o->json) {
+            nlohmann::json j;
+            j["mission_set"] = o->sim.mission;
+            j["controller"] = mc.controller;
+            j["plant"] = plant;
+            j["seed"] = mc.seed;
+            j["runs_per_mission"] = mc.runs;
+            j["partial"] = partial;
+            j["missions"] = per_mission;
+            j["total"] = {{"missions", per_mission.size()},
+                          {"runs", all.size()},
+                          {"successes", successes},
+                          {"success_rate", rate},
+                          {"terminations", TerminationsJson(all)},
+                          {"stuck_causes", StuckCausesJson(all)},
+                          {"wall_time_s", wall_s}};
+            fmt::print("{}\n", j.dump());
+          } else {
+            const std::string causes = StuckCausesText(all);
+            fmt::print("total: {} of {} runs reached the goal ({:.1f} %) over {} missions{}{}\n",
+                       successes, all.size(), 100.0 * rate, missions.size(),
+                       causes.empty() ? std::string() : "; stuck: " + causes,
+                       partial ? " (PARTIAL: interrupted)" : "");
+          }
+        }
+        if (plant_faults > 0)
           std::fprintf(stderr,
                        "ugv montecarlo: warning: in %d of %d runs the plant returned a non-finite "
                        "wheel speed (its free run diverged under the drawn uncertainty)\n",
-                       s.plant_fault, s.runs);
-        if (s.partial) {
+                       plant_faults, runs);
+        if (partial) {
           std::fflush(stdout);
           std::fprintf(stderr, "ugv montecarlo: interrupted: the statistics cover the %d of %d runs that finished\n",
-                       s.runs, s.requested_runs);
+                       runs, requested);
           return InterruptScope::exit_code();
         }
         return 0;

@@ -8,6 +8,7 @@
 #include "command.h"
 #include "ugv/control/controller.h"
 #include "ugv/core/error.h"
+#include "ugv/sim/mission_set.h"
 
 namespace ugv::cli {
 namespace {
@@ -24,7 +25,13 @@ const char* ControllerFlag(const MissionFlags& f) {
 
 }  // namespace
 
-std::string MissionHelp() { return Join(BuiltinMissionNames(), " | ") + " | FILE.yaml"; }
+std::string MissionHelp(bool sets) {
+  std::vector<std::string> choices = BuiltinMissionNames();
+  if (sets)
+    for (const MissionSetEntry& e : MissionSets()) choices.push_back(e.syntax);
+  choices.push_back("FILE.yaml");
+  return Join(choices, " | ");
+}
 
 std::string ControllerHelp() { return Join(ControllerNames(), " | "); }
 
@@ -36,7 +43,7 @@ void AddMissionOptions(CLI::App& app, MissionFlags& f, const MissionOptionSpec& 
     for (const ControllerEntry& e : RegisteredControllers()) rows.emplace_back(e.name, e.summary);
     return ChoiceTable("Controllers (" + flag + ")", rows);
   });
-  CLI::Option* mission = app.add_option("--mission", f.mission, MissionHelp());
+  CLI::Option* mission = app.add_option("--mission", f.mission, MissionHelp(spec.mission_sets));
   if (spec.mission_required)
     mission->required();
   else
@@ -51,12 +58,33 @@ void AddMissionOptions(CLI::App& app, MissionFlags& f, const MissionOptionSpec& 
   app.add_option("--seed", f.seed, spec.seed_help)->capture_default_str();
 }
 
-Mission MissionFromFlags(const std::string& command, const MissionFlags& f) {
-  Mission m = ResolveMission(f.mission);
+namespace {
+void PrintWarnings(const std::string& command, const Mission& m) {
   for (const std::string& w : MissionWarnings(m))
     std::fprintf(stderr, "ugv %s: warning: mission %s: %s\n", command.c_str(), m.name.c_str(),
                  w.c_str());
+}
+}  // namespace
+
+bool MissionIsSet(const MissionFlags& f) {
+  return !std::filesystem::exists(f.mission) && IsMissionSet(f.mission);
+}
+
+Mission MissionFromFlags(const std::string& command, const MissionFlags& f) {
+  if (MissionIsSet(f))
+    throw InputError(fmt::format(
+        "--mission {}: a mission set; ugv {} runs one mission (sets run in simulate, compare, "
+        "montecarlo)",
+        f.mission, command));
+  Mission m = ResolveMission(f.mission);
+  PrintWarnings(command, m);
   return m;
+}
+
+std::vector<Mission> MissionsFromFlags(const std::string& command, const MissionFlags& f) {
+  const std::vector<Mission> missions = ResolveMissionSet(f.mission);
+  for (const Mission& m : missions) PrintWarnings(command, m);
+  return missions;
 }
 
 std::vector<std::string> ControllersFromFlags(const MissionFlags& f) {

@@ -16,6 +16,7 @@ namespace ugv::cli {
 /// Which of the options a command takes, and what its plant and seed do.
 struct MissionOptionSpec {
   bool mission_required = true;  ///< false: MissionFlags::mission is the (shown) default
+  bool mission_sets = false;     ///< --mission also takes a set (MissionsFromFlags)
   bool controller_list = false;  ///< --controllers LIST instead of --controller NAME
   bool plant = true;             ///< false: no --plant (the command chooses the plant)
   std::string plant_help = "MODEL.json | twin (default as for simulate)";
@@ -24,15 +25,16 @@ struct MissionOptionSpec {
 
 /// The values of the options; the defaults are the options' defaults.
 struct MissionFlags {
-  std::string mission;             ///< a built-in mission name or FILE.yaml
+  std::string mission;             ///< a built-in mission name, FILE.yaml or (mission_sets) a set
   std::string controller = "smc";  ///< a name, or comma-separated names (controller_list)
   std::string plant;               ///< MODEL.json | twin; empty: DefaultPlantSpec()
   std::uint64_t seed = 1;
   MissionOptionSpec spec;  ///< set by AddMissionOptions
 };
 
-/// "obstacle-free | obstacles | real | FILE.yaml" (BuiltinMissionNames()).
-std::string MissionHelp();
+/// "obstacle-free | obstacles | real | FILE.yaml" (BuiltinMissionNames()), with the
+/// sets' syntax (MissionSets()) before FILE.yaml when `sets`.
+std::string MissionHelp(bool sets = false);
 /// "smc | smc-listing | pid" (ControllerNames()).
 std::string ControllerHelp();
 
@@ -41,8 +43,12 @@ std::string ControllerHelp();
 void AddMissionOptions(CLI::App& app, MissionFlags& flags, const MissionOptionSpec& spec = {});
 
 /// The mission of --mission (built-in name or file), with MissionWarnings on
-/// stderr as "ugv COMMAND: warning: ...".
+/// stderr as "ugv COMMAND: warning: ..."; a set name is an InputError.
 Mission MissionFromFlags(const std::string& command, const MissionFlags& flags);
+/// The missions of --mission (ResolveMissionSet), warnings as MissionFromFlags.
+std::vector<Mission> MissionsFromFlags(const std::string& command, const MissionFlags& flags);
+/// True when --mission names a set (the commands then report per mission and a total).
+bool MissionIsSet(const MissionFlags& flags);
 /// The controller names of --controller / --controllers; an unknown (or, for
 /// a list, no) name throws InputError naming the option, before any run.
 std::vector<std::string> ControllersFromFlags(const MissionFlags& flags);

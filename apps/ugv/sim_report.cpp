@@ -12,6 +12,7 @@
 #include "ugv/core/error.h"
 #include "ugv/core/files.h"
 #include "ugv/core/yaml_io.h"
+#include "ugv/sim/stop_reason.h"
 #include "ugv/sysid/csv.h"
 #include "interrupt.h"
 
@@ -136,12 +137,87 @@ int MissionExitStatus(const std::string& command, const std::vector<SimResult>& 
   int status = kExitOk;
   for (const SimResult& r : runs)
     if (!r.metrics.success && strict) {
-      std::fprintf(stderr, "ugv %s: mission failed: %s ended '%s' after %.1f s, %.3f m from the goal\n",
+      std::fprintf(stderr, "ugv %s: mission failed: %s ended '%s' after %.1f s, %.3f m from the goal%s\n",
                    command.c_str(), r.controller.c_str(), TerminationName(r.metrics.termination),
-                   r.metrics.time_s, r.metrics.final_distance_m);
+                   r.metrics.time_s, r.metrics.final_distance_m,
+                   r.metrics.termination == Termination::kStuck
+                       ? (": " + StopReasonText(r.metrics.stop)).c_str()
+                       : "");
       status = kExitMissionFailed;
     }
   return status;
+}
+
+namespace {
+constexpr StopCause kStuckCauses[] = {StopCause::kDeadZone, StopCause::kBlocked,
+                                      StopCause::kOscillating, StopCause::kNoProgress};
+int CountCause(const std::vector<SimMetrics>& runs, StopCause c) {
+  int n = 0;
+  for (const SimMetrics& m : runs) n += m.termination == Termination::kStuck && m.stop.cause == c;
+  return n;
+}
+int CountEnd(const std::vector<SimMetrics>& runs, Termination t) {
+  int n = 0;
+  for (const SimMetrics& m : runs) n += m.termination == t;
+  return n;
+}
+}  // namespace
+
+nlohmann::json TerminationsJson(const std::vector<SimMetrics>& runs) {
+  return {{"goal", CountEnd(runs, Termination::kGoal)},
+          {"collision", CountEnd(runs, Termination::kCollision)},
+          {"timeout", CountEnd(runs, Termination::kTimeout)},
+          {"stuck", CountEnd(runs, Termination::kStuck)},
+          {"plant_fault", CountEnd(runs, Termination::kPlantFault)}};
+}
+
+nlohmann::json StuckCausesJson(const std::vector<SimMetrics>& runs) {
+  nlohmann::json j = nlohmann::json::object();
+  for (StopCause c : kStuckCauses) j[StopCauseName(c)] = CountCause(runs, c);
+  return j;
+}
+
+std::string StuckCausesText(const std::vector<SimMetrics>& runs) {
+  std::string text;
+  for (StopCause c : kStuckCauses)
+    if (const int n = CountCause(runs, c); n > 0)
+      text += fmt::format("{}{} {}", text.empty() ? "" : ", ", StopCauseName(c), n);
+  return text;
+}
+
+nlohmann::json SetTotalJson(const std::vector<SimMetrics>& runs) {
+  int successes = 0;
+  for (const SimMetrics& m : runs) successes += m.success;
+  return {{"missions", runs.size()},
+          {"successes", successes},
+          {"success_rate", runs.empty() ? 0.0 : static_cast<double>(successes) / runs.size()},
+          {"terminations", TerminationsJson(runs)},
+          {"stuck_causes", StuckCausesJson(runs)}};
+}
+
+void PrintSetHeader() {
+  fmt::print("{:<36} {:>11} {:>7} {:>8} {:>8}  {}\n", "mission", "result", "time_s", "path_m",
+             "final_m", "why it stopped");
+}
+
+void PrintSetRow(const std::string& mission, const SimMetrics& m) {
+  fmt::print("{:<36} {:>11} {:>7.1f} {:>8.3f} {:>8.3f}  {}\n", mission,
+             TerminationName(m.termination), m.time_s, m.path_length_m, m.final_distance_m,
+             m.termination == Termination::kStuck ? StopReasonText(m.stop) : std::string());
+}
+
+void PrintSetTotal(const std::string& label, const std::vector<SimMetrics>& runs) {
+  int successes = 0;
+  for (const SimMetrics& m : runs) successes += m.success;
+  const std::string causes = StuckCausesText(runs);
+  fmt::print("total {}: {} of {} missions reached the goal ({:.1f} %){}\n", label, successes,
+             runs.size(), runs.empty() ? 0.0 : 100.0 * successes / runs.size(),
+             causes.empty() ? std::string() : "; stuck: " + causes);
+}
+
+nlohmann::json StopReasonJson(const SimMetrics& m) {
+  if (m.termination != Termination::kStuck) return nullptr;
+  return {{"cause", StopCauseName(m.stop.cause)}, {"text", StopReasonText(m.stop)}};
 }
 
 nlohmann::json MetricsJson(const SimMetrics& m) {
@@ -162,6 +238,7 @@ nlohmann::json MetricsJson(const SimMetrics& m) {
   j["termination"] = TerminationName(m.termination);
   j["steps"] = m.steps;
   j["escapes"] = m.escapes;
+  j["stop_reason"] = StopReasonJson(m);
   return j;
 }
 

@@ -19,6 +19,22 @@ int MissionExitStatus(const std::string& command, const std::vector<SimResult>& 
 
 /// The `ugv simulate --json` object (keys as documented in docs/simulation.md).
 nlohmann::json MetricsJson(const SimMetrics& m);
+/// Reports over a mission set: a header, one row per mission (result, time, final
+/// distance, why it stopped), a total line; and the total as JSON ({"missions",
+/// "successes", "success_rate", "terminations": {...}, "stuck_causes": {...}}).
+void PrintSetHeader();
+void PrintSetRow(const std::string& mission, const SimMetrics& m);
+void PrintSetTotal(const std::string& label, const std::vector<SimMetrics>& runs);
+nlohmann::json SetTotalJson(const std::vector<SimMetrics>& runs);
+/// Termination counts as JSON {"goal", "collision", "timeout", "stuck", "plant_fault"}.
+nlohmann::json TerminationsJson(const std::vector<SimMetrics>& runs);
+/// Stuck ends by cause as JSON {"dead-zone": n, ...} (every cause, zeros included).
+nlohmann::json StuckCausesJson(const std::vector<SimMetrics>& runs);
+/// "dead-zone 3, oscillating 1" (causes with at least one stuck end), "" without any.
+std::string StuckCausesText(const std::vector<SimMetrics>& runs);
+
+/// {"cause": StopCauseName, "text": StopReasonText} for a stuck end, else null.
+nlohmann::json StopReasonJson(const SimMetrics& m);
 
 /// Writes DIR/<stem>.csv, the gnuplot scripts and PNGs of one run (thesis figs 4.4-4.9),
 /// and DIR/<stem>_mission.yaml, the mission they belong to. `stem` is sanitised

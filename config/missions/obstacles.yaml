@@ -29,5 +29,6 @@ stuck:                                # local-minimum detection (docs/simulation
   escape: false                       # true: vortex escape (repulsion turned +90 deg) instead of ending the mission
   escape_duration_s: 6                # s, length of one escape manoeuvre
   max_escapes: 3                      # escapes before the mission ends as stuck
+  # dead_zone_us: 3200                # us, motors' PWM dead band (as commanded) for explaining a stuck end; default: the plant's (docs/simulation.md)
 # controllers:                        # optional per-controller settings over the defaults, e.g.
 #   pid: {speed_kp: 0.8}

@@ -11,6 +11,7 @@
 #include "cli_util.h"
 #include "ugv/control/controller.h"
 #include "ugv/sim/mission.h"
+#include "ugv/sim/mission_set.h"
 #include "ugv/sysid/nonlinearity.h"
 
 namespace {
@@ -32,8 +33,12 @@ std::string Help(const std::string& command) {
 
 TEST(Help, SimulationCommandsListEveryControllerAndMission) {
   const std::string controllers = Join(ugv::ControllerNames(), " | ");
-  const std::string missions = Join(ugv::BuiltinMissionNames(), " | ") + " | FILE.yaml";
-  for (const char* command : {"simulate", "compare", "montecarlo", "sitl"}) {
+  std::string sets;
+  for (const auto& e : ugv::MissionSets()) sets += " | " + e.syntax;
+  for (const std::string command : {"simulate", "compare", "montecarlo", "sitl"}) {
+    // sitl flies one mission; the others also take a set.
+    const std::string missions = Join(ugv::BuiltinMissionNames(), " | ") +
+                                 (command == "sitl" ? "" : sets) + " | FILE.yaml";
     const std::string help = Help(command);
     EXPECT_THAT(help, HasSubstr(controllers)) << command;
     EXPECT_THAT(help, HasSubstr(missions)) << command;

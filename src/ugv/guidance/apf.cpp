@@ -94,6 +94,7 @@ void ValidateStuckParams(const StuckParams& p, const char* where) {
   Require(p.escape_duration_s > 0 && std::isfinite(p.escape_duration_s), where, "escape_duration_s",
           p.escape_duration_s, "> 0");
   Require(p.max_escapes >= 0, where, "max_escapes", p.max_escapes, ">= 0");
+  Require(std::isfinite(p.dead_zone_us), where, "dead_zone_us", p.dead_zone_us, "finite");
 }
 
 StuckVerdict StuckStep(const StuckParams& p, const StuckState& s, double time_s,

@@ -86,6 +86,9 @@ struct StuckParams {
   bool escape = false;             ///< on detection, run the vortex escape instead of giving up
   double escape_duration_s = 6.0;  ///< how long the repulsive field stays turned [s], > 0
   int max_escapes = 3;             ///< further detections after this many escapes end the mission
+  /// The motors' PWM dead band used to explain a stuck end [us]; < 0 (default): the
+  /// plant's own (docs/simulation.md, "Why a mission stopped").
+  double dead_zone_us = -1.0;
 };
 
 void ValidateStuckParams(const StuckParams& p, const char* where);

@@ -41,6 +41,7 @@ StuckParams ReadStuck(const YamlMap& y) {
   p.escape = y.Boolean("escape", p.escape);
   p.escape_duration_s = y.Number("escape_duration_s", p.escape_duration_s);
   p.max_escapes = y.Integer("max_escapes", p.max_escapes);
+  p.dead_zone_us = y.Number("dead_zone_us", p.dead_zone_us);
   y.RejectUnknownKeys();
   return p;
 }
@@ -234,9 +235,10 @@ std::string MissionToYaml(const Mission& m) {
   const StuckParams& s = m.stuck;
   out += fmt::format(
       "stuck: {{window_s: {}, progress_m: {}, escape: {}, escape_duration_s: {}, max_escapes: "
-      "{}}}\n",
+      "{}{}}}\n",
       f(s.window_s), f(s.progress_m), s.escape ? "true" : "false", f(s.escape_duration_s),
-      s.max_escapes);
+      s.max_escapes,
+      s.dead_zone_us >= 0 ? fmt::format(", dead_zone_us: {}", f(s.dead_zone_us)) : std::string());
   if (!m.controller_settings.empty()) {
     out += "controllers:\n";
     for (const auto& [name, settings] : m.controller_settings) {

@@ -20,6 +20,8 @@ double CrossTrackDistance(const Mission& m, Vec2 p) {
 MissionExecutor::MissionExecutor(Mission mission, std::unique_ptr<Controller> controller)
     : mission_(std::move(mission)), controller_(std::move(controller)) {
   UGV_DEMAND(controller_ != nullptr);
+  if (mission_.stuck.dead_zone_us >= 0)
+    dead_zone_us_ = {mission_.stuck.dead_zone_us, mission_.stuck.dead_zone_us};
   Reset();
 }
 
@@ -33,6 +35,7 @@ void MissionExecutor::Reset() {
   commands_ = 0;
   last_truth_ = mission_.start;
   last_ = ControllerOutput{};
+  stop_.Restart(0.0);
 }
 
 void MissionExecutor::Observe(const ExecutorMeasurement& m) {
@@ -75,12 +78,14 @@ void MissionExecutor::Fault(const ExecutorMeasurement& m) {
 Termination MissionExecutor::Step(const ExecutorMeasurement& m, SimSample* sample) {
   UGV_DEMAND(!finished());
   const double ts = mission_.sample_time_s;
+  const double path_step = (m.truth.Position() - last_truth_.Position()).Norm();
   Observe(m);
   const double clearance = ObstacleClearance(mission_, m.truth.Position());
   const double nav_distance = (m.nav.Position() - mission_.goal_m).Norm();
 
   StuckState next_stuck;
   const StuckVerdict verdict = StuckStep(mission_.stuck, stuck_, m.t_s, nav_distance, &next_stuck);
+  if (!stuck_.initialized || next_stuck.best_time_s != stuck_.best_time_s) stop_.Restart(m.t_s);
   stuck_ = next_stuck;
   Termination end = Termination::kRunning;
   if (clearance < mission_.collision_radius_m) {
@@ -104,6 +109,8 @@ Termination MissionExecutor::Step(const ExecutorMeasurement& m, SimSample* sampl
   s.clearance_m = clearance;
   if (end != Termination::kRunning) {
     Finish(end, m);
+    if (end == Termination::kStuck)
+      metrics_.stop = stop_.Explain(mission_, m.t_s, m.nav, dead_zone_us_);
     if (sample != nullptr) *sample = s;
     return end;
   }
@@ -123,6 +130,7 @@ Termination MissionExecutor::Step(const ExecutorMeasurement& m, SimSample* sampl
   in.v_ref_m_s = ref.v_ref_m_s;
   in.psi_ref_rad = ref.psi_ref_rad;
   s.control = controller_->Compute(in);
+  stop_.Observe(path_step, s.control, dead_zone_us_);
 
   const ControllerOutput& c = s.control;
   if (c.diag.Saturated()) metrics_.saturation_fraction += 1.0;  // counts until Finish()

@@ -18,6 +18,7 @@
 #include "ugv/control/controller.h"
 #include "ugv/sim/mission.h"
 #include "ugv/sim/sim_types.h"
+#include "ugv/sim/stop_reason.h"
 
 namespace ugv {
 
@@ -46,6 +47,11 @@ class MissionExecutor {
   void Abort(const ExecutorMeasurement& m);
   /// Ends the mission because the plant failed (a non-finite output).
   void Fault(const ExecutorMeasurement& m);
+  /// The motors' PWM dead band per side, in command units, for explaining a stuck end
+  /// (StopDiagnostics). Default: the mission's stuck.dead_zone_us on both sides when
+  /// set, else none (no dead-zone diagnosis). Kept across Reset().
+  void SetDeadZone(PwmCommand band_us) { dead_zone_us_ = band_us; }
+  PwmCommand dead_zone() const { return dead_zone_us_; }
 
   bool finished() const { return metrics_.termination != Termination::kRunning; }
   const SimMetrics& metrics() const { return metrics_; }
@@ -65,6 +71,8 @@ class MissionExecutor {
   int commands_ = 0;
   Pose2 last_truth_;
   ControllerOutput last_;
+  StopDiagnostics stop_;
+  PwmCommand dead_zone_us_;
 };
 
 }  // namespace ugv

@@ -4,6 +4,7 @@
 #include "ugv/control/controller.h"
 #include "ugv/core/pose.h"
 #include "ugv/model/kinematics.h"
+#include "ugv/model/plant.h"
 
 namespace ugv {
 
@@ -27,6 +28,25 @@ struct SimSample {
   bool escaping = false;
 };
 
+/// Why a mission ended `stuck` (sim/stop_reason.h explains the causes).
+enum class StopCause { kNone, kDeadZone, kBlocked, kOscillating, kNoProgress };
+/// "none", "dead-zone", "blocked-by-obstacle", "oscillating", "no-progress".
+const char* StopCauseName(StopCause c);
+
+struct StopReason {
+  StopCause cause = StopCause::kNone;
+  double window_s = 0.0;      ///< time since the last progress
+  double duration_s = 0.0;    ///< time the commands were inside the dead band (of window_s)
+  PwmCommand band_us;         ///< dead-zone: the band
+  int obstacle = -1;          ///< blocked: the nearest obstacle
+  double clearance_m = 0.0;   ///< blocked: distance to its surface
+  double force_ratio = 0.0;   ///< blocked: |F| / |F_att| at the end
+  double travelled_m = 0.0;   ///< true path since the last progress
+  double progress_m = 0.0;    ///< the detector's progress distance
+  int reversals = 0;          ///< sign reversals of omega_c since the last progress
+  ControlMode mode = ControlMode::kTrack;  ///< the controller's mode at the end
+};
+
 struct SimMetrics {
   bool success = false;
   Termination termination = Termination::kRunning;
@@ -45,6 +65,7 @@ struct SimMetrics {
   bool true_goal_reached = false;
   int steps = 0;
   int escapes = 0;
+  StopReason stop;  ///< set when termination == kStuck
 };
 
 }  // namespace ugv

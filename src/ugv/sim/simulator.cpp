@@ -49,6 +49,15 @@ PlantSpec ResolvePlantSpec(const std::string& source) {
   return spec;
 }
 
+PwmCommand TwinDeadZoneUs(const TwinParams& p) {
+  const double supply_v = p.supply_voltage_v - p.bridge_drop_v;
+  auto side = [&](const TwinSideParams& s) {
+    return p.pwm_period_us * s.stiction_n_m * s.resistance_ohm /
+           (s.gear_efficiency * s.back_emf_v_s_rad * supply_v);
+  };
+  return {side(p.left), side(p.right)};
+}
+
 std::unique_ptr<PlantModel> MakePlant(const PlantSpec& spec, const UncertaintySample& u,
                                       std::uint64_t seed, double sample_time_s,
                                       const Pose2& start) {
@@ -169,6 +178,13 @@ SimResult RunMission(const Mission& mission, const SimOptions& options) {
   result.controller = options.controller;
   ClosedLoopSim sim(mission, std::move(plant), std::move(controller), options.plant.geometry,
                     options.uncertainty, options.seed);
+  if (mission.stuck.dead_zone_us < 0) {
+    const UncertaintySample& u = options.uncertainty;
+    PwmCommand band = TwinDeadZoneUs(options.plant.IsTwin() ? ApplyToTwin(options.plant.twin, u)
+                                                            : options.plant.twin);
+    if (!options.plant.IsTwin()) band = {band.left_us + u.dead_zone_us, band.right_us + u.dead_zone_us};
+    sim.SetDeadZone({band.left_us / u.gain_left, band.right_us / u.gain_right});
+  }
   const int max_steps = static_cast<int>(std::ceil(mission.timeout_s / mission.sample_time_s)) + 2;
   if (options.record) result.trace.reserve(static_cast<std::size_t>(max_steps));
   SimSample s;

@@ -52,6 +52,12 @@ PlantSpec DefaultPlantSpec();
 /// "twin" or a model file path; twin parameters and geometry from config/devastator_twin.yaml.
 PlantSpec ResolvePlantSpec(const std::string& source);
 
+/// The twin's dead zone per side [us]: the PWM at which a stalled track's motor torque
+/// eta K_e (d V_s / R) reaches its stiction tau_s, d = tau_s R / (eta K_e V_s) of the PWM
+/// period, V_s = supply - bridge drop (docs/twin.md). The band the simulator uses to
+/// explain a stuck end, on the twin and (as the robot's configuration) on identified plants.
+PwmCommand TwinDeadZoneUs(const TwinParams& p);
+
 /// A plant instance for one run (the twin gets `seed` for its noise and starts
 /// at `start`). Throws InputError when a model file cannot be loaded or its
 /// sample time differs from `sample_time_s`.
@@ -88,6 +94,8 @@ class ClosedLoopSim {
   const Pose2& truth() const { return truth_; }
   const Pose2& nav() const { return odometry_.pose(); }
   const PlantModel& plant() const { return *plant_; }
+  /// The PWM dead band in command units for explaining a stuck end (MissionExecutor).
+  void SetDeadZone(PwmCommand band_us) { executor_.SetDeadZone(band_us); }
 
  private:
   Pose2 TruthAfter(WheelSpeeds true_wheels) const;
@@ -106,7 +114,10 @@ class ClosedLoopSim {
   int k_ = 0;
 };
 
-/// Runs a mission to its end.
+/// Runs a mission to its end. Unless the mission sets stuck.dead_zone_us, the dead band
+/// for explaining a stuck end is TwinDeadZoneUs of the plant's twin configuration (with
+/// the run's uncertainty: the twin's friction, or an identified plant's extra dead band),
+/// divided by the run's motor gains.
 SimResult RunMission(const Mission& mission, const SimOptions& options);
 
 /// Writes the time series as CSV (one row per sample; columns in the file header).
