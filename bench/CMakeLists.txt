@@ -12,3 +12,8 @@ endforeach()
 add_executable(bench_mavlink ${CMAKE_CURRENT_SOURCE_DIR}/bench_mavlink.cpp)
 target_link_libraries(bench_mavlink PRIVATE
   ugv_core benchmark::benchmark benchmark::benchmark_main ugv_warnings)
+
+# The guidance, control and closed-loop benchmarks alone (core library only).
+add_executable(bench_gnc ${CMAKE_CURRENT_SOURCE_DIR}/bench_gnc.cpp)
+target_link_libraries(bench_gnc PRIVATE
+  ugv_core benchmark::benchmark benchmark::benchmark_main ugv_warnings)

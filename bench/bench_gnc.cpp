@@ -2,7 +2,11 @@
 
 #include <benchmark/benchmark.h>
 
+#include <cmath>
+
 #include "ugv/control/smc.h"
+#include "ugv/control/smc_robust.h"
+#include "ugv/core/angles.h"
 #include "ugv/guidance/apf.h"
 #include "ugv/sim/mission.h"
 #include "ugv/sim/simulator.h"
@@ -10,6 +14,7 @@
 namespace {
 
 // One SMC step (eq. 4.4 preset) on a varying input, through the pure step function.
+// psi_d sweeps the circle wrapped to (-pi, pi], as the APF's atan2 gives it.
 void BM_SmcStep(benchmark::State& state) {
   const ugv::SmcParams p = ugv::SmcEquationPreset();
   ugv::SmcState s = ugv::SmcInitialState(p);
@@ -20,6 +25,7 @@ void BM_SmcStep(benchmark::State& state) {
   double psi = 0.0;
   for (auto _ : state) {
     psi += 1e-3;
+    if (psi > ugv::kPi) psi -= ugv::kTwoPi;
     in.psi_ref_rad = psi;
     ugv::SmcState next;
     benchmark::DoNotOptimize(ugv::SmcStep(p, s, in, &next));
@@ -27,6 +33,27 @@ void BM_SmcStep(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_SmcStep);
+
+// One smc-robust step (tracking mode, virtual vehicle and track loops) on a varying input.
+void BM_SmcRobustStep(benchmark::State& state) {
+  const ugv::SmcRobustParams p;
+  ugv::SmcRobustState s;
+  ugv::ControllerInput in;
+  in.pose = {1.0, 0.5, 0.3};
+  in.v_m_s = 0.2;
+  in.omega_rad_s = 0.05;
+  in.v_ref_m_s = 0.4;
+  double psi = 0.0;
+  for (auto _ : state) {
+    psi += 1e-3;
+    in.psi_ref_rad = 0.3 + 0.2 * std::sin(psi);  // stays within the tracking mode
+    in.pose.x_m += 1e-4;
+    ugv::SmcRobustState next;
+    benchmark::DoNotOptimize(ugv::SmcRobustStep(p, s, in, &next));
+    s = next;
+  }
+}
+BENCHMARK(BM_SmcRobustStep);
 
 // One APF evaluation in the four-obstacle mission.
 void BM_ApfStep(benchmark::State& state) {

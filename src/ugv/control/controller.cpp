@@ -13,16 +13,6 @@
 
 namespace ugv {
 
-PwmCommand MapToPwm(const ActuationParams& a, double v_cmd, double omega_cmd,
-                    ControllerDiagnostics* diag) {
-  const double left = a.pwm_scale_us * (v_cmd - omega_cmd);
-  const double right = a.pwm_scale_us * (v_cmd + omega_cmd);
-  PwmCommand pwm{std::clamp(left, -a.pwm_limit_us, a.pwm_limit_us),
-                 std::clamp(right, -a.pwm_limit_us, a.pwm_limit_us)};
-  if (diag != nullptr) diag->pwm_clipped = pwm.left_us != left || pwm.right_us != right;
-  return pwm;
-}
-
 namespace {
 
 class ControllerRegistry {

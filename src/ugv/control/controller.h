@@ -13,6 +13,7 @@
 // v_c and omega_c are the controller's (saturated) commands; as in the listing
 // they are duty-like quantities mapped straight to PWM (omega_c is not integrated).
 
+#include <algorithm>
 #include <functional>
 #include <map>
 #include <memory>
@@ -65,8 +66,16 @@ struct ActuationParams {
 };
 
 /// Applies PWM_L = scale (v - w), PWM_R = scale (v + w) with clipping; sets diag->pwm_clipped.
-PwmCommand MapToPwm(const ActuationParams& a, double v_cmd, double omega_cmd,
-                    ControllerDiagnostics* diag);
+/// Inline: it is part of every controller step.
+inline PwmCommand MapToPwm(const ActuationParams& a, double v_cmd, double omega_cmd,
+                           ControllerDiagnostics* diag) {
+  const double left = a.pwm_scale_us * (v_cmd - omega_cmd);
+  const double right = a.pwm_scale_us * (v_cmd + omega_cmd);
+  PwmCommand pwm{std::clamp(left, -a.pwm_limit_us, a.pwm_limit_us),
+                 std::clamp(right, -a.pwm_limit_us, a.pwm_limit_us)};
+  if (diag != nullptr) diag->pwm_clipped = pwm.left_us != left || pwm.right_us != right;
+  return pwm;
+}
 
 /// Numeric settings by name, as a ROS parameter server, a YAML file or a CLI would give them.
 using ControllerSettings = std::map<std::string, double>;

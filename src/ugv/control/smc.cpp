@@ -87,37 +87,45 @@ ControllerOutput SmcStep(const SmcParams& p, const SmcState& state, const Contro
   const double wd = (listing ? psid - psid_prev : AngleDiff(psid, psid_prev)) / ts;
   const double vd_dot = (vd - vd_prev) / ts;
 
-  // Reference point one sample ahead along the APF direction (thesis §4.2).
-  const double xr = in.pose.x_m, yr = in.pose.y_m, psir = in.pose.psi_rad;
-  const double xd = xr + vd * ts * std::cos(psid);
-  const double yd = yr + vd * ts * std::sin(psid);
-  const double c = std::cos(psir), s = std::sin(psir);
+  // Reference point one sample ahead along the APF direction (thesis §4.2), in the robot
+  // frame: R(psi_r)^T Ts V_d [cos psi_d, sin psi_d] = Ts V_d [cos psi_e, sin psi_e] with
+  // psi_e = psi_d - psi_r (either wrap: cos and sin are 2 pi-periodic). One sin/cos pair
+  // serves the errors and eq. 4.4.
   ControllerOutput out;
   ControllerDiagnostics& d = out.diag;
-  d.x_e_m = c * (xd - xr) + s * (yd - yr);
-  d.y_e_m = -s * (xd - xr) + c * (yd - yr);
-  d.psi_e_rad = listing ? ListingWrap(psid - psir) : AngleDiff(psid, psir);
-  const double xe = d.x_e_m, ye = d.y_e_m, psie = d.psi_e_rad;
+  d.psi_e_rad = listing ? ListingWrap(psid - in.pose.psi_rad)
+                        : AngleDiff(psid, in.pose.psi_rad);
+  const double psie = d.psi_e_rad;
+  const double cos_e = std::cos(psie), sin_e = std::sin(psie);
+  d.x_e_m = vd * ts * cos_e;
+  d.y_e_m = vd * ts * sin_e;
+  const double xe = d.x_e_m, ye = d.y_e_m;
 
   // Surfaces (eq. 4.2).
   d.s1 = xe;
   d.s2 = psie + std::atan(vd * ye);
   const double s1 = d.s1, s2 = d.s2;
 
-  // Control (eq. 4.4).
+  // Control (eq. 4.4). With D = 1 + (y_e v_d)^2 > 0 and g = |s2| + eps2 > 0 the omega_c
+  // fraction is evaluated with one division,
+  //   omega_c = [(q2 s2 g + p2 sw + omega_d g) D + (y_e v_d' + v_d^2 sin psi_e) g]
+  //             / [g (D + x_e v_d)],                      sw = s2 (text) or s1 (listing),
+  // the same quotient multiplied through by g D; the guarded case keeps the text's form.
   const double big_d = 1.0 + (ye * vd) * (ye * vd);
   d.v_unsat =
-      p.q1 * s1 + p.p1 * s1 / (std::fabs(s1) + p.eps1) + in.omega_rad_s * ye + vd * std::cos(psie);
-  const double switching =
-      listing ? p.p2 * s1 / (std::fabs(s2) + p.eps2) : p.p2 * s2 / (std::fabs(s2) + p.eps2);
-  const double numerator =
-      p.q2 * s2 + switching + wd + (ye * vd_dot + vd * vd * std::sin(psie)) / big_d;
-  double denominator = 1.0 + xe * vd / big_d;
-  if (std::fabs(denominator) < p.min_denominator) {
-    denominator = denominator < 0 ? -p.min_denominator : p.min_denominator;
+      p.q1 * s1 + p.p1 * s1 / (std::fabs(s1) + p.eps1) + in.omega_rad_s * ye + vd * cos_e;
+  const double g = std::fabs(s2) + p.eps2;
+  const double sw = listing ? s1 : s2;
+  const double feedforward = ye * vd_dot + vd * vd * sin_e;
+  const double denominator_d = big_d + xe * vd;  // D (1 + x_e v_d / D)
+  if (std::fabs(denominator_d) < p.min_denominator * big_d) {
+    const double numerator = p.q2 * s2 + p.p2 * sw / g + wd + feedforward / big_d;
+    d.omega_unsat = numerator / (denominator_d < 0 ? -p.min_denominator : p.min_denominator);
     d.denominator_guarded = true;
+  } else {
+    d.omega_unsat = ((p.q2 * s2 * g + p.p2 * sw + wd * g) * big_d + feedforward * g) /
+                    (g * denominator_d);
   }
-  d.omega_unsat = numerator / denominator;
 
   // Saturations (listing lines 76-86), then the PWM mapping (lines 88-101).
   const ActuationParams& a = p.actuation;

@@ -166,8 +166,10 @@ ControllerOutput SmcRobustStep(const SmcRobustParams& p, const SmcRobustState& s
     d.omega_saturated = w_c != d.omega_unsat;
 
     // The virtual vehicle moves on along the APF's direction; its lead is bounded.
-    double nx = xv + ts * vr * std::cos(psid), ny = yv + ts * vr * std::sin(psid);
-    const double lead = std::hypot(nx - xr, ny - yr);
+    // cos/sin psi_d from those of psi_r and psi_e (psi_d = psi_r + psi_e).
+    const double cd = c * cpe - s * spe, sd = s * cpe + c * spe;
+    double nx = xv + ts * vr * cd, ny = yv + ts * vr * sd;
+    const double lead = std::sqrt((nx - xr) * (nx - xr) + (ny - yr) * (ny - yr));
     if (lead > p.lead_max_m) {
       nx = xr + (nx - xr) * (p.lead_max_m / lead);
       ny = yr + (ny - yr) * (p.lead_max_m / lead);

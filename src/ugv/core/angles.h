@@ -10,9 +10,14 @@ inline constexpr double kPi = std::numbers::pi;
 inline constexpr double kTwoPi = 2.0 * std::numbers::pi;
 
 /// Wraps an angle to (-pi, pi]. Non-finite input is returned unchanged (NaN stays NaN).
+/// Within (-2pi, 2pi) (a difference of two wrapped angles) std::fmod would return the
+/// angle itself and is skipped: the result is the same to the bit, at less cost.
 inline double WrapAngle(double angle_rad) {
-  if (!std::isfinite(angle_rad)) return angle_rad;
-  double a = std::fmod(angle_rad, kTwoPi);  // (-2pi, 2pi)
+  double a = angle_rad;
+  if (!(std::fabs(a) < kTwoPi)) {
+    if (!std::isfinite(a)) return a;
+    a = std::fmod(a, kTwoPi);  // (-2pi, 2pi)
+  }
   if (a <= -kPi) a += kTwoPi;
   if (a > kPi) a -= kTwoPi;
   return a;
