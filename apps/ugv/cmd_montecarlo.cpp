@@ -50,11 +50,7 @@ nlohmann::json SummaryJson(const std::string& mission, const MonteCarloOptions& 
   j["seed"] = mc.seed;
   j["success_rate"] = s.success_rate;
   j["successes"] = s.successes;
-  j["terminations"] = {{"goal", s.goal},
-                       {"collision", s.collision},
-                       {"timeout", s.timeout},
-                       {"stuck", s.stuck},
-                       {"plant_fault", s.plant_fault}};
+  j["terminations"] = TerminationsJson(s.per_run);
   j["stuck_causes"] = StuckCausesJson(s.per_run);
   j["time_to_goal_s"] = StatJson(s.time_to_goal_s);
   j["max_abs_cross_track_m"] = StatJson(s.max_abs_cross_track_m);

@@ -135,4 +135,22 @@ struct SettingField {
 void ApplySettings(const ControllerSettings& settings, const SettingField* fields,
                    std::size_t count, const std::string& who);
 ControllerSettings ReadSettings(const SettingField* fields, std::size_t count);
+
+/// Controller::Configure for a parameter struct: `current` with `settings` applied
+/// through `fields(params)` (a std::array of SettingField), then `validate(params)`.
+template <class Params, class FieldsFn, class ValidateFn>
+Params ConfiguredParams(const Params& current, const ControllerSettings& settings,
+                        FieldsFn fields, ValidateFn validate, const std::string& who) {
+  Params p = current;
+  const auto f = fields(p);
+  ApplySettings(settings, f.data(), f.size(), who);
+  validate(p);
+  return p;
+}
+/// Controller::Settings for a parameter struct (see ConfiguredParams).
+template <class Params, class FieldsFn>
+ControllerSettings SettingsOf(Params p, FieldsFn fields) {
+  const auto f = fields(p);
+  return ReadSettings(f.data(), f.size());
+}
 }  // namespace ugv::detail

@@ -108,18 +108,12 @@ PidController::PidController(PidParams params) : params_(params) {
 }
 
 void PidController::Configure(const ControllerSettings& settings) {
-  PidParams p = params_;
-  const auto fields = Fields(p);
-  detail::ApplySettings(settings, fields.data(), fields.size(), "pid");
-  ValidatePidParams(p);
-  params_ = p;
+  params_ = detail::ConfiguredParams(params_, settings, Fields, ValidatePidParams, "pid");
   Reset();
 }
 
 ControllerSettings PidController::Settings() const {
-  PidParams p = params_;
-  const auto fields = Fields(p);
-  return detail::ReadSettings(fields.data(), fields.size());
+  return detail::SettingsOf(params_, Fields);
 }
 
 ControllerEntry PidControllerEntry() {

@@ -151,18 +151,12 @@ std::string SmcController::Name() const {
 }
 
 void SmcController::Configure(const ControllerSettings& settings) {
-  SmcParams p = params_;
-  const auto fields = Fields(p);
-  detail::ApplySettings(settings, fields.data(), fields.size(), Name());
-  ValidateSmcParams(p);
-  params_ = p;
+  params_ = detail::ConfiguredParams(params_, settings, Fields, ValidateSmcParams, Name());
   Reset();
 }
 
 ControllerSettings SmcController::Settings() const {
-  SmcParams p = params_;
-  const auto fields = Fields(p);
-  return detail::ReadSettings(fields.data(), fields.size());
+  return detail::SettingsOf(params_, Fields);
 }
 
 ControllerEntry SmcControllerEntry() {

@@ -200,18 +200,12 @@ SmcRobustController::SmcRobustController(SmcRobustParams params) : params_(param
 }
 
 void SmcRobustController::Configure(const ControllerSettings& settings) {
-  SmcRobustParams p = params_;
-  const auto fields = Fields(p);
-  detail::ApplySettings(settings, fields.data(), fields.size(), Name());
-  ValidateSmcRobustParams(p);
-  params_ = p;
+  params_ = detail::ConfiguredParams(params_, settings, Fields, ValidateSmcRobustParams, Name());
   Reset();
 }
 
 ControllerSettings SmcRobustController::Settings() const {
-  SmcRobustParams p = params_;
-  const auto fields = Fields(p);
-  return detail::ReadSettings(fields.data(), fields.size());
+  return detail::SettingsOf(params_, Fields);
 }
 
 ControllerEntry SmcRobustControllerEntry() {
