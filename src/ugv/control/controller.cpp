@@ -8,19 +8,10 @@
 
 #include "ugv/control/pid.h"
 #include "ugv/control/smc.h"
+#include "ugv/control/smc_robust.h"
 #include "ugv/core/error.h"
 
 namespace ugv {
-
-PwmCommand MapToPwm(const ActuationParams& a, double v_cmd, double omega_cmd,
-                    ControllerDiagnostics* diag) {
-  const double left = a.pwm_scale_us * (v_cmd - omega_cmd);
-  const double right = a.pwm_scale_us * (v_cmd + omega_cmd);
-  PwmCommand pwm{std::clamp(left, -a.pwm_limit_us, a.pwm_limit_us),
-                 std::clamp(right, -a.pwm_limit_us, a.pwm_limit_us)};
-  if (diag != nullptr) diag->pwm_clipped = pwm.left_us != left || pwm.right_us != right;
-  return pwm;
-}
 
 namespace {
 
@@ -48,6 +39,7 @@ class ControllerRegistry {
     AddLocked(SmcControllerEntry());
     AddLocked(SmcListingControllerEntry());
     AddLocked(PidControllerEntry());
+    AddLocked(SmcRobustControllerEntry());
   }
 
   void AddLocked(ControllerEntry e) {

@@ -13,6 +13,7 @@
 // v_c and omega_c are the controller's (saturated) commands; as in the listing
 // they are duty-like quantities mapped straight to PWM (omega_c is not integrated).
 
+#include <algorithm>
 #include <functional>
 #include <map>
 #include <memory>
@@ -34,6 +35,9 @@ struct ControllerInput {
   double psi_ref_rad = 0.0;  ///< psi_d from guidance
 };
 
+/// What a controller is doing (logs, and the explanation of a mission's end).
+enum class ControlMode : unsigned char { kTrack, kTurnInPlace };
+
 /// Internal quantities for logs and plots; zero where a controller has no such notion.
 struct ControllerDiagnostics {
   double x_e_m = 0.0, y_e_m = 0.0, psi_e_rad = 0.0;  ///< tracking error in the robot frame
@@ -41,6 +45,7 @@ struct ControllerDiagnostics {
   double v_unsat = 0.0, omega_unsat = 0.0;           ///< commands before saturation
   bool v_saturated = false, omega_saturated = false, pwm_clipped = false;
   bool denominator_guarded = false;  ///< SMC: 1 + x_e v_d / D was near zero
+  ControlMode mode = ControlMode::kTrack;
   bool Saturated() const { return v_saturated || omega_saturated || pwm_clipped; }
 };
 
@@ -61,8 +66,16 @@ struct ActuationParams {
 };
 
 /// Applies PWM_L = scale (v - w), PWM_R = scale (v + w) with clipping; sets diag->pwm_clipped.
-PwmCommand MapToPwm(const ActuationParams& a, double v_cmd, double omega_cmd,
-                    ControllerDiagnostics* diag);
+/// Inline: it is part of every controller step.
+inline PwmCommand MapToPwm(const ActuationParams& a, double v_cmd, double omega_cmd,
+                           ControllerDiagnostics* diag) {
+  const double left = a.pwm_scale_us * (v_cmd - omega_cmd);
+  const double right = a.pwm_scale_us * (v_cmd + omega_cmd);
+  PwmCommand pwm{std::clamp(left, -a.pwm_limit_us, a.pwm_limit_us),
+                 std::clamp(right, -a.pwm_limit_us, a.pwm_limit_us)};
+  if (diag != nullptr) diag->pwm_clipped = pwm.left_us != left || pwm.right_us != right;
+  return pwm;
+}
 
 /// Numeric settings by name, as a ROS parameter server, a YAML file or a CLI would give them.
 using ControllerSettings = std::map<std::string, double>;
@@ -122,4 +135,22 @@ struct SettingField {
 void ApplySettings(const ControllerSettings& settings, const SettingField* fields,
                    std::size_t count, const std::string& who);
 ControllerSettings ReadSettings(const SettingField* fields, std::size_t count);
+
+/// Controller::Configure for a parameter struct: `current` with `settings` applied
+/// through `fields(params)` (a std::array of SettingField), then `validate(params)`.
+template <class Params, class FieldsFn, class ValidateFn>
+Params ConfiguredParams(const Params& current, const ControllerSettings& settings,
+                        FieldsFn fields, ValidateFn validate, const std::string& who) {
+  Params p = current;
+  const auto f = fields(p);
+  ApplySettings(settings, f.data(), f.size(), who);
+  validate(p);
+  return p;
+}
+/// Controller::Settings for a parameter struct (see ConfiguredParams).
+template <class Params, class FieldsFn>
+ControllerSettings SettingsOf(Params p, FieldsFn fields) {
+  const auto f = fields(p);
+  return ReadSettings(f.data(), f.size());
+}
 }  // namespace ugv::detail
