@@ -2,11 +2,13 @@
 
 #include <fmt/format.h>
 
+#include <chrono>
 #include <cstdio>
 #include <memory>
 
 #include "command.h"
 #include "interrupt.h"
+#include "mpi_campaign.h"
 #include "sim_options.h"
 #include "sim_report.h"
 #include "ugv/sim/montecarlo.h"
@@ -54,7 +56,9 @@ const bool kRegistered = RegisterCommand({
       app.add_option(
           "--uncertainty", o->uncertainty,
           "Uncertainty YAML (default: the built-in ranges, as config/missions/uncertainty.yaml)");
-      app.add_option("--threads", o->threads, "Worker threads (default: all cores)")
+      app.add_option("--threads", o->threads,
+                     "Worker threads per process (default: all cores, shared by the processes "
+                     "mpirun starts on a host)")
           ->check(CLI::Range(0, 1024));
       app.add_flag("--json", o->json, "Print the summary as one JSON object");
       return [o]() {
@@ -66,8 +70,10 @@ const bool kRegistered = RegisterCommand({
         if (!o->uncertainty.empty()) mc.uncertainty = LoadUncertainty(o->uncertainty);
         mc.runs = o->runs;
         mc.seed = o->sim.seed;
-        mc.threads = o->threads;
-        if (!o->json) {
+        const MpiCampaign& mpi = MpiCampaign::Get();
+        mc.threads = o->threads > 0 ? o->threads : mpi.DefaultThreads();
+        mc.share = mpi.share();
+        if (!o->json && mpi.root()) {
           mc.progress = [](int done, int total) {
             if (done % 100 == 0 || done == total) std::fprintf(stderr, "\r%d/%d runs", done, total);
             if (done == total) std::fprintf(stderr, "\n");
@@ -75,7 +81,19 @@ const bool kRegistered = RegisterCommand({
         }
         InterruptScope interrupt;
         mc.stop = InterruptScope::flag();
-        const MonteCarloSummary s = RunMonteCarlo(mission, mc);
+        const auto start = std::chrono::steady_clock::now();
+        MonteCarloSummary s = RunMonteCarlo(mission, mc);
+        if (mpi.size() > 1) {
+          // The blocks of every process, summarised on the root as one process would.
+          std::vector<SimMetrics> per_run = std::move(s.per_run);
+          mpi.GatherRuns(per_run);
+          if (!mpi.root()) return s.partial ? InterruptScope::exit_code() : 0;
+          const int threads = s.threads;
+          s = SummariseRuns(std::move(per_run));
+          s.threads = threads;
+          s.wall_time_s =
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        }
         if (s.partial && !o->json) std::fprintf(stderr, "\n");
         const std::string plant = mc.plant.IsTwin() ? "twin" : mc.plant.source;
         if (o->json) {
@@ -102,17 +120,20 @@ const bool kRegistered = RegisterCommand({
                                                              : nlohmann::json(nullptr);
           j["command_total_variation"] = StatJson(s.command_total_variation);
           j["threads"] = s.threads;
+          j["processes"] = mpi.size();
           j["wall_time_s"] = s.wall_time_s;
           j["missions_per_minute"] = s.wall_time_s > 0 ? 60.0 * s.runs / s.wall_time_s : 0.0;
           fmt::print("{}\n", j.dump());
         } else {
           fmt::print(
-              "mission {} / controller {} / plant {}: {} runs{}, seed {}, {} threads, {:.1f} s "
+              "mission {} / controller {} / plant {}: {} runs{}, seed {}, {} threads{}, {:.1f} s "
               "({:.0f} missions/min)\n",
               mission.name, mc.controller, plant, s.runs,
               s.partial ? fmt::format(" (PARTIAL: interrupted, {} requested)", s.requested_runs)
                         : std::string(),
-              mc.seed, s.threads, s.wall_time_s,
+              mc.seed, s.threads,
+              mpi.size() > 1 ? fmt::format(" x {} processes", mpi.size()) : std::string(),
+              s.wall_time_s,
               s.wall_time_s > 0 ? 60.0 * s.runs / s.wall_time_s : 0.0);
           fmt::print(
               "  success rate          {:.1f} % (goal {}, collision {}, timeout {}, stuck {}, "

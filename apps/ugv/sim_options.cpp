@@ -42,17 +42,32 @@ void AddMissionOptions(CLI::App& app, MissionFlags& f, const MissionOptionSpec& 
   else
     mission->capture_default_str();
   if (spec.controller_list)
-    app.add_option("--controllers", f.controller,
+    f.controller_option = app.add_option("--controllers", f.controller,
                    "Comma-separated, each one of " + ControllerHelp())
         ->capture_default_str();
   else
-    app.add_option("--controller", f.controller, ControllerHelp())->capture_default_str();
+    f.controller_option =
+        app.add_option("--controller", f.controller, ControllerHelp())->capture_default_str();
   if (spec.plant) app.add_option("--plant", f.plant, spec.plant_help);
   app.add_option("--seed", f.seed, spec.seed_help)->capture_default_str();
+  app.add_option("--settings", f.settings,
+                 "Settings YAML (controller, its settings, APF gains), e.g. from ugv tune; its "
+                 "controller is the default of " + std::string(ControllerFlag(f)));
+}
+
+std::optional<GncSettings> SettingsFromFlags(const MissionFlags& f) {
+  if (f.settings.empty()) return std::nullopt;
+  try {
+    return LoadGncSettings(f.settings);
+  } catch (const InputError& e) {
+    throw InputError(fmt::format("--settings: {}", e.what()));
+  }
 }
 
 Mission MissionFromFlags(const std::string& command, const MissionFlags& f) {
   Mission m = ResolveMission(f.mission);
+  if (const auto settings = SettingsFromFlags(f))
+    m = ApplyGncSettings(std::move(m), *settings, "--settings " + f.settings);
   for (const std::string& w : MissionWarnings(m))
     std::fprintf(stderr, "ugv %s: warning: mission %s: %s\n", command.c_str(), m.name.c_str(),
                  w.c_str());
@@ -60,8 +75,16 @@ Mission MissionFromFlags(const std::string& command, const MissionFlags& f) {
 }
 
 std::vector<std::string> ControllersFromFlags(const MissionFlags& f) {
-  const std::vector<std::string> names =
+  std::vector<std::string> names =
       f.spec.controller_list ? SplitList(f.controller) : std::vector<std::string>{f.controller};
+  if (const auto settings = SettingsFromFlags(f)) {
+    const bool given = f.controller_option != nullptr && f.controller_option->count() > 0;
+    if (!given)
+      names = {settings->controller};
+    else if (!f.spec.controller_list && names.front() != settings->controller)
+      throw InputError(fmt::format("--controller {}: --settings {} is for controller '{}'",
+                                   names.front(), f.settings, settings->controller));
+  }
   if (names.empty())
     throw InputError(fmt::format("{}: give at least one controller name", ControllerFlag(f)));
   for (const auto& n : names) {

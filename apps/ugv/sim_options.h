@@ -1,5 +1,5 @@
 #pragma once
-// The --mission, --controller (or --controllers), --plant and --seed options
+// The --mission, --controller (or --controllers), --plant, --seed and --settings options
 // shared by simulate, compare, montecarlo and sitl, their help texts generated
 // from the mission and controller registries, and their resolution.
 
@@ -8,6 +8,9 @@
 #include <string>
 #include <vector>
 
+#include <optional>
+
+#include "ugv/sim/gnc_settings.h"
 #include "ugv/sim/mission.h"
 #include "ugv/sim/simulator.h"
 
@@ -28,7 +31,9 @@ struct MissionFlags {
   std::string controller = "smc";  ///< a name, or comma-separated names (controller_list)
   std::string plant;               ///< MODEL.json | twin; empty: DefaultPlantSpec()
   std::uint64_t seed = 1;
+  std::string settings;  ///< a settings YAML (sim/gnc_settings.h); empty: none
   MissionOptionSpec spec;  ///< set by AddMissionOptions
+  const CLI::Option* controller_option = nullptr;  ///< set by AddMissionOptions
 };
 
 /// "obstacle-free | obstacles | real | FILE.yaml" (BuiltinMissionNames()).
@@ -37,19 +42,23 @@ std::string MissionHelp();
 std::string ControllerHelp();
 
 /// Adds --mission, --controller or --controllers, --plant (unless
-/// spec.plant is false) and --seed, in that order.
+/// spec.plant is false), --seed and --settings, in that order.
 void AddMissionOptions(CLI::App& app, MissionFlags& flags, const MissionOptionSpec& spec = {});
 
-/// The mission of --mission (built-in name or file), with MissionWarnings on
-/// stderr as "ugv COMMAND: warning: ...".
+/// The mission of --mission (built-in name or file) with --settings applied, and
+/// MissionWarnings on stderr as "ugv COMMAND: warning: ...".
 Mission MissionFromFlags(const std::string& command, const MissionFlags& flags);
-/// The controller names of --controller / --controllers; an unknown (or, for
-/// a list, no) name throws InputError naming the option, before any run.
+/// The controller names of --controller / --controllers (without them, the
+/// controller of --settings); an unknown (or, for a list, no) name, or a
+/// --controller other than the one --settings is for, throws InputError naming the
+/// option, before any run.
 std::vector<std::string> ControllersFromFlags(const MissionFlags& flags);
 /// The plant of --plant (empty, or without the option: DefaultPlantSpec()); a
 /// missing model file throws InputError naming the option.
 PlantSpec PlantFromFlags(const MissionFlags& flags);
 /// Controller (the first of a list), plant and seed for RunMission.
 SimOptions SimOptionsFromFlags(const MissionFlags& flags);
+/// The file of --settings, errors prefixed with the option; nullopt without it.
+std::optional<GncSettings> SettingsFromFlags(const MissionFlags& flags);
 
 }  // namespace ugv::cli

@@ -39,57 +39,95 @@ double Percentile(std::vector<double> values, double q) {
   return values[idx];
 }
 
-MonteCarloSummary RunMonteCarlo(const Mission& mission, const MonteCarloOptions& o) {
-  if (o.runs < 1) throw InputError(fmt::format("number of runs {} must be >= 1", o.runs));
-  ValidateUncertainty(o.uncertainty, "uncertainty");
-  MakeController(o.controller, {},
-                 mission.sample_time_s);  // an unknown name fails before any thread starts
-  const int threads = std::max(
-      1, std::min(o.runs, o.threads > 0 ? o.threads
-                                        : static_cast<int>(std::thread::hardware_concurrency())));
-  MonteCarloSummary summary;
-  summary.requested_runs = o.runs;
-  summary.threads = threads;
-  summary.per_run.resize(static_cast<std::size_t>(o.runs));
-  std::atomic<int> next{0};
-  std::atomic<int> done{0};
-  std::mutex mutex;  // serialises progress callbacks and the first error
-  std::exception_ptr error;
-  const auto start = std::chrono::steady_clock::now();
+int WorkShare::Begin(int n) const {
+  return static_cast<int>(static_cast<long long>(n) * index / count);
+}
 
+int WorkShare::End(int n) const {
+  return static_cast<int>(static_cast<long long>(n) * (index + 1) / count);
+}
+
+int ParallelFor(int begin, int end, int threads, const std::function<void(int)>& job,
+                const std::atomic<bool>* stop) {
+  const int n = std::max(0, end - begin);
+  const int used = std::max(
+      1, std::min(n, threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency())));
+  std::atomic<int> next{begin};
+  std::mutex mutex;  // guards the first error
+  std::exception_ptr error;
   auto worker = [&]() {
-    for (int i = next.fetch_add(1); i < o.runs; i = next.fetch_add(1)) {
-      if (o.stop != nullptr && o.stop->load()) return;
+    for (int i = next.fetch_add(1); i < end; i = next.fetch_add(1)) {
+      if (stop != nullptr && stop->load()) return;
       try {
-        const std::uint64_t run_seed = MixSeed(o.seed, static_cast<std::uint64_t>(i));
-        Rng rng(run_seed);
-        SimOptions sim;
-        sim.controller = o.controller;
-        sim.plant = o.plant;
-        sim.uncertainty = DrawUncertainty(o.uncertainty, rng);
-        sim.seed = MixSeed(run_seed, 1);
-        sim.record = false;
-        summary.per_run[static_cast<std::size_t>(i)] = RunMission(mission, sim).metrics;
+        job(i);
       } catch (...) {
         std::lock_guard<std::mutex> lock(mutex);
         if (!error) error = std::current_exception();
-        next.store(o.runs);
+        next.store(end);
         return;
-      }
-      const int d = done.fetch_add(1) + 1;
-      if (o.progress) {
-        std::lock_guard<std::mutex> lock(mutex);
-        o.progress(d, o.runs);
       }
     }
   };
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
-  for (auto& t : pool) t.join();
+  if (used == 1) {
+    worker();
+  } else {
+    std::vector<std::thread> pool;
+    for (int t = 0; t < used; ++t) pool.emplace_back(worker);
+    for (auto& t : pool) t.join();
+  }
   if (error) std::rethrow_exception(error);
+  return used;
+}
+
+SimMetrics RunMonteCarloSample(const Mission& mission, const std::string& controller,
+                               const PlantSpec& plant, const UncertaintySpec& uncertainty,
+                               std::uint64_t seed, int i) {
+  const std::uint64_t run_seed = MixSeed(seed, static_cast<std::uint64_t>(i));
+  Rng rng(run_seed);
+  SimOptions sim;
+  sim.controller = controller;
+  sim.plant = plant;
+  sim.uncertainty = DrawUncertainty(uncertainty, rng);
+  sim.seed = MixSeed(run_seed, 1);
+  sim.record = false;
+  return RunMission(mission, sim).metrics;
+}
+
+MonteCarloSummary RunMonteCarlo(const Mission& mission, const MonteCarloOptions& o) {
+  if (o.runs < 1) throw InputError(fmt::format("number of runs {} must be >= 1", o.runs));
+  if (o.share.count < 1 || o.share.index < 0 || o.share.index >= o.share.count)
+    throw InputError(fmt::format("work share {} of {} is out of range", o.share.index, o.share.count));
+  ValidateUncertainty(o.uncertainty, "uncertainty");
+  MakeController(o.controller, {},
+                 mission.sample_time_s);  // an unknown name fails before any thread starts
+  std::vector<SimMetrics> per_run(static_cast<std::size_t>(o.runs));
+  const int begin = o.share.Begin(o.runs), end = o.share.End(o.runs);
+  std::atomic<int> done{0};
+  std::mutex mutex;  // serialises progress callbacks
+  const auto start = std::chrono::steady_clock::now();
+  const int threads = ParallelFor(
+      begin, end, o.threads,
+      [&](int i) {
+        per_run[static_cast<std::size_t>(i)] =
+            RunMonteCarloSample(mission, o.controller, o.plant, o.uncertainty, o.seed, i);
+        const int d = done.fetch_add(1) + 1;
+        if (o.progress) {
+          std::lock_guard<std::mutex> lock(mutex);
+          o.progress(d, end - begin);
+        }
+      },
+      o.stop);
+  MonteCarloSummary summary = SummariseRuns(std::move(per_run));
+  summary.threads = threads;
   summary.wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return summary;
+}
 
+MonteCarloSummary SummariseRuns(std::vector<SimMetrics> per_run) {
+  MonteCarloSummary summary;
+  summary.requested_runs = static_cast<int>(per_run.size());
+  summary.per_run = std::move(per_run);
   std::vector<double> time, max_ct, rms_ct, final_d, clearance, tv;
   for (const SimMetrics& m : summary.per_run) {
     if (m.termination == Termination::kRunning) continue;  // not run (stopped)

@@ -3,7 +3,9 @@
 // plant and sensor uncertainty and its own noise seed, spread over all cores
 // with std::thread. Run i uses seed MixSeed(seed, i) whatever thread runs it
 // and results are kept by index, so the summary is identical for a seed on
-// any number of threads.
+// any number of threads, and on any number of processes: a WorkShare runs one
+// contiguous block of the run indices, the blocks are gathered and summarised
+// by SummariseRuns (the MPI layer of the CLI does this, docs/tuning.md).
 
 #include <atomic>
 #include <cstdint>
@@ -14,6 +16,20 @@
 #include "ugv/sim/simulator.h"
 
 namespace ugv {
+
+/// The part of n jobs one of `count` processes runs: the contiguous block [Begin(n), End(n)).
+struct WorkShare {
+  int index = 0;  ///< this process, in [0, count)
+  int count = 1;  ///< >= 1
+  int Begin(int n) const;
+  int End(int n) const;
+};
+
+/// Runs job(i) for every i in [begin, end) on `threads` threads (0: all cores, never more
+/// than the jobs); takes no new job once *stop is set (when given); rethrows the first
+/// exception a job threw. Returns the number of threads used.
+int ParallelFor(int begin, int end, int threads, const std::function<void(int)>& job,
+                const std::atomic<bool>* stop = nullptr);
 
 struct MonteCarloOptions {
   std::string controller = "smc";
@@ -27,6 +43,8 @@ struct MonteCarloOptions {
   /// When set (e.g. by SIGINT), no new run starts; the summary covers the runs
   /// that finished and says it is partial.
   const std::atomic<bool>* stop = nullptr;
+  /// The runs this process does; the others stay unrun (kRunning) in per_run.
+  WorkShare share;
 };
 
 /// Mean and 95th percentile (nearest rank) of one metric over the runs.
@@ -57,6 +75,17 @@ struct MonteCarloSummary {
 };
 
 MonteCarloSummary RunMonteCarlo(const Mission& mission, const MonteCarloOptions& options);
+
+/// Run i of a campaign with `seed`: uncertainty drawn from Rng(MixSeed(seed, i)), plant
+/// and sensor noise seeded by MixSeed(MixSeed(seed, i), 1). The controller's settings
+/// come from the mission (Mission::controller_settings).
+SimMetrics RunMonteCarloSample(const Mission& mission, const std::string& controller,
+                               const PlantSpec& plant, const UncertaintySpec& uncertainty,
+                               std::uint64_t seed, int i);
+
+/// The statistics over per_run (entries with termination kRunning were not run);
+/// requested_runs is per_run.size(); wall_time_s and threads are left 0.
+MonteCarloSummary SummariseRuns(std::vector<SimMetrics> per_run);
 
 /// Nearest-rank percentile of `values` (q in [0, 1]); 0 for an empty set.
 double Percentile(std::vector<double> values, double q);
