@@ -28,8 +28,19 @@ find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(OpenSSL REQUIRED)
 find_package(Threads REQUIRED)
-find_package(pagmo REQUIRED)  # ugv tune: CMA-ES (libpagmo-dev)
+# ugv tune: CMA-ES (libpagmo-dev). Linked statically: the shared library registers
+# every pagmo type when it is loaded, ~60 ms more start-up for each program.
+find_package(pagmo REQUIRED)
+find_package(TBB REQUIRED)
+find_library(UGV_PAGMO_STATIC NAMES libpagmo.a REQUIRED)
+add_library(ugv_pagmo INTERFACE)
+target_include_directories(ugv_pagmo SYSTEM INTERFACE
+  $<TARGET_PROPERTY:Pagmo::pagmo,INTERFACE_INCLUDE_DIRECTORIES>)
+target_link_libraries(ugv_pagmo INTERFACE ${UGV_PAGMO_STATIC}
+  $<TARGET_PROPERTY:Pagmo::pagmo,INTERFACE_LINK_LIBRARIES> TBB::tbb)
 find_package(PkgConfig REQUIRED)
+# montecarlo and tune under mpirun (OpenMPI: libopenmpi-dev, openmpi-bin); the ugv program only.
+find_package(MPI REQUIRED COMPONENTS CXX)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 
 # The source tree of the project, used by tests and apps to find bundled data.

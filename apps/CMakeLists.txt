@@ -4,7 +4,6 @@ file(GLOB ugv_cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ugv/*.cp
 add_executable(ugv ${ugv_cli_sources})
 target_link_libraries(ugv PRIVATE ugv_core CLI11::CLI11 ugv_warnings)
 # montecarlo and tune under mpirun (apps/ugv/mpi_campaign.h); the core knows nothing of MPI.
-find_package(MPI REQUIRED COMPONENTS CXX)
 target_link_libraries(ugv PRIVATE MPI::MPI_CXX)
 # One version for every program: the project's (answer to --version).
 target_compile_definitions(ugv PRIVATE UGV_VERSION="${PROJECT_VERSION}")

@@ -17,6 +17,7 @@ packages=(
   libeigen3-dev libceres-dev libcli11-dev libyaml-cpp-dev nlohmann-json3-dev
   libfmt-dev libspdlog-dev libmatio-dev libssl-dev libboost-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  libpagmo-dev libtbb-dev libopenmpi-dev openmpi-bin
   gnuplot-nox tmux
 )
 # node-mavlink (the MAVLink interoperability peer in tests) needs Node.js and npm;

@@ -35,3 +35,14 @@ endforeach()
 # The layers of src/ugv include one way (core <- io <- client, firmware <- companion).
 add_test(NAME Layering.IncludesRunOneWay COMMAND /usr/bin/python3 ${UGV_SOURCE_DIR}/scripts/check-layers.py ${UGV_SOURCE_DIR})
 set_tests_properties(Layering.IncludesRunOneWay PROPERTIES LABELS layering)
+
+# montecarlo and tune under mpirun print the single-process result (apps/ugv/mpi_campaign.h).
+add_test(NAME Mpi.MonteCarloEqualsOneProcess
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/mpi_equal.py ${MPIEXEC_EXECUTABLE}
+    $<TARGET_FILE:ugv> montecarlo --mission obstacles --runs 24 --seed 3 --threads 1 --json)
+add_test(NAME Mpi.TuneEqualsOneProcess
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/mpi_equal.py ${MPIEXEC_EXECUTABLE}
+    $<TARGET_FILE:ugv> tune --mission obstacle-free --held-out real --runs 3 --generations 2
+    --population 5 --threads 1 --seed 4 --out @OUT@.yaml --json)
+set_tests_properties(Mpi.MonteCarloEqualsOneProcess Mpi.TuneEqualsOneProcess
+  PROPERTIES LABELS system TIMEOUT 120)

@@ -87,7 +87,7 @@ const bool kRegistered = RegisterCommand({
           // The blocks of every process, summarised on the root as one process would.
           std::vector<SimMetrics> per_run = std::move(s.per_run);
           mpi.GatherRuns(per_run);
-          if (!mpi.root()) return s.partial ? InterruptScope::exit_code() : 0;
+          if (!mpi.root()) return InterruptScope::requested() ? InterruptScope::exit_code() : 0;
           const int threads = s.threads;
           s = SummariseRuns(std::move(per_run));
           s.threads = threads;

@@ -225,8 +225,9 @@ const bool kRegistered = RegisterCommand({
           j["interrupted"] = r.interrupted;
           j["held_out_start"] = CostJson(start_held);
           j["held_out_best"] = CostJson(best_held);
-          j["controller_settings"] = r.best.controller_settings;
-          j["apf"] = r.best.apf;
+          const GncSettings written = Written(r.best, space, start_file);
+          j["controller_settings"] = written.controller_settings;
+          j["apf"] = written.apf;
           j["processes"] = mpi.size();
           j["out"] = o->out;
           fmt::print("{}\n", j.dump());
