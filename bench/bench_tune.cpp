@@ -1,0 +1,55 @@
+// Campaign speed: Monte-Carlo missions per minute and one generation of `ugv tune`
+// (docs/benchmarks.md).
+
+#include <benchmark/benchmark.h>
+
+#include <string>
+
+#include "ugv/sim/mission.h"
+#include "ugv/sim/mission_set.h"
+#include "ugv/sim/montecarlo.h"
+#include "ugv/sim/tuning.h"
+
+namespace {
+
+// `ugv montecarlo --mission obstacles` on the default plant (the NARX model) with
+// Arg(0) threads; the counter is missions per second of wall time (x 60: per minute).
+void BM_MonteCarloObstacles(benchmark::State& state) {
+  const ugv::Mission m = ugv::BuiltinMission("obstacles");
+  ugv::MonteCarloOptions o;
+  o.plant = ugv::DefaultPlantSpec();
+  o.runs = 200;
+  o.threads = static_cast<int>(state.range(0));
+  for (auto _ : state) benchmark::DoNotOptimize(ugv::RunMonteCarlo(m, o).success_rate);
+  state.counters["missions"] = benchmark::Counter(
+      1.0 * o.runs * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.SetLabel(o.plant.IsTwin() ? "twin" : "narx");
+}
+BENCHMARK(BM_MonteCarloObstacles)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// One CMA-ES generation of `ugv tune --controller smc --mission obstacles --runs 8
+// --population 12` with the bundled bounds (13 parameters) on the default plant:
+// 12 candidates x 8 missions, Arg(0) threads.
+void BM_TuneGeneration(benchmark::State& state) {
+  ugv::GncSettings start;
+  start.controller = "smc";
+  start.controller_settings = ugv::MakeController("smc")->Settings();
+  start.apf = ugv::ApfSettings(ugv::ApfParams{});
+  const ugv::TuneSpace space =
+      ugv::LoadTuneSpace(std::string(UGV_SOURCE_DIR) + "/config/tune.yaml", start);
+  ugv::TuneCampaign campaign;
+  campaign.missions = ugv::ResolveMissionSet("obstacles");
+  campaign.plant = ugv::DefaultPlantSpec();
+  campaign.runs = 8;
+  ugv::TuneOptions options;
+  options.population = 12;
+  ugv::TuneExecution execution;
+  execution.threads = static_cast<int>(state.range(0));
+  ugv::Tuner tuner(space, campaign, options, execution);
+  tuner.Initialise();
+  for (auto _ : state) benchmark::DoNotOptimize(tuner.Step());
+  state.SetLabel(campaign.plant.IsTwin() ? "twin" : "narx");
+}
+BENCHMARK(BM_TuneGeneration)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
