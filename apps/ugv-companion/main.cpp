@@ -18,6 +18,7 @@
 #include "ugv/io/signing_key.h"
 #include "ugv/io/udp_socket.h"
 #include "ugv/model/twin.h"
+#include "ugv/sim/gnc_settings.h"
 #include "ugv/sim/mission.h"
 
 namespace {
@@ -66,7 +67,7 @@ int main(int argc, char** argv) {
   CLI::App app{"ugv-companion: companion GNC (EKF + APF + controller) driving the ugv firmware over MAVLink/UDP"};
   app.set_version_flag("--version", ugv::cli::VersionLine(kProgram), "Print the version and exit");
   std::string mission = "real", controller = "smc", udp_local = "127.0.0.1:14550", udp_remote = "127.0.0.1:14556";
-  std::string key_file, ekf_file, out_dir;
+  std::string key_file, ekf_file, out_dir, settings_file;
   bool json = false, no_calibrate = false, no_heading = false;
   double link_wait_s = 10.0;
   // The choices as the mission and controller registries give them.
@@ -75,7 +76,11 @@ int main(int argc, char** argv) {
   for (const auto& n : ugv::ControllerNames())
     controllers += (controllers.empty() ? "" : " | ") + n;
   app.add_option("--mission", mission, missions + "FILE.yaml")->capture_default_str();
-  app.add_option("--controller", controller, controllers)->capture_default_str();
+  const CLI::Option* controller_option =
+      app.add_option("--controller", controller, controllers)->capture_default_str();
+  app.add_option("--settings", settings_file,
+                 "Settings YAML (controller, its settings, APF gains; from ugv tune); its controller "
+                 "is the default of --controller");
   app.add_option("--udp-local", udp_local, "HOST:PORT where telemetry is received")->capture_default_str();
   app.add_option("--udp-remote", udp_remote, "HOST:PORT of the firmware")->capture_default_str();
   app.add_option("--signing-key", key_file, "File with the 32-byte signing secret as 64 hex characters");
@@ -93,6 +98,20 @@ int main(int argc, char** argv) {
     ugv::companion::CompanionOptions o;
     o.mission = ugv::ResolveMission(mission);
     o.controller = controller;
+    if (!settings_file.empty()) {
+      ugv::GncSettings settings;
+      try {
+        settings = ugv::LoadGncSettings(settings_file);
+      } catch (const ugv::InputError& e) {
+        throw ugv::InputError(fmt::format("--settings: {}", e.what()));
+      }
+      if (controller_option->count() == 0)
+        o.controller = settings.controller;
+      else if (controller != settings.controller)
+        throw ugv::InputError(fmt::format("--controller {}: --settings {} is for controller '{}'", controller,
+                                          settings_file, settings.controller));
+      o.mission = ugv::ApplyGncSettings(o.mission, settings, "--settings " + settings_file);
+    }
     o.ekf = ugv::LoadEkfParams(ekf_file.empty() ? ugv::DefaultEkfParamsPath() : ekf_file);
     o.wheel_radius_m = ugv::LoadTwinParams(ugv::DefaultTwinParamsPath()).geometry.wheel_radius_m;
     o.calibrate = !no_calibrate;

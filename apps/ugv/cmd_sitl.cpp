@@ -105,7 +105,8 @@ void PlotSitl(const std::string& dir, const Mission& mission, const std::string&
 
 int RunSitl(const Options& o) {
   const Mission mission = MissionFromFlags("sitl", o.sim);
-  ControllersFromFlags(o.sim);  // unknown names fail before anything starts
+  // Unknown names fail before anything starts; --settings may name the controller.
+  const std::string controller = ControllersFromFlags(o.sim).front();
   fs::create_directories(o.out);
   const std::string dir = fs::absolute(o.out).string();
   fs::remove_all(dir + "/storage");
@@ -119,10 +120,14 @@ int RunSitl(const Options& o) {
                          fmt::format("127.0.0.1:{}", comp_port), "--storage", dir + "/storage", "--shell-port", "0",
                          "--no-terminal", "--seed", std::to_string(o.sim.seed)},
                         dir + "/firmware.log", dir + "/firmware.log");
-  ChildProcess companion({bin + "/ugv-companion", "--mission", o.sim.mission, "--controller",
-                          o.sim.controller, "--udp-local", fmt::format("127.0.0.1:{}", comp_port), "--udp-remote",
-                          fmt::format("127.0.0.1:{}", fw_port), "--out", dir},
-                         dir + "/companion.log", dir + "/companion.log");
+  std::vector<std::string> companion_args = {
+      bin + "/ugv-companion", "--mission", o.sim.mission, "--controller", controller, "--udp-local",
+      fmt::format("127.0.0.1:{}", comp_port), "--udp-remote", fmt::format("127.0.0.1:{}", fw_port), "--out", dir};
+  if (!o.sim.settings.empty()) {
+    companion_args.push_back("--settings");
+    companion_args.push_back(fs::absolute(o.sim.settings).string());
+  }
+  ChildProcess companion(companion_args, dir + "/companion.log", dir + "/companion.log");
   InterruptScope interrupt;
   nlohmann::json failsafe;
   bool killed = false;
@@ -156,7 +161,7 @@ int RunSitl(const Options& o) {
     j["termination"] = done ? "companion-failed" : "companion-timeout";
   }
   j["mission"] = mission.name;
-  j["controller"] = o.sim.controller;
+  j["controller"] = controller;
   j["firmware_stopped_cleanly"] = fw_clean;
   j["companion_exit_status"] = companion.exit_status();
 
@@ -176,7 +181,7 @@ int RunSitl(const Options& o) {
     auto num = [&](const nlohmann::json& v, const char* key) {
       return v.contains(key) && v[key].is_number() ? fmt::format("{:.3f}", v[key].get<double>()) : std::string("-");
     };
-    fmt::print("SITL mission '{}' with {}: {}{}\n", mission.name, o.sim.controller, j.value("termination", "?"),
+    fmt::print("SITL mission '{}' with {}: {}{}\n", mission.name, controller, j.value("termination", "?"),
                j.value("success", false) ? " (success)" : "");
     if (killed) {
       fmt::print("  companion killed after {:.1f} s; firmware failsafe state seen: {}, motors stopped: {} ({} s)\n",

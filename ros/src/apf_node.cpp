@@ -5,7 +5,8 @@
 //   out: APF_output (ugv_ros/APF_cmd, stamped with the odometry stamp),
 //        goal (geometry_msgs/Pose, once per APF_output) when ~goal_source = mission
 // Parameters: ~mission (built-in name or mission YAML; goal, obstacles, APF and
-// stuck-detection parameters), ~goal_source (mission | topic).
+// stuck-detection parameters), ~goal_source (mission | topic), ~settings (optional: a
+// settings YAML of `ugv tune`, whose APF values override the mission's).
 #include <vector>
 
 #include <geometry_msgs/Pose.h>
@@ -20,7 +21,7 @@ namespace {
 
 class ApfNode {
  public:
-  ApfNode() : pnh_("~"), mission_name_(ugv_ros::Param<std::string>(pnh_, "mission", "real")), guidance_(mission_name_) {
+  ApfNode() : pnh_("~"), mission_name_(ugv_ros::Param<std::string>(pnh_, "mission", "real")), guidance_(mission_name_, ugv_ros::Param<std::string>(pnh_, "settings", "")) {
     const ugv_bridge::MissionInfo info = ugv_bridge::LoadMission(mission_name_);
     const std::string source = ugv_ros::Param<std::string>(pnh_, "goal_source", "mission");
     if (source != "mission" && source != "topic")

@@ -12,6 +12,7 @@
 #include "ugv/guidance/apf.h"
 #include "ugv/model/twin_plant.h"
 #include "ugv/navigation/ekf.h"
+#include "ugv/sim/gnc_settings.h"
 #include "ugv/sim/mission.h"
 #include "ugv/sim/simulator.h"
 
@@ -55,8 +56,18 @@ struct Guidance::Impl {
   ugv::StuckState stuck;
 };
 
-Guidance::Guidance(const std::string& mission) : impl_(std::make_unique<Impl>()) {
-  impl_->mission = Translate([&] { return ugv::ResolveMission(mission); });
+SettingsFile LoadSettingsFile(const std::string& path) {
+  const ugv::GncSettings s = Translate([&] { return ugv::LoadGncSettings(path); });
+  return {s.controller, s.controller_settings, s.apf};
+}
+
+Guidance::Guidance(const std::string& mission, const std::string& settings_file)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->mission = Translate([&] {
+    ugv::Mission m = ugv::ResolveMission(mission);
+    if (!settings_file.empty()) m = ugv::ApplyGncSettings(m, ugv::LoadGncSettings(settings_file), settings_file);
+    return m;
+  });
   impl_->goal = impl_->mission.goal_m;
 }
 Guidance::~Guidance() = default;

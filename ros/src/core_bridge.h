@@ -43,10 +43,19 @@ struct MissionInfo {
 };
 MissionInfo LoadMission(const std::string& name_or_path);
 
-/// APF guidance of a mission: ugv::StuckStep + ugv::ComputeApf.
+/// A settings file of `ugv tune` (ugv::LoadGncSettings): a controller, its settings, APF values.
+struct SettingsFile {
+  std::string controller;
+  std::map<std::string, double> controller_settings;
+  std::map<std::string, double> apf;
+};
+SettingsFile LoadSettingsFile(const std::string& path);
+
+/// APF guidance of a mission: ugv::StuckStep + ugv::ComputeApf; `settings_file` (optional)
+/// overrides the mission's APF values (ugv::ApplyGncSettings).
 class Guidance {
  public:
-  explicit Guidance(const std::string& mission);
+  explicit Guidance(const std::string& mission, const std::string& settings_file = "");
   ~Guidance();
   struct Reference {
     double v_ref_m_s = 0.0, psi_ref_rad = 0.0;

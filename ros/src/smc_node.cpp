@@ -37,11 +37,23 @@ using Policy =
 class SmcNode {
  public:
   SmcNode() : pnh_("~") {
-    const std::string name = ugv_ros::Param<std::string>(pnh_, "controller", "smc");
+    std::string name = ugv_ros::Param<std::string>(pnh_, "controller", "smc");
     const double ts = ugv_ros::NumberParam(pnh_, "sample_time", 0.1);
     std::map<std::string, double> settings;
-    if (pnh_.hasParam("settings") && !pnh_.getParam("settings", settings))
-      throw ugv_bridge::Error(pnh_.getNamespace() + "/settings: expected a dictionary of numbers");
+    std::string settings_file;
+    if (pnh_.hasParam("settings") && pnh_.getParam("settings", settings_file)) {
+      // A settings file of `ugv tune`: its controller unless ~controller names one.
+      const ugv_bridge::SettingsFile f = ugv_bridge::LoadSettingsFile(settings_file);
+      if (!pnh_.hasParam("controller"))
+        name = f.controller;
+      else if (name != f.controller)
+        throw ugv_bridge::Error(pnh_.getNamespace() + "/settings: " + settings_file + " is for controller '" +
+                                f.controller + "', ~controller is '" + name + "'");
+      settings = f.controller_settings;
+    } else if (pnh_.hasParam("settings") && !pnh_.getParam("settings", settings)) {
+      throw ugv_bridge::Error(pnh_.getNamespace() +
+                              "/settings: expected a dictionary of numbers or a settings file (ugv tune)");
+    }
     controller_ = std::make_unique<ugv_bridge::Controller>(name, settings, ts);
     stop_at_goal_ = ugv_ros::Param<bool>(pnh_, "stop_at_goal", true);
     goal_tolerance_m_ = ugv_ros::NumberParam(pnh_, "goal_tolerance", 0.1);

@@ -122,7 +122,8 @@ TuneSpace LoadTuneSpace(const std::string& path, const GncSettings& start) {
         if (known.count(key) == 0) {
           std::string names;
           for (const auto& [k, v] : known) names += (names.empty() ? "" : ", ") + k;
-          throw InputError(fmt::format("{}: unknown setting '{}' (known: {})", cwhere, key, names));
+          throw InputError(fmt::format("{}: unknown setting '{}' (line {}; known: {})", cwhere, key,
+                                       entry.first.Mark().line + 1, names));
         }
         TuneParameter p = ReadBound(key, entry.second, cwhere, false, [&](double v) {
           MakeController(cname, {{key, v}});
@@ -140,7 +141,8 @@ TuneSpace LoadTuneSpace(const std::string& path, const GncSettings& start) {
       if (std::find(names.begin(), names.end(), key) == names.end()) {
         std::string known;
         for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
-        throw InputError(fmt::format("{}: unknown APF parameter '{}' (known: {})", where, key, known));
+        throw InputError(fmt::format("{}: unknown APF parameter '{}' (line {}; known: {})", where, key,
+                                     entry.first.Mark().line + 1, known));
       }
       space.parameters.push_back(ReadBound(key, entry.second, where, true, [&](double v) {
         WithApfSettings(ApfParams{}, {{key, v}}, "");
