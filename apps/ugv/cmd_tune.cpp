@@ -203,14 +203,18 @@ const bool kRegistered = RegisterCommand({
           start_held = EvaluateCampaign(start, held_out, space.weights, execution);
           best_held = EvaluateCampaign(r.best, held_out, space.weights, execution);
         }
+        const std::string held_out_text =
+            r.interrupted
+                ? std::string("not evaluated (interrupted)")
+                : fmt::format("{} at the start, {} tuned ({} runs each); success {:.1f} % -> {:.1f} %",
+                              FormatDouble(start_held.cost), FormatDouble(best_held.cost),
+                              held_out.runs, 100.0 * start_held.success_rate,
+                              100.0 * best_held.success_rate);
         const std::string comment = fmt::format(
             "{}\nJ on the tuned-on missions: {} at the start, {} tuned ({} generations, {} "
-            "candidates{})\nJ on the held-out missions ({} runs each): {} at the start, {} tuned; "
-            "success {:.1f} % -> {:.1f} %",
+            "candidates{})\nJ on the held-out missions: {}",
             made_by, FormatDouble(r.start_cost), FormatDouble(r.best_cost), r.generations,
-            r.evaluations, r.interrupted ? ", interrupted" : "", held_out.runs,
-            FormatDouble(start_held.cost), FormatDouble(best_held.cost),
-            100.0 * start_held.success_rate, 100.0 * best_held.success_rate);
+            r.evaluations, r.interrupted ? ", interrupted" : "", held_out_text);
         if (!mpi.root()) return r.interrupted ? InterruptScope::exit_code() : 0;
         WriteFileAtomically(o->out, GncSettingsToYaml(Written(r.best, space, start_file), comment));
         if (o->json) {
@@ -223,8 +227,8 @@ const bool kRegistered = RegisterCommand({
           j["generations"] = r.generations;
           j["evaluations"] = r.evaluations;
           j["interrupted"] = r.interrupted;
-          j["held_out_start"] = CostJson(start_held);
-          j["held_out_best"] = CostJson(best_held);
+          j["held_out_start"] = r.interrupted ? nlohmann::json(nullptr) : CostJson(start_held);
+          j["held_out_best"] = r.interrupted ? nlohmann::json(nullptr) : CostJson(best_held);
           const GncSettings written = Written(r.best, space, start_file);
           j["controller_settings"] = written.controller_settings;
           j["apf"] = written.apf;
@@ -237,11 +241,9 @@ const bool kRegistered = RegisterCommand({
                      campaign.plant.IsTwin() ? "twin" : campaign.plant.source, r.generations,
                      r.evaluations, campaign.runs * static_cast<int>(campaign.missions.size()),
                      r.termination);
-          fmt::print("  J tuned-on             {:.4f} at the start -> {:.4f}\n", r.start_cost,
-                     r.best_cost);
-          fmt::print("  J held-out ({})  {:.4f} -> {:.4f}, success {:.1f} % -> {:.1f} %\n",
-                     o->held_out, start_held.cost, best_held.cost,
-                     100.0 * start_held.success_rate, 100.0 * best_held.success_rate);
+          fmt::print("  J tuned-on ({}): {:.4f} at the start -> {:.4f}\n", o->sim.mission,
+                     r.start_cost, r.best_cost);
+          fmt::print("  J held-out ({}): {}\n", o->held_out, held_out_text);
           fmt::print("  controller             {}\n",
                      Settings(r.best.controller_settings, space.parameters, false));
           fmt::print("  apf                    {}\n", Settings(r.best.apf, space.parameters, true));

@@ -1,5 +1,7 @@
 # ugv tune --controller smc --mission obstacles --held-out obstacle-free,real --plant /work/wt-tune/data/models/devastator_narx_thesis.json --bounds /work/wt-tune/config/tune.yaml --runs 128 --generations 60 --population 16 --sigma0 0.2 --seed 1
+# J on the tuned-on missions: 1.3932853032196395 at the start, 0.8517366271084426 tuned (60 generations, 976 candidates)
+# J on the held-out missions (200 runs each): 0.5825188907434771 at the start, 0.5991300213150423 tuned; success 100.0 % -> 100.0 %
 version: 1
 controller: smc
-controller_settings: {eps1: 0.3446130256208008, eps2: 0.9253562468073286, p1: 0.49986672304359764, p2: 0.6873896516379827, q1: 0.8306917837278759, q2: 0.03190169294701533}
-apf: {d_m: 0.25454685356340523, eta: 0.08490158211965662, h: 5.067362552898298, k_att: 3.1087911254515537, rho0_m: 1.8437544366487715, theta_rad: 0.7168066683685343, v_max_m_s: 0.401057219510907}
+controller_settings: {eps1: 0.2345879041969886, eps2: 0.9671625710149948, p1: 0.5016269977298858, p2: 0.6596467788654096, q1: 1.0010787563288468, q2: 0.030537868067753025}
+apf: {d_m: 0.35452870992101493, eta: 0.13981372298950118, h: 4.847821703534747, k_att: 3.661957594131054, rho0_m: 1.9019455963831928, theta_rad: 0.7035543871576544, v_max_m_s: 0.37983989948940167}
