@@ -160,12 +160,16 @@ const bool kRegistered = RegisterCommand({
         execution.combine = [&mpi](std::vector<double>& v) { mpi.SumAll(v); };
         execution.stop = InterruptScope::flag();
 
+        // The command that reproduces the run (the options as given; defaults left out).
+        const std::string default_bounds = Options().bounds;
         const std::string made_by = fmt::format(
-            "ugv tune --controller {} --mission {} --held-out {} --plant {} --bounds {} --runs {} "
-            "--generations {} --population {} --sigma0 {} --seed {}{}",
+            "ugv tune --controller {} --mission {} --held-out {}{}{} --runs {} --held-out-runs {} "
+            "--generations {} --population {} --sigma0 {} --seed {}{}{}",
             controller, o->sim.mission, o->held_out,
-            campaign.plant.IsTwin() ? "twin" : campaign.plant.source, o->bounds, o->runs,
+            o->sim.plant.empty() ? "" : " --plant " + o->sim.plant,
+            o->bounds == default_bounds ? "" : " --bounds " + o->bounds, o->runs, held_out.runs,
             o->generations, o->population, FormatDouble(o->sigma0), o->sim.seed,
+            o->uncertainty.empty() ? "" : " --uncertainty " + o->uncertainty,
             o->sim.settings.empty() ? "" : " --settings " + o->sim.settings);
         const auto started = std::chrono::steady_clock::now();
         TuneOptions options;
