@@ -200,12 +200,13 @@ const bool kRegistered = RegisterCommand({
         TuneResult r = tuner->Result();
         if (r.evaluations == 0)
           throw InputError("interrupted before the start point was evaluated: nothing written");
-        if (!r.interrupted) r.termination = fmt::format("{} generations done", done);
+        if (done == o->generations) r.termination = fmt::format("{} generations done", done);
         // Interrupted: the best so far is written at once, without the held-out report.
         CampaignCost start_held, best_held;
         if (!r.interrupted) {
           start_held = EvaluateCampaign(start, held_out, space.weights, execution);
           best_held = EvaluateCampaign(r.best, held_out, space.weights, execution);
+          r.interrupted = start_held.interrupted || best_held.interrupted;
         }
         const std::string held_out_text =
             r.interrupted

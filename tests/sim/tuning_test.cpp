@@ -154,6 +154,17 @@ TEST(Tune, SameSeedSameResultWhateverTheThreads) {
     EXPECT_EQ(a.history[i].generation_mean, b.history[i].generation_mean) << i;
 }
 
+TEST(Tune, EndsWhenCmaEsConverges) {
+  SmallProblem p;
+  p.campaign.plant = DefaultPlantSpec();  // the NARX model: ~10x faster than the twin
+  p.campaign.runs = 1;
+  p.options.generations = 100000;
+  const TuneResult r = Tune(p.space, p.campaign, p.options, {});
+  EXPECT_LT(r.generations, 100000);
+  EXPECT_NE(r.termination.find("converged"), std::string::npos) << r.termination;
+  EXPECT_EQ(r.evaluations, 6 * (r.generations + 1));  // every reported generation was evaluated
+}
+
 TEST(EvaluateCampaign, SharesCombinedEqualOneProcess) {
   SmallProblem p;
   p.campaign.missions = ResolveMissionSet("obstacle-free, real");

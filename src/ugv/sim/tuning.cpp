@@ -332,9 +332,14 @@ bool Tuner::Step() {
   Impl& s = *impl_;
   UGV_DEMAND(s.algorithm != nullptr);  // Initialise() first
   if (s.interrupted) return false;
+  const int before = s.evaluations;
   *s.population = s.algorithm->evolve(*s.population);
   if (s.interrupted) {
     s.termination = "interrupted";
+    return false;
+  }
+  if (s.evaluations == before) {  // cmaes returns at once once its tolerances are met
+    s.termination = "converged (CMA-ES step and cost changes below 1e-6)";
     return false;
   }
   s.Report(static_cast<int>(s.history.size()));
@@ -362,7 +367,7 @@ TuneResult Tune(const TuneSpace& space, const TuneCampaign& campaign, const Tune
   int g = 0;
   while (g < options.generations && tuner.Step()) ++g;
   TuneResult r = tuner.Result();
-  if (!r.interrupted) r.termination = fmt::format("{} generations done", g);
+  if (g == options.generations) r.termination = fmt::format("{} generations done", g);
   return r;
 }
 

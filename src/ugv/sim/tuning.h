@@ -151,7 +151,8 @@ class Tuner {
   Tuner& operator=(const Tuner&) = delete;
   /// Generation 0: the start point and population - 1 points around it (sigma0).
   void Initialise();
-  /// One CMA-ES generation; false when the search ended (tolerances reached or interrupted).
+  /// One CMA-ES generation; false when the search ended instead (CMA-ES's tolerances
+  /// reached, or interrupted).
   bool Step();
   TuneResult Result() const;
 
