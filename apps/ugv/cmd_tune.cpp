@@ -211,8 +211,9 @@ const bool kRegistered = RegisterCommand({
         const std::string held_out_text =
             r.interrupted
                 ? std::string("not evaluated (interrupted)")
-                : fmt::format("{} at the start, {} tuned ({} runs each); success {:.1f} % -> {:.1f} %",
-                              FormatDouble(start_held.cost), FormatDouble(best_held.cost),
+                : fmt::format("{:.4f} at the start, {:.4f} tuned ({} runs each); success {:.1f} % -> "
+                              "{:.1f} %",
+                              start_held.cost, best_held.cost,
                               held_out.runs, 100.0 * start_held.success_rate,
                               100.0 * best_held.success_rate);
         const std::string comment = fmt::format(
