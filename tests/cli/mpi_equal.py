@@ -14,7 +14,10 @@ VOLATILE = {"wall_time_s", "missions_per_minute", "threads", "processes", "out"}
 
 def run(cmd, out_file):
     args = [a.replace("@OUT@", out_file) for a in cmd]
-    p = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    env = dict(os.environ)
+    # Containers often forbid the cross-memory attach of OpenMPI's shared-memory transport.
+    env.setdefault("OMPI_MCA_btl_vader_single_copy_mechanism", "none")
+    p = subprocess.run(args, capture_output=True, text=True, timeout=300, env=env)
     if p.returncode != 0:
         sys.exit(f"{' '.join(args)}: exit {p.returncode}\n{p.stderr}")
     lines = [l for l in p.stdout.splitlines() if l.strip()]
