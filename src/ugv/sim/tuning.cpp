@@ -62,7 +62,7 @@ TuneParameter ReadBound(const std::string& name, const YAML::Node& node, const s
   return p;
 }
 
-const YAML::Node& RequireMap(const YAML::Node& node, const std::string& where) {
+YAML::Node RequireMap(const YAML::Node& node, const std::string& where) {
   if (!node.IsMap())
     throw InputError(fmt::format("{} (line {}): must be a mapping", where, node.Mark().line + 1));
   return node;
