@@ -2,11 +2,13 @@
 
 #include <fmt/format.h>
 
+#include <chrono>
 #include <cstdio>
 #include <memory>
 
 #include "command.h"
 #include "interrupt.h"
+#include "mpi_campaign.h"
 #include "sim_options.h"
 #include "sim_report.h"
 #include "ugv/sim/montecarlo.h"
@@ -60,6 +62,7 @@ nlohmann::json SummaryJson(const std::string& mission, const MonteCarloOptions& 
                                                      : nlohmann::json(nullptr);
   j["command_total_variation"] = StatJson(s.command_total_variation);
   j["threads"] = s.threads;
+  j["processes"] = MpiCampaign::Get().size();
   j["wall_time_s"] = s.wall_time_s;
   j["missions_per_minute"] = s.wall_time_s > 0 ? 60.0 * s.runs / s.wall_time_s : 0.0;
   return j;
@@ -68,12 +71,14 @@ nlohmann::json SummaryJson(const std::string& mission, const MonteCarloOptions& 
 void PrintSummary(const std::string& mission, const MonteCarloOptions& mc,
                   const std::string& plant, const MonteCarloSummary& s) {
   fmt::print(
-      "mission {} / controller {} / plant {}: {} runs{}, seed {}, {} threads, {:.1f} s "
+      "mission {} / controller {} / plant {}: {} runs{}, seed {}, {} threads{}, {:.1f} s "
       "({:.0f} missions/min)\n",
       mission, mc.controller, plant, s.runs,
       s.partial ? fmt::format(" (PARTIAL: interrupted, {} requested)", s.requested_runs)
                 : std::string(),
-      mc.seed, s.threads, s.wall_time_s, s.wall_time_s > 0 ? 60.0 * s.runs / s.wall_time_s : 0.0);
+      mc.seed, s.threads,
+      MpiCampaign::Get().size() > 1 ? fmt::format(" x {} processes", MpiCampaign::Get().size()) : std::string(),
+      s.wall_time_s, s.wall_time_s > 0 ? 60.0 * s.runs / s.wall_time_s : 0.0);
   fmt::print(
       "  success rate          {:.1f} % (goal {}, collision {}, timeout {}, stuck {}, "
       "plant fault {})\n",
@@ -104,7 +109,9 @@ const bool kRegistered = RegisterCommand({
       app.add_option(
           "--uncertainty", o->uncertainty,
           "Uncertainty YAML (default: the built-in ranges, as config/missions/uncertainty.yaml)");
-      app.add_option("--threads", o->threads, "Worker threads (default: all cores)")
+      app.add_option("--threads", o->threads,
+                     "Worker threads per process (default: all cores, shared by the processes "
+                     "mpirun starts on a host)")
           ->check(CLI::Range(0, 1024));
       app.add_flag("--json", o->json, "Print the summary as one JSON object");
       return [o]() {
@@ -117,8 +124,10 @@ const bool kRegistered = RegisterCommand({
         if (!o->uncertainty.empty()) mc.uncertainty = LoadUncertainty(o->uncertainty);
         mc.runs = o->runs;
         mc.seed = o->sim.seed;
-        mc.threads = o->threads;
-        if (!o->json) {
+        const MpiCampaign& mpi = MpiCampaign::Get();
+        mc.threads = o->threads > 0 ? o->threads : mpi.DefaultThreads();
+        mc.share = mpi.share();
+        if (!o->json && mpi.root()) {
           mc.progress = [](int done, int total) {
             if (done % 100 == 0 || done == total) std::fprintf(stderr, "\r%d/%d runs", done, total);
             if (done == total) std::fprintf(stderr, "\n");
@@ -137,7 +146,21 @@ const bool kRegistered = RegisterCommand({
                      o->sim.mission, mc.controller, plant, mc.runs, mc.seed);
         for (const Mission& mission : missions) {
           if (partial) break;
-          const MonteCarloSummary s = RunMonteCarlo(mission, mc);
+          const auto start = std::chrono::steady_clock::now();
+          MonteCarloSummary s = RunMonteCarlo(mission, mc);
+          if (mpi.size() > 1) {
+            // The blocks of every process, summarised on the root as one process would.
+            std::vector<SimMetrics> per_run = std::move(s.per_run);
+            mpi.GatherRuns(per_run);
+            const int threads = s.threads;
+            s = SummariseRuns(std::move(per_run));
+            s.threads = threads;
+            s.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+            if (!mpi.root()) {  // the root reports; the others take part in every gather
+              partial = s.partial;
+              continue;
+            }
+          }
           if (s.partial && !o->json) std::fprintf(stderr, "\n");
           runs += s.runs;
           requested += s.requested_runs;
@@ -162,6 +185,7 @@ const bool kRegistered = RegisterCommand({
             PrintSummary(mission.name, mc, plant, s);
           }
         }
+        if (!mpi.root()) return partial ? InterruptScope::exit_code() : 0;
         if (set) {
           int successes = 0;
           for (const SimMetrics& m : all) successes += m.success;
