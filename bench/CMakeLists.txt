@@ -12,3 +12,8 @@ endforeach()
 add_executable(bench_mavlink ${CMAKE_CURRENT_SOURCE_DIR}/bench_mavlink.cpp)
 target_link_libraries(bench_mavlink PRIVATE
   ugv_core benchmark::benchmark benchmark::benchmark_main ugv_warnings)
+
+# The grey-box benchmarks alone (core library only).
+add_executable(bench_greybox ${CMAKE_CURRENT_SOURCE_DIR}/bench_greybox.cpp)
+target_link_libraries(bench_greybox PRIVATE
+  ugv_core benchmark::benchmark benchmark::benchmark_main ugv_warnings)

@@ -16,11 +16,13 @@
 
 #include "command.h"
 #include "data_flags.h"
+#include "identify_greybox.h"
 #include "interrupt.h"
 #include "ugv/core/error.h"
 #include "ugv/sysid/auto_select.h"
 #include "ugv/sysid/data_source.h"
 #include "ugv/sysid/fit.h"
+#include "ugv/sysid/greybox_registry.h"
 #include "ugv/sysid/metrics.h"
 #include "ugv/sysid/model_file.h"
 #include "ugv/sysid/nonlinearity_kind.h"
@@ -52,6 +54,7 @@ struct Options {
   int threads = 2;
   std::string out;
   bool json = false;
+  GreyboxFlags greybox;
 };
 
 nlohmann::json OrdersJson(const NarxOrders& o) {
@@ -85,8 +88,9 @@ nlohmann::json PolynomialTerms(const NarxModel& m) {
 
 int Run(Options& o, const std::string& command_line,
         const std::function<bool(const std::string&)>& given) {
-  // Without --model, any NARX-only flag means NARX; no structure flag at all
-  // means the automatic choice.
+  // Without --model, --structure means a grey-box model, any NARX-only flag
+  // NARX; no structure flag at all means the automatic choice.
+  if (o.model.empty() && given("--structure")) o.model = "greybox";
   if (o.model.empty()) {
     bool narx = false;
     for (const char* f : {"--nonlinearity", "--units", "--preset", "--focus", "--degree",
@@ -94,8 +98,17 @@ int Run(Options& o, const std::string& command_line,
       narx = narx || given(f);
     o.model = narx ? "narx" : "auto";
   }
-  if (o.model != "arx" && o.model != "narx" && o.model != "auto")
-    throw InputError(fmt::format("--model: '{}' is not one of arx, narx, auto", o.model));
+  if (o.model != "arx" && o.model != "narx" && o.model != "auto" && o.model != "greybox")
+    throw InputError(fmt::format("--model: '{}' is not one of arx, narx, auto, greybox", o.model));
+  const bool greybox = o.model == "greybox";
+  for (const std::string& f : GreyboxOnlyFlags())
+    if (!greybox && given(f))
+      throw InputError(fmt::format("{} applies to --model greybox, not --model {}", f, o.model));
+  if (greybox)
+    for (const char* f : {"--nonlinearity", "--units", "--preset", "--focus", "--degree",
+                          "--criterion", "--max-terms", "--forgetting", "--na", "--nb", "--nk",
+                          "--no-intercept", "--no-output-limits", "--max-units", "--seed"})
+      if (given(f)) throw InputError(fmt::format("{} does not apply to --model greybox", f));
   if (!o.preset.empty() && o.preset != "thesis")
     throw InputError(fmt::format("--preset: '{}' is unknown (presets: thesis)", o.preset));
   if (!o.preset.empty() && o.model != "narx")
@@ -103,6 +116,7 @@ int Run(Options& o, const std::string& command_line,
   if (o.model != "narx")
     for (const char* f : {"--nonlinearity", "--units", "--focus", "--degree", "--criterion",
                           "--max-terms", "--window", "--forgetting"})
+      if (!(greybox && std::string(f) == "--window"))
       if (given(f))
         throw InputError(fmt::format("{} applies to --model narx, not --model {}", f, o.model));
   if (o.no_intercept && o.model == "narx")
@@ -115,6 +129,19 @@ int Run(Options& o, const std::string& command_line,
       !parent.empty() && !std::filesystem::is_directory(parent))
     throw InputError(fmt::format("--out {}: the directory {} does not exist", o.out, parent.string()));
   const RoleSplit data = LoadDataSource(o.data.Resolve());
+  if (greybox) {
+    GreyboxRun run;
+    if (!o.windows.empty()) run.windows = ParseIntList(o.windows, "--window");
+    for (int w : run.windows)
+      if (w < 0) throw InputError(fmt::format("--window: {} must be >= 0 (0: whole experiments)", w));
+    run.max_iterations = o.max_iterations;
+    run.threads = o.threads;
+    run.out = o.out;
+    run.json = o.json;
+    run.command_line = command_line;
+    run.data_path = o.data.source.path;
+    return RunGreyboxIdentify(o.greybox, data, run);
+  }
   const Dataset& est = data.estimation;
   const int ny = est.ny(), nu = est.nu();
 
@@ -365,14 +392,15 @@ int Run(Options& o, const std::string& command_line,
 
 const bool kRegistered = RegisterCommand({
     "identify",
-    "Identify an ARX or NARX model (" + NonlinearityTypeList() +
-        "; chosen automatically without structure flags) and save it",
+    "Identify an ARX, NARX (" + NonlinearityTypeList() +
+        "; chosen automatically without structure flags) or grey-box model and save it",
     20,
     [](CLI::App& app) -> RunFn {
       auto o = std::make_shared<Options>();
       AddDataFlags(app, o->data);
       app.add_option("--model", o->model,
-                     "arx, narx or auto (default: auto without structure flags, else narx)");
+                     "arx, narx, greybox or auto (default: greybox with --structure, auto "
+                     "without structure flags, else narx)");
       app.add_option("--nonlinearity", o->nonlinearity,
                      NonlinearityTypeList() + " (default: wavenet)");
       // The families with their help lines, above the common footer.
@@ -380,7 +408,10 @@ const bool kRegistered = RegisterCommand({
         std::vector<std::pair<std::string, std::string>> rows;
         for (NonlinearityType t : AllNonlinearityTypes())
           rows.emplace_back(ToString(t), KindOf(t).summary());
-        return ChoiceTable("Nonlinearities (--nonlinearity)", rows);
+        std::vector<std::pair<std::string, std::string>> structures;
+        for (const auto& g : GreyboxStructures()) structures.emplace_back(g->name(), g->summary());
+        return ChoiceTable("Nonlinearities (--nonlinearity)", rows) + "\n" +
+               ChoiceTable("Grey-box structures (--structure)", structures);
       });
       app.add_option("--degree", o->degree, "Polynomial degree (polynomial)")
           ->capture_default_str()
@@ -420,6 +451,7 @@ const bool kRegistered = RegisterCommand({
       app.add_option("--threads", o->threads, "Outputs fitted in parallel")
           ->capture_default_str()
           ->check(CLI::Range(1, 64));
+      AddGreyboxFlags(app, o->greybox);
       app.add_option("--out", o->out, "Model file to write (JSON)")->required();
       app.add_flag("--json", o->json, "Print one JSON object with the fit report on stdout");
       return [o, &app]() {

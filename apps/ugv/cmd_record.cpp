@@ -25,6 +25,7 @@ struct Options {
   std::uint64_t seed = 20240611;
   int samples = RecordingProtocol{}.samples_per_experiment;
   std::string experiments;  ///< "CE,CV,JE,JV"
+  double max_pwm_us = 20000.0;
   bool force = false;
   // Through a firmware.
   bool firmware = false;
@@ -35,6 +36,7 @@ struct Options {
 RecordingProtocol Protocol(const Options& o) {
   RecordingProtocol p;
   p.samples_per_experiment = o.samples;
+  p.max_pwm_us = o.max_pwm_us;
   if (!o.experiments.empty()) {
     const std::vector<int> n = ParseIntList(o.experiments, "--experiments");
     if (n.size() != 4 || *std::min_element(n.begin(), n.end()) < 0 || n[0] + n[1] + n[2] + n[3] == 0)
@@ -94,6 +96,10 @@ const bool kRegistered = RegisterCommand({
       app.add_option("--experiments", o->experiments,
                      "Counts CE,CV,JE,JV: constant-PWM and joystick experiments for estimation and validation "
                      "(default 4,1,4,2)");
+      app.add_option("--max-pwm", o->max_pwm_us,
+                     "Scale every command into |PWM| <= this (us): the protocol at low PWM")
+          ->capture_default_str()
+          ->check(CLI::Range(1.0, 20000.0));
       app.add_flag("--force", o->force, "Overwrite an existing dataset in --out");
       app.add_flag("--firmware", o->firmware,
                    "Record through a running firmware over MAVLink (real time) instead of the twin");

@@ -81,6 +81,8 @@ std::vector<std::pair<double, double>> JoystickProfile(Rng& rng, int samples, do
 std::vector<PlannedExperiment> PlanRecording(std::uint64_t seed, const RecordingProtocol& protocol) {
   if (!(protocol.sample_time_s > 0.0)) throw InputError("recording sample time must be > 0");
   if (protocol.samples_per_experiment < 10) throw InputError("recording needs >= 10 samples per experiment");
+  if (!(protocol.max_pwm_us > 0.0 && protocol.max_pwm_us <= kPwmMax_us))
+    throw InputError(fmt::format("recording max_pwm_us {} must be in (0, {}]", protocol.max_pwm_us, kPwmMax_us));
   struct Plan {
     std::string kind;
     bool validation;
@@ -104,6 +106,11 @@ std::vector<PlannedExperiment> PlanRecording(std::uint64_t seed, const Recording
     e.kind = plan.kind;
     e.validation = plan.validation;
     e.pwm_us = plan.kind == "joystick" ? JoystickProfile(profile_rng, n, ts) : ConstantPwmProfile(profile_rng, n, ts);
+    if (protocol.max_pwm_us != kPwmMax_us)
+      for (auto& [l, r] : e.pwm_us) {
+        l = std::round(l * protocol.max_pwm_us / kPwmMax_us);
+        r = std::round(r * protocol.max_pwm_us / kPwmMax_us);
+      }
     e.twin_seed = MixSeed(seed, 2 * stream + 1);
     out.push_back(std::move(e));
   }
@@ -161,10 +168,12 @@ void WriteRecording(const std::string& dir, const std::vector<RecordedExperiment
   }
   m.extra_yaml = fmt::format(
       "protocol:\n  generator: ugv record\n  samples_per_experiment: {}\n  constant_estimation: {}\n"
-      "  constant_validation: {}\n  joystick_estimation: {}\n  joystick_validation: {}\n"
+      "  constant_validation: {}\n  joystick_estimation: {}\n  joystick_validation: {}\n{}"
       "twin:\n{}",
       protocol.samples_per_experiment, protocol.constant_estimation, protocol.constant_validation,
-      protocol.joystick_estimation, protocol.joystick_validation, TwinParamsToYaml(params, 2));
+      protocol.joystick_estimation, protocol.joystick_validation,
+      protocol.max_pwm_us != kPwmMax_us ? fmt::format("  max_pwm_us: {}\n", protocol.max_pwm_us) : std::string(),
+      TwinParamsToYaml(params, 2));
   WriteManifest(manifest_path.string(), m);
 }
 

@@ -23,6 +23,9 @@ struct RecordingProtocol {
   int constant_validation = 1;
   int joystick_estimation = 4;
   int joystick_validation = 2;
+  /// Every command scaled by max_pwm_us / 20000 (rounded to whole us): the same
+  /// protocol confined to |PWM| <= max_pwm_us, in (0, 20000].
+  double max_pwm_us = 20000.0;
 };
 
 struct RecordedExperiment {

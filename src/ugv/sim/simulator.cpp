@@ -38,13 +38,7 @@ PlantSpec ResolvePlantSpec(const std::string& source) {
     if (!std::filesystem::exists(source))
       throw InputError(fmt::format(
           "plant model file {}: not found (a plant is a model file or 'twin')", source));
-    auto model = std::make_shared<const NarxModel>(LoadModel(source));
-    if (model->inputs().size() != 2 || model->outputs().size() != 2)
-      throw InputError(fmt::format(
-          "{}: a plant model needs 2 inputs (PWM L/R) and 2 outputs (omega L/R)", source));
-    spec.make_model = [model]() -> std::unique_ptr<PlantModel> {
-      return std::make_unique<ModelPlant>(*model);
-    };
+    spec.make_model = LoadPlantModelFactory(source);
   }
   return spec;
 }

@@ -34,37 +34,34 @@ double Fpe(const Eigen::MatrixXd& errors, int d) {
   return cov.determinant() * (1.0 + d / n) / (1.0 - d / n);
 }
 
-DatasetMetrics EvaluateModel(const NarxModel& model, const Dataset& data,
-                             bool score_held_inputs) {
-  if (data.ny() != model.ny() || data.nu() != model.nu())
-    throw InputError(fmt::format("the model has {} inputs and {} outputs, the data {} and {}",
-                                 model.nu(), model.ny(), data.nu(), data.ny()));
-  const Eigen::Index lag = model.layout().max_lag();
+DatasetMetrics ScoreRuns(const Dataset& data, const std::vector<Eigen::MatrixXd>& predicted,
+                         const std::vector<Eigen::MatrixXd>& simulated,
+                         const std::vector<Eigen::MatrixXd>* held, Eigen::Index skip,
+                         const OutputEnvelope& env, int num_parameters) {
+  const int ny = data.ny();
+  const auto& ex = data.experiments();
+  UGV_DEMAND(predicted.size() == ex.size() && simulated.size() == ex.size() &&
+             (!held || held->size() == ex.size()));
   Eigen::Index rows = 0;
-  for (const auto& e : data.experiments()) rows += std::max<Eigen::Index>(0, e.samples() - lag);
+  for (const auto& e : ex) rows += std::max<Eigen::Index>(0, e.samples() - skip);
   if (rows == 0)
     throw InputError(fmt::format(
-        "too few samples: no experiment is longer than the model's {} initial samples", lag));
-  Eigen::MatrixXd y(rows, model.ny()), pred(rows, model.ny()), sim(rows, model.ny());
-  // Without direct input terms the held free run is the recorded one.
-  const bool held_differs = score_held_inputs && model.has_direct_input_terms();
-  Eigen::MatrixXd held(held_differs ? rows : 0, model.ny());
-  const OutputEnvelope env =
-      model.envelope().empty() ? OutputEnvelope::Around(data) : model.envelope();
+        "too few samples: no experiment is longer than the model's {} initial samples", skip));
+  Eigen::MatrixXd y(rows, ny), pred(rows, ny), sim(rows, ny);
+  Eigen::MatrixXd hold(held ? rows : 0, ny);
   Eigen::Index at = 0;
-  for (const auto& e : data.experiments()) {
-    const Eigen::Index n = e.samples() - lag;
+  for (std::size_t k = 0; k < ex.size(); ++k) {
+    const Eigen::Index n = ex[k].samples() - skip;
     if (n <= 0) continue;
-    y.middleRows(at, n) = e.y.bottomRows(n);
-    pred.middleRows(at, n) = model.Predict(e.u, e.y).bottomRows(n);
-    sim.middleRows(at, n) = model.Simulate(e.u, e.y.topRows(lag)).bottomRows(n);
-    if (held_differs)
-      held.middleRows(at, n) = model.SimulateHeld(e.u, e.y.topRows(lag)).bottomRows(n);
+    y.middleRows(at, n) = ex[k].y.bottomRows(n);
+    pred.middleRows(at, n) = predicted[k].bottomRows(n);
+    sim.middleRows(at, n) = simulated[k].bottomRows(n);
+    if (held) hold.middleRows(at, n) = (*held)[k].bottomRows(n);
     at += n;
   }
   DatasetMetrics m;
   m.samples = rows;
-  for (int i = 0; i < model.ny(); ++i) {
+  for (int i = 0; i < ny; ++i) {
     OutputMetrics o;
     o.name = data.outputs()[static_cast<std::size_t>(i)].name;
     o.fit_prediction_pct = FitPercent(y.col(i), pred.col(i));
@@ -75,23 +72,44 @@ DatasetMetrics EvaluateModel(const NarxModel& model, const Dataset& data,
     o.nrmse_simulation = Nrmse(y.col(i), sim.col(i));
     for (Eigen::Index t = 0; t < rows && o.stable_free_run; ++t)
       o.stable_free_run = env.Contains(i, sim(t, i));
-    if (held_differs) {
-      o.fit_simulation_held_pct = FitPercent(y.col(i), held.col(i));
-      o.rmse_simulation_held = Rmse(y.col(i), held.col(i));
-      o.nrmse_simulation_held = Nrmse(y.col(i), held.col(i));
+    if (held) {
+      o.fit_simulation_held_pct = FitPercent(y.col(i), hold.col(i));
+      o.rmse_simulation_held = Rmse(y.col(i), hold.col(i));
+      o.nrmse_simulation_held = Nrmse(y.col(i), hold.col(i));
       for (Eigen::Index t = 0; t < rows && o.stable_free_run_held; ++t)
-        o.stable_free_run_held = env.Contains(i, held(t, i));
-    } else if (score_held_inputs) {
-      o.fit_simulation_held_pct = o.fit_simulation_pct;
-      o.rmse_simulation_held = o.rmse_simulation;
-      o.nrmse_simulation_held = o.nrmse_simulation;
-      o.stable_free_run_held = o.stable_free_run;
+        o.stable_free_run_held = env.Contains(i, hold(t, i));
     }
     m.outputs.push_back(o);
   }
-  m.fpe = Fpe(y - pred, model.num_parameters());
-  m.held_scored = score_held_inputs;
+  m.fpe = Fpe(y - pred, num_parameters);
+  m.held_scored = held != nullptr;
   return m;
+}
+
+DatasetMetrics EvaluateModel(const NarxModel& model, const Dataset& data,
+                             bool score_held_inputs) {
+  if (data.ny() != model.ny() || data.nu() != model.nu())
+    throw InputError(fmt::format("the model has {} inputs and {} outputs, the data {} and {}",
+                                 model.nu(), model.ny(), data.nu(), data.ny()));
+  const Eigen::Index lag = model.layout().max_lag();
+  // Without direct input terms the held free run is the recorded one.
+  const bool held_differs = score_held_inputs && model.has_direct_input_terms();
+  std::vector<Eigen::MatrixXd> pred, sim, held;
+  for (const auto& e : data.experiments()) {
+    if (e.samples() <= lag) {
+      pred.emplace_back();
+      sim.emplace_back();
+      if (score_held_inputs) held.emplace_back();
+      continue;
+    }
+    pred.push_back(model.Predict(e.u, e.y));
+    sim.push_back(model.Simulate(e.u, e.y.topRows(lag)));
+    if (held_differs) held.push_back(model.SimulateHeld(e.u, e.y.topRows(lag)));
+  }
+  const OutputEnvelope env =
+      model.envelope().empty() ? OutputEnvelope::Around(data) : model.envelope();
+  return ScoreRuns(data, pred, sim, !score_held_inputs ? nullptr : held_differs ? &held : &sim,
+                   lag, env, model.num_parameters());
 }
 
 nlohmann::json MetricsToJson(const DatasetMetrics& m) {

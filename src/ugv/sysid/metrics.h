@@ -64,6 +64,17 @@ struct DatasetMetrics {
 DatasetMetrics EvaluateModel(const NarxModel& model, const Dataset& data,
                              bool score_held_inputs = false);
 
+/// The metrics of given runs on `data`: per experiment its one-step
+/// predictions and free runs (N x ny; experiments not longer than `skip` are
+/// left out and their entries may be empty), and optionally the free runs with
+/// held inputs; the first `skip` samples of each experiment are not scored.
+/// For models that have no other predictor (an output-error grey-box model),
+/// the prediction is the free run. Throws InputError when nothing is scored.
+DatasetMetrics ScoreRuns(const Dataset& data, const std::vector<Eigen::MatrixXd>& predicted,
+                         const std::vector<Eigen::MatrixXd>& simulated,
+                         const std::vector<Eigen::MatrixXd>* held, Eigen::Index skip,
+                         const OutputEnvelope& env, int num_parameters);
+
 /// {"outputs": [{name, fit_prediction_pct, fit_simulation_pct, rmse_prediction,
 /// rmse_simulation, nrmse_prediction, nrmse_simulation, stable_free_run
 /// [, fit_simulation_held_pct, rmse_simulation_held, nrmse_simulation_held,

@@ -10,6 +10,7 @@
 
 #include "ugv/core/error.h"
 #include "ugv/core/files.h"
+#include "ugv/sysid/greybox_file.h"
 
 namespace ugv {
 namespace {
@@ -86,7 +87,7 @@ nlohmann::json ModelToJson(const NarxModel& model, const nlohmann::json& provena
   return j;
 }
 
-NarxModel ModelFromJson(const nlohmann::json& j, const std::string& where) {
+void CheckModelHeader(const nlohmann::json& j, const std::string& where) {
   const auto& format = JsonField(j, "format", where);
   if (!format.is_string() || format.get<std::string>() != "ugv-sysid-model")
     throw InputError(fmt::format("{}: 'format' must be \"ugv-sysid-model\"", where));
@@ -95,9 +96,17 @@ NarxModel ModelFromJson(const nlohmann::json& j, const std::string& where) {
     throw InputError(
         fmt::format("{}: unsupported model file version {} (this build reads version {})", where,
                     version.dump(), kVersion));
+}
+
+NarxModel ModelFromJson(const nlohmann::json& j, const std::string& where) {
+  CheckModelHeader(j, where);
   const auto& structure = JsonField(j, "structure", where);
+  if (structure == "greybox")
+    throw InputError(fmt::format("{}: is a grey-box model (structure \"greybox\"), not an ARX or "
+                                 "NARX model (read it with LoadGreyboxModel)",
+                                 where));
   if (!structure.is_string() || (structure != "arx" && structure != "narx"))
-    throw InputError(fmt::format("{}: 'structure' must be \"arx\" or \"narx\"", where));
+    throw InputError(fmt::format("{}: 'structure' must be \"arx\", \"narx\" or \"greybox\"", where));
   const double ts = JsonNumber(j, "sample_time_s", where);
   if (!(ts > 0.0)) throw InputError(fmt::format("{}.sample_time_s: must be > 0", where));
   std::vector<Channel> inputs = ChannelsFromJson(JsonField(j, "inputs", where), where + ".inputs");
@@ -157,13 +166,10 @@ void RejectNonFinite(const nlohmann::json& j, const std::string& where, const ch
 }  // namespace
 
 void SaveModel(const std::string& path, const NarxModel& model, const nlohmann::json& provenance) {
-  if (path.empty()) throw InputError("the model file name is empty");
-  const nlohmann::json content = ModelToJson(model, provenance);
-  RejectNonFinite(content, fmt::format("{}: refusing to write the model: field model", path), "provenance");
-  WriteFileAtomically(path, content.dump(1) + "\n");
+  WriteModelJson(path, ModelToJson(model, provenance));
 }
 
-NarxModel LoadModel(const std::string& path) {
+nlohmann::json ReadModelJson(const std::string& path) {
   CheckInputFile(path, kMaxModelFileBytes, "a model file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(fmt::format("{}: cannot open model file", path));
@@ -176,6 +182,24 @@ NarxModel LoadModel(const std::string& path) {
     throw InputError(fmt::format("{}: not valid JSON: {}", path, e.what()));
   }
   RejectNonFinite(j, path + ": field model", "provenance");
+  return j;
+}
+
+void WriteModelJson(const std::string& path, const nlohmann::json& content) {
+  if (path.empty()) throw InputError("the model file name is empty");
+  RejectNonFinite(content, fmt::format("{}: refusing to write the model: field model", path), "provenance");
+  WriteFileAtomically(path, content.dump(1) + "\n");
+}
+
+std::string ModelFileStructure(const std::string& path) {
+  const nlohmann::json j = ReadModelJson(path);
+  const auto& s = JsonField(j, "structure", path);
+  if (!s.is_string()) throw InputError(fmt::format("{}: 'structure' must be a string", path));
+  return s.get<std::string>();
+}
+
+NarxModel LoadModel(const std::string& path) {
+  const nlohmann::json j = ReadModelJson(path);
   try {
     return ModelFromJson(j, path);
   } catch (const nlohmann::json::exception& e) {
@@ -186,6 +210,12 @@ NarxModel LoadModel(const std::string& path) {
 
 void CheckModelChannels(const NarxModel& model, const Dataset& data, const std::string& where,
                         bool allow_rename, const std::string& rename_hint) {
+  CheckChannels(model.inputs(), model.outputs(), data, where, allow_rename, rename_hint);
+}
+
+void CheckChannels(const std::vector<Channel>& inputs, const std::vector<Channel>& outputs,
+                   const Dataset& data, const std::string& where, bool allow_rename,
+                   const std::string& rename_hint) {
   auto names = [](const std::vector<Channel>& c) {
     std::string s;
     for (const auto& x : c) s += (s.empty() ? "" : ", ") + x.name + (x.unit.empty() ? "" : " [" + x.unit + "]");
@@ -205,20 +235,18 @@ void CheckModelChannels(const NarxModel& model, const Dataset& data, const std::
             m[k].unit.empty() ? "" : " [" + m[k].unit + "]", kind, names(m), names(d),
             rename_hint));
   };
-  check(model.inputs(), data.inputs(), "input");
-  check(model.outputs(), data.outputs(), "output");
+  check(inputs, data.inputs(), "input");
+  check(outputs, data.outputs(), "output");
 }
-
-namespace {
 
 // A plant is driven with (left, right) PWM and read as (left, right) wheel speeds:
 // a model whose channels say otherwise would silently swap the tracks.
-void CheckPlantChannels(const NarxModel& m) {
-  if (m.nu() != 2 || m.ny() != 2)
+void CheckPlantChannels(const std::vector<Channel>& inputs, const std::vector<Channel>& outputs) {
+  if (inputs.size() != 2 || outputs.size() != 2)
     throw InputError(fmt::format(
         "a plant model needs 2 inputs (PWM left/right) and 2 outputs (wheel speeds); this "
         "model has {} and {}",
-        m.nu(), m.ny()));
+        inputs.size(), outputs.size()));
   auto side = [](const std::string& name) {
     const bool l = name.find("left") != std::string::npos;
     const bool r = name.find("right") != std::string::npos;
@@ -234,14 +262,12 @@ void CheckPlantChannels(const NarxModel& m) {
         throw InputError(fmt::format("a plant model's {}s must be in {}; '{}' is in {}", kind, unit,
                                      x.name, x.unit));
   };
-  check(m.inputs(), "input", "us");
-  check(m.outputs(), "output", "rad/s");
+  check(inputs, "input", "us");
+  check(outputs, "output", "rad/s");
 }
 
-}  // namespace
-
 ModelPlant::ModelPlant(NarxModel model) : model_(std::move(model)) {
-  CheckPlantChannels(model_);
+  CheckPlantChannels(model_.inputs(), model_.outputs());
   depth_ = model_.layout().max_lag() + 1;
   int dim = 0;
   for (int i = 0; i < 2; ++i) dim = std::max(dim, model_.layout().dim(i));
@@ -285,13 +311,25 @@ WheelSpeeds ModelPlant::Step(const PwmCommand& cmd) {
   return w;
 }
 
-std::unique_ptr<PlantModel> LoadPlantModel(const std::string& path) {
-  NarxModel model = LoadModel(path);
+PlantModelFactory LoadPlantModelFactory(const std::string& path) {
   try {
-    return std::make_unique<ModelPlant>(std::move(model));
+    if (ModelFileStructure(path) == "greybox") {
+      auto model = std::make_shared<const GreyboxModel>(LoadGreyboxModel(path));
+      GreyboxPlant check(*model);  // refuses channels that are not a plant's
+      return [model]() -> std::unique_ptr<PlantModel> { return std::make_unique<GreyboxPlant>(*model); };
+    }
+    auto model = std::make_shared<const NarxModel>(LoadModel(path));
+    ModelPlant check(*model);
+    return [model]() -> std::unique_ptr<PlantModel> { return std::make_unique<ModelPlant>(*model); };
   } catch (const InputError& e) {
-    throw InputError(fmt::format("{}: {}", path, e.what()));
+    const std::string what = e.what();
+    if (what.rfind(path, 0) == 0) throw;
+    throw InputError(fmt::format("{}: {}", path, what));
   }
+}
+
+std::unique_ptr<PlantModel> LoadPlantModel(const std::string& path) {
+  return LoadPlantModelFactory(path)();
 }
 
 }  // namespace ugv

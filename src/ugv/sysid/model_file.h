@@ -3,6 +3,7 @@
 // reproduce a model's predictions (format in docs/identification.md):
 //
 //   {"format": "ugv-sysid-model", "version": 1, "structure": "arx" | "narx",
+//    (or "greybox": a grey-box model, greybox_file.h)
 //    "sample_time_s", "inputs": [{name, unit}], "outputs": [...],
 //    "orders": {"na": [[..]], "nb": [[..]], "nk": [[..]]},
 //    "regressors": [[names of output 1], ...]        (informative),
@@ -12,6 +13,7 @@
 // Numbers are written with round-trip precision, so save -> load -> predict
 // reproduces the predictions exactly.
 
+#include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -25,6 +27,9 @@ namespace ugv {
 nlohmann::json ModelToJson(const NarxModel& model,
                            const nlohmann::json& provenance = nlohmann::json::object());
 NarxModel ModelFromJson(const nlohmann::json& j, const std::string& where);
+/// Throws InputError naming `where` unless "format" is "ugv-sysid-model" and
+/// "version" one this build reads (every structure).
+void CheckModelHeader(const nlohmann::json& j, const std::string& where);
 
 /// Model files above this size are refused before they are parsed.
 inline constexpr unsigned long long kMaxModelFileBytes = 256ull << 20;
@@ -38,6 +43,16 @@ void SaveModel(const std::string& path, const NarxModel& model,
 /// including a non-finite number (1e999) anywhere outside the provenance.
 NarxModel LoadModel(const std::string& path);
 
+/// The parsed JSON of a model file of any structure; throws InputError naming
+/// the file for a missing, oversized or malformed file or a non-finite number
+/// outside the provenance.
+nlohmann::json ReadModelJson(const std::string& path);
+/// Writes a model's JSON atomically; throws InputError for an empty path or a
+/// non-finite number outside the provenance (named by its field).
+void WriteModelJson(const std::string& path, const nlohmann::json& content);
+/// The "structure" of a model file: "arx", "narx" or "greybox" (greybox_file.h).
+std::string ModelFileStructure(const std::string& path);
+
 /// Throws InputError unless `data` has the model's channels: the same number,
 /// and, in order, the same names and (where both give one) units. `where`
 /// names the model file. With `allow_rename` only the counts must agree; a
@@ -45,6 +60,16 @@ NarxModel LoadModel(const std::string& path);
 void CheckModelChannels(const NarxModel& model, const Dataset& data, const std::string& where,
                         bool allow_rename,
                         const std::string& rename_hint = "allow renaming the channels");
+
+/// CheckModelChannels for a model with the channels `inputs` and `outputs`.
+void CheckChannels(const std::vector<Channel>& inputs, const std::vector<Channel>& outputs,
+                   const Dataset& data, const std::string& where, bool allow_rename,
+                   const std::string& rename_hint = "allow renaming the channels");
+
+/// Throws InputError unless the channels are a plant's: 2 inputs and 2
+/// outputs in the order left, right (by the channel names when they say
+/// left/right), units us / rad/s where given.
+void CheckPlantChannels(const std::vector<Channel>& inputs, const std::vector<Channel>& outputs);
 
 /// An identified 2-input/2-output model (u = PWM_L, PWM_R; y = omega_L, omega_R)
 /// as a PlantModel. Step(u) holds u over one sample: u becomes u(t-1) of the
@@ -67,10 +92,13 @@ class ModelPlant final : public PlantModel {
   std::vector<double> x_;       ///< regressor scratch
 };
 
-/// Loads a model file (ARX or NARX) as a PlantModel for the simulator.
-/// Throws InputError unless the model has 2 inputs and 2 outputs in the
-/// order left, right (by the channel names when they say left/right) and
-/// units us / rad/s where the file gives units.
+/// Makes a new plant at rest on every call.
+using PlantModelFactory = std::function<std::unique_ptr<PlantModel>()>;
+/// Loads a model file (ARX, NARX or grey-box) once as a plant factory for the
+/// simulator. Throws InputError, naming the file, unless the model's
+/// channels are a plant's (CheckPlantChannels).
+PlantModelFactory LoadPlantModelFactory(const std::string& path);
+/// One plant of LoadPlantModelFactory.
 std::unique_ptr<PlantModel> LoadPlantModel(const std::string& path);
 
 }  // namespace ugv

@@ -2,12 +2,12 @@
 
 #include <ceres/ceres.h>
 #include <fmt/format.h>
-#include <glog/logging.h>
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <mutex>
+
+#include "ugv/sysid/lm_run.h"
 
 namespace ugv {
 namespace {
@@ -47,40 +47,10 @@ class PredictionCost final : public ceres::CostFunction {
   Eigen::Index begin_;
 };
 
-/// Samples [begin, end) of one experiment: the first max_lag rows are the
-/// measured initial conditions of the window's free run.
-struct Window {
-  const Experiment* e;
-  Eigen::Index begin, end;
-};
-
-std::vector<Window> Windows(const Dataset& d, int lag, int length) {
-  std::vector<Window> out;
-  for (const auto& e : d.experiments()) {
-    const Eigen::Index n = e.samples();
-    if (n <= lag) continue;
-    if (length <= 0 || length >= n) {
-      out.push_back({&e, 0, n});
-      continue;
-    }
-    // Windows of `length` samples; they overlap by `lag` samples so that every
-    // sample after the experiment's first `lag` is scored exactly once. A
-    // short remainder joins the last window.
-    const Eigen::Index step = std::max<Eigen::Index>(1, length - lag);
-    for (Eigen::Index b = 0; b + lag < n; b += step) {
-      Eigen::Index end = std::min(n, b + length);
-      if (n - end < step / 2) end = n;
-      out.push_back({&e, b, end});
-      if (end == n) break;
-    }
-  }
-  return out;
-}
-
 /// Free-run residuals y(t) - yhat(t) of a group of outputs over one window.
 class SimulationCost final : public ceres::CostFunction {
  public:
-  SimulationCost(Window w, const RegressorLayout* layout, const OutputLimits* limits,
+  SimulationCost(ShootingWindow w, const RegressorLayout* layout, const OutputLimits* limits,
                  const std::vector<int>* group, std::vector<const Nonlinearity*> maps)
       : w_(w), layout_(layout), limits_(limits), group_(group), maps_(std::move(maps)) {
     const int lag = layout_->max_lag();
@@ -169,7 +139,7 @@ class SimulationCost final : public ceres::CostFunction {
   }
 
  private:
-  Window w_;
+  ShootingWindow w_;
   const RegressorLayout* layout_;
   const OutputLimits* limits_;
   const std::vector<int>* group_;
@@ -178,68 +148,6 @@ class SimulationCost final : public ceres::CostFunction {
   std::vector<int> slot_;
   int total_params_ = 0;
 };
-
-/// Progress, interruption, and (optionally) a per-iterate hook that may stop.
-class Monitor final : public ceres::IterationCallback {
- public:
-  Monitor(std::string stage, int output, const RefineOptions& o,
-          std::function<bool(const ceres::IterationSummary&)> hook = nullptr)
-      : stage_(std::move(stage)), output_(output), options_(o), hook_(std::move(hook)) {}
-  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
-    if (options_.progress) options_.progress({stage_, output_, s.iteration, s.cost});
-    if (Interrupted(options_.interrupt)) {
-      interrupted = true;
-      return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
-    }
-    if (hook_ && !hook_(s)) {
-      stopped = true;
-      return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
-    }
-    return ceres::SOLVER_CONTINUE;
-  }
-  bool interrupted = false;
-  bool stopped = false;
-
- private:
-  std::string stage_;
-  int output_;
-  const RefineOptions& options_;
-  std::function<bool(const ceres::IterationSummary&)> hook_;
-};
-
-RefineResult RunLm(ceres::Problem& problem, int max_iterations, int threads, Monitor* monitor) {
-  // Ceres reports rejected steps (e.g. a failed Cholesky on an ill-conditioned
-  // trial step) through glog on stderr; the outcome is in the summary already.
-  static std::once_flag quiet;
-  std::call_once(quiet, [] { FLAGS_minloglevel = google::GLOG_FATAL; });
-  ceres::Solver::Options so;
-  so.minimizer_type = ceres::TRUST_REGION;
-  so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-  // Normal equations are much cheaper for the tall Jacobians of large
-  // networks; small problems afford the better-conditioned QR. (CGNR was
-  // tried: the ill-conditioned network problems need so many conjugate-
-  // gradient steps that it is slower.)
-  so.linear_solver_type =
-      problem.NumParameters() > 200 ? ceres::DENSE_NORMAL_CHOLESKY : ceres::DENSE_QR;
-  so.max_num_iterations = max_iterations;
-  so.function_tolerance = 1e-7;
-  so.gradient_tolerance = 1e-12;
-  so.parameter_tolerance = 1e-9;
-  so.num_threads = std::max(1, threads);
-  so.logging_type = ceres::SILENT;
-  so.minimizer_progress_to_stdout = false;
-  so.update_state_every_iteration = true;  // the hook reads the current iterate
-  so.callbacks.push_back(monitor);
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
-  RefineResult r;
-  r.termination = monitor->interrupted ? "interrupted" : summary.message;
-  r.iterations = static_cast<int>(summary.iterations.size()) - 1;
-  r.initial_cost = summary.initial_cost;
-  r.final_cost = summary.final_cost;
-  r.interrupted = monitor->interrupted;
-  return r;
-}
 
 }  // namespace
 
@@ -255,7 +163,7 @@ RefineResult RefinePrediction(Nonlinearity& f, const RegressionData& data, int o
     const int count = static_cast<int>(std::min<Eigen::Index>(kBlock, data.X.rows() - b));
     problem.AddResidualBlock(new PredictionCost(&f, &Xr, &data.y, b, count), nullptr, theta.data());
   }
-  Monitor monitor("lm-pred", output, options, [&](const ceres::IterationSummary& s) {
+  LmMonitor monitor("lm-pred", output, options, [&](const ceres::IterationSummary& s) {
     if (iterates && s.iteration > 0 && s.step_is_successful && theta.allFinite())
       iterates->push_back(theta);
     return true;
@@ -328,13 +236,13 @@ RefineResult RefineSimulation(NarxModel& model, const Dataset& train, const std:
     ceres::Problem problem;
     std::vector<double*> blocks;
     for (auto& t : thetas) blocks.push_back(t.data());
-    const std::vector<Window> windows = Windows(train, lag, schedule[stage]);
+    const std::vector<ShootingWindow> windows = ShootingWindows(train, lag, schedule[stage]);
     if (windows.empty()) break;
     for (const auto& w : windows)
       problem.AddResidualBlock(
           new SimulationCost(w, &model.layout(), &model.limits(), &group, maps), nullptr, blocks);
     since_best = 0;
-    Monitor monitor("lm-sim", group.front(), options.lm, [&](const ceres::IterationSummary& s) {
+    LmMonitor monitor("lm-sim", group.front(), options.lm, [&](const ceres::IterationSummary& s) {
       if (s.iteration == 0 || !s.step_is_successful) return true;
       ++accepted;
       const double sc = score();

@@ -1,0 +1,38 @@
+#pragma once
+// `ugv identify --model greybox --structure NAME`: the grey-box branch of
+// identify (src/ugv/sysid/greybox_fit.h).
+
+#include <CLI/CLI.hpp>
+#include <string>
+#include <vector>
+
+#include "ugv/sysid/data_source.h"
+
+namespace ugv::cli {
+
+struct GreyboxFlags {
+  std::string structure;
+  std::string initial_state = "data";
+  std::string fix, free, set;  ///< NAME[,NAME]; NAME=VALUE[,NAME=VALUE]
+  int substeps = 0;            ///< 0: the structure's default
+};
+
+/// Adds --structure, --initial-state, --fix, --free, --set and --substeps.
+void AddGreyboxFlags(CLI::App& app, GreyboxFlags& flags);
+/// The flags above (only meaningful with --model greybox).
+std::vector<std::string> GreyboxOnlyFlags();
+
+struct GreyboxRun {
+  std::vector<int> windows;  ///< empty: default schedule
+  int max_iterations = 25;
+  int threads = 2;
+  std::string out;
+  bool json = false;
+  std::string command_line;
+  std::string data_path;
+};
+
+/// Fits, reports (parameter table, fits, residual tests) and saves the model.
+int RunGreyboxIdentify(const GreyboxFlags& flags, const RoleSplit& data, const GreyboxRun& run);
+
+}  // namespace ugv::cli

@@ -1,0 +1,71 @@
+#include "ugv/sysid/greybox_cascaded_tanks.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace ugv {
+namespace {
+
+enum : int { kK1, kK2, kK3, kK4, kK5, kH1, kH2, kSmoothing, kCount };
+
+class CascadedTanks final : public GreyboxEquations<CascadedTanks> {
+ public:
+  std::string name() const override { return "cascaded-tanks"; }
+  std::string summary() const override {
+    return "Cascaded Tanks benchmark: Torricelli outflow of two tanks, overflow of both; "
+           "pump voltage [V] -> lower tank level [V]";
+  }
+  std::vector<Channel> inputs() const override { return {{"u", "V"}}; }
+  std::vector<Channel> outputs() const override { return {{"y", "V"}}; }
+  std::vector<GreyboxState> states() const override {
+    return {{"upper_level", "V", 5.0}, {"lower_level", "V", 5.0}};
+  }
+  int DefaultSubsteps(double ts_s) const override {
+    return std::max(1, static_cast<int>(std::ceil(ts_s / 1.0 - 1e-9)));
+  }
+  std::vector<GreyboxParameter> parameters() const override {
+    std::vector<GreyboxParameter> p(kCount);
+    p[kK1] = {"k1", "V^0.5/s", 0.1, 0.0, 10.0, false, "upper tank outflow coefficient"};
+    p[kK2] = {"k2", "V^0.5/s", 0.1, 0.0, 10.0, false, "inflow of the lower tank from the upper"};
+    p[kK3] = {"k3", "V^0.5/s", 0.1, 0.0, 10.0, false, "lower tank outflow coefficient"};
+    p[kK4] = {"k4", "1/s", 0.05, 0.0, 10.0, false, "pump gain (level per second per volt)"};
+    p[kK5] = {"k5", "-", 0.5, 0.0, 1.0, false, "fraction of the upper tank's overflow into the lower"};
+    p[kH1] = {"h1", "V", 10.0, 0.1, 100.0, false, "upper tank overflow level"};
+    p[kH2] = {"h2", "V", 10.0, 0.1, 100.0, false, "lower tank overflow level (sensor range)"};
+    p[kSmoothing] = {"overflow_smoothing", "V", 0.05, 1e-4, 10.0, true,
+                     "e, width of the smoothed overflow switch (numerical)"};
+    return p;
+  }
+  void InitialState(const double* y0, const double* /*u0*/, const double* p,
+                    double* x0) const override {
+    x0[1] = y0[0];
+    const double ratio = p[kK2] > 0.0 ? p[kK3] / p[kK2] : 1.0;
+    x0[0] = ratio * ratio * std::max(0.0, y0[0]);
+  }
+
+  template <typename T>
+  void f(const T* x, const double* u, const T* p, T* dx) const {
+    using std::sqrt;
+    using std::tanh;
+    const T s1 = 0.5 * (1.0 + tanh((x[0] - p[kH1]) / p[kSmoothing]));
+    const T s2 = 0.5 * (1.0 + tanh((x[1] - p[kH2]) / p[kSmoothing]));
+    const T q1 = sqrt(SmoothPositive(x[0], 1e-3)), q2 = sqrt(SmoothPositive(x[1], 1e-3));
+    const T inflow = p[kK4] * u[0];
+    dx[0] = (1.0 - s1) * inflow - p[kK1] * q1;
+    dx[1] = (1.0 - s2) * (p[kK2] * q1 + p[kK5] * s1 * inflow) - p[kK3] * q2;
+  }
+
+  template <typename T>
+  void g(const T* x, const double* /*u*/, const T* /*p*/, T* y) const {
+    y[0] = x[1];
+  }
+};
+
+}  // namespace
+
+std::shared_ptr<const GreyboxStructure> CascadedTanksStructure() {
+  static const auto s = std::make_shared<const CascadedTanks>();
+  return s;
+}
+
+}  // namespace ugv

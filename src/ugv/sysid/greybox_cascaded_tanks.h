@@ -1,0 +1,29 @@
+#pragma once
+// Grey-box structure `cascaded-tanks`: the physical model of the Cascaded
+// Tanks benchmark (Schoukens, Mattsson, Wigren, Noel 2016; data in
+// data/benchmarks/cascaded_tanks/). A pump (u, V) fills the upper tank, which
+// drains through a small opening into the lower one, which drains freely;
+// levels in the level sensors' volts. Torricelli outflow q = k sqrt(h), and
+// the upper tank overflows at level h1, a fraction k5 of the spill reaching
+// the lower tank, which itself overflows at h2 (the sensor reads at most h2):
+//
+//   dx1/dt = (1 - s1) k4 u - k1 sqrt(x1)
+//   dx2/dt = (1 - s2) (k2 sqrt(x1) + k5 s1 k4 u) - k3 sqrt(x2)
+//   y      = x2
+//
+// with the overflow switches smoothed over e (a fixed parameter, 0.05 V):
+// s_j = (1 + tanh((x_j - h_j) / e)) / 2, and sqrt(x) of the smoothed positive
+// part max(x, 0) (greybox.h SmoothPositive, over 1e-3 V) so that an empty tank
+// stays differentiable. States x = (upper, lower level); initial state from
+// the data: x2 = y(0) and x1 at the lower tank's equilibrium,
+// x1 = (k3 / k2)^2 x2 (or fitted per experiment: --initial-state fit).
+
+#include <memory>
+
+#include "ugv/sysid/greybox.h"
+
+namespace ugv {
+
+std::shared_ptr<const GreyboxStructure> CascadedTanksStructure();
+
+}  // namespace ugv
