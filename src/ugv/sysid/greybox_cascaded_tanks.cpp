@@ -6,7 +6,7 @@
 namespace ugv {
 namespace {
 
-enum : int { kK1, kK2, kK3, kK4, kK5, kH1, kH2, kSmoothing, kCount };
+enum : int { kK1, kK2, kK3, kK4, kK5, kH1, kH2, kOffset, kSmoothing, kCount };
 
 class CascadedTanks final : public GreyboxEquations<CascadedTanks> {
  public:
@@ -30,17 +30,21 @@ class CascadedTanks final : public GreyboxEquations<CascadedTanks> {
     p[kK3] = {"k3", "V^0.5/s", 0.1, 0.0, 10.0, false, "lower tank outflow coefficient"};
     p[kK4] = {"k4", "1/s", 0.05, 0.0, 10.0, false, "pump gain (level per second per volt)"};
     p[kK5] = {"k5", "-", 0.5, 0.0, 1.0, false, "fraction of the upper tank's overflow into the lower"};
-    p[kH1] = {"h1", "V", 10.0, 0.1, 100.0, false, "upper tank overflow level"};
+    p[kH1] = {"h1", "V", 10.0, 0.1, 100.0, true,
+              "upper tank overflow level: fixes the scale of the upper level, which the lower "
+              "tank's sensor cannot observe"};
     p[kH2] = {"h2", "V", 10.0, 0.1, 100.0, false, "lower tank overflow level (sensor range)"};
+    p[kOffset] = {"sensor_offset", "V", 0.0, -10.0, 10.0, false,
+                  "reading of the lower tank's sensor when the tank is empty"};
     p[kSmoothing] = {"overflow_smoothing", "V", 0.05, 1e-4, 10.0, true,
                      "e, width of the smoothed overflow switch (numerical)"};
     return p;
   }
   void InitialState(const double* y0, const double* /*u0*/, const double* p,
                     double* x0) const override {
-    x0[1] = y0[0];
+    x0[1] = y0[0] - p[kOffset];
     const double ratio = p[kK2] > 0.0 ? p[kK3] / p[kK2] : 1.0;
-    x0[0] = ratio * ratio * std::max(0.0, y0[0]);
+    x0[0] = ratio * ratio * std::max(0.0, x0[1]);
   }
 
   template <typename T>
@@ -56,8 +60,8 @@ class CascadedTanks final : public GreyboxEquations<CascadedTanks> {
   }
 
   template <typename T>
-  void g(const T* x, const double* /*u*/, const T* /*p*/, T* y) const {
-    y[0] = x[1];
+  void g(const T* x, const double* /*u*/, const T* p, T* y) const {
+    y[0] = x[1] + p[kOffset];
   }
 };
 

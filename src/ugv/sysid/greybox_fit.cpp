@@ -160,6 +160,22 @@ Eigen::VectorXd StartState(const GreyboxModel& m, const Experiment& e) {
   return m.InitialState(e.u.row(0).transpose(), e.y.row(0).transpose());
 }
 
+/// States x_0 .. x_{N-1} of the free run of experiment `e` from x0 with parameter values `p`.
+Eigen::MatrixXd StateTrajectory(const GreyboxModel& m, const Eigen::VectorXd& p,
+                                const Experiment& e, const Eigen::VectorXd& x0) {
+  const int nx = m.nx();
+  Eigen::MatrixXd xs(e.samples(), nx);
+  std::array<double, kGreyboxMaxStates> x{}, u{};
+  for (int i = 0; i < nx; ++i) x[static_cast<std::size_t>(i)] = x0[i];
+  for (Eigen::Index t = 0; t < e.samples(); ++t) {
+    for (int i = 0; i < nx; ++i) xs(t, i) = x[static_cast<std::size_t>(i)];
+    for (int q = 0; q < m.nu(); ++q) u[static_cast<std::size_t>(q)] = e.u(t, q);
+    GreyboxAdvance(m.structure(), nx, m.ny(), m.substeps(), m.sample_time_s(), x.data(), u.data(),
+                   p.data(), x.data(), static_cast<double*>(nullptr));
+  }
+  return xs;
+}
+
 }  // namespace
 
 double StudentT975(int dof) {
@@ -204,18 +220,26 @@ GreyboxFitSummary FitGreybox(GreyboxModel& model, const Dataset& data,
     nodes.clear();
     const std::vector<ShootingWindow> windows = ShootingWindows(data, 0, length);
     std::vector<double*> start(windows.size(), nullptr);
+    // Shooting nodes start on the free run of the current parameters from the
+    // experiment's initial state: continuous at first, so that the nodes
+    // only add freedom (states that are not measured have no better start).
+    ctx.values = model.values();
+    for (std::size_t j = 0; j < ctx.free.size(); ++j)
+      ctx.values[ctx.free[j]] = theta[static_cast<Eigen::Index>(j)];
+    std::vector<Eigen::MatrixXd> states(data.experiments().size());
     for (std::size_t w = 0; w < windows.size(); ++w) {
       const ShootingWindow& win = windows[w];
+      const std::size_t k = experiment_index(win.e);
       if (win.begin == 0) {
-        start[w] = x0[experiment_index(win.e)].data();
+        start[w] = x0[k].data();
         continue;
       }
-      // A shooting node, started from the data at its first sample.
-      const Eigen::VectorXd values = ctx.values;
-      auto node = std::make_unique<Eigen::VectorXd>(nx);
-      model.structure().InitialState(Eigen::VectorXd(win.e->y.row(win.begin).transpose()).data(),
-                                     Eigen::VectorXd(win.e->u.row(win.begin).transpose()).data(),
-                                     values.data(), node->data());
+      if (states[k].size() == 0) states[k] = StateTrajectory(model, ctx.values, *win.e, x0[k]);
+      auto node = std::make_unique<Eigen::VectorXd>(states[k].row(win.begin).transpose());
+      if (!node->allFinite())  // a diverged free run: start from the data instead
+        model.structure().InitialState(Eigen::VectorXd(win.e->y.row(win.begin).transpose()).data(),
+                                       Eigen::VectorXd(win.e->u.row(win.begin).transpose()).data(),
+                                       ctx.values.data(), node->data());
       start[w] = node->data();
       nodes.push_back(std::move(node));
     }

@@ -1,0 +1,55 @@
+// `ugv identify --model greybox` end to end: record a small dataset on the
+// twin, identify devastator-tracks on it, validate it, and fly a mission with
+// the model as the plant. Launches processes: label `system` (this folder).
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "../cli/cli_util.h"
+
+namespace ugv::testing_cli {
+namespace {
+
+TEST(GreyboxCli, IdentifiesADevastatorAndFliesAMissionOnIt) {
+  const fs::path dir = Scratch("greybox_cli");
+  const std::string data = (dir / "data").string(), model = (dir / "gb.json").string();
+  ASSERT_EQ(RunUgv("record --out " + data + " --samples 300 --experiments 1,1,1,0 --seed 3").status, 0);
+  const Result fit = RunUgv("identify --data " + data + "/dataset.yaml --structure devastator-tracks "
+                            "--initial-state fixed --window 0 --max-iterations 4 --json --out " + model);
+  ASSERT_EQ(fit.status, 0) << fit.err;
+  const nlohmann::json j = nlohmann::json::parse(fit.out);
+  EXPECT_EQ(j["model"]["structure"], "greybox");
+  EXPECT_EQ(j["model"]["greybox"], "devastator-tracks");
+  // A physical model of the twin fits its unseen experiment well even after a few iterations.
+  for (const auto& o : j["validation"]["outputs"]) EXPECT_GT(o["fit_simulation_pct"].get<double>(), 80.0);
+  const Result val = RunUgv("validate --model " + model + " --data " + data + "/dataset.yaml --json");
+  ASSERT_EQ(val.status, 0) << val.err;
+  EXPECT_EQ(nlohmann::json::parse(val.out)["model"]["structure"], "greybox");
+  const Result sim = RunUgv("simulate --mission real --plant " + model + " --json");
+  ASSERT_EQ(sim.status, 0) << sim.err;
+  EXPECT_EQ(nlohmann::json::parse(sim.out)["termination"], "goal");
+}
+
+TEST(GreyboxCli, RefusesAModelWithAParameterOutsideItsBounds) {
+  const fs::path dir = Scratch("greybox_bounds");
+  const std::string model = (dir / "gb.json").string();
+  const std::string csv = (dir / "d.csv").string();
+  {
+    std::ofstream out(csv);
+    out << "u,y\n";
+    for (int t = 0; t < 60; ++t) out << (t % 20 < 10 ? 3.0 : 5.0) << "," << 5.0 + 0.01 * t << "\n";
+  }
+  ASSERT_EQ(RunUgv("identify --data " + csv + " --inputs u --outputs y --ts 4 --structure "
+                   "cascaded-tanks --max-iterations 1 --window 0 --out " + model).status, 0);
+  nlohmann::json j = nlohmann::json::parse(Slurp(model));
+  for (auto& p : j["parameters"])
+    if (p["name"] == "k5") p["value"] = 1.5;  // bounds [0, 1]
+  std::ofstream(model) << j.dump();
+  const Result r = RunUgv("validate --model " + model + " --data " + csv + " --inputs u --outputs y --ts 4");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("parameter k5 = 1.5 - is outside its bounds [0, 1]"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace ugv::testing_cli
