@@ -18,6 +18,7 @@ packages=(
   libfmt-dev libspdlog-dev libmatio-dev libssl-dev libboost-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox tmux
+  python3-yaml  # scripts/greybox-vs-twin.py
 )
 # node-mavlink (the MAVLink interoperability peer in tests) needs Node.js and npm;
 # machines that already carry a Node.js outside Debian's packages keep theirs.

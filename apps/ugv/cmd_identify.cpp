@@ -107,7 +107,7 @@ int Run(Options& o, const std::string& command_line,
   if (greybox)
     for (const char* f : {"--nonlinearity", "--units", "--preset", "--focus", "--degree",
                           "--criterion", "--max-terms", "--forgetting", "--na", "--nb", "--nk",
-                          "--no-intercept", "--no-output-limits", "--max-units", "--seed"})
+                          "--no-intercept", "--no-output-limits", "--max-units"})
       if (given(f)) throw InputError(fmt::format("{} does not apply to --model greybox", f));
   if (!o.preset.empty() && o.preset != "thesis")
     throw InputError(fmt::format("--preset: '{}' is unknown (presets: thesis)", o.preset));
@@ -136,6 +136,7 @@ int Run(Options& o, const std::string& command_line,
       if (w < 0) throw InputError(fmt::format("--window: {} must be >= 0 (0: whole experiments)", w));
     run.max_iterations = o.max_iterations;
     run.threads = o.threads;
+    run.seed = o.seed;
     run.out = o.out;
     run.json = o.json;
     run.command_line = command_line;
@@ -334,13 +335,9 @@ int Run(Options& o, const std::string& command_line,
   WarnDiverged("identify", est_metrics, "estimation");
   if (has_val) WarnDiverged("identify", val_metrics, "validation");
   if (o.json) {
-    nlohmann::json j = {
-        {"estimation", MetricsToJson(est_metrics)},
-        {"validation", has_val ? MetricsToJson(val_metrics) : nlohmann::json(nullptr)},
-        {"residuals", residuals_json},
-        {"model", summary_json},
-        {"fit_time_s", fit_time_s}};
-    fmt::print("{}\n", j.dump(2));
+    fmt::print("{}\n", IdentifyReportJson(est_metrics, has_val ? &val_metrics : nullptr,
+                                          residuals_json, summary_json, fit_time_s)
+                           .dump(2));
   } else {
     if (!auto_table.empty()) {
       fmt::print(

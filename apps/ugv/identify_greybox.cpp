@@ -85,6 +85,16 @@ std::string ParameterTable(const GreyboxModel& m) {
 
 }  // namespace
 
+nlohmann::json IdentifyReportJson(const DatasetMetrics& estimation, const DatasetMetrics* validation,
+                                  const nlohmann::json& residuals, const nlohmann::json& model,
+                                  double fit_time_s) {
+  return {{"estimation", MetricsToJson(estimation)},
+          {"validation", validation ? MetricsToJson(*validation) : nlohmann::json(nullptr)},
+          {"residuals", residuals},
+          {"model", model},
+          {"fit_time_s", fit_time_s}};
+}
+
 void AddGreyboxFlags(CLI::App& app, GreyboxFlags& f) {
   app.add_option("--structure", f.structure,
                  "Grey-box structure (--model greybox): " + GreyboxStructureList());
@@ -98,10 +108,15 @@ void AddGreyboxFlags(CLI::App& app, GreyboxFlags& f) {
   app.add_option("--substeps", f.substeps,
                  "Grey-box RK4 steps per sample (default: the structure's)")
       ->check(CLI::Range(1, 100000));
+  app.add_option("--starts", f.starts,
+                 "Grey-box starts: the first from the values, the others from random multiples "
+                 "(1/3 .. 3, --seed) of them; the lowest estimation cost wins")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 10000));
 }
 
 std::vector<std::string> GreyboxOnlyFlags() {
-  return {"--structure", "--initial-state", "--fix", "--free", "--set", "--substeps"};
+  return {"--structure", "--initial-state", "--fix", "--free", "--set", "--substeps", "--starts"};
 }
 
 int RunGreyboxIdentify(const GreyboxFlags& f, const RoleSplit& data, const GreyboxRun& run) {
@@ -116,6 +131,8 @@ int RunGreyboxIdentify(const GreyboxFlags& f, const RoleSplit& data, const Greyb
 
   GreyboxFitOptions fit;
   fit.windows = run.windows;
+  fit.starts = f.starts;
+  fit.seed = run.seed;
   fit.lm.max_iterations = run.max_iterations;
   fit.lm.threads = run.threads;
   fit.lm.interrupt = InterruptScope::flag();
@@ -153,6 +170,9 @@ int RunGreyboxIdentify(const GreyboxFlags& f, const RoleSplit& data, const Greyb
                                  {"sample_time_s", model.sample_time_s()},
                                  {"substeps", model.substeps()},
                                  {"initial_states", ToString(model.initial_states())},
+                                 {"starts", f.starts},
+                                 {"best_start", summary.best_start},
+                                 {"seed", run.seed},
                                  {"termination", summary.lm.termination},
                                  {"iterations", summary.lm.iterations},
                                  {"stages", summary.stages},
@@ -175,15 +195,13 @@ int RunGreyboxIdentify(const GreyboxFlags& f, const RoleSplit& data, const Greyb
   WarnDiverged("identify", est_metrics, "estimation");
   if (has_val) WarnDiverged("identify", val_metrics, "validation");
   if (run.json) {
-    nlohmann::json j = {
-        {"estimation", MetricsToJson(est_metrics)},
-        {"validation", has_val ? MetricsToJson(val_metrics) : nlohmann::json(nullptr)},
-        {"residuals", residuals_json},
-        {"model", summary_json},
-        {"fit_time_s", fit_time_s}};
-    fmt::print("{}\n", j.dump(2));
+    fmt::print("{}\n", IdentifyReportJson(est_metrics, has_val ? &val_metrics : nullptr,
+                                          residuals_json, summary_json, fit_time_s)
+                           .dump(2));
   } else {
     fmt::print("{}\n", model.Describe());
+    if (f.starts > 1) fmt::print("  start {} of {} kept (the lowest estimation cost)\n",
+                                 summary.best_start, f.starts);
     for (const auto& s : summary.stages) fmt::print("  {}\n", s);
     fmt::print("{}", ParameterTable(model));
     fmt::print("  intervals: {} (noise variance of the weighted residuals {:.4g}, {} degrees of "

@@ -29,7 +29,9 @@ class CascadedTanks final : public GreyboxEquations<CascadedTanks> {
     p[kK2] = {"k2", "V^0.5/s", 0.1, 0.0, 10.0, false, "inflow of the lower tank from the upper"};
     p[kK3] = {"k3", "V^0.5/s", 0.1, 0.0, 10.0, false, "lower tank outflow coefficient"};
     p[kK4] = {"k4", "1/s", 0.05, 0.0, 10.0, false, "pump gain (level per second per volt)"};
-    p[kK5] = {"k5", "-", 0.5, 0.0, 1.0, false, "fraction of the upper tank's overflow into the lower"};
+    p[kK5] = {"k5", "-", 0.5, 0.0, 10.0, false,
+              "overflow of the upper tank into the lower: the fraction that reaches it times the "
+              "ratio of the tank sections (level rate of the lower per level rate of the upper)"};
     p[kH1] = {"h1", "V", 10.0, 0.1, 100.0, true,
               "upper tank overflow level: fixes the scale of the upper level, which the lower "
               "tank's sensor cannot observe"};

@@ -27,20 +27,6 @@ double BoundFromJson(const nlohmann::json& j, const char* key, double infinite,
   return j[key].get<double>();
 }
 
-std::vector<Channel> Channels(const nlohmann::json& j, const std::string& where) {
-  if (!j.is_array() || j.empty())
-    throw InputError(fmt::format("{}: must be a non-empty array of channels", where));
-  std::vector<Channel> out;
-  for (std::size_t i = 0; i < j.size(); ++i) {
-    const std::string w = fmt::format("{}[{}]", where, i);
-    const auto& name = JsonField(j[i], "name", w);
-    if (!name.is_string()) throw InputError(fmt::format("{}.name: must be a string", w));
-    std::string unit;
-    if (j[i].contains("unit") && j[i]["unit"].is_string()) unit = j[i]["unit"].get<std::string>();
-    out.push_back({name.get<std::string>(), unit});
-  }
-  return out;
-}
 
 }  // namespace
 
@@ -60,11 +46,8 @@ nlohmann::json GreyboxToJson(const GreyboxModel& model, const nlohmann::json& pr
   j["structure"] = "greybox";
   j["greybox"] = model.structure().name();
   j["sample_time_s"] = model.sample_time_s();
-  for (const auto* group : {&model.inputs(), &model.outputs()}) {
-    nlohmann::json arr = nlohmann::json::array();
-    for (const auto& c : *group) arr.push_back({{"name", c.name}, {"unit", c.unit}});
-    j[group == &model.inputs() ? "inputs" : "outputs"] = arr;
-  }
+  j["inputs"] = ChannelsToJson(model.inputs());
+  j["outputs"] = ChannelsToJson(model.outputs());
   j["substeps"] = model.substeps();
   j["initial_states"] = ToString(model.initial_states());
   if (model.initial_states() == InitialStates::kFixed)
@@ -115,8 +98,8 @@ GreyboxModel GreyboxFromJson(const nlohmann::json& j, const std::string& where) 
     substeps = j["substeps"].get<int>();
     if (substeps < 1) throw InputError(fmt::format("{}.substeps: must be >= 1", where));
   }
-  GreyboxModel m(structure, ts, Channels(JsonField(j, "inputs", where), where + ".inputs"),
-                 Channels(JsonField(j, "outputs", where), where + ".outputs"), substeps);
+  GreyboxModel m(structure, ts, ChannelsFromJson(JsonField(j, "inputs", where), where + ".inputs"),
+                 ChannelsFromJson(JsonField(j, "outputs", where), where + ".outputs"), substeps);
   if (j.contains("initial_states")) {
     if (!j["initial_states"].is_string())
       throw InputError(fmt::format("{}.initial_states: must be a string", where));

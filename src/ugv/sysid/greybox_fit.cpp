@@ -10,10 +10,14 @@
 #include <limits>
 #include <memory>
 
+#include "ugv/core/rng.h"
 #include "ugv/sysid/lm_run.h"
 
 namespace ugv {
 namespace {
+
+/// Starts after the first: every free parameter times a log-uniform factor in [1/3, 3].
+constexpr double kStartSpread = 3.0;
 
 /// What every window's residual needs to know about the model and the data.
 struct FitContext {
@@ -266,26 +270,58 @@ GreyboxFitSummary FitGreybox(GreyboxModel& model, const Dataset& data,
     if (has_theta) set_bounds(problem);
   };
 
+  // One start: the whole schedule from the current theta and x0.
+  auto run_schedule = [&](GreyboxFitSummary& out) {
+    bool first = true;
+    for (int length : schedule) {
+      if (options.lm.interrupt && options.lm.interrupt->load()) break;
+      if (!has_theta && !fit_x0) break;  // nothing to estimate
+      ceres::Problem problem;
+      build(problem, length);
+      LmMonitor monitor("greybox", 0, options.lm);
+      const RefineResult r =
+          RunLm(problem, options.lm.max_iterations, options.lm.threads, &monitor);
+      if (first) out.lm.initial_cost = r.initial_cost;
+      first = false;
+      out.lm.final_cost = r.final_cost;
+      out.lm.iterations += std::max(0, r.iterations);
+      out.lm.termination = r.termination;
+      out.lm.interrupted = out.lm.interrupted || r.interrupted;
+      out.stages.push_back(fmt::format("{}: {} iterations, cost {:.6g} -> {:.6g}: {}",
+                                       length > 0 ? fmt::format("windows of {} samples", length)
+                                                  : std::string("whole experiments"),
+                                       std::max(0, r.iterations), r.initial_cost, r.final_cost,
+                                       r.termination));
+    }
+  };
+  const Eigen::VectorXd theta_start = theta;
+  const std::vector<Eigen::VectorXd> x0_start = x0;
   GreyboxFitSummary out;
-  bool first = true;
-  for (int length : schedule) {
+  run_schedule(out);
+  out.best_start = 1;
+  Rng rng(options.seed);
+  for (int start = 1; start < options.starts && has_theta; ++start) {
     if (options.lm.interrupt && options.lm.interrupt->load()) break;
-    if (!has_theta && !fit_x0) break;  // nothing to estimate
-    ceres::Problem problem;
-    build(problem, length);
-    LmMonitor monitor("greybox", 0, options.lm);
-    const RefineResult r = RunLm(problem, options.lm.max_iterations, options.lm.threads, &monitor);
-    if (first) out.lm.initial_cost = r.initial_cost;
-    first = false;
-    out.lm.final_cost = r.final_cost;
-    out.lm.iterations += std::max(0, r.iterations);
-    out.lm.termination = r.termination;
-    out.lm.interrupted = out.lm.interrupted || r.interrupted;
-    out.stages.push_back(fmt::format("{}: {} iterations, cost {:.6g} -> {:.6g}: {}",
-                                     length > 0 ? fmt::format("windows of {} samples", length)
-                                                : std::string("whole experiments"),
-                                     std::max(0, r.iterations), r.initial_cost, r.final_cost,
-                                     r.termination));
+    const Eigen::VectorXd best_theta = theta;
+    const std::vector<Eigen::VectorXd> best_x0 = x0;
+    x0 = x0_start;
+    for (std::size_t j = 0; j < ctx.free.size(); ++j) {
+      const auto& p = model.parameters()[static_cast<std::size_t>(ctx.free[j])];
+      const double v = theta_start[static_cast<Eigen::Index>(j)];
+      double next = v * std::exp(rng.Uniform(-std::log(kStartSpread), std::log(kStartSpread)));
+      if (v == 0.0 && std::isfinite(p.lower) && std::isfinite(p.upper))
+        next = rng.Uniform(p.lower, p.upper);
+      theta[static_cast<Eigen::Index>(j)] = std::clamp(next, p.lower, p.upper);
+    }
+    GreyboxFitSummary candidate;
+    run_schedule(candidate);
+    if (std::isfinite(candidate.lm.final_cost) && candidate.lm.final_cost < out.lm.final_cost) {
+      out = std::move(candidate);
+      out.best_start = start + 1;
+    } else {
+      theta = best_theta;
+      x0 = best_x0;
+    }
   }
   for (std::size_t j = 0; j < ctx.free.size(); ++j)
     model.mutable_parameters()[static_cast<std::size_t>(ctx.free[j])].value =

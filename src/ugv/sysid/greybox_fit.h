@@ -31,6 +31,11 @@
 // parameters; the last stage, whole experiments without nodes, is the free-run
 // criterion itself.
 //
+// Several starts (GreyboxFitOptions::starts): physical models have local
+// optima; further starts from random multiples of the starting values run the
+// whole schedule again, and the lowest estimation cost wins (validation data
+// never takes part).
+//
 // Uncertainty, at the optimum of the last stage (J the Jacobian of the
 // weighted residuals w.r.t. the free parameters and fitted initial states, N
 // residuals, d estimated values):
@@ -42,6 +47,7 @@
 // rank-deficient J (parameters the data cannot tell apart) gives no
 // intervals and says so (GreyboxEstimate::covariance).
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -54,11 +60,18 @@ namespace ugv {
 struct GreyboxFitOptions {
   RefineOptions lm;          ///< iterations per stage, threads, interrupt, progress ("greybox")
   std::vector<int> windows;  ///< window lengths per stage (0: whole experiments); empty: default
+  /// Starts of the whole schedule: the first from the model's values, each
+  /// further one from every free value times a log-uniform factor in [1/3, 3]
+  /// (uniform within finite bounds for a value of 0), clamped to the bounds;
+  /// the lowest final estimation cost wins (local optima of physical models).
+  int starts = 1;
+  std::uint64_t seed = 1;    ///< of the further starts
 };
 
 struct GreyboxFitSummary {
   RefineResult lm;                  ///< over all stages (initial cost of the first, final of the last)
   std::vector<std::string> stages;  ///< one line per stage: windows, iterations, termination
+  int best_start = 1;               ///< the start kept (1: from the model's values)
 };
 
 /// Two-sided 95 % quantile of Student's t with `dof` degrees of freedom

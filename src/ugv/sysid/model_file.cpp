@@ -40,6 +40,8 @@ Eigen::MatrixXi OrderFromJson(const nlohmann::json& j, const std::string& where)
   return out;
 }
 
+}  // namespace
+
 std::vector<Channel> ChannelsFromJson(const nlohmann::json& j, const std::string& where) {
   if (!j.is_array() || j.empty())
     throw InputError(fmt::format("{}: must be a non-empty array of channels", where));
@@ -55,7 +57,11 @@ std::vector<Channel> ChannelsFromJson(const nlohmann::json& j, const std::string
   return out;
 }
 
-}  // namespace
+nlohmann::json ChannelsToJson(const std::vector<Channel>& channels) {
+  nlohmann::json arr = nlohmann::json::array();
+  for (const auto& c : channels) arr.push_back({{"name", c.name}, {"unit", c.unit}});
+  return arr;
+}
 
 nlohmann::json ModelToJson(const NarxModel& model, const nlohmann::json& provenance) {
   nlohmann::json j;
@@ -63,11 +69,8 @@ nlohmann::json ModelToJson(const NarxModel& model, const nlohmann::json& provena
   j["version"] = kVersion;
   j["structure"] = model.structure() == ModelStructure::kArx ? "arx" : "narx";
   j["sample_time_s"] = model.sample_time_s();
-  for (const auto* group : {&model.inputs(), &model.outputs()}) {
-    nlohmann::json arr = nlohmann::json::array();
-    for (const auto& c : *group) arr.push_back({{"name", c.name}, {"unit", c.unit}});
-    j[group == &model.inputs() ? "inputs" : "outputs"] = arr;
-  }
+  j["inputs"] = ChannelsToJson(model.inputs());
+  j["outputs"] = ChannelsToJson(model.outputs());
   j["orders"] = {{"na", OrderJson(model.orders().na)},
                  {"nb", OrderJson(model.orders().nb)},
                  {"nk", OrderJson(model.orders().nk)}};

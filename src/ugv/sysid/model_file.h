@@ -27,6 +27,10 @@ namespace ugv {
 nlohmann::json ModelToJson(const NarxModel& model,
                            const nlohmann::json& provenance = nlohmann::json::object());
 NarxModel ModelFromJson(const nlohmann::json& j, const std::string& where);
+/// [{"name", "unit"}, ...] of the "inputs" / "outputs" of a model file, and
+/// back (throws InputError naming `where` for an empty or malformed list).
+nlohmann::json ChannelsToJson(const std::vector<Channel>& channels);
+std::vector<Channel> ChannelsFromJson(const nlohmann::json& j, const std::string& where);
 /// Throws InputError naming `where` unless "format" is "ugv-sysid-model" and
 /// "version" one this build reads (every structure).
 void CheckModelHeader(const nlohmann::json& j, const std::string& where);
