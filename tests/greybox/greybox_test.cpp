@@ -187,18 +187,39 @@ TEST(Greybox, DevastatorJacobianMatchesFiniteDifferences) {
 }
 
 TEST(Greybox, FixedParametersKeepTheirValuesAndBoundsHold) {
-  const Dataset d = OscillatorData(0.0, 5);
+  const Dataset d = OscillatorData(0.0, 5, 100);
   GreyboxModel m = Perturbed(InitialStates::kFixed);
   GreyboxParameter& damping = m.mutable_parameters()[2];
   damping.fixed = true;
   damping.value = 0.9;  // wrong, but fixed
   GreyboxParameter& stiffness = m.mutable_parameters()[1];
   stiffness.upper = 2.5;  // the truth (3.0) lies above the bound
-  FitGreybox(m, d, QuickFit());
+  GreyboxFitOptions o = QuickFit();
+  o.windows = {0};
+  o.lm.max_iterations = 30;
+  FitGreybox(m, d, o);
   EXPECT_EQ(m.parameters()[2].value, 0.9);
   EXPECT_LE(m.parameters()[1].value, 2.5);
   EXPECT_NEAR(m.parameters()[1].value, 2.5, 1e-9);  // pressed against the bound
   EXPECT_TRUE(std::isnan(m.estimate().std_dev[2]));  // a fixed parameter has no interval
+}
+
+TEST(Greybox, FurtherStartsKeepTheLowestCostAndAreDeterministic) {
+  const Dataset d = OscillatorData(0.02, 13, 120);
+  GreyboxFitOptions o = QuickFit();
+  o.lm.max_iterations = 15;
+  GreyboxModel one = Perturbed(InitialStates::kFixed);
+  const GreyboxFitSummary s1 = FitGreybox(one, d, o);
+  o.starts = 4;
+  o.seed = 9;
+  GreyboxModel four = Perturbed(InitialStates::kFixed), again = Perturbed(InitialStates::kFixed);
+  const GreyboxFitSummary s4 = FitGreybox(four, d, o);
+  FitGreybox(again, d, o);
+  EXPECT_LE(s4.lm.final_cost, s1.lm.final_cost);
+  EXPECT_GE(s4.best_start, 1);
+  EXPECT_LE(s4.best_start, 4);
+  for (std::size_t k = 0; k < 4; ++k)
+    EXPECT_EQ(four.parameters()[k].value, again.parameters()[k].value);
 }
 
 TEST(Greybox, StartOutsideTheBoundsIsRefused) {

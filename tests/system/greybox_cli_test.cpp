@@ -44,11 +44,11 @@ TEST(GreyboxCli, RefusesAModelWithAParameterOutsideItsBounds) {
                    "cascaded-tanks --max-iterations 1 --window 0 --out " + model).status, 0);
   nlohmann::json j = nlohmann::json::parse(Slurp(model));
   for (auto& p : j["parameters"])
-    if (p["name"] == "k5") p["value"] = 1.5;  // bounds [0, 1]
+    if (p["name"] == "k5") p["value"] = 12.5;  // bounds [0, 10]
   std::ofstream(model) << j.dump();
   const Result r = RunUgv("validate --model " + model + " --data " + csv + " --inputs u --outputs y --ts 4");
   EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.err.find("parameter k5 = 1.5 - is outside its bounds [0, 1]"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("parameter k5 = 12.5 - is outside its bounds [0, 10]"), std::string::npos) << r.err;
 }
 
 }  // namespace
