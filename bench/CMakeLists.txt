@@ -17,3 +17,7 @@ target_link_libraries(bench_mavlink PRIVATE
 add_executable(bench_gnc ${CMAKE_CURRENT_SOURCE_DIR}/bench_gnc.cpp)
 target_link_libraries(bench_gnc PRIVATE
   ugv_core benchmark::benchmark benchmark::benchmark_main ugv_warnings)
+# The grey-box benchmarks alone (core library only).
+add_executable(bench_greybox ${CMAKE_CURRENT_SOURCE_DIR}/bench_greybox.cpp)
+target_link_libraries(bench_greybox PRIVATE
+  ugv_core benchmark::benchmark benchmark::benchmark_main ugv_warnings)

@@ -21,6 +21,7 @@ packages=(
   gnuplot-nox tmux
   # The Cortex-M4F firmware images and their emulation (docs/firmware.md).
   gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
+  python3-yaml  # scripts/greybox-vs-twin.py
 )
 # node-mavlink (the MAVLink interoperability peer in tests) needs Node.js and npm;
 # machines that already carry a Node.js outside Debian's packages keep theirs.
