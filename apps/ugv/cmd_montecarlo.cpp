@@ -156,10 +156,7 @@ const bool kRegistered = RegisterCommand({
             s = SummariseRuns(std::move(per_run));
             s.threads = threads;
             s.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-            if (!mpi.root()) {  // the root reports; the others take part in every gather
-              partial = s.partial;
-              continue;
-            }
+            if (!mpi.root()) continue;  // the root reports; the others take part in every gather
           }
           if (s.partial && !o->json) std::fprintf(stderr, "\n");
           runs += s.runs;
@@ -185,7 +182,7 @@ const bool kRegistered = RegisterCommand({
             PrintSummary(mission.name, mc, plant, s);
           }
         }
-        if (!mpi.root()) return partial ? InterruptScope::exit_code() : 0;
+        if (!mpi.root()) return InterruptScope::requested() ? InterruptScope::exit_code() : 0;
         if (set) {
           int successes = 0;
           for (const SimMetrics& m : all) successes += m.success;

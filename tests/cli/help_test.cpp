@@ -64,7 +64,8 @@ TEST(Help, SharedOptionsKeepTheirNamesAndDefaults) {
   EXPECT_THAT(Help("compare"), HasSubstr("smc,pid"));  // the default of --controllers
   const std::string sitl = Help("sitl");
   EXPECT_THAT(sitl, HasSubstr("real"));  // the default mission
-  EXPECT_THAT(sitl, ::testing::Not(HasSubstr("--plant")));
+  // sitl's --plant is the plant of the simulation it is compared with.
+  EXPECT_THAT(sitl, HasSubstr("Plant of the simulation the SITL run is compared with"));
   const std::string montecarlo = Help("montecarlo");
   for (const char* flag : {"--runs", "--uncertainty", "--plant", "--threads"})
     EXPECT_THAT(montecarlo, HasSubstr(flag));

@@ -66,6 +66,7 @@ std::vector<MissionSetEntry> MissionSets() {
 }
 
 bool IsMissionSet(const std::string& spec) {
+  if (spec.find(',') != std::string::npos) return true;
   const std::string head = Head(spec);
   for (const MissionSetEntry& e : MissionSets())
     if (e.name == head) return true;
@@ -73,6 +74,21 @@ bool IsMissionSet(const std::string& spec) {
 }
 
 std::vector<Mission> ResolveMissionSet(const std::string& spec) {
+  // A comma-separated list: the missions of each spec in turn.
+  if (spec.find(',') != std::string::npos && !std::filesystem::exists(spec)) {
+    std::vector<Mission> out;
+    std::size_t start = 0;
+    for (;;) {
+      const std::size_t comma = spec.find(',', start);
+      std::string part = spec.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+      const std::size_t b = part.find_first_not_of(' '), e = part.find_last_not_of(' ');
+      part = b == std::string::npos ? std::string() : part.substr(b, e - b + 1);
+      if (part.empty()) throw InputError(fmt::format("mission list '{}': an empty entry", spec));
+      for (Mission& m : ResolveMissionSet(part)) out.push_back(std::move(m));
+      if (comma == std::string::npos) return out;
+      start = comma + 1;
+    }
+  }
   if (!std::filesystem::exists(spec)) {
     const std::vector<std::string> parts = SplitColons(spec);
     for (const MissionSetEntry& e : MissionSets())

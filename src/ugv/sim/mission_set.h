@@ -9,6 +9,7 @@
 //   SET[:ARG[:ARG...]]     a registered set (MissionSets()), e.g.
 //                          any-heading                 16 obstacle-free missions
 //                          random-obstacles:COUNT:SEED COUNT seeded obstacle fields
+//   SPEC,SPEC,...          the missions of each in turn
 // An existing file wins over a set of the same name.
 
 #include <functional>
