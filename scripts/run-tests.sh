@@ -21,7 +21,8 @@ export PATH="/usr/bin:$PATH"
 
 echo "== build and test (Release)"
 "$root/scripts/build.sh" "$root/build"
-(cd "$root/build" && ctest --output-on-failure -j"$jobs" --timeout 600)
+# `emulated`: the QEMU board's mission tests, not yet reliable (tests/mcu/CMakeLists.txt).
+(cd "$root/build" && ctest --output-on-failure -j"$jobs" --timeout 600 -LE emulated)
 [ "$quick" = 1 ] && exit 0
 
 echo "== unit tests under ASan + UBSan"
