@@ -26,12 +26,12 @@ echo "== build and test (Release)"
 [ "$quick" = 1 ] && exit 0
 
 echo "== unit tests under ASan + UBSan"
-# -Og -g1 (line tables): a sanitizer report still names file and line, and the build
-# takes about half the time of -O2 -g and 3/4 of -O1 -g1 (CPU seconds measured with
-# the sanitizers: sysid/fit.cpp 6.5 against 8.4 at -O1; apps/ugv/cmd_simulate.cpp 11.7
-# against 15.7).
+# -O1 -g1 (line tables): a sanitizer report still names file and line, and the build
+# takes about half the time of -O2 -g (measured on sysid/fit.cpp: 30 s against 68 s).
+# (-Og compiles a quarter faster, but the firmware's real-time tests then missed a
+# 1 s deadline once under the parallel ctest run.)
 "$root/scripts/build.sh" "$root/build-asan" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-Og -g1 -DNDEBUG" -DUGV_SANITIZE=ON -DUGV_BUILD_BENCH=OFF -DUGV_BUILD_MCU=OFF
+  "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" -DUGV_SANITIZE=ON -DUGV_BUILD_BENCH=OFF -DUGV_BUILD_MCU=OFF
 (cd "$root/build-asan" && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --output-on-failure -j"$jobs" --timeout 900 -LE 'interop|sitl|system')
 

@@ -43,7 +43,7 @@ TEST(SettingsFile, SimulateRunsTheMissionWithTheFilesControllerAndGains) {
   const nlohmann::json without = Json(RunUgv("simulate --mission obstacle-free --plant twin --json"));
   EXPECT_EQ(with["controller"], "pid");
   EXPECT_EQ(with, expected);
-  EXPECT_NE(with["time_s"], without["time_s"]);  // the file changed the run
+  EXPECT_NE(with.at("elapsed_s"), without.at("elapsed_s"));  // the file changed the run
 }
 
 TEST(SettingsFile, AnotherControllerThanTheFilesIsRefused) {
