@@ -29,6 +29,7 @@
 #include "command.h"
 #include "interrupt.h"
 #include "process.h"
+#include "record_firmware.h"
 #include "ugv/core/error.h"
 #include "ugv/io/udp_socket.h"
 
@@ -261,21 +262,20 @@ std::vector<std::string> ProtocolArgs(const Options& o) {
 }
 
 int RunDeployed(const Options& o) {
-  // The protocol is checked before anything starts (the same check `ugv record` makes).
-  const std::vector<int> counts = ParseIntList(o.experiments, "--experiments");
-  if (counts.size() != 4 || *std::min_element(counts.begin(), counts.end()) < 0 ||
-      counts[0] + counts[1] + counts[2] + counts[3] == 0 || counts[1] + counts[3] == 0 ||
-      counts[0] + counts[2] == 0)
-    throw InputError(fmt::format("--experiments {}: give four counts >= 0 (constant estimation, constant validation, "
-                                 "joystick estimation, joystick validation) with at least one estimation and one "
-                                 "validation experiment",
+  // The protocol is checked before anything starts: `ugv record`'s check, and the round
+  // trip needs experiments of both roles.
+  const RecordingProtocol protocol = ProtocolFromFlags(o.samples, o.experiments);
+  if (protocol.constant_estimation + protocol.joystick_estimation == 0 ||
+      protocol.constant_validation + protocol.joystick_validation == 0)
+    throw InputError(fmt::format("--experiments {}: at least one estimation and one validation experiment",
                                  o.experiments));
   fs::create_directories(o.out);
   const std::string dir = fs::absolute(o.out).string();
   const std::string fw_data = dir + "/data_firmware", twin_data = dir + "/data_twin";
   const std::string model = dir + "/narx_from_firmware.json", twin_model = dir + "/narx_from_twin.json";
   const auto t0 = std::chrono::steady_clock::now();
-  const int n_experiments = counts[0] + counts[1] + counts[2] + counts[3];
+  const int n_experiments = protocol.constant_estimation + protocol.constant_validation +
+                            protocol.joystick_estimation + protocol.joystick_validation;
   // Each experiment: its samples in the firmware's time, then about 2 s of wall time to come to rest.
   const double record_s = n_experiments * (o.samples * 0.1 / o.time_scale + 2.0);
 

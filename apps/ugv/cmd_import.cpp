@@ -12,24 +12,11 @@
 #include "command.h"
 #include "ugv/core/error.h"
 #include "ugv/model/twin.h"
+#include "ugv/rosbag/bag_import.h"  // plain C++ (no ROS); only its functions need the library
 #include "ugv/sysid/firmware_logs.h"
-#if UGV_HAVE_ROSBAG
-#include "ugv/rosbag/bag_import.h"
-#endif
 
 namespace ugv::cli {
 namespace {
-
-#if UGV_HAVE_ROSBAG
-RosbagImportOptions RosbagDefaults() { return {}; }
-#else
-// The defaults of ugv/rosbag/bag_import.h, for the help text of a build without it.
-struct RosbagDefaultTopics {
-  std::string pwm_topic = "/SMC_cmd", wheel_topic = "/wheel_speeds";
-  std::string state_topic = "/firmware/state", armed_topic = "/firmware/armed";
-};
-RosbagDefaultTopics RosbagDefaults() { return {}; }
-#endif
 
 // What every import shares: the output, the resampling and split, the roles.
 struct ImportOptions {
@@ -38,9 +25,8 @@ struct ImportOptions {
   FirmwareLogImportOptions import;
   std::vector<std::string> roles;  ///< NAME=estimation|validation
   bool force = false;
-  // rosbag only
-  std::string pwm_topic = RosbagDefaults().pwm_topic, wheel_topic = RosbagDefaults().wheel_topic;
-  std::string state_topic = RosbagDefaults().state_topic, armed_topic = RosbagDefaults().armed_topic;
+  // rosbag only (its `import` and `geometry` are filled from the options above and --twin)
+  RosbagImportOptions bag;
   std::string stamps = "bag";
   std::string twin;
 };
@@ -94,15 +80,10 @@ int RunFirmwareLogs(ImportOptions o) {
 int RunRosbag(ImportOptions o) {
 #if UGV_HAVE_ROSBAG
   Prepare(o);
-  RosbagImportOptions ro;
+  RosbagImportOptions ro = o.bag;
   ro.import = o.import;
-  ro.pwm_topic = o.pwm_topic;
-  ro.wheel_topic = o.wheel_topic;
-  ro.state_topic = o.state_topic;
-  ro.armed_topic = o.armed_topic;
   ro.header_stamps = o.stamps == "header";
-  const TwinParams twin = LoadTwinParams(o.twin.empty() ? DefaultTwinParamsPath() : o.twin);
-  ro.geometry = twin.geometry;
+  ro.geometry = LoadTwinParams(o.twin.empty() ? DefaultTwinParamsPath() : o.twin).geometry;
   const FirmwareLogImport r = ImportRosbag(o.source, ro);
   WriteRosbagDataset(o.out, r, ro, o.source, o.force);
   PrintImport(r, o, "the bag");
@@ -156,14 +137,14 @@ const bool kRegistered = RegisterCommand({
       CLI::App* rb = app.add_subcommand("rosbag", "A ROS 1 bag of the motor commands and the wheel speeds");
       rb->add_option("BAG", bag->source, "The bag file")->required();
       AddCommonOptions(rb, *bag, 0.5);
-      rb->add_option("--pwm-topic", bag->pwm_topic, "Motor commands (PWM_cmd: PWM_left, PWM_right [us])")
+      rb->add_option("--pwm-topic", bag->bag.pwm_topic, "Motor commands (PWM_cmd: PWM_left, PWM_right [us])")
           ->capture_default_str();
-      rb->add_option("--wheel-topic", bag->wheel_topic,
+      rb->add_option("--wheel-topic", bag->bag.wheel_topic,
                      "Wheel speeds (sensor_msgs/JointState [rad/s] or nav_msgs/Odometry of the tracks)")
           ->capture_default_str();
-      rb->add_option("--state-topic", bag->state_topic, "Firmware state (std_msgs/UInt32), when recorded")
+      rb->add_option("--state-topic", bag->bag.state_topic, "Firmware state (std_msgs/UInt32), when recorded")
           ->capture_default_str();
-      rb->add_option("--armed-topic", bag->armed_topic, "Firmware armed flag (std_msgs/Bool), when recorded")
+      rb->add_option("--armed-topic", bag->bag.armed_topic, "Firmware armed flag (std_msgs/Bool), when recorded")
           ->capture_default_str();
       rb->add_option("--stamps", bag->stamps, "Times from the bag (receive time) or the message headers")
           ->capture_default_str()

@@ -34,20 +34,8 @@ struct Options {
 };
 
 RecordingProtocol Protocol(const Options& o) {
-  RecordingProtocol p;
-  p.samples_per_experiment = o.samples;
+  RecordingProtocol p = ProtocolFromFlags(o.samples, o.experiments);
   p.max_pwm_us = o.max_pwm_us;
-  if (!o.experiments.empty()) {
-    const std::vector<int> n = ParseIntList(o.experiments, "--experiments");
-    if (n.size() != 4 || *std::min_element(n.begin(), n.end()) < 0 || n[0] + n[1] + n[2] + n[3] == 0)
-      throw InputError(fmt::format("--experiments {}: give four counts >= 0 (constant estimation, constant "
-                                   "validation, joystick estimation, joystick validation), not all 0",
-                                   o.experiments));
-    p.constant_estimation = n[0];
-    p.constant_validation = n[1];
-    p.joystick_estimation = n[2];
-    p.joystick_validation = n[3];
-  }
   return p;
 }
 

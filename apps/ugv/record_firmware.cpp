@@ -7,7 +7,9 @@
 
 #include <fmt/format.h>
 
+#include "command.h"
 #include "ugv/client/firmware_client.h"
+#include "ugv/core/error.h"
 #include "ugv/io/udp_socket.h"
 
 namespace ugv::cli {
@@ -122,6 +124,22 @@ std::optional<FirmwareExperiment> RecordOne(client::FirmwareClient& fw, const Pl
 }
 
 }  // namespace
+
+RecordingProtocol ProtocolFromFlags(int samples, const std::string& experiments) {
+  RecordingProtocol p;
+  p.samples_per_experiment = samples;
+  if (experiments.empty()) return p;
+  const std::vector<int> n = ParseIntList(experiments, "--experiments");
+  if (n.size() != 4 || *std::min_element(n.begin(), n.end()) < 0 || n[0] + n[1] + n[2] + n[3] == 0)
+    throw InputError(fmt::format("--experiments {}: give four counts >= 0 (constant estimation, constant "
+                                 "validation, joystick estimation, joystick validation), not all 0",
+                                 experiments));
+  p.constant_estimation = n[0];
+  p.constant_validation = n[1];
+  p.joystick_estimation = n[2];
+  p.joystick_validation = n[3];
+  return p;
+}
 
 FirmwareRecording RecordThroughFirmware(const std::vector<PlannedExperiment>& plan, double ts,
                                         const FirmwareRecordingOptions& o) {

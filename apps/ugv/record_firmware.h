@@ -16,6 +16,11 @@
 
 namespace ugv::cli {
 
+/// The protocol of --samples and --experiments "CE,CV,JE,JV" (empty: the default
+/// counts), as `ugv record` and `ugv demo --deployed` take them; throws InputError
+/// naming --experiments for anything but four counts >= 0, not all 0.
+RecordingProtocol ProtocolFromFlags(int samples, const std::string& experiments);
+
 struct FirmwareRecordingOptions {
   std::string udp_local = "127.0.0.1:14550";
   std::string udp_remote = "127.0.0.1:14556";
