@@ -11,17 +11,6 @@
 namespace ugv {
 namespace {
 
-std::array<detail::SettingField, 8> ApfFields(ApfParams& p) {
-  return {{{"k_att", &p.k_att},
-           {"d_m", &p.d_m},
-           {"eta", &p.eta},
-           {"rho0_m", &p.rho0_m},
-           {"v_max_m_s", &p.v_max_m_s},
-           {"theta_rad", &p.theta_rad},
-           {"h", &p.h},
-           {"min_distance_m", &p.min_distance_m}}};
-}
-
 ControllerSettings ReadNumbers(const YamlMap& parent, const std::string& key) {
   ControllerSettings out;
   if (!parent.Has(key)) return out;
@@ -48,12 +37,23 @@ std::string InlineMap(const ControllerSettings& s) {
 std::vector<std::string> ApfSettingNames() {
   ApfParams p;
   std::vector<std::string> names;
-  for (const auto& f : ApfFields(p)) names.emplace_back(f.name);
+  for (const auto& f : ApfSettingFields(p)) names.emplace_back(f.name);
   return names;
 }
 
+std::array<detail::SettingField, 8> ApfSettingFields(ApfParams& p) {
+  return {{{"k_att", &p.k_att},
+           {"d_m", &p.d_m},
+           {"eta", &p.eta},
+           {"rho0_m", &p.rho0_m},
+           {"v_max_m_s", &p.v_max_m_s},
+           {"theta_rad", &p.theta_rad},
+           {"h", &p.h},
+           {"min_distance_m", &p.min_distance_m}}};
+}
+
 ApfParams WithApfSettings(ApfParams p, const ControllerSettings& apf, const std::string& where) {
-  const auto fields = ApfFields(p);
+  const auto fields = ApfSettingFields(p);
   detail::ApplySettings(apf, fields.data(), fields.size(), where + ": apf");
   ValidateApfParams(p, (where + ": apf").c_str());
   return p;
@@ -61,7 +61,7 @@ ApfParams WithApfSettings(ApfParams p, const ControllerSettings& apf, const std:
 
 ControllerSettings ApfSettings(const ApfParams& p) {
   ApfParams copy = p;
-  const auto fields = ApfFields(copy);
+  const auto fields = ApfSettingFields(copy);
   return detail::ReadSettings(fields.data(), fields.size());
 }
 

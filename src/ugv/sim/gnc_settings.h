@@ -11,6 +11,7 @@
 // Applied to a mission, the APF keys given override the mission's `apf` and the
 // controller settings override the mission's `controllers: <name>` entry key by key.
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,8 @@ std::vector<std::string> ApfSettingNames();
 ApfParams WithApfSettings(ApfParams p, const ControllerSettings& apf, const std::string& where);
 /// The named parameters of `p`.
 ControllerSettings ApfSettings(const ApfParams& p);
+/// The names and fields behind ApfSettingNames (one list for settings files and mission files).
+std::array<detail::SettingField, 8> ApfSettingFields(ApfParams& p);
 
 /// Reads a settings file; strict (unknown keys are errors naming file and line),
 /// and the controller name, its settings and the APF values are checked.

@@ -8,6 +8,7 @@
 
 #include "ugv/core/error.h"
 #include "ugv/core/yaml_io.h"
+#include "ugv/sim/gnc_settings.h"
 
 namespace ugv {
 namespace {
@@ -22,14 +23,7 @@ Mission Base(const std::string& name, Vec2 goal, double timeout_s) {
 
 ApfParams ReadApf(const YamlMap& y) {
   ApfParams p;
-  p.k_att = y.Number("k_att", p.k_att);
-  p.d_m = y.Number("d_m", p.d_m);
-  p.eta = y.Number("eta", p.eta);
-  p.rho0_m = y.Number("rho0_m", p.rho0_m);
-  p.v_max_m_s = y.Number("v_max_m_s", p.v_max_m_s);
-  p.theta_rad = y.Number("theta_rad", p.theta_rad);
-  p.h = y.Number("h", p.h);
-  p.min_distance_m = y.Number("min_distance_m", p.min_distance_m);
+  for (const detail::SettingField& f : ApfSettingFields(p)) *f.value = y.Number(f.name, *f.value);
   y.RejectUnknownKeys();
   return p;
 }
