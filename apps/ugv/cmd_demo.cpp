@@ -297,8 +297,8 @@ int RunDeployed(const Options& o) {
                           dir + "/firmware.log", dir + "/firmware.log");
     std::vector<std::string> args = {"record", "--firmware", "--udp-local", rec_addr, "--udp-remote", fw_addr,
                                      "--out", fw_data};
-    const std::vector<std::string> protocol = ProtocolArgs(o);
-    args.insert(args.end(), protocol.begin(), protocol.end());
+    const std::vector<std::string> protocol_args = ProtocolArgs(o);
+    args.insert(args.end(), protocol_args.begin(), protocol_args.end());
     const json rec = RunStep(dir, "record_firmware", args, record_s + 120.0, false);
     firmware.Stop(5.0);
     fmt::print("   {} in {:.0f} s (firmware log {}/firmware.log, its own logs in {}/storage)\n", fw_data,
@@ -307,8 +307,8 @@ int RunDeployed(const Options& o) {
   fmt::print("\n== 2/5 record the same protocol directly on the twin (the round trip's reference)\n");
   {
     std::vector<std::string> args = {"record", "--out", twin_data};
-    const std::vector<std::string> protocol = ProtocolArgs(o);
-    args.insert(args.end(), protocol.begin(), protocol.end());
+    const std::vector<std::string> protocol_args = ProtocolArgs(o);
+    args.insert(args.end(), protocol_args.begin(), protocol_args.end());
     RunStep(dir, "record_twin", args, 300.0, false);
     fmt::print("   {}\n", twin_data);
   }
