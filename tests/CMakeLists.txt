@@ -21,6 +21,7 @@ foreach(dir IN LISTS test_dirs)
   endif()
   add_executable(test_${name} ${test_sources})
   target_link_libraries(test_${name} PRIVATE ugv_core GTest::gtest_main GTest::gmock ugv_warnings)
+  target_include_directories(test_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})  # test_temp.h
   if(TARGET ugv_${name})
     target_link_libraries(test_${name} PRIVATE ugv_${name})
   endif()

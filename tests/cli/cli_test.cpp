@@ -14,6 +14,7 @@
 
 #include "cli_util.h"
 #include "ugv/sysid/manifest.h"
+#include "test_temp.h"
 
 namespace {
 
@@ -76,9 +77,9 @@ TEST(Cli, MissingRequiredFlagIsOneLineError) {
 }
 
 TEST(Cli, BadTwinFileIsOneLineErrorNamingIt) {
-  const fs::path bad = fs::path(::testing::TempDir()) / "bad_twin.yaml";
+  const fs::path bad = fs::path(ugv::test::TempPath("bad_twin.yaml"));
   std::ofstream(bad) << "power:\n  supply_voltage_v: -3\n";
-  const Result r = RunUgv("record --out " + (fs::path(::testing::TempDir()) / "never").string() + " --twin " + bad.string());
+  const Result r = RunUgv("record --out " + ugv::test::TempPath("never") + " --twin " + bad.string());
   EXPECT_EQ(r.status, 1);
   EXPECT_EQ(Lines(r.err), 1) << r.err;
   EXPECT_THAT(r.err, HasSubstr("bad_twin.yaml"));
@@ -86,7 +87,7 @@ TEST(Cli, BadTwinFileIsOneLineErrorNamingIt) {
 }
 
 TEST(Cli, RecordRefusesToOverwriteADataset) {
-  const fs::path dir = fs::path(::testing::TempDir()) / "ugv_rec_twice";
+  const fs::path dir = fs::path(ugv::test::TempPath("ugv_rec_twice"));
   fs::remove_all(dir);
   ASSERT_EQ(RunUgv("record --samples 20 --out " + dir.string()).status, 0);
   const std::string before = Slurp(dir / "dataset.yaml");
@@ -100,7 +101,7 @@ TEST(Cli, RecordReproducesTheDefaultDatasetByteForByte) {
   const fs::path golden = fs::path(UGV_SOURCE_DIR) / "data/devastator";
   const ugv::Manifest m = ugv::LoadManifest((golden / "dataset.yaml").string());
   ASSERT_TRUE(m.has_seed);
-  const fs::path dir = fs::path(::testing::TempDir()) / "ugv_rec_golden";
+  const fs::path dir = fs::path(ugv::test::TempPath("ugv_rec_golden"));
   fs::remove_all(dir);
   const Result r = RunUgv("record --out " + dir.string() + " --seed " + std::to_string(m.seed));
   ASSERT_EQ(r.status, 0) << r.err;

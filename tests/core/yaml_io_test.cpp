@@ -10,13 +10,14 @@
 #include "ugv/core/error.h"
 #include "ugv/core/files.h"
 #include "ugv/core/yaml_io.h"
+#include "test_temp.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 
 std::string LoadError(const std::string& name, const std::string& text) {
-  const fs::path p = fs::path(::testing::TempDir()) / name;
+  const fs::path p = ugv::test::TempPath(name);
   std::ofstream(p) << text;
   try {
     ugv::LoadYamlFile(p.string());
@@ -41,7 +42,7 @@ TEST(YamlIo, DuplicateKeysAreErrorsNamingBothLines) {
 }
 
 TEST(YamlIo, OversizedAndDirectoryInputsAreRefusedBeforeParsing) {
-  const fs::path big = fs::path(::testing::TempDir()) / "big.yaml";
+  const fs::path big = ugv::test::TempPath("big.yaml");
   {
     std::ofstream out(big);
     const std::string line = "# " + std::string(1022, 'x') + "\n";

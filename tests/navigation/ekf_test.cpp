@@ -14,6 +14,7 @@
 #include "ugv/core/angles.h"
 #include "ugv/core/error.h"
 #include "ugv/navigation/ekf.h"
+#include "test_temp.h"
 
 namespace ugv {
 namespace {
@@ -369,7 +370,7 @@ TEST(EkfParamsFile, DefaultFileMatchesBuiltInDefaults) {
 }
 
 std::string WriteTemp(const std::string& name, const std::string& text) {
-  const std::string path = testing::TempDir() + name;
+  const std::string path = ugv::test::TempPath(name);
   std::ofstream(path) << text;
   return path;
 }

@@ -7,12 +7,13 @@
 
 #include "ugv/control/controller.h"
 #include "ugv/sysid/csv.h"
+#include "test_temp.h"
 
 namespace ugv {
 namespace {
 
 TEST(ReplayControllerCli, MatchesDirectCallsForEveryController) {
-  const std::string dir = testing::TempDir();
+  const std::string dir = ugv::test::TempDirOfThisProcess();
   const std::string in = dir + "/replay_in.csv";
   std::ofstream(in)
       << "x_m,y_m,psi_rad,v_m_s,omega_rad_s,vx_world_m_s,vy_world_m_s,v_ref_m_s,psi_ref_rad\n"

@@ -12,6 +12,7 @@
 #include "ugv/sim/mission.h"
 #include "ugv/sim/montecarlo.h"
 #include "ugv/sim/simulator.h"
+#include "test_temp.h"
 
 namespace ugv {
 namespace {
@@ -37,13 +38,13 @@ TEST(Mission, YamlRoundTrips) {
   Mission m = BuiltinMission("obstacles");
   m.obstacles[1].radius_m = 0.1;
   m.controller_settings["pid"] = {{"speed_kp", 0.5}};
-  const std::string path = testing::TempDir() + "/roundtrip.yaml";
+  const std::string path = ugv::test::TempPath("roundtrip.yaml");
   std::ofstream(path) << MissionToYaml(m);
   EXPECT_EQ(MissionToYaml(LoadMission(path)), MissionToYaml(m));
 }
 
 TEST(Mission, UnknownKeyNamesFileAndLine) {
-  const std::string path = testing::TempDir() + "/bad.yaml";
+  const std::string path = ugv::test::TempPath("bad.yaml");
   std::ofstream(path)
       << "version: 1\nstart: {x_m: 0, y_m: 0}\ngoal: {x_m: 1, y_m: 0}\napf:\n  etta: 0.1\n";
   try {

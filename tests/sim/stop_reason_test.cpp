@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "ugv/sim/simulator.h"
+#include "test_temp.h"
 
 namespace ugv {
 namespace {
@@ -56,7 +57,7 @@ TEST(StopReason, TheMissionSettingReplacesThePlantsDeadBand) {
   ASSERT_EQ(r.metrics.termination, Termination::kStuck);
   EXPECT_EQ(r.metrics.stop.cause, StopCause::kNoProgress);
   EXPECT_THAT(StopReasonText(r.metrics.stop), ::testing::HasSubstr("no progress: 0.00 m"));
-  const std::string path = testing::TempDir() + "/dead_zone.yaml";
+  const std::string path = ugv::test::TempPath("dead_zone.yaml");
   std::ofstream(path) << MissionToYaml(m);
   EXPECT_EQ(LoadMission(path).stuck.dead_zone_us, 1000.0);
 }

@@ -12,6 +12,7 @@
 #include "ugv/sim/mission_set.h"
 #include "ugv/sim/montecarlo.h"
 #include "ugv/sim/tuning.h"
+#include "test_temp.h"
 
 namespace ugv {
 namespace {
@@ -19,7 +20,7 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string WriteTemp(const std::string& name, const std::string& text) {
-  const fs::path p = fs::path(::testing::TempDir()) / name;
+  const fs::path p = ugv::test::TempPath(name);
   std::ofstream(p) << text;
   return p.string();
 }

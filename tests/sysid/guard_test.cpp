@@ -12,6 +12,7 @@
 #include "ugv/sysid/model_file.h"
 #include "ugv/sysid/refine.h"
 #include "ugv/sysid/scaling.h"
+#include "test_temp.h"
 
 namespace ugv {
 namespace {
@@ -101,7 +102,7 @@ TEST(OutputLimits, SaturateTheFreeRunAndRoundTrip) {
   EXPECT_LE(y.col(0).tail(y.rows() - 1).maxCoeff(), 2.0);
   EXPECT_GE(y.col(0).tail(y.rows() - 1).minCoeff(), -1.0);
   EXPECT_TRUE(std::isnan(m.limits().Apply(0, std::nan(""))));  // a broken map stays visible
-  const std::string path = ::testing::TempDir() + "/limits_model.json";
+  const std::string path = ugv::test::TempPath("limits_model.json");
   SaveModel(path, m);
   const NarxModel back = LoadModel(path);
   ASSERT_FALSE(back.limits().empty());

@@ -16,6 +16,7 @@
 #include "ugv/sysid/model_file.h"
 #include "ugv/sysid/network_init.h"
 #include "ugv/sysid/nonlinearity_kind.h"
+#include "test_temp.h"
 
 namespace ugv {
 namespace {
@@ -156,7 +157,7 @@ TEST(NonlinearityRegistry, ARegisteredFamilyIsFittedSavedLoadedAndSimulatedByNam
 
   // The model file keeps the family's own JSON and reads back to the same model.
   const std::string path =
-      (std::filesystem::path(::testing::TempDir()) / "cubic_model.json").string();
+      ugv::test::TempPath("cubic_model.json");
   SaveModel(path, m, {{"test", "registry"}});
   const NarxModel back = LoadModel(path);
   EXPECT_EQ(back.map(0).type(), "cubic");
