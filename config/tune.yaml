@@ -37,6 +37,24 @@ controllers:
     q2: {lo: 0.001, hi: 1.0, log: true}
     p2: {lo: 0.05, hi: 5.0, log: true}
     eps2: {lo: 0.02, hi: 0.98}
+  smc-robust:     # src/ugv/control/smc_robust.h: the sliding mode, the virtual vehicle, the
+                  # turn in place and the track-speed loop (the actuator model and the dead
+                  # zone stay as configured or identified: they describe the robot, not a gain)
+    q1: {lo: 0.1, hi: 5.0, log: true}
+    p1: {lo: 0.005, hi: 0.5, log: true}
+    eps1: {lo: 0.01, hi: 0.5, log: true}
+    q2: {lo: 0.1, hi: 5.0, log: true}
+    p2: {lo: 0.05, hi: 2.0, log: true}
+    eps2: {lo: 0.05, hi: 1.0, log: true}
+    k_y: {lo: 1.0, hi: 40.0, log: true}
+    v_ref_scale: {lo: 0.2, hi: 1.0}
+    v_max_m_s: {lo: 0.15, hi: 0.5}
+    omega_max_rad_s: {lo: 0.5, hi: 3.0}
+    lead_max_m: {lo: 0.1, hi: 1.0}
+    turn_gain: {lo: 0.5, hi: 5.0, log: true}
+    turn_rate_max_rad_s: {lo: 0.4, hi: 2.5}
+    track_kp: {lo: 0.05, hi: 2.0, log: true}
+    track_ki: {lo: 0.3, hi: 10.0, log: true}
   pid:            # src/ugv/control/pid.h
     k_ff: {lo: 0.5, hi: 1.5}
     speed_kp: {lo: 0.05, hi: 5.0, log: true}

@@ -2,7 +2,10 @@
 # Builds the libFuzzer targets with clang (fuzz/CMakeLists.txt), generates the
 # seeds with fuzz_make_corpus and runs each target briefly on the committed
 # corpus (fuzz/corpus/<name>/) plus the generated seeds (CI calls this).
-# Usage: scripts/run-fuzz.sh [seconds per target, default 20] [target names...]
+# Usage: scripts/run-fuzz.sh [--build DIR] [seconds per target, default 20] [target names...]
+#   --build DIR: build the targets in an existing tree configured with clang and
+#          -DUGV_BUILD_FUZZ=ON (scripts/run-tests.sh passes its sanitizer tree, whose
+#          libraries are already instrumented) instead of configuring build-fuzz/.
 #   names: mavlink_parser mavlink_signature mavlink_receive mission manifest
 #          model_file mat csv (default: all; the binary is fuzz_<name>)
 # Prints each target's final coverage (libFuzzer `cov:` of its DONE line) and
@@ -11,10 +14,19 @@
 # build-fuzz/fuzz-artifacts/<name>/crash-* (or timeout-*, oom-*, leak-*);
 # replay it with build-fuzz/bin/fuzz_<name> FILE. Logs: build-fuzz/fuzz-logs/.
 set -euo pipefail
-seconds="${1:-20}"
-[ $# -gt 0 ] && shift
 root="$(cd "$(dirname "$0")/.." && pwd)"
 build="${root}/build-fuzz"
+configure=1
+if [ "${1:-}" = --build ]; then
+  [ $# -ge 2 ] || { echo "run-fuzz.sh: --build needs a directory" >&2; exit 2; }
+  build="$(cd "$2" && pwd)"
+  configure=0
+  grep -q '^UGV_BUILD_FUZZ:BOOL=ON' "${build}/CMakeCache.txt" 2>/dev/null ||
+    { echo "run-fuzz.sh: ${build} is not configured with -DUGV_BUILD_FUZZ=ON" >&2; exit 2; }
+  shift 2
+fi
+seconds="${1:-20}"
+[ $# -gt 0 ] && shift
 all=(mavlink_parser mavlink_signature mavlink_receive mission manifest model_file mat csv)
 if [ $# -gt 0 ]; then targets=("$@"); else targets=("${all[@]}"); fi
 
@@ -23,8 +35,10 @@ declare -A max_len=([mavlink_parser]=2048 [mavlink_signature]=2048 [mavlink_rece
                     [mission]=4096 [manifest]=8192 [model_file]=16384 [mat]=16384 [csv]=4096)
 
 # -O1 -g1: libFuzzer's recommended optimisation; line tables are enough for reports.
-cmake -S "${root}" -B "${build}" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" \
-  -DCMAKE_CXX_COMPILER=clang++ -DUGV_BUILD_FUZZ=ON -DUGV_BUILD_BENCH=OFF -DBUILD_TESTING=OFF >/dev/null
+if [ "${configure}" = 1 ]; then
+  cmake -S "${root}" -B "${build}" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" \
+    -DCMAKE_CXX_COMPILER=clang++ -DUGV_BUILD_FUZZ=ON -DUGV_BUILD_BENCH=OFF -DBUILD_TESTING=OFF >/dev/null
+fi
 bins=(fuzz_make_corpus)
 for name in "${targets[@]}"; do bins+=("fuzz_${name}"); done
 ninja -C "${build}" -j2 "${bins[@]}"
