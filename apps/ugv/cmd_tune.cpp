@@ -57,6 +57,25 @@ GncSettings StartSettings(const std::string& controller, const Mission& first,
   return s;
 }
 
+// --plant: one plant as for simulate, or a comma-separated list judged together.
+std::vector<PlantSpec> PlantsFromFlags(const MissionFlags& flags) {
+  if (flags.plant.empty()) return {PlantFromFlags(flags)};
+  std::vector<PlantSpec> plants;
+  for (const std::string& name : SplitList(flags.plant)) {
+    MissionFlags one = flags;
+    one.plant = name;
+    plants.push_back(PlantFromFlags(one));
+  }
+  if (plants.empty()) throw InputError(fmt::format("--plant '{}': no plant named", flags.plant));
+  return plants;
+}
+
+std::string PlantNames(const std::vector<PlantSpec>& plants) {
+  std::string names;
+  for (const PlantSpec& p : plants) names += (names.empty() ? "" : ", ") + (p.IsTwin() ? "twin" : p.source);
+  return names;
+}
+
 std::string Settings(const ControllerSettings& s, const std::vector<TuneParameter>& tuned, bool apf) {
   std::string out;
   for (const TuneParameter& p : tuned)
@@ -98,6 +117,9 @@ const bool kRegistered = RegisterCommand({
       MissionOptionSpec spec;
       spec.mission_required = false;
       spec.seed_help = "Seed of the campaign's uncertainty draws and of the optimiser";
+      spec.plant_help =
+          "MODEL.json | twin (default as for simulate), or a comma-separated list: every candidate "
+          "runs every mission on each plant with the same draws (robust to the plant model)";
       AddMissionOptions(app, o->sim, spec);
       app.get_option("--mission")
           ->description("Missions tuned on: comma-separated, each " + MissionHelp());
@@ -139,7 +161,7 @@ const bool kRegistered = RegisterCommand({
         const MpiCampaign& mpi = MpiCampaign::Get();
         TuneCampaign campaign;
         campaign.missions = ResolveMissionSet(o->sim.mission);
-        campaign.plant = PlantFromFlags(o->sim);
+        campaign.plants = PlantsFromFlags(o->sim);
         if (!o->uncertainty.empty()) campaign.uncertainty = LoadUncertainty(o->uncertainty);
         campaign.runs = o->runs;
         campaign.seed = o->sim.seed;
@@ -244,8 +266,9 @@ const bool kRegistered = RegisterCommand({
         } else {
           fmt::print("tuned {} on {} ({}): {} generations, {} candidates x {} runs, {}\n",
                      controller, o->sim.mission,
-                     campaign.plant.IsTwin() ? "twin" : campaign.plant.source, r.generations,
-                     r.evaluations, campaign.runs * static_cast<int>(campaign.missions.size()),
+                     PlantNames(campaign.plants), r.generations,
+                     r.evaluations,
+                     campaign.runs * static_cast<int>(campaign.missions.size() * campaign.plants.size()),
                      r.termination);
           fmt::print("  J tuned-on ({}): {:.4f} at the start -> {:.4f}\n", o->sim.mission,
                      r.start_cost, r.best_cost);

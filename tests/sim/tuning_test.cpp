@@ -58,7 +58,7 @@ apf: {v_max_m_s: {lo: 0.1, hi: 0.6}, theta_rad: {lo: 0.2, hi: 2.0}}
 )");
     space = LoadTuneSpace(bounds, Start("smc", {{"p1", 0.1}}, {{"v_max_m_s", 0.12}}));
     campaign.missions = ResolveMissionSet("obstacle-free");
-    campaign.plant = ResolvePlantSpec("twin");
+    campaign.plants = {ResolvePlantSpec("twin")};
     campaign.runs = 2;
     campaign.seed = 3;
     options.generations = 3;
@@ -68,7 +68,7 @@ apf: {v_max_m_s: {lo: 0.1, hi: 0.6}, theta_rad: {lo: 0.2, hi: 2.0}}
 };
 
 TEST(TuneBounds, BundledFileLoadsForEveryControllerItNames) {
-  for (const char* c : {"smc", "smc-listing", "pid"}) {
+  for (const char* c : {"smc", "smc-listing", "pid", "smc-robust"}) {
     const TuneSpace s = LoadTuneSpace(std::string(UGV_SOURCE_DIR) + "/config/tune.yaml", Start(c));
     EXPECT_GE(s.parameters.size(), 7u + 6u) << c;  // the 7 APF gains and the controller's
   }
@@ -157,7 +157,7 @@ TEST(Tune, SameSeedSameResultWhateverTheThreads) {
 
 TEST(Tune, EndsWhenCmaEsConverges) {
   SmallProblem p;
-  p.campaign.plant = DefaultPlantSpec();  // the NARX model: ~10x faster than the twin
+  p.campaign.plants = {DefaultPlantSpec()};  // the NARX model: ~10x faster than the twin
   p.campaign.runs = 1;
   p.options.generations = 100000;
   const TuneResult r = Tune(p.space, p.campaign, p.options, {});
@@ -190,6 +190,25 @@ TEST(EvaluateCampaign, SharesCombinedEqualOneProcess) {
   EXPECT_EQ(split.success_rate, whole.success_rate);
   EXPECT_FALSE(split.interrupted);
   EXPECT_EQ(whole.runs, 6);
+}
+
+TEST(EvaluateCampaign, TwoPlantsCostTheMeanOfEachWithTheSameDraws) {
+  SmallProblem p;
+  p.campaign.missions = ResolveMissionSet("obstacle-free, real");
+  p.campaign.runs = 2;
+  const GncSettings s = p.space.start;
+  TuneCampaign narx = p.campaign, twin = p.campaign, both = p.campaign;
+  narx.plants = {DefaultPlantSpec()};
+  both.plants = {DefaultPlantSpec(), ResolvePlantSpec("twin")};
+  const CampaignCost a = EvaluateCampaign(s, narx, p.space.weights, {});
+  const CampaignCost b = EvaluateCampaign(s, twin, p.space.weights, {});
+  const CampaignCost ab = EvaluateCampaign(s, both, p.space.weights, {});
+  EXPECT_EQ(ab.runs, a.runs + b.runs);
+  EXPECT_NEAR(ab.cost, 0.5 * (a.cost + b.cost), 1e-12);
+  EXPECT_NEAR(ab.success_rate, 0.5 * (a.success_rate + b.success_rate), 1e-12);
+  EXPECT_NE(a.cost, b.cost);  // the plants differ, so the list is not one plant twice
+  both.plants.clear();
+  EXPECT_THROW(EvaluateCampaign(s, both, p.space.weights, {}), InputError);
 }
 
 TEST(EvaluateCampaign, AStopMarksTheCostInterrupted) {

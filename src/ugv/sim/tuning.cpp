@@ -186,9 +186,11 @@ CampaignCost EvaluateCampaign(const GncSettings& settings, const TuneCampaign& c
                               const TuneCostWeights& weights, const TuneExecution& x) {
   if (c.runs < 1) throw InputError(fmt::format("runs per mission {} must be >= 1", c.runs));
   if (c.missions.empty()) throw InputError("the campaign has no mission");
+  if (c.plants.empty()) throw InputError("the campaign has no plant");
   std::vector<Mission> missions;
   for (const Mission& m : c.missions) missions.push_back(ApplyGncSettings(m, settings, m.name));
-  const int n = static_cast<int>(missions.size()) * c.runs;
+  const int n_plants = static_cast<int>(c.plants.size());
+  const int n = static_cast<int>(missions.size()) * n_plants * c.runs;
   // Per run: cost, success; then the number of runs this process did not finish.
   std::vector<double> values(2 * static_cast<std::size_t>(n) + 1, 0.0);
   std::vector<char> done(static_cast<std::size_t>(n), 0);
@@ -196,11 +198,12 @@ CampaignCost EvaluateCampaign(const GncSettings& settings, const TuneCampaign& c
   ParallelFor(
       begin, end, x.threads,
       [&](int k) {
-        const int j = k / c.runs;
+        // Run k: mission j, plant p, draw r; the draws depend on the mission only.
+        const int j = k / (n_plants * c.runs), p = (k / c.runs) % n_plants;
         const Mission& m = missions[static_cast<std::size_t>(j)];
         const std::uint64_t seed = j == 0 ? c.seed : MixSeed(c.seed, static_cast<std::uint64_t>(j));
-        const SimMetrics metrics =
-            RunMonteCarloSample(m, settings.controller, c.plant, c.uncertainty, seed, k % c.runs);
+        const SimMetrics metrics = RunMonteCarloSample(m, settings.controller, c.plants[static_cast<std::size_t>(p)],
+                                                       c.uncertainty, seed, k % c.runs);
         values[2 * static_cast<std::size_t>(k)] = RunCost(metrics, m, weights);
         values[2 * static_cast<std::size_t>(k) + 1] = metrics.success ? 1.0 : 0.0;
         done[static_cast<std::size_t>(k)] = 1;

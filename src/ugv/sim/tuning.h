@@ -85,10 +85,13 @@ TuneSpace LoadTuneSpace(const std::string& path, const GncSettings& start);
 /// The settings a decision vector z stands for (untuned values from space.start).
 GncSettings SettingsAt(const TuneSpace& space, const std::vector<double>& z);
 
-/// A Monte-Carlo evaluation campaign: missions x runs, common random numbers.
+/// A Monte-Carlo evaluation campaign: missions x plants x runs, common random numbers
+/// (the same uncertainty draws for every candidate, and for every plant of a mission).
+/// More than one plant (e.g. the identified NARX and the twin) judges a candidate on each:
+/// settings that only suit one plant model score badly on the other.
 struct TuneCampaign {
   std::vector<Mission> missions;
-  PlantSpec plant;
+  std::vector<PlantSpec> plants;  ///< >= 1
   UncertaintySpec uncertainty;
   int runs = 16;  ///< per mission, >= 1
   std::uint64_t seed = 1;
