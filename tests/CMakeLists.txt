@@ -62,6 +62,18 @@ set_tests_properties(CliSets.SmcRobustReachesEveryAnyHeadingGoalOnTheNarxPlant
   CliSets.SmcRobustReachesEveryAnyHeadingGoalOnTheTwin
   CliSets.CompareRunsARandomObstacleSetWithATotalPerController
   CliSets.MontecarloRunsEveryMissionOfASetAndATotal PROPERTIES LABELS "system;cli")
+# The shipped tuned smc-robust keeps >= 99 % on obstacles on both plants (docs/tuning.md).
+foreach(plant narx twin)
+  set(plant_args)
+  if(plant STREQUAL "twin")
+    set(plant_args --plant twin)
+  endif()
+  add_test(NAME CliSets.TunedSmcRobustReaches99PercentOnObstacles_${plant}
+    COMMAND $<TARGET_FILE:ugv> montecarlo --mission obstacles --settings ${UGV_SOURCE_DIR}/config/tuned/smc_robust.yaml
+            --runs 200 --seed 2 ${plant_args} --json)
+  set_tests_properties(CliSets.TunedSmcRobustReaches99PercentOnObstacles_${plant} PROPERTIES LABELS "system;cli"
+    PASS_REGULAR_EXPRESSION "\"success_rate\":(1\\.0|0\\.99[0-9]*)[,}]")
+endforeach()
 # montecarlo and tune under mpirun print the single-process result (apps/ugv/mpi_campaign.h).
 add_test(NAME Mpi.MonteCarloEqualsOneProcess
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/mpi_equal.py ${MPIEXEC_EXECUTABLE}
