@@ -61,9 +61,9 @@ TEST(Sitl, KillingTheCompanionMidMissionTriggersTheFirmwareFailsafe) {
   EXPECT_TRUE(f["failsafe_state_seen"].get<bool>()) << j.dump();
   EXPECT_TRUE(f["motors_stopped"].get<bool>()) << j.dump();
   // T = 0.5 s link timeout + 50 ms is the firmware's own bound (checked in process by
-  // FirmwareFailsafe.LinkLossStopsMotorsWithinTimeoutPlus50ms). Across processes the
-  // stop has been seen at 0.587 s in 2 of 4 runs since the firmware's loops became task
-  // steps (about 90 ms more than before, not yet explained): allow 0.15 s here.
+  // FirmwareFailsafe.LinkLossStopsMotorsWithinTimeoutPlus50ms). Across processes the stop
+  // is seen in SERVO_OUTPUT_RAW, which the firmware sends at 10 Hz (every fifth 50 Hz
+  // telemetry tick): up to 0.1 s after it happened (seen at 0.587 s). So T + 50 ms + 0.1 s.
   EXPECT_LT(f["motors_stopped_after_kill_s"].get<double>(), 0.65);
   EXPECT_NE(f["statustext"].get<std::string>().find("FAILSAFE"), std::string::npos);
 }
