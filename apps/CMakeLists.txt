@@ -23,3 +23,9 @@ foreach(app firmware companion)
     target_compile_definitions(ugv-${app} PRIVATE UGV_VERSION="${PROJECT_VERSION}")
   endif()
 endforeach()
+
+# The host side of the lockstep check of the firmware core (docs/firmware.md, "Lockstep check").
+add_executable(ugv-lockstep ${CMAKE_CURRENT_SOURCE_DIR}/ugv-lockstep/main.cpp)
+target_link_libraries(ugv-lockstep PRIVATE ugv_firmware CLI11::CLI11 ugv_warnings)
+target_include_directories(ugv-lockstep PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/common)
+target_compile_definitions(ugv-lockstep PRIVATE UGV_VERSION="${PROJECT_VERSION}")

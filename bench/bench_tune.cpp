@@ -39,7 +39,7 @@ void BM_TuneGeneration(benchmark::State& state) {
       ugv::LoadTuneSpace(std::string(UGV_SOURCE_DIR) + "/config/tune.yaml", start);
   ugv::TuneCampaign campaign;
   campaign.missions = ugv::ResolveMissionSet("obstacles");
-  campaign.plant = ugv::DefaultPlantSpec();
+  campaign.plants = {ugv::DefaultPlantSpec()};
   campaign.runs = 8;
   ugv::TuneOptions options;
   options.population = 12;
@@ -48,7 +48,7 @@ void BM_TuneGeneration(benchmark::State& state) {
   ugv::Tuner tuner(space, campaign, options, execution);
   tuner.Initialise();
   for (auto _ : state) benchmark::DoNotOptimize(tuner.Step());
-  state.SetLabel(campaign.plant.IsTwin() ? "twin" : "narx");
+  state.SetLabel(campaign.plants.front().IsTwin() ? "twin" : "narx");
 }
 BENCHMARK(BM_TuneGeneration)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 

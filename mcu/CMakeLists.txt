@@ -42,6 +42,7 @@ set(src ${UGV_ROOT}/src/ugv)
 add_library(ugv_mcu_core STATIC
   ${src}/firmware/commander.cpp ${src}/firmware/firmware.cpp ${src}/firmware/fsm.cpp
   ${src}/firmware/logger.cpp ${src}/firmware/shell.cpp ${src}/firmware/ram_storage.cpp
+  ${src}/firmware/lockstep.cpp
   ${src}/mavlink/frame.cpp ${src}/mavlink/link.cpp ${src}/mavlink/messages.cpp
   ${src}/mavlink/sha256.cpp ${src}/mavlink/signing.cpp
   ${src}/navigation/mag_calibration.cpp)
@@ -73,6 +74,9 @@ endfunction()
 # QEMU mps2-an386: the firmware on the twin (simulation in hardware).
 ugv_mcu_image(ugv_fw_mps2 ${CMAKE_CURRENT_SOURCE_DIR}/mps2/mps2.ld mps2/board_mps2.cpp mps2/sih_main.cpp)
 target_link_libraries(ugv_fw_mps2 PRIVATE ugv_mcu_twin)
+
+# QEMU mps2-an386: the lockstep replay of a recorded stream (docs/firmware.md, "Lockstep check").
+ugv_mcu_image(ugv_lockstep_mps2 ${CMAKE_CURRENT_SOURCE_DIR}/mps2/mps2.ld mps2/board_mps2.cpp mps2/lockstep_main.cpp)
 
 # NXP FRDM-K64F: the board-support layer (compiled and linked; untested on hardware).
 ugv_mcu_image(ugv_fw_k64f ${CMAKE_CURRENT_SOURCE_DIR}/k64f/k64f.ld k64f/board_k64f.cpp)

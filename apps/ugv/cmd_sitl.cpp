@@ -50,6 +50,7 @@ struct Options {
   bool no_plots = false;
   std::string firmware = "host";  ///< host: ugv-firmware; qemu: the Cortex-M4F image in QEMU
   std::string firmware_image;     ///< qemu: the image (default: the build's mcu/ugv_fw_mps2.elf)
+  int qemu_icount = -1;           ///< qemu: -icount shift=N (-1: off, the host's clock)
 };
 
 // After the companion is killed, listens where it listened and reports when
@@ -128,9 +129,11 @@ int RunSitl(const Options& o) {
                                       dir + "/storage", "--shell-port", "0", "--no-terminal", "--seed",
                                       std::to_string(o.sim.seed)};
   int serial_port = 0;
+  if (o.firmware != "qemu" && (o.qemu_icount >= 0 || !o.firmware_image.empty()))
+    RaiseInputError(o.qemu_icount >= 0 ? "--qemu-icount needs --firmware qemu" : "--firmware-image needs --firmware qemu");
   if (o.firmware == "qemu") {
     // The emulated Cortex-M4 board: the image's UART0 is a TCP server the bridge
-    // connects to; no -icount: the guest runs on the host's real-time clock.
+    // connects to; without --qemu-icount the guest runs on the host's real-time clock.
     const std::string image = o.firmware_image.empty() ? bin + "/../mcu/ugv_fw_mps2.elf" : o.firmware_image;
     if (!fs::exists(image)) {
       RaiseInputError(fmt::format("firmware image '{}' not found (build it with scripts/build-mcu.sh)", image));
@@ -148,6 +151,12 @@ int RunSitl(const Options& o) {
     fw_args = {qemu, "-M", "mps2-an386", "-kernel", image, "-nographic", "-monitor", "none",
                "-semihosting-config", "enable=on,target=native", "-serial",
                fmt::format("tcp:127.0.0.1:{},server=on,wait=off", serial_port)};
+    if (o.qemu_icount >= 0) {
+      // The guest's clock counts instructions (2^N ns each), so the image's step times are
+      // instruction counts; idle time still passes in real time (sleep=on).
+      fw_args.push_back("-icount");
+      fw_args.push_back(fmt::format("shift={},sleep=on", o.qemu_icount));
+    }
   }
   ChildProcess firmware(fw_args, dir + "/firmware.log", dir + "/firmware.log");
   std::unique_ptr<SerialBridge> bridge;
@@ -266,6 +275,10 @@ const bool kRegistered = RegisterCommand({
           ->check(CLI::IsMember({"host", "qemu"}));
       app.add_option("--firmware-image", o->firmware_image,
                      "With --firmware qemu: the image (default: mcu/ugv_fw_mps2.elf of the build)");
+      app.add_option("--qemu-icount", o->qemu_icount,
+                     "With --firmware qemu: run QEMU with -icount shift=N (one guest instruction = 2^N ns), so "
+                     "the step times the image prints to firmware.log every 2 s are instruction counts")
+          ->check(CLI::Range(0, 10));
       return [o]() { return RunSitl(*o); };
     },
 });

@@ -39,6 +39,23 @@ std::uint64_t McuPlatform::ResidentBytes() {
   return static_cast<std::uint64_t>(&__heap_start - &__data_start) + Heap().in_use_bytes;
 }
 
+void PrintTaskStats(const Scheduler& s) {
+  char line[160];
+  auto put = [&line](const fmt::format_to_n_result<char*>& r) {
+    BoardConsoleWrite(line, r.size < sizeof(line) ? r.size : sizeof(line));
+  };
+  put(fmt::format_to_n(line, sizeof(line), "task-stats core_clock_hz {} uptime_us {}\n", BoardCoreClockHz(),
+                       mcu::MonotonicUs()));
+  for (int i = 0; i < s.count(); ++i) {
+    const TaskStats& t = s.stats(i);
+    put(fmt::format_to_n(line, sizeof(line), "task {} period_us {} runs {} mean_ticks {} max_ticks {} allocations {}\n",
+                         s.name(i), s.period_us(i), t.runs, t.runs > 0 ? t.total_ticks / t.runs : 0, t.max_ticks,
+                         AllocationsAfterStartup(i)));
+  }
+}
+
+void ReportTaskStats(void* scheduler, std::int64_t) { PrintTaskStats(*static_cast<const Scheduler*>(scheduler)); }
+
 namespace {
 
 alignas(firmware::Firmware) unsigned char g_firmware_storage[sizeof(firmware::Firmware)];

@@ -44,6 +44,13 @@ struct ExtraTask {
   void* context;
 };
 
+/// Prints a header line and one line per task of the scheduler to the console: period,
+/// runs, mean and longest step in ticks of the core clock (CoreTicks), heap allocations
+/// after start-up (docs/firmware.md, "Footprint and timing"). Uses no heap.
+void PrintTaskStats(const Scheduler& scheduler);
+/// An ExtraTask step: PrintTaskStats(*static_cast<const Scheduler*>(scheduler)).
+void ReportTaskStats(void* scheduler, std::int64_t now_us);
+
 /// Runs the firmware core on the scheduler: Start, the tasks of
 /// Firmware::tasks() (event-driven ones polled every millisecond), the extra
 /// tasks, until a stop; a software reset starts a fresh core in the same

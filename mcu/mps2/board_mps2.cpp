@@ -16,18 +16,18 @@ constexpr std::uint32_t kSysClkHz = 25000000;  // AN386: 25 MHz FPGA system cloc
 constexpr std::uintptr_t kUart0 = 0x40004000;
 constexpr int kUart0RxIrq = 0;  // AN386 interrupt map: UART0 RX 0, TX 1
 
-// ARM semihosting (ARM IHI 0098, "Semihosting for AArch32 and AArch64"): BKPT 0xAB.
+constexpr int kSysWrite0 = 0x04, kSysExit = 0x18;
+constexpr int kAdpStoppedApplicationExit = 0x20026, kAdpStoppedRunTimeError = 0x20023;
+}  // namespace
+
+namespace mps2 {
+
 int Semihost(int op, const void* arg) {
   register int r0 asm("r0") = op;
   register const void* r1 asm("r1") = arg;
   asm volatile("bkpt 0xAB" : "+r"(r0) : "r"(r1) : "memory");
   return r0;
 }
-constexpr int kSysWrite0 = 0x04, kSysExit = 0x18;
-constexpr int kAdpStoppedApplicationExit = 0x20026, kAdpStoppedRunTimeError = 0x20023;
-}  // namespace
-
-namespace mps2 {
 
 void CmsdkUart::Init(int rx_irq) {
   cm::Reg(base_ + kBaudDiv) = kSysClkHz / 115200;
@@ -74,14 +74,14 @@ void BoardConsoleWrite(const char* text, std::size_t len) {
     const std::size_t n = len < 128 ? len : 128;
     std::memcpy(chunk, text, n);
     chunk[n] = '\0';
-    Semihost(kSysWrite0, chunk);
+    mps2::Semihost(kSysWrite0, chunk);
     text += n;
     len -= n;
   }
 }
 
 void BoardExit(int code) {
-  Semihost(kSysExit, reinterpret_cast<const void*>(code == 0 ? kAdpStoppedApplicationExit : kAdpStoppedRunTimeError));
+  mps2::Semihost(kSysExit, reinterpret_cast<const void*>(code == 0 ? kAdpStoppedApplicationExit : kAdpStoppedRunTimeError));
   for (;;) {
   }
 }

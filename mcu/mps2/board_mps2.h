@@ -20,6 +20,11 @@ class CmsdkUart final : public UartPort {
   std::uintptr_t base_;
 };
 
+/// An ARM semihosting call (ARM IHI 0098, "Semihosting for AArch32 and AArch64":
+/// BKPT 0xAB, operation in r0, parameter block in r1); QEMU serves it with
+/// -semihosting-config enable=on,target=native. Returns r0.
+int Semihost(int op, const void* arg);
+
 CmsdkUart& MavlinkUart();
 /// The socket fed by UART0's receive interrupt.
 UartDatagramSocket& MavlinkSocket();

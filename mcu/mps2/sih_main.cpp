@@ -51,6 +51,9 @@ int main() {
   options.storage_enabled = false;
   options.logger_enabled = false;
   std::printf("ugv-firmware (mps2-an386, simulation in hardware): MAVLink on UART0, storage off\n");
-  const mcu::ExtraTask plant{"twin", 10000, 90, &TwinStep, &world};
-  mcu::RunFirmwareImage(hal, options, g_scheduler, &plant, 1);
+  // The plant first; the lowest priority prints every task's step times every 2 s
+  // (under QEMU -icount: instruction counts, docs/firmware.md "Footprint and timing").
+  const mcu::ExtraTask extra[] = {{"twin", 10000, 90, &TwinStep, &world},
+                                  {"report", 2000000, 1, &mcu::ReportTaskStats, &g_scheduler}};
+  mcu::RunFirmwareImage(hal, options, g_scheduler, extra, 2);
 }

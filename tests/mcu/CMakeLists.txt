@@ -25,7 +25,8 @@ ExternalProject_Add(ugv_mcu_images
   CMAKE_ARGS -DCMAKE_TOOLCHAIN_FILE=${UGV_SOURCE_DIR}/mcu/cmake/arm-none-eabi.cmake ${launcher}
   INSTALL_COMMAND ""
   BUILD_ALWAYS ON
-  BUILD_BYPRODUCTS ${CMAKE_BINARY_DIR}/mcu/ugv_fw_mps2.elf ${CMAKE_BINARY_DIR}/mcu/ugv_fw_k64f.elf)
+  BUILD_BYPRODUCTS ${CMAKE_BINARY_DIR}/mcu/ugv_fw_mps2.elf ${CMAKE_BINARY_DIR}/mcu/ugv_fw_k64f.elf
+                   ${CMAKE_BINARY_DIR}/mcu/ugv_lockstep_mps2.elf)
 
 add_test(NAME Mcu.ImagesFitTheFootprintGoals
   COMMAND /usr/bin/python3 ${UGV_SOURCE_DIR}/scripts/mcu-footprint.py ${CMAKE_BINARY_DIR}/mcu --check)
@@ -45,3 +46,13 @@ add_test(NAME Sitl.QemuCompanionKilledStopsTheMotorsByTheLinkFailsafe
           --json --no-plots --kill-companion-after 7 --out ${CMAKE_BINARY_DIR}/tests/mcu/sitl_kill)
 set_tests_properties(Sitl.QemuRealMissionWithSmcReachesTheGoal Sitl.QemuCompanionKilledStopsTheMotorsByTheLinkFailsafe
   PROPERTIES LABELS "sitl;system;mcu;emulated" RUN_SERIAL TRUE TIMEOUT 120)
+
+# Lockstep check (docs/firmware.md, "Lockstep check"): the host build and the emulated
+# board replay the same recorded stream (virtual time: independent of the machine's load).
+add_test(NAME Mcu.LockstepHostAndEmulatedBoardAgree
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_lockstep.py $<TARGET_FILE:ugv-lockstep> ${UGV_QEMU_ARM}
+          ${CMAKE_BINARY_DIR}/mcu/ugv_lockstep_mps2.elf ${CMAKE_BINARY_DIR}/tests/mcu/lockstep)
+add_test(NAME Mcu.LockstepComparisonFindsDifferences
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_lockstep.py --self-test)
+set_tests_properties(Mcu.LockstepHostAndEmulatedBoardAgree Mcu.LockstepComparisonFindsDifferences
+  PROPERTIES LABELS mcu TIMEOUT 300)
