@@ -22,8 +22,7 @@ export PATH="/usr/bin:$PATH"
 
 echo "== build and test (Release)"
 "$root/scripts/build.sh" "$root/build"
-# `emulated`: the QEMU board's mission tests, not yet reliable (tests/mcu/CMakeLists.txt).
-(cd "$root/build" && ctest --output-on-failure -j"$jobs" --timeout 600 -LE emulated)
+(cd "$root/build" && ctest --output-on-failure -j"$jobs" --timeout 600)
 [ "$quick" = 1 ] && exit 0
 
 echo "== unit tests under ASan + UBSan (clang), then the fuzz targets of the same tree"

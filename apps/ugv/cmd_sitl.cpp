@@ -51,6 +51,8 @@ struct Options {
   std::string firmware = "host";  ///< host: ugv-firmware; qemu: the Cortex-M4F image in QEMU
   std::string firmware_image;     ///< qemu: the image (default: the build's mcu/ugv_fw_mps2.elf)
   int qemu_icount = -1;           ///< qemu: -icount shift=N (-1: off, the host's clock)
+  int qemu_nice = -10;            ///< qemu: its niceness (0: the caller's)
+  bool qemu_nice_given = false;
 };
 
 // After the companion is killed, listens where it listened and reports when
@@ -129,8 +131,10 @@ int RunSitl(const Options& o) {
                                       dir + "/storage", "--shell-port", "0", "--no-terminal", "--seed",
                                       std::to_string(o.sim.seed)};
   int serial_port = 0;
-  if (o.firmware != "qemu" && (o.qemu_icount >= 0 || !o.firmware_image.empty()))
-    RaiseInputError(o.qemu_icount >= 0 ? "--qemu-icount needs --firmware qemu" : "--firmware-image needs --firmware qemu");
+  if (o.firmware != "qemu" && (o.qemu_icount >= 0 || !o.firmware_image.empty() || o.qemu_nice_given))
+    RaiseInputError(o.qemu_icount >= 0          ? "--qemu-icount needs --firmware qemu"
+                    : !o.firmware_image.empty() ? "--firmware-image needs --firmware qemu"
+                                                : "--qemu-nice needs --firmware qemu");
   if (o.firmware == "qemu") {
     // The emulated Cortex-M4 board: the image's UART0 is a TCP server the bridge
     // connects to; without --qemu-icount the guest runs on the host's real-time clock.
@@ -148,9 +152,19 @@ int RunSitl(const Options& o) {
     }
     if (qemu.empty()) RaiseInputError("qemu-system-arm not found on PATH (scripts/install-deps.sh installs it)");
     serial_port = io::FreeUdpPort();
-    fw_args = {qemu, "-M", "mps2-an386", "-kernel", image, "-nographic", "-monitor", "none",
+    // The board has a processor of its own; on the host the emulator shares the cores
+    // with everything else, and its UART hands over one byte per guest interrupt, so a
+    // busy machine delays every byte of the companion's frames (docs/sitl.md). QEMU
+    // therefore runs at a raised priority (nice -10) where permitted (root or
+    // CAP_SYS_NICE; otherwise nice(1) notes it in firmware.log and runs it unchanged).
+    fw_args.clear();
+    if (o.qemu_nice != 0 && ::access("/usr/bin/nice", X_OK) == 0) {
+      fw_args = {"/usr/bin/nice", "-n", std::to_string(o.qemu_nice)};
+    }
+    const std::vector<std::string> qemu_args = {qemu, "-M", "mps2-an386", "-kernel", image, "-nographic", "-monitor", "none",
                "-semihosting-config", "enable=on,target=native", "-serial",
                fmt::format("tcp:127.0.0.1:{},server=on,wait=off", serial_port)};
+    fw_args.insert(fw_args.end(), qemu_args.begin(), qemu_args.end());
     if (o.qemu_icount >= 0) {
       // The guest's clock counts instructions (2^N ns each), so the image's step times are
       // instruction counts; idle time still passes in real time (sleep=on).
@@ -279,6 +293,12 @@ const bool kRegistered = RegisterCommand({
                      "With --firmware qemu: run QEMU with -icount shift=N (one guest instruction = 2^N ns), so "
                      "the step times the image prints to firmware.log every 2 s are instruction counts")
           ->check(CLI::Range(0, 10));
+      app.add_option("--qemu-nice", o->qemu_nice,
+                     "With --firmware qemu: run QEMU at this niceness (-20 highest, 0 unchanged; a negative value "
+                     "needs root or CAP_SYS_NICE, else it is noted in firmware.log and QEMU runs unchanged)")
+          ->capture_default_str()
+          ->check(CLI::Range(-20, 19))
+          ->each([o](const std::string&) { o->qemu_nice_given = true; });
       return [o]() { return RunSitl(*o); };
     },
 });

@@ -47,9 +47,11 @@ void PrintTaskStats(const Scheduler& s) {
   put(fmt::format_to_n(line, sizeof(line), "task-stats core_clock_hz {} uptime_us {}\n", BoardCoreClockHz(),
                        mcu::MonotonicUs()));
   for (int i = 0; i < s.count(); ++i) {
-    const TaskStats& t = s.stats(i);
-    put(fmt::format_to_n(line, sizeof(line), "task {} period_us {} runs {} mean_ticks {} max_ticks {} allocations {}\n",
-                         s.name(i), s.period_us(i), t.runs, t.runs > 0 ? t.total_ticks / t.runs : 0, t.max_ticks,
+    const TaskStats t = s.stats(i);
+    put(fmt::format_to_n(line, sizeof(line),
+                         "task {} {} period_us {} runs {} mean_ticks {} max_ticks {} max_late_us {} late_runs {} max_stack_bytes {} allocations {}\n",
+                         s.name(i), s.foreground(i) ? "foreground" : "background", s.period_us(i), t.runs,
+                         t.runs > 0 ? t.total_ticks / t.runs : 0, t.max_ticks, t.max_late_us, t.late_runs, t.max_stack_bytes,
                          AllocationsAfterStartup(i)));
   }
 }
@@ -82,8 +84,9 @@ void RunFirmwareImage(const firmware::Hal& hal, const firmware::FirmwareOptions&
     for (int i = 0; i < n_extra; ++i) {
       scheduler.Add(extra[i].name, extra[i].period_us, extra[i].priority, extra[i].step, extra[i].context);
     }
-    // Priorities: the real-time pair first (sensing before actuation within a
-    // period), then the link, telemetry, supervision, logging.
+    // Priorities: the real-time pair in the foreground (the SysTick handler; sensing
+    // before actuation within a period), then in the background the link,
+    // telemetry, supervision, logging (scheduler.h).
     scheduler.Add(spec[firmware::kTaskSensing].name, spec[firmware::kTaskSensing].period_us, 80,
                   &Periodic<&firmware::Firmware::SensingStep>, &fw);
     scheduler.Add(spec[firmware::kTaskActuation].name, spec[firmware::kTaskActuation].period_us, 79,

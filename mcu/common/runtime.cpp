@@ -1,5 +1,6 @@
 #include "runtime.h"
 
+#include <reent.h>
 #include <sys/stat.h>
 
 #include <cerrno>
@@ -20,9 +21,17 @@ int g_heap_task = -1;
 constexpr int kMaxTasks = 16;
 std::uint32_t g_allocs[kMaxTasks + 1] = {};  // [kMaxTasks]: outside any task
 char* g_brk = nullptr;
+void (*volatile g_tick_hook)(void*) = nullptr;
+void* volatile g_tick_context = nullptr;
+std::uint32_t g_critical_depth = 0;
+std::uint32_t g_critical_primask = 0;
 }  // namespace
 
 void StartTimeBase() {
+  // Exception priorities: the UART interrupts 0 (highest), SysTick 0x80, PendSV
+  // 0xFF (lowest), which runs the real-time tasks (scheduler.h). SysTick preempts
+  // them, so the time base keeps counting during a long foreground step.
+  cm::Reg(cm::kScbShpr3) = (cm::Reg(cm::kScbShpr3) & 0x0000FFFFu) | 0x80000000u | 0x00FF0000u;
   g_reload = BoardCoreClockHz() / 1000 - 1;
   cm::Reg(cm::kSysTickRvr) = g_reload;
   cm::Reg(cm::kSysTickCvr) = 0;
@@ -47,6 +56,14 @@ std::int64_t MonotonicUs() {
 
 void MarkStartupDone() { g_startup_done = true; }
 void SetHeapTask(int task) { g_heap_task = task; }
+int HeapTask() { return g_heap_task; }
+
+void SetTickHook(void (*hook)(void*), void* context) {
+  const std::uint32_t primask = cm::DisableInterrupts();
+  g_tick_hook = hook;
+  g_tick_context = context;
+  cm::RestoreInterrupts(primask);
+}
 std::uint32_t AllocationsAfterStartup(int task) {
   return task >= 0 && task < kMaxTasks ? g_allocs[task] : g_allocs[kMaxTasks];
 }
@@ -64,7 +81,28 @@ HeapStats Heap() {
 extern "C" {
 using namespace ugv::mcu;
 
-void SysTick_Handler() { g_ms = g_ms + 1; }
+void SysTick_Handler() {
+  g_ms = g_ms + 1;
+  if (g_tick_hook != nullptr) cm::Reg(cm::kScbIcsr) = 1u << 28;  // PENDSVSET
+}
+// The tick hook at the lowest priority, after SysTick and any interrupt it preempted.
+void PendSV_Handler() {
+  if (auto* hook = g_tick_hook) hook(g_tick_context);
+}
+
+// Critical sections (ugv/firmware/sync.h): one core, so masking interrupts excludes
+// every other task. Nested sections count; the outermost restores the mask it found.
+void ugv_critical_enter() {
+  const std::uint32_t primask = cm::DisableInterrupts();
+  if (g_critical_depth++ == 0) g_critical_primask = primask;
+}
+void ugv_critical_exit() {
+  if (--g_critical_depth == 0) cm::RestoreInterrupts(g_critical_primask);
+}
+// newlib's malloc calls these around its free lists: an allocation in the SysTick
+// handler's tasks must not interleave with one in the loop's.
+void __malloc_lock(struct _reent*) { ugv_critical_enter(); }
+void __malloc_unlock(struct _reent*) { ugv_critical_exit(); }
 
 // --- Heap: between the end of .bss and the stack's reserved area (linker script). ---
 void* _sbrk(std::ptrdiff_t increment) {

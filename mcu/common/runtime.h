@@ -25,6 +25,11 @@ struct HeapStats {
 void MarkStartupDone();
 /// The task the scheduler is running (-1: none); allocations are charged to it.
 void SetHeapTask(int task);
+int HeapTask();
+/// Called after each millisecond tick (the scheduler's real-time tasks), from
+/// PendSV, which SysTick pends and which has the lowest exception priority;
+/// nullptr removes it.
+void SetTickHook(void (*hook)(void* context), void* context);
 std::uint32_t AllocationsAfterStartup(int task);
 HeapStats Heap();
 

@@ -32,6 +32,7 @@ void Default_Handler() {
 }
 void HardFault_Handler() __attribute__((weak, alias("Default_Handler")));
 void SysTick_Handler() __attribute__((weak, alias("Default_Handler")));
+void PendSV_Handler() __attribute__((weak, alias("Default_Handler")));
 void Irq0_Handler() __attribute__((weak, alias("Default_Handler")));
 void Irq1_Handler() __attribute__((weak, alias("Default_Handler")));
 void Irq2_Handler() __attribute__((weak, alias("Default_Handler")));
@@ -47,7 +48,7 @@ __attribute__((section(".isr_vector"), used)) const Handler g_vectors[16 + 48] =
     reinterpret_cast<Handler>(&__stack_top), Reset_Handler, Default_Handler /*NMI*/, HardFault_Handler,
     Default_Handler /*MemManage*/, Default_Handler /*BusFault*/, Default_Handler /*UsageFault*/, nullptr,
     nullptr, nullptr, nullptr, Default_Handler /*SVCall*/, Default_Handler /*DebugMon*/, nullptr,
-    Default_Handler /*PendSV*/, SysTick_Handler,
+    PendSV_Handler, SysTick_Handler,
     // IRQ 0..47
     Irq0_Handler, Irq1_Handler, Irq2_Handler, Irq3_Handler, Irq4_Handler, Irq5_Handler, Default_Handler,
     Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,

@@ -14,6 +14,7 @@
 #include <span>
 
 #include "../common/board.h"
+#include "../common/runtime.h"
 #include "board_mps2.h"
 #include "ugv/firmware/lockstep.h"
 
@@ -33,6 +34,8 @@ constexpr long kMaxStream = 2L * 1024 * 1024;
 }
 
 void Write(void*, const char* text, std::size_t len) { mcu::BoardConsoleWrite(text, len); }
+void Started(void*) { mcu::MarkStartupDone(); }
+std::uint64_t Allocations(void*) { return mcu::Heap().allocations; }
 
 }  // namespace
 
@@ -67,8 +70,11 @@ int main() {
   if (mcu::mps2::Semihost(kSysRead, &read) != 0) Fail("cannot read the whole stream ", path);
   mcu::mps2::Semihost(kSysClose, &handle);
 
-  const firmware::LockstepResult r =
-      firmware::RunLockstep(std::span<const std::uint8_t>(bytes, static_cast<std::size_t>(size)), &Write, nullptr);
+  firmware::LockstepHooks hooks;
+  hooks.started = &Started;
+  hooks.allocations = &Allocations;
+  const firmware::LockstepResult r = firmware::RunLockstep(
+      std::span<const std::uint8_t>(bytes, static_cast<std::size_t>(size)), &Write, nullptr, &hooks);
   if (!r.ok) {
     std::printf("ugv-lockstep (mps2-an386): %s: %.*s at byte %u\n", path, static_cast<int>(r.error.size()),
                 r.error.data(), static_cast<unsigned>(r.error_offset));

@@ -55,5 +55,7 @@ int main() {
   // (under QEMU -icount: instruction counts, docs/firmware.md "Footprint and timing").
   const mcu::ExtraTask extra[] = {{"twin", 10000, 90, &TwinStep, &world},
                                   {"report", 2000000, 1, &mcu::ReportTaskStats, &g_scheduler}};
+  // Emulation measures each task's stack depth too (docs/firmware.md, "Footprint and timing").
+  g_scheduler.EnableStackProbe(true);
   mcu::RunFirmwareImage(hal, options, g_scheduler, extra, 2);
 }

@@ -161,7 +161,7 @@ TEST(FirmwareStorage, StorageThatIsARegularFileIsAFailureStateThatRefusesArming)
   EXPECT_EQ(hb.base_mode & mav::kModeFlagSafetyArmed, 0);
 
   // Nor can a mode be selected; the shell says why arming is refused.
-  std::string why;
+  Reason why;
   EXPECT_FALSE(rig.fw().Request(FsmEvent::kSelectAuto, &why));
   ShellClient shell(rig.hal().shell_server()->port());
   ASSERT_TRUE(shell.WaitFor(kPrompt));

@@ -33,10 +33,9 @@ add_test(NAME Mcu.ImagesFitTheFootprintGoals
 set_tests_properties(Mcu.ImagesFitTheFootprintGoals PROPERTIES LABELS mcu)
 
 # The emulated board end to end: the companion drives the real mission through the
-# emulated UART, and killing the companion triggers the link-loss failsafe. Not reliable
-# when other processes keep the cores busy (the mission then ends in the link-loss
-# failsafe right after arming: docs/sitl.md has the measurements and the cause), so they
-# carry the label `emulated`, which the CI's run leaves out: run them with `ctest -L emulated`.
+# emulated UART, and killing the companion triggers the link-loss failsafe. Real time:
+# run alone (RUN_SERIAL); QEMU runs at a raised priority (docs/sitl.md has the
+# measurements under load). Label `emulated`: `ctest -L emulated` runs just these.
 set(check ${CMAKE_CURRENT_SOURCE_DIR}/check_sitl_json.py)
 add_test(NAME Sitl.QemuRealMissionWithSmcReachesTheGoal
   COMMAND /usr/bin/python3 ${check} goal $<TARGET_FILE:ugv> sitl --firmware qemu --mission real --controller smc

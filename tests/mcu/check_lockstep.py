@@ -12,7 +12,9 @@ the `ls ...` lines: same number of lines, and token by token the same text;
 integers (times, states, counters, ACK results) identical; a number with a
 fraction (PWM, heading, calibrated field, wheel speeds) equal within
 FLOAT_REL_TOL relative (FLOAT_ABS_TOL absolute near zero). Prints the largest
-float difference seen. Exit 0 when they agree, 1 otherwise.
+float difference seen. The emulated board must also report no heap allocation
+by the core after its start-up ("heap-after-startup 0"). Exit 0 when all holds,
+1 otherwise.
 """
 import os
 import re
@@ -104,6 +106,12 @@ def main():
     h, m = ls_lines(host.stdout), ls_lines(mcu.stdout + mcu.stderr)
     if not h or not h[-1].endswith(" end"):
         print("check_lockstep: the host replay did not finish", file=sys.stderr)
+        return 1
+    # The emulated board also counts the core's heap allocations after start-up.
+    heap = [l for l in (mcu.stdout + mcu.stderr).splitlines() if l.startswith("heap")]
+    if "heap-after-startup 0" not in heap:
+        print("check_lockstep: the core allocated after start-up on the emulated board:\n" + "\n".join(heap[:20]),
+              file=sys.stderr)
         return 1
     problems, worst = compare(h, m)
     print(f"check_lockstep: {len(h)} host lines, {len(m)} emulated-board lines, "

@@ -38,7 +38,7 @@ const Distortion kTwinLike{(Eigen::Matrix2d() << 1.10, 0.07, 0.07, 0.91).finishe
 TEST(MagCalibration, RecoversHardAndSoftIronWithoutNoise) {
   const auto s = Rotation(kTwinLike, 2 * std::numbers::pi, 200, 0.0, 1);
   const MagFitResult r = FitMagCalibration(s);
-  ASSERT_TRUE(r.ok) << r.message;
+  ASSERT_TRUE(r.ok) << r.message.view();
   EXPECT_NEAR(r.calibration.hard_iron_ut.x(), 11.0, 1e-9);
   EXPECT_NEAR(r.calibration.hard_iron_ut.y(), -7.0, 1e-9);
   const Eigen::Matrix2d expected = kTwinLike.soft.inverse() * std::sqrt(kTwinLike.soft.determinant());
@@ -50,7 +50,7 @@ TEST(MagCalibration, RecoversHardAndSoftIronWithoutNoise) {
 TEST(MagCalibration, RecoversParametersUnderTwinNoise) {
   const auto s = Rotation(kTwinLike, 2 * std::numbers::pi, 400, 0.3, 2);
   const MagFitResult r = FitMagCalibration(s);
-  ASSERT_TRUE(r.ok) << r.message;
+  ASSERT_TRUE(r.ok) << r.message.view();
   EXPECT_NEAR(r.calibration.hard_iron_ut.x(), 11.0, 0.1);
   EXPECT_NEAR(r.calibration.hard_iron_ut.y(), -7.0, 0.1);
   const Eigen::Matrix2d expected = kTwinLike.soft.inverse() * std::sqrt(kTwinLike.soft.determinant());
@@ -75,7 +75,7 @@ TEST(MagCalibration, PartialRotationIsRefusedWithItsCoverage) {
   const auto s = Rotation(kTwinLike, std::numbers::pi, 200, 0.0, 4);
   const MagFitResult r = FitMagCalibration(s);
   EXPECT_FALSE(r.ok);
-  EXPECT_NE(r.message.find("covered only"), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find("covered only"), std::string::npos) << r.message.view();
 }
 
 TEST(MagCalibration, TooFewOrConstantSamplesAreRefused) {

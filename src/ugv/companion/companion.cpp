@@ -133,6 +133,13 @@ CompanionResult Companion::Session::Run() {
   start.link_wait_s = o_.link_wait_s;
   start.calibrate = o_.calibrate;
   start.calibration_timeout_s = o_.calibration_timeout_s;
+  // Zero PWM with the keep-alive from the arming on: once the mode is SYS_RUN_AUTO the
+  // firmware needs a valid frame every link timeout (0.5 s), and between the mode's
+  // ACK and the mission's first command only the 1 Hz HEARTBEAT would come.
+  start.on_armed = [this] {
+    client_.SendPwm(0.0, 0.0);
+    client_.SetKeepAlive(true);
+  };
   const client::StartResult started = client_.Start(start);
   res.calibrated_here = started.calibrated_here;
   if (!started.ok()) {

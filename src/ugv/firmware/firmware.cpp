@@ -90,10 +90,10 @@ bool Firmware::Transition(FsmEvent event) {
   return true;
 }
 
-bool Firmware::Request(FsmEvent event, std::string* reason) {
+bool Firmware::Request(FsmEvent event, Reason* reason) {
   const FsmState from = state();
   if (!Transition(event)) {
-    if (reason) *reason = fmt::format("{} not allowed in {}", ToString(event), ToString(from));
+    if (reason) reason->Format("{} not allowed in {}", ToString(event), ToString(from));
     return false;
   }
   // Leaving a running state by request stops the motors through the state;
@@ -191,7 +191,7 @@ bool Firmware::Start() {
         std::lock_guard lock(cal_mutex_);
         calibration_ = *c;
         calibrated = true;
-        cal_message_ = fmt::format("loaded {}", kCalibrationFile);
+        cal_message_.Format("loaded {}", kCalibrationFile);
       } else {
         std::fprintf(stderr, "ugv-firmware: ignoring calibration: %s\n", why.c_str());
         cal_message_ = why;
@@ -202,7 +202,7 @@ bool Firmware::Start() {
   } else if (!options_.storage_enabled) {
     cal_message_ = "no storage: run `calibration` (the result is kept in memory only)";
   } else {
-    cal_message_ = "no calibration: " + storage_problem_;
+    cal_message_.Format("no calibration: {}", storage_problem_);
   }
   calibration_valid_.store(calibrated);
   commander_.Update([&](SystemFlags& f) {
@@ -288,13 +288,13 @@ void Firmware::SuperviseStep(std::int64_t now) {
 
 // --- Calibration. ---
 
-bool Firmware::StartCalibration(std::string* reason) {
+bool Firmware::StartCalibration(Reason* reason) {
   if (commander_.armed()) {
     if (reason) *reason = "disarm first";
     return false;
   }
   if (state() != FsmState::kSafe) {
-    if (reason) *reason = fmt::format("calibration only from SYS_SAFE (now {})", ToString(state()));
+    if (reason) reason->Format("calibration only from SYS_SAFE (now {})", ToString(state()));
     return false;
   }
   if (!commander_.flags().magnetometer_online || !commander_.flags().imu_online) {
@@ -320,24 +320,23 @@ bool Firmware::StartCalibration(std::string* reason) {
 
 std::string Firmware::last_calibration_message() const {
   std::lock_guard lock(cal_mutex_);
-  return cal_message_;
+  return std::string(cal_message_.view());
 }
 
 void Firmware::FinishCalibration() {
+  // No heap: the samples are fitted where sensing stored them, the message is a fixed buffer.
   const int phase = cal_phase_.load(std::memory_order_acquire);
-  std::vector<Eigen::Vector2d> samples;
-  samples.reserve(cal_count_);
-  for (std::size_t i = 0; i < cal_count_; ++i) samples.emplace_back(cal_samples_[i][0], cal_samples_[i][1]);
-  std::string msg;
+  const std::span<const Eigen::Vector2d> samples(cal_samples_.data(), cal_count_);
+  FixedText<160> msg;
   if (phase == kCalTimedOut) {
-    msg = fmt::format("calibration failed: timed out after {:.0f} s, turned {:.0f} deg",
-                      options_.calibration_timeout_s, cal_turned_rad_ * 180 / std::numbers::pi);
+    msg.Format("calibration failed: timed out after {:.0f} s, turned {:.0f} deg", options_.calibration_timeout_s,
+               cal_turned_rad_ * 180 / std::numbers::pi);
   } else {
     const MagFitResult fit = FitMagCalibration(samples);
     if (!fit.ok) {
-      msg = "calibration failed: " + fit.message;
+      msg.Format("calibration failed: {}", fit.message.view());
     } else if (options_.storage_enabled && !hal_.storage->WriteFileAtomic(kCalibrationFile, CalibrationToJson(fit))) {
-      msg = fmt::format("calibration failed: cannot write {}", kCalibrationFile);
+      msg.Format("calibration failed: cannot write {}", kCalibrationFile);
     } else {
       {
         std::lock_guard lock(cal_mutex_);
@@ -345,19 +344,18 @@ void Firmware::FinishCalibration() {
       }
       calibration_valid_.store(true);
       commander_.Update([](SystemFlags& f) { f.magnetometer_calibrated = true; });
-      msg = fmt::format("calibration done: hard iron ({:.2f}, {:.2f}) uT, rms {:.2f} uT, {} samples",
-                        fit.calibration.hard_iron_ut.x(), fit.calibration.hard_iron_ut.y(),
-                        fit.rms_residual_ut, fit.samples);
-      if (!options_.storage_enabled) msg += " (kept in memory: no storage)";
+      msg.Format("calibration done: hard iron ({:.2f}, {:.2f}) uT, rms {:.2f} uT, {} samples",
+                 fit.calibration.hard_iron_ut.x(), fit.calibration.hard_iron_ut.y(), fit.rms_residual_ut, fit.samples);
+      if (!options_.storage_enabled) msg.Append(" (kept in memory: no storage)");
     }
   }
   {
     std::lock_guard lock(cal_mutex_);
-    cal_message_ = msg;
+    cal_message_ = msg.view();
   }
   cal_phase_.store(kCalIdle);
   Transition(FsmEvent::kCalibrationDone);
-  Status(msg.find("failed") == std::string::npos ? mav::kSeverityInfo : mav::kSeverityWarning, msg);
+  Status(msg.find("failed") == std::string_view::npos ? mav::kSeverityInfo : mav::kSeverityWarning, msg.view());
 }
 
 // --- Sensing. ---
@@ -464,7 +462,7 @@ void Firmware::SensingStep(std::int64_t now) {
     // Calibration: collect the horizontal field while the gyro integrates the turn.
     if (cal_phase_.load(std::memory_order_acquire) == kCalCollecting) {
       if (s.mag_ok && cal_count_ < kMaxCalSamples) {
-        cal_samples_[cal_count_++] = {s.mag.field_ut[0], s.mag.field_ut[1]};
+        cal_samples_[cal_count_++] = Eigen::Vector2d(s.mag.field_ut[0], s.mag.field_ut[1]);
       }
       cal_turned_rad_ += std::abs(s.imu.gyro_rad_s[2]) * static_cast<double>(period_us) * 1e-6;
       if (cal_turned_rad_ >= options_.calibration_turn_rad || cal_count_ == kMaxCalSamples) {
@@ -634,6 +632,7 @@ void Firmware::HandleCommand(const mav::FrameView& f, const mav::CommandLong& c)
   ack.command = c.command;
   ack.target_system = f.sysid;
   ack.target_component = f.compid;
+  FixedText<160> text;  // the refusal's STATUSTEXT, without heap
   auto deny = [&](std::string_view why) {
     ack.result = mav::kResultDenied;
     Queue(ack);
@@ -643,7 +642,7 @@ void Firmware::HandleCommand(const mav::FrameView& f, const mav::CommandLong& c)
     case mav::kCmdComponentArmDisarm: {
       if (c.param[0] >= 0.5f) {
         const ArmResult r = Arm();
-        if (!r.ok) return deny(fmt::format("arming refused: {}", r.reason));
+        if (!r.ok) return deny(text.Format("arming refused: {}", r.reason));
         ack.result = mav::kResultAccepted;
         Queue(ack);
         Status(mav::kSeverityInfo, "armed");
@@ -657,22 +656,22 @@ void Firmware::HandleCommand(const mav::FrameView& f, const mav::CommandLong& c)
     case mav::kCmdDoSetMode: {
       std::uint32_t base = 0, custom = 0;
       if (!WholeParam(c.param[0], &base) || !WholeParam(c.param[1], &custom))
-        return deny(fmt::format("mode change refused: base mode {} / custom mode {} are not whole numbers >= 0",
+        return deny(text.Format("mode change refused: base mode {} / custom mode {} are not whole numbers >= 0",
                                 c.param[0], c.param[1]));
       FsmEvent e = FsmEvent::kSelectSafe;
       if (base & mav::kModeFlagCustomModeEnabled) {
         if (custom == static_cast<std::uint32_t>(FsmState::kRunAuto)) e = FsmEvent::kSelectAuto;
         else if (custom == static_cast<std::uint32_t>(FsmState::kRunManual)) e = FsmEvent::kSelectManual;
         else if (custom != static_cast<std::uint32_t>(FsmState::kSafe)) {
-          return deny(fmt::format("mode {} is not selectable (2 safe, 3 auto, 4 manual)", custom));
+          return deny(text.Format("mode {} is not selectable (2 safe, 3 auto, 4 manual)", custom));
         }
       } else if (base & mav::kModeFlagAutoEnabled) {
         e = FsmEvent::kSelectAuto;
       } else if (base & mav::kModeFlagManualInputEnabled) {
         e = FsmEvent::kSelectManual;
       }
-      std::string why;
-      if (!Request(e, &why)) return deny("mode change refused: " + why);
+      Reason why;
+      if (!Request(e, &why)) return deny(text.Format("mode change refused: {}", why.view()));
       ack.result = mav::kResultAccepted;
       Queue(ack);
       return;
@@ -683,8 +682,8 @@ void Firmware::HandleCommand(const mav::FrameView& f, const mav::CommandLong& c)
         Queue(ack);
         return;
       }
-      std::string why;
-      if (!StartCalibration(&why)) return deny("calibration refused: " + why);
+      Reason why;
+      if (!StartCalibration(&why)) return deny(text.Format("calibration refused: {}", why.view()));
       ack.result = mav::kResultAccepted;
       Queue(ack);
       return;

@@ -42,6 +42,7 @@
 #include <thread>
 #endif
 
+#include "ugv/core/fixed_text.h"
 #include "ugv/firmware/capacity.h"
 #include "ugv/firmware/commander.h"
 #include "ugv/firmware/fsm.h"
@@ -78,6 +79,9 @@ struct FirmwareOptions {
 };
 
 enum class StopReason { kNone, kExternal, kReset, kInitFailed };
+
+/// Why a request was refused: a fixed buffer, so refusals allocate nothing.
+using Reason = FixedText<128>;
 
 struct JitterStats {
   std::uint64_t samples = 0;
@@ -141,11 +145,11 @@ class Firmware {
   // --- The API of the shell and of the MAVLink command handler. ---
   FsmState state() const { return state_.load(); }
   /// Requests an FSM transition; false (reason set) when not allowed.
-  bool Request(FsmEvent event, std::string* reason = nullptr);
+  bool Request(FsmEvent event, Reason* reason = nullptr);
   ArmResult Arm();
   void Disarm();
   /// Starts the magnetometer calibration (SYS_SAFE, disarmed); false with a reason.
-  bool StartCalibration(std::string* reason);
+  bool StartCalibration(Reason* reason);
   std::string last_calibration_message() const;
   SystemFlags flags() const { return commander_.flags(); }
   SensorData sensors() const { return data_.sensors(); }
@@ -211,7 +215,7 @@ class Firmware {
   std::atomic<std::uint16_t> status_id_{0};  ///< id of the last chunked STATUSTEXT
 
   // Calibration state: sensing collects, the supervisor fits.
-  std::array<std::array<double, 2>, kMaxCalSamples> cal_samples_{};
+  std::array<Eigen::Vector2d, kMaxCalSamples> cal_samples_{};
   std::size_t cal_count_ = 0;
   double cal_turned_rad_ = 0.0;
   std::int64_t cal_start_us_ = 0;
@@ -220,7 +224,7 @@ class Firmware {
   mutable Mutex cal_mutex_;
   MagCalibration calibration_;  ///< guarded by cal_mutex_ (read by sensing with try-free copy below)
   std::atomic<bool> calibration_valid_{false};
-  std::string cal_message_;
+  FixedText<160> cal_message_;  ///< guarded by cal_mutex_
   std::atomic<std::int64_t> reboot_at_us_{0};
 
   // Outbox to the sender task.

@@ -338,7 +338,8 @@ class Watch {
 
 }  // namespace
 
-LockstepResult RunLockstep(std::span<const std::uint8_t> stream, LockstepWrite write, void* ctx) {
+LockstepResult RunLockstep(std::span<const std::uint8_t> stream, LockstepWrite write, void* ctx,
+                           const LockstepHooks* hooks) {
   LockstepResult result;
   Replay replay(stream, write, ctx);
   if (!replay.Validate(&result)) return result;
@@ -375,6 +376,20 @@ LockstepResult RunLockstep(std::span<const std::uint8_t> stream, LockstepWrite w
   Watch watch(replay, fw);
   fw.Start();
   watch();
+  if (hooks && hooks->started) hooks->started(hooks->context);
+  const bool count_heap = hooks && hooks->allocations;
+  const std::uint64_t heap_at_start = count_heap ? hooks->allocations(hooks->context) : 0;
+  std::uint64_t heap_seen = heap_at_start;
+  // After each step: the core's allocations in it, if any (the MCU image's hook).
+  auto heap = [&](const char* step) {
+    if (!count_heap) return;
+    const std::uint64_t n = hooks->allocations(hooks->context);
+    if (n == heap_seen) return;
+    char line[96];
+    const auto r = fmt::format_to_n(line, sizeof line, "heap {} {} +{}\n", replay.now() / 1000, step, n - heap_seen);
+    write(ctx, line, r.size < sizeof line ? r.size : sizeof line);
+    heap_seen = n;
+  };
   const auto spec = fw.tasks();
   const std::int64_t sense_us = spec[kTaskSensing].period_us, act_us = spec[kTaskActuation].period_us;
   const std::int64_t supervise_us = spec[kTaskSupervise].period_us;
@@ -384,10 +399,12 @@ LockstepResult RunLockstep(std::span<const std::uint8_t> stream, LockstepWrite w
     if (k % sense_us == 0) {
       fw.SensingStep(now);
       watch();
+      heap("sensing");
     }
     if (k % act_us == 0) {
       fw.ActuationStep(now);
       watch();
+      heap("actuation");
     }
     // Every datagram due, one per net_rx step, as the board's task reads one per run.
     for (int i = 0; i < 64; ++i) {
@@ -395,6 +412,7 @@ LockstepResult RunLockstep(std::span<const std::uint8_t> stream, LockstepWrite w
       const mav::LinkStats before = fw.link_stats();
       fw.ReceiveStep(0);
       watch();
+      heap("net_rx");
       if (replay.datagrams_taken() == taken) break;
       const mav::LinkStats after = fw.link_stats();
       if (after.dropped_unsigned != before.dropped_unsigned) replay.Line("rx dropped unsigned");
@@ -405,10 +423,12 @@ LockstepResult RunLockstep(std::span<const std::uint8_t> stream, LockstepWrite w
     if (k % 2000 == 0) {
       fw.SendStep(now);
       watch();
+      heap("net_tx");
     }
     if (k % supervise_us == 0) {
       fw.SuperviseStep(now);
       watch();
+      heap("supervise");
     }
     if (k % 500000 == 0) {
       const SensorData s = fw.sensors();
@@ -429,6 +449,11 @@ LockstepResult RunLockstep(std::span<const std::uint8_t> stream, LockstepWrite w
   const mav::LinkStats cs = socket.companion_stats();
   replay.Line("sent frames {} companion_rejected {}", socket.sent_frames(),
               cs.dropped_unsigned + cs.dropped_bad_signature + cs.dropped_replayed + cs.dropped_stale);
+  if (count_heap) {
+    char line[64];
+    const auto r = fmt::format_to_n(line, sizeof line, "heap-after-startup {}\n", heap_seen - heap_at_start);
+    write(ctx, line, r.size < sizeof line ? r.size : sizeof line);
+  }
   replay.Line("end");
   result.ok = true;
   result.lines = replay.lines();

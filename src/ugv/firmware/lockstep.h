@@ -60,10 +60,22 @@ struct LockstepResult {
   std::uint64_t lines = 0;
 };
 
+/// Optional observers of a replay (the MCU image counts heap allocations).
+struct LockstepHooks {
+  void* context = nullptr;
+  /// After Firmware::Start (start-up ends).
+  void (*started)(void* context) = nullptr;
+  /// Heap allocations so far; when set, every step that allocated is reported in a
+  /// line "heap T_MS STEP +N" and the total after start-up in "heap-after-startup N"
+  /// (lines without the "ls " prefix: not part of the comparison).
+  std::uint64_t (*allocations)(void* context) = nullptr;
+};
+
 /// Replays `stream` through a fresh firmware core (signing required with
-/// kLockstepKey, no storage) and writes its output. Allocation: the core's own
-/// (its start-up and the calibration fit); none per line.
-LockstepResult RunLockstep(std::span<const std::uint8_t> stream, LockstepWrite write, void* ctx);
+/// kLockstepKey, no storage) and writes its output. The replay itself allocates
+/// nothing after the core's start-up, so the hooks count the core's allocations.
+LockstepResult RunLockstep(std::span<const std::uint8_t> stream, LockstepWrite write, void* ctx,
+                           const LockstepHooks* hooks = nullptr);
 
 // --- Writing streams (the host's recorder, tests). ---
 void AppendLockstepHeader(std::vector<std::uint8_t>& out);

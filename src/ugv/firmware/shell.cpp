@@ -157,16 +157,16 @@ void Shell::Execute(std::string_view raw, ShellIo& io, const std::atomic<bool>& 
     const FsmEvent e = cmd == "auto" ? FsmEvent::kSelectAuto
                        : cmd == "manual" ? FsmEvent::kSelectManual
                                          : FsmEvent::kSelectSafe;
-    std::string why;
+    Reason why;
     if (fw_.Request(e, &why)) {
       io.Write(fmt::format("state {}\n", ToString(fw_.state())));
     } else {
-      io.Write(fmt::format("refused: {}\n", why));
+      io.Write(fmt::format("refused: {}\n", why.view()));
     }
   } else if (cmd == "calibration") {
-    std::string why;
+    Reason why;
     if (!fw_.StartCalibration(&why)) {
-      io.Write(fmt::format("calibration refused: {}\n", why));
+      io.Write(fmt::format("calibration refused: {}\n", why.view()));
       return;
     }
     io.Write("rotating in place...\n");

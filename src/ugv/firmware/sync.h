@@ -1,10 +1,13 @@
 #pragma once
 // Locks and wake-ups of the firmware core, for both targets (docs/firmware.md,
 // "Tasks"). The host runs the tasks on threads: the standard mutexes and a
-// condition variable. The microcontroller build (UGV_BARE_METAL) runs every task
-// to completion from one fixed-priority scheduler loop, and its interrupt
-// handlers touch only single-producer rings, so no lock can ever be contended
-// there: the locks are empty and a Signal is a flag the scheduler may poll.
+// condition variable. The microcontroller build (UGV_BARE_METAL) runs the
+// real-time tasks (sensing, actuation) from the SysTick interrupt, preempting the
+// others, which run to completion from the scheduler's loop (mcu/common/scheduler.h).
+// On its one core a lock is therefore a critical section: it masks interrupts
+// (nested, counted) for the few instructions it is held, which excludes every
+// other task; the board's runtime provides it (ugv_critical_enter/exit). A Signal
+// is a flag the scheduler may poll.
 
 #include <atomic>
 #include <cstdint>
@@ -20,16 +23,28 @@ namespace ugv::firmware {
 
 #if defined(UGV_BARE_METAL)
 
+}  // namespace ugv::firmware
+extern "C" {
+/// Masks interrupts (the first of nested calls saves the mask); from the runtime.
+void ugv_critical_enter();
+/// Restores the mask when the outermost critical section ends.
+void ugv_critical_exit();
+}
+namespace ugv::firmware {
+
 class Mutex {
  public:
-  void lock() {}
-  void unlock() {}
-  bool try_lock() { return true; }
+  void lock() { ugv_critical_enter(); }
+  void unlock() { ugv_critical_exit(); }
+  bool try_lock() {
+    lock();
+    return true;
+  }
 };
 class SharedMutex : public Mutex {
  public:
-  void lock_shared() {}
-  void unlock_shared() {}
+  void lock_shared() { lock(); }
+  void unlock_shared() { unlock(); }
 };
 /// A pending wake-up: Notify sets it, Take clears and returns it.
 class Signal {

@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <array>
 #include <numbers>
-#include <vector>
 
 #include <Eigen/Dense>
 #include <fmt/format.h>
@@ -17,15 +17,36 @@ double MagCalibration::HeadingRad(const Eigen::Vector2d& raw_ut) const {
 
 namespace {
 
-/// Largest angular gap between consecutive sample directions, as covered span.
+/// The angular span the sample directions cover around `c`: 2 pi minus the largest
+/// gap between consecutive directions. Directions go into kBins sectors, each
+/// keeping its smallest and largest angle, so every gap wider than a sector
+/// (2.8 deg) is found exactly; narrower ones only inside a sector are not, which
+/// leaves the coverage within 2.8 deg of full and never near a threshold.
 double Coverage(std::span<const Eigen::Vector2d> s, const Eigen::Vector2d& c) {
-  std::vector<double> a;
-  a.reserve(s.size());
-  for (const auto& p : s) a.push_back(std::atan2(p.y() - c.y(), p.x() - c.x()));
-  std::sort(a.begin(), a.end());
-  double gap = a.front() + 2 * std::numbers::pi - a.back();
-  for (std::size_t i = 1; i < a.size(); ++i) gap = std::max(gap, a[i] - a[i - 1]);
-  return 2 * std::numbers::pi - gap;
+  constexpr int kBins = 128;
+  constexpr double kTwoPi = 2 * std::numbers::pi;
+  std::array<float, kBins> lo, hi;
+  lo.fill(1e9f);
+  hi.fill(-1e9f);
+  for (const auto& p : s) {
+    // Single precision is plenty for a span compared with a threshold, and is the
+    // microcontroller's hardware floating point (the double one is software).
+    const double a = static_cast<double>(std::atan2(static_cast<float>(p.y() - c.y()), static_cast<float>(p.x() - c.x()))) +
+                     std::numbers::pi;  // [0, 2 pi]
+    const int b = std::clamp(static_cast<int>(a / kTwoPi * kBins), 0, kBins - 1);
+    lo[static_cast<std::size_t>(b)] = std::min(lo[static_cast<std::size_t>(b)], static_cast<float>(a));
+    hi[static_cast<std::size_t>(b)] = std::max(hi[static_cast<std::size_t>(b)], static_cast<float>(a));
+  }
+  double gap = 0.0, first = -1.0, last = -1.0;
+  for (std::size_t b = 0; b < kBins; ++b) {
+    if (lo[b] > hi[b]) continue;  // empty sector
+    if (first < 0) first = lo[b];
+    else gap = std::max(gap, static_cast<double>(lo[b]) - last);
+    last = hi[b];
+  }
+  if (first < 0) return 0.0;
+  gap = std::max(gap, first + kTwoPi - last);  // across 2 pi
+  return kTwoPi - gap;
 }
 
 }  // namespace
@@ -35,7 +56,7 @@ MagFitResult FitMagCalibration(std::span<const Eigen::Vector2d> samples,
   MagFitResult r;
   r.samples = static_cast<int>(samples.size());
   if (r.samples < options.min_samples) {
-    r.message = fmt::format("{} samples, at least {} needed", r.samples, options.min_samples);
+    r.message.Format("{} samples, at least {} needed", r.samples, options.min_samples);
     return r;
   }
   for (const auto& p : samples) {
@@ -54,13 +75,18 @@ MagFitResult FitMagCalibration(std::span<const Eigen::Vector2d> samples,
     r.message = "samples do not move: no rotation recorded";
     return r;
   }
-  Eigen::MatrixXd design(samples.size(), 6);
-  for (std::size_t i = 0; i < samples.size(); ++i) {
-    const Eigen::Vector2d u = (samples[i] - mean) / scale;
-    design.row(static_cast<Eigen::Index>(i)) << u.x() * u.x(), u.x() * u.y(), u.y() * u.y(), u.x(), u.y(), 1.0;
+  // Scatter matrix of the conic's monomials: the least-squares conic is its
+  // eigenvector of the smallest eigenvalue (the right singular vector of the
+  // design matrix), without storing the design matrix.
+  Eigen::Matrix<double, 6, 6> scatter = Eigen::Matrix<double, 6, 6>::Zero();
+  for (const auto& p : samples) {
+    const Eigen::Vector2d u = (p - mean) / scale;
+    Eigen::Matrix<double, 6, 1> d;
+    d << u.x() * u.x(), u.x() * u.y(), u.y() * u.y(), u.x(), u.y(), 1.0;
+    scatter.noalias() += d * d.transpose();
   }
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(design, Eigen::ComputeFullV);
-  Eigen::VectorXd th = svd.matrixV().col(5);
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> conic(scatter);
+  Eigen::Matrix<double, 6, 1> th = conic.eigenvectors().col(0);
   Eigen::Matrix2d q;
   q << th[0], th[1] / 2, th[1] / 2, th[2];
   if (q.determinant() <= 0) {
@@ -94,9 +120,8 @@ MagFitResult FitMagCalibration(std::span<const Eigen::Vector2d> samples,
   r.rms_residual_ut = std::sqrt(ss / static_cast<double>(samples.size()));
   r.coverage_rad = Coverage(samples, center);
   if (r.coverage_rad < options.min_coverage_rad) {
-    r.message = fmt::format("rotation covered only {:.0f} deg, at least {:.0f} deg needed",
-                            r.coverage_rad * 180 / std::numbers::pi,
-                            options.min_coverage_rad * 180 / std::numbers::pi);
+    r.message.Format("rotation covered only {:.0f} deg, at least {:.0f} deg needed",
+                     r.coverage_rad * 180 / std::numbers::pi, options.min_coverage_rad * 180 / std::numbers::pi);
     return r;
   }
   r.ok = true;

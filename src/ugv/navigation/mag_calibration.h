@@ -5,8 +5,9 @@
 // with hard iron h (an offset) and soft iron S (a 2x2 distortion), so the
 // samples lie on the ellipse (m - h)^T M (m - h) = 1, M = (S S^T)^-1 / B_h^2.
 // The fit is algebraic: the conic a x^2 + b xy + c y^2 + d x + e y + f = 0
-// through the samples in the least-squares sense (smallest right singular
-// vector, in normalised coordinates for conditioning), then
+// through the samples in the least-squares sense (the eigenvector of the
+// smallest eigenvalue of the 6x6 scatter matrix of the conic's monomials, in
+// normalised coordinates for conditioning), then
 //   Q = [a b/2; b/2 c],  h = -Q^-1 [d e]^T / 2,  M = Q / (h^T Q h - f).
 // The correction W = sqrtm(M) / det(M)^(1/4) (det W = 1) maps the ellipse onto
 // a circle of radius r = det(M)^(-1/4) (the geometric mean semi-axis), so a
@@ -19,9 +20,10 @@
 // calibrated field, the body heading relative to magnetic north.
 
 #include <span>
-#include <string>
 
 #include <Eigen/Core>
+
+#include "ugv/core/fixed_text.h"
 
 namespace ugv {
 
@@ -43,14 +45,16 @@ struct MagFitOptions {
 
 struct MagFitResult {
   bool ok = false;
-  std::string message;  ///< the reason when !ok
+  FixedText<96> message;  ///< the reason when !ok
   MagCalibration calibration;
   double rms_residual_ut = 0.0;  ///< RMS of |W (m - h)| - r over the samples
   double coverage_rad = 0.0;
   int samples = 0;
 };
 
-/// Fits hard and soft iron to horizontal magnetometer samples [µT].
+/// Fits hard and soft iron to horizontal magnetometer samples [µT]. Allocates
+/// nothing (fixed-size matrices, a fixed angular histogram for the coverage), so
+/// the firmware runs it after start-up.
 MagFitResult FitMagCalibration(std::span<const Eigen::Vector2d> samples_ut,
                                const MagFitOptions& options = {});
 
