@@ -64,6 +64,8 @@ artifacts="${build}/fuzz-artifacts"
 mkdir -p "${logs}"
 export ASAN_OPTIONS="${ASAN_OPTIONS:-abort_on_error=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
+# Leaks inside third-party libraries that the targets cannot free (fuzz/lsan.supp says which).
+export LSAN_OPTIONS="suppressions=${root}/fuzz/lsan.supp:print_suppressions=0${LSAN_OPTIONS:+:${LSAN_OPTIONS}}"
 summary=()
 failed=()
 for name in "${targets[@]}"; do
