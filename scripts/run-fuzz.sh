@@ -13,6 +13,9 @@
 # per-input timeout or the memory limits. The failing input is kept as
 # build-fuzz/fuzz-artifacts/<name>/crash-* (or timeout-*, oom-*, leak-*);
 # replay it with build-fuzz/bin/fuzz_<name> FILE. Logs: build-fuzz/fuzz-logs/.
+# FUZZ_SEED=N: libFuzzer's -seed (default: a new random seed per run). The test
+# script sets it, so a CI run mutates the same way every time (a slower machine
+# runs a prefix of the same sequence) and a finding there reproduces here.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 build="${root}/build-fuzz"
@@ -75,14 +78,15 @@ for name in "${targets[@]}"; do
   for dir in "${root}/fuzz/corpus/${name}" "${generated}/${name}"; do
     if [ -d "${dir}" ]; then cp "${dir}"/* "${work}/"; fi
   done
-  dict=()
-  if [ -f "${root}/fuzz/dict/${name}.dict" ]; then dict=(-dict="${root}/fuzz/dict/${name}.dict"); fi
+  extra=()
+  if [ -f "${root}/fuzz/dict/${name}.dict" ]; then extra=(-dict="${root}/fuzz/dict/${name}.dict"); fi
+  if [ -n "${FUZZ_SEED:-}" ]; then extra+=(-seed="${FUZZ_SEED}"); fi
   echo "== fuzz_${name}: ${seconds} s, $(ls "${work}" | wc -l) seeds"
   start=$(date +%s)
   rc=0
   "${build}/bin/fuzz_${name}" -max_total_time="${seconds}" -max_len="${max_len[${name}]:-4096}" \
     -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=1024 -print_final_stats=1 \
-    -artifact_prefix="${artifacts}/${name}/" "${dict[@]}" "${work}" >"${logs}/${name}.log" 2>&1 || rc=$?
+    -artifact_prefix="${artifacts}/${name}/" "${extra[@]}" "${work}" >"${logs}/${name}.log" 2>&1 || rc=$?
   wall=$(( $(date +%s) - start ))
   done_line="$(grep -E '^#[0-9]+[[:space:]]+DONE' "${logs}/${name}.log" | tail -n 1 || true)"
   cov="$(grep -oE 'cov: [0-9]+' "${logs}/${name}.log" | tail -n 1 | grep -oE '[0-9]+' || echo '?')"

@@ -37,7 +37,8 @@ echo "== unit tests under ASan + UBSan (clang), then the fuzz targets of the sam
   ctest --output-on-failure -j"$jobs" --timeout 900 -LE 'interop|sitl|system')
 
 echo "== fuzzing (short: 10 s per target)"
-"$root/scripts/run-fuzz.sh" --build "$root/build-asan" 10
+# A fixed libFuzzer seed: the same mutations every run (scripts/run-fuzz.sh, FUZZ_SEED).
+FUZZ_SEED="${FUZZ_SEED:-1}" "$root/scripts/run-fuzz.sh" --build "$root/build-asan" 10
 if [ -x "$root/scripts/build-ros.sh" ]; then
   echo "== ROS 1 package and rostests"
   "$root/scripts/build-ros.sh"

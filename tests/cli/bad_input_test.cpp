@@ -140,6 +140,24 @@ TEST(BadInput, MatFileLyingAboutItsSizeIsRefusedAtOnce) {
   ExpectOneLineError(r, 1, "liedims.mat");
   EXPECT_THAT(r.err, HasSubstr("1000000000 elements"));
 
+  // Inside a matrix: a small data element (at most 4 bytes) claiming 32, and a sub-element
+  // running past its matrix; matio sized buffers from such counts (1 GB for a 336-byte file).
+  ASSERT_EQ(bytes.substr(136, 4), std::string("\x06\x00\x00\x00", 4));  // u's array flags: miUINT32
+  std::string small = bytes;
+  small.replace(136, 4, std::string("\x06\x00\x20\x00", 4));
+  std::ofstream(dir / "small.mat", std::ios::binary) << small;
+  const Result sm = RunUgv("identify --data " + (dir / "small.mat").string() +
+                           " --inputs u --outputs y --ts 0.1 --model arx --out " + (dir / "m.json").string());
+  ExpectOneLineError(sm, 1, "small.mat");
+  EXPECT_THAT(sm.err, HasSubstr("small data element at byte 136 claims 32 bytes"));
+  std::string overrun = bytes;
+  overrun.replace(156, 4, std::string("\xF0\xFF\xFF\x7F", 4));  // the dimensions' byte count
+  std::ofstream(dir / "overrun.mat", std::ios::binary) << overrun;
+  const Result ov = RunUgv("identify --data " + (dir / "overrun.mat").string() +
+                           " --inputs u --outputs y --ts 0.1 --model arx --out " + (dir / "m.json").string());
+  ExpectOneLineError(ov, 1, "overrun.mat");
+  EXPECT_THAT(ov.err, HasSubstr("the sub-element at byte 152 declares 2147483632 bytes"));
+
   std::ofstream(dir / "cut.mat", std::ios::binary) << bytes.substr(0, bytes.size() - 100);
   const Result t = RunUgv("identify --data " + (dir / "cut.mat").string() +
                           " --inputs u --outputs y --ts 0.1 --model arx --out " + (dir / "m.json").string());

@@ -153,9 +153,35 @@ void CheckMat5Elements(const std::string& path) {
   };
   const unsigned version = little ? header[124] | header[125] << 8 : header[125] | header[124] << 8;
   if (version != 0x0100) return;
-  constexpr std::uint32_t kCompressed = 15;
+  constexpr std::uint32_t kMatrix = 14, kCompressed = 15;
   std::uint64_t pos = 128;
   unsigned char tag[8];
+  // The sub-elements of an uncompressed matrix (array flags, dimensions, name, data,
+  // fields, cells: nested matrices) in [begin, end): each must fit in its parent, and a
+  // small data element holds at most 4 bytes. matio sizes its buffers from these
+  // counts (a corrupt one made it ask for 1 GB for a 336-byte file).
+  auto check_matrix = [&](auto& self, std::uint64_t begin, std::uint64_t end, int depth) -> void {
+    if (depth > 32)
+      throw InputError(fmt::format("{}: matrices nested more than 32 deep at byte {}: corrupt", path, begin));
+    for (std::uint64_t p = begin; p < end;) {
+      if (p + 8 > end || !in.seekg(static_cast<std::streamoff>(p)) || !in.read(reinterpret_cast<char*>(tag), 8))
+        throw InputError(fmt::format("{}: corrupt: a sub-element's tag at byte {} runs past its matrix (which ends at "
+                                     "byte {})", path, p, end));
+      const std::uint32_t t = u32(tag), n = u32(tag + 4);
+      if ((t >> 16) != 0) {  // small data element: type in the low, byte count in the high half
+        if ((t >> 16) > 4)
+          throw InputError(fmt::format("{}: corrupt: the small data element at byte {} claims {} bytes (at most 4)",
+                                       path, p, t >> 16));
+        p += 8;
+        continue;
+      }
+      if (p + 8 + n > end)
+        throw InputError(fmt::format("{}: corrupt: the sub-element at byte {} declares {} bytes, its matrix has {} "
+                                     "left", path, p, n, end - p - 8));
+      if (t == kMatrix) self(self, p + 8, p + 8 + n, depth + 1);
+      p += 8 + (std::uint64_t{n} + 7) / 8 * 8;
+    }
+  };
   while (pos < size) {
     if (pos + 8 > size || !in.seekg(static_cast<std::streamoff>(pos)) ||
         !in.read(reinterpret_cast<char*>(tag), 8))
@@ -171,6 +197,7 @@ void CheckMat5Elements(const std::string& path) {
       throw InputError(fmt::format(
           "{}: truncated: the data element at byte {} declares {} bytes, the file ends after {}", path,
           pos, bytes, size - pos - 8));
+    if (type == kMatrix) check_matrix(check_matrix, pos + 8, pos + 8 + bytes, 0);
     pos += total;
   }
 }
