@@ -42,6 +42,7 @@ find_package(PkgConfig REQUIRED)
 # montecarlo and tune under mpirun (OpenMPI: libopenmpi-dev, openmpi-bin); the ugv program only.
 find_package(MPI REQUIRED COMPONENTS CXX)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+find_package(ZLIB REQUIRED)  # the .mat reader inflates compressed elements to check them
 
 # The source tree of the project, used by tests and apps to find bundled data.
 set(UGV_SOURCE_DIR ${CMAKE_SOURCE_DIR})

@@ -4,12 +4,15 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <cstring>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <memory>
 
 #include <fmt/format.h>
 #include <matio.h>
+#include <zlib.h>
 
 #include "ugv/core/error.h"
 #include "ugv/sysid/csv.h"
@@ -135,9 +138,84 @@ namespace {
 
 // A MAT 5 / 7 file is a 128-byte header and a sequence of data elements, each
 // an 8-byte tag (type, byte count) and its data. matio reads a truncated last
-// element without complaint (the missing bytes become zeros), so the tags are
-// walked first: an element that runs past the end of the file is an error.
+// element without complaint (the missing bytes become zeros), and sizes its
+// buffers from the counts inside a matrix (a corrupt one made it ask for 1 GB, and
+// a cell's dimensions for 6 GB, from files of a few hundred bytes). So the elements
+// are walked first, compressed ones inflated (zlib, as matio does): every element
+// and sub-element must fit in its parent, a small data element holds at most 4
+// bytes, and a cell or struct cannot have more elements than its bytes can hold.
 // MAT 7.3 files are HDF5 (version 0x0200), whose library checks itself.
+using ReadAt = std::function<bool(std::uint64_t pos, unsigned char* out, std::size_t n)>;
+
+constexpr std::uint32_t kMiInt32 = 5, kMiMatrix = 14, kMiCompressed = 15;
+constexpr std::uint32_t kCellClass = 1, kStructClass = 2, kObjectClass = 3;
+
+struct Mat5Walk {
+  const std::string& path;
+  bool little;
+  std::uint32_t U32(const unsigned char* b) const {
+    return little ? std::uint32_t{b[0]} | std::uint32_t{b[1]} << 8 | std::uint32_t{b[2]} << 16 | std::uint32_t{b[3]} << 24
+                  : std::uint32_t{b[3]} | std::uint32_t{b[2]} << 8 | std::uint32_t{b[1]} << 16 | std::uint32_t{b[0]} << 24;
+  }
+  // `where` names the position for messages ("byte 136", "byte 40 of the element compressed at byte 128").
+  std::string Where(std::uint64_t pos, std::uint64_t base, const std::string& inside) const {
+    return inside.empty() ? fmt::format("byte {}", pos) : fmt::format("byte {} of {}", pos - base, inside);
+  }
+
+  // The sub-elements of a matrix in [begin, end).
+  void Matrix(const ReadAt& read, std::uint64_t begin, std::uint64_t end, int depth, std::uint64_t base,
+              const std::string& inside) const {
+    if (depth > 32)
+      throw InputError(fmt::format("{}: matrices nested more than 32 deep at {}: corrupt", path, Where(begin, base, inside)));
+    unsigned char tag[8];
+    std::uint32_t cls = 0, field_len = 0;
+    long double elements = 1.0L;
+    int k = 0;
+    for (std::uint64_t p = begin; p < end; ++k) {
+      if (p + 8 > end || !read(p, tag, 8))
+        throw InputError(fmt::format("{}: corrupt: a sub-element's tag at {} runs past its matrix", path,
+                                     Where(p, base, inside)));
+      const std::uint32_t t = U32(tag);
+      std::uint32_t n = U32(tag + 4);
+      std::uint64_t data = p + 8, next = 0;
+      if ((t >> 16) != 0) {  // small data element: type in the low, byte count in the high half
+        n = t >> 16;
+        if (n > 4)
+          throw InputError(fmt::format("{}: corrupt: the small data element at {} claims {} bytes (at most 4)", path,
+                                       Where(p, base, inside), n));
+        data = p + 4;
+        next = p + 8;
+      } else {
+        if (p + 8 + n > end)
+          throw InputError(fmt::format("{}: corrupt: the sub-element at {} declares {} bytes, its matrix has {} left",
+                                       path, Where(p, base, inside), n, end - p - 8));
+        next = p + 8 + (std::uint64_t{n} + 7) / 8 * 8;
+      }
+      unsigned char b[4] = {};
+      if (k == 0 && n >= 4 && read(data, b, 4)) cls = U32(b) & 0xFF;  // array flags: the class
+      if (k == 1 && (t & 0xFFFF) == kMiInt32) {                      // dimensions
+        for (std::uint32_t i = 0; i + 4 <= n && i < 4 * 64; i += 4) {
+          if (!read(data + i, b, 4)) break;
+          const auto d = static_cast<std::int32_t>(U32(b));
+          if (d < 0)
+            throw InputError(fmt::format("{}: corrupt: a negative dimension ({}) at {}", path, d, Where(data + i, base, inside)));
+          elements *= d;
+        }
+      }
+      if (k == 3 && cls == kStructClass && n >= 4 && read(data, b, 4)) field_len = U32(b);  // field name length
+      if (k == 4 && cls == kStructClass && field_len > 0) elements *= n / field_len;         // x number of fields
+      if ((t & 0xFFFF) == kMiMatrix && (t >> 16) == 0) Matrix(read, p + 8, p + 8 + n, depth + 1, base, inside);
+      p = next;
+    }
+    // Every element of a cell, struct or object is a matrix of its own (8 bytes at least).
+    if ((cls == kCellClass || cls == kStructClass || cls == kObjectClass) &&
+        elements > static_cast<long double>(end - begin) / 8.0L)
+      throw InputError(fmt::format("{}: corrupt: the cell or struct at {} claims {:.0f} elements, more than its {} "
+                                   "bytes can hold", path, Where(begin, base, inside), static_cast<double>(elements),
+                                   end - begin));
+  }
+};
+
 void CheckMat5Elements(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::error_code ec;
@@ -147,57 +225,68 @@ void CheckMat5Elements(const std::string& path) {
   const bool little = header[126] == 'I' && header[127] == 'M';
   const bool big = header[126] == 'M' && header[127] == 'I';
   if (!little && !big) return;
-  auto u32 = [&](const unsigned char* b) {
-    return little ? std::uint32_t{b[0]} | std::uint32_t{b[1]} << 8 | std::uint32_t{b[2]} << 16 | std::uint32_t{b[3]} << 24
-                  : std::uint32_t{b[3]} | std::uint32_t{b[2]} << 8 | std::uint32_t{b[1]} << 16 | std::uint32_t{b[0]} << 24;
-  };
   const unsigned version = little ? header[124] | header[125] << 8 : header[125] | header[124] << 8;
   if (version != 0x0100) return;
-  constexpr std::uint32_t kMatrix = 14, kCompressed = 15;
+  const Mat5Walk walk{path, little};
+  const ReadAt file = [&](std::uint64_t pos, unsigned char* out, std::size_t n) {
+    in.clear();
+    return static_cast<bool>(in.seekg(static_cast<std::streamoff>(pos)) && in.read(reinterpret_cast<char*>(out), static_cast<std::streamsize>(n)));
+  };
   std::uint64_t pos = 128;
   unsigned char tag[8];
-  // The sub-elements of an uncompressed matrix (array flags, dimensions, name, data,
-  // fields, cells: nested matrices) in [begin, end): each must fit in its parent, and a
-  // small data element holds at most 4 bytes. matio sizes its buffers from these
-  // counts (a corrupt one made it ask for 1 GB for a 336-byte file).
-  auto check_matrix = [&](auto& self, std::uint64_t begin, std::uint64_t end, int depth) -> void {
-    if (depth > 32)
-      throw InputError(fmt::format("{}: matrices nested more than 32 deep at byte {}: corrupt", path, begin));
-    for (std::uint64_t p = begin; p < end;) {
-      if (p + 8 > end || !in.seekg(static_cast<std::streamoff>(p)) || !in.read(reinterpret_cast<char*>(tag), 8))
-        throw InputError(fmt::format("{}: corrupt: a sub-element's tag at byte {} runs past its matrix (which ends at "
-                                     "byte {})", path, p, end));
-      const std::uint32_t t = u32(tag), n = u32(tag + 4);
-      if ((t >> 16) != 0) {  // small data element: type in the low, byte count in the high half
-        if ((t >> 16) > 4)
-          throw InputError(fmt::format("{}: corrupt: the small data element at byte {} claims {} bytes (at most 4)",
-                                       path, p, t >> 16));
-        p += 8;
-        continue;
-      }
-      if (p + 8 + n > end)
-        throw InputError(fmt::format("{}: corrupt: the sub-element at byte {} declares {} bytes, its matrix has {} "
-                                     "left", path, p, n, end - p - 8));
-      if (t == kMatrix) self(self, p + 8, p + 8 + n, depth + 1);
-      p += 8 + (std::uint64_t{n} + 7) / 8 * 8;
-    }
-  };
   while (pos < size) {
-    if (pos + 8 > size || !in.seekg(static_cast<std::streamoff>(pos)) ||
-        !in.read(reinterpret_cast<char*>(tag), 8))
+    if (pos + 8 > size || !file(pos, tag, 8))
       throw InputError(fmt::format("{}: truncated: a data element's tag at byte {} is cut off (file size {})",
                                    path, pos, size));
-    const std::uint32_t type = u32(tag), bytes = u32(tag + 4);
+    const std::uint32_t type = walk.U32(tag), bytes = walk.U32(tag + 4);
     std::uint64_t total = 8;
     if ((type >> 16) == 0) {  // not the 4-byte "small data element" form
       total += bytes;
-      if (type != kCompressed) total = (total + 7) / 8 * 8;
+      if (type != kMiCompressed) total = (total + 7) / 8 * 8;
     }
     if ((type >> 16) == 0 && pos + 8 + bytes > size)  // the last element may lack its padding
       throw InputError(fmt::format(
           "{}: truncated: the data element at byte {} declares {} bytes, the file ends after {}", path,
           pos, bytes, size - pos - 8));
-    if (type == kMatrix) check_matrix(check_matrix, pos + 8, pos + 8 + bytes, 0);
+    if (type == kMiMatrix) walk.Matrix(file, pos + 8, pos + 8 + bytes, 0, 0, "");
+    if (type == kMiCompressed) {
+      // Inflate (deflate expands at most 1032:1) and walk the elements inside.
+      std::vector<unsigned char> packed(bytes);
+      if (bytes > 0 && !file(pos + 8, packed.data(), bytes))
+        throw InputError(fmt::format("{}: cannot read the compressed element at byte {}", path, pos));
+      const std::uint64_t limit = std::min<std::uint64_t>(std::uint64_t{bytes} * 1032 + 64, std::uint64_t{1} << 30);
+      std::vector<unsigned char> plain;
+      z_stream z{};
+      if (inflateInit(&z) != Z_OK) throw InputError(fmt::format("{}: zlib cannot start", path));
+      z.next_in = packed.data();
+      z.avail_in = static_cast<uInt>(packed.size());
+      unsigned char chunk[16384];
+      int rc = Z_OK;
+      while (rc == Z_OK && plain.size() < limit) {
+        z.next_out = chunk;
+        z.avail_out = sizeof chunk;
+        rc = inflate(&z, Z_NO_FLUSH);
+        plain.insert(plain.end(), chunk, chunk + (sizeof chunk - z.avail_out));
+        if (rc == Z_BUF_ERROR && z.avail_in == 0) break;  // input ended before the stream: matio says so
+      }
+      inflateEnd(&z);
+      const std::string inside = fmt::format("the element compressed at byte {}", pos);
+      const ReadAt mem = [&plain](std::uint64_t p, unsigned char* out, std::size_t n) {
+        if (p + n > plain.size()) return false;
+        std::memcpy(out, plain.data() + p, n);
+        return true;
+      };
+      for (std::uint64_t q = 0; q + 8 <= plain.size();) {
+        mem(q, tag, 8);
+        const std::uint32_t t = walk.U32(tag), n = walk.U32(tag + 4);
+        if ((t >> 16) != 0) break;
+        if (q + 8 + n > plain.size())
+          throw InputError(fmt::format("{}: corrupt: the element at byte {} of {} declares {} bytes, {} are there",
+                                       path, q, inside, n, plain.size() - q - 8));
+        if (t == kMiMatrix) walk.Matrix(mem, q + 8, q + 8 + n, 0, 0, inside);
+        q += 8 + (std::uint64_t{n} + 7) / 8 * 8;
+      }
+    }
     pos += total;
   }
 }
