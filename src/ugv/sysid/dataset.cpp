@@ -332,21 +332,22 @@ void CheckMat4Matrices(const std::string& path) {
   }
 }
 
-// The layout of a .mat file: MAT 5/7 carries "IM"/"MI" at byte 126, MAT 7.3 is
-// HDF5 (signature at byte 0 or 512), anything else is read as MAT 4.
+// The layout of a .mat file: MAT 5/7/7.3 carry "IM"/"MI" at byte 126 (7.3: version
+// 0x0200, HDF5 from byte 512), a bare HDF5 file its signature at byte 0, anything else
+// is read as MAT 4.
 void CheckMatLayout(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   char head[520] = {};
   in.read(head, sizeof head);
   const auto got = in.gcount();
-  static const char kHdf5[] = "\x89HDF\r\n\x1a\n";
-  const bool hdf5 = (got >= 8 && std::equal(kHdf5, kHdf5 + 8, head)) ||
-                    (got >= 520 && std::equal(kHdf5, kHdf5 + 8, head + 512));
-  if (hdf5) return;
+  // As matio decides: a MAT header's version says 5 (checked here) or 7.3 (HDF5 after
+  // the header, left to its library), whatever else the bytes hold.
   if (got >= 128 && ((head[126] == 'I' && head[127] == 'M') || (head[126] == 'M' && head[127] == 'I'))) {
     CheckMat5Elements(path);
     return;
   }
+  static const char kHdf5[] = "\x89HDF\r\n\x1a\n";
+  if (got >= 8 && std::equal(kHdf5, kHdf5 + 8, head)) return;
   CheckMat4Matrices(path);
 }
 
