@@ -158,6 +158,17 @@ TEST(BadInput, MatFileLyingAboutItsSizeIsRefusedAtOnce) {
   ExpectOneLineError(ov, 1, "overrun.mat");
   EXPECT_THAT(ov.err, HasSubstr("the sub-element at byte 152 declares 2147483632 bytes"));
 
+  // Two files fuzz_mat found (fuzz/corpus/mat/regress_*): a cell claiming 8e8 elements in 152
+  // bytes, and a MAT 5 file carrying an HDF5 signature at byte 512 (matio reads it as MAT 5).
+  for (const auto& [file, message] :
+       {std::pair{"regress_cell_dims_oom.mat", "the cell or struct at byte 1272 claims 805306369 elements"},
+        std::pair{"regress_hdf5_signature_in_mat5.mat", "the sub-element at byte 240 declares 1090519048 bytes"}}) {
+    const Result f = RunUgv("identify --data " + kSource + "/fuzz/corpus/mat/" + file +
+                            " --inputs x --outputs x --ts 0.1 --model arx --out " + (dir / "m.json").string());
+    ExpectOneLineError(f, 1, file);
+    EXPECT_THAT(f.err, HasSubstr(message));
+  }
+
   std::ofstream(dir / "cut.mat", std::ios::binary) << bytes.substr(0, bytes.size() - 100);
   const Result t = RunUgv("identify --data " + (dir / "cut.mat").string() +
                           " --inputs u --outputs y --ts 0.1 --model arx --out " + (dir / "m.json").string());
