@@ -145,17 +145,20 @@ class Replay {
   void SetTime(std::int64_t now) {
     now_ = now;
     Record r;
-    while (Next(&sensor_pos_, LockstepRecordKind::kSensors, &r) && r.t_us <= now_) {
+    std::size_t end = 0;
+    while (Next(&sensor_pos_, LockstepRecordKind::kSensors, &r, &end) && r.t_us <= now_) {
       sensors_ = DecodeSensors(r.payload);
-      Skip(&sensor_pos_);
+      sensor_pos_ = end;
     }
   }
   /// The next datagram due, copied into `out`; 0 when none.
   long TakeDatagram(std::span<std::uint8_t> out) {
     Record r;
-    if (!Next(&datagram_pos_, LockstepRecordKind::kDatagram, &r) || r.t_us > now_ || r.length > out.size()) return 0;
+    std::size_t end = 0;
+    if (!Next(&datagram_pos_, LockstepRecordKind::kDatagram, &r, &end) || r.t_us > now_ || r.length > out.size())
+      return 0;
     std::memcpy(out.data(), r.payload, r.length);
-    Skip(&datagram_pos_);
+    datagram_pos_ = end;
     ++datagrams_taken_;
     return static_cast<long>(r.length);
   }
@@ -174,23 +177,16 @@ class Replay {
   std::uint64_t datagrams_taken() const { return datagrams_taken_; }
 
  private:
-  /// The record at *pos of `kind`, skipping others; false at the end.
-  bool Next(std::size_t* pos, LockstepRecordKind kind, Record* r) {
+  /// The record at *pos of `kind`, skipping others (its end in *end); false at the end.
+  bool Next(std::size_t* pos, LockstepRecordKind kind, Record* r, std::size_t* end) const {
     if (*pos == 0) *pos = sizeof kLockstepMagic;
     while (*pos < stream_.size()) {
-      std::size_t next = 0;
       const char* error = nullptr;
-      if (!ParseRecord(stream_, *pos, r, &next, &error)) return false;  // validated before
+      if (!ParseRecord(stream_, *pos, r, end, &error)) return false;  // validated before
       if (r->kind == kind) return true;
-      *pos = next;
+      *pos = *end;
     }
     return false;
-  }
-  void Skip(std::size_t* pos) {
-    Record r;
-    std::size_t next = 0;
-    const char* error = nullptr;
-    if (ParseRecord(stream_, *pos, &r, &next, &error)) *pos = next;
   }
 
   std::span<const std::uint8_t> stream_;
@@ -230,49 +226,32 @@ class ReplayPwm final : public PwmOut {
   double left_ = 0, right_ = 0;
 };
 
-class ReplayEncoders final : public Encoders {
+/// A sensor of the replay HAL: the current record's reading and online flag.
+template <class Device, class Reading, Reading LockstepSensors::*kReading, bool LockstepSensors::*kOnline>
+class ReplaySensor final : public Device {
  public:
-  explicit ReplayEncoders(const Replay& r) : r_(r) {}
-  bool Read(EncoderReading& out) override {
-    out = r_.sensors().encoders;
-    return r_.sensors().encoders_online;
+  explicit ReplaySensor(const Replay& r) : r_(r) {}
+  bool Read(Reading& out) override {
+    out = r_.sensors().*kReading;
+    return r_.sensors().*kOnline;
   }
 
  private:
   const Replay& r_;
 };
-class ReplayImu final : public Imu {
- public:
-  explicit ReplayImu(const Replay& r) : r_(r) {}
-  bool Read(ImuReading& out) override {
-    out = r_.sensors().imu;
-    return r_.sensors().imu_online;
-  }
-
- private:
-  const Replay& r_;
-};
-class ReplayMag final : public Magnetometer {
- public:
-  explicit ReplayMag(const Replay& r) : r_(r) {}
-  bool Read(MagReading& out) override {
-    out = r_.sensors().mag;
-    return r_.sensors().mag_online;
-  }
-
- private:
-  const Replay& r_;
-};
+using ReplayEncoders =
+    ReplaySensor<Encoders, EncoderReading, &LockstepSensors::encoders, &LockstepSensors::encoders_online>;
+using ReplayImu = ReplaySensor<Imu, ImuReading, &LockstepSensors::imu, &LockstepSensors::imu_online>;
+using ReplayMag = ReplaySensor<Magnetometer, MagReading, &LockstepSensors::mag, &LockstepSensors::mag_online>;
 
 /// The link: datagrams from the stream in; what the firmware sends is checked
 /// and decoded by a companion-side link with the same key.
 class ReplaySocket final : public DatagramSocket {
  public:
-  explicit ReplaySocket(Replay& r) : r_(r), companion_(CompanionConfig()) {}
+  ReplaySocket(Replay& r, Clock& clock) : r_(r), clock_(clock), companion_(CompanionConfig()) {}
   long Receive(std::span<std::uint8_t> buffer, int) override { return r_.TakeDatagram(buffer); }
   bool Send(std::span<const std::uint8_t> datagram) override {
-    const std::uint64_t ts = mav::SigningTimestampFromUnixUs(kLockstepUnixOriginUs + static_cast<std::uint64_t>(r_.now()));
-    companion_.Receive(datagram, ts, [this](const mav::FrameView&, const mav::Message& m) {
+    companion_.Receive(datagram, mav::SigningTimestampFromUnixUs(clock_.UnixUs()), [this](const mav::FrameView&, const mav::Message& m) {
       ++sent_frames_;
       if (const auto* ack = std::get_if<mav::CommandAck>(&m)) {
         r_.Line("ack command {} result {}", ack->command, ack->result);
@@ -295,6 +274,7 @@ class ReplaySocket final : public DatagramSocket {
     return c;
   }
   Replay& r_;
+  Clock& clock_;
   mav::Link companion_;
   std::uint64_t sent_frames_ = 0;
 };
@@ -349,7 +329,7 @@ LockstepResult RunLockstep(std::span<const std::uint8_t> stream, LockstepWrite w
   ReplayEncoders encoders(replay);
   ReplayImu imu(replay);
   ReplayMag mag(replay);
-  ReplaySocket socket(replay);
+  ReplaySocket socket(replay, clock);
   ReplayPlatform platform;
   RamStorage storage;
   Hal hal;

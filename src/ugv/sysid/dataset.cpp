@@ -157,16 +157,15 @@ struct Mat5Walk {
     return little ? std::uint32_t{b[0]} | std::uint32_t{b[1]} << 8 | std::uint32_t{b[2]} << 16 | std::uint32_t{b[3]} << 24
                   : std::uint32_t{b[3]} | std::uint32_t{b[2]} << 8 | std::uint32_t{b[1]} << 16 | std::uint32_t{b[0]} << 24;
   }
-  // `where` names the position for messages ("byte 136", "byte 40 of the element compressed at byte 128").
-  std::string Where(std::uint64_t pos, std::uint64_t base, const std::string& inside) const {
-    return inside.empty() ? fmt::format("byte {}", pos) : fmt::format("byte {} of {}", pos - base, inside);
+  // The position for messages ("byte 136", "byte 40 of the element compressed at byte 128").
+  static std::string Where(std::uint64_t pos, const std::string& inside) {
+    return inside.empty() ? fmt::format("byte {}", pos) : fmt::format("byte {} of {}", pos, inside);
   }
 
   // The sub-elements of a matrix in [begin, end).
-  void Matrix(const ReadAt& read, std::uint64_t begin, std::uint64_t end, int depth, std::uint64_t base,
-              const std::string& inside) const {
+  void Matrix(const ReadAt& read, std::uint64_t begin, std::uint64_t end, int depth, const std::string& inside) const {
     if (depth > 32)
-      throw InputError(fmt::format("{}: matrices nested more than 32 deep at {}: corrupt", path, Where(begin, base, inside)));
+      throw InputError(fmt::format("{}: matrices nested more than 32 deep at {}: corrupt", path, Where(begin, inside)));
     unsigned char tag[8];
     std::uint32_t cls = 0, field_len = 0;
     long double elements = 1.0L;
@@ -174,7 +173,7 @@ struct Mat5Walk {
     for (std::uint64_t p = begin; p < end; ++k) {
       if (p + 8 > end || !read(p, tag, 8))
         throw InputError(fmt::format("{}: corrupt: a sub-element's tag at {} runs past its matrix", path,
-                                     Where(p, base, inside)));
+                                     Where(p, inside)));
       const std::uint32_t t = U32(tag);
       std::uint32_t n = U32(tag + 4);
       std::uint64_t data = p + 8, next = 0;
@@ -182,13 +181,13 @@ struct Mat5Walk {
         n = t >> 16;
         if (n > 4)
           throw InputError(fmt::format("{}: corrupt: the small data element at {} claims {} bytes (at most 4)", path,
-                                       Where(p, base, inside), n));
+                                       Where(p, inside), n));
         data = p + 4;
         next = p + 8;
       } else {
         if (p + 8 + n > end)
           throw InputError(fmt::format("{}: corrupt: the sub-element at {} declares {} bytes, its matrix has {} left",
-                                       path, Where(p, base, inside), n, end - p - 8));
+                                       path, Where(p, inside), n, end - p - 8));
         next = p + 8 + (std::uint64_t{n} + 7) / 8 * 8;
       }
       unsigned char b[4] = {};
@@ -198,20 +197,20 @@ struct Mat5Walk {
           if (!read(data + i, b, 4)) break;
           const auto d = static_cast<std::int32_t>(U32(b));
           if (d < 0)
-            throw InputError(fmt::format("{}: corrupt: a negative dimension ({}) at {}", path, d, Where(data + i, base, inside)));
+            throw InputError(fmt::format("{}: corrupt: a negative dimension ({}) at {}", path, d, Where(data + i, inside)));
           elements *= d;
         }
       }
       if (k == 3 && cls == kStructClass && n >= 4 && read(data, b, 4)) field_len = U32(b);  // field name length
       if (k == 4 && cls == kStructClass && field_len > 0) elements *= n / field_len;         // x number of fields
-      if ((t & 0xFFFF) == kMiMatrix && (t >> 16) == 0) Matrix(read, p + 8, p + 8 + n, depth + 1, base, inside);
+      if ((t & 0xFFFF) == kMiMatrix && (t >> 16) == 0) Matrix(read, p + 8, p + 8 + n, depth + 1, inside);
       p = next;
     }
     // Every element of a cell, struct or object is a matrix of its own (8 bytes at least).
     if ((cls == kCellClass || cls == kStructClass || cls == kObjectClass) &&
         elements > static_cast<long double>(end - begin) / 8.0L)
       throw InputError(fmt::format("{}: corrupt: the cell or struct at {} claims {:.0f} elements, more than its {} "
-                                   "bytes can hold", path, Where(begin, base, inside), static_cast<double>(elements),
+                                   "bytes can hold", path, Where(begin, inside), static_cast<double>(elements),
                                    end - begin));
   }
 };
@@ -248,7 +247,7 @@ void CheckMat5Elements(const std::string& path) {
       throw InputError(fmt::format(
           "{}: truncated: the data element at byte {} declares {} bytes, the file ends after {}", path,
           pos, bytes, size - pos - 8));
-    if (type == kMiMatrix) walk.Matrix(file, pos + 8, pos + 8 + bytes, 0, 0, "");
+    if (type == kMiMatrix) walk.Matrix(file, pos + 8, pos + 8 + bytes, 0, "");
     if (type == kMiCompressed) {
       // Inflate (deflate expands at most 1032:1) and walk the elements inside.
       std::vector<unsigned char> packed(bytes);
@@ -283,7 +282,7 @@ void CheckMat5Elements(const std::string& path) {
         if (q + 8 + n > plain.size())
           throw InputError(fmt::format("{}: corrupt: the element at byte {} of {} declares {} bytes, {} are there",
                                        path, q, inside, n, plain.size() - q - 8));
-        if (t == kMiMatrix) walk.Matrix(mem, q + 8, q + 8 + n, 0, 0, inside);
+        if (t == kMiMatrix) walk.Matrix(mem, q + 8, q + 8 + n, 0, inside);
         q += 8 + (std::uint64_t{n} + 7) / 8 * 8;
       }
     }
