@@ -51,9 +51,10 @@ struct Options {
   std::string firmware = "host";  ///< host: ugv-firmware; qemu: the Cortex-M4F image in QEMU
   std::string firmware_image;     ///< qemu: the image (default: the build's mcu/ugv_fw_mps2.elf)
   int qemu_icount = -1;           ///< qemu: -icount shift=N (-1: off, the host's clock)
-  int qemu_nice = -10;            ///< qemu: its niceness (0: the caller's)
-  bool qemu_nice_given = false;
+  std::optional<int> qemu_nice;   ///< qemu: its niceness (unset: kQemuNice; 0: the caller's)
 };
+
+constexpr int kQemuNice = -10;  ///< QEMU's default niceness (docs/sitl.md)
 
 // After the companion is killed, listens where it listened and reports when
 // the firmware shows its link-loss failsafe (mode) and zero PWM (servo outputs).
@@ -131,7 +132,7 @@ int RunSitl(const Options& o) {
                                       dir + "/storage", "--shell-port", "0", "--no-terminal", "--seed",
                                       std::to_string(o.sim.seed)};
   int serial_port = 0;
-  if (o.firmware != "qemu" && (o.qemu_icount >= 0 || !o.firmware_image.empty() || o.qemu_nice_given))
+  if (o.firmware != "qemu" && (o.qemu_icount >= 0 || !o.firmware_image.empty() || o.qemu_nice))
     RaiseInputError(o.qemu_icount >= 0          ? "--qemu-icount needs --firmware qemu"
                     : !o.firmware_image.empty() ? "--firmware-image needs --firmware qemu"
                                                 : "--qemu-nice needs --firmware qemu");
@@ -158,9 +159,8 @@ int RunSitl(const Options& o) {
     // therefore runs at a raised priority (nice -10) where permitted (root or
     // CAP_SYS_NICE; otherwise nice(1) notes it in firmware.log and runs it unchanged).
     fw_args.clear();
-    if (o.qemu_nice != 0 && ::access("/usr/bin/nice", X_OK) == 0) {
-      fw_args = {"/usr/bin/nice", "-n", std::to_string(o.qemu_nice)};
-    }
+    const int nice = o.qemu_nice.value_or(kQemuNice);
+    if (nice != 0 && ::access("/usr/bin/nice", X_OK) == 0) fw_args = {"/usr/bin/nice", "-n", std::to_string(nice)};
     const std::vector<std::string> qemu_args = {qemu, "-M", "mps2-an386", "-kernel", image, "-nographic", "-monitor", "none",
                "-semihosting-config", "enable=on,target=native", "-serial",
                fmt::format("tcp:127.0.0.1:{},server=on,wait=off", serial_port)};
@@ -294,11 +294,10 @@ const bool kRegistered = RegisterCommand({
                      "the step times the image prints to firmware.log every 2 s are instruction counts")
           ->check(CLI::Range(0, 10));
       app.add_option("--qemu-nice", o->qemu_nice,
-                     "With --firmware qemu: run QEMU at this niceness (-20 highest, 0 unchanged; a negative value "
-                     "needs root or CAP_SYS_NICE, else it is noted in firmware.log and QEMU runs unchanged)")
-          ->capture_default_str()
-          ->check(CLI::Range(-20, 19))
-          ->each([o](const std::string&) { o->qemu_nice_given = true; });
+                     "With --firmware qemu: run QEMU at this niceness (default -10; -20 highest, 0 unchanged; a "
+                     "negative value needs root or CAP_SYS_NICE, else it is noted in firmware.log and QEMU runs "
+                     "unchanged)")
+          ->check(CLI::Range(-20, 19));
       return [o]() { return RunSitl(*o); };
     },
 });

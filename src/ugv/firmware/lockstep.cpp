@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include "ugv/core/fixed_text.h"
 #include "ugv/firmware/firmware.h"
 #include "ugv/firmware/ram_storage.h"
 #include "ugv/mavlink/link.h"
@@ -163,20 +164,30 @@ class Replay {
     return static_cast<long>(r.length);
   }
 
+  /// An output line "ls T_MS ...", part of the comparison.
   template <class... Args>
   void Line(fmt::format_string<Args...> f, Args&&... args) {
-    char line[192];
-    auto r = fmt::format_to_n(line, sizeof line - 1, "ls {} ", now_ / 1000);
-    r = fmt::format_to_n(r.out, sizeof line - 1 - static_cast<std::size_t>(r.out - line), f, std::forward<Args>(args)...);
-    std::size_t n = static_cast<std::size_t>(r.out - line);
-    line[n++] = '\n';
-    write_(ctx_, line, n);
+    FixedText<192> line;
+    line.Format("ls {} ", now_ / 1000).AppendFormat(f, std::forward<Args>(args)...);
+    Write(line);
     ++lines_;
+  }
+  /// A line outside the comparison (no "ls " prefix).
+  template <class... Args>
+  void Note(fmt::format_string<Args...> f, Args&&... args) {
+    FixedText<192> line;
+    Write(line.Format(f, std::forward<Args>(args)...));
   }
   std::uint64_t lines() const { return lines_; }
   std::uint64_t datagrams_taken() const { return datagrams_taken_; }
 
  private:
+  void Write(const FixedText<192>& line) {
+    char out[194];
+    std::memcpy(out, line.view().data(), line.size());
+    out[line.size()] = '\n';
+    write_(ctx_, out, line.size() + 1);
+  }
   /// The record at *pos of `kind`, skipping others (its end in *end); false at the end.
   bool Next(std::size_t* pos, LockstepRecordKind kind, Record* r, std::size_t* end) const {
     if (*pos == 0) *pos = sizeof kLockstepMagic;
@@ -365,9 +376,7 @@ LockstepResult RunLockstep(std::span<const std::uint8_t> stream, LockstepWrite w
     if (!count_heap) return;
     const std::uint64_t n = hooks->allocations(hooks->context);
     if (n == heap_seen) return;
-    char line[96];
-    const auto r = fmt::format_to_n(line, sizeof line, "heap {} {} +{}\n", replay.now() / 1000, step, n - heap_seen);
-    write(ctx, line, r.size < sizeof line ? r.size : sizeof line);
+    replay.Note("heap {} {} +{}", replay.now() / 1000, step, n - heap_seen);
     heap_seen = n;
   };
   const auto spec = fw.tasks();
@@ -429,11 +438,7 @@ LockstepResult RunLockstep(std::span<const std::uint8_t> stream, LockstepWrite w
   const mav::LinkStats cs = socket.companion_stats();
   replay.Line("sent frames {} companion_rejected {}", socket.sent_frames(),
               cs.dropped_unsigned + cs.dropped_bad_signature + cs.dropped_replayed + cs.dropped_stale);
-  if (count_heap) {
-    char line[64];
-    const auto r = fmt::format_to_n(line, sizeof line, "heap-after-startup {}\n", heap_seen - heap_at_start);
-    write(ctx, line, r.size < sizeof line ? r.size : sizeof line);
-  }
+  if (count_heap) replay.Note("heap-after-startup {}", heap_seen - heap_at_start);
   replay.Line("end");
   result.ok = true;
   result.lines = replay.lines();
