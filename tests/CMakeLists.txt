@@ -33,8 +33,13 @@ foreach(dir IN LISTS test_dirs)
   if(name IN_LIST UGV_SERIAL_TEST_DIRS)
     set(serial TRUE)
   endif()
+  # The sitl tests include the deployed round trip, about 6.5 minutes of recording.
+  set(timeout 600)
+  if(name STREQUAL "sitl")
+    set(timeout 900)
+  endif()
   gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60
-    PROPERTIES LABELS ${name} RUN_SERIAL ${serial})
+    PROPERTIES LABELS ${name} RUN_SERIAL ${serial} TIMEOUT ${timeout})
 endforeach()
 
 # The SHA-256 of MAVLink signing is checked against OpenSSL's.

@@ -68,24 +68,30 @@ std::optional<FirmwareExperiment> RecordOne(client::FirmwareClient& fw, const Pl
   x.mode = "auto";
   x.kind = e.kind;
   x.role = e.validation ? ExperimentRole::kValidation : ExperimentRole::kEstimation;
-  // The slots run on the firmware's clock: row k is taken at the first WHEEL_DISTANCE
-  // stamped at or after T0 + k Ts (the telemetry ticks at 50 Hz, five per 0.1 s slot),
-  // and its command goes out as soon as that sample is here. So every row's wheel speed
-  // is a count difference over one Ts of the firmware's time, and the command changes
-  // at the slot's start, as the twin recording has it.
+  // The slots run on the firmware's clock: slot k starts at T0 + k Ts, one Ts
+  // after the latest sample at the start; its command goes out one slot ahead,
+  // stamped with that time, and the firmware applies it at the actuation tick
+  // nearest it (firmware.h, "Scheduled commands"). Row k is the sample taken at
+  // the slot's start (the telemetry stamps a sample with the time the sensing
+  // task took it), so its wheel speed is a count difference over the previous
+  // slot, under the previous command, as the twin recording has it. The host's
+  // latency only has to stay below one Ts.
   const client::Telemetry at_start = fw.telemetry();
   if (!at_start.wheel_distance) {
     out.stopped_by = fmt::format("{}: no WHEEL_DISTANCE from the firmware", e.name);
     return std::nullopt;
   }
   client::WheelDistanceSample prev = *at_start.wheel_distance;
-  const std::uint64_t t0_us = prev.time_us;
   const auto ts_us = static_cast<std::uint64_t>(std::llround(ts * 1e6));
+  const std::uint64_t t0_us = prev.time_us + ts_us;
+  auto slot_us = [&](std::size_t k) { return t0_us + k * ts_us; };
+  // Half a sensing period (10 ms) of slack: the sensing task wakes a little late.
+  constexpr std::uint64_t kSlackUs = 5'000;
+  fw.SendPwm(e.pwm_us[0].first, e.pwm_us[0].second, slot_us(0));
   double last_l = 0.0, last_r = 0.0;
   bool whole = true;
   for (std::size_t k = 0; k < e.pwm_us.size(); ++k) {
-    // Half a telemetry tick of slack: the stamps jitter by the firmware's scheduling.
-    const std::uint64_t due_us = t0_us + k * ts_us - (k > 0 ? 10'000 : 0);
+    const std::uint64_t due_us = slot_us(k) - kSlackUs;
     fw.WaitFor(
         [&](const client::Telemetry& t) {
           return !problem(t).empty() || (t.wheel_distance && t.wheel_distance->time_us >= due_us);
@@ -99,9 +105,9 @@ std::optional<FirmwareExperiment> RecordOne(client::FirmwareClient& fw, const Pl
       break;
     }
     const client::WheelDistanceSample now = *t.wheel_distance;
-    const double delay_s = 1e-6 * static_cast<double>(now.time_us - std::min(now.time_us, t0_us + k * ts_us));
+    const double delay_s = 1e-6 * static_cast<double>(now.time_us - std::min(now.time_us, slot_us(k)));
     timing.worst_s = std::max(timing.worst_s, delay_s);
-    timing.late += delay_s > o.late_slot_s;
+    bool late = delay_s > o.late_slot_s;
     out.max_command_lag_s =
         std::max(out.max_command_lag_s, std::chrono::duration<double>(Steady::now() - now.received).count());
     if (now.time_us > prev.time_us) {
@@ -116,7 +122,14 @@ std::optional<FirmwareExperiment> RecordOne(client::FirmwareClient& fw, const Pl
     x.pwm_right_us.push_back(e.pwm_us[k].second);
     x.omega_left_rad_s.push_back(last_l);
     x.omega_right_rad_s.push_back(last_r);
-    fw.SendPwm(e.pwm_us[k].first, e.pwm_us[k].second);
+    if (k + 1 < e.pwm_us.size()) {
+      // Late too when the firmware's clock, as the newest sample shows it, has
+      // already passed the next slot: that command applies on arrival.
+      const auto newest = fw.telemetry().wheel_distance;
+      late = late || (newest && newest->time_us + kSlackUs >= slot_us(k + 1));
+      fw.SendPwm(e.pwm_us[k + 1].first, e.pwm_us[k + 1].second, slot_us(k + 1));
+    }
+    timing.late += late;
   }
   fw.SendPwm(0.0, 0.0);
   if (!whole) return std::nullopt;

@@ -3,8 +3,9 @@
 // as on the twin) run through a firmware over MAVLink with the firmware client
 // (docs/data.md, "Recording through the firmware"): arm, SYS_RUN_AUTO, each
 // experiment from rest with its PWM commands at Ts slots of the firmware's own
-// clock (the WHEEL_DISTANCE stamps), the wheel speeds over each slot, a stop between
-// experiments, safe and disarmed at the end.
+// clock (the WHEEL_DISTANCE stamps; each command sent one slot ahead, stamped for
+// its slot's start, so the host's latency does not move it), the wheel speeds over
+// each slot, a stop between experiments, safe and disarmed at the end.
 
 #include <atomic>
 #include <cstdint>
@@ -32,8 +33,9 @@ struct FirmwareRecordingOptions {
   double rest_timeout_s = 20.0;
   double telemetry_timeout_s = 1.0;  ///< no telemetry this long = link lost: the recording stops
   /// A slot is late when its WHEEL_DISTANCE sample is stamped more than this after the
-  /// slot's start (the host fell behind the firmware's clock: the row's wheel speed and
-  /// the command's start are off by as much).
+  /// slot's start, or when its command could only go out after the slot began (the
+  /// host fell behind the firmware's clock: the row's wheel speed and the command's
+  /// start are off by as much).
   double late_slot_s = 0.03;
   /// An experiment with more than this fraction of late slots is recorded again ...
   double max_late_fraction = 0.01;

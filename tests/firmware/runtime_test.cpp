@@ -131,6 +131,102 @@ TEST(FirmwareActuation, AutoModeAppliesThePwmCommand) {
   EXPECT_TRUE(WaitUntil([&] { return rig.fw().sensors().truth.x_m > 0.01; }, 2.0));
 }
 
+namespace {
+
+mav::SetActuatorControlTarget Pwm(double left_us, double right_us, std::uint64_t time_usec) {
+  mav::SetActuatorControlTarget act;
+  act.controls[0] = static_cast<float>(left_us / 20000.0);
+  act.controls[1] = static_cast<float>(right_us / 20000.0);
+  act.target_system = 1;
+  act.time_usec = time_usec;
+  return act;
+}
+
+// Polls the actuation until its left PWM is `left_us`; the uptime of the first
+// tick seen with it (a 1 ms poll sees every 10 ms tick), or -1 on a timeout.
+std::int64_t FirstTickWith(Rig& rig, double left_us, double timeout_s) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (std::chrono::steady_clock::now() < end) {
+    const ActuationData a = rig.fw().actuation();
+    if (a.pwm_left_us == left_us) return a.time_us;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return -1;
+}
+
+Rig& ArmedInAuto(Rig& rig) {
+  rig.StartHeartbeats();
+  EXPECT_TRUE(rig.fw().Arm().ok);
+  EXPECT_TRUE(rig.fw().Request(FsmEvent::kSelectAuto));
+  return rig;
+}
+
+}  // namespace
+
+// A command stamped ahead of the uptime is held for its time and applied at the
+// actuation tick nearest it (within half the 10 ms period), not on arrival.
+TEST(FirmwareActuation, AScheduledCommandAppliesAtItsTime) {
+  Rig rig("scheduled");
+  ArmedInAuto(rig);
+  const std::int64_t at = rig.fw().uptime_us() + 250'000;
+  rig.peer().Send(Pwm(9000, 9500, static_cast<std::uint64_t>(at)));
+  const std::int64_t applied = FirstTickWith(rig, 9000.0, 2.0);
+  ASSERT_GE(applied, 0) << "never applied";
+  EXPECT_GE(applied, at - 5'000);
+  EXPECT_LE(applied, at + 50'000);  // the host may wake the tick late under load
+  EXPECT_EQ(rig.fw().actuation().pwm_right_us, 9500.0);
+}
+
+// Stamps that are not a time ahead on the firmware's clock apply at once:
+// 0, the past, Unix time, more than kMaxScheduleAheadUs ahead.
+TEST(FirmwareActuation, OtherStampsApplyAtOnce) {
+  Rig rig("stamps");
+  ArmedInAuto(rig);
+  const char* const what[] = {"0", "the past", "Unix time", "too far ahead"};
+  for (int i = 0; i < 4; ++i) {
+    const std::int64_t now = rig.fw().uptime_us();
+    const std::uint64_t stamps[] = {0, static_cast<std::uint64_t>(std::max<std::int64_t>(1, now - 200'000)),
+                                    1'700'000'000'000'000ULL,
+                                    static_cast<std::uint64_t>(now + kMaxScheduleAheadUs + 100'000)};
+    const double pwm = 2000.0 + 1000.0 * i;
+    rig.peer().Send(Pwm(pwm, pwm, stamps[i]));
+    const std::int64_t applied = FirstTickWith(rig, pwm, 2.0);
+    ASSERT_GE(applied, 0) << what[i];
+    EXPECT_LT(applied, now + 200'000) << what[i] << ": applied at once, not at the stamp";
+  }
+}
+
+// One pending command: an immediate one cancels it; a newer scheduled one replaces it.
+TEST(FirmwareActuation, AnImmediateCommandCancelsThePendingOne) {
+  Rig rig("cancel");
+  ArmedInAuto(rig);
+  rig.peer().Send(Pwm(9000, 9000, static_cast<std::uint64_t>(rig.fw().uptime_us() + 300'000)));
+  rig.peer().Send(Pwm(5000, 5000, 0));
+  ASSERT_GE(FirstTickWith(rig, 5000.0, 1.0), 0);
+  const std::int64_t later = rig.fw().uptime_us() + 450'000;
+  EXPECT_LT(FirstTickWith(rig, 9000.0, 0.5), 0) << "the cancelled command was applied";
+  rig.peer().Send(Pwm(7000, 7000, static_cast<std::uint64_t>(rig.fw().uptime_us() + 300'000)));
+  rig.peer().Send(Pwm(8000, 8000, static_cast<std::uint64_t>(rig.fw().uptime_us() + 100'000)));
+  ASSERT_GE(FirstTickWith(rig, 8000.0, 1.0), 0);
+  EXPECT_LT(FirstTickWith(rig, 7000.0, 0.5), 0) << "the replaced command was applied";
+  EXPECT_GT(rig.fw().uptime_us(), later);
+}
+
+// An auto command does not outlive RUN_AUTO: after a disarm, a new RUN_AUTO
+// starts at PWM 0 until the client commands again.
+TEST(FirmwareActuation, ANewRunAutoStartsFromZeroNotTheLastCommand) {
+  Rig rig("fresh_auto");
+  ArmedInAuto(rig);
+  rig.peer().Send(Pwm(9000, 9000, 0));
+  ASSERT_GE(FirstTickWith(rig, 9000.0, 1.0), 0);
+  ASSERT_TRUE(rig.fw().Request(FsmEvent::kSelectSafe));
+  rig.fw().Disarm();
+  ASSERT_TRUE(WaitUntil([&] { return rig.fw().actuation().pwm_left_us == 0.0; }, 1.0));
+  ASSERT_TRUE(rig.fw().Arm().ok);
+  ASSERT_TRUE(rig.fw().Request(FsmEvent::kSelectAuto));
+  EXPECT_LT(FirstTickWith(rig, 9000.0, 0.3), 0) << "the previous run's command drove the new one";
+}
+
 TEST(FirmwareFailsafe, LinkLossStopsMotorsWithinTimeoutPlus50ms) {
   FirmwareOptions fo;
   fo.link_timeout_s = 0.3;

@@ -50,18 +50,19 @@ TEST(RecordThroughFirmware, ShortProtocolMatchesTheTwinRecordingAndTheLogsImport
     ASSERT_EQ(x.samples(), y.samples());
     // The same commands, sample for sample.
     EXPECT_EQ((x.u - y.u).cwiseAbs().maxCoeff(), 0.0) << x.name;
-    // The wheel speeds: the same twin driven in real time (its own sensor noise, and
-    // each command sent when the process gets the CPU) against the twin stepped
-    // exactly. With the commands on time the difference is 0.7 % (constant PWM) and
-    // 1.9 % (joystick) of the signal's RMS (measured); a command sent 50-90 ms late —
-    // this 2-core machine at load 7-10 — shifts a step by a sample and the difference
-    // to 4-18 %. Within 30 %: a wrong sign, unit or side fails.
+    // The wheel speeds: the same twin driven in real time against the twin stepped
+    // exactly. Each command is stamped for its slot's start and applied then by the
+    // firmware, so what is left is the encoders' quantisation (a count more or less
+    // in a row: 0.17 rad/s): measured 3.5 % of the RMS on the slow constant-PWM
+    // experiment, 1.1 % on the joystick one. A slot the host misses (more than one
+    // Ts late) is recorded again; within 20 %: a wrong sign, unit, side or a
+    // command shifted by a sample fails.
     const double rms = std::sqrt(y.y.squaredNorm() / static_cast<double>(y.y.size()));
     const double diff = std::sqrt((x.y - y.y).squaredNorm() / static_cast<double>(y.y.size()));
     std::printf("[ measured ] %s: wheel speed RMS %.3f rad/s, firmware vs direct RMS difference %.3f rad/s\n",
                 x.name.c_str(), rms, diff);
     EXPECT_GT(rms, 0.3) << x.name << ": the robot moved";
-    EXPECT_LT(diff, 0.30 * rms) << x.name;
+    EXPECT_LT(diff, 0.20 * rms) << x.name;
   }
   // The firmware is left safe and disarmed; its own logs of the drive import.
   ASSERT_EQ(fw.Stop(), 0);

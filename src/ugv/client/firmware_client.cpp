@@ -185,16 +185,17 @@ void FirmwareClient::Send(const mav::Message& m) {
 
 void FirmwareClient::SendDrive(const mav::Message& m, bool zero) {
   mav::Message out = m;
-  if (zero) ZeroDrive(&out);
-  if (auto* a = std::get_if<mav::SetActuatorControlTarget>(&out)) {
-    a->time_usec = static_cast<std::uint64_t>(
-        std::chrono::duration_cast<std::chrono::microseconds>(SteadyClock::now().time_since_epoch()).count());
+  if (zero) {
+    ZeroDrive(&out);
+    // A stop is never scheduled.
+    if (auto* a = std::get_if<mav::SetActuatorControlTarget>(&out)) a->time_usec = 0;
   }
   Send(out);
 }
 
-void FirmwareClient::SendPwm(double l, double r) {
+void FirmwareClient::SendPwm(double l, double r, std::uint64_t at_uptime_us) {
   mav::SetActuatorControlTarget a;
+  a.time_usec = at_uptime_us;
   a.controls[0] = static_cast<float>(l / kPwmFullScale_us);
   a.controls[1] = static_cast<float>(r / kPwmFullScale_us);
   a.group_mlx = 0;

@@ -186,8 +186,11 @@ class FirmwareClient {
   /// Zero drive command, SYS_SAFE, disarm (each with the given ACK timeout and attempts).
   StopResult Stop(double ack_timeout_s = -1.0, int attempts = -1);
 
-  /// SET_ACTUATOR_CONTROL_TARGET (controls = PWM / 20000) now; the keep-alive's command.
-  void SendPwm(double pwm_left_us, double pwm_right_us);
+  /// SET_ACTUATOR_CONTROL_TARGET (controls = PWM / 20000), sent now; the keep-alive's
+  /// command. at_uptime_us = 0 applies it at once; a time on the firmware's clock
+  /// (its uptime, as the telemetry stamps, at most 0.5 s ahead) has the firmware
+  /// apply it then (firmware.h, "Scheduled commands"; repeats keep the time).
+  void SendPwm(double pwm_left_us, double pwm_right_us, std::uint64_t at_uptime_us = 0);
   /// MANUAL_CONTROL (x = throttle, r = steering, -1000..1000) now; the keep-alive's command.
   void SendManualControl(std::int16_t x, std::int16_t r);
   /// Repeats the last drive command every keepalive_period_s (see the header comment).

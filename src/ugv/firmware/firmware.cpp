@@ -481,6 +481,14 @@ void Firmware::SensingStep(std::int64_t now) {
 
 // --- Actuation and the link-loss failsafe. ---
 
+void Firmware::PromoteDueCommand(CommandData& c, std::int64_t now) {
+  if (c.pending_at_us == 0 || now < c.pending_at_us) return;
+  c.auto_pwm_left_us = c.pending_pwm_left_us;
+  c.auto_pwm_right_us = c.pending_pwm_right_us;
+  c.auto_time_us = now;
+  c.pending_at_us = 0;
+}
+
 void Firmware::ActuationStep(std::int64_t now) {
   const std::int64_t timeout_us = static_cast<std::int64_t>(options_.link_timeout_s * 1e6);
   std::int64_t& last_wake = actuation_last_wake_us_;
@@ -493,9 +501,21 @@ void Firmware::ActuationStep(std::int64_t now) {
     }
     last_wake = now;
 
-    const CommandData c = data_.commands();
     bool armed = commander_.armed();
     FsmState st = state();
+    // A scheduled command due at this tick (the nearest one to its time) takes
+    // over; outside RUN_AUTO no auto command survives to a later RUN_AUTO.
+    const std::int64_t half_period = static_cast<std::int64_t>(5e5 / options_.actuation_rate_hz);
+    CommandData c;
+    data_.UpdateCommands([&](CommandData& d) {
+      if (armed && st == FsmState::kRunAuto) {
+        PromoteDueCommand(d, now + half_period);
+      } else {
+        d.auto_pwm_left_us = d.auto_pwm_right_us = 0.0;
+        d.pending_at_us = 0;
+      }
+      c = d;
+    });
     if (armed && IsRunning(st) && (c.last_link_us == 0 || now - c.last_link_us > timeout_us)) {
       // Link loss: stop first, then report.
       hal_.pwm->Write(0.0, 0.0);
@@ -605,11 +625,25 @@ void Firmware::HandleMessage(const mav::FrameView& f, const mav::Message& m) {
     const double l = static_cast<double>(act->controls[0]) * 20000.0;
     const double r = static_cast<double>(act->controls[1]) * 20000.0;
     if (!std::isfinite(l) || !std::isfinite(r)) return;  // a bad command is not a valid command
+    const double left = std::clamp(std::round(l), -options_.max_pwm_us, options_.max_pwm_us);
+    const double right = std::clamp(std::round(r), -options_.max_pwm_us, options_.max_pwm_us);
+    // Stamped ahead of the uptime (and not too far): held for its time.
+    const std::int64_t uptime = now - start_us_;
+    const bool later = act->time_usec > static_cast<std::uint64_t>(std::max<std::int64_t>(0, uptime)) &&
+                       act->time_usec <= static_cast<std::uint64_t>(uptime + kMaxScheduleAheadUs);
     data_.UpdateCommands([&](CommandData& c) {
-      c.auto_pwm_left_us = std::clamp(std::round(l), -options_.max_pwm_us, options_.max_pwm_us);
-      c.auto_pwm_right_us = std::clamp(std::round(r), -options_.max_pwm_us, options_.max_pwm_us);
-      c.auto_time_us = now;
       c.last_link_us = now;
+      if (later) {
+        PromoteDueCommand(c, now);  // a pending one whose time has come is not lost
+        c.pending_pwm_left_us = left;
+        c.pending_pwm_right_us = right;
+        c.pending_at_us = start_us_ + static_cast<std::int64_t>(act->time_usec);
+      } else {
+        c.auto_pwm_left_us = left;
+        c.auto_pwm_right_us = right;
+        c.auto_time_us = now;
+        c.pending_at_us = 0;
+      }
     });
   }
 }
@@ -751,8 +785,10 @@ void Firmware::SendTelemetry(std::int64_t now_us, int tick) {
     SendFrame(ss);
   }
   if (s.seq == 0) return;  // no sensor sample yet: nothing true to report
+  // The samples carry the time the sensing task took them.
+  const auto sample_us = static_cast<std::uint64_t>(std::max<std::int64_t>(0, s.time_us));
   mav::HighresImu imu;
-  imu.time_usec = t_us;
+  imu.time_usec = sample_us;
   for (int i = 0; i < 3; ++i) {
     imu.acc_m_s2[static_cast<std::size_t>(i)] = static_cast<float>(s.imu.accel_m_s2[i]);
     imu.gyro_rad_s[static_cast<std::size_t>(i)] = static_cast<float>(s.imu.gyro_rad_s[i]);
@@ -761,14 +797,14 @@ void Firmware::SendTelemetry(std::int64_t now_us, int tick) {
   imu.fields_updated = 0x1FF;  // acc, gyro, mag (bits 0-8)
   SendFrame(imu);
   mav::WheelDistance wd;
-  wd.time_usec = t_us;
+  wd.time_usec = sample_us;
   wd.count = 2;
   const double cpr = s.encoders.counts_per_rev > 0 ? s.encoders.counts_per_rev : 1.0;
   wd.distance_m[0] = static_cast<double>(s.encoders.left_counts) * 2 * std::numbers::pi / cpr * options_.wheel_radius_m;
   wd.distance_m[1] = static_cast<double>(s.encoders.right_counts) * 2 * std::numbers::pi / cpr * options_.wheel_radius_m;
   SendFrame(wd);
   mav::UgvMagHeading mh;
-  mh.time_usec = t_us;
+  mh.time_usec = sample_us;
   mh.calibrated = s.mag_calibrated ? 1 : 0;
   mh.heading_rad = static_cast<float>(s.mag_heading_rad);
   mh.mag_x_ut = static_cast<float>(s.mag_cal_x_ut);
@@ -776,7 +812,7 @@ void Firmware::SendTelemetry(std::int64_t now_us, int tick) {
   SendFrame(mh);
   if (s.truth_valid) {
     mav::UgvTruth t;
-    t.time_usec = t_us;
+    t.time_usec = sample_us;
     t.x_m = static_cast<float>(s.truth.x_m);
     t.y_m = static_cast<float>(s.truth.y_m);
     t.psi_rad = static_cast<float>(s.truth.psi_rad);

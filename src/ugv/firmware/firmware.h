@@ -30,6 +30,15 @@
 //              mounts it. FirmwareOptions::storage_enabled = false runs without
 //              any storage instead (no logging, calibration kept in memory).
 // The sensing and actuation loops do not allocate after start-up.
+//
+// Scheduled commands: a SET_ACTUATOR_CONTROL_TARGET whose time_usec lies ahead
+// of the firmware's uptime by at most kMaxScheduleAheadUs is held and applied
+// at the actuation tick nearest that time (one pending command: a newer one
+// replaces it, an immediate one cancels it); any other stamp (0, past, Unix
+// time, far ahead) applies at the next tick. Telemetry samples (HIGHRES_IMU,
+// WHEEL_DISTANCE, mag heading, truth) carry the uptime at which the sensing
+// task took them, so a client can time its commands on the firmware's clock
+// (`ugv record --firmware` does: every command starts at its slot's sample).
 
 #include <array>
 #include <atomic>
@@ -54,6 +63,9 @@
 #include "ugv/navigation/mag_calibration.h"
 
 namespace ugv::firmware {
+
+/// The furthest ahead a scheduled command may be stamped (µs of uptime).
+inline constexpr std::int64_t kMaxScheduleAheadUs = 500'000;
 
 struct FirmwareOptions {
   double sensing_rate_hz = 100.0;
@@ -130,6 +142,8 @@ class Firmware {
   /// One period of sensing / actuation at monotonic time now_us.
   void SensingStep(std::int64_t now_us);
   void ActuationStep(std::int64_t now_us);
+  /// A pending scheduled command due by `now` (monotonic) becomes the auto command.
+  static void PromoteDueCommand(CommandData& c, std::int64_t now);
   /// One read of the link (waits up to timeout_ms; 0 polls) and its messages.
   void ReceiveStep(int timeout_ms);
   /// Sends the outbox, then telemetry when due; returns the monotonic time the

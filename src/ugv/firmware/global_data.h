@@ -38,6 +38,11 @@ struct ActuationData {
 struct CommandData {
   double auto_pwm_left_us = 0.0, auto_pwm_right_us = 0.0;
   std::int64_t auto_time_us = 0;
+  /// A SET_ACTUATOR_CONTROL_TARGET stamped for later (firmware.h, "Scheduled
+  /// commands"): applied at the actuation tick nearest `pending_at_us`
+  /// (monotonic time); 0 = none.
+  double pending_pwm_left_us = 0.0, pending_pwm_right_us = 0.0;
+  std::int64_t pending_at_us = 0;
   double manual_forward = 0.0, manual_yaw = 0.0;  ///< -1..1 (MANUAL_CONTROL x, r / 1000)
   std::int64_t manual_time_us = 0;
   std::int64_t last_link_us = 0;  ///< last valid HEARTBEAT or command; 0 = never

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <mutex>
+#include <numbers>
 
 namespace ugv::firmware {
 
@@ -14,14 +15,20 @@ TwinWorld::TwinWorld(TwinParams params, std::uint64_t seed, Clock& clock)
 
 void TwinWorld::SetPwm(double left_us, double right_us) {
   std::lock_guard lock(mutex_);
+  // The old command holds up to now: the new one starts here, not at the last sample.
+  if (left_us != pwm_left_us_ || right_us != pwm_right_us_) AdvanceLocked(0);
   pwm_left_us_ = left_us;
   pwm_right_us_ = right_us;
 }
 
 void TwinWorld::Advance() {
   std::lock_guard lock(mutex_);
+  AdvanceLocked(1000);
+}
+
+void TwinWorld::AdvanceLocked(std::int64_t min_step_us) {
   const std::int64_t now = clock_.MonotonicUs();
-  if (now - last_us_ >= 1000) {
+  if (now - last_us_ > 0 && now - last_us_ >= min_step_us) {
     // A stalled process must not integrate one huge step.
     const double dt = std::min(0.2, static_cast<double>(now - last_us_) * 1e-6);
     twin_.Step(pwm_left_us_, pwm_right_us_, dt);
@@ -48,11 +55,23 @@ bool TwinEncoders::Read(EncoderReading& out) {
   if (w_.offline(SensorKind::kEncoders)) return false;
   TwinSensors s;
   w_.Sample(&s, nullptr);
+  const int cpr = w_.params().encoder_counts_per_rev;
+  if (have_previous_ && s.time_s > previous_time_s_) {
+    const double per_count = 2.0 * std::numbers::pi / cpr / (s.time_s - previous_time_s_);
+    left_rad_s_ = static_cast<double>(s.encoder_left_counts - previous_left_) * per_count;
+    right_rad_s_ = static_cast<double>(s.encoder_right_counts - previous_right_) * per_count;
+  }
+  if (!have_previous_ || s.time_s > previous_time_s_) {
+    previous_left_ = s.encoder_left_counts;
+    previous_right_ = s.encoder_right_counts;
+    previous_time_s_ = s.time_s;
+    have_previous_ = true;
+  }
   out.left_counts = s.encoder_left_counts;
   out.right_counts = s.encoder_right_counts;
-  out.left_rad_s = s.encoder_speed.left_rad_s;
-  out.right_rad_s = s.encoder_speed.right_rad_s;
-  out.counts_per_rev = w_.params().encoder_counts_per_rev;
+  out.left_rad_s = left_rad_s_;
+  out.right_rad_s = right_rad_s_;
+  out.counts_per_rev = cpr;
   return true;
 }
 

@@ -7,7 +7,8 @@
 // from the previous integration to now with the PWM last written (reads within
 // 1 ms share one sample), so sensing, actuation and the twin stay consistent
 // without a task of their own; Advance() lets a scheduler integrate it outside
-// the firmware's steps.
+// the firmware's steps. A new PWM first integrates up to now with the old one,
+// so each command holds from the moment it is written (zero-order hold).
 
 #include <atomic>
 #include <cstdint>
@@ -41,6 +42,7 @@ class TwinWorld {
   DevastatorTwin twin_;
   double pwm_left_us_ = 0.0, pwm_right_us_ = 0.0;
   std::int64_t last_us_ = 0;
+  void AdvanceLocked(std::int64_t min_step_us);
   std::atomic<bool> offline_[3] = {false, false, false};
 };
 
@@ -54,9 +56,14 @@ class TwinPwm final : public PwmOut {
 class TwinEncoders final : public Encoders {
  public:
   explicit TwinEncoders(TwinWorld& w) : w_(w) {}
+  /// Counts, and the speed as their difference since the previous read over
+  /// the time between the reads (as an encoder driver measures it).
   bool Read(EncoderReading& out) override;
  private:
   TwinWorld& w_;
+  bool have_previous_ = false;
+  std::int64_t previous_left_ = 0, previous_right_ = 0;
+  double previous_time_s_ = 0.0, left_rad_s_ = 0.0, right_rad_s_ = 0.0;
 };
 class TwinImu final : public Imu {
  public:
