@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <tuple>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -326,24 +327,30 @@ int RunDeployed(const Options& o) {
   PrintSummary("NARX fits: fit on data recorded through ugv-firmware on the digital twin (synthetic) by\n"
                "`ugv record --firmware`; thesis fit on real robot data. Not the same data: compare with care.",
                "through the firmware", id, runs, &sitl);
-  // The round trip: the same protocol through the firmware and directly on the twin.
+  // The round trip: the same protocol through the firmware and directly on the twin,
+  // by the validation fits of one-step prediction and of the free run.
   json round_trip;
-  double worst = 0.0;
   const auto& vf = id["validation"]["outputs"];
   const auto& vt = id_twin["validation"]["outputs"];
-  for (std::size_t i = 0; i < vf.size() && i < vt.size(); ++i) {
-    const std::string name = vf[i]["name"].get<std::string>();
-    const bool both = vf[i]["fit_simulation_pct"].is_number() && vt[i]["fit_simulation_pct"].is_number();
-    const double d = both ? vf[i]["fit_simulation_pct"].get<double>() - vt[i]["fit_simulation_pct"].get<double>() : NAN;
-    if (both) worst = std::max(worst, std::abs(d));
-    round_trip[name] = {{"through_firmware_pct", vf[i]["fit_simulation_pct"]},
-                        {"direct_twin_pct", vt[i]["fit_simulation_pct"]},
-                        {"difference_pp", both ? json(d) : json(nullptr)}};
-    fmt::print(fmt::runtime(kRow), fmt::format("round trip {} (validation free run)", name),
-               fmt::format("{} / {} direct", Pct(vf[i], "fit_simulation_pct"), Pct(vt[i], "fit_simulation_pct")),
-               both ? fmt::format("difference {:+.2f} points", d) : std::string("-"));
+  for (const auto& [key, label, worst_key] :
+       {std::tuple{"fit_prediction_pct", "one-step", "max_abs_prediction_difference_pp"},
+        std::tuple{"fit_simulation_pct", "free run", "max_abs_difference_pp"}}) {
+    double worst = 0.0;
+    for (std::size_t i = 0; i < vf.size() && i < vt.size(); ++i) {
+      const std::string name = vf[i]["name"].get<std::string>();
+      const bool both = vf[i][key].is_number() && vt[i][key].is_number();
+      const double d = both ? vf[i][key].get<double>() - vt[i][key].get<double>() : NAN;
+      if (both) worst = std::max(worst, std::abs(d));
+      json& entry = std::string(key) == "fit_simulation_pct" ? round_trip[name] : round_trip[name]["prediction"];
+      entry["through_firmware_pct"] = vf[i][key];
+      entry["direct_twin_pct"] = vt[i][key];
+      entry["difference_pp"] = both ? json(d) : json(nullptr);
+      fmt::print(fmt::runtime(kRow), fmt::format("round trip {} (validation {})", name, label),
+                 fmt::format("{} / {} direct", Pct(vf[i], key), Pct(vt[i], key)),
+                 both ? fmt::format("difference {:+.2f} points", d) : std::string("-"));
+    }
+    round_trip[worst_key] = worst;
   }
-  round_trip["max_abs_difference_pp"] = worst;
   WriteSummaryJson(dir, id, runs, &sitl,
                    {{"deployed", true}, {"identify_twin", id_twin}, {"round_trip", round_trip},
                     {"protocol", {{"samples", o.samples}, {"experiments", o.experiments}, {"seed", o.seed}}}});

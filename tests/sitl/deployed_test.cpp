@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -60,24 +61,24 @@ TEST(DeployedDemo, ShortProtocolRecordsThroughTheFirmwareIdentifiesAndFliesTheMo
   EXPECT_THAT(j["sitl"]["simulation"]["plant"].get<std::string>(), HasSubstr("narx_from_firmware.json"));
 }
 
-// The round trip (issue "the thesis's workflow on the deployed stack"): the
-// protocol of the bundled dataset (data/devastator: 4 + 1 constant-PWM and 4 + 2
-// joystick experiments of 2400 samples) recorded through ugv-firmware at 8 x real
-// time and directly on the twin; the thesis preset identified from each; their
-// validation free-run fits agree within 3 percentage points per wheel.
-//
-// Why this protocol and not the short one above: the datasets differ only by the
-// encoders' quantisation (a count more or less in a row, about 1 % of the RMS
-// speed), and the preset's 1160 parameters turn that into a spread of the free-run
-// fit of up to 20 points on 1000 estimation samples and up to 30 points (an
-// occasional outlier) on 2400, but about 1 point on the 19200 here
-// (docs/deployed.md, "Round trip, measured"). About 6.5 minutes.
-TEST(DeployedDemo, TheBundledProtocolThroughTheFirmwareIdentifiesWithinThreePointsOfTheTwin) {
+// The round trip: the protocol of the bundled dataset (data/devastator: 4 + 1
+// constant-PWM and 4 + 2 joystick experiments of 2400 samples) recorded through
+// ugv-firmware at 8 x real time and directly on the twin, the thesis preset
+// identified from each. The two datasets differ only by the encoders' quantisation
+// (a count more or less in a row, about 1 % of the RMS speed), so what the
+// identification makes of them must agree: the validation one-step fits within
+// 3 percentage points per wheel, the free-run fits within 5. The free run gets
+// the wider bound because the preset's free-run fit has a spread of its own: on
+// this protocol 1 % of noise on the same data moves it over 3.6 points (92.0 -
+// 95.6 % left, scripts/fit-spread.py; the one-step fit over 0.6), on shorter ones
+// far more (docs/deployed.md, "the thesis preset's spread"). About 6.5 minutes.
+TEST(DeployedDemo, TheBundledProtocolThroughTheFirmwareIdentifiesAsTheTwinRecordingDoes) {
   const fs::path dir = fs::path(::testing::TempDir()) / ("ugv_roundtrip_" + std::to_string(getpid()));
   fs::remove_all(dir);
   const auto r = ugv::testing_cli::RunUgv(
       "demo --deployed --time-scale 8 --samples 2400 --experiments 4,1,4,2 --out " + dir.string());
   ASSERT_TRUE(r.status == 0 || r.status == 3) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("round trip omega_left_rad_s (validation one-step)"));
   std::ifstream in(dir / "summary.json");
   nlohmann::json j;
   ASSERT_NO_THROW(in >> j) << "no summary.json in " << dir;
@@ -85,12 +86,16 @@ TEST(DeployedDemo, TheBundledProtocolThroughTheFirmwareIdentifiesWithinThreePoin
   EXPECT_THAT(manifest, HasSubstr("complete: true"));
   const auto& rt = j["round_trip"];
   for (const char* wheel : {"omega_left_rad_s", "omega_right_rad_s"}) {
-    ASSERT_TRUE(rt[wheel]["difference_pp"].is_number()) << rt.dump(2);
-    EXPECT_LE(std::abs(rt[wheel]["difference_pp"].get<double>()), 3.0)
-        << wheel << ": through the firmware " << rt[wheel]["through_firmware_pct"] << " %, directly "
-        << rt[wheel]["direct_twin_pct"] << " % (" << dir << ")";
+    const auto& pred = rt[wheel]["prediction"];
+    const auto& free = rt[wheel];
+    ASSERT_TRUE(pred["difference_pp"].is_number() && free["difference_pp"].is_number()) << rt.dump(2);
+    std::printf("[ measured ] %s: one-step %.2f / %.2f %% direct, free run %.2f / %.2f %% direct\n", wheel,
+                pred["through_firmware_pct"].get<double>(), pred["direct_twin_pct"].get<double>(),
+                free["through_firmware_pct"].get<double>(), free["direct_twin_pct"].get<double>());
+    EXPECT_LE(std::abs(pred["difference_pp"].get<double>()), 3.0) << wheel << " (" << dir << ")";
+    EXPECT_LE(std::abs(free["difference_pp"].get<double>()), 5.0) << wheel << " (" << dir << ")";
     // Both are good models, not two equally poor ones.
-    EXPECT_GT(rt[wheel]["direct_twin_pct"].get<double>(), 90.0) << rt.dump(2);
+    EXPECT_GT(free["direct_twin_pct"].get<double>(), 90.0) << rt.dump(2);
   }
   EXPECT_TRUE(j["sitl"]["success"].get<bool>()) << j["sitl"].dump();
   fs::remove_all(dir);
