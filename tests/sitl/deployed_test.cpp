@@ -63,7 +63,7 @@ TEST(DeployedDemo, ShortProtocolRecordsThroughTheFirmwareIdentifiesAndFliesTheMo
 
 // The round trip: the protocol of the bundled dataset (data/devastator: 4 + 1
 // constant-PWM and 4 + 2 joystick experiments of 2400 samples) recorded through
-// ugv-firmware at 8 x real time and directly on the twin, the thesis preset
+// ugv-firmware at 16 x real time and directly on the twin, the thesis preset
 // identified from each. The two datasets differ only by the encoders' quantisation
 // (a count more or less in a row, about 1 % of the RMS speed), so what the
 // identification makes of them must agree: the validation one-step fits within
@@ -71,12 +71,12 @@ TEST(DeployedDemo, ShortProtocolRecordsThroughTheFirmwareIdentifiesAndFliesTheMo
 // the wider bound because the preset's free-run fit has a spread of its own: on
 // this protocol 1 % of noise on the same data moves it over 3.6 points (92.0 -
 // 95.6 % left, scripts/fit-spread.py; the one-step fit over 0.6), on shorter ones
-// far more (docs/deployed.md, "the thesis preset's spread"). About 6.5 minutes.
+// far more (docs/deployed.md, "the thesis preset's spread"). About 3.5 minutes.
 TEST(DeployedDemo, TheBundledProtocolThroughTheFirmwareIdentifiesAsTheTwinRecordingDoes) {
   const fs::path dir = fs::path(::testing::TempDir()) / ("ugv_roundtrip_" + std::to_string(getpid()));
   fs::remove_all(dir);
   const auto r = ugv::testing_cli::RunUgv(
-      "demo --deployed --time-scale 8 --samples 2400 --experiments 4,1,4,2 --out " + dir.string());
+      "demo --deployed --time-scale 16 --samples 2400 --experiments 4,1,4,2 --out " + dir.string());
   ASSERT_TRUE(r.status == 0 || r.status == 3) << r.err;
   EXPECT_THAT(r.out, HasSubstr("round trip omega_left_rad_s (validation one-step)"));
   std::ifstream in(dir / "summary.json");
