@@ -437,7 +437,10 @@ const bool kRegistered = RegisterCommand({
       app.add_option("--preset", o->preset,
                      "thesis: na=[1 0;0 1] nb=[2 2;2 2] nk=[1 0;0 1], wavenet 77/87 units");
       app.add_option("--focus", o->focus, "prediction or simulation (default: prediction)");
-      app.add_option("--seed", o->seed, "Seed of the initialisation")->capture_default_str();
+      app.add_option("--seed", o->seed,
+                     "Seed of the initialisation: the sigmoid network's random candidate units and the "
+                     "grey-box starts (wavelet networks and polynomials do not depend on it)")
+          ->capture_default_str();
       app.add_option("--max-iterations", o->max_iterations,
                      "Levenberg-Marquardt iterations (0: none)")
           ->capture_default_str()
