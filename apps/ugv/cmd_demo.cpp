@@ -17,12 +17,12 @@
 
 #include <algorithm>
 #include <chrono>
-#include <tuple>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <tuple>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -332,16 +332,18 @@ int RunDeployed(const Options& o) {
   json round_trip;
   const auto& vf = id["validation"]["outputs"];
   const auto& vt = id_twin["validation"]["outputs"];
-  for (const auto& [key, label, worst_key] :
-       {std::tuple{"fit_prediction_pct", "one-step", "max_abs_prediction_difference_pp"},
-        std::tuple{"fit_simulation_pct", "free run", "max_abs_difference_pp"}}) {
+  // The free run's entries stay at the top of each wheel (the summary's format before
+  // the one-step ones were added), the one-step ones under "prediction".
+  for (const auto& [key, label, worst_key, nested] :
+       {std::tuple{"fit_prediction_pct", "one-step", "max_abs_prediction_difference_pp", true},
+        std::tuple{"fit_simulation_pct", "free run", "max_abs_difference_pp", false}}) {
     double worst = 0.0;
     for (std::size_t i = 0; i < vf.size() && i < vt.size(); ++i) {
       const std::string name = vf[i]["name"].get<std::string>();
       const bool both = vf[i][key].is_number() && vt[i][key].is_number();
       const double d = both ? vf[i][key].get<double>() - vt[i][key].get<double>() : NAN;
       if (both) worst = std::max(worst, std::abs(d));
-      json& entry = std::string(key) == "fit_simulation_pct" ? round_trip[name] : round_trip[name]["prediction"];
+      json& entry = nested ? round_trip[name]["prediction"] : round_trip[name];
       entry["through_firmware_pct"] = vf[i][key];
       entry["direct_twin_pct"] = vt[i][key];
       entry["difference_pp"] = both ? json(d) : json(nullptr);

@@ -481,13 +481,18 @@ void Firmware::SensingStep(std::int64_t now) {
 
 // --- Actuation and the link-loss failsafe. ---
 
-void Firmware::PromoteDueCommand(CommandData& c, std::int64_t now) {
+namespace {
+
+// A pending scheduled command due by `now` (monotonic) becomes the auto command.
+void PromoteDueCommand(CommandData& c, std::int64_t now) {
   if (c.pending_at_us == 0 || now < c.pending_at_us) return;
   c.auto_pwm_left_us = c.pending_pwm_left_us;
   c.auto_pwm_right_us = c.pending_pwm_right_us;
   c.auto_time_us = now;
   c.pending_at_us = 0;
 }
+
+}  // namespace
 
 void Firmware::ActuationStep(std::int64_t now) {
   const std::int64_t timeout_us = static_cast<std::int64_t>(options_.link_timeout_s * 1e6);

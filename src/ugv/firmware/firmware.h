@@ -142,8 +142,6 @@ class Firmware {
   /// One period of sensing / actuation at monotonic time now_us.
   void SensingStep(std::int64_t now_us);
   void ActuationStep(std::int64_t now_us);
-  /// A pending scheduled command due by `now` (monotonic) becomes the auto command.
-  static void PromoteDueCommand(CommandData& c, std::int64_t now);
   /// One read of the link (waits up to timeout_ms; 0 polls) and its messages.
   void ReceiveStep(int timeout_ms);
   /// Sends the outbox, then telemetry when due; returns the monotonic time the
