@@ -33,7 +33,7 @@ foreach(dir IN LISTS test_dirs)
   if(name IN_LIST UGV_SERIAL_TEST_DIRS)
     set(serial TRUE)
   endif()
-  # The sitl tests include the deployed round trip, about 6.5 minutes of recording.
+  # The sitl tests include the deployed round trip, about 3.5 minutes of recording.
   set(timeout 600)
   if(name STREQUAL "sitl")
     set(timeout 900)

@@ -56,12 +56,12 @@ bool TwinEncoders::Read(EncoderReading& out) {
   TwinSensors s;
   w_.Sample(&s, nullptr);
   const int cpr = w_.params().encoder_counts_per_rev;
-  if (have_previous_ && s.time_s > previous_time_s_) {
-    const double per_count = 2.0 * std::numbers::pi / cpr / (s.time_s - previous_time_s_);
-    left_rad_s_ = static_cast<double>(s.encoder_left_counts - previous_left_) * per_count;
-    right_rad_s_ = static_cast<double>(s.encoder_right_counts - previous_right_) * per_count;
-  }
   if (!have_previous_ || s.time_s > previous_time_s_) {
+    if (have_previous_) {
+      const double per_count = 2.0 * std::numbers::pi / cpr / (s.time_s - previous_time_s_);
+      left_rad_s_ = static_cast<double>(s.encoder_left_counts - previous_left_) * per_count;
+      right_rad_s_ = static_cast<double>(s.encoder_right_counts - previous_right_) * per_count;
+    }
     previous_left_ = s.encoder_left_counts;
     previous_right_ = s.encoder_right_counts;
     previous_time_s_ = s.time_s;
