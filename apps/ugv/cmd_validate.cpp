@@ -8,7 +8,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
 
@@ -19,7 +18,7 @@
 #include "ugv/core/files.h"
 #include "ugv/sysid/csv.h"
 #include "ugv/sysid/data_source.h"
-#include "ugv/sysid/greybox_file.h"
+#include "ugv/sysid/identify.h"
 #include "ugv/sysid/metrics.h"
 #include "ugv/sysid/model_file.h"
 #include "ugv/sysid/residuals.h"
@@ -69,66 +68,15 @@ void Plot(const std::string& dir, const std::string& stem, const std::string& bo
   if (RunGnuplot(dir, stem + ".gp", script)) files.push_back(dir + "/" + png);
 }
 
-/// A saved model as validate sees it: ARX/NARX or grey-box behind one face.
-struct LoadedModel {
-  std::string description, structure;
-  int parameters = 0;
-  std::vector<Channel> inputs, outputs;
-  double sample_time_s = 0.0;
-  Eigen::Index skip = 0;  ///< initial samples not scored (max_lag)
-  std::function<DatasetMetrics(const Dataset&)> metrics;
-  std::function<ResidualAnalysis(const Dataset&)> residuals;
-  /// One-step predictions and free runs of one experiment (as the metrics score them).
-  std::function<std::pair<Eigen::MatrixXd, Eigen::MatrixXd>(const Experiment&)> runs;
-};
-
-LoadedModel LoadAnyModel(const std::string& path) {
-  LoadedModel m;
-  if (ModelFileStructure(path) == "greybox") {
-    auto g = std::make_shared<const GreyboxModel>(LoadGreyboxModel(path));
-    m.description = g->Describe();
-    m.structure = "greybox";
-    m.parameters = g->num_free();
-    m.inputs = g->inputs();
-    m.outputs = g->outputs();
-    m.sample_time_s = g->sample_time_s();
-    m.metrics = [g](const Dataset& d) { return EvaluateGreybox(*g, d); };
-    m.residuals = [g](const Dataset& d) {
-      return AnalyseResiduals(GreyboxResidualSegments(*g, d), d.inputs(), d.outputs());
-    };
-    // An output-error model predicts by its free run.
-    m.runs = [g](const Experiment& x) {
-      const Eigen::MatrixXd sim = g->Simulate(x);
-      return std::make_pair(sim, sim);
-    };
-    return m;
-  }
-  auto n = std::make_shared<const NarxModel>(LoadModel(path));
-  m.description = n->Describe();
-  m.structure = n->structure() == ModelStructure::kArx ? "arx" : "narx";
-  m.parameters = n->num_parameters();
-  m.inputs = n->inputs();
-  m.outputs = n->outputs();
-  m.sample_time_s = n->sample_time_s();
-  m.skip = n->layout().max_lag();
-  m.metrics = [n](const Dataset& d) { return EvaluateModel(*n, d, /*score_held_inputs=*/true); };
-  m.residuals = [n](const Dataset& d) { return AnalyseResiduals(*n, d); };
-  m.runs = [n](const Experiment& x) {
-    return std::make_pair(n->Predict(x.u, x.y),
-                          n->Simulate(x.u, x.y.topRows(n->layout().max_lag())));
-  };
-  return m;
-}
-
 // Per experiment and output: measured vs free-run simulated output against time
 // (compare_<output>_<experiment>.{csv,png}).
-void WriteComparePlots(const std::string& dir, const LoadedModel& model, const Dataset& data,
+void WriteComparePlots(const std::string& dir, const IdentifiedModel& model, const Dataset& data,
                        const std::string& role, std::vector<std::string>& files) {
-  const Eigen::Index lag = model.skip;
+  const Eigen::Index lag = model.initial_samples();
   for (const auto& x : data.experiments()) {
     const Eigen::Index n = x.samples() - lag;
     if (n <= 0) continue;
-    const auto [pred, sim] = model.runs(x);
+    const auto [pred, sim] = model.Run(x);
     std::vector<double> t_s(static_cast<std::size_t>(x.samples()));
     for (Eigen::Index k = 0; k < x.samples(); ++k)
       t_s[static_cast<std::size_t>(k)] =
@@ -230,28 +178,29 @@ void WriteResidualPlots(const std::string& dir, const ResidualAnalysis& r, const
 }
 
 int Run(Options& o) {
-  const LoadedModel model = LoadAnyModel(o.model);
+  const std::unique_ptr<IdentifiedModel> loaded = LoadIdentifiedModel(o.model);
+  const IdentifiedModel& model = *loaded;
   DataSource source = o.data.Resolve();
   // A CSV / .mat file is read by the model's channel names unless told otherwise.
   const std::string ext = std::filesystem::path(source.path).extension().string();
   if (ext != ".yaml" && ext != ".yml") {
     if (source.inputs.empty())
-      for (const auto& c : model.inputs) source.inputs.push_back(c.name);
+      for (const auto& c : model.inputs()) source.inputs.push_back(c.name);
     if (source.outputs.empty())
-      for (const auto& c : model.outputs) source.outputs.push_back(c.name);
+      for (const auto& c : model.outputs()) source.outputs.push_back(c.name);
   }
   const RoleSplit data = LoadDataSource(source);
-  CheckChannels(model.inputs, model.outputs, data.estimation, o.model, o.allow_channel_rename,
+  CheckChannels(model.inputs(), model.outputs(), data.estimation, o.model, o.allow_channel_rename,
                 "--allow-channel-rename");
-  if (std::abs(data.estimation.sample_time_s() - model.sample_time_s) >
-      1e-9 * model.sample_time_s)
+  if (std::abs(data.estimation.sample_time_s() - model.sample_time_s()) >
+      1e-9 * model.sample_time_s())
     throw InputError(fmt::format("{}: the model's sample time is {} s, the data's {} s", o.model,
-                                 model.sample_time_s, data.estimation.sample_time_s()));
+                                 model.sample_time_s(), data.estimation.sample_time_s()));
   if (!o.plots_dir.empty()) MakePlotDir(o.plots_dir);
-  const DatasetMetrics est = model.metrics(data.estimation);
+  const DatasetMetrics est = model.Evaluate(data.estimation);
   const bool has_val = !data.validation.empty();
   DatasetMetrics val;
-  if (has_val) val = model.metrics(data.validation);
+  if (has_val) val = model.Evaluate(data.validation);
   WarnDiverged("validate", est, "estimation");
   if (has_val) WarnDiverged("validate", val, "validation");
   RejectNonFiniteMetrics(est, "estimation", o.model);
@@ -260,7 +209,7 @@ int Run(Options& o) {
   // estimation data stands in only when there is nothing else.
   const std::string role = has_val ? "validation" : "estimation";
   const Dataset& analysed = has_val ? data.validation : data.estimation;
-  const ResidualAnalysis resid = model.residuals(analysed);
+  const ResidualAnalysis resid = model.Residuals(analysed);
   std::vector<std::string> files;
   if (!o.plots_dir.empty()) {
     WriteComparePlots(o.plots_dir, model, analysed, role, files);
@@ -274,13 +223,13 @@ int Run(Options& o) {
                         {"residuals", residuals},
                         {"plots", files},
                         {"model",
-                         {{"description", model.description},
-                          {"structure", model.structure},
-                          {"parameters", model.parameters},
+                         {{"description", model.Describe()},
+                          {"structure", model.structure()},
+                          {"parameters", model.num_parameters()},
                           {"file", o.model}}}};
     fmt::print("{}\n", j.dump(2));
   } else {
-    fmt::print("{}\n", model.description);
+    fmt::print("{}\n", model.Describe());
     fmt::print("{}", FormatMetrics("estimation", est));
     if (has_val) fmt::print("{}", FormatMetrics("validation", val));
     fmt::print("{}", FormatResiduals("residuals, " + role + " data", resid));

@@ -10,6 +10,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "ugv/core/text.h"
+
 namespace ugv::cli {
 
 /// Runs the parsed command; returns the process exit status.
@@ -26,10 +28,15 @@ struct Command {
 bool RegisterCommand(Command c);
 const std::vector<Command>& Commands();
 
-/// Parses "a,b,c" into integers/doubles; throws InputError naming the flag.
-std::vector<int> ParseIntList(const std::string& text, const std::string& flag);
-std::vector<double> ParseDoubleList(const std::string& text, const std::string& flag);
-std::vector<std::string> SplitList(const std::string& text);
+/// The arguments after `ugv` as given (set by main before a command runs):
+/// what a command records as the command line that made its output.
+const std::vector<std::string>& CommandArgs();
+void SetCommandArgs(std::vector<std::string> args);
+
+/// "a,b,c" lists (ugv/core/text.h); the flag is the `where` of their messages.
+using ::ugv::ParseDoubleList;
+using ::ugv::ParseIntList;
+using ::ugv::SplitList;
 
 /// "TITLE:\n  name1   summary1\n  name2   summary2\n" (names aligned): the
 /// choices of a registry for a command's help footer.

@@ -66,18 +66,6 @@ void AddDataFlags(CLI::App& app, DataFlags& f) {
       ->each([&d](const std::string&) { d.preprocess_given.clip_outliers = true; });
 }
 
-void RejectNonFiniteMetrics(const DatasetMetrics& m, const std::string& data_name,
-                            const std::string& model_name) {
-  const std::vector<std::string> bad = NonFiniteMetrics(m);
-  if (bad.empty()) return;
-  std::string list;
-  for (const auto& b : bad) list += (list.empty() ? "" : "; ") + b;
-  throw InputError(fmt::format(
-      "{}: on the {} data the model's outputs are not finite numbers ({}): its parameters "
-      "overflow on this data",
-      model_name, data_name, list));
-}
-
 void WarnDiverged(const std::string& command, const DatasetMetrics& m,
                   const std::string& data_name) {
   for (const auto& name : DivergedOutputs(m))

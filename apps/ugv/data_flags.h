@@ -22,10 +22,6 @@ struct DataFlags {
 /// --val-outputs, --detrend, --lowpass and --clip-outliers.
 void AddDataFlags(CLI::App& app, DataFlags& flags);
 
-/// Throws InputError listing the non-finite metrics (NonFiniteMetrics) of the
-/// model on `data_name` data, naming `model_name`.
-void RejectNonFiniteMetrics(const DatasetMetrics& m, const std::string& data_name,
-                            const std::string& model_name);
 
 /// One stderr warning per output whose free run on `data_name` data diverged.
 void WarnDiverged(const std::string& command, const DatasetMetrics& m,

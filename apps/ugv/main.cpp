@@ -29,18 +29,15 @@ bool RegisterCommand(Command c) {
 }
 const std::vector<Command>& Commands() { return Registry(); }
 
-std::vector<std::string> SplitList(const std::string& text) {
-  std::vector<std::string> out;
-  std::size_t start = 0;
-  while (start <= text.size()) {
-    const std::size_t comma = text.find(',', start);
-    const std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-    if (!item.empty()) out.push_back(item);
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
-  return out;
+namespace {
+std::vector<std::string>& Args() {
+  static std::vector<std::string> args;
+  return args;
 }
+}  // namespace
+
+const std::vector<std::string>& CommandArgs() { return Args(); }
+void SetCommandArgs(std::vector<std::string> args) { Args() = std::move(args); }
 
 std::string ChoiceTable(const std::string& title,
                         const std::vector<std::pair<std::string, std::string>>& rows) {
@@ -49,42 +46,6 @@ std::string ChoiceTable(const std::string& title,
   std::string s = title + ":\n";
   for (const auto& r : rows) s += fmt::format("  {:<{}}  {}\n", r.first, width, r.second);
   return s;
-}
-
-std::vector<int> ParseIntList(const std::string& text, const std::string& flag) {
-  std::vector<int> out;
-  for (const auto& item : SplitList(text)) {
-    std::size_t used = 0;
-    int v = 0;
-    try {
-      v = std::stoi(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != item.size() || item.empty())
-      throw InputError(fmt::format("{}: '{}' is not an integer", flag, item));
-    out.push_back(v);
-  }
-  if (out.empty()) throw InputError(fmt::format("{}: expected a comma-separated list of integers", flag));
-  return out;
-}
-
-std::vector<double> ParseDoubleList(const std::string& text, const std::string& flag) {
-  std::vector<double> out;
-  for (const auto& item : SplitList(text)) {
-    std::size_t used = 0;
-    double v = 0;
-    try {
-      v = std::stod(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != item.size() || item.empty()) throw InputError(fmt::format("{}: '{}' is not a number", flag, item));
-    if (!std::isfinite(v)) throw InputError(fmt::format("{}: '{}' is not a finite number", flag, item));
-    out.push_back(v);
-  }
-  if (out.empty()) throw InputError(fmt::format("{}: expected a comma-separated list of numbers", flag));
-  return out;
 }
 
 }  // namespace ugv::cli
@@ -175,6 +136,7 @@ int main(int argc, char** argv) {
                  args[0].c_str(), names.c_str());
     return kExitUsage;
   }
+  SetCommandArgs(args);
   // CLI11 parses a reversed vector.
   std::vector<std::string> reversed(args.rbegin(), args.rend());
   CLI::App* active = nullptr;

@@ -7,7 +7,7 @@
 //     using Entry = std::shared_ptr<const Shape>;
 //     static constexpr const char* kWhat = "shape";            // for messages
 //     static std::string NameOf(const Entry& e) { return e->name(); }
-//     static void Check(const Entry& e) {}                     // throws InputError
+//     static void Check(const Entry& e, const std::vector<Entry>& registered) {}  // throws
 //     static std::vector<Entry> BuiltIn();                     // the explicit list
 //   };
 //   Registry<ShapeTraits>::Get().Add(entry);
@@ -41,7 +41,7 @@ class Registry {
   }
 
   /// Throws InputError for an empty name, a name already registered, or what
-  /// Traits::Check refuses.
+  /// Traits::Check (given the entry, optionally also the entries so far) refuses.
   void Add(Entry entry) {
     std::lock_guard<std::mutex> lock(mutex_);
     AddLocked(std::move(entry));
@@ -93,7 +93,12 @@ class Registry {
     for (const Entry& x : entries_)
       if (Traits::NameOf(x) == name)
         throw InputError(fmt::format("{} '{}' is already registered", Traits::kWhat, name));
-    Traits::Check(e);
+    // Check sees the entries registered so far (the registry itself is not
+    // usable from there while it builds its built-in list).
+    if constexpr (requires { Traits::Check(e, entries_); })
+      Traits::Check(e, entries_);
+    else
+      Traits::Check(e);
     entries_.push_back(std::move(e));
   }
 

@@ -12,15 +12,15 @@
 
 namespace ugv {
 
-std::vector<ModelFamily> DefaultFamilies(const NarxFitOptions& base) {
-  std::vector<ModelFamily> f;
+std::vector<CandidateFamily> DefaultFamilies(const NarxFitOptions& base) {
+  std::vector<CandidateFamily> f;
   f.push_back({"arx", ModelStructure::kArx, base});
-  ModelFamily poly{"polynomial", ModelStructure::kNarx, base};
+  CandidateFamily poly{"polynomial", ModelStructure::kNarx, base};
   poly.fit.nonlinearity = NonlinearityType::kPolynomial;
   poly.fit.focus = Focus::kSimulation;
   f.push_back(poly);
   for (NonlinearityType t : {NonlinearityType::kSigmoidnet, NonlinearityType::kWavenet}) {
-    ModelFamily net{ToString(t), ModelStructure::kNarx, base};
+    CandidateFamily net{ToString(t), ModelStructure::kNarx, base};
     net.fit.nonlinearity = t;
     net.fit.focus = Focus::kSimulation;
     net.fit.units.clear();
@@ -29,7 +29,7 @@ std::vector<ModelFamily> DefaultFamilies(const NarxFitOptions& base) {
   return f;
 }
 
-FamilyChoice ChooseFamilyStructure(const Dataset& data, const ModelFamily& family,
+FamilyChoice ChooseFamilyStructure(const Dataset& data, const CandidateFamily& family,
                                    const OrderSearch& search) {
   FamilyChoice c;
   c.family = family;
@@ -84,7 +84,7 @@ NarxModel FitChosen(const Dataset& data, const FamilyChoice& c, const OrderSearc
   return FitNarx(data, c.orders, c.family.fit, summary);
 }
 
-AutoResult IdentifyAuto(const Dataset& est, const std::vector<ModelFamily>& families,
+AutoResult IdentifyAuto(const Dataset& est, const std::vector<CandidateFamily>& families,
                         const OrderSearch& search, double holdout_fraction) {
   OrderSearch s = search;
   s.holdout_fraction = holdout_fraction;
@@ -92,7 +92,7 @@ AutoResult IdentifyAuto(const Dataset& est, const std::vector<ModelFamily>& fami
   int best = -1;
   double best_score = -std::numeric_limits<double>::infinity();
   std::vector<FamilyChoice> choices;
-  for (const ModelFamily& family : families) {
+  for (const CandidateFamily& family : families) {
     if (family.fit.progress)
       family.fit.progress({"auto " + family.name, 0, static_cast<int>(r.table.size()) + 1, 0.0});
     FamilyScore score;

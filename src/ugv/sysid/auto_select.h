@@ -22,7 +22,7 @@
 namespace ugv {
 
 /// One family's procedure: orders searched within `search`, then the fit.
-struct ModelFamily {
+struct CandidateFamily {
   std::string name;  ///< "arx", "polynomial", "sigmoidnet", "wavenet"
   ModelStructure structure = ModelStructure::kNarx;
   NarxFitOptions fit;  ///< nonlinearity, focus, degree, ...
@@ -30,7 +30,7 @@ struct ModelFamily {
 
 /// The families tried by default, with `base` supplying seed, threads,
 /// iterations, interrupt and progress.
-std::vector<ModelFamily> DefaultFamilies(const NarxFitOptions& base);
+std::vector<CandidateFamily> DefaultFamilies(const NarxFitOptions& base);
 
 struct FamilyScore {
   std::string family;
@@ -50,13 +50,13 @@ struct AutoResult {
 
 /// A family's structure choice on `data` and its hold-out score.
 struct FamilyChoice {
-  ModelFamily family;  ///< with the choices fixed (units, degree, terms, ...)
+  CandidateFamily family;  ///< with the choices fixed (units, degree, terms, ...)
   NarxOrders orders;
   double holdout_fit_pct = 0.0;
   std::string description;
   std::optional<PolynomialChoice> polynomial;  ///< the polynomial search's choice
 };
-FamilyChoice ChooseFamilyStructure(const Dataset& data, const ModelFamily& family,
+FamilyChoice ChooseFamilyStructure(const Dataset& data, const CandidateFamily& family,
                                    const OrderSearch& search);
 
 /// Fits a chosen structure on `data`.
@@ -64,7 +64,7 @@ NarxModel FitChosen(const Dataset& data, const FamilyChoice& choice, const Order
                     FitSummary* summary = nullptr);
 
 /// Throws InputError when no family gives a bounded model.
-AutoResult IdentifyAuto(const Dataset& estimation, const std::vector<ModelFamily>& families,
+AutoResult IdentifyAuto(const Dataset& estimation, const std::vector<CandidateFamily>& families,
                         const OrderSearch& search, double holdout_fraction = 0.25);
 
 }  // namespace ugv

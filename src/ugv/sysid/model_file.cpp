@@ -10,7 +10,7 @@
 
 #include "ugv/core/error.h"
 #include "ugv/core/files.h"
-#include "ugv/sysid/greybox_file.h"
+#include "ugv/sysid/identify.h"
 
 namespace ugv {
 namespace {
@@ -316,14 +316,9 @@ WheelSpeeds ModelPlant::Step(const PwmCommand& cmd) {
 
 PlantModelFactory LoadPlantModelFactory(const std::string& path) {
   try {
-    if (ModelFileStructure(path) == "greybox") {
-      auto model = std::make_shared<const GreyboxModel>(LoadGreyboxModel(path));
-      GreyboxPlant check(*model);  // refuses channels that are not a plant's
-      return [model]() -> std::unique_ptr<PlantModel> { return std::make_unique<GreyboxPlant>(*model); };
-    }
-    auto model = std::make_shared<const NarxModel>(LoadModel(path));
-    ModelPlant check(*model);
-    return [model]() -> std::unique_ptr<PlantModel> { return std::make_unique<ModelPlant>(*model); };
+    std::shared_ptr<const IdentifiedModel> model = LoadIdentifiedModel(path);
+    model->MakePlant();  // refuses channels that are not a plant's
+    return [model]() { return model->MakePlant(); };
   } catch (const InputError& e) {
     const std::string what = e.what();
     if (what.rfind(path, 0) == 0) throw;

@@ -2,83 +2,66 @@
 
 #include <fmt/format.h>
 
-#include <deque>
-#include <mutex>
+#include <memory>
 #include <ostream>
 
 #include "ugv/core/error.h"
+#include "ugv/core/registry.h"
 #include "ugv/sysid/polynomial.h"
 #include "ugv/sysid/sigmoidnet.h"
 #include "ugv/sysid/wavenet.h"
 
 namespace ugv {
 
-class NonlinearityRegistry {
- public:
-  struct Entry {
-    std::string name;  ///< stable: NonlinearityType views it
-    const NonlinearityKind* kind = nullptr;
-  };
-
-  static NonlinearityRegistry& Get() {
-    static NonlinearityRegistry registry;
-    return registry;
-  }
-
-  void Add(std::unique_ptr<NonlinearityKind> kind) {
-    UGV_DEMAND(kind != nullptr);
-    std::lock_guard<std::mutex> lock(mutex_);
-    AddLocked(*kind);
-    owned_.push_back(std::move(kind));
-  }
-
-  const Entry* Find(std::string_view name) const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    for (const Entry& e : entries_)
-      if (e.name == name) return &e;
-    return nullptr;
-  }
-
-  std::vector<NonlinearityType> Types() const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    std::vector<NonlinearityType> out;
-    for (const Entry& e : entries_) out.push_back(NonlinearityType(e.name));
-    return out;
-  }
-
-  static NonlinearityType TypeOf(const Entry& e) { return NonlinearityType(e.name); }
-
- private:
-  NonlinearityRegistry() {
-    // The built-in families, in the order help texts list them: one line
-    // each (and the #include of the family's header above).
-    AddLocked(WaveletNetworkKind());
-    AddLocked(SigmoidNetworkKind());
-    AddLocked(LinearMapKind());
-    AddLocked(PolynomialMapKind());
-  }
-
-  void AddLocked(const NonlinearityKind& kind) {
-    const std::string name = kind.name();
-    if (name.empty()) throw InputError("a nonlinearity family needs a name");
-    for (const Entry& e : entries_)
-      if (e.name == name)
-        throw InputError(fmt::format("nonlinearity '{}' is already registered", name));
-    entries_.push_back({name, &kind});
-  }
-
-  mutable std::mutex mutex_;
-  std::deque<Entry> entries_;  // a deque: entries never move
-  std::vector<std::unique_ptr<NonlinearityKind>> owned_;
+// A registered family: its name (stable: NonlinearityType views it) and the family.
+struct NonlinearityEntry {
+  std::string name;
+  std::shared_ptr<const NonlinearityKind> kind;
 };
 
+class NonlinearityRegistry {
+ public:
+  struct Traits {
+    using Entry = std::shared_ptr<const NonlinearityEntry>;
+    static constexpr const char* kWhat = "nonlinearity";
+    static std::string NameOf(const Entry& e) { return e->name; }
+    static void Check(const Entry& e) { UGV_DEMAND(e != nullptr && e->kind != nullptr); }
+    // The built-in families, in the order help texts list them: one line
+    // each (and the #include of the family's header above).
+    static std::vector<Entry> BuiltIn() {
+      return {Static(WaveletNetworkKind()), Static(SigmoidNetworkKind()), Static(LinearMapKind()),
+              Static(PolynomialMapKind())};
+    }
+    static Entry Static(const NonlinearityKind& kind) {
+      // The built-in families are function-local statics: not owned here.
+      return Make(std::shared_ptr<const NonlinearityKind>(&kind, [](const NonlinearityKind*) {}));
+    }
+    static Entry Make(std::shared_ptr<const NonlinearityKind> kind) {
+      auto e = std::make_shared<NonlinearityEntry>();
+      e->name = kind->name();
+      e->kind = std::move(kind);
+      return e;
+    }
+  };
+  using Entries = Registry<Traits>;
+
+  static NonlinearityType TypeOf(const NonlinearityEntry& e) { return NonlinearityType(e.name); }
+};
+
+namespace {
+
+using Entries = NonlinearityRegistry::Entries;
+
+}  // namespace
+
 void RegisterNonlinearity(std::unique_ptr<NonlinearityKind> kind) {
-  NonlinearityRegistry::Get().Add(std::move(kind));
+  UGV_DEMAND(kind != nullptr);
+  Entries::Get().Add(NonlinearityRegistry::Traits::Make(std::move(kind)));
 }
 
 const NonlinearityKind* FindNonlinearityKind(std::string_view name) {
-  const auto* e = NonlinearityRegistry::Get().Find(name);
-  return e ? e->kind : nullptr;
+  const auto e = Entries::Get().Find(name);
+  return e ? (*e)->kind.get() : nullptr;
 }
 
 const NonlinearityKind& KindOf(NonlinearityType t) {
@@ -88,14 +71,17 @@ const NonlinearityKind& KindOf(NonlinearityType t) {
 }
 
 NonlinearityType NonlinearityType::Named(std::string_view name, const std::string& where) {
-  if (const auto* e = NonlinearityRegistry::Get().Find(name))
-    return NonlinearityRegistry::TypeOf(*e);
+  if (const auto e = Entries::Get().Find(name)) return NonlinearityRegistry::TypeOf(**e);
   throw InputError(fmt::format("{}: '{}' is not one of {}", where, name, NonlinearityTypeList()));
 }
 
 std::ostream& operator<<(std::ostream& os, NonlinearityType t) { return os << t.name(); }
 
-std::vector<NonlinearityType> AllNonlinearityTypes() { return NonlinearityRegistry::Get().Types(); }
+std::vector<NonlinearityType> AllNonlinearityTypes() {
+  std::vector<NonlinearityType> out;
+  for (const auto& e : Entries::Get().All()) out.push_back(NonlinearityRegistry::TypeOf(*e));
+  return out;
+}
 
 NonlinearityType ParseNonlinearityType(const std::string& text, const std::string& where) {
   return NonlinearityType::Named(text, where);

@@ -1,0 +1,97 @@
+#include "ugv/core/text.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <stdexcept>
+
+#include "ugv/core/error.h"
+
+namespace ugv {
+namespace {
+
+// Whole-string conversion: std::stoi / std::stod stop at the first character
+// they cannot read; `used` tells whether anything was left.
+template <typename T, typename Convert>
+bool ReadWhole(const std::string& item, Convert convert, T* out) {
+  std::size_t used = 0;
+  try {
+    *out = convert(item, &used);
+  } catch (const std::exception&) {
+    return false;
+  }
+  return !item.empty() && used == item.size();
+}
+
+bool ReadInt(const std::string& s, int* v) {
+  return ReadWhole<int>(s, [](const std::string& x, std::size_t* u) { return std::stoi(x, u); }, v);
+}
+
+bool ReadInt64(const std::string& s, long long* v) {
+  return ReadWhole<long long>(
+      s, [](const std::string& x, std::size_t* u) { return std::stoll(x, u); }, v);
+}
+
+bool ReadDouble(const std::string& s, double* v) {
+  return ReadWhole<double>(
+      s, [](const std::string& x, std::size_t* u) { return std::stod(x, u); }, v);
+}
+
+}  // namespace
+
+std::vector<std::string> SplitList(const std::string& text) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t comma = text.find(',', start);
+    const std::string item =
+        text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    if (!item.empty()) out.push_back(item);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return out;
+}
+
+std::vector<int> ParseIntList(const std::string& text, const std::string& where) {
+  std::vector<int> out;
+  for (const auto& item : SplitList(text)) {
+    int v = 0;
+    if (!ReadInt(item, &v)) throw InputError(fmt::format("{}: '{}' is not an integer", where, item));
+    out.push_back(v);
+  }
+  if (out.empty())
+    throw InputError(fmt::format("{}: expected a comma-separated list of integers", where));
+  return out;
+}
+
+std::vector<double> ParseDoubleList(const std::string& text, const std::string& where) {
+  std::vector<double> out;
+  for (const auto& item : SplitList(text)) out.push_back(ParseDouble(item, where));
+  if (out.empty())
+    throw InputError(fmt::format("{}: expected a comma-separated list of numbers", where));
+  return out;
+}
+
+int ParseInt(const std::string& text, const std::string& where) {
+  int v = 0;
+  if (!ReadInt(text, &v)) throw InputError(fmt::format("{}: '{}' is not an integer", where, text));
+  return v;
+}
+
+long long ParseInt64(const std::string& text, const std::string& where) {
+  long long v = 0;
+  if (!ReadInt64(text, &v))
+    throw InputError(fmt::format("{}: '{}' is not an integer", where, text));
+  return v;
+}
+
+double ParseDouble(const std::string& text, const std::string& where) {
+  double v = 0.0;
+  if (!ReadDouble(text, &v)) throw InputError(fmt::format("{}: '{}' is not a number", where, text));
+  if (!std::isfinite(v))
+    throw InputError(fmt::format("{}: '{}' is not a finite number", where, text));
+  return v;
+}
+
+}  // namespace ugv

@@ -1,0 +1,21 @@
+#pragma once
+// Lists in option values: "a,b,c" split, and read as integers or numbers.
+
+#include <string>
+#include <vector>
+
+namespace ugv {
+
+/// The non-empty items of a comma-separated list ("a,,b" -> {a, b}).
+std::vector<std::string> SplitList(const std::string& text);
+/// "1,2,3" as integers; throws InputError naming `where` for an item that is
+/// not an integer or an empty list.
+std::vector<int> ParseIntList(const std::string& text, const std::string& where);
+/// "0.5,2" as finite numbers; throws InputError naming `where` otherwise.
+std::vector<double> ParseDoubleList(const std::string& text, const std::string& where);
+/// One integer / one finite number; throws InputError naming `where` otherwise.
+int ParseInt(const std::string& text, const std::string& where);
+long long ParseInt64(const std::string& text, const std::string& where);
+double ParseDouble(const std::string& text, const std::string& where);
+
+}  // namespace ugv
