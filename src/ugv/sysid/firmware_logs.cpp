@@ -226,15 +226,11 @@ FirmwareLogImport ExperimentsFromRecords(const std::vector<WheelSpeedLogRecord>&
 
 namespace {
 
-void BuildExperiments(std::vector<SensorRecord> sensors, std::vector<ActuationRecord> actuation,
-                      const FirmwareLogImportOptions& o, const std::string& source, const std::string& kind_prefix,
-                      FirmwareLogImport& out) {
-  AssignSessions(sensors);
-  AssignSessions(actuation);
+constexpr double kTimeEps = 1e-7;
 
-  const double ts = o.sample_time_s, eps = 1e-7;
-  // Each logged encoder speed is the count difference over its own period, from the
-  // previous record on (the first of a session: the log's usual period).
+// Each logged encoder speed is the count difference over its own period, from the
+// previous record on (the first of a session: the log's usual period).
+void SetSensorPeriods(std::vector<SensorRecord>& sensors, double ts) {
   std::vector<double> steps;
   for (std::size_t k = 1; k < sensors.size(); ++k)
     if (sensors[k].session == sensors[k - 1].session && sensors[k].t_s > sensors[k - 1].t_s)
@@ -248,94 +244,110 @@ void BuildExperiments(std::vector<SensorRecord> sensors, std::vector<ActuationRe
     const bool follows = k > 0 && sensors[k].session == sensors[k - 1].session;
     sensors[k].period_s = follows ? sensors[k].t_s - sensors[k - 1].t_s : log_period_s;
   }
-  int count = 0;  // experiments kept, numbered in time order
-  std::size_t sensor_begin = 0;
-  // The rows of one driven stretch [a_first, a_last] of the actuation records.
-  auto emit = [&](std::size_t a_first, std::size_t a_last) {
-    const ActuationRecord& first = actuation[a_first];
-    const std::string mode = first.mode;
-    const double t_end = actuation[a_last].t_s;
-    FirmwareExperiment e;
-    auto close = [&](double at_s) {
-      const double duration = static_cast<double>(e.time_s.size()) * ts;
-      if (!e.time_s.empty() && duration + eps >= o.min_duration_s) {
-        e.name = fmt::format("{}_{:02d}", mode, ++count);
-        e.mode = mode;
-        e.kind = kind_prefix + mode;
-        out.experiments.push_back(std::move(e));
-      } else if (!e.time_s.empty()) {
-        out.notes.push_back(fmt::format("{} stretch at firmware time {:.3f} s: {:.1f} s < the minimum {:.1f} s, left out",
-                                        mode, at_s, duration, o.min_duration_s));
-      }
-      e = FirmwareExperiment{};
-    };
-    std::size_t a = a_first;
-    while (sensor_begin < sensors.size() && (sensors[sensor_begin].session < first.session ||
-                                             (sensors[sensor_begin].session == first.session &&
-                                              sensors[sensor_begin].t_s <= first.t_s - ts + eps)))
-      ++sensor_begin;
-    std::size_t s = sensor_begin;
-    for (long k = 0;; ++k) {
-      const double t = first.t_s + static_cast<double>(k) * ts;
-      if (t > t_end + eps) break;
-      while (a + 1 <= a_last && actuation[a + 1].t_s <= t + eps) ++a;
-      // Wheel speeds over (t - ts, t]: each record weighted by the part of its own period
-      // inside the interval, so a stalled sensor loop (one record covering a longer period)
-      // still gives the count difference over the interval. Records whose period is longer
-      // than max_gap_s are a gap; an interval less than half covered ends the experiment.
-      while (s < sensors.size() && sensors[s].session == first.session && sensors[s].t_s <= t - ts + eps) ++s;
-      double sum_l = 0.0, sum_r = 0.0, covered = 0.0;
-      for (std::size_t j = s; j < sensors.size() && sensors[j].session == first.session &&
-                              sensors[j].t_s - sensors[j].period_s < t - eps;
-           ++j) {
-        if (sensors[j].period_s > o.max_gap_s) continue;
-        const double overlap =
-            std::min(sensors[j].t_s, t) - std::max(sensors[j].t_s - sensors[j].period_s, t - ts);
-        if (overlap <= 0.0) continue;
-        sum_l += overlap * sensors[j].left_rad_s;
-        sum_r += overlap * sensors[j].right_rad_s;
-        covered += overlap;
-      }
-      if (covered < 0.5 * ts) {  // a gap in the sensor log: the stretch ends here, a new one starts after it
-        if (!e.time_s.empty()) out.notes.push_back(fmt::format("gap in the sensor log at firmware time {:.3f} s", t));
-        close(t);
-        continue;
-      }
-      if (e.time_s.empty()) e.time_s.reserve(static_cast<std::size_t>((t_end - t) / ts) + 2);
-      e.time_s.push_back(static_cast<double>(e.time_s.size()) * ts);
-      e.firmware_time_s.push_back(t);
-      e.pwm_left_us.push_back(actuation[a].left_us);
-      e.pwm_right_us.push_back(actuation[a].right_us);
-      e.omega_left_rad_s.push_back(sum_l / covered);
-      e.omega_right_rad_s.push_back(sum_r / covered);
-    }
-    close(t_end);
-  };
+}
 
-  // Driven stretches: same mode, same session, no gap longer than max_gap_s.
-  std::size_t i = 0;
-  while (i < actuation.size()) {
-    if (actuation[i].mode.empty()) {
-      ++i;
+// Cuts the driven stretches of the actuation log into experiments at the
+// sample time, with the wheel speeds of the sensor log over each sample.
+class StretchSplitter {
+ public:
+  StretchSplitter(const std::vector<SensorRecord>& sensors,
+                  const std::vector<ActuationRecord>& actuation, const FirmwareLogImportOptions& o,
+                  const std::string& kind_prefix, FirmwareLogImport& out)
+      : sensors_(sensors), actuation_(actuation), o_(o), kind_prefix_(kind_prefix), out_(out) {}
+
+  // The rows of one driven stretch [a_first, a_last] of the actuation records.
+  void Emit(std::size_t a_first, std::size_t a_last);
+
+ private:
+  void Close(FirmwareExperiment& e, const std::string& mode, double at_s);
+  // Wheel speeds over (t - ts, t]: each record weighted by the part of its own period
+  // inside the interval, so a stalled sensor loop (one record covering a longer period)
+  // still gives the count difference over the interval. Records whose period is longer
+  // than max_gap_s are a gap. Returns the time covered.
+  double MeanSpeeds(std::size_t s, int session, double t, double* left, double* right) const;
+
+  const std::vector<SensorRecord>& sensors_;
+  const std::vector<ActuationRecord>& actuation_;
+  const FirmwareLogImportOptions& o_;
+  const std::string& kind_prefix_;
+  FirmwareLogImport& out_;
+  int count_ = 0;  ///< experiments kept, numbered in time order
+  std::size_t sensor_begin_ = 0;
+};
+
+void StretchSplitter::Close(FirmwareExperiment& e, const std::string& mode, double at_s) {
+  const double duration = static_cast<double>(e.time_s.size()) * o_.sample_time_s;
+  if (!e.time_s.empty() && duration + kTimeEps >= o_.min_duration_s) {
+    e.name = fmt::format("{}_{:02d}", mode, ++count_);
+    e.mode = mode;
+    e.kind = kind_prefix_ + mode;
+    out_.experiments.push_back(std::move(e));
+  } else if (!e.time_s.empty()) {
+    out_.notes.push_back(fmt::format("{} stretch at firmware time {:.3f} s: {:.1f} s < the minimum {:.1f} s, left out",
+                                     mode, at_s, duration, o_.min_duration_s));
+  }
+  e = FirmwareExperiment{};
+}
+
+double StretchSplitter::MeanSpeeds(std::size_t s, int session, double t, double* left,
+                                   double* right) const {
+  const double ts = o_.sample_time_s;
+  double sum_l = 0.0, sum_r = 0.0, covered = 0.0;
+  for (std::size_t j = s; j < sensors_.size() && sensors_[j].session == session &&
+                          sensors_[j].t_s - sensors_[j].period_s < t - kTimeEps;
+       ++j) {
+    if (sensors_[j].period_s > o_.max_gap_s) continue;
+    const double overlap =
+        std::min(sensors_[j].t_s, t) - std::max(sensors_[j].t_s - sensors_[j].period_s, t - ts);
+    if (overlap <= 0.0) continue;
+    sum_l += overlap * sensors_[j].left_rad_s;
+    sum_r += overlap * sensors_[j].right_rad_s;
+    covered += overlap;
+  }
+  if (covered > 0.0) {
+    *left = sum_l / covered;
+    *right = sum_r / covered;
+  }
+  return covered;
+}
+
+void StretchSplitter::Emit(std::size_t a_first, std::size_t a_last) {
+  const double ts = o_.sample_time_s, eps = kTimeEps;
+  const ActuationRecord& first = actuation_[a_first];
+  const std::string mode = first.mode;
+  const double t_end = actuation_[a_last].t_s;
+  FirmwareExperiment e;
+  std::size_t a = a_first;
+  while (sensor_begin_ < sensors_.size() && (sensors_[sensor_begin_].session < first.session ||
+                                             (sensors_[sensor_begin_].session == first.session &&
+                                              sensors_[sensor_begin_].t_s <= first.t_s - ts + eps)))
+    ++sensor_begin_;
+  std::size_t s = sensor_begin_;
+  for (long k = 0;; ++k) {
+    const double t = first.t_s + static_cast<double>(k) * ts;
+    if (t > t_end + eps) break;
+    while (a + 1 <= a_last && actuation_[a + 1].t_s <= t + eps) ++a;
+    while (s < sensors_.size() && sensors_[s].session == first.session && sensors_[s].t_s <= t - ts + eps) ++s;
+    double left = 0.0, right = 0.0;
+    if (MeanSpeeds(s, first.session, t, &left, &right) < 0.5 * ts) {
+      // A gap in the sensor log: the stretch ends here, a new one starts after it.
+      if (!e.time_s.empty()) out_.notes.push_back(fmt::format("gap in the sensor log at firmware time {:.3f} s", t));
+      Close(e, mode, t);
       continue;
     }
-    std::size_t j = i;
-    while (j + 1 < actuation.size() && actuation[j + 1].mode == actuation[i].mode &&
-           actuation[j + 1].session == actuation[i].session && actuation[j + 1].t_s - actuation[j].t_s <= o.max_gap_s)
-      ++j;
-    if (j + 1 < actuation.size() && actuation[j + 1].mode == actuation[i].mode &&
-        actuation[j + 1].session == actuation[i].session)
-      out.notes.push_back(fmt::format("gap of {:.3f} s in the actuation log at firmware time {:.3f} s",
-                                      actuation[j + 1].t_s - actuation[j].t_s, actuation[j].t_s));
-    emit(i, j);
-    i = j + 1;
+    if (e.time_s.empty()) e.time_s.reserve(static_cast<std::size_t>((t_end - t) / ts) + 2);
+    e.time_s.push_back(static_cast<double>(e.time_s.size()) * ts);
+    e.firmware_time_s.push_back(t);
+    e.pwm_left_us.push_back(actuation_[a].left_us);
+    e.pwm_right_us.push_back(actuation_[a].right_us);
+    e.omega_left_rad_s.push_back(left);
+    e.omega_right_rad_s.push_back(right);
   }
-  if (out.experiments.empty())
-    throw InputError(fmt::format("{}: no driven stretch (armed, SYS_RUN_AUTO or SYS_RUN_MANUAL) of at least {:.1f} s "
-                                 "in the logs",
-                                 source, o.min_duration_s));
+  Close(e, mode, t_end);
+}
 
-  // Roles: the rule, then the overrides by name.
+// Roles: the rule, then the overrides by name.
+void AssignRoles(const FirmwareLogImportOptions& o, FirmwareLogImport& out) {
   for (std::size_t k = 0; k < out.experiments.size(); ++k) {
     const bool validation = o.validation_every > 0 && (k + 1) % static_cast<std::size_t>(o.validation_every) == 0;
     out.experiments[k].role = validation ? ExperimentRole::kValidation : ExperimentRole::kEstimation;
@@ -352,6 +364,38 @@ void BuildExperiments(std::vector<SensorRecord> sensors, std::vector<ActuationRe
     }
     it->role = role;
   }
+}
+
+void BuildExperiments(std::vector<SensorRecord> sensors, std::vector<ActuationRecord> actuation,
+                      const FirmwareLogImportOptions& o, const std::string& source, const std::string& kind_prefix,
+                      FirmwareLogImport& out) {
+  AssignSessions(sensors);
+  AssignSessions(actuation);
+  SetSensorPeriods(sensors, o.sample_time_s);
+  StretchSplitter splitter(sensors, actuation, o, kind_prefix, out);
+  // Driven stretches: same mode, same session, no gap longer than max_gap_s.
+  std::size_t i = 0;
+  while (i < actuation.size()) {
+    if (actuation[i].mode.empty()) {
+      ++i;
+      continue;
+    }
+    std::size_t j = i;
+    while (j + 1 < actuation.size() && actuation[j + 1].mode == actuation[i].mode &&
+           actuation[j + 1].session == actuation[i].session && actuation[j + 1].t_s - actuation[j].t_s <= o.max_gap_s)
+      ++j;
+    if (j + 1 < actuation.size() && actuation[j + 1].mode == actuation[i].mode &&
+        actuation[j + 1].session == actuation[i].session)
+      out.notes.push_back(fmt::format("gap of {:.3f} s in the actuation log at firmware time {:.3f} s",
+                                      actuation[j + 1].t_s - actuation[j].t_s, actuation[j].t_s));
+    splitter.Emit(i, j);
+    i = j + 1;
+  }
+  if (out.experiments.empty())
+    throw InputError(fmt::format("{}: no driven stretch (armed, SYS_RUN_AUTO or SYS_RUN_MANUAL) of at least {:.1f} s "
+                                 "in the logs",
+                                 source, o.min_duration_s));
+  AssignRoles(o, out);
 }
 
 }  // namespace

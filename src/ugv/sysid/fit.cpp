@@ -189,6 +189,87 @@ bool StepBack(NarxModel& model, const std::vector<OutputFit>& fits, const Datase
 }
 
 NarxModel FitScaled(const Dataset& est, const NarxOrders& orders, const NarxFitOptions& options,
+                    std::vector<int> units, FitSummary* summary);
+
+// The divergence guard when even the initialisation diverges: fewer units
+// (terms) until the free run is bounded, or an InputError at the smallest size.
+NarxModel RefitSmaller(const Dataset& est, const NarxOrders& orders,
+                       const NarxFitOptions& options, const NarxModel& model, FitSummary& s) {
+  const NonlinearityKind& kind = KindOf(options.nonlinearity);
+  const int ny = est.ny();
+  int largest = 0;
+  for (int i = 0; i < ny; ++i) largest = std::max(largest, model.map(i).Size());
+  if (largest <= kind.smallest_size())
+    throw InputError(fmt::format(
+        "no bounded model: the free run of the {} model on the estimation data diverges "
+        "(leaves 10x the output range) even at its smallest size; try other orders, "
+        "the simulation focus or another nonlinearity",
+        ToString(options.nonlinearity)));
+  NarxFitOptions smaller = options;
+  std::vector<int> half(static_cast<std::size_t>(ny), largest / 2);
+  const int bound = kind.HalveSize(smaller, largest);
+  FitSummary inner;
+  NarxModel out = FitScaled(est, orders, smaller, half, &inner);
+  s.guard.push_back(fmt::format("{} {} diverge in free run: refitted with at most {}", largest,
+                                kind.size_name(), bound));
+  for (const auto& g : inner.guard) s.guard.push_back(g);
+  return out;
+}
+
+// Focus simulation: the free-run refinement of every feedback group, on the
+// head of each experiment with early stopping on its tail, then on all data.
+void RefineFreeRun(const Dataset& est, const NarxOrders& orders, const NarxFitOptions& options,
+                   const OutputEnvelope& env, std::vector<std::unique_ptr<Nonlinearity>> initial,
+                   NarxModel& model, FitSummary& s) {
+  const int ny = est.ny();
+  const RegressorLayout layout(orders);
+  // The one-step optimum can be a poor (even unstable) start for the
+  // free-run search: start from whichever of it and the initialisation
+  // simulates the estimation data better.
+  const NarxModel init_model = MakeModel(est, orders, options, std::move(initial));
+  const std::vector<int> all = AllOutputs(ny);
+  if (FreeRunError(init_model, est, all, env) < FreeRunError(model, est, all, env))
+    model = init_model;
+  const auto [fit, hold] = est.SplitByFraction(1.0 - options.holdout_fraction);
+  bool hold_usable = false;
+  for (const auto& e : hold.experiments())
+    hold_usable = hold_usable || e.samples() > layout.max_lag() + 1;
+  SimulationRefineOptions so;
+  so.windows = options.windows;
+  so.holdout = hold_usable ? &hold : nullptr;
+  so.patience = options.patience;
+  so.envelope = env;
+  const auto groups = FeedbackGroups(orders);
+  const int threads = std::max(1, options.threads / static_cast<int>(groups.size()));
+  so.lm = LmOptions(options, threads);
+  std::vector<RefineResult> results(groups.size());
+  const Dataset& train = hold_usable ? fit : est;
+  RunParallel(static_cast<int>(groups.size()), options.threads, [&](int g) {
+    const auto ug = static_cast<std::size_t>(g);
+    results[ug] = RefineSimulation(model, train, groups[ug], so);
+    // Then all the data: from the best iterate, as many accepted iterations
+    // on whole experiments as the hold-out found useful.
+    if (hold_usable && results[ug].best_iteration > 0 && !Interrupted(options.interrupt)) {
+      SimulationRefineOptions on_all = so;
+      on_all.holdout = nullptr;
+      on_all.windows = {0};
+      on_all.lm.max_iterations = results[ug].best_iteration;
+      on_all.patience = results[ug].best_iteration + 1;
+      const RefineResult r2 = RefineSimulation(model, est, groups[ug], on_all);
+      results[ug].termination +=
+          fmt::format("; then {} iterations on all the data", r2.iterations);
+      results[ug].iterations += r2.iterations;
+    }
+  });
+  for (const auto& r : results) {
+    s.termination.push_back(r.termination);
+    s.iterations.push_back(r.iterations);
+    s.initial_cost.push_back(r.initial_cost);
+    s.final_cost.push_back(r.final_cost);
+  }
+}
+
+NarxModel FitScaled(const Dataset& est, const NarxOrders& orders, const NarxFitOptions& options,
                     std::vector<int> units, FitSummary* summary) {
   const int ny = est.ny();
   const OutputEnvelope env = OutputEnvelope::Around(est);
@@ -228,75 +309,12 @@ NarxModel FitScaled(const Dataset& est, const NarxOrders& orders, const NarxFitO
       s.initial_cost.push_back(f.refine.initial_cost);
       s.final_cost.push_back(f.refine.final_cost);
     }
-
   // The divergence guard on the one-step model.
-  if (!Bounded(model, est, env) && !StepBack(model, fits, est, env, s)) {
-    // Even the initialisation diverges: fewer units (terms) until it does not.
-    int largest = 0;
-    for (int i = 0; i < ny; ++i) largest = std::max(largest, model.map(i).Size());
-    if (largest <= kind.smallest_size())
-      throw InputError(fmt::format(
-          "no bounded model: the free run of the {} model on the estimation data diverges "
-          "(leaves 10x the output range) even at its smallest size; try other orders, "
-          "the simulation focus or another nonlinearity",
-          ToString(options.nonlinearity)));
-    NarxFitOptions smaller = options;
-    std::vector<int> half(static_cast<std::size_t>(ny), largest / 2);
-    const int bound = kind.HalveSize(smaller, largest);
-    FitSummary inner;
-    model = FitScaled(est, orders, smaller, half, &inner);
-    s.guard.push_back(fmt::format("{} {} diverge in free run: refitted with at most {}", largest,
-                                  kind.size_name(), bound));
-    for (const auto& g : inner.guard) s.guard.push_back(g);
-  }
-
+  if (!Bounded(model, est, env) && !StepBack(model, fits, est, env, s))
+    model = RefitSmaller(est, orders, options, model, s);
   if (options.focus == Focus::kSimulation && options.max_iterations > 0 &&
-      !Interrupted(options.interrupt)) {
-    // The one-step optimum can be a poor (even unstable) start for the
-    // free-run search: start from whichever of it and the initialisation
-    // simulates the estimation data better.
-    const NarxModel init_model = MakeModel(est, orders, options, std::move(initial));
-    const std::vector<int> all = AllOutputs(ny);
-    if (FreeRunError(init_model, est, all, env) < FreeRunError(model, est, all, env))
-      model = init_model;
-    const auto [fit, hold] = est.SplitByFraction(1.0 - options.holdout_fraction);
-    bool hold_usable = false;
-    for (const auto& e : hold.experiments())
-      hold_usable = hold_usable || e.samples() > layout.max_lag() + 1;
-    SimulationRefineOptions so;
-    so.windows = options.windows;
-    so.holdout = hold_usable ? &hold : nullptr;
-    so.patience = options.patience;
-    so.envelope = env;
-    const auto groups = FeedbackGroups(orders);
-    const int threads = std::max(1, options.threads / static_cast<int>(groups.size()));
-    so.lm = LmOptions(options, threads);
-    std::vector<RefineResult> results(groups.size());
-    const Dataset& train = hold_usable ? fit : est;
-    RunParallel(static_cast<int>(groups.size()), options.threads, [&](int g) {
-      const auto ug = static_cast<std::size_t>(g);
-      results[ug] = RefineSimulation(model, train, groups[ug], so);
-      // Then all the data: from the best iterate, as many accepted iterations
-      // on whole experiments as the hold-out found useful.
-      if (hold_usable && results[ug].best_iteration > 0 && !Interrupted(options.interrupt)) {
-        SimulationRefineOptions on_all = so;
-        on_all.holdout = nullptr;
-        on_all.windows = {0};
-        on_all.lm.max_iterations = results[ug].best_iteration;
-        on_all.patience = results[ug].best_iteration + 1;
-        const RefineResult r2 = RefineSimulation(model, est, groups[ug], on_all);
-        results[ug].termination +=
-            fmt::format("; then {} iterations on all the data", r2.iterations);
-        results[ug].iterations += r2.iterations;
-      }
-    });
-    for (const auto& r : results) {
-      s.termination.push_back(r.termination);
-      s.iterations.push_back(r.iterations);
-      s.initial_cost.push_back(r.initial_cost);
-      s.final_cost.push_back(r.final_cost);
-    }
-  }
+      !Interrupted(options.interrupt))
+    RefineFreeRun(est, orders, options, env, std::move(initial), model, s);
   for (int i = 0; i < ny; ++i) s.units.push_back(model.map(i).Size());
   s.interrupted = Interrupted(options.interrupt);
   if (summary) *summary = s;

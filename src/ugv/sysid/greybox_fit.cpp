@@ -178,198 +178,256 @@ double StudentT975(int dof) {
          (3 * z7 + 19 * z5 + 17 * z3 - 15 * z) / (384 * n * n * n);
 }
 
-GreyboxFitSummary FitGreybox(GreyboxModel& model, const Dataset& data,
-                             const GreyboxFitOptions& options) {
-  CheckData(model, data);
-  model.Validate("grey-box " + model.structure().name());
-  const int nx = model.nx();
-  const bool fit_x0 = model.initial_states() == InitialStates::kFit;
-  FitContext ctx = MakeContext(model, data);
-  Eigen::VectorXd theta(static_cast<Eigen::Index>(ctx.free.size()));
-  for (std::size_t j = 0; j < ctx.free.size(); ++j)
-    theta[static_cast<Eigen::Index>(j)] = ctx.values[ctx.free[j]];
-  const bool has_theta = theta.size() > 0;
-  // Initial state of every experiment, in data order.
-  std::vector<Eigen::VectorXd> x0;
-  for (const auto& e : data.experiments()) x0.push_back(model.FitStartState(e));
-  std::vector<int> schedule = options.windows;
-  if (schedule.empty()) schedule = DefaultWindowSchedule(data, 0);
-  if (schedule.back() != 0) schedule.push_back(0);  // the last stage is the free-run criterion
+namespace {
 
-  auto experiment_index = [&](const Experiment* e) {
-    return static_cast<std::size_t>(e - data.experiments().data());
-  };
-  auto set_bounds = [&](ceres::Problem& problem) {
-    for (std::size_t j = 0; j < ctx.free.size(); ++j) {
-      const auto& p = model.parameters()[static_cast<std::size_t>(ctx.free[j])];
-      if (std::isfinite(p.lower)) problem.SetParameterLowerBound(theta.data(), static_cast<int>(j), p.lower);
-      if (std::isfinite(p.upper)) problem.SetParameterUpperBound(theta.data(), static_cast<int>(j), p.upper);
+// One fit: the free values (theta), the initial states (x0), the window
+// schedule, and the shooting nodes of the problem being solved.
+class GreyboxFitter {
+ public:
+  GreyboxFitter(GreyboxModel& model, const Dataset& data, const GreyboxFitOptions& options)
+      : model_(model), data_(data), options_(options), ctx_(MakeContext(model, data)) {
+    nx_ = model.nx();
+    fit_x0_ = model.initial_states() == InitialStates::kFit;
+    theta_.resize(static_cast<Eigen::Index>(ctx_.free.size()));
+    for (std::size_t j = 0; j < ctx_.free.size(); ++j)
+      theta_[static_cast<Eigen::Index>(j)] = ctx_.values[ctx_.free[j]];
+    has_theta_ = theta_.size() > 0;
+    // Initial state of every experiment, in data order.
+    for (const auto& e : data.experiments()) x0_.push_back(model.FitStartState(e));
+    schedule_ = options.windows;
+    if (schedule_.empty()) schedule_ = DefaultWindowSchedule(data, 0);
+    if (schedule_.back() != 0) schedule_.push_back(0);  // the last stage is the free-run criterion
+  }
+
+  GreyboxFitSummary Run();
+
+ private:
+  std::size_t ExperimentIndex(const Experiment* e) const {
+    return static_cast<std::size_t>(e - data_.experiments().data());
+  }
+  void SetBounds(ceres::Problem& problem) {
+    for (std::size_t j = 0; j < ctx_.free.size(); ++j) {
+      const auto& p = model_.parameters()[static_cast<std::size_t>(ctx_.free[j])];
+      if (std::isfinite(p.lower))
+        problem.SetParameterLowerBound(theta_.data(), static_cast<int>(j), p.lower);
+      if (std::isfinite(p.upper))
+        problem.SetParameterUpperBound(theta_.data(), static_cast<int>(j), p.upper);
     }
-  };
+  }
+  std::vector<double*> StartNodes(const std::vector<ShootingWindow>& windows);
+  void Build(ceres::Problem& problem, int length);
+  void RunSchedule(GreyboxFitSummary& out);
+  void DrawStart(Rng& rng, const Eigen::VectorXd& theta_start);
+  void Estimate();
+  void EstimateCovariance(ceres::Problem& problem, GreyboxEstimate& est);
+
+  GreyboxModel& model_;
+  const Dataset& data_;
+  const GreyboxFitOptions& options_;
+  FitContext ctx_;
+  int nx_ = 0;
+  bool fit_x0_ = false;
+  bool has_theta_ = false;
+  Eigen::VectorXd theta_;
+  std::vector<Eigen::VectorXd> x0_;
+  std::vector<int> schedule_;
   // The cost functions own their functors; the problem owns the cost functions.
-  std::vector<std::unique_ptr<Eigen::VectorXd>> nodes;
-  auto build = [&](ceres::Problem& problem, int length) {
-    nodes.clear();
-    const std::vector<ShootingWindow> windows = ShootingWindows(data, 0, length);
-    std::vector<double*> start(windows.size(), nullptr);
-    // Shooting nodes start on the free run of the current parameters from the
-    // experiment's initial state: continuous at first, so that the nodes
-    // only add freedom (states that are not measured have no better start).
-    ctx.values = model.values();
-    for (std::size_t j = 0; j < ctx.free.size(); ++j)
-      ctx.values[ctx.free[j]] = theta[static_cast<Eigen::Index>(j)];
-    std::vector<Eigen::MatrixXd> states(data.experiments().size());
-    for (std::size_t w = 0; w < windows.size(); ++w) {
-      const ShootingWindow& win = windows[w];
-      const std::size_t k = experiment_index(win.e);
-      if (win.begin == 0) {
-        start[w] = x0[k].data();
-        continue;
-      }
-      if (states[k].size() == 0) states[k] = StateTrajectory(model, ctx.values, *win.e, x0[k]);
-      auto node = std::make_unique<Eigen::VectorXd>(states[k].row(win.begin).transpose());
-      if (!node->allFinite())  // a diverged free run: start from the data instead
-        model.structure().InitialState(Eigen::VectorXd(win.e->y.row(win.begin).transpose()).data(),
-                                       Eigen::VectorXd(win.e->u.row(win.begin).transpose()).data(),
-                                       ctx.values.data(), node->data());
-      start[w] = node->data();
-      nodes.push_back(std::move(node));
-    }
-    for (std::size_t w = 0; w < windows.size(); ++w) {
-      const ShootingWindow& win = windows[w];
-      const bool has_next = w + 1 < windows.size() && windows[w + 1].e == win.e;
-      auto* functor = new WindowResidual(&ctx, win.e, win.begin, win.end, has_theta, has_next);
-      auto* cost = new WindowCost(functor);
-      std::vector<double*> blocks;
-      if (has_theta) {
-        cost->AddParameterBlock(static_cast<int>(theta.size()));
-        blocks.push_back(theta.data());
-      }
-      cost->AddParameterBlock(nx);
-      blocks.push_back(start[w]);
-      if (has_next) {
-        cost->AddParameterBlock(nx);
-        blocks.push_back(start[w + 1]);
-      }
-      cost->SetNumResiduals(functor->num_residuals());
-      problem.AddResidualBlock(cost, nullptr, blocks);
-      if (win.begin == 0 && !fit_x0) problem.SetParameterBlockConstant(start[w]);
-    }
-    if (has_theta) set_bounds(problem);
-  };
+  std::vector<std::unique_ptr<Eigen::VectorXd>> nodes_;
+};
 
-  // One start: the whole schedule from the current theta and x0.
-  auto run_schedule = [&](GreyboxFitSummary& out) {
-    bool first = true;
-    for (int length : schedule) {
-      if (options.lm.interrupt && options.lm.interrupt->load()) break;
-      if (!has_theta && !fit_x0) break;  // nothing to estimate
-      ceres::Problem problem;
-      build(problem, length);
-      LmMonitor monitor("greybox", 0, options.lm);
-      const RefineResult r =
-          RunLm(problem, options.lm.max_iterations, options.lm.threads, &monitor);
-      if (first) out.lm.initial_cost = r.initial_cost;
-      first = false;
-      out.lm.final_cost = r.final_cost;
-      out.lm.iterations += std::max(0, r.iterations);
-      out.lm.termination = r.termination;
-      out.lm.interrupted = out.lm.interrupted || r.interrupted;
-      out.stages.push_back(fmt::format("{}: {} iterations, cost {:.6g} -> {:.6g}: {}",
-                                       length > 0 ? fmt::format("windows of {} samples", length)
-                                                  : std::string("whole experiments"),
-                                       std::max(0, r.iterations), r.initial_cost, r.final_cost,
-                                       r.termination));
+// The start of every window: an experiment's initial state, or a shooting
+// node started on the free run of the current parameters from it: continuous
+// at first, so that the nodes only add freedom (states that are not measured
+// have no better start).
+std::vector<double*> GreyboxFitter::StartNodes(const std::vector<ShootingWindow>& windows) {
+  nodes_.clear();
+  std::vector<double*> start(windows.size(), nullptr);
+  ctx_.values = model_.values();
+  for (std::size_t j = 0; j < ctx_.free.size(); ++j)
+    ctx_.values[ctx_.free[j]] = theta_[static_cast<Eigen::Index>(j)];
+  std::vector<Eigen::MatrixXd> states(data_.experiments().size());
+  for (std::size_t w = 0; w < windows.size(); ++w) {
+    const ShootingWindow& win = windows[w];
+    const std::size_t k = ExperimentIndex(win.e);
+    if (win.begin == 0) {
+      start[w] = x0_[k].data();
+      continue;
     }
-  };
-  const Eigen::VectorXd theta_start = theta;
-  const std::vector<Eigen::VectorXd> x0_start = x0;
+    if (states[k].size() == 0) states[k] = StateTrajectory(model_, ctx_.values, *win.e, x0_[k]);
+    auto node = std::make_unique<Eigen::VectorXd>(states[k].row(win.begin).transpose());
+    if (!node->allFinite())  // a diverged free run: start from the data instead
+      model_.structure().InitialState(Eigen::VectorXd(win.e->y.row(win.begin).transpose()).data(),
+                                      Eigen::VectorXd(win.e->u.row(win.begin).transpose()).data(),
+                                      ctx_.values.data(), node->data());
+    start[w] = node->data();
+    nodes_.push_back(std::move(node));
+  }
+  return start;
+}
+
+void GreyboxFitter::Build(ceres::Problem& problem, int length) {
+  const std::vector<ShootingWindow> windows = ShootingWindows(data_, 0, length);
+  const std::vector<double*> start = StartNodes(windows);
+  for (std::size_t w = 0; w < windows.size(); ++w) {
+    const ShootingWindow& win = windows[w];
+    const bool has_next = w + 1 < windows.size() && windows[w + 1].e == win.e;
+    auto* functor = new WindowResidual(&ctx_, win.e, win.begin, win.end, has_theta_, has_next);
+    auto* cost = new WindowCost(functor);
+    std::vector<double*> blocks;
+    if (has_theta_) {
+      cost->AddParameterBlock(static_cast<int>(theta_.size()));
+      blocks.push_back(theta_.data());
+    }
+    cost->AddParameterBlock(nx_);
+    blocks.push_back(start[w]);
+    if (has_next) {
+      cost->AddParameterBlock(nx_);
+      blocks.push_back(start[w + 1]);
+    }
+    cost->SetNumResiduals(functor->num_residuals());
+    problem.AddResidualBlock(cost, nullptr, blocks);
+    if (win.begin == 0 && !fit_x0_) problem.SetParameterBlockConstant(start[w]);
+  }
+  if (has_theta_) SetBounds(problem);
+}
+
+// One start: the whole schedule from the current theta and x0.
+void GreyboxFitter::RunSchedule(GreyboxFitSummary& out) {
+  bool first = true;
+  for (int length : schedule_) {
+    if (options_.lm.interrupt && options_.lm.interrupt->load()) break;
+    if (!has_theta_ && !fit_x0_) break;  // nothing to estimate
+    ceres::Problem problem;
+    Build(problem, length);
+    LmMonitor monitor("greybox", 0, options_.lm);
+    const RefineResult r =
+        RunLm(problem, options_.lm.max_iterations, options_.lm.threads, &monitor);
+    if (first) out.lm.initial_cost = r.initial_cost;
+    first = false;
+    out.lm.final_cost = r.final_cost;
+    out.lm.iterations += std::max(0, r.iterations);
+    out.lm.termination = r.termination;
+    out.lm.interrupted = out.lm.interrupted || r.interrupted;
+    out.stages.push_back(fmt::format("{}: {} iterations, cost {:.6g} -> {:.6g}: {}",
+                                     length > 0 ? fmt::format("windows of {} samples", length)
+                                                : std::string("whole experiments"),
+                                     std::max(0, r.iterations), r.initial_cost, r.final_cost,
+                                     r.termination));
+  }
+}
+
+// A further start: every free value times a log-uniform factor (uniform
+// within finite bounds for a value of 0), clamped to its bounds.
+void GreyboxFitter::DrawStart(Rng& rng, const Eigen::VectorXd& theta_start) {
+  for (std::size_t j = 0; j < ctx_.free.size(); ++j) {
+    const auto& p = model_.parameters()[static_cast<std::size_t>(ctx_.free[j])];
+    const double v = theta_start[static_cast<Eigen::Index>(j)];
+    double next = v * std::exp(rng.Uniform(-std::log(kStartSpread), std::log(kStartSpread)));
+    if (v == 0.0 && std::isfinite(p.lower) && std::isfinite(p.upper))
+      next = rng.Uniform(p.lower, p.upper);
+    theta_[static_cast<Eigen::Index>(j)] = std::clamp(next, p.lower, p.upper);
+  }
+}
+
+GreyboxFitSummary GreyboxFitter::Run() {
+  const Eigen::VectorXd theta_start = theta_;
+  const std::vector<Eigen::VectorXd> x0_start = x0_;
   GreyboxFitSummary out;
-  run_schedule(out);
+  RunSchedule(out);
   out.best_start = 1;
-  Rng rng(options.seed);
-  for (int start = 1; start < options.starts && has_theta; ++start) {
-    if (options.lm.interrupt && options.lm.interrupt->load()) break;
-    const Eigen::VectorXd best_theta = theta;
-    const std::vector<Eigen::VectorXd> best_x0 = x0;
-    x0 = x0_start;
-    for (std::size_t j = 0; j < ctx.free.size(); ++j) {
-      const auto& p = model.parameters()[static_cast<std::size_t>(ctx.free[j])];
-      const double v = theta_start[static_cast<Eigen::Index>(j)];
-      double next = v * std::exp(rng.Uniform(-std::log(kStartSpread), std::log(kStartSpread)));
-      if (v == 0.0 && std::isfinite(p.lower) && std::isfinite(p.upper))
-        next = rng.Uniform(p.lower, p.upper);
-      theta[static_cast<Eigen::Index>(j)] = std::clamp(next, p.lower, p.upper);
-    }
+  Rng rng(options_.seed);
+  for (int start = 1; start < options_.starts && has_theta_; ++start) {
+    if (options_.lm.interrupt && options_.lm.interrupt->load()) break;
+    const Eigen::VectorXd best_theta = theta_;
+    const std::vector<Eigen::VectorXd> best_x0 = x0_;
+    x0_ = x0_start;
+    DrawStart(rng, theta_start);
     GreyboxFitSummary candidate;
-    run_schedule(candidate);
+    RunSchedule(candidate);
     if (std::isfinite(candidate.lm.final_cost) && candidate.lm.final_cost < out.lm.final_cost) {
       out = std::move(candidate);
       out.best_start = start + 1;
     } else {
-      theta = best_theta;
-      x0 = best_x0;
+      theta_ = best_theta;
+      x0_ = best_x0;
     }
   }
-  for (std::size_t j = 0; j < ctx.free.size(); ++j)
-    model.mutable_parameters()[static_cast<std::size_t>(ctx.free[j])].value =
-        theta[static_cast<Eigen::Index>(j)];
+  for (std::size_t j = 0; j < ctx_.free.size(); ++j)
+    model_.mutable_parameters()[static_cast<std::size_t>(ctx_.free[j])].value =
+        theta_[static_cast<Eigen::Index>(j)];
+  Estimate();
+  return out;
+}
 
-  // Uncertainty at the optimum of the free-run criterion.
+// Uncertainty at the optimum of the free-run criterion.
+void GreyboxFitter::Estimate() {
   GreyboxEstimate est;
   est.estimated = true;
-  est.std_dev.assign(model.parameters().size(), std::numeric_limits<double>::quiet_NaN());
-  for (const auto& e : data.experiments()) est.experiments.push_back(e.name);
-  est.initial_states = x0;
-  {
-    ctx.values = model.values();
-    ceres::Problem problem;
-    build(problem, 0);
-    double cost = 0.0;
-    ceres::CRSMatrix jacobian;
-    const bool evaluated =
-        problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, &jacobian);
-    const bool jacobian_finite = evaluated && std::isfinite(cost) &&
-                                 std::all_of(jacobian.values.begin(), jacobian.values.end(),
-                                             [](double v) { return std::isfinite(v); });
-    const int n_res = problem.NumResiduals();
-    const int d = static_cast<int>(theta.size()) + (fit_x0 ? nx * static_cast<int>(x0.size()) : 0);
-    est.degrees_of_freedom = n_res - d;
-    est.noise_variance = est.degrees_of_freedom > 0 ? 2.0 * cost / est.degrees_of_freedom : 0.0;
-    if (!has_theta) {
-      est.covariance = "no free parameters";
-    } else if (est.degrees_of_freedom <= 0) {
-      est.covariance = fmt::format("not computed: {} residuals for {} estimated values", n_res, d);
-    } else if (!jacobian_finite) {
-      // Ceres' dense SVD does not survive a NaN (it can crash): refuse first.
-      est.covariance = "not computed: the free run's Jacobian at the optimum is not finite";
-    } else {
-      ceres::Covariance::Options co;
-      co.algorithm_type = ceres::DENSE_SVD;
-      co.null_space_rank = 0;
-      co.min_reciprocal_condition_number = 1e-14;
-      co.apply_loss_function = false;
-      ceres::Covariance cov(co);
-      const std::vector<std::pair<const double*, const double*>> blocks = {
-          {theta.data(), theta.data()}};
-      if (cov.Compute(blocks, &problem)) {
-        Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> C(theta.size(),
-                                                                                 theta.size());
-        cov.GetCovarianceBlock(theta.data(), theta.data(), C.data());
-        for (std::size_t j = 0; j < ctx.free.size(); ++j)
-          est.std_dev[static_cast<std::size_t>(ctx.free[j])] =
-              std::sqrt(std::max(0.0, est.noise_variance * C(static_cast<Eigen::Index>(j),
-                                                             static_cast<Eigen::Index>(j))));
-        est.covariance = "ok";
-      } else {
-        est.covariance =
-            "not computed: the Jacobian is rank deficient (the data cannot tell some free "
-            "parameters apart; fix some of them)";
-      }
-    }
+  est.std_dev.assign(model_.parameters().size(), std::numeric_limits<double>::quiet_NaN());
+  for (const auto& e : data_.experiments()) est.experiments.push_back(e.name);
+  est.initial_states = x0_;
+  ctx_.values = model_.values();
+  ceres::Problem problem;
+  Build(problem, 0);
+  EstimateCovariance(problem, est);
+  model_.mutable_estimate() = std::move(est);
+}
+
+void GreyboxFitter::EstimateCovariance(ceres::Problem& problem, GreyboxEstimate& est) {
+  double cost = 0.0;
+  ceres::CRSMatrix jacobian;
+  const bool evaluated =
+      problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, &jacobian);
+  const bool jacobian_finite = evaluated && std::isfinite(cost) &&
+                               std::all_of(jacobian.values.begin(), jacobian.values.end(),
+                                           [](double v) { return std::isfinite(v); });
+  const int n_res = problem.NumResiduals();
+  const int d = static_cast<int>(theta_.size()) + (fit_x0_ ? nx_ * static_cast<int>(x0_.size()) : 0);
+  est.degrees_of_freedom = n_res - d;
+  est.noise_variance = est.degrees_of_freedom > 0 ? 2.0 * cost / est.degrees_of_freedom : 0.0;
+  if (!has_theta_) {
+    est.covariance = "no free parameters";
+    return;
   }
-  model.mutable_estimate() = std::move(est);
-  return out;
+  if (est.degrees_of_freedom <= 0) {
+    est.covariance = fmt::format("not computed: {} residuals for {} estimated values", n_res, d);
+    return;
+  }
+  if (!jacobian_finite) {
+    // Ceres' dense SVD does not survive a NaN (it can crash): refuse first.
+    est.covariance = "not computed: the free run's Jacobian at the optimum is not finite";
+    return;
+  }
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::DENSE_SVD;
+  co.null_space_rank = 0;
+  co.min_reciprocal_condition_number = 1e-14;
+  co.apply_loss_function = false;
+  ceres::Covariance cov(co);
+  const std::vector<std::pair<const double*, const double*>> blocks = {
+      {theta_.data(), theta_.data()}};
+  if (!cov.Compute(blocks, &problem)) {
+    est.covariance =
+        "not computed: the Jacobian is rank deficient (the data cannot tell some free "
+        "parameters apart; fix some of them)";
+    return;
+  }
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> C(theta_.size(),
+                                                                           theta_.size());
+  cov.GetCovarianceBlock(theta_.data(), theta_.data(), C.data());
+  for (std::size_t j = 0; j < ctx_.free.size(); ++j)
+    est.std_dev[static_cast<std::size_t>(ctx_.free[j])] = std::sqrt(std::max(
+        0.0, est.noise_variance * C(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(j))));
+  est.covariance = "ok";
+}
+
+}  // namespace
+
+GreyboxFitSummary FitGreybox(GreyboxModel& model, const Dataset& data,
+                             const GreyboxFitOptions& options) {
+  CheckData(model, data);
+  model.Validate("grey-box " + model.structure().name());
+  return GreyboxFitter(model, data, options).Run();
 }
 
 Eigen::VectorXd GreyboxResiduals(const GreyboxModel& model, const Dataset& data,

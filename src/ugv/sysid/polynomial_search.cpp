@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <tuple>
 
 #include "ugv/core/error.h"
 #include "ugv/sysid/frols.h"
@@ -104,138 +105,175 @@ NarxFitOptions PolynomialFitOptions(const NarxFitOptions& base, const Polynomial
   return o;
 }
 
-PolynomialChoice ChoosePolynomial(const Dataset& est, const NarxFitOptions& base,
-                                  const OrderSearch& fixed, const PolynomialSearch& search) {
-  const int ny = est.ny(), nu = est.nu();
-  const ChannelScaling scaling = ChannelScaling::Estimate(est, /*centred=*/false);
-  const Dataset est_s = scaling.Apply(est);
-  const auto [head, tail] = est_s.SplitByFraction(1.0 - search.holdout_fraction);
-  const OutputEnvelope env = OutputEnvelope::Around(head);
-  const OutputLimits limits = base.output_limits ? OutputLimits::RangeOf(head) : OutputLimits{};
-  std::vector<int> all(static_cast<std::size_t>(ny));
-  std::iota(all.begin(), all.end(), 0);
-  auto interrupted = [&] { return base.interrupt && base.interrupt->load(); };
+namespace {
 
-  std::vector<int> lags;
-  if (fixed.na && fixed.nb && fixed.nk)
-    lags = {-1};
-  else
-    for (int l = 1; l <= search.max_lag; ++l) lags.push_back(l);
+// The search's data and the best candidate so far.
+struct SearchState {
+  SearchState(const Dataset& est, const NarxFitOptions& b, const PolynomialSearch& s)
+      : base(b), search(s), scaling(ChannelScaling::Estimate(est, /*centred=*/false)) {
+    ny = est.ny();
+    nu = est.nu();
+    est_s = scaling.Apply(est);
+    std::tie(head, tail) = est_s.SplitByFraction(1.0 - search.holdout_fraction);
+    env = OutputEnvelope::Around(head);
+    limits = base.output_limits ? OutputLimits::RangeOf(head) : OutputLimits{};
+    all.resize(static_cast<std::size_t>(ny));
+    std::iota(all.begin(), all.end(), 0);
+    best.holdout_error = kInf;
+  }
+  bool interrupted() const { return base.interrupt && base.interrupt->load(); }
+  double TailErrorOf(const NarxModel& m) const {
+    return TailError(m, est_s, 1.0 - search.holdout_fraction, env);
+  }
 
+  const NarxFitOptions& base;
+  const PolynomialSearch& search;
+  ChannelScaling scaling;
+  int ny = 0, nu = 0;
+  Dataset est_s, head, tail;
+  OutputEnvelope env;
+  OutputLimits limits;
+  std::vector<int> all;
   PolynomialChoice best;
-  best.holdout_error = kInf;
   NarxModel best_model;
-  std::vector<Combination> combos;
-  for (int lag : lags)
-    for (int degree = search.min_degree;
-         degree <= search.max_degree && !(interrupted() && !combos.empty()); ++degree) {
-      Combination c;
-      c.degree = degree;
-      c.orders = NarxOrders::Uniform(ny, nu, std::max(lag, 0), std::max(lag, 0), 1);
-      if (fixed.na) c.orders.na = *fixed.na;
-      if (fixed.nb) c.orders.nb = *fixed.nb;
-      if (fixed.nk) c.orders.nk = *fixed.nk;
-      try {
-        ValidateOrders(c.orders, ny, nu);
-      } catch (const InputError&) {
-        continue;
-      }
-      const RegressorLayout layout(c.orders);
-      bool usable = true;
-      for (int i = 0; i < ny && usable; ++i)
-        usable = Binomial(layout.dim(i) + degree, degree) <= search.max_candidates;
-      if (!usable) continue;
-      FrolsOptions fo = base.polynomial;
-      fo.degree = degree;
-      fo.max_terms = search.max_terms;
-      fo.interrupt = base.interrupt;
-      fo.progress = nullptr;
-      std::vector<RegressionData>& data = c.data;
-      try {
-        for (int i = 0; i < ny; ++i) {
-          data.push_back(BuildRegressors(head, layout, i));
-          c.paths.push_back(FrolsSelect(data.back().X, data.back().y, fo, "polynomial search"));
-        }
-      } catch (const InputError&) {
-        continue;  // too few samples at this lag
-      }
-      // Pool A: every prefix, every forgetting factor (the prefix errors also rank
-      // the pairs for pool B).
-      for (double lambda : search.forgetting) {
-        std::vector<std::vector<Eigen::VectorXd>> coef;
-        for (int i = 0; i < ny; ++i)
-          coef.push_back(PrefixCoefficients(data[static_cast<std::size_t>(i)].X,
-                                            data[static_cast<std::size_t>(i)].y,
-                                            c.paths[static_cast<std::size_t>(i)].terms, lambda));
-        if (lambda == 1.0) c.ls_coef = coef;  // pool B starts from these
-        int longest = 0;
-        for (const auto& v : coef) longest = std::max(longest, static_cast<int>(v.size()));
-        for (int k = 1; k <= longest; ++k) {
-          NarxModel m = PrefixModel(head, c, coef, k, limits);
-          const double e = TailError(m, est_s, 1.0 - search.holdout_fraction, env);
-          ++best.candidates_scored;
-          if (e < c.best_a) {
-            c.best_a = e;
-            c.best_a_terms = k;
-          }
-          if (search.least_squares_pool && e < best.holdout_error) {
-            best = {c.orders, degree, k, lambda, false, {}, e, 0.0, best.candidates_scored, {}};
-            best_model = std::move(m);
-          }
-        }
-      }
-      combos.push_back(std::move(c));
+};
+
+// The FROLS paths of one (lag, degree) on the head; false when the pair is
+// not usable (invalid orders, too many candidates, too few samples).
+bool MakeCombination(const SearchState& st, const OrderSearch& fixed, int lag, int degree,
+                     Combination& c) {
+  const int ny = st.ny;
+  c.degree = degree;
+  c.orders = NarxOrders::Uniform(ny, st.nu, std::max(lag, 0), std::max(lag, 0), 1);
+  if (fixed.na) c.orders.na = *fixed.na;
+  if (fixed.nb) c.orders.nb = *fixed.nb;
+  if (fixed.nk) c.orders.nk = *fixed.nk;
+  try {
+    ValidateOrders(c.orders, ny, st.nu);
+  } catch (const InputError&) {
+    return false;
+  }
+  const RegressorLayout layout(c.orders);
+  for (int i = 0; i < ny; ++i)
+    if (Binomial(layout.dim(i) + degree, degree) > st.search.max_candidates) return false;
+  FrolsOptions fo = st.base.polynomial;
+  fo.degree = degree;
+  fo.max_terms = st.search.max_terms;
+  fo.interrupt = st.base.interrupt;
+  fo.progress = nullptr;
+  try {
+    for (int i = 0; i < ny; ++i) {
+      c.data.push_back(BuildRegressors(st.head, layout, i));
+      c.paths.push_back(FrolsSelect(c.data.back().X, c.data.back().y, fo, "polynomial search"));
     }
-  // Pool B: simulation-error refinement of the most promising pairs.
+  } catch (const InputError&) {
+    return false;  // too few samples at this lag
+  }
+  return true;
+}
+
+// Pool A: every prefix, every forgetting factor (the prefix errors also rank
+// the pairs for pool B).
+void ScoreLeastSquares(SearchState& st, Combination& c) {
+  for (double lambda : st.search.forgetting) {
+    std::vector<std::vector<Eigen::VectorXd>> coef;
+    for (int i = 0; i < st.ny; ++i)
+      coef.push_back(PrefixCoefficients(c.data[static_cast<std::size_t>(i)].X,
+                                        c.data[static_cast<std::size_t>(i)].y,
+                                        c.paths[static_cast<std::size_t>(i)].terms, lambda));
+    if (lambda == 1.0) c.ls_coef = coef;  // pool B starts from these
+    int longest = 0;
+    for (const auto& v : coef) longest = std::max(longest, static_cast<int>(v.size()));
+    for (int k = 1; k <= longest; ++k) {
+      NarxModel m = PrefixModel(st.head, c, coef, k, st.limits);
+      const double e = st.TailErrorOf(m);
+      ++st.best.candidates_scored;
+      if (e < c.best_a) {
+        c.best_a = e;
+        c.best_a_terms = k;
+      }
+      if (st.search.least_squares_pool && e < st.best.holdout_error) {
+        st.best = {c.orders, c.degree, k, lambda, false, {}, e, 0.0, st.best.candidates_scored, {}};
+        st.best_model = std::move(m);
+      }
+    }
+  }
+}
+
+// Pool B: simulation-error refinement of the most promising pairs.
+void ScoreSimulation(SearchState& st, const std::vector<Combination>& combos) {
   std::vector<std::size_t> order(combos.size());
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     return combos[a].best_a < combos[b].best_a;
   });
-  if (order.size() > static_cast<std::size_t>(search.refine_combinations))
-    order.resize(static_cast<std::size_t>(search.refine_combinations));
-  if (!search.simulation_pool) order.clear();
+  if (order.size() > static_cast<std::size_t>(st.search.refine_combinations))
+    order.resize(static_cast<std::size_t>(st.search.refine_combinations));
+  if (!st.search.simulation_pool) order.clear();
   for (std::size_t idx : order) {
     const Combination& c = combos[idx];
     std::vector<std::vector<Eigen::VectorXd>> coef = c.ls_coef;
     if (coef.empty())  // the forgetting grid left out lambda = 1
-      for (int i = 0; i < ny; ++i) {
+      for (int i = 0; i < st.ny; ++i) {
         const RegressionData& d = c.data[static_cast<std::size_t>(i)];
         coef.push_back(
             PrefixCoefficients(d.X, d.y, c.paths[static_cast<std::size_t>(i)].terms, 1.0));
       }
     int longest = 0;
     for (const auto& v : coef) longest = std::max(longest, static_cast<int>(v.size()));
-    for (int k : search.refine_terms) {
-      if (k > longest || interrupted()) break;
-      NarxModel m = PrefixModel(head, c, coef, k, limits);
+    for (int k : st.search.refine_terms) {
+      if (k > longest || st.interrupted()) break;
+      NarxModel m = PrefixModel(st.head, c, coef, k, st.limits);
       SimulationRefineOptions so;
-      so.lm = {base.max_iterations, 1, base.interrupt, nullptr};
-      so.windows = base.windows;
-      so.holdout = &tail;
-      so.patience = base.patience;
-      so.envelope = env;
+      so.lm = {st.base.max_iterations, 1, st.base.interrupt, nullptr};
+      so.windows = st.base.windows;
+      so.holdout = &st.tail;
+      so.patience = st.base.patience;
+      so.envelope = st.env;
       // All outputs refined together (with uniform lags they feed each other).
-      RefineSimulation(m, head, all, so);
-      const double e = TailError(m, est_s, 1.0 - search.holdout_fraction, env);
-      ++best.candidates_scored;
-      if (e < best.holdout_error) {
-        best = {c.orders, c.degree, k, 1.0, true, {}, e, 0.0, best.candidates_scored, {}};
-        best_model = std::move(m);
+      RefineSimulation(m, st.head, st.all, so);
+      const double e = st.TailErrorOf(m);
+      ++st.best.candidates_scored;
+      if (e < st.best.holdout_error) {
+        st.best = {c.orders, c.degree, k, 1.0, true, {}, e, 0.0, st.best.candidates_scored, {}};
+        st.best_model = std::move(m);
       }
     }
   }
+}
+
+}  // namespace
+
+PolynomialChoice ChoosePolynomial(const Dataset& est, const NarxFitOptions& base,
+                                  const OrderSearch& fixed, const PolynomialSearch& search) {
+  SearchState st(est, base, search);
+  std::vector<int> lags;
+  if (fixed.na && fixed.nb && fixed.nk)
+    lags = {-1};
+  else
+    for (int l = 1; l <= search.max_lag; ++l) lags.push_back(l);
+  std::vector<Combination> combos;
+  for (int lag : lags)
+    for (int degree = search.min_degree;
+         degree <= search.max_degree && !(st.interrupted() && !combos.empty()); ++degree) {
+      Combination c;
+      if (!MakeCombination(st, fixed, lag, degree, c)) continue;
+      ScoreLeastSquares(st, c);
+      combos.push_back(std::move(c));
+    }
+  ScoreSimulation(st, combos);
+  PolynomialChoice& best = st.best;
   if (!std::isfinite(best.holdout_error))
     throw InputError(
         "polynomial NARX: no candidate (degree, lags, terms) has a bounded free run on the "
         "held-out estimation data");
-  TailError(best_model, est_s, 1.0 - search.holdout_fraction, env, &best.holdout_fit_pct);
+  TailError(st.best_model, st.est_s, 1.0 - search.holdout_fraction, st.env, &best.holdout_fit_pct);
   // The terms themselves, not only their number: FROLS on all the data
   // may order the candidates differently, and the count chosen for one path
   // does not carry over to another.
-  for (int i = 0; i < ny; ++i)
-    best.chosen_terms.push_back(dynamic_cast<const PolynomialMap&>(best_model.map(i)).terms());
-  best.model = scaling.Unapply(std::move(best_model));
+  for (int i = 0; i < st.ny; ++i)
+    best.chosen_terms.push_back(dynamic_cast<const PolynomialMap&>(st.best_model.map(i)).terms());
+  best.model = st.scaling.Unapply(std::move(st.best_model));
   best.model.set_envelope(OutputEnvelope::Around(est));
   return best;
 }
