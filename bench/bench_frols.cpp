@@ -7,9 +7,9 @@
 #include <string>
 
 #include "ugv/sysid/auto_select.h"
-#include "ugv/sysid/data_source.h"
-#include "ugv/sysid/fit.h"
-#include "ugv/sysid/polynomial_search.h"
+#include "ugv/sysid/data/data_source.h"
+#include "ugv/sysid/narx/fit.h"
+#include "ugv/sysid/polynomial/polynomial_search.h"
 
 namespace ugv {
 namespace {

@@ -6,8 +6,8 @@
 #include <vector>
 
 #include "ugv/core/rng.h"
-#include "ugv/sysid/fit.h"
-#include "ugv/sysid/manifest.h"
+#include "ugv/sysid/narx/fit.h"
+#include "ugv/sysid/data/manifest.h"
 #include "ugv/sysid/model_file.h"
 
 namespace ugv {

@@ -6,8 +6,8 @@
 #include <cstdint>
 
 #include "fuzz_util.h"
-#include "ugv/sysid/csv.h"
-#include "ugv/sysid/dataset.h"
+#include "ugv/core/csv.h"
+#include "ugv/sysid/data/dataset.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string path = ugv::fuzz::WriteScratch("table.csv", data, size);

@@ -9,7 +9,7 @@
 #include <string_view>
 
 #include "fuzz_util.h"
-#include "ugv/sysid/manifest.h"
+#include "ugv/sysid/data/manifest.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   std::string_view rest(reinterpret_cast<const char*>(data), size);

@@ -8,7 +8,7 @@
 #include <cstdint>
 
 #include "fuzz_util.h"
-#include "ugv/sysid/dataset.h"
+#include "ugv/sysid/data/dataset.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string path = ugv::fuzz::WriteScratch("data.mat", data, size);

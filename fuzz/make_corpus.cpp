@@ -36,9 +36,9 @@
 #include "ugv/core/rng.h"
 #include "ugv/mavlink/link.h"
 #include "ugv/sim/mission.h"
-#include "ugv/sysid/csv.h"
-#include "ugv/sysid/fit.h"
-#include "ugv/sysid/manifest.h"
+#include "ugv/core/csv.h"
+#include "ugv/sysid/narx/fit.h"
+#include "ugv/sysid/data/manifest.h"
 #include "ugv/sysid/model_file.h"
 
 namespace {

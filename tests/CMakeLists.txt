@@ -15,7 +15,8 @@ foreach(dir IN LISTS test_dirs)
     add_subdirectory(${dir})  # a folder with special needs defines its own tests
     continue()
   endif()
-  file(GLOB test_sources CONFIGURE_DEPENDS ${dir}/*.cpp)
+  # Tests mirror the source folders: tests/sysid/narx/*.cpp belong to test_sysid.
+  file(GLOB_RECURSE test_sources CONFIGURE_DEPENDS ${dir}/*.cpp)
   if(NOT test_sources)
     continue()
   endif()

@@ -14,9 +14,9 @@
 #include "data_flags.h"
 #include "interrupt.h"
 #include "ugv/core/error.h"
-#include "ugv/sysid/greybox_registry.h"
+#include "ugv/sysid/greybox/greybox_registry.h"
 #include "ugv/sysid/identify.h"
-#include "ugv/sysid/nonlinearity_kind.h"
+#include "ugv/sysid/narx/nonlinearity_kind.h"
 
 namespace ugv::cli {
 namespace {

@@ -13,7 +13,7 @@
 #include "ugv/core/error.h"
 #include "ugv/model/twin.h"
 #include "ugv/rosbag/bag_import.h"  // plain C++ (no ROS); only its functions need the library
-#include "ugv/sysid/firmware_logs.h"
+#include "ugv/sysid/data/firmware_logs.h"
 
 namespace ugv::cli {
 namespace {

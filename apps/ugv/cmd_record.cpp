@@ -14,7 +14,7 @@
 #include "ugv/core/error.h"
 #include "ugv/model/twin.h"
 #include "ugv/sim/recording.h"
-#include "ugv/sysid/manifest.h"
+#include "ugv/sysid/data/manifest.h"
 
 namespace ugv::cli {
 namespace {

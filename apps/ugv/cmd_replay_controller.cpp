@@ -10,7 +10,7 @@
 #include "sim_options.h"
 #include "ugv/control/controller.h"
 #include "ugv/core/error.h"
-#include "ugv/sysid/csv.h"
+#include "ugv/core/csv.h"
 
 namespace ugv::cli {
 namespace {

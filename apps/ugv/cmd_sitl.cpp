@@ -30,7 +30,7 @@
 #include "ugv/mavlink/system_mode.h"
 #include "ugv/sim/mission.h"
 #include "ugv/sim/simulator.h"
-#include "ugv/sysid/csv.h"
+#include "ugv/core/csv.h"
 
 namespace ugv::cli {
 namespace {

@@ -16,12 +16,12 @@
 #include "sim_report.h"
 #include "ugv/core/error.h"
 #include "ugv/core/files.h"
-#include "ugv/sysid/csv.h"
-#include "ugv/sysid/data_source.h"
+#include "ugv/core/csv.h"
+#include "ugv/sysid/data/data_source.h"
 #include "ugv/sysid/identify.h"
-#include "ugv/sysid/metrics.h"
+#include "ugv/sysid/metrics/metrics.h"
 #include "ugv/sysid/model_file.h"
-#include "ugv/sysid/residuals.h"
+#include "ugv/sysid/metrics/residuals.h"
 
 namespace ugv::cli {
 namespace {

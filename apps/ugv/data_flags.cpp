@@ -8,7 +8,7 @@
 
 #include "command.h"
 #include "ugv/core/error.h"
-#include "ugv/sysid/preprocess.h"
+#include "ugv/sysid/data/preprocess.h"
 
 namespace ugv::cli {
 
@@ -34,7 +34,7 @@ void AddDataFlags(CLI::App& app, DataFlags& f) {
                  "Validation file (may be the --data file with other columns)");
   app.add_option("--val-inputs", f.val_inputs, "Validation input columns (default: --inputs)");
   app.add_option("--val-outputs", f.val_outputs, "Validation output columns (default: --outputs)");
-  // Preprocessing (src/ugv/sysid/preprocess.h). Each validator runs only for a
+  // Preprocessing (src/ugv/sysid/data/preprocess.h). Each validator runs only for a
   // flag that was given and marks it, so that it overrides the manifest's
   // `preprocessing:` value and an absent flag does not.
   DataSource& d = f.source;

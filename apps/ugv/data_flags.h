@@ -6,8 +6,8 @@
 #include <CLI/CLI.hpp>
 #include <string>
 
-#include "ugv/sysid/data_source.h"
-#include "ugv/sysid/metrics.h"
+#include "ugv/sysid/data/data_source.h"
+#include "ugv/sysid/metrics/metrics.h"
 
 namespace ugv::cli {
 

@@ -13,7 +13,7 @@
 
 #include "ugv/mavlink/link.h"
 #include "ugv/sim/recording.h"
-#include "ugv/sysid/firmware_logs.h"
+#include "ugv/sysid/data/firmware_logs.h"
 
 namespace ugv::cli {
 

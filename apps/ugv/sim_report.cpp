@@ -13,7 +13,7 @@
 #include "ugv/core/files.h"
 #include "ugv/core/yaml_io.h"
 #include "ugv/sim/stop_reason.h"
-#include "ugv/sysid/csv.h"
+#include "ugv/core/csv.h"
 #include "interrupt.h"
 
 namespace ugv::cli {

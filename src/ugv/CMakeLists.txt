@@ -5,7 +5,8 @@
 set(UGV_CORE_MODULES core model sysid guidance navigation control sim mavlink)
 set(UGV_CORE_SOURCES)
 foreach(module IN LISTS UGV_CORE_MODULES)
-  file(GLOB module_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
+  # A module may have folders of its own (sysid/narx, sysid/greybox, ...).
+  file(GLOB_RECURSE module_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
   list(APPEND UGV_CORE_SOURCES ${module_sources})
 endforeach()
 

@@ -13,7 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "cli_util.h"
-#include "ugv/sysid/manifest.h"
+#include "ugv/sysid/data/manifest.h"
 #include "test_temp.h"
 
 namespace {

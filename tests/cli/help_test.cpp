@@ -12,7 +12,7 @@
 #include "ugv/control/controller.h"
 #include "ugv/sim/mission.h"
 #include "ugv/sim/mission_set.h"
-#include "ugv/sysid/nonlinearity.h"
+#include "ugv/sysid/narx/nonlinearity.h"
 
 namespace {
 

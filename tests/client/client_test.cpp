@@ -17,7 +17,7 @@
 #include "ugv/firmware/firmware.h"
 #include "ugv/firmware/host/twin_hal.h"
 #include "ugv/io/udp_socket.h"
-#include "ugv/sysid/firmware_logs.h"
+#include "ugv/sysid/data/firmware_logs.h"
 
 namespace ugv::client {
 namespace {

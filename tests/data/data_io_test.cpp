@@ -10,9 +10,9 @@
 #include <matio.h>
 
 #include "ugv/core/error.h"
-#include "ugv/sysid/csv.h"
-#include "ugv/sysid/dataset.h"
-#include "ugv/sysid/manifest.h"
+#include "ugv/core/csv.h"
+#include "ugv/sysid/data/dataset.h"
+#include "ugv/sysid/data/manifest.h"
 
 namespace ugv {
 namespace {

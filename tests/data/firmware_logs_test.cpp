@@ -12,8 +12,8 @@
 #include <gtest/gtest.h>
 
 #include "ugv/core/error.h"
-#include "ugv/sysid/firmware_logs.h"
-#include "ugv/sysid/manifest.h"
+#include "ugv/sysid/data/firmware_logs.h"
+#include "ugv/sysid/data/manifest.h"
 
 namespace ugv {
 namespace {

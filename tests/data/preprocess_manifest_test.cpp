@@ -11,8 +11,8 @@
 #include <string>
 
 #include "ugv/core/error.h"
-#include "ugv/sysid/data_source.h"
-#include "ugv/sysid/manifest.h"
+#include "ugv/sysid/data/data_source.h"
+#include "ugv/sysid/data/manifest.h"
 
 namespace ugv {
 namespace {

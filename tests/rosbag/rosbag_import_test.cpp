@@ -15,7 +15,7 @@
 #include "ugv/core/error.h"
 #include "ugv/mavlink/system_mode.h"
 #include "ugv/rosbag/bag_import.h"
-#include "ugv/sysid/manifest.h"
+#include "ugv/sysid/data/manifest.h"
 
 namespace ugv {
 namespace {

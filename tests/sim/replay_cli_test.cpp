@@ -6,7 +6,7 @@
 #include <fstream>
 
 #include "ugv/control/controller.h"
-#include "ugv/sysid/csv.h"
+#include "ugv/core/csv.h"
 #include "test_temp.h"
 
 namespace ugv {

@@ -13,7 +13,7 @@
 #include <string>
 
 #include "ugv/core/error.h"
-#include "ugv/sysid/data_source.h"
+#include "ugv/sysid/data/data_source.h"
 
 namespace ugv {
 namespace {

@@ -16,7 +16,7 @@
 #include "ugv/sim/mission.h"
 #include "ugv/sim/simulator.h"
 #include "ugv/sysid/identify.h"
-#include "ugv/sysid/manifest.h"
+#include "ugv/sysid/data/manifest.h"
 #include "ugv/sysid/model_file.h"
 
 namespace ugv {

@@ -7,7 +7,7 @@
 #include <functional>
 
 #include "ugv/core/rng.h"
-#include "ugv/sysid/dataset.h"
+#include "ugv/sysid/data/dataset.h"
 
 namespace ugv::test {
 

@@ -11,7 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "process.h"
-#include "ugv/sysid/manifest.h"
+#include "ugv/sysid/data/manifest.h"
 
 namespace ugv::teleop_test {
 namespace {

@@ -21,7 +21,7 @@
 #include <string>
 
 #include "ugv/model/kinematics.h"
-#include "ugv/sysid/firmware_logs.h"
+#include "ugv/sysid/data/firmware_logs.h"
 
 namespace ugv {
 

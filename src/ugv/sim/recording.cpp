@@ -9,8 +9,8 @@
 #include "ugv/core/error.h"
 #include "ugv/core/rng.h"
 #include "ugv/core/yaml_io.h"
-#include "ugv/sysid/csv.h"
-#include "ugv/sysid/manifest.h"
+#include "ugv/core/csv.h"
+#include "ugv/sysid/data/manifest.h"
 
 namespace ugv {
 

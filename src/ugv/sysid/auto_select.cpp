@@ -7,8 +7,8 @@
 #include <limits>
 
 #include "ugv/core/error.h"
-#include "ugv/sysid/metrics.h"
-#include "ugv/sysid/polynomial_search.h"
+#include "ugv/sysid/metrics/metrics.h"
+#include "ugv/sysid/polynomial/polynomial_search.h"
 
 namespace ugv {
 

@@ -13,11 +13,11 @@
 #include <string>
 #include <vector>
 
-#include "ugv/sysid/dataset.h"
-#include "ugv/sysid/fit.h"
-#include "ugv/sysid/narx.h"
-#include "ugv/sysid/order_selection.h"
-#include "ugv/sysid/polynomial_search.h"
+#include "ugv/sysid/data/dataset.h"
+#include "ugv/sysid/narx/fit.h"
+#include "ugv/sysid/narx/narx.h"
+#include "ugv/sysid/narx/order_selection.h"
+#include "ugv/sysid/polynomial/polynomial_search.h"
 
 namespace ugv {
 

@@ -12,9 +12,9 @@
 #include <vector>
 
 #include "ugv/model/plant.h"
-#include "ugv/sysid/dataset.h"
-#include "ugv/sysid/metrics.h"
-#include "ugv/sysid/residuals.h"
+#include "ugv/sysid/data/dataset.h"
+#include "ugv/sysid/metrics/metrics.h"
+#include "ugv/sysid/metrics/residuals.h"
 
 namespace ugv {
 

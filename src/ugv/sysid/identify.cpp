@@ -8,10 +8,10 @@
 #include "ugv/core/error.h"
 #include "ugv/core/registry.h"
 #include "ugv/core/text.h"
-#include "ugv/sysid/greybox_family.h"
+#include "ugv/sysid/greybox/greybox_family.h"
 #include "ugv/sysid/model_file.h"
-#include "ugv/sysid/narx_family.h"
-#include "ugv/sysid/preprocess.h"
+#include "ugv/sysid/narx/narx_family.h"
+#include "ugv/sysid/data/preprocess.h"
 
 namespace ugv {
 namespace {

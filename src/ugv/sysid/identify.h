@@ -30,9 +30,9 @@
 #include <string>
 #include <vector>
 
-#include "ugv/sysid/data_source.h"
+#include "ugv/sysid/data/data_source.h"
 #include "ugv/sysid/identified_model.h"
-#include "ugv/sysid/refine.h"
+#include "ugv/sysid/narx/refine.h"
 
 namespace ugv {
 

@@ -19,8 +19,8 @@
 #include <string>
 
 #include "ugv/model/plant.h"
-#include "ugv/sysid/dataset.h"
-#include "ugv/sysid/narx.h"
+#include "ugv/sysid/data/dataset.h"
+#include "ugv/sysid/narx/narx.h"
 
 namespace ugv {
 
