@@ -43,6 +43,10 @@ add_library(ugv_mcu_core STATIC
   ${src}/firmware/commander.cpp ${src}/firmware/firmware.cpp ${src}/firmware/fsm.cpp
   ${src}/firmware/logger.cpp ${src}/firmware/shell.cpp ${src}/firmware/ram_storage.cpp
   ${src}/firmware/lockstep.cpp
+  ${src}/firmware/actuation.cpp ${src}/firmware/calibration_file.cpp
+  ${src}/firmware/command_handler.cpp ${src}/firmware/jitter_monitor.cpp
+  ${src}/firmware/link_port.cpp ${src}/firmware/mag_calibrator.cpp ${src}/firmware/outbox.cpp
+  ${src}/firmware/sensing.cpp ${src}/firmware/telemetry.cpp
   ${src}/mavlink/frame.cpp ${src}/mavlink/link.cpp ${src}/mavlink/messages.cpp
   ${src}/mavlink/sha256.cpp ${src}/mavlink/signing.cpp
   ${src}/navigation/mag_calibration.cpp)

@@ -7,6 +7,7 @@
 #include <shared_mutex>
 #include <string_view>
 
+#include "ugv/core/fixed_text.h"
 #include "ugv/firmware/fsm.h"
 #include "ugv/firmware/sync.h"
 
@@ -26,6 +27,9 @@ struct SystemFlags {
 
 /// The reason of an arming refusal for a storage that failed at start.
 inline constexpr std::string_view kArmRefusalStorage = "storage not mounted";
+
+/// Why a request was refused: a fixed buffer, so refusals allocate nothing.
+using Reason = FixedText<128>;
 
 struct ArmResult {
   bool ok = false;

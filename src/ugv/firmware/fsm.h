@@ -15,12 +15,15 @@
 // recovery always lands in SYS_SAFE, disarmed, so driving again needs an
 // explicit arm and mode selection. SYS_FAILSAFE_STORAGE (the storage could not
 // be mounted at start) is left only by a restart, which mounts it again. The
-// transition function is pure.
+// transition function is pure; StateMachine holds the firmware's current state.
 
+#include <atomic>
 #include <cstdint>
+#include <mutex>
 #include <optional>
 #include <string_view>
 
+#include "ugv/firmware/sync.h"
 #include "ugv/mavlink/system_mode.h"
 
 namespace ugv::firmware {
@@ -51,7 +54,32 @@ std::string_view ToString(FsmEvent e);
 std::optional<FsmState> NextState(FsmState state, FsmEvent event);
 
 /// States in which the motors may be driven by commands.
-constexpr bool IsRunning(FsmState s) { return s == FsmState::kRunAuto || s == FsmState::kRunManual; }
+constexpr bool IsRunning(FsmState s) {
+  return s == FsmState::kRunAuto || s == FsmState::kRunManual;
+}
 constexpr bool IsFailure(FsmState s) { return mavlink::IsFailureMode(s); }
+
+/// The firmware's current state, shared by its tasks: any task reads it, and a
+/// transition is checked and applied under a lock, so two tasks cannot both leave
+/// the same state (a failsafe and a mode request racing).
+class StateMachine {
+ public:
+  FsmState state() const { return state_.load(); }
+  /// Applies `event` when NextState allows it in the current state; false
+  /// (the state unchanged) when not.
+  bool Transition(FsmEvent event) {
+    std::lock_guard lock(mutex_);
+    const std::optional<FsmState> next = NextState(state_.load(), event);
+    if (!next) return false;
+    state_.store(*next);
+    return true;
+  }
+  /// Back to SYS_INIT (a start).
+  void Reset() { state_.store(FsmState::kInit); }
+
+ private:
+  std::atomic<FsmState> state_{FsmState::kInit};
+  Mutex mutex_;
+};
 
 }  // namespace ugv::firmware

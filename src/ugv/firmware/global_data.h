@@ -14,7 +14,7 @@
 namespace ugv::firmware {
 
 struct SensorData {
-  std::int64_t time_us = 0;  ///< monotonic time of the sample
+  std::int64_t time_us = 0;  ///< when the sample was taken: the firmware's uptime
   std::uint64_t seq = 0;
   EncoderReading encoders;
   ImuReading imu;
@@ -47,6 +47,15 @@ struct CommandData {
   std::int64_t manual_time_us = 0;
   std::int64_t last_link_us = 0;  ///< last valid HEARTBEAT or command; 0 = never
 };
+
+/// A pending scheduled command due by `now_us` (monotonic) becomes the auto command.
+inline void PromoteDueCommand(CommandData& c, std::int64_t now_us) {
+  if (c.pending_at_us == 0 || now_us < c.pending_at_us) return;
+  c.auto_pwm_left_us = c.pending_pwm_left_us;
+  c.auto_pwm_right_us = c.pending_pwm_right_us;
+  c.auto_time_us = now_us;
+  c.pending_at_us = 0;
+}
 
 class GlobalData {
  public:

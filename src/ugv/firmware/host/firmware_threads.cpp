@@ -2,11 +2,11 @@
 // thread of its own, plus the shell threads (docs/firmware.md, "Tasks").
 // The microcontroller runs the same steps on its scheduler (mcu/common/).
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <memory>
 #include <thread>
-
-#include <fmt/format.h>
 
 #include "ugv/firmware/firmware.h"
 #include "ugv/firmware/shell.h"
@@ -29,7 +29,7 @@ void Firmware::StartThread(const char* name, Step step) {
 
 void Firmware::StopThreads() {
   stop_.store(true);
-  outbox_signal_.Notify();
+  outbox_.Wake();
   for (auto& t : threads_) {
     if (t.joinable()) t.join();
   }
@@ -67,7 +67,7 @@ StopReason Firmware::Run() {
   StartThread(spec[kTaskSend].name, [this] {
     while (!stop_.load()) {
       const std::int64_t next = SendStep(hal_.clock->MonotonicUs());
-      outbox_signal_.WaitFor(hal_.clock->RealDurationUs(next - hal_.clock->MonotonicUs()));
+      outbox_.WaitFor(hal_.clock->RealDurationUs(next - hal_.clock->MonotonicUs()));
     }
   });
   if (logging) {
@@ -123,8 +123,9 @@ void Firmware::ShellServerLoop() {
     reap();
     if (!io) continue;
     if (sessions.size() >= static_cast<std::size_t>(kMaxShellSessions)) {
-      io->Write(fmt::format("too many shell sessions: {} are open, the limit; close one and retry\n",
-                            kMaxShellSessions));
+      io->Write(
+          fmt::format("too many shell sessions: {} are open, the limit; close one and retry\n",
+                      kMaxShellSessions));
       continue;  // closes the connection
     }
     auto done = std::make_shared<std::atomic<bool>>(false);
