@@ -1,6 +1,11 @@
-// The state machine's transition table and the commander's arming checks.
+// The state machine's transition table, the shared state, and the commander's
+// arming checks.
 
 #include <gtest/gtest.h>
+
+#include <atomic>
+#include <thread>
+#include <vector>
 
 #include "ugv/firmware/commander.h"
 #include "ugv/firmware/fsm.h"
@@ -53,8 +58,8 @@ TEST(Fsm, StorageFailureAtStartupIsAFailureStateWithNoWayOutButARestart) {
     EXPECT_FALSE(NextState(s, E::kStorageFailed)) << ToString(s);
   }
   for (E e : {E::kInitDone, E::kStartupDone, E::kSelectSafe, E::kSelectAuto, E::kSelectManual,
-              E::kCalibrationStart, E::kCalibrationDone, E::kLinkLost, E::kLinkRestored, E::kSensorFailed,
-              E::kSensorsRecovered, E::kStorageFailed}) {
+              E::kCalibrationStart, E::kCalibrationDone, E::kLinkLost, E::kLinkRestored,
+              E::kSensorFailed, E::kSensorsRecovered, E::kStorageFailed}) {
     EXPECT_FALSE(NextState(S::kFailsafeStorage, e)) << ToString(e);
   }
 }
@@ -64,6 +69,37 @@ SystemFlags Healthy() {
   f.encoders_online = f.imu_online = f.magnetometer_online = f.magnetometer_calibrated = true;
   f.pwm_active = true;
   return f;
+}
+
+TEST(StateMachine, AppliesAllowedEventsAndRefusesTheOthers) {
+  StateMachine m;
+  EXPECT_EQ(m.state(), S::kInit);
+  EXPECT_FALSE(m.Transition(E::kSelectAuto));
+  EXPECT_EQ(m.state(), S::kInit);
+  EXPECT_TRUE(m.Transition(E::kInitDone));
+  EXPECT_TRUE(m.Transition(E::kStartupDone));
+  EXPECT_TRUE(m.Transition(E::kSelectAuto));
+  EXPECT_EQ(m.state(), S::kRunAuto);
+  m.Reset();
+  EXPECT_EQ(m.state(), S::kInit);
+}
+
+TEST(StateMachine, OfTwoTasksLeavingTheSameStateOnlyOneDoes) {
+  // A failsafe and a recovery racing: each event is allowed once from its state.
+  for (int round = 0; round < 200; ++round) {
+    StateMachine m;
+    m.Transition(E::kInitDone);
+    m.Transition(E::kStartupDone);
+    m.Transition(E::kSelectAuto);
+    std::atomic<int> won{0};
+    std::vector<std::thread> tasks;
+    for (int i = 0; i < 4; ++i) {
+      tasks.emplace_back([&] { won += m.Transition(E::kLinkLost) ? 1 : 0; });
+    }
+    for (auto& t : tasks) t.join();
+    EXPECT_EQ(won.load(), 1);
+    EXPECT_EQ(m.state(), S::kFailsafeLink);
+  }
 }
 
 TEST(Commander, ArmsWhenAllChecksPass) {
