@@ -23,6 +23,15 @@ namespace {
 std::atomic<bool> g_stop{false};
 extern "C" void OnSignal(int) { g_stop.store(true); }
 
+// SIGINT / SIGTERM stop the firmware cleanly; a closed shell socket does not kill it.
+void InstallSignalHandlers() {
+  struct sigaction sa{};
+  sa.sa_handler = OnSignal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  std::signal(SIGPIPE, SIG_IGN);
+}
 
 }  // namespace
 
@@ -97,12 +106,7 @@ int main(int argc, char** argv) {
 
     fw::host::HostHal hal(ho);
     fo.wheel_radius_m = hal.world().params().geometry.wheel_radius_m;
-    struct sigaction sa{};
-    sa.sa_handler = OnSignal;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, nullptr);
-    sigaction(SIGTERM, &sa, nullptr);
-    std::signal(SIGPIPE, SIG_IGN);
+    InstallSignalHandlers();
     const std::string shell =
         hal.shell_server() ? fmt::format("shell tcp 127.0.0.1:{}", hal.shell_server()->port()) : "shell off";
     const std::string storage_text =

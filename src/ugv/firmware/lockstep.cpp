@@ -327,6 +327,43 @@ class Watch {
   int flags_ = -1;
 };
 
+// Every datagram due, one per net_rx step, as the board's task reads one per run;
+// `after_step` runs after each.
+template <typename AfterStep>
+void ReceiveDue(Replay& replay, Firmware& fw, AfterStep after_step) {
+  for (int i = 0; i < 64; ++i) {
+    const std::uint64_t taken = replay.datagrams_taken();
+    const mav::LinkStats before = fw.link_stats();
+    fw.ReceiveStep(0);
+    after_step();
+    if (replay.datagrams_taken() == taken) break;
+    const mav::LinkStats after = fw.link_stats();
+    if (after.dropped_unsigned != before.dropped_unsigned) replay.Line("rx dropped unsigned");
+    if (after.dropped_bad_signature != before.dropped_bad_signature) replay.Line("rx dropped bad-signature");
+    if (after.dropped_replayed != before.dropped_replayed) replay.Line("rx dropped replayed");
+    if (after.dropped_stale != before.dropped_stale) replay.Line("rx dropped stale");
+  }
+}
+
+void ReportSample(Replay& replay, const Firmware& fw) {
+  const SensorData s = fw.sensors();
+  const ActuationData a = fw.actuation();
+  replay.Line("sample heading {:.12g} mag_cal {:.12g} {:.12g} wheels {:.12g} {:.12g} pwm {:.6f} {:.6f}",
+              s.mag_heading_rad, s.mag_cal_x_ut, s.mag_cal_y_ut, s.encoders.left_rad_s, s.encoders.right_rad_s,
+              a.pwm_left_us, a.pwm_right_us);
+}
+
+void ReportTotals(Replay& replay, const Firmware& fw, const ReplaySocket& socket) {
+  const mav::LinkStats ls = fw.link_stats();
+  const mav::ParserStats ps = fw.parser_stats();
+  replay.Line("link accepted {} unsigned {} bad_signature {} replayed {} stale {} undecodable {}", ls.accepted,
+              ls.dropped_unsigned, ls.dropped_bad_signature, ls.dropped_replayed, ls.dropped_stale, ls.undecodable);
+  replay.Line("parser frames {} bad_checksum {}", ps.frames, ps.bad_checksum);
+  const mav::LinkStats cs = socket.companion_stats();
+  replay.Line("sent frames {} companion_rejected {}", socket.sent_frames(),
+              cs.dropped_unsigned + cs.dropped_bad_signature + cs.dropped_replayed + cs.dropped_stale);
+}
+
 }  // namespace
 
 LockstepResult RunLockstep(std::span<const std::uint8_t> stream, LockstepWrite write, void* ctx,
@@ -395,20 +432,10 @@ LockstepResult RunLockstep(std::span<const std::uint8_t> stream, LockstepWrite w
       watch();
       heap("actuation");
     }
-    // Every datagram due, one per net_rx step, as the board's task reads one per run.
-    for (int i = 0; i < 64; ++i) {
-      const std::uint64_t taken = replay.datagrams_taken();
-      const mav::LinkStats before = fw.link_stats();
-      fw.ReceiveStep(0);
+    ReceiveDue(replay, fw, [&] {
       watch();
       heap("net_rx");
-      if (replay.datagrams_taken() == taken) break;
-      const mav::LinkStats after = fw.link_stats();
-      if (after.dropped_unsigned != before.dropped_unsigned) replay.Line("rx dropped unsigned");
-      if (after.dropped_bad_signature != before.dropped_bad_signature) replay.Line("rx dropped bad-signature");
-      if (after.dropped_replayed != before.dropped_replayed) replay.Line("rx dropped replayed");
-      if (after.dropped_stale != before.dropped_stale) replay.Line("rx dropped stale");
-    }
+    });
     if (k % 2000 == 0) {
       fw.SendStep(now);
       watch();
@@ -419,25 +446,12 @@ LockstepResult RunLockstep(std::span<const std::uint8_t> stream, LockstepWrite w
       watch();
       heap("supervise");
     }
-    if (k % 500000 == 0) {
-      const SensorData s = fw.sensors();
-      const ActuationData a = fw.actuation();
-      replay.Line("sample heading {:.12g} mag_cal {:.12g} {:.12g} wheels {:.12g} {:.12g} pwm {:.6f} {:.6f}",
-                  s.mag_heading_rad, s.mag_cal_x_ut, s.mag_cal_y_ut, s.encoders.left_rad_s, s.encoders.right_rad_s,
-                  a.pwm_left_us, a.pwm_right_us);
-    }
+    if (k % 500000 == 0) ReportSample(replay, fw);
   }
   if (fw.stop_requested()) replay.Line("stop requested (reboot)");
   fw.Finish();
   watch();
-  const mav::LinkStats ls = fw.link_stats();
-  const mav::ParserStats ps = fw.parser_stats();
-  replay.Line("link accepted {} unsigned {} bad_signature {} replayed {} stale {} undecodable {}", ls.accepted,
-              ls.dropped_unsigned, ls.dropped_bad_signature, ls.dropped_replayed, ls.dropped_stale, ls.undecodable);
-  replay.Line("parser frames {} bad_checksum {}", ps.frames, ps.bad_checksum);
-  const mav::LinkStats cs = socket.companion_stats();
-  replay.Line("sent frames {} companion_rejected {}", socket.sent_frames(),
-              cs.dropped_unsigned + cs.dropped_bad_signature + cs.dropped_replayed + cs.dropped_stale);
+  ReportTotals(replay, fw, socket);
   if (count_heap) replay.Note("heap-after-startup {}", heap_seen - heap_at_start);
   replay.Line("end");
   result.ok = true;
