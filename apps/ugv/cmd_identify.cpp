@@ -5,7 +5,6 @@
 #include <unistd.h>
 
 #include <cstdio>
-#include <filesystem>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -14,9 +13,8 @@
 #include "data_flags.h"
 #include "interrupt.h"
 #include "ugv/core/error.h"
-#include "ugv/sysid/greybox/greybox_registry.h"
 #include "ugv/sysid/identify.h"
-#include "ugv/sysid/narx/nonlinearity_kind.h"
+#include "ugv/sysid/narx/nonlinearity.h"
 
 namespace ugv::cli {
 namespace {
@@ -43,9 +41,10 @@ void AddFamilyOptions(CLI::App& app, Options& o) {
     if (!row.default_text.empty()) opt->default_str(row.default_text);
     if (row.type == IdentifyOption::Type::kText) continue;
     // Numeric type names make main's non-finite check apply (main.cpp).
-    opt->type_name(row.list ? "LIST" : row.type == IdentifyOption::Type::kNumber ? "FLOAT"
-                                   : row.min >= 0                                ? "UINT"
-                                                                                 : "INT");
+    opt->type_name(row.list                                    ? "LIST"
+                   : row.type == IdentifyOption::Type::kNumber ? "FLOAT"
+                   : row.min >= 0                              ? "UINT"
+                                                               : "INT");
     if (row.list || !std::isfinite(row.min) || !std::isfinite(row.max)) continue;
     if (row.type == IdentifyOption::Type::kInt)
       opt->check(CLI::Range(static_cast<long long>(row.min), static_cast<long long>(row.max)));
@@ -54,26 +53,17 @@ void AddFamilyOptions(CLI::App& app, Options& o) {
   }
 }
 
+// The families, then the named choices of their options (nonlinearities, structures).
 std::string Footer() {
-  std::vector<std::pair<std::string, std::string>> families, nonlinearities, structures;
-  for (const auto& f : ModelFamilies()) families.emplace_back(f->name(), f->summary());
-  for (NonlinearityType t : AllNonlinearityTypes())
-    nonlinearities.emplace_back(ToString(t), KindOf(t).summary());
-  for (const auto& g : GreyboxStructures()) structures.emplace_back(g->name(), g->summary());
-  return ChoiceTable("Model families (--model)", families) + "\n" +
-         ChoiceTable("Nonlinearities (--nonlinearity)", nonlinearities) + "\n" +
-         ChoiceTable("Grey-box structures (--structure)", structures);
-}
-
-// Where the model goes is checked before minutes of fitting.
-void CheckOut(const std::string& out) {
-  if (out.empty()) throw InputError("--out: the model file name is empty");
-  if (std::filesystem::is_directory(out))
-    throw InputError(fmt::format("--out {}: is a directory, not a model file", out));
-  if (const auto parent = std::filesystem::path(out).parent_path();
-      !parent.empty() && !std::filesystem::is_directory(parent))
-    throw InputError(
-        fmt::format("--out {}: the directory {} does not exist", out, parent.string()));
+  std::vector<std::pair<std::string, std::string>> families;
+  std::string choices;
+  for (const auto& f : ModelFamilies()) {
+    families.emplace_back(f->name(), f->summary());
+    for (const ModelFamily::Choices& c : f->choices())
+      choices +=
+          fmt::format("\n{}", ChoiceTable(fmt::format("{} (--{})", c.title, c.option), c.rows));
+  }
+  return ChoiceTable("Model families (--model)", families) + choices;
 }
 
 // The command as given; --json changes only what is printed, not the model,
@@ -94,9 +84,8 @@ void AttachProgress(IdentifyRequest& r, std::mutex& print_mutex) {
     if (p.stage.rfind("auto ", 0) == 0)  // a new family of the automatic choice
       std::fprintf(stderr, "\r%90s\r  family %d: %s\n", "", p.iteration, p.stage.c_str() + 5);
     else
-      std::fprintf(stderr, "\r  %s %d: %-7s %4d  cost %-12.6g (Ctrl-C keeps the best so far)",
-                   p.stage == "greybox" ? "grey-box" : "output", p.output + 1, p.stage.c_str(),
-                   p.iteration, p.cost);
+      std::fprintf(stderr, "\r  output %d: %-7s %4d  cost %-12.6g (Ctrl-C keeps the best so far)",
+                   p.output + 1, p.stage.c_str(), p.iteration, p.cost);
     std::fflush(stderr);
   };
 }
@@ -110,7 +99,7 @@ int Run(const Options& o, const CLI::App& app) {
   for (const auto& [name, on] : o.flag)
     if (on) r.options[name] = "";
   r.Validate();
-  CheckOut(o.out);
+  CheckOutputFile(o.out, "--out");  // before minutes of fitting
   r.data = LoadDataSource(o.data.Resolve());
   r.command_line = RecordedCommand();
   r.data_path = o.data.source.path;
@@ -127,8 +116,8 @@ int Run(const Options& o, const CLI::App& app) {
   if (o.json)
     fmt::print("{}\n", result.ReportJson().dump(2));
   else
-    fmt::print("{}fit time {:.2f} s; model written to {}\n", result.ReportText(),
-               result.fit_time_s, o.out);
+    fmt::print("{}fit time {:.2f} s; model written to {}\n", result.ReportText(), result.fit_time_s,
+               o.out);
   if (!result.interrupted && !InterruptScope::requested()) return kExitOk;
   std::fflush(stdout);
   std::fprintf(stderr, "ugv identify: interrupted: the best model so far was written to %s\n",
@@ -147,8 +136,7 @@ const bool kRegistered = RegisterCommand({
       std::string families;
       for (const auto& f : ModelFamilies()) families += (families.empty() ? "" : ", ") + f->name();
       app.add_option("--model", o->model,
-                     families + " (default: implied by the options: greybox with --structure, "
-                                "narx with a NARX option, else auto)");
+                     families + " (default: what the options imply, else auto)");
       AddFamilyOptions(app, *o);
       app.footer(Footer);
       app.add_option("--out", o->out, "Model file to write (JSON)")->required();

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <cstdio>
+#include <filesystem>
 
 #include "command.h"
 #include "ugv/core/error.h"
@@ -19,7 +20,7 @@ DataSource DataFlags::Resolve() const {
   s.val_inputs = SplitList(val_inputs);
   s.val_outputs = SplitList(val_outputs);
   // Errors about the data name the flags that gave it.
-  s.names = {"--data",       "--inputs",     "--outputs", "--ts",      "--val-data",
+  s.names = {"--data",       "--inputs",      "--outputs", "--ts",      "--val-data",
              "--val-inputs", "--val-outputs", "--detrend", "--lowpass", "--clip-outliers"};
   return s;
 }
@@ -64,6 +65,16 @@ void AddDataFlags(CLI::App& app, DataFlags& f) {
                  "(0: off; default: the manifest's)")
       ->type_name("K")
       ->each([&d](const std::string&) { d.preprocess_given.clip_outliers = true; });
+}
+
+void CheckOutputFile(const std::string& path, const std::string& flag) {
+  if (path.empty()) throw InputError(fmt::format("{}: the file name is empty", flag));
+  if (std::filesystem::is_directory(path))
+    throw InputError(fmt::format("{} {}: is a directory, not a file", flag, path));
+  if (const auto parent = std::filesystem::path(path).parent_path();
+      !parent.empty() && !std::filesystem::is_directory(parent))
+    throw InputError(
+        fmt::format("{} {}: the directory {} does not exist", flag, path, parent.string()));
 }
 
 void WarnDiverged(const std::string& command, const DatasetMetrics& m,

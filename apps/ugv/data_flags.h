@@ -22,6 +22,9 @@ struct DataFlags {
 /// --val-outputs, --detrend, --lowpass and --clip-outliers.
 void AddDataFlags(CLI::App& app, DataFlags& flags);
 
+/// Throws InputError naming `flag` unless a file can be written at `path`: a
+/// name, not a directory, in a directory that exists (checked before long work).
+void CheckOutputFile(const std::string& path, const std::string& flag);
 
 /// One stderr warning per output whose free run on `data_name` data diverged.
 void WarnDiverged(const std::string& command, const DatasetMetrics& m,

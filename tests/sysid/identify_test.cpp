@@ -3,19 +3,20 @@
 // reloaded and flown as a plant, with no edit anywhere else; and the request
 // validates itself against the option tables of the families.
 
+#include "ugv/sysid/identify.h"
+
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <Eigen/Dense>
 #include <filesystem>
 
 #include "test_temp.h"
 #include "ugv/core/error.h"
 #include "ugv/sim/mission.h"
 #include "ugv/sim/simulator.h"
-#include "ugv/sysid/identify.h"
 #include "ugv/sysid/data/manifest.h"
 #include "ugv/sysid/model_file.h"
 

@@ -24,7 +24,8 @@ bool ReadWhole(const std::string& item, Convert convert, T* out) {
 }
 
 bool ReadInt(const std::string& s, int* v) {
-  return ReadWhole<int>(s, [](const std::string& x, std::size_t* u) { return std::stoi(x, u); }, v);
+  return ReadWhole<int>(
+      s, [](const std::string& x, std::size_t* u) { return std::stoi(x, u); }, v);
 }
 
 bool ReadInt64(const std::string& s, long long* v) {
@@ -57,7 +58,8 @@ std::vector<int> ParseIntList(const std::string& text, const std::string& where)
   std::vector<int> out;
   for (const auto& item : SplitList(text)) {
     int v = 0;
-    if (!ReadInt(item, &v)) throw InputError(fmt::format("{}: '{}' is not an integer", where, item));
+    if (!ReadInt(item, &v))
+      throw InputError(fmt::format("{}: '{}' is not an integer", where, item));
     out.push_back(v);
   }
   if (out.empty())

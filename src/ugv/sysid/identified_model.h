@@ -27,7 +27,8 @@ enum class EvaluationStart {
 
 /// One experiment run by a model, as its metrics score it.
 struct ModelRuns {
-  Eigen::MatrixXd predicted;  ///< one-step predictions (N x ny; an output-error model: its free run)
+  Eigen::MatrixXd
+      predicted;  ///< one-step predictions (N x ny; an output-error model: its free run)
   Eigen::MatrixXd simulated;  ///< the free run (N x ny)
 };
 

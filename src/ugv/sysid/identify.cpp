@@ -8,10 +8,10 @@
 #include "ugv/core/error.h"
 #include "ugv/core/registry.h"
 #include "ugv/core/text.h"
+#include "ugv/sysid/data/preprocess.h"
 #include "ugv/sysid/greybox/greybox_family.h"
 #include "ugv/sysid/model_file.h"
 #include "ugv/sysid/narx/narx_family.h"
-#include "ugv/sysid/data/preprocess.h"
 
 namespace ugv {
 namespace {
@@ -46,7 +46,8 @@ void FamilyTraits::Check(const Entry& e, const std::vector<Entry>& registered) {
   UGV_DEMAND(e != nullptr);
   const std::vector<IdentifyOption> rows = MergeRows(registered);
   for (const IdentifyOption& o : e->options()) {
-    if (o.name.empty()) throw InputError(fmt::format("model family '{}': an option needs a name", e->name()));
+    if (o.name.empty())
+      throw InputError(fmt::format("model family '{}': an option needs a name", e->name()));
     for (const IdentifyOption& r : rows)
       if (r.name == o.name && (r.type != o.type || r.list != o.list))
         throw InputError(fmt::format(
@@ -118,15 +119,14 @@ IdentifyOption IdentifyOption::Int(std::string name, std::string help, std::stri
   return o;
 }
 
-IdentifyOption IdentifyOption::Number(std::string name, std::string help,
-                                      std::string default_text, double min, double max) {
+IdentifyOption IdentifyOption::Number(std::string name, std::string help, std::string default_text,
+                                      double min, double max) {
   IdentifyOption o = Int(std::move(name), std::move(help), std::move(default_text), min, max);
   o.type = Type::kNumber;
   return o;
 }
 
-IdentifyOption IdentifyOption::IntList(std::string name, std::string help, double min,
-                                       double max) {
+IdentifyOption IdentifyOption::IntList(std::string name, std::string help, double min, double max) {
   IdentifyOption o = Int(std::move(name), std::move(help), "", min, max);
   o.list = true;
   return o;
@@ -207,20 +207,21 @@ std::string IdentifyRequest::ResolvedFamily() const {
   std::vector<std::string> implied;
   for (const auto& f : ModelFamilies())
     for (const IdentifyOption& o : f->options())
-      if (o.selects && options.count(o.name) &&
-          (implied.empty() || implied.back() != f->name()))
+      if (o.selects && options.count(o.name) && (implied.empty() || implied.back() != f->name()))
         implied.push_back(f->name());
   if (implied.empty()) return "auto";
   std::vector<std::string> fitting;
   for (const std::string& name : implied) {
     bool all = true;
-    for (const auto& [option, value] : options) all = all && Accepts(*ModelFamilyNamed(name, ""), option);
+    for (const auto& [option, value] : options)
+      all = all && Accepts(*ModelFamilyNamed(name, ""), option);
     if (all) fitting.push_back(name);
   }
   if (fitting.size() == 1) return fitting.front();
   if (implied.size() == 1) return implied.front();  // the option check names the stray option
-  throw InputError(fmt::format("the options given belong to different model families ({}): give {}model",
-                               Join(implied, ", "), option_prefix));
+  throw InputError(
+      fmt::format("the options given belong to different model families ({}): give {}model",
+                  Join(implied, ", "), option_prefix));
 }
 
 bool IdentifyRequest::IsValid(std::string* error) const {
@@ -258,7 +259,8 @@ void IdentifyRequest::Validate() const {
 
 std::unique_ptr<IdentifiedModel> ModelFamily::FromJson(const nlohmann::json&,
                                                        const std::string& where) const {
-  throw InputError(fmt::format("{}: model family '{}' writes no model files of its own", where, name()));
+  throw InputError(
+      fmt::format("{}: model family '{}' writes no model files of its own", where, name()));
 }
 
 void RegisterModelFamily(std::shared_ptr<const ModelFamily> family) {
@@ -342,9 +344,9 @@ void Score(const IdentifyRequest& r, EvaluationStart estimation_start, IdentifyR
   if (has_val) RejectNonFiniteMetrics(*out.validation, "validation", "the fitted model");
   out.residuals = model.Residuals(has_val ? r.data.validation : r.data.estimation,
                                   has_val ? EvaluationStart::kData : estimation_start);
-  out.residuals_title =
-      fmt::format("{} ({})", model.residuals_of_free_run() ? "residuals of the free run" : "residuals",
-                  has_val ? "validation" : "estimation");
+  out.residuals_title = fmt::format(
+      "{} ({})", model.residuals_of_free_run() ? "residuals of the free run" : "residuals",
+      has_val ? "validation" : "estimation");
 }
 
 }  // namespace

@@ -95,8 +95,8 @@ struct IdentifyRequest {
   RoleSplit data;  ///< estimation (and optional validation) data, preprocessed
   /// How the caller names options in messages: the command line sets "--".
   std::string option_prefix;
-  std::string command_line;  ///< provenance: the command that made the model
-  std::string data_path;     ///< provenance: where the data came from
+  std::string command_line;                      ///< provenance: the command that made the model
+  std::string data_path;                         ///< provenance: where the data came from
   const std::atomic<bool>* interrupt = nullptr;  ///< set to stop, keeping the best so far
   std::function<void(const FitProgress&)> progress;
   /// One-line notes on long steps ("choosing orders on held-out estimation data").
@@ -124,7 +124,7 @@ struct IdentifyResult {
   ResidualAnalysis residuals;  ///< of the validation data, else of the estimation data
   std::string residuals_title;
   double fit_time_s = 0.0;
-  bool interrupted = false;      ///< stopped early: the best model so far
+  bool interrupted = false;   ///< stopped early: the best model so far
   nlohmann::json provenance;  ///< written into the model file
 
   /// {"estimation", "validation" (null without), "residuals", "model", "fit_time_s"}.
@@ -168,6 +168,13 @@ class ModelFamily {
   /// throws InputError naming `where` for a malformed one.
   virtual std::unique_ptr<IdentifiedModel> FromJson(const nlohmann::json& j,
                                                     const std::string& where) const;
+  /// Named choices of an option for help texts ("Nonlinearities" of option
+  /// "nonlinearity": name and one line each).
+  struct Choices {
+    std::string title, option;
+    std::vector<std::pair<std::string, std::string>> rows;
+  };
+  virtual std::vector<Choices> choices() const { return {}; }
   /// Checks between options that need no data (e.g. an unknown preset);
   /// throws InputError naming the option.
   virtual void CheckOptions(const OptionValues& options) const { (void)options; }

@@ -70,14 +70,14 @@ std::vector<IdentifyOption> GreyboxRows() {
       O::Text("fix", "Grey-box parameters to hold at their values: NAME[,NAME]"),
       O::Text("free", "Grey-box parameters to estimate: NAME[,NAME]"),
       O::Text("set", "Grey-box parameter values (start or fixed): NAME=VALUE[,...]"),
-      O::Int("substeps", "Grey-box RK4 steps per sample (default: the structure's)", "", 1,
-             100000),
+      O::Int("substeps", "Grey-box RK4 steps per sample (default: the structure's)", "", 1, 100000),
       O::Int("starts",
              "Grey-box starts: the first from the values, the others from random multiples (1/3 "
              ".. 3, of the seed) of them; the lowest estimation cost wins",
              "1", 1, 10000),
-      O::IntList("window", "Simulation-error windows per stage, samples N[,N] (0: whole experiments)",
-                 0, std::numeric_limits<double>::infinity()),
+      O::IntList("window",
+                 "Simulation-error windows per stage, samples N[,N] (0: whole experiments)", 0,
+                 std::numeric_limits<double>::infinity()),
   };
 }
 
@@ -230,6 +230,11 @@ class Greybox final : public ModelFamily {
   }
   std::vector<IdentifyOption> options() const override { return GreyboxRows(); }
   std::vector<std::string> file_structures() const override { return {"greybox"}; }
+  std::vector<Choices> choices() const override {
+    Choices c{"Grey-box structures", "structure", {}};
+    for (const auto& g : GreyboxStructures()) c.rows.emplace_back(g->name(), g->summary());
+    return {c};
+  }
   std::unique_ptr<IdentifiedModel> FromJson(const nlohmann::json& j,
                                             const std::string& where) const override {
     return std::make_unique<GreyboxIdentified>(GreyboxFromJson(j, where));

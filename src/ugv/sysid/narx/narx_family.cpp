@@ -8,8 +8,8 @@
 #include "ugv/core/error.h"
 #include "ugv/core/text.h"
 #include "ugv/sysid/auto_select.h"
-#include "ugv/sysid/narx/fit.h"
 #include "ugv/sysid/model_file.h"
+#include "ugv/sysid/narx/fit.h"
 #include "ugv/sysid/narx/nonlinearity_kind.h"
 #include "ugv/sysid/narx/order_selection.h"
 #include "ugv/sysid/polynomial/polynomial.h"
@@ -117,10 +117,10 @@ void SetOrders(const OptionValues& o, const Dataset& est, OrderSearch& search) {
   Eigen::Index longest = 0;
   for (const auto& e : est.experiments()) longest = std::max(longest, e.samples());
   if (2 * static_cast<Eigen::Index>(lag) >= longest)
-    throw InputError(fmt::format(
-        "{}/{}/{}: a lag of {} samples leaves too few samples to fit: the longest "
-        "estimation experiment has {} (lags must stay below half of it)",
-        o.Where("na"), o.Where("nb"), o.Where("nk"), lag, longest));
+    throw InputError(
+        fmt::format("{}/{}/{}: a lag of {} samples leaves too few samples to fit: the longest "
+                    "estimation experiment has {} (lags must stay below half of it)",
+                    o.Where("na"), o.Where("nb"), o.Where("nk"), lag, longest));
 }
 
 // The thesis preset: its orders and unit counts where not given.
@@ -359,6 +359,12 @@ class Narx final : public ModelFamily {
     return rows;
   }
   std::vector<std::string> file_structures() const override { return {"narx"}; }
+  std::vector<Choices> choices() const override {
+    Choices c{"Nonlinearities", "nonlinearity", {}};
+    for (NonlinearityType t : AllNonlinearityTypes())
+      c.rows.emplace_back(ToString(t), KindOf(t).summary());
+    return {c};
+  }
   std::unique_ptr<IdentifiedModel> FromJson(const nlohmann::json& j,
                                             const std::string& where) const override {
     return NarxFromJson(j, where);
