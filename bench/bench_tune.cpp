@@ -28,15 +28,11 @@ void BM_MonteCarloObstacles(benchmark::State& state) {
 BENCHMARK(BM_MonteCarloObstacles)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // One CMA-ES generation of `ugv tune --controller smc --mission obstacles --runs 8
-// --population 12` with the bundled bounds (13 parameters) on the default plant:
+// --population 12` with the parameter tables' bounds (13 parameters) on the default plant:
 // 12 candidates x 8 missions, Arg(0) threads.
 void BM_TuneGeneration(benchmark::State& state) {
-  ugv::GncSettings start;
-  start.controller = "smc";
-  start.controller_settings = ugv::MakeController("smc")->Settings();
-  start.apf = ugv::ApfSettings(ugv::ApfParams{});
   const ugv::TuneSpace space =
-      ugv::LoadTuneSpace(std::string(UGV_SOURCE_DIR) + "/config/tune.yaml", start);
+      ugv::DefaultTuneSpace({ugv::ResolveController("smc"), ugv::ApfParams{}});
   ugv::TuneCampaign campaign;
   campaign.missions = ugv::ResolveMissionSet("obstacles");
   campaign.plants = {ugv::DefaultPlantSpec()};

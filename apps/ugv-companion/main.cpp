@@ -1,15 +1,15 @@
 // ugv-companion: the companion computer's GNC process (EKF + APF + controller)
 // driving the firmware over MAVLink v2 / UDP. Argument parsing and wiring only.
 
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
-
-#include <CLI/CLI.hpp>
-#include <fmt/format.h>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "program_cli.h"
 #include "ugv/companion/companion.h"
@@ -60,13 +60,37 @@ nlohmann::json ResultJson(const ugv::companion::CompanionResult& r) {
           {"status_texts", r.status_texts}};
 }
 
+// The mission with --settings (read once) applied and the controller resolved for it.
+void SetMissionAndController(ugv::companion::CompanionOptions& o, const std::string& mission,
+                             const std::string& controller, bool controller_given,
+                             const std::string& settings_file) {
+  o.mission = ugv::ResolveMission(mission);
+  std::optional<ugv::GncSettings> settings;  // read once
+  if (!settings_file.empty()) {
+    try {
+      settings = ugv::LoadGncSettings(settings_file);
+    } catch (const ugv::InputError& e) {
+      throw ugv::InputError(fmt::format("--settings: {}", e.what()));
+    }
+    o.mission = ugv::ApplyGncSettings(o.mission, *settings, "--settings " + settings_file);
+  }
+  o.controller =
+      ugv::MissionController(o.mission,
+                             ugv::ChooseController(controller, controller_given, settings,
+                                                   "--settings " + settings_file, "--controller"),
+                             "--controller");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   constexpr const char* kProgram = "ugv-companion";
-  CLI::App app{"ugv-companion: companion GNC (EKF + APF + controller) driving the ugv firmware over MAVLink/UDP"};
+  CLI::App app{
+      "ugv-companion: companion GNC (EKF + APF + controller) driving the ugv firmware over "
+      "MAVLink/UDP"};
   app.set_version_flag("--version", ugv::cli::VersionLine(kProgram), "Print the version and exit");
-  std::string mission = "real", controller = "smc", udp_local = "127.0.0.1:14550", udp_remote = "127.0.0.1:14556";
+  std::string mission = "real", controller = "smc", udp_local = "127.0.0.1:14550",
+              udp_remote = "127.0.0.1:14556";
   std::string key_file, ekf_file, out_dir, settings_file;
   bool json = false, no_calibrate = false, no_heading = false;
   double link_wait_s = 10.0;
@@ -78,40 +102,31 @@ int main(int argc, char** argv) {
   app.add_option("--mission", mission, missions + "FILE.yaml")->capture_default_str();
   const CLI::Option* controller_option =
       app.add_option("--controller", controller, controllers)->capture_default_str();
-  app.add_option("--settings", settings_file,
-                 "Settings YAML (controller, its settings, APF gains; from ugv tune); its controller "
-                 "is the default of --controller");
-  app.add_option("--udp-local", udp_local, "HOST:PORT where telemetry is received")->capture_default_str();
+  app.add_option(
+      "--settings", settings_file,
+      "Settings YAML (controller, its settings, APF gains; from ugv tune); its controller "
+      "is the default of --controller");
+  app.add_option("--udp-local", udp_local, "HOST:PORT where telemetry is received")
+      ->capture_default_str();
   app.add_option("--udp-remote", udp_remote, "HOST:PORT of the firmware")->capture_default_str();
-  app.add_option("--signing-key", key_file, "File with the 32-byte signing secret as 64 hex characters");
+  app.add_option("--signing-key", key_file,
+                 "File with the 32-byte signing secret as 64 hex characters");
   app.add_option("--ekf", ekf_file, "EKF parameter file (default: config/ekf.yaml)");
   app.add_option("--out", out_dir, "Directory for the trace (companion.csv) and result.json");
   app.add_option("--link-wait", link_wait_s, "Seconds to wait for the firmware")
       ->capture_default_str()
       ->check(ugv::cli::FiniteRange(0.1, 600.0, "s"));
-  app.add_flag("--no-calibrate", no_calibrate, "Do not calibrate the magnetometer (arming then needs a stored calibration)");
-  app.add_flag("--no-heading", no_heading, "No magnetometer heading in the EKF (encoders and gyro only)");
+  app.add_flag("--no-calibrate", no_calibrate,
+               "Do not calibrate the magnetometer (arming then needs a stored calibration)");
+  app.add_flag("--no-heading", no_heading,
+               "No magnetometer heading in the EKF (encoders and gyro only)");
   app.add_flag("--json", json, "Print the result as one JSON object");
-  if (const auto exit_code = ugv::cli::ParseCommandLine(app, argc, argv, kProgram)) return *exit_code;
+  if (const auto exit_code = ugv::cli::ParseCommandLine(app, argc, argv, kProgram))
+    return *exit_code;
   try {
     namespace io = ugv::io;
     ugv::companion::CompanionOptions o;
-    o.mission = ugv::ResolveMission(mission);
-    o.controller = controller;
-    if (!settings_file.empty()) {
-      ugv::GncSettings settings;
-      try {
-        settings = ugv::LoadGncSettings(settings_file);
-      } catch (const ugv::InputError& e) {
-        throw ugv::InputError(fmt::format("--settings: {}", e.what()));
-      }
-      if (controller_option->count() == 0)
-        o.controller = settings.controller;
-      else if (controller != settings.controller)
-        throw ugv::InputError(fmt::format("--controller {}: --settings {} is for controller '{}'", controller,
-                                          settings_file, settings.controller));
-      o.mission = ugv::ApplyGncSettings(o.mission, settings, "--settings " + settings_file);
-    }
+    SetMissionAndController(o, mission, controller, controller_option->count() > 0, settings_file);
     o.ekf = ugv::LoadEkfParams(ekf_file.empty() ? ugv::DefaultEkfParamsPath() : ekf_file);
     o.wheel_radius_m = ugv::LoadTwinParams(ugv::DefaultTwinParamsPath()).geometry.wheel_radius_m;
     o.calibrate = !no_calibrate;
@@ -121,7 +136,7 @@ int main(int argc, char** argv) {
     if (!key_file.empty()) o.link.key = io::ReadSigningKeyFile(key_file, "--signing-key");
     io::UdpSocket socket(io::ParseSocketAddress(udp_local, "--udp-local"),
                          io::ParseSocketAddress(udp_remote, "--udp-remote"), "--udp-local");
-    struct sigaction sa{};
+    struct sigaction sa {};
     sa.sa_handler = OnSignal;
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, nullptr);
@@ -144,8 +159,8 @@ int main(int argc, char** argv) {
     if (json) {
       std::printf("%s\n", j.dump().c_str());
     } else {
-      std::printf("%s: %s%s%s\n", o.mission.name.c_str(), r.termination.c_str(), r.message.empty() ? "" : " — ",
-                  r.message.c_str());
+      std::printf("%s: %s%s%s\n", o.mission.name.c_str(), r.termination.c_str(),
+                  r.message.empty() ? "" : " — ", r.message.c_str());
     }
     return r.ok() ? 0 : 3;
   } catch (const ugv::InputError& e) {

@@ -61,14 +61,16 @@ const bool kRegistered = RegisterCommand({
       app.add_flag("--json", o->json,
                    "Print {\"controllers\": {name: metrics}} as one JSON object (for a set: "
                    "{\"missions\": [...], \"total\": {name: ...}})");
-      app.add_flag("--strict", o->strict,
-                   "Exit 3 when a controller does not reach the goal (default: 0, the table says it)");
+      app.add_flag(
+          "--strict", o->strict,
+          "Exit 3 when a controller does not reach the goal (default: 0, the table says it)");
       return [o]() {
-        const std::vector<Mission> missions = MissionsFromFlags("compare", o->sim);
-        const bool set = MissionIsSet(o->sim);
-        // Unknown names fail before any run.
-        const std::vector<std::string> names = ControllersFromFlags(o->sim);
-        SimOptions options = SimOptionsFromFlags(o->sim);
+        // Unknown names fail before any run; --settings is read once.
+        const SimSetup setup = SetupFromFlags("compare", o->sim);
+        const std::vector<Mission>& missions = setup.missions;
+        const bool set = setup.mission_set;
+        const std::vector<std::string>& names = setup.controllers;
+        SimOptions options = setup.options;
         std::vector<SimResult> all;
         std::map<std::string, std::vector<SimMetrics>> by_controller;
         nlohmann::json per_mission = nlohmann::json::array();

@@ -58,8 +58,8 @@ nlohmann::json SummaryJson(const std::string& mission, const MonteCarloOptions& 
   j["max_abs_cross_track_m"] = StatJson(s.max_abs_cross_track_m);
   j["rms_cross_track_m"] = StatJson(s.rms_cross_track_m);
   j["final_distance_m"] = StatJson(s.final_distance_m);
-  j["min_clearance_m"] = s.min_clearance_m.count > 0 ? StatJson(s.min_clearance_m, "p05")
-                                                     : nlohmann::json(nullptr);
+  j["min_clearance_m"] =
+      s.min_clearance_m.count > 0 ? StatJson(s.min_clearance_m, "p05") : nlohmann::json(nullptr);
   j["command_total_variation"] = StatJson(s.command_total_variation);
   j["threads"] = s.threads;
   j["processes"] = MpiCampaign::Get().size();
@@ -68,8 +68,8 @@ nlohmann::json SummaryJson(const std::string& mission, const MonteCarloOptions& 
   return j;
 }
 
-void PrintSummary(const std::string& mission, const MonteCarloOptions& mc,
-                  const std::string& plant, const MonteCarloSummary& s) {
+void PrintSummary(const std::string& mission, const MonteCarloOptions& mc, const std::string& plant,
+                  const MonteCarloSummary& s) {
   fmt::print(
       "mission {} / controller {} / plant {}: {} runs{}, seed {}, {} threads{}, {:.1f} s "
       "({:.0f} missions/min)\n",
@@ -77,7 +77,8 @@ void PrintSummary(const std::string& mission, const MonteCarloOptions& mc,
       s.partial ? fmt::format(" (PARTIAL: interrupted, {} requested)", s.requested_runs)
                 : std::string(),
       mc.seed, s.threads,
-      MpiCampaign::Get().size() > 1 ? fmt::format(" x {} processes", MpiCampaign::Get().size()) : std::string(),
+      MpiCampaign::Get().size() > 1 ? fmt::format(" x {} processes", MpiCampaign::Get().size())
+                                    : std::string(),
       s.wall_time_s, s.wall_time_s > 0 ? 60.0 * s.runs / s.wall_time_s : 0.0);
   fmt::print(
       "  success rate          {:.1f} % (goal {}, collision {}, timeout {}, stuck {}, "
@@ -90,6 +91,147 @@ void PrintSummary(const std::string& mission, const MonteCarloOptions& mc,
   fmt::print("  final distance (true) {}\n", StatText(s.final_distance_m, 4, "m"));
   if (s.min_clearance_m.count > 0)
     fmt::print("  min clearance         {}\n", StatText(s.min_clearance_m, 3, "m", "p05"));
+}
+
+// The campaign options of the command line (the controller and plant as SetupFromFlags gives).
+MonteCarloOptions CampaignOptions(const Options& o, const SimSetup& setup) {
+  MonteCarloOptions mc;
+  mc.controller = setup.options.controller;
+  mc.plant = setup.options.plant;
+  if (!o.uncertainty.empty()) mc.uncertainty = LoadUncertainty(o.uncertainty);
+  mc.runs = o.runs;
+  mc.seed = o.sim.seed;
+  const MpiCampaign& mpi = MpiCampaign::Get();
+  mc.threads = o.threads > 0 ? o.threads : mpi.DefaultThreads();
+  mc.share = mpi.share();
+  if (!o.json && mpi.root()) {
+    mc.progress = [](int done, int total) {
+      if (done % 100 == 0 || done == total) std::fprintf(stderr, "\r%d/%d runs", done, total);
+      if (done == total) std::fprintf(stderr, "\n");
+    };
+  }
+  return mc;
+}
+
+// What the missions of a run add up to (for a set's total and the exit status).
+struct CampaignTotals {
+  std::vector<SimMetrics> all;
+  nlohmann::json per_mission = nlohmann::json::array();
+  int runs = 0, requested = 0, plant_faults = 0;
+  bool partial = false;
+  double wall_s = 0.0;
+};
+
+// RunMonteCarlo on one process, or its block of each and the root's summary of all blocks.
+MonteCarloSummary RunOnEveryProcess(const Mission& mission, const MonteCarloOptions& mc) {
+  const MpiCampaign& mpi = MpiCampaign::Get();
+  const auto start = std::chrono::steady_clock::now();
+  MonteCarloSummary s = RunMonteCarlo(mission, mc);
+  if (mpi.size() > 1) {
+    // The blocks of every process, summarised on the root as one process would.
+    std::vector<SimMetrics> per_run = std::move(s.per_run);
+    mpi.GatherRuns(per_run);
+    const int threads = s.threads;
+    s = SummariseRuns(std::move(per_run));
+    s.threads = threads;
+    s.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+  return s;
+}
+
+// One mission's summary into the totals, reported (the root only).
+void ReportMission(const Options& o, bool set, const Mission& mission, const MonteCarloOptions& mc,
+                   const std::string& plant, const MonteCarloSummary& s, CampaignTotals& t) {
+  if (s.partial && !o.json) std::fprintf(stderr, "\n");
+  t.runs += s.runs;
+  t.requested += s.requested_runs;
+  t.plant_faults += s.plant_fault;
+  t.partial = s.partial;
+  t.wall_s += s.wall_time_s;
+  for (const SimMetrics& m : s.per_run)
+    if (m.termination != Termination::kRunning) t.all.push_back(m);
+  if (o.json) {
+    const nlohmann::json j = SummaryJson(mission.name, mc, plant, s);
+    if (!set)
+      fmt::print("{}\n", j.dump());
+    else
+      t.per_mission.push_back(j);
+  } else if (set) {
+    const std::string causes = StuckCausesText(s.per_run);
+    fmt::print("  {:<36} success {:5.1f} % (goal {}, collision {}, timeout {}, stuck {}{})\n",
+               mission.name, 100.0 * s.success_rate, s.goal, s.collision, s.timeout, s.stuck,
+               causes.empty() ? std::string() : ": " + causes);
+  } else {
+    PrintSummary(mission.name, mc, plant, s);
+  }
+}
+
+void ReportSetTotal(const Options& o, const MonteCarloOptions& mc, const std::string& plant,
+                    std::size_t missions, const CampaignTotals& t) {
+  int successes = 0;
+  for (const SimMetrics& m : t.all) successes += m.success;
+  const double rate = t.all.empty() ? 0.0 : static_cast<double>(successes) / t.all.size();
+  if (o.json) {
+    nlohmann::json j;
+    j["mission_set"] = o.sim.mission;
+    j["controller"] = mc.controller;
+    j["plant"] = plant;
+    j["seed"] = mc.seed;
+    j["runs_per_mission"] = mc.runs;
+    j["partial"] = t.partial;
+    j["missions"] = t.per_mission;
+    j["total"] = {{"missions", t.per_mission.size()},
+                  {"runs", t.all.size()},
+                  {"successes", successes},
+                  {"success_rate", rate},
+                  {"terminations", TerminationsJson(t.all)},
+                  {"stuck_causes", StuckCausesJson(t.all)},
+                  {"wall_time_s", t.wall_s}};
+    fmt::print("{}\n", j.dump());
+  } else {
+    const std::string causes = StuckCausesText(t.all);
+    fmt::print("total: {} of {} runs reached the goal ({:.1f} %) over {} missions{}{}\n", successes,
+               t.all.size(), 100.0 * rate, missions,
+               causes.empty() ? std::string() : "; stuck: " + causes,
+               t.partial ? " (PARTIAL: interrupted)" : "");
+  }
+}
+
+int RunCampaign(const Options& o) {
+  const SimSetup setup = SetupFromFlags("montecarlo", o.sim);
+  const bool set = setup.mission_set;
+  MonteCarloOptions mc = CampaignOptions(o, setup);
+  const MpiCampaign& mpi = MpiCampaign::Get();
+  InterruptScope interrupt;
+  mc.stop = InterruptScope::flag();
+  const std::string plant = mc.plant.IsTwin() ? "twin" : mc.plant.source;
+  CampaignTotals totals;
+  if (set && !o.json)
+    fmt::print("mission set {} / controller {} / plant {}: {} runs per mission, seed {}\n",
+               o.sim.mission, mc.controller, plant, mc.runs, mc.seed);
+  for (const Mission& mission : setup.missions) {
+    if (totals.partial) break;
+    const MonteCarloSummary s = RunOnEveryProcess(mission, mc);
+    if (!mpi.root()) continue;  // the root reports; the others take part in every gather
+    ReportMission(o, set, mission, mc, plant, s, totals);
+    if (o.json && !set) break;
+  }
+  if (!mpi.root()) return InterruptScope::requested() ? InterruptScope::exit_code() : 0;
+  if (set) ReportSetTotal(o, mc, plant, setup.missions.size(), totals);
+  if (totals.plant_faults > 0)
+    std::fprintf(stderr,
+                 "ugv montecarlo: warning: in %d of %d runs the plant returned a non-finite "
+                 "wheel speed (its free run diverged under the drawn uncertainty)\n",
+                 totals.plant_faults, totals.runs);
+  if (totals.partial) {
+    std::fflush(stdout);
+    std::fprintf(stderr,
+                 "ugv montecarlo: interrupted: the statistics cover the %d of %d runs that "
+                 "finished\n",
+                 totals.runs, totals.requested);
+    return InterruptScope::exit_code();
+  }
+  return 0;
 }
 
 const bool kRegistered = RegisterCommand({
@@ -114,117 +256,7 @@ const bool kRegistered = RegisterCommand({
                      "mpirun starts on a host)")
           ->check(CLI::Range(0, 1024));
       app.add_flag("--json", o->json, "Print the summary as one JSON object");
-      return [o]() {
-        const std::vector<Mission> missions = MissionsFromFlags("montecarlo", o->sim);
-        const bool set = MissionIsSet(o->sim);
-        const SimOptions sim = SimOptionsFromFlags(o->sim);
-        MonteCarloOptions mc;
-        mc.controller = sim.controller;
-        mc.plant = sim.plant;
-        if (!o->uncertainty.empty()) mc.uncertainty = LoadUncertainty(o->uncertainty);
-        mc.runs = o->runs;
-        mc.seed = o->sim.seed;
-        const MpiCampaign& mpi = MpiCampaign::Get();
-        mc.threads = o->threads > 0 ? o->threads : mpi.DefaultThreads();
-        mc.share = mpi.share();
-        if (!o->json && mpi.root()) {
-          mc.progress = [](int done, int total) {
-            if (done % 100 == 0 || done == total) std::fprintf(stderr, "\r%d/%d runs", done, total);
-            if (done == total) std::fprintf(stderr, "\n");
-          };
-        }
-        InterruptScope interrupt;
-        mc.stop = InterruptScope::flag();
-        const std::string plant = mc.plant.IsTwin() ? "twin" : mc.plant.source;
-        std::vector<SimMetrics> all;
-        nlohmann::json per_mission = nlohmann::json::array();
-        int runs = 0, requested = 0, plant_faults = 0;
-        bool partial = false;
-        double wall_s = 0.0;
-        if (set && !o->json)
-          fmt::print("mission set {} / controller {} / plant {}: {} runs per mission, seed {}\n",
-                     o->sim.mission, mc.controller, plant, mc.runs, mc.seed);
-        for (const Mission& mission : missions) {
-          if (partial) break;
-          const auto start = std::chrono::steady_clock::now();
-          MonteCarloSummary s = RunMonteCarlo(mission, mc);
-          if (mpi.size() > 1) {
-            // The blocks of every process, summarised on the root as one process would.
-            std::vector<SimMetrics> per_run = std::move(s.per_run);
-            mpi.GatherRuns(per_run);
-            const int threads = s.threads;
-            s = SummariseRuns(std::move(per_run));
-            s.threads = threads;
-            s.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-            if (!mpi.root()) continue;  // the root reports; the others take part in every gather
-          }
-          if (s.partial && !o->json) std::fprintf(stderr, "\n");
-          runs += s.runs;
-          requested += s.requested_runs;
-          plant_faults += s.plant_fault;
-          partial = s.partial;
-          wall_s += s.wall_time_s;
-          for (const SimMetrics& m : s.per_run)
-            if (m.termination != Termination::kRunning) all.push_back(m);
-          if (o->json) {
-            nlohmann::json j = SummaryJson(mission.name, mc, plant, s);
-            if (!set) {
-              fmt::print("{}\n", j.dump());
-              break;
-            }
-            per_mission.push_back(j);
-          } else if (set) {
-            const std::string causes = StuckCausesText(s.per_run);
-            fmt::print("  {:<36} success {:5.1f} % (goal {}, collision {}, timeout {}, stuck {}{})\n",
-                       mission.name, 100.0 * s.success_rate, s.goal, s.collision, s.timeout,
-                       s.stuck, causes.empty() ? std::string() : ": " + causes);
-          } else {
-            PrintSummary(mission.name, mc, plant, s);
-          }
-        }
-        if (!mpi.root()) return InterruptScope::requested() ? InterruptScope::exit_code() : 0;
-        if (set) {
-          int successes = 0;
-          for (const SimMetrics& m : all) successes += m.success;
-          const double rate = all.empty() ? 0.0 : static_cast<double>(successes) / all.size();
-          if (o->json) {
-            nlohmann::json j;
-            j["mission_set"] = o->sim.mission;
-            j["controller"] = mc.controller;
-            j["plant"] = plant;
-            j["seed"] = mc.seed;
-            j["runs_per_mission"] = mc.runs;
-            j["partial"] = partial;
-            j["missions"] = per_mission;
-            j["total"] = {{"missions", per_mission.size()},
-                          {"runs", all.size()},
-                          {"successes", successes},
-                          {"success_rate", rate},
-                          {"terminations", TerminationsJson(all)},
-                          {"stuck_causes", StuckCausesJson(all)},
-                          {"wall_time_s", wall_s}};
-            fmt::print("{}\n", j.dump());
-          } else {
-            const std::string causes = StuckCausesText(all);
-            fmt::print("total: {} of {} runs reached the goal ({:.1f} %) over {} missions{}{}\n",
-                       successes, all.size(), 100.0 * rate, missions.size(),
-                       causes.empty() ? std::string() : "; stuck: " + causes,
-                       partial ? " (PARTIAL: interrupted)" : "");
-          }
-        }
-        if (plant_faults > 0)
-          std::fprintf(stderr,
-                       "ugv montecarlo: warning: in %d of %d runs the plant returned a non-finite "
-                       "wheel speed (its free run diverged under the drawn uncertainty)\n",
-                       plant_faults, runs);
-        if (partial) {
-          std::fflush(stdout);
-          std::fprintf(stderr, "ugv montecarlo: interrupted: the statistics cover the %d of %d runs that finished\n",
-                       runs, requested);
-          return InterruptScope::exit_code();
-        }
-        return 0;
-      };
+      return [o]() { return RunCampaign(*o); };
     },
 });
 

@@ -60,12 +60,14 @@ const bool kRegistered = RegisterCommand({
       AddMissionOptions(app, o->sim, spec);
       app.add_option("--out", o->out, "Directory for the time series (CSV) and plots (PNG)");
       app.add_flag("--json", o->json, "Print the metrics as one JSON object");
-      app.add_flag("--strict", o->strict,
-                   "Exit 3 when the mission does not reach its goal (default: 0, the metrics say it)");
+      app.add_flag(
+          "--strict", o->strict,
+          "Exit 3 when the mission does not reach its goal (default: 0, the metrics say it)");
       return [o]() {
-        const std::vector<Mission> missions = MissionsFromFlags("simulate", o->sim);
-        const SimOptions options = SimOptionsFromFlags(o->sim);
-        const bool set = MissionIsSet(o->sim);
+        const SimSetup setup = SetupFromFlags("simulate", o->sim);
+        const std::vector<Mission>& missions = setup.missions;
+        const SimOptions& options = setup.options;
+        const bool set = setup.mission_set;
         std::vector<SimResult> runs;
         nlohmann::json per_mission = nlohmann::json::array();
         if (set && !o->json) PrintSetHeader();
@@ -81,8 +83,10 @@ const bool kRegistered = RegisterCommand({
             j["controller"] = r.controller;
             j["plant"] = r.plant_description;
             j["seed"] = o->sim.seed;
-            if (o->json) fmt::print("{}\n", j.dump());
-            else PrintRun(mission, r, files);
+            if (o->json)
+              fmt::print("{}\n", j.dump());
+            else
+              PrintRun(mission, r, files);
           } else if (o->json) {
             per_mission.push_back(j);
           } else {

@@ -5,18 +5,17 @@
 // the twin's ground truth, and plots beside the simulation on a plant model
 // (--plant, by default the bundled NARX).
 
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <chrono>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <memory>
-#include <thread>
-
-#include <fmt/format.h>
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "command.h"
 #include "interrupt.h"
@@ -74,10 +73,12 @@ nlohmann::json WatchFailsafe(int port, double window_s) {
     link.Receive(std::span<const std::uint8_t>(buf.data(), static_cast<std::size_t>(n)), 0,
                  [&](const mav::FrameView& f, const mav::Message& m) {
                    if (const auto* hb = std::get_if<mav::Heartbeat>(&m)) {
-                     if (hb->custom_mode == mav::ToCustomMode(mav::SystemMode::kFailsafeLink) && failsafe_at < 0)
+                     if (hb->custom_mode == mav::ToCustomMode(mav::SystemMode::kFailsafeLink) &&
+                         failsafe_at < 0)
                        failsafe_at = t;
                    } else if (const auto* so = std::get_if<mav::ServoOutputRaw>(&m)) {
-                     if (so->servo_raw[0] == 20000 && so->servo_raw[1] == 20000 && stopped_at < 0) stopped_at = t;
+                     if (so->servo_raw[0] == 20000 && so->servo_raw[1] == 20000 && stopped_at < 0)
+                       stopped_at = t;
                    } else if (const auto* st = std::get_if<mav::Statustext>(&m)) {
                      for (auto& text : texts.Add(f.sysid, f.compid, *st)) {
                        if (status.empty()) status = std::move(text.text);
@@ -88,36 +89,174 @@ nlohmann::json WatchFailsafe(int port, double window_s) {
   nlohmann::json j;
   j["failsafe_state_seen"] = failsafe_at >= 0;
   j["motors_stopped"] = stopped_at >= 0;
-  j["failsafe_seen_after_kill_s"] = failsafe_at >= 0 ? nlohmann::json(failsafe_at) : nlohmann::json(nullptr);
-  j["motors_stopped_after_kill_s"] = stopped_at >= 0 ? nlohmann::json(stopped_at) : nlohmann::json(nullptr);
+  j["failsafe_seen_after_kill_s"] =
+      failsafe_at >= 0 ? nlohmann::json(failsafe_at) : nlohmann::json(nullptr);
+  j["motors_stopped_after_kill_s"] =
+      stopped_at >= 0 ? nlohmann::json(stopped_at) : nlohmann::json(nullptr);
   j["statustext"] = status;
   return j;
 }
 
 void PlotSitl(const std::string& dir, const Mission& mission, const std::string& sim_csv) {
   const std::string script = fmt::format(
-      "{}set output 'sitl_trajectory.png'\nset size ratio -1\nset xlabel 'x [m]'\nset ylabel 'y [m]'\n"
-      "set title 'mission {}: twin truth vs EKF (SITL) vs simulation'\nset key outside bottom center horizontal\n"
-      "plot {}, 'companion.csv' using 'truth_x_m':'truth_y_m' with lines lw 2 lc rgb '#1f77b4' title 'SITL truth (twin)', "
-      "'companion.csv' using 'ekf_x_m':'ekf_y_m' with lines lw 2 dt 2 lc rgb '#ff7f0e' title 'SITL EKF estimate', "
+      "{}set output 'sitl_trajectory.png'\nset size ratio -1\nset xlabel 'x [m]'\nset ylabel 'y "
+      "[m]'\n"
+      "set title 'mission {}: twin truth vs EKF (SITL) vs simulation'\nset key outside bottom "
+      "center horizontal\n"
+      "plot {}, 'companion.csv' using 'truth_x_m':'truth_y_m' with lines lw 2 lc rgb '#1f77b4' "
+      "title 'SITL truth (twin)', "
+      "'companion.csv' using 'ekf_x_m':'ekf_y_m' with lines lw 2 dt 2 lc rgb '#ff7f0e' title 'SITL "
+      "EKF estimate', "
       "'{}' using 'x_m':'y_m' with lines lw 2 lc rgb '#2ca02c' title 'simulation (--plant)'\n"
-      "set output 'sitl_ekf_error.png'\nset size noratio\nset xlabel 't [s]'\nset ylabel 'error [m], [rad]'\n"
+      "set output 'sitl_ekf_error.png'\nset size noratio\nset xlabel 't [s]'\nset ylabel 'error "
+      "[m], [rad]'\n"
       "set title 'EKF error against the twin truth, with 1-sigma'\nset key inside top left\n"
-      "plot 'companion.csv' using 't_s':(sqrt(($2-$10)**2+($3-$11)**2)) with lines lw 2 title 'position error', "
+      "plot 'companion.csv' using 't_s':(sqrt(($2-$10)**2+($3-$11)**2)) with lines lw 2 title "
+      "'position error', "
       "'companion.csv' using 't_s':(sqrt($7**2+$8**2)) with lines dt 2 title 'position 1-sigma', "
       "'companion.csv' using 't_s':(abs($4-$12)) with lines lw 2 title '|heading error|', "
       "'companion.csv' using 't_s':'ekf_sigma_psi_rad' with lines dt 2 title 'heading 1-sigma'\n"
-      "set output 'sitl_pwm.png'\nset ylabel 'PWM [us]'\nset title 'PWM commands sent to the firmware'\n"
+      "set output 'sitl_pwm.png'\nset ylabel 'PWM [us]'\nset title 'PWM commands sent to the "
+      "firmware'\n"
       "plot 'companion.csv' using 't_s':'pwm_left_us' with steps title 'PWM left', "
       "'companion.csv' using 't_s':'pwm_right_us' with steps title 'PWM right'\n",
-      PlotHeader(), mission.name, WriteScene(dir, mission, "sitl"), fs::path(sim_csv).filename().string());
+      PlotHeader(), mission.name, WriteScene(dir, mission, "sitl"),
+      fs::path(sim_csv).filename().string());
   RunGnuplot(dir, "sitl.gp", script);
 }
 
+// The firmware's command line: ugv-firmware, or (--firmware qemu) QEMU with the image, whose
+// UART0 the bridge then reaches on *serial_port (0: no bridge).
+std::vector<std::string> FirmwareArgs(const Options& o, const std::string& bin,
+                                      const std::string& dir, int fw_port, int comp_port,
+                                      int* serial_port_out) {
+  std::vector<std::string> fw_args = {bin + "/ugv-firmware",
+                                      "--udp-local",
+                                      fmt::format("127.0.0.1:{}", fw_port),
+                                      "--udp-remote",
+                                      fmt::format("127.0.0.1:{}", comp_port),
+                                      "--storage",
+                                      dir + "/storage",
+                                      "--shell-port",
+                                      "0",
+                                      "--no-terminal",
+                                      "--seed",
+                                      std::to_string(o.sim.seed)};
+  int& serial_port = *serial_port_out;
+  serial_port = 0;
+  if (o.firmware != "qemu" && (o.qemu_icount >= 0 || !o.firmware_image.empty() || o.qemu_nice))
+    RaiseInputError(o.qemu_icount >= 0          ? "--qemu-icount needs --firmware qemu"
+                    : !o.firmware_image.empty() ? "--firmware-image needs --firmware qemu"
+                                                : "--qemu-nice needs --firmware qemu");
+  if (o.firmware == "qemu") {
+    // The emulated Cortex-M4 board: the image's UART0 is a TCP server the bridge
+    // connects to; without --qemu-icount the guest runs on the host's real-time clock.
+    const std::string image =
+        o.firmware_image.empty() ? bin + "/../mcu/ugv_fw_mps2.elf" : o.firmware_image;
+    if (!fs::exists(image)) {
+      RaiseInputError(
+          fmt::format("firmware image '{}' not found (build it with scripts/build-mcu.sh)", image));
+    }
+    std::string qemu;
+    for (std::string_view path = std::getenv("PATH") ? std::getenv("PATH") : "/usr/bin";
+         qemu.empty();) {
+      const std::size_t colon = path.find(':');
+      const std::string candidate = std::string(path.substr(0, colon)) + "/qemu-system-arm";
+      if (::access(candidate.c_str(), X_OK) == 0) qemu = candidate;
+      if (colon == std::string_view::npos) break;
+      path.remove_prefix(colon + 1);
+    }
+    if (qemu.empty())
+      RaiseInputError("qemu-system-arm not found on PATH (scripts/install-deps.sh installs it)");
+    serial_port = io::FreeUdpPort();
+    // The board has a processor of its own; on the host the emulator shares the cores
+    // with everything else, and its UART hands over one byte per guest interrupt, so a
+    // busy machine delays every byte of the companion's frames (docs/sitl.md). QEMU
+    // therefore runs at a raised priority (nice -10) where permitted (root or
+    // CAP_SYS_NICE; otherwise nice(1) notes it in firmware.log and runs it unchanged).
+    fw_args.clear();
+    const int nice = o.qemu_nice.value_or(kQemuNice);
+    if (nice != 0 && ::access("/usr/bin/nice", X_OK) == 0)
+      fw_args = {"/usr/bin/nice", "-n", std::to_string(nice)};
+    const std::vector<std::string> qemu_args = {
+        qemu,
+        "-M",
+        "mps2-an386",
+        "-kernel",
+        image,
+        "-nographic",
+        "-monitor",
+        "none",
+        "-semihosting-config",
+        "enable=on,target=native",
+        "-serial",
+        fmt::format("tcp:127.0.0.1:{},server=on,wait=off", serial_port)};
+    fw_args.insert(fw_args.end(), qemu_args.begin(), qemu_args.end());
+    if (o.qemu_icount >= 0) {
+      // The guest's clock counts instructions (2^N ns each), so the image's step times are
+      // instruction counts; idle time still passes in real time (sleep=on).
+      fw_args.push_back("-icount");
+      fw_args.push_back(fmt::format("shift={},sleep=on", o.qemu_icount));
+    }
+  }
+  return fw_args;
+}
+
+// The text report of a run (j: sitl.json).
+void PrintSitl(const Options& o, const Mission& mission, const std::string& controller,
+               const nlohmann::json& j, const nlohmann::json& failsafe, bool killed,
+               const SimResult& sim) {
+  auto num = [&](const nlohmann::json& v, const char* key) {
+    return v.contains(key) && v[key].is_number() ? fmt::format("{:.3f}", v[key].get<double>())
+                                                 : std::string("-");
+  };
+  fmt::print("SITL mission '{}' with {}: {}{}\n", mission.name, controller,
+             j.value("termination", "?"), j.value("success", false) ? " (success)" : "");
+  if (killed) {
+    fmt::print(
+        "  companion killed after {:.1f} s; firmware failsafe state seen: {}, motors stopped: {} "
+        "({} s)\n",
+        o.kill_companion_after_s, failsafe["failsafe_state_seen"].get<bool>(),
+        failsafe["motors_stopped"].get<bool>(), num(failsafe, "motors_stopped_after_kill_s"));
+  } else {
+    fmt::print("  {:<28} {:>10} {:>14}\n", "", "SITL (twin)", "simulation");
+    for (const char* k : {"time_to_goal_s", "path_length_m", "max_abs_cross_track_m",
+                          "rms_cross_track_m", "final_distance_m", "saturation_fraction"})
+      fmt::print("  {:<28} {:>10} {:>14}\n", k, num(j, k), num(j["simulation"], k));
+    fmt::print("  {:<28} {:>10}\n  {:<28} {:>10}\n", "ekf_rms_position_error_m",
+               num(j, "ekf_rms_position_error_m"), "ekf_max_position_error_m",
+               num(j, "ekf_max_position_error_m"));
+    fmt::print("  simulation plant: {}\n", sim.plant_description);
+  }
+}
+
+// The companion's command line: the mission, the controller and --settings as given.
+std::vector<std::string> CompanionArgs(const Options& o, const std::string& bin,
+                                       const std::string& dir, const std::string& controller,
+                                       int fw_port, int comp_port) {
+  std::vector<std::string> companion_args = {bin + "/ugv-companion",
+                                             "--mission",
+                                             o.sim.mission,
+                                             "--controller",
+                                             controller,
+                                             "--udp-local",
+                                             fmt::format("127.0.0.1:{}", comp_port),
+                                             "--udp-remote",
+                                             fmt::format("127.0.0.1:{}", fw_port),
+                                             "--out",
+                                             dir};
+  if (!o.sim.settings.empty()) {
+    companion_args.push_back("--settings");
+    companion_args.push_back(fs::absolute(o.sim.settings).string());
+  }
+  return companion_args;
+}
+
 int RunSitl(const Options& o) {
-  const Mission mission = MissionFromFlags("sitl", o.sim);
-  // Unknown names fail before anything starts; --settings may name the controller.
-  const std::string controller = ControllersFromFlags(o.sim).front();
+  // Unknown names fail before anything starts; --settings (read once) may name the controller.
+  const SimSetup setup = SetupFromFlags("sitl", o.sim, /*single_mission=*/true);
+  const Mission& mission = setup.missions.front();
+  const std::string& controller = setup.options.controller;
   fs::create_directories(o.out);
   const std::string dir = fs::absolute(o.out).string();
   fs::remove_all(dir + "/storage");
@@ -127,69 +266,23 @@ int RunSitl(const Options& o) {
   int comp_port = io::FreeUdpPort();
   while (comp_port == fw_port) comp_port = io::FreeUdpPort();
 
-  std::vector<std::string> fw_args = {bin + "/ugv-firmware", "--udp-local", fmt::format("127.0.0.1:{}", fw_port),
-                                      "--udp-remote", fmt::format("127.0.0.1:{}", comp_port), "--storage",
-                                      dir + "/storage", "--shell-port", "0", "--no-terminal", "--seed",
-                                      std::to_string(o.sim.seed)};
   int serial_port = 0;
-  if (o.firmware != "qemu" && (o.qemu_icount >= 0 || !o.firmware_image.empty() || o.qemu_nice))
-    RaiseInputError(o.qemu_icount >= 0          ? "--qemu-icount needs --firmware qemu"
-                    : !o.firmware_image.empty() ? "--firmware-image needs --firmware qemu"
-                                                : "--qemu-nice needs --firmware qemu");
-  if (o.firmware == "qemu") {
-    // The emulated Cortex-M4 board: the image's UART0 is a TCP server the bridge
-    // connects to; without --qemu-icount the guest runs on the host's real-time clock.
-    const std::string image = o.firmware_image.empty() ? bin + "/../mcu/ugv_fw_mps2.elf" : o.firmware_image;
-    if (!fs::exists(image)) {
-      RaiseInputError(fmt::format("firmware image '{}' not found (build it with scripts/build-mcu.sh)", image));
-    }
-    std::string qemu;
-    for (std::string_view path = std::getenv("PATH") ? std::getenv("PATH") : "/usr/bin"; qemu.empty();) {
-      const std::size_t colon = path.find(':');
-      const std::string candidate = std::string(path.substr(0, colon)) + "/qemu-system-arm";
-      if (::access(candidate.c_str(), X_OK) == 0) qemu = candidate;
-      if (colon == std::string_view::npos) break;
-      path.remove_prefix(colon + 1);
-    }
-    if (qemu.empty()) RaiseInputError("qemu-system-arm not found on PATH (scripts/install-deps.sh installs it)");
-    serial_port = io::FreeUdpPort();
-    // The board has a processor of its own; on the host the emulator shares the cores
-    // with everything else, and its UART hands over one byte per guest interrupt, so a
-    // busy machine delays every byte of the companion's frames (docs/sitl.md). QEMU
-    // therefore runs at a raised priority (nice -10) where permitted (root or
-    // CAP_SYS_NICE; otherwise nice(1) notes it in firmware.log and runs it unchanged).
-    fw_args.clear();
-    const int nice = o.qemu_nice.value_or(kQemuNice);
-    if (nice != 0 && ::access("/usr/bin/nice", X_OK) == 0) fw_args = {"/usr/bin/nice", "-n", std::to_string(nice)};
-    const std::vector<std::string> qemu_args = {qemu, "-M", "mps2-an386", "-kernel", image, "-nographic", "-monitor", "none",
-               "-semihosting-config", "enable=on,target=native", "-serial",
-               fmt::format("tcp:127.0.0.1:{},server=on,wait=off", serial_port)};
-    fw_args.insert(fw_args.end(), qemu_args.begin(), qemu_args.end());
-    if (o.qemu_icount >= 0) {
-      // The guest's clock counts instructions (2^N ns each), so the image's step times are
-      // instruction counts; idle time still passes in real time (sleep=on).
-      fw_args.push_back("-icount");
-      fw_args.push_back(fmt::format("shift={},sleep=on", o.qemu_icount));
-    }
-  }
+  const std::vector<std::string> fw_args =
+      FirmwareArgs(o, bin, dir, fw_port, comp_port, &serial_port);
   ChildProcess firmware(fw_args, dir + "/firmware.log", dir + "/firmware.log");
   std::unique_ptr<SerialBridge> bridge;
   if (serial_port > 0) {
     bridge = std::make_unique<SerialBridge>(serial_port, io::SocketAddress{"127.0.0.1", fw_port},
                                             io::SocketAddress{"127.0.0.1", comp_port}, 10.0);
   }
-  std::vector<std::string> companion_args = {
-      bin + "/ugv-companion", "--mission", o.sim.mission, "--controller", controller, "--udp-local",
-      fmt::format("127.0.0.1:{}", comp_port), "--udp-remote", fmt::format("127.0.0.1:{}", fw_port), "--out", dir};
-  if (!o.sim.settings.empty()) {
-    companion_args.push_back("--settings");
-    companion_args.push_back(fs::absolute(o.sim.settings).string());
-  }
+  const std::vector<std::string> companion_args =
+      CompanionArgs(o, bin, dir, controller, fw_port, comp_port);
   ChildProcess companion(companion_args, dir + "/companion.log", dir + "/companion.log");
   InterruptScope interrupt;
   nlohmann::json failsafe;
   bool killed = false;
-  if (o.kill_companion_after_s > 0.0 && !companion.Wait(o.kill_companion_after_s, InterruptScope::flag()) &&
+  if (o.kill_companion_after_s > 0.0 &&
+      !companion.Wait(o.kill_companion_after_s, InterruptScope::flag()) &&
       !InterruptScope::requested()) {
     companion.Kill();
     killed = true;
@@ -202,7 +295,8 @@ int RunSitl(const Options& o) {
   const bool fw_clean = firmware.Stop(5.0);
   if (InterruptScope::requested()) {
     std::fflush(stdout);
-    std::fprintf(stderr, "ugv sitl: interrupted: stopped the companion and the firmware (logs in %s)\n",
+    std::fprintf(stderr,
+                 "ugv sitl: interrupted: stopped the companion and the firmware (logs in %s)\n",
                  dir.c_str());
     return InterruptScope::exit_code();
   }
@@ -226,8 +320,7 @@ int RunSitl(const Options& o) {
   j["companion_exit_status"] = companion.exit_status();
 
   // The same mission on the identified plant (--plant), for the sim-vs-"real" comparison.
-  const SimOptions so = SimOptionsFromFlags(o.sim);
-  const SimResult sim = RunMission(mission, so);
+  const SimResult sim = RunMission(mission, setup.options);
   j["simulation"] = MetricsJson(sim.metrics);
   j["simulation"]["plant"] = sim.plant_description;
   if (!killed && !o.no_plots && fs::exists(dir + "/companion.csv")) {
@@ -238,64 +331,57 @@ int RunSitl(const Options& o) {
   if (o.json) {
     fmt::print("{}\n", j.dump());
   } else {
-    auto num = [&](const nlohmann::json& v, const char* key) {
-      return v.contains(key) && v[key].is_number() ? fmt::format("{:.3f}", v[key].get<double>()) : std::string("-");
-    };
-    fmt::print("SITL mission '{}' with {}: {}{}\n", mission.name, controller, j.value("termination", "?"),
-               j.value("success", false) ? " (success)" : "");
-    if (killed) {
-      fmt::print("  companion killed after {:.1f} s; firmware failsafe state seen: {}, motors stopped: {} ({} s)\n",
-                 o.kill_companion_after_s, failsafe["failsafe_state_seen"].get<bool>(),
-                 failsafe["motors_stopped"].get<bool>(), num(failsafe, "motors_stopped_after_kill_s"));
-    } else {
-      fmt::print("  {:<28} {:>10} {:>14}\n", "", "SITL (twin)", "simulation");
-      for (const char* k : {"time_to_goal_s", "path_length_m", "max_abs_cross_track_m", "rms_cross_track_m",
-                            "final_distance_m", "saturation_fraction"})
-        fmt::print("  {:<28} {:>10} {:>14}\n", k, num(j, k), num(j["simulation"], k));
-      fmt::print("  {:<28} {:>10}\n  {:<28} {:>10}\n", "ekf_rms_position_error_m", num(j, "ekf_rms_position_error_m"),
-                 "ekf_max_position_error_m", num(j, "ekf_max_position_error_m"));
-      fmt::print("  simulation plant: {}\n", sim.plant_description);
-    }
+    PrintSitl(o, mission, controller, j, failsafe, killed, sim);
     fmt::print("  outputs in {}\n", dir);
   }
   if (j.value("success", false) || killed) return kExitOk;
   std::fflush(stdout);
   std::fprintf(stderr, "ugv sitl: mission failed: '%s' (companion exit status %d; logs in %s)\n",
-               j.value("termination", std::string("?")).c_str(), companion.exit_status(), dir.c_str());
+               j.value("termination", std::string("?")).c_str(), companion.exit_status(),
+               dir.c_str());
   return kExitMissionFailed;
 }
 
 const bool kRegistered = RegisterCommand({
     "sitl",
-    "Run a mission on the deployed stack: ugv-firmware on the twin + ugv-companion over MAVLink/UDP",
+    "Run a mission on the deployed stack: ugv-firmware on the twin + ugv-companion over "
+    "MAVLink/UDP",
     45,
     [](CLI::App& app) -> RunFn {
       auto o = std::make_shared<Options>();
       MissionOptionSpec spec;
       spec.mission_required = false;
       spec.plant_help =
-          "Plant of the simulation the SITL run is compared with: MODEL.json | twin (default as for simulate)";
+          "Plant of the simulation the SITL run is compared with: MODEL.json | twin (default as "
+          "for simulate)";
       spec.seed_help = "Seed of the twin's sensor noise";
       AddMissionOptions(app, o->sim, spec);
-      app.add_option("--out", o->out, "Output directory (logs, traces, plots, sitl.json)")->capture_default_str();
+      app.add_option("--out", o->out, "Output directory (logs, traces, plots, sitl.json)")
+          ->capture_default_str();
       app.add_option("--kill-companion-after", o->kill_companion_after_s,
-                     "Kill the companion (SIGKILL) after this many seconds and check the firmware's failsafe")
+                     "Kill the companion (SIGKILL) after this many seconds and check the "
+                     "firmware's failsafe")
           ->check(CLI::Range(0.0, 600.0));
       app.add_flag("--no-plots", o->no_plots, "Skip the plots");
       app.add_flag("--json", o->json, "Print one JSON object");
       app.add_option("--firmware", o->firmware,
-                     "host: ugv-firmware on the twin; qemu: the Cortex-M4F image (twin compiled in) in QEMU")
+                     "host: ugv-firmware on the twin; qemu: the Cortex-M4F image (twin compiled "
+                     "in) in QEMU")
           ->capture_default_str()
           ->check(CLI::IsMember({"host", "qemu"}));
       app.add_option("--firmware-image", o->firmware_image,
                      "With --firmware qemu: the image (default: mcu/ugv_fw_mps2.elf of the build)");
-      app.add_option("--qemu-icount", o->qemu_icount,
-                     "With --firmware qemu: run QEMU with -icount shift=N (one guest instruction = 2^N ns), so "
-                     "the step times the image prints to firmware.log every 2 s are instruction counts")
+      app.add_option(
+             "--qemu-icount", o->qemu_icount,
+             "With --firmware qemu: run QEMU with -icount shift=N (one guest instruction = 2^N "
+             "ns), so "
+             "the step times the image prints to firmware.log every 2 s are instruction counts")
           ->check(CLI::Range(0, 10));
       app.add_option("--qemu-nice", o->qemu_nice,
-                     "With --firmware qemu: run QEMU at this niceness (default -10; -20 highest, 0 unchanged; a "
-                     "negative value needs root or CAP_SYS_NICE, else it is noted in firmware.log and QEMU runs "
+                     "With --firmware qemu: run QEMU at this niceness (default -10; -20 highest, 0 "
+                     "unchanged; a "
+                     "negative value needs root or CAP_SYS_NICE, else it is noted in firmware.log "
+                     "and QEMU runs "
                      "unchanged)")
           ->check(CLI::Range(-20, 19));
       return [o]() { return RunSitl(*o); };

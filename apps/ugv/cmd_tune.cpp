@@ -24,7 +24,7 @@ namespace {
 
 struct Options {
   MissionFlags sim;
-  std::string bounds = std::string(UGV_SOURCE_DIR) + "/config/tune.yaml";
+  std::string bounds;  ///< empty: the parameter tables' tuning bounds
   std::string held_out = "obstacle-free,real";
   std::string uncertainty;
   std::string out;
@@ -37,24 +37,12 @@ struct Options {
   bool json = false;
 };
 
-// The start point: the controller's defaults (with the first mission's settings for it) and
-// the first mission's APF values, then --settings over them.
-GncSettings StartSettings(const std::string& controller, const Mission& first,
-                          const std::optional<GncSettings>& file) {
-  GncSettings s;
-  s.controller = controller;
-  const auto it = first.controller_settings.find(controller);
-  s.controller_settings =
-      MakeController(controller, it != first.controller_settings.end() ? it->second
-                                                                       : ControllerSettings{},
-                     first.sample_time_s)
-          ->Settings();
-  s.apf = ApfSettings(first.apf);
-  if (file) {
-    for (const auto& [k, v] : file->controller_settings) s.controller_settings[k] = v;
-    for (const auto& [k, v] : file->apf) s.apf[k] = v;
-  }
-  return s;
+// The start point: the controller's defaults with the first mission's settings for it,
+// the first mission's APF values, then --settings over both (resolved once).
+GncConfig StartConfig(const std::string& controller, const Mission& first,
+                      const std::optional<GncSettings>& file, const std::string& path) {
+  return ResolveGnc(file ? ApplyGncSettings(first, *file, "--settings " + path) : first,
+                    controller);
 }
 
 // --plant: one plant as for simulate, or a comma-separated list judged together.
@@ -72,11 +60,13 @@ std::vector<PlantSpec> PlantsFromFlags(const MissionFlags& flags) {
 
 std::string PlantNames(const std::vector<PlantSpec>& plants) {
   std::string names;
-  for (const PlantSpec& p : plants) names += (names.empty() ? "" : ", ") + (p.IsTwin() ? "twin" : p.source);
+  for (const PlantSpec& p : plants)
+    names += (names.empty() ? "" : ", ") + (p.IsTwin() ? "twin" : p.source);
   return names;
 }
 
-std::string Settings(const ControllerSettings& s, const std::vector<TuneParameter>& tuned, bool apf) {
+std::string Settings(const ControllerSettings& s, const std::vector<TuneParameter>& tuned,
+                     bool apf) {
   std::string out;
   for (const TuneParameter& p : tuned)
     if (p.apf == apf)
@@ -86,13 +76,14 @@ std::string Settings(const ControllerSettings& s, const std::vector<TuneParamete
 
 // What the settings file holds: the tuned parameters and those the start file gave
 // (the rest are the controller's and the mission's own values wherever the file is used).
-GncSettings Written(const GncSettings& best, const TuneSpace& space,
+GncSettings Written(const GncConfig& best, const TuneSpace& space,
                     const std::optional<GncSettings>& file) {
+  const ControllerSettings controller = best.controller.parameters.ToMap();
+  const ControllerSettings apf = ApfSettings(best.apf);
   GncSettings out;
-  out.controller = best.controller;
-  auto keep = [&](bool apf, const std::string& key) {
-    (apf ? out.apf : out.controller_settings)[key] =
-        (apf ? best.apf : best.controller_settings).at(key);
+  out.controller = best.controller.controller;
+  auto keep = [&](bool is_apf, const std::string& key) {
+    (is_apf ? out.apf : out.controller_settings)[key] = (is_apf ? apf : controller).at(key);
   };
   for (const TuneParameter& p : space.parameters) keep(p.apf, p.name);
   if (file) {
@@ -106,6 +97,216 @@ nlohmann::json CostJson(const CampaignCost& c) {
   return {{"cost", c.cost}, {"success_rate", c.success_rate}, {"runs", c.runs}};
 }
 
+// What one run of the command works on, resolved from the options once.
+struct TuneSetup {
+  TuneCampaign campaign, held_out;
+  std::string controller;
+  std::optional<GncSettings> start_file;  ///< --settings, read once
+  TuneSpace space;
+  TuneExecution execution;
+  std::string made_by;  ///< the command that reproduces the run (defaults left out)
+};
+
+std::string MadeBy(const Options& o, const std::string& controller, int held_out_runs) {
+  return fmt::format(
+      "ugv tune --controller {} --mission {} --held-out {}{}{} --runs {} --held-out-runs {} "
+      "--generations {} --population {} --sigma0 {} --seed {}{}{}",
+      controller, o.sim.mission, o.held_out, o.sim.plant.empty() ? "" : " --plant " + o.sim.plant,
+      o.bounds.empty() ? "" : " --bounds " + o.bounds, o.runs, held_out_runs, o.generations,
+      o.population, FormatDouble(o.sigma0), o.sim.seed,
+      o.uncertainty.empty() ? "" : " --uncertainty " + o.uncertainty,
+      o.sim.settings.empty() ? "" : " --settings " + o.sim.settings);
+}
+
+TuneSetup Setup(const Options& o) {
+  const MpiCampaign& mpi = MpiCampaign::Get();
+  TuneSetup t;
+  t.campaign.missions = ResolveMissionSet(o.sim.mission);
+  t.campaign.plants = PlantsFromFlags(o.sim);
+  if (!o.uncertainty.empty()) t.campaign.uncertainty = LoadUncertainty(o.uncertainty);
+  t.campaign.runs = o.runs;
+  t.campaign.seed = o.sim.seed;
+  t.held_out = t.campaign;
+  t.held_out.missions = ResolveMissionSet(o.held_out);
+  t.held_out.runs = o.held_out_runs > 0 ? o.held_out_runs : o.runs;
+  t.held_out.seed = MixSeed(o.sim.seed, 0x68656c64);  // other draws than the tuning's
+  t.start_file = SettingsFromFlags(o.sim);
+  t.controller = ControllersFromFlags(o.sim, t.start_file).front();
+  const GncConfig start =
+      StartConfig(t.controller, t.campaign.missions.front(), t.start_file, o.sim.settings);
+  t.space = o.bounds.empty() ? DefaultTuneSpace(start) : LoadTuneSpace(o.bounds, start);
+  t.execution.threads = o.threads > 0 ? o.threads : mpi.DefaultThreads();
+  t.execution.share = mpi.share();
+  t.execution.combine = [&mpi](std::vector<double>& v) { mpi.SumAll(v); };
+  t.execution.stop = InterruptScope::flag();
+  t.made_by = MadeBy(o, t.controller, t.held_out.runs);
+  return t;
+}
+
+// CMA-ES until --generations or its end; --out holds the best so far after every
+// generation that improved it.
+TuneResult Search(const Options& o, const TuneSetup& t) {
+  const MpiCampaign& mpi = MpiCampaign::Get();
+  const auto started = std::chrono::steady_clock::now();
+  TuneOptions options;
+  options.generations = o.generations;
+  options.population = o.population;
+  options.sigma0 = o.sigma0;
+  options.seed = o.sim.seed;
+  double last_written = -1.0;
+  std::unique_ptr<Tuner> tuner;
+  options.progress = [&](const TuneGeneration& g) {
+    if (!mpi.root()) return;
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    std::fprintf(stderr,
+                 "generation %d/%d: best J %.4f (this generation: best %.4f, mean %.4f), %d "
+                 "candidates, %.1f s\n",
+                 g.generation, o.generations, g.best_cost, g.generation_best, g.generation_mean,
+                 g.evaluations, elapsed);
+    if (g.best_cost != last_written && tuner != nullptr) {
+      WriteFileAtomically(
+          o.out,
+          GncSettingsToYaml(Written(tuner->Result().best, t.space, t.start_file), t.made_by));
+      last_written = g.best_cost;
+    }
+  };
+  tuner = std::make_unique<Tuner>(t.space, t.campaign, options, t.execution);
+  tuner->Initialise();
+  int done = 0;
+  while (done < o.generations && tuner->Step()) ++done;
+  TuneResult r = tuner->Result();
+  if (r.evaluations == 0)
+    throw InputError("interrupted before the start point was evaluated: nothing written");
+  if (done == o.generations) r.termination = fmt::format("{} generations done", done);
+  return r;
+}
+
+void PrintJson(const Options& o, const TuneSetup& t, const TuneResult& r,
+               const CampaignCost& start_held, const CampaignCost& best_held) {
+  nlohmann::json j;
+  j["controller"] = t.controller;
+  j["missions"] = o.sim.mission;
+  j["held_out"] = o.held_out;
+  j["start_cost"] = r.start_cost;
+  j["best_cost"] = r.best_cost;
+  j["generations"] = r.generations;
+  j["evaluations"] = r.evaluations;
+  j["interrupted"] = r.interrupted;
+  j["held_out_start"] = r.interrupted ? nlohmann::json(nullptr) : CostJson(start_held);
+  j["held_out_best"] = r.interrupted ? nlohmann::json(nullptr) : CostJson(best_held);
+  const GncSettings written = Written(r.best, t.space, t.start_file);
+  j["controller_settings"] = written.controller_settings;
+  j["apf"] = written.apf;
+  j["processes"] = MpiCampaign::Get().size();
+  j["out"] = o.out;
+  fmt::print("{}\n", j.dump());
+}
+
+void PrintText(const Options& o, const TuneSetup& t, const TuneResult& r,
+               const std::string& held_out_text) {
+  const TuneCampaign& c = t.campaign;
+  fmt::print("tuned {} on {} ({}): {} generations, {} candidates x {} runs, {}\n", t.controller,
+             o.sim.mission, PlantNames(c.plants), r.generations, r.evaluations,
+             c.runs * static_cast<int>(c.missions.size() * c.plants.size()), r.termination);
+  fmt::print("  J tuned-on ({}): {:.4f} at the start -> {:.4f}\n", o.sim.mission, r.start_cost,
+             r.best_cost);
+  fmt::print("  J held-out ({}): {}\n", o.held_out, held_out_text);
+  fmt::print("  controller             {}\n",
+             Settings(r.best.controller.parameters.ToMap(), t.space.parameters, false));
+  fmt::print("  apf                    {}\n",
+             Settings(ApfSettings(r.best.apf), t.space.parameters, true));
+  fmt::print("  wrote {}\n", o.out);
+}
+
+int RunTune(const Options& o) {
+  const MpiCampaign& mpi = MpiCampaign::Get();
+  InterruptScope interrupt;
+  const TuneSetup t = Setup(o);
+  TuneResult r = Search(o, t);
+  // Interrupted: the best so far is written at once, without the held-out report.
+  CampaignCost start_held, best_held;
+  if (!r.interrupted) {
+    start_held = EvaluateCampaign(t.space.start, t.held_out, t.space.weights, t.execution);
+    best_held = EvaluateCampaign(r.best, t.held_out, t.space.weights, t.execution);
+    r.interrupted = start_held.interrupted || best_held.interrupted;
+  }
+  const std::string held_out_text =
+      r.interrupted ? std::string("not evaluated (interrupted)")
+                    : fmt::format(
+                          "{:.4f} at the start, {:.4f} tuned ({} runs each); success {:.1f} % -> "
+                          "{:.1f} %",
+                          start_held.cost, best_held.cost, t.held_out.runs,
+                          100.0 * start_held.success_rate, 100.0 * best_held.success_rate);
+  const std::string comment = fmt::format(
+      "{}\nJ on the tuned-on missions: {} at the start, {} tuned ({} generations, {} "
+      "candidates{})\nJ on the held-out missions: {}",
+      t.made_by, FormatDouble(r.start_cost), FormatDouble(r.best_cost), r.generations,
+      r.evaluations, r.interrupted ? ", interrupted" : "", held_out_text);
+  if (!mpi.root()) return r.interrupted ? InterruptScope::exit_code() : 0;
+  WriteFileAtomically(o.out, GncSettingsToYaml(Written(r.best, t.space, t.start_file), comment));
+  if (o.json)
+    PrintJson(o, t, r, start_held, best_held);
+  else
+    PrintText(o, t, r, held_out_text);
+  if (r.interrupted) {
+    std::fflush(stdout);
+    std::fprintf(stderr,
+                 "ugv tune: interrupted: %s holds the best of the %d candidates evaluated\n",
+                 o.out.c_str(), r.evaluations);
+    return InterruptScope::exit_code();
+  }
+  return 0;
+}
+
+void AddTuneOptions(CLI::App& app, Options& o) {
+  o.sim.mission = "obstacles";
+  MissionOptionSpec spec;
+  spec.mission_required = false;
+  spec.parameter_help = true;
+  spec.seed_help = "Seed of the campaign's uncertainty draws and of the optimiser";
+  spec.plant_help =
+      "MODEL.json | twin (default as for simulate), or a comma-separated list: every candidate "
+      "runs every mission on each plant with the same draws (robust to the plant model)";
+  AddMissionOptions(app, o.sim, spec);
+  app.get_option("--mission")
+      ->description("Missions tuned on: comma-separated, each " + MissionHelp());
+  app.get_option("--settings")
+      ->description(
+          "Settings YAML to start from (default: the controller's defaults and "
+          "the first mission's APF values)");
+  app.add_option("--bounds", o.bounds,
+                 "Bounds YAML over the parameter tables' tuning bounds (listed below): bounds, "
+                 "added or fixed parameters, cost weights (default: the tables' bounds)");
+  app.add_option("--held-out", o.held_out,
+                 "Missions the result is reported on, not tuned on (comma-separated)")
+      ->capture_default_str();
+  app.add_option("--runs", o.runs, "Monte-Carlo runs per mission and candidate")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000000));
+  app.add_option("--held-out-runs", o.held_out_runs,
+                 "Runs per held-out mission (default: as --runs)")
+      ->check(CLI::Range(1, 1000000));
+  app.add_option("--generations", o.generations, "CMA-ES generations")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
+  app.add_option("--population", o.population, "Candidates per generation (>= 5)")
+      ->capture_default_str()
+      ->check(CLI::Range(5, 100000));
+  app.add_option("--sigma0", o.sigma0,
+                 "Initial CMA-ES step, as a fraction of each parameter's range")
+      ->capture_default_str()
+      ->check(CLI::Range(1e-6, 1.0));
+  app.add_option("--uncertainty", o.uncertainty, "Uncertainty YAML (default: the built-in ranges)");
+  app.add_option("--threads", o.threads,
+                 "Worker threads per process (default: all cores, shared by the processes "
+                 "mpirun starts on a host)")
+      ->check(CLI::Range(0, 1024));
+  app.add_option("--out", o.out, "Settings YAML to write (the best so far after every generation)")
+      ->required();
+  app.add_flag("--json", o.json, "Print the result as one JSON object");
+}
+
 const bool kRegistered = RegisterCommand({
     "tune",
     "Tune a controller's settings and the APF gains jointly (CMA-ES over a Monte-Carlo cost); "
@@ -113,180 +314,8 @@ const bool kRegistered = RegisterCommand({
     43,
     [](CLI::App& app) -> RunFn {
       auto o = std::make_shared<Options>();
-      o->sim.mission = "obstacles";
-      MissionOptionSpec spec;
-      spec.mission_required = false;
-      spec.seed_help = "Seed of the campaign's uncertainty draws and of the optimiser";
-      spec.plant_help =
-          "MODEL.json | twin (default as for simulate), or a comma-separated list: every candidate "
-          "runs every mission on each plant with the same draws (robust to the plant model)";
-      AddMissionOptions(app, o->sim, spec);
-      app.get_option("--mission")
-          ->description("Missions tuned on: comma-separated, each " + MissionHelp());
-      app.get_option("--settings")
-          ->description("Settings YAML to start from (default: the controller's defaults and "
-                        "the first mission's APF values)");
-      app.add_option("--bounds", o->bounds, "Tuned parameters, bounds and cost weights (YAML)")
-          ->capture_default_str();
-      app.add_option("--held-out", o->held_out,
-                     "Missions the result is reported on, not tuned on (comma-separated)")
-          ->capture_default_str();
-      app.add_option("--runs", o->runs, "Monte-Carlo runs per mission and candidate")
-          ->capture_default_str()
-          ->check(CLI::Range(1, 1000000));
-      app.add_option("--held-out-runs", o->held_out_runs,
-                     "Runs per held-out mission (default: as --runs)")
-          ->check(CLI::Range(1, 1000000));
-      app.add_option("--generations", o->generations, "CMA-ES generations")
-          ->capture_default_str()
-          ->check(CLI::Range(1, 100000));
-      app.add_option("--population", o->population, "Candidates per generation (>= 5)")
-          ->capture_default_str()
-          ->check(CLI::Range(5, 100000));
-      app.add_option("--sigma0", o->sigma0,
-                     "Initial CMA-ES step, as a fraction of each parameter's range")
-          ->capture_default_str()
-          ->check(CLI::Range(1e-6, 1.0));
-      app.add_option("--uncertainty", o->uncertainty,
-                     "Uncertainty YAML (default: the built-in ranges)");
-      app.add_option("--threads", o->threads,
-                     "Worker threads per process (default: all cores, shared by the processes "
-                     "mpirun starts on a host)")
-          ->check(CLI::Range(0, 1024));
-      app.add_option("--out", o->out,
-                     "Settings YAML to write (the best so far after every generation)")
-          ->required();
-      app.add_flag("--json", o->json, "Print the result as one JSON object");
-      return [o]() {
-        const MpiCampaign& mpi = MpiCampaign::Get();
-        TuneCampaign campaign;
-        campaign.missions = ResolveMissionSet(o->sim.mission);
-        campaign.plants = PlantsFromFlags(o->sim);
-        if (!o->uncertainty.empty()) campaign.uncertainty = LoadUncertainty(o->uncertainty);
-        campaign.runs = o->runs;
-        campaign.seed = o->sim.seed;
-        TuneCampaign held_out = campaign;
-        held_out.missions = ResolveMissionSet(o->held_out);
-        held_out.runs = o->held_out_runs > 0 ? o->held_out_runs : o->runs;
-        held_out.seed = MixSeed(o->sim.seed, 0x68656c64);  // other draws than the tuning's
-        const std::string controller = ControllersFromFlags(o->sim).front();
-        const std::optional<GncSettings> start_file = SettingsFromFlags(o->sim);
-        const GncSettings start =
-            StartSettings(controller, campaign.missions.front(), start_file);
-        const TuneSpace space = LoadTuneSpace(o->bounds, start);
-
-        InterruptScope interrupt;
-        TuneExecution execution;
-        execution.threads = o->threads > 0 ? o->threads : mpi.DefaultThreads();
-        execution.share = mpi.share();
-        execution.combine = [&mpi](std::vector<double>& v) { mpi.SumAll(v); };
-        execution.stop = InterruptScope::flag();
-
-        // The command that reproduces the run (the options as given; defaults left out).
-        const std::string default_bounds = Options().bounds;
-        const std::string made_by = fmt::format(
-            "ugv tune --controller {} --mission {} --held-out {}{}{} --runs {} --held-out-runs {} "
-            "--generations {} --population {} --sigma0 {} --seed {}{}{}",
-            controller, o->sim.mission, o->held_out,
-            o->sim.plant.empty() ? "" : " --plant " + o->sim.plant,
-            o->bounds == default_bounds ? "" : " --bounds " + o->bounds, o->runs, held_out.runs,
-            o->generations, o->population, FormatDouble(o->sigma0), o->sim.seed,
-            o->uncertainty.empty() ? "" : " --uncertainty " + o->uncertainty,
-            o->sim.settings.empty() ? "" : " --settings " + o->sim.settings);
-        const auto started = std::chrono::steady_clock::now();
-        TuneOptions options;
-        options.generations = o->generations;
-        options.population = o->population;
-        options.sigma0 = o->sigma0;
-        options.seed = o->sim.seed;
-        double last_written = -1.0;
-        std::unique_ptr<Tuner> tuner;
-        options.progress = [&](const TuneGeneration& g) {
-          if (!mpi.root()) return;
-          const double elapsed =
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-          std::fprintf(stderr,
-                       "generation %d/%d: best J %.4f (this generation: best %.4f, mean %.4f), %d "
-                       "candidates, %.1f s\n",
-                       g.generation, o->generations, g.best_cost, g.generation_best,
-                       g.generation_mean, g.evaluations, elapsed);
-          if (g.best_cost != last_written && tuner != nullptr) {
-            WriteFileAtomically(o->out, GncSettingsToYaml(Written(tuner->Result().best, space, start_file), made_by));
-            last_written = g.best_cost;
-          }
-        };
-        tuner = std::make_unique<Tuner>(space, campaign, options, execution);
-        tuner->Initialise();
-        int done = 0;
-        while (done < o->generations && tuner->Step()) ++done;
-        TuneResult r = tuner->Result();
-        if (r.evaluations == 0)
-          throw InputError("interrupted before the start point was evaluated: nothing written");
-        if (done == o->generations) r.termination = fmt::format("{} generations done", done);
-        // Interrupted: the best so far is written at once, without the held-out report.
-        CampaignCost start_held, best_held;
-        if (!r.interrupted) {
-          start_held = EvaluateCampaign(start, held_out, space.weights, execution);
-          best_held = EvaluateCampaign(r.best, held_out, space.weights, execution);
-          r.interrupted = start_held.interrupted || best_held.interrupted;
-        }
-        const std::string held_out_text =
-            r.interrupted
-                ? std::string("not evaluated (interrupted)")
-                : fmt::format("{:.4f} at the start, {:.4f} tuned ({} runs each); success {:.1f} % -> "
-                              "{:.1f} %",
-                              start_held.cost, best_held.cost,
-                              held_out.runs, 100.0 * start_held.success_rate,
-                              100.0 * best_held.success_rate);
-        const std::string comment = fmt::format(
-            "{}\nJ on the tuned-on missions: {} at the start, {} tuned ({} generations, {} "
-            "candidates{})\nJ on the held-out missions: {}",
-            made_by, FormatDouble(r.start_cost), FormatDouble(r.best_cost), r.generations,
-            r.evaluations, r.interrupted ? ", interrupted" : "", held_out_text);
-        if (!mpi.root()) return r.interrupted ? InterruptScope::exit_code() : 0;
-        WriteFileAtomically(o->out, GncSettingsToYaml(Written(r.best, space, start_file), comment));
-        if (o->json) {
-          nlohmann::json j;
-          j["controller"] = controller;
-          j["missions"] = o->sim.mission;
-          j["held_out"] = o->held_out;
-          j["start_cost"] = r.start_cost;
-          j["best_cost"] = r.best_cost;
-          j["generations"] = r.generations;
-          j["evaluations"] = r.evaluations;
-          j["interrupted"] = r.interrupted;
-          j["held_out_start"] = r.interrupted ? nlohmann::json(nullptr) : CostJson(start_held);
-          j["held_out_best"] = r.interrupted ? nlohmann::json(nullptr) : CostJson(best_held);
-          const GncSettings written = Written(r.best, space, start_file);
-          j["controller_settings"] = written.controller_settings;
-          j["apf"] = written.apf;
-          j["processes"] = mpi.size();
-          j["out"] = o->out;
-          fmt::print("{}\n", j.dump());
-        } else {
-          fmt::print("tuned {} on {} ({}): {} generations, {} candidates x {} runs, {}\n",
-                     controller, o->sim.mission,
-                     PlantNames(campaign.plants), r.generations,
-                     r.evaluations,
-                     campaign.runs * static_cast<int>(campaign.missions.size() * campaign.plants.size()),
-                     r.termination);
-          fmt::print("  J tuned-on ({}): {:.4f} at the start -> {:.4f}\n", o->sim.mission,
-                     r.start_cost, r.best_cost);
-          fmt::print("  J held-out ({}): {}\n", o->held_out, held_out_text);
-          fmt::print("  controller             {}\n",
-                     Settings(r.best.controller_settings, space.parameters, false));
-          fmt::print("  apf                    {}\n", Settings(r.best.apf, space.parameters, true));
-          fmt::print("  wrote {}\n", o->out);
-        }
-        if (r.interrupted) {
-          std::fflush(stdout);
-          std::fprintf(stderr,
-                       "ugv tune: interrupted: %s holds the best of the %d candidates evaluated\n",
-                       o->out.c_str(), r.evaluations);
-          return InterruptScope::exit_code();
-        }
-        return 0;
-      };
+      AddTuneOptions(app, *o);
+      return [o]() { return RunTune(*o); };
     },
 });
 

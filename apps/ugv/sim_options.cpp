@@ -35,13 +35,26 @@ std::string MissionHelp(bool sets) {
 
 std::string ControllerHelp() { return Join(ControllerNames(), " | "); }
 
+std::string ParameterTablesHelp() {
+  std::string out =
+      "Parameters: a settings file's controller_settings and apf, a mission file's controllers: "
+      "and apf:, ROS ~settings; the tuning bounds are ugv tune's default search space (--bounds "
+      "overrides them within the range)\n";
+  for (const ControllerEntry& e : RegisteredControllers())
+    out += fmt::format("\n{} ({}):\n{}", e.name, e.summary, e.parameters->Help());
+  out += fmt::format("\napf (APF guidance):\n{}", ApfParameterTable().table()->Help());
+  return out;
+}
+
 void AddMissionOptions(CLI::App& app, MissionFlags& f, const MissionOptionSpec& spec) {
   f.spec = spec;
   // The controllers with their help lines, above the common footer.
-  app.footer([flag = std::string(ControllerFlag(f))] {
+  app.footer([flag = std::string(ControllerFlag(f)), tables = spec.parameter_help] {
     std::vector<std::pair<std::string, std::string>> rows;
     for (const ControllerEntry& e : RegisteredControllers()) rows.emplace_back(e.name, e.summary);
-    return ChoiceTable("Controllers (" + flag + ")", rows);
+    return ChoiceTable("Controllers (" + flag + ")", rows) +
+           (tables ? "\n" + ParameterTablesHelp()
+                   : std::string("\nEach controller's parameters: ugv tune --help\n"));
   });
   CLI::Option* mission = app.add_option("--mission", f.mission, MissionHelp(spec.mission_sets));
   if (spec.mission_required)
@@ -50,8 +63,8 @@ void AddMissionOptions(CLI::App& app, MissionFlags& f, const MissionOptionSpec& 
     mission->capture_default_str();
   if (spec.controller_list)
     f.controller_option = app.add_option("--controllers", f.controller,
-                   "Comma-separated, each one of " + ControllerHelp())
-        ->capture_default_str();
+                                         "Comma-separated, each one of " + ControllerHelp())
+                              ->capture_default_str();
   else
     f.controller_option =
         app.add_option("--controller", f.controller, ControllerHelp())->capture_default_str();
@@ -59,7 +72,8 @@ void AddMissionOptions(CLI::App& app, MissionFlags& f, const MissionOptionSpec& 
   app.add_option("--seed", f.seed, spec.seed_help)->capture_default_str();
   app.add_option("--settings", f.settings,
                  "Settings YAML (controller, its settings, APF gains), e.g. from ugv tune; its "
-                 "controller is the default of " + std::string(ControllerFlag(f)));
+                 "controller is the default of " +
+                     std::string(ControllerFlag(f)));
 }
 
 std::optional<GncSettings> SettingsFromFlags(const MissionFlags& f) {
@@ -83,49 +97,20 @@ bool MissionIsSet(const MissionFlags& f) {
   return !std::filesystem::exists(f.mission) && IsMissionSet(f.mission);
 }
 
-Mission MissionFromFlags(const std::string& command, const MissionFlags& f) {
-  if (MissionIsSet(f))
-    throw InputError(fmt::format(
-        "--mission {}: a mission set; ugv {} runs one mission (sets run in simulate, compare, "
-        "montecarlo)",
-        f.mission, command));
-  Mission m = ResolveMission(f.mission);
-  if (const auto settings = SettingsFromFlags(f))
-    m = ApplyGncSettings(std::move(m), *settings, "--settings " + f.settings);
-  PrintWarnings(command, m);
-  return m;
-}
-
-std::vector<Mission> MissionsFromFlags(const std::string& command, const MissionFlags& f) {
-  std::vector<Mission> missions = ResolveMissionSet(f.mission);
-  const auto settings = SettingsFromFlags(f);
-  for (Mission& m : missions) {
-    if (settings) m = ApplyGncSettings(std::move(m), *settings, "--settings " + f.settings);
-    PrintWarnings(command, m);
-  }
-  return missions;
-}
-
-std::vector<std::string> ControllersFromFlags(const MissionFlags& f) {
-  std::vector<std::string> names =
-      f.spec.controller_list ? SplitList(f.controller) : std::vector<std::string>{f.controller};
-  if (const auto settings = SettingsFromFlags(f)) {
-    const bool given = f.controller_option != nullptr && f.controller_option->count() > 0;
-    if (!given)
-      names = {settings->controller};
-    else if (!f.spec.controller_list && names.front() != settings->controller)
-      throw InputError(fmt::format("--controller {}: --settings {} is for controller '{}'",
-                                   names.front(), f.settings, settings->controller));
-  }
+std::vector<std::string> ControllersFromFlags(const MissionFlags& f,
+                                              const std::optional<GncSettings>& settings) {
+  const bool given = f.controller_option != nullptr && f.controller_option->count() > 0;
+  std::vector<std::string> names;
+  if (!f.spec.controller_list)
+    names = {ChooseController(f.controller, given, settings, "--settings " + f.settings,
+                              "--controller")};
+  else if (settings && !given)
+    names = {settings->controller};
+  else
+    names = SplitList(f.controller);
   if (names.empty())
     throw InputError(fmt::format("{}: give at least one controller name", ControllerFlag(f)));
-  for (const auto& n : names) {
-    try {
-      MakeController(n);
-    } catch (const InputError& e) {
-      throw InputError(fmt::format("{}: {}", ControllerFlag(f), e.what()));
-    }
-  }
+  for (const auto& n : names) FindController(n, ControllerFlag(f));
   return names;
 }
 
@@ -136,12 +121,26 @@ PlantSpec PlantFromFlags(const MissionFlags& f) {
   return ResolvePlantSpec(f.plant);
 }
 
-SimOptions SimOptionsFromFlags(const MissionFlags& f) {
-  SimOptions o;
-  o.controller = ControllersFromFlags(f).front();
-  o.plant = PlantFromFlags(f);
-  o.seed = f.seed;
-  return o;
+SimSetup SetupFromFlags(const std::string& command, const MissionFlags& f, bool single_mission) {
+  if (single_mission && MissionIsSet(f))
+    throw InputError(fmt::format(
+        "--mission {}: a mission set; ugv {} runs one mission (sets run in simulate, compare, "
+        "montecarlo)",
+        f.mission, command));
+  SimSetup s;
+  s.missions = single_mission ? std::vector<Mission>{ResolveMission(f.mission)}
+                              : ResolveMissionSet(f.mission);
+  s.mission_set = !single_mission && MissionIsSet(f);
+  const std::optional<GncSettings> settings = SettingsFromFlags(f);  // read once
+  for (Mission& m : s.missions) {
+    if (settings) m = ApplyGncSettings(std::move(m), *settings, "--settings " + f.settings);
+    PrintWarnings(command, m);
+  }
+  s.controllers = ControllersFromFlags(f, settings);
+  s.options.controller = s.controllers.front();
+  s.options.plant = PlantFromFlags(f);
+  s.options.seed = f.seed;
+  return s;
 }
 
 }  // namespace ugv::cli

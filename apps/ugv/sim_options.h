@@ -5,10 +5,9 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
-
-#include <optional>
 
 #include "ugv/sim/gnc_settings.h"
 #include "ugv/sim/mission.h"
@@ -24,6 +23,7 @@ struct MissionOptionSpec {
   bool plant = true;             ///< false: no --plant (the command chooses the plant)
   std::string plant_help = "MODEL.json | twin (default as for simulate)";
   std::string seed_help = "Seed of the plant's and sensors' noise";
+  bool parameter_help = false;  ///< the help footer lists every parameter table (ugv tune)
 };
 
 /// The values of the options; the defaults are the options' defaults.
@@ -32,7 +32,7 @@ struct MissionFlags {
   std::string controller = "smc";  ///< a name, or comma-separated names (controller_list)
   std::string plant;               ///< MODEL.json | twin; empty: DefaultPlantSpec()
   std::uint64_t seed = 1;
-  std::string settings;  ///< a settings YAML (sim/gnc_settings.h); empty: none
+  std::string settings;    ///< a settings YAML (sim/gnc_settings.h); empty: none
   MissionOptionSpec spec;  ///< set by AddMissionOptions
   const CLI::Option* controller_option = nullptr;  ///< set by AddMissionOptions
 };
@@ -42,30 +42,41 @@ struct MissionFlags {
 std::string MissionHelp(bool sets = false);
 /// "smc | smc-listing | pid" (ControllerNames()).
 std::string ControllerHelp();
+/// Every controller's parameter table, then the APF's (ParameterTable::Help): name, unit,
+/// default, range, default tuning bounds, meaning.
+std::string ParameterTablesHelp();
 
 /// Adds --mission, --controller or --controllers, --plant (unless
 /// spec.plant is false), --seed and --settings, in that order.
 void AddMissionOptions(CLI::App& app, MissionFlags& flags, const MissionOptionSpec& spec = {});
 
-/// The mission of --mission (built-in name or file) with --settings applied, and
-/// MissionWarnings on stderr as "ugv COMMAND: warning: ..."; a set name is an InputError.
-Mission MissionFromFlags(const std::string& command, const MissionFlags& flags);
-/// The missions of --mission (ResolveMissionSet), --settings applied to each,
-/// warnings as MissionFromFlags.
-std::vector<Mission> MissionsFromFlags(const std::string& command, const MissionFlags& flags);
+/// The file of --settings, read and checked; nullopt without it. A command reads it once
+/// and hands the result to the functions below.
+std::optional<GncSettings> SettingsFromFlags(const MissionFlags& flags);
 /// True when --mission names a set (the commands then report per mission and a total).
 bool MissionIsSet(const MissionFlags& flags);
 /// The controller names of --controller / --controllers (without them, the
-/// controller of --settings); an unknown (or, for a list, no) name, or a
-/// --controller other than the one --settings is for, throws InputError naming the
+/// controller of `settings`); an unknown (or, for a list, no) name, or a
+/// --controller other than the one `settings` is for, throws InputError naming the
 /// option, before any run.
-std::vector<std::string> ControllersFromFlags(const MissionFlags& flags);
+std::vector<std::string> ControllersFromFlags(const MissionFlags& flags,
+                                              const std::optional<GncSettings>& settings);
 /// The plant of --plant (empty, or without the option: DefaultPlantSpec()); a
 /// missing model file throws InputError naming the option.
 PlantSpec PlantFromFlags(const MissionFlags& flags);
-/// Controller (the first of a list), plant and seed for RunMission.
-SimOptions SimOptionsFromFlags(const MissionFlags& flags);
-/// The file of --settings, errors prefixed with the option; nullopt without it.
-std::optional<GncSettings> SettingsFromFlags(const MissionFlags& flags);
+
+/// What simulate, compare, montecarlo and sitl run: the options resolved once, the
+/// settings file read once (errors in the order: mission, settings, controller, plant).
+struct SimSetup {
+  std::vector<Mission> missions;         ///< --mission, --settings applied
+  bool mission_set = false;              ///< MissionIsSet
+  std::vector<std::string> controllers;  ///< ControllersFromFlags
+  SimOptions options;                    ///< the first controller, the plant, the seed
+};
+/// The missions of --mission (ResolveMissionSet; `single_mission`: ResolveMission, a set
+/// is an InputError), --settings applied to each, MissionWarnings on stderr as
+/// "ugv COMMAND: warning: ...".
+SimSetup SetupFromFlags(const std::string& command, const MissionFlags& flags,
+                        bool single_mission = false);
 
 }  // namespace ugv::cli

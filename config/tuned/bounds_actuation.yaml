@@ -1,62 +1,21 @@
-# ugv tune bounds for config/tuned/*_actuation.yaml: config/tune.yaml plus the
-# controllers' actuation limits (the thesis caps |omega_c| <= 0.10 and v_c <= 0.45;
-# docs/tuning.md, "Results") and a wider clearance margin.
+# ugv tune bounds for config/tuned/*_actuation.yaml: the parameter tables' tuning
+# bounds (`ugv tune --help` lists them) plus the controllers' actuation limits (the
+# thesis caps |omega_c| <= 0.10 and v_c <= 0.45; docs/tuning.md, "Results"), searched
+# after each controller's table parameters, and a wider clearance margin.
 #
-# Each entry is  NAME: {lo: LO, hi: HI}  with optional  log: true  (searched on a
-# log scale; needs lo > 0). Only the section of the controller being tuned is used,
-# but every section is checked: an unknown controller or setting, lo > hi, or a
-# bound the controller refuses is an error, and so is a start value (the
-# controller's default, or the value in `ugv tune --settings FILE`) outside [lo, hi].
-# A parameter not listed keeps its start value. Add a section for any registered
-# controller (`ugv tune --help` lists them) with any of its settings.
+# A bounds file only says what differs from the tables: NAME: {lo: LO, hi: HI} with
+# optional log: true replaces a parameter's bounds (or adds one the table does not
+# search), NAME: fixed keeps it at its start value; bounds must lie in the table's
+# range. Cost weights not given keep their defaults (src/ugv/sim/tuning.h).
 version: 1
 
-# Per-run cost, averaged over missions and runs (src/ugv/sim/tuning.h):
-#   failure [not success] + time_s_per_m * t / L + cross_track_m * max|e_ct|
-#   + clearance_m * max(0, safe_clearance_m - min clearance)
-#   + effort * (mean squared duty) + chattering * (mean |dv_c| + |domega_c| per step)
 cost:
-  failure: 10.0
-  time_s_per_m: 0.1
-  cross_track_m: 0.5
-  clearance_m: 2.0
   safe_clearance_m: 0.45
-  effort: 0.1
-  chattering: 2.0
 
 controllers:
-  smc:            # thesis Table 4.1 / eq. 4.4 (src/ugv/control/smc.h)
-    q1: {lo: 0.05, hi: 5.0, log: true}
-    p1: {lo: 0.05, hi: 5.0, log: true}
-    eps1: {lo: 0.02, hi: 0.98}
-    q2: {lo: 0.001, hi: 1.0, log: true}
-    p2: {lo: 0.05, hi: 5.0, log: true}
-    eps2: {lo: 0.02, hi: 0.98}
+  smc:
     omega_max: {lo: 0.05, hi: 0.35}
     v_max: {lo: 0.25, hi: 0.6}
-  smc-listing:    # the Appendix A listing
-    q1: {lo: 0.05, hi: 5.0, log: true}
-    p1: {lo: 0.05, hi: 5.0, log: true}
-    eps1: {lo: 0.02, hi: 0.98}
-    q2: {lo: 0.001, hi: 1.0, log: true}
-    p2: {lo: 0.05, hi: 5.0, log: true}
-    eps2: {lo: 0.02, hi: 0.98}
-  pid:            # src/ugv/control/pid.h
-    k_ff: {lo: 0.5, hi: 1.5}
-    speed_kp: {lo: 0.05, hi: 5.0, log: true}
-    speed_ki: {lo: 0.01, hi: 5.0, log: true}
-    speed_kd: {lo: 0.0, hi: 0.5}
-    heading_kp: {lo: 0.05, hi: 5.0, log: true}
-    heading_ki: {lo: 0.001, hi: 1.0, log: true}
-    heading_kd: {lo: 0.0, hi: 0.5}
+  pid:
     omega_max: {lo: 0.05, hi: 0.35}
     v_max: {lo: 0.25, hi: 0.6}
-
-apf:              # src/ugv/guidance/apf.h
-  k_att: {lo: 0.2, hi: 5.0, log: true}
-  d_m: {lo: 0.2, hi: 3.0}
-  eta: {lo: 0.01, hi: 2.0, log: true}
-  rho0_m: {lo: 0.3, hi: 2.0}
-  v_max_m_s: {lo: 0.15, hi: 0.6}
-  theta_rad: {lo: 0.2, hi: 2.0}
-  h: {lo: 1.0, hi: 6.0}

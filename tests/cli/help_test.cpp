@@ -37,8 +37,8 @@ TEST(Help, SimulationCommandsListEveryControllerAndMission) {
   for (const auto& e : ugv::MissionSets()) sets += " | " + e.syntax;
   for (const std::string command : {"simulate", "compare", "montecarlo", "sitl"}) {
     // sitl flies one mission; the others also take a set.
-    const std::string missions = Join(ugv::BuiltinMissionNames(), " | ") +
-                                 (command == "sitl" ? "" : sets) + " | FILE.yaml";
+    const std::string missions =
+        Join(ugv::BuiltinMissionNames(), " | ") + (command == "sitl" ? "" : sets) + " | FILE.yaml";
     const std::string help = Help(command);
     EXPECT_THAT(help, HasSubstr(controllers)) << command;
     EXPECT_THAT(help, HasSubstr(missions)) << command;
@@ -69,6 +69,24 @@ TEST(Help, SharedOptionsKeepTheirNamesAndDefaults) {
   const std::string montecarlo = Help("montecarlo");
   for (const char* flag : {"--runs", "--uncertainty", "--plant", "--threads"})
     EXPECT_THAT(montecarlo, HasSubstr(flag));
+}
+
+TEST(Help, TuneListsEveryParameterTable) {
+  // Generated from the tables: one line per parameter with unit, default, range and the
+  // default tuning bounds, for every registered controller and the APF.
+  const std::string help = Help("tune");
+  for (const ugv::ControllerEntry& e : ugv::RegisteredControllers()) {
+    EXPECT_THAT(help, HasSubstr(e.name + " (" + e.summary + "):")) << e.name;
+    for (const std::string& name : e.parameters->Names())
+      EXPECT_THAT(help, ::testing::ContainsRegex("\n  " + name + " ")) << e.name << " " << name;
+  }
+  EXPECT_THAT(help, ::testing::ContainsRegex("\n  q1 +1/s +0.9 +> 0 +\\[0.05, 5\\] log +"
+                                             "proportional reaching gain of s1"));
+  EXPECT_THAT(help, ::testing::ContainsRegex("\n  turn_enter_rad +rad +1 +<= pi +- +"));
+  EXPECT_THAT(help, HasSubstr("and turn_enter_rad > turn_exit_rad"));
+  EXPECT_THAT(help, HasSubstr("apf (APF guidance):"));
+  EXPECT_THAT(help, ::testing::ContainsRegex("\n  min_distance_m +m +0.02 +> 0 +- +"));
+  EXPECT_THAT(Help("simulate"), HasSubstr("Each controller's parameters: ugv tune --help"));
 }
 
 }  // namespace

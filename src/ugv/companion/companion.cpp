@@ -1,5 +1,7 @@
 #include "ugv/companion/companion.h"
 
+#include <fmt/format.h>
+
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -7,13 +9,11 @@
 #include <fstream>
 #include <mutex>
 
-#include <fmt/format.h>
-
-#include "ugv/core/angles.h"
-#include "ugv/core/error.h"
 #include "ugv/client/firmware_client.h"
 #include "ugv/client/mission_frame.h"
 #include "ugv/client/wheel_speed.h"
+#include "ugv/core/angles.h"
+#include "ugv/core/error.h"
 
 namespace ugv::companion {
 namespace mav = ugv::mavlink;
@@ -45,11 +45,13 @@ class Companion::Session {
         frame_(o.mission.start),
         // Every WHEEL_DISTANCE sample: the EKF weighs each by its variance.
         wheels_(o.wheel_radius_m, 0.0),
-        client_(socket, ClientConfig(o), [this](const mav::FrameView&, const mav::Message& m) { OnMessage(m); },
-                [this](std::uint8_t, const std::string& text) {
-                  std::lock_guard lock(nav_mutex_);
-                  status_texts_.push_back(text);
-                }) {}
+        client_(
+            socket, ClientConfig(o),
+            [this](const mav::FrameView&, const mav::Message& m) { OnMessage(m); },
+            [this](std::uint8_t, const std::string& text) {
+              std::lock_guard lock(nav_mutex_);
+              status_texts_.push_back(text);
+            }) {}
 
   CompanionResult Run();
 
@@ -58,7 +60,9 @@ class Companion::Session {
   // Receive thread: telemetry into the EKF (once the mission runs).
   void OnMessage(const mav::Message& m);
   void PredictTo(double fw_time_s);
-  void Count(const CorrectionResult& r) { ekf_rejected_ += r.status != CorrectionStatus::kAccepted; }
+  void Count(const CorrectionResult& r) {
+    ekf_rejected_ += r.status != CorrectionStatus::kAccepted;
+  }
   ExecutorMeasurement Measure(double t_s, const client::Telemetry& tel);
   std::vector<std::string> StatusTexts() {
     std::lock_guard lock(nav_mutex_);
@@ -81,7 +85,8 @@ class Companion::Session {
 };
 
 void Companion::Session::PredictTo(double fw_time_s) {
-  if (last_fw_time_s_ >= 0.0 && fw_time_s > last_fw_time_s_) EkfPredict(o_.ekf, fw_time_s - last_fw_time_s_, ekf_);
+  if (last_fw_time_s_ >= 0.0 && fw_time_s > last_fw_time_s_)
+    EkfPredict(o_.ekf, fw_time_s - last_fw_time_s_, ekf_);
   last_fw_time_s_ = std::max(last_fw_time_s_, fw_time_s);
 }
 
@@ -103,7 +108,8 @@ void Companion::Session::OnMessage(const mav::Message& m) {
     const bool calibrated = mh->calibrated != 0 && std::isfinite(mh->heading_rad);
     if (!mission_started_ || !calibrated || !o_.use_heading) return;
     PredictTo(static_cast<double>(mh->time_usec) * 1e-6);
-    Count(EkfCorrect(o_.ekf, MakeHeadingMeasurement(o_.ekf.sensors, frame_.Heading(mh->heading_rad)), ekf_));
+    Count(EkfCorrect(
+        o_.ekf, MakeHeadingMeasurement(o_.ekf.sensors, frame_.Heading(mh->heading_rad)), ekf_));
   }
 }
 
@@ -159,11 +165,9 @@ CompanionResult Companion::Session::Run() {
   }
   res.truth_available = at_start.truth.has_value();
   res.mission_started = true;
-  MissionExecutor exec(o_.mission, MakeController(o_.controller, o_.mission.controller_settings.count(o_.controller)
-                                                                      ? o_.mission.controller_settings.at(o_.controller)
-                                                                      : ControllerSettings{},
-                                                  o_.mission.sample_time_s));
-  const auto ts = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o_.mission.sample_time_s));
+  MissionExecutor exec(o_.mission, MakeController(o_.controller));
+  const auto ts = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(o_.mission.sample_time_s));
   const auto t0 = Clock::now();
   double sum_sq_err = 0.0;
   int steps = 0;
@@ -222,8 +226,7 @@ CompanionResult Companion::Session::Run() {
 Companion::Companion(io::DatagramSocket& socket, CompanionOptions options)
     : socket_(socket), options_(std::move(options)) {
   ValidateMission(options_.mission, "companion mission");
-  ValidateEkfParams(options_.ekf);
-  MakeController(options_.controller);  // unknown names fail here, before any I/O
+  ValidateEkfParams(options_.ekf);  // the controller comes resolved and checked
 }
 
 CompanionResult Companion::Run() {
@@ -234,20 +237,25 @@ CompanionResult Companion::Run() {
 void WriteCompanionTrace(const std::string& path, const CompanionResult& r) {
   std::ofstream out(path);
   if (!out) throw InputError(fmt::format("{}: cannot write file", path));
-  out << "t_s,ekf_x_m,ekf_y_m,ekf_psi_rad,ekf_v_m_s,ekf_omega_rad_s,ekf_sigma_x_m,ekf_sigma_y_m,ekf_sigma_psi_rad,"
-         "truth_x_m,truth_y_m,truth_psi_rad,v_ref_m_s,psi_ref_rad,v_cmd,omega_cmd,pwm_left_us,pwm_right_us,"
+  out << "t_s,ekf_x_m,ekf_y_m,ekf_psi_rad,ekf_v_m_s,ekf_omega_rad_s,ekf_sigma_x_m,ekf_sigma_y_m,"
+         "ekf_sigma_psi_rad,"
+         "truth_x_m,truth_y_m,truth_psi_rad,v_ref_m_s,psi_ref_rad,v_cmd,omega_cmd,pwm_left_us,pwm_"
+         "right_us,"
          "omega_left_rad_s,omega_right_rad_s,x_e_m,y_e_m,psi_e_rad,s1,s2\n";
   for (const CompanionSample& s : r.trace) {
     const SimSample& m = s.sim;
     const auto& c = m.control;
-    out << fmt::format("{:.3f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},"
-                       "{:.6f},{:.6f},{:.1f},{:.1f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f}\n",
-                       m.t_s, m.nav.x_m, m.nav.y_m, m.nav.psi_rad, m.v_m_s, m.omega_rad_s,
-                       std::sqrt(s.ekf.Cov(s.ekf.pose_covariance, 0, 0)), std::sqrt(s.ekf.Cov(s.ekf.pose_covariance, 1, 1)),
-                       std::sqrt(s.ekf.Cov(s.ekf.pose_covariance, 5, 5)), m.truth.x_m, m.truth.y_m, m.truth.psi_rad,
-                       m.v_ref_m_s, m.psi_ref_rad, c.v_cmd, c.omega_cmd, c.pwm.left_us, c.pwm.right_us,
-                       m.wheels.left_rad_s, m.wheels.right_rad_s, c.diag.x_e_m, c.diag.y_e_m, c.diag.psi_e_rad,
-                       c.diag.s1, c.diag.s2);
+    out << fmt::format(
+        "{:.3f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f}"
+        ",{:.6f},"
+        "{:.6f},{:.6f},{:.1f},{:.1f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f}\n",
+        m.t_s, m.nav.x_m, m.nav.y_m, m.nav.psi_rad, m.v_m_s, m.omega_rad_s,
+        std::sqrt(s.ekf.Cov(s.ekf.pose_covariance, 0, 0)),
+        std::sqrt(s.ekf.Cov(s.ekf.pose_covariance, 1, 1)),
+        std::sqrt(s.ekf.Cov(s.ekf.pose_covariance, 5, 5)), m.truth.x_m, m.truth.y_m,
+        m.truth.psi_rad, m.v_ref_m_s, m.psi_ref_rad, c.v_cmd, c.omega_cmd, c.pwm.left_us,
+        c.pwm.right_us, m.wheels.left_rad_s, m.wheels.right_rad_s, c.diag.x_e_m, c.diag.y_e_m,
+        c.diag.psi_e_rad, c.diag.s1, c.diag.s2);
   }
 }
 

@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "ugv/control/controller.h"
 #include "ugv/io/datagram.h"
 #include "ugv/mavlink/link.h"
 #include "ugv/navigation/ekf.h"
@@ -41,24 +42,25 @@ inline mavlink::LinkConfig CompanionLinkConfig() {
 
 struct CompanionOptions {
   Mission mission;
-  std::string controller = "smc";
+  /// Resolved for the mission (MissionController(mission, name)): the typed settings it runs.
+  ControllerConfig controller = ResolveController("smc");
   EkfParams ekf;
   mavlink::LinkConfig link = CompanionLinkConfig();
   std::uint8_t target_sysid = 1;
-  double wheel_radius_m = 0.025;        ///< radius the firmware's WHEEL_DISTANCE uses
-  double link_wait_s = 10.0;            ///< for the firmware's first HEARTBEAT
-  double ack_timeout_s = 1.0;           ///< per attempt
+  double wheel_radius_m = 0.025;  ///< radius the firmware's WHEEL_DISTANCE uses
+  double link_wait_s = 10.0;      ///< for the firmware's first HEARTBEAT
+  double ack_timeout_s = 1.0;     ///< per attempt
   int command_attempts = 3;
-  bool calibrate = true;                ///< calibrate the magnetometer when the firmware has none
+  bool calibrate = true;  ///< calibrate the magnetometer when the firmware has none
   double calibration_timeout_s = 60.0;
-  double telemetry_timeout_s = 1.0;     ///< no telemetry this long during the mission = link lost
-  bool use_heading = true;              ///< EKF heading corrections from the magnetometer
+  double telemetry_timeout_s = 1.0;  ///< no telemetry this long during the mission = link lost
+  bool use_heading = true;           ///< EKF heading corrections from the magnetometer
   const std::atomic<bool>* stop = nullptr;
 };
 
 struct CompanionSample {
-  SimSample sim;            ///< references, commands, true and estimated pose (mission frame)
-  OdometryEstimate ekf;     ///< the EKF's output at the step
+  SimSample sim;         ///< references, commands, true and estimated pose (mission frame)
+  OdometryEstimate ekf;  ///< the EKF's output at the step
   bool truth_valid = false;
 };
 
@@ -67,7 +69,7 @@ struct CompanionResult {
   /// early: "no-link", "calibration-failed", "arming-refused", "mode-refused",
   /// "link-lost", "firmware-failsafe", "interrupted".
   std::string termination;
-  std::string message;           ///< the reason, e.g. the firmware's STATUSTEXT
+  std::string message;  ///< the reason, e.g. the firmware's STATUSTEXT
   /// The mission ran (armed, auto mode): only then do `metrics` hold measurements.
   bool mission_started = false;
   SimMetrics metrics;

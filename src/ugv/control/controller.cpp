@@ -2,10 +2,6 @@
 
 #include <fmt/format.h>
 
-#include <algorithm>
-#include <cmath>
-#include <mutex>
-
 #include "ugv/control/pid.h"
 #include "ugv/control/smc.h"
 #include "ugv/control/smc_robust.h"
@@ -13,104 +9,59 @@
 
 namespace ugv {
 
-namespace {
+void ControllerTraits::Check(const Entry& e) {
+  if (!e.make) throw InputError(fmt::format("controller '{}': no way to make it", e.name));
+  if (e.parameters == nullptr)
+    throw InputError(fmt::format("controller '{}': no parameter table", e.name));
+  if (e.parameters->owner() != e.name)
+    throw InputError(fmt::format("controller '{}': its parameter table is named '{}'", e.name,
+                                 e.parameters->owner()));
+}
 
-class ControllerRegistry {
- public:
-  static ControllerRegistry& Get() {
-    static ControllerRegistry registry;
-    return registry;
-  }
+std::vector<ControllerEntry> ControllerTraits::BuiltIn() {
+  // The built-in controllers, in the order help texts list them: one line each
+  // (every entry is defined in its controller's own files).
+  return {SmcControllerEntry(), SmcListingControllerEntry(), PidControllerEntry(),
+          SmcRobustControllerEntry()};
+}
 
-  void Add(ControllerEntry e) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    AddLocked(std::move(e));
-  }
+ControllerEntry FindController(const std::string& name, const std::string& where) {
+  if (auto e = ControllerRegistry::Get().Find(name)) return *std::move(e);
+  throw InputError(fmt::format("{}unknown controller '{}' (known: {})",
+                               where.empty() ? "" : where + ": ", name,
+                               ControllerRegistry::Get().NameList()));
+}
 
-  std::vector<ControllerEntry> Entries() const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return entries_;
-  }
+ControllerConfig ResolveController(const std::string& name, const ControllerSettings& settings,
+                                   double sample_time_s, const std::string& where) {
+  const ControllerEntry e = FindController(name, where);
+  std::vector<double> values = e.parameters->Defaults(sample_time_s);
+  e.parameters->Apply(values, settings, e.parameters->Who(where));
+  return {name, ParameterValues(e.parameters, std::move(values))};
+}
 
- private:
-  ControllerRegistry() {
-    // The built-in controllers, in the order help texts list them: one line
-    // each (every entry is defined in its controller's own files).
-    AddLocked(SmcControllerEntry());
-    AddLocked(SmcListingControllerEntry());
-    AddLocked(PidControllerEntry());
-    AddLocked(SmcRobustControllerEntry());
-  }
-
-  void AddLocked(ControllerEntry e) {
-    if (e.name.empty()) throw InputError("a controller needs a name");
-    if (!e.make) throw InputError(fmt::format("controller '{}': no way to make it", e.name));
-    for (const auto& x : entries_)
-      if (x.name == e.name)
-        throw InputError(fmt::format("controller '{}' is already registered", e.name));
-    entries_.push_back(std::move(e));
-  }
-
-  mutable std::mutex mutex_;
-  std::vector<ControllerEntry> entries_;
-};
-
-}  // namespace
+std::unique_ptr<Controller> MakeController(const ControllerConfig& config) {
+  const ControllerEntry e = FindController(config.controller);
+  UGV_DEMAND(config.parameters.table_ptr() == e.parameters);
+  std::unique_ptr<Controller> c = e.make(config.parameters);
+  UGV_DEMAND(c != nullptr && c->Name() == config.controller);
+  return c;
+}
 
 std::unique_ptr<Controller> MakeController(const std::string& name,
                                            const ControllerSettings& settings,
                                            double sample_time_s) {
-  std::unique_ptr<Controller> c;
-  for (const ControllerEntry& e : ControllerRegistry::Get().Entries())
-    if (e.name == name) {
-      c = e.make(sample_time_s);
-      UGV_DEMAND(c != nullptr && c->Name() == name);
-      break;
-    }
-  if (c == nullptr) {
-    std::string known;
-    for (const auto& n : ControllerNames()) known += (known.empty() ? "" : ", ") + n;
-    throw InputError(fmt::format("unknown controller '{}' (known: {})", name, known));
-  }
-  if (!settings.empty()) c->Configure(settings);
-  return c;
+  return MakeController(ResolveController(name, settings, sample_time_s));
 }
 
-std::vector<std::string> ControllerNames() {
-  std::vector<std::string> names;
-  for (const ControllerEntry& e : ControllerRegistry::Get().Entries()) names.push_back(e.name);
-  return names;
-}
+std::vector<std::string> ControllerNames() { return ControllerRegistry::Get().Names(); }
 
-std::vector<ControllerEntry> RegisteredControllers() { return ControllerRegistry::Get().Entries(); }
+std::vector<ControllerEntry> RegisteredControllers() { return ControllerRegistry::Get().All(); }
 
 void RegisterController(ControllerEntry entry) { ControllerRegistry::Get().Add(std::move(entry)); }
 
-namespace detail {
-
-void ApplySettings(const ControllerSettings& settings, const SettingField* fields,
-                   std::size_t count, const std::string& who) {
-  for (const auto& [key, value] : settings) {
-    const std::string& name = key;  // clang 14 cannot capture a structured binding
-    const SettingField* f =
-        std::find_if(fields, fields + count, [&](const SettingField& x) { return name == x.name; });
-    if (f == fields + count) {
-      std::string known;
-      for (std::size_t i = 0; i < count; ++i)
-        known += (i ? ", " : "") + std::string(fields[i].name);
-      throw InputError(fmt::format("{}: unknown setting '{}' (known: {})", who, key, known));
-    }
-    if (!std::isfinite(value))
-      throw InputError(fmt::format("{}: setting '{}' must be finite", who, key));
-    *f->value = value;
-  }
+ParameterRelation ActuationRelation() {
+  return {"v_max", "> v_min", [](const ParameterLookup& v) { return v("v_max") > v("v_min"); }};
 }
 
-ControllerSettings ReadSettings(const SettingField* fields, std::size_t count) {
-  ControllerSettings out;
-  for (std::size_t i = 0; i < count; ++i) out[fields[i].name] = *fields[i].value;
-  return out;
-}
-
-}  // namespace detail
 }  // namespace ugv

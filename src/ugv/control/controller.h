@@ -1,7 +1,7 @@
 #pragma once
-// The controller role (docs/simulation.md, "One controller interface"): one small interface so that SMC,
-// PID and future controllers swap by name everywhere (simulator, companion
-// process, ROS node), as Nav2's controller plugins do.
+// The controller role (docs/simulation.md, "One controller interface"): one small interface so that
+// SMC, PID and future controllers swap by name everywhere (simulator, companion process, ROS node),
+// as Nav2's controller plugins do.
 //
 // Every implementation is a thin shell around a pure step function
 //   (params, state, input) -> (output, next state)
@@ -20,7 +20,9 @@
 #include <string>
 #include <vector>
 
+#include "ugv/core/parameter_table.h"
 #include "ugv/core/pose.h"
+#include "ugv/core/registry.h"
 #include "ugv/model/plant.h"
 
 namespace ugv {
@@ -77,17 +79,18 @@ inline PwmCommand MapToPwm(const ActuationParams& a, double v_cmd, double omega_
   return pwm;
 }
 
-/// Numeric settings by name, as a ROS parameter server, a YAML file or a CLI would give them.
-using ControllerSettings = std::map<std::string, double>;
+/// Numeric settings by name, as a ROS parameter server, a YAML file or a CLI would give them:
+/// overrides of a controller's parameter table (ControllerEntry::parameters).
+using ControllerSettings = NamedValues;
 
 class Controller {
  public:
   virtual ~Controller() = default;
   /// "smc", "smc-listing", "pid", ...
   virtual std::string Name() const = 0;
-  /// Overrides parameters by name (see SettingNames()); throws InputError naming an
-  /// unknown key or a value out of range. Keys not given keep their current values.
-  /// Also resets the state.
+  /// Overrides parameters by name (the names of its parameter table); throws InputError
+  /// naming an unknown key or a value out of range. Keys not given keep their current
+  /// values. Also resets the state.
   virtual void Configure(const ControllerSettings& settings) = 0;
   /// The current parameters by name (what Configure accepts).
   virtual ControllerSettings Settings() const = 0;
@@ -102,55 +105,80 @@ class Controller {
 struct ControllerEntry {
   std::string name;     ///< what MakeController, --controller and ~controller accept
   std::string summary;  ///< one line for help texts
-  /// The controller with its defaults for the loop's sample time; its Name() is `name`.
-  std::function<std::unique_ptr<Controller>(double sample_time_s)> make;
+  /// Its parameters (owner: `name`): names, units, defaults, ranges, tuning bounds, help.
+  std::shared_ptr<const ParameterTable> parameters;
+  /// The controller with `values` (complete, checked, resolved against `parameters`);
+  /// its Name() is `name`.
+  std::function<std::unique_ptr<Controller>(const ParameterValues& values)> make;
 };
 
-/// The controller called `name` ("smc", "smc-listing", "pid", or any other
-/// registered one) with defaults, then `settings` applied. Throws InputError
-/// for an unknown name (listing the known ones).
+/// The registry's traits (core/registry.h): the built-in controllers, in the order
+/// help texts list them, each defined in its own files.
+struct ControllerTraits {
+  using Entry = ControllerEntry;
+  static constexpr const char* kWhat = "controller";
+  static std::string NameOf(const Entry& e) { return e.name; }
+  /// A `make` and a parameter table owned by the entry's name.
+  static void Check(const Entry& e);
+  static std::vector<Entry> BuiltIn();
+};
+using ControllerRegistry = Registry<ControllerTraits>;
+
+/// The controller called `name`; throws InputError "<where>: unknown controller 'x'
+/// (known: smc, ...)" (no prefix when `where` is empty).
+ControllerEntry FindController(const std::string& name, const std::string& where = "");
+
+/// A controller chosen by name with every parameter resolved and checked (typed
+/// settings): what the simulator, the companion, the tuner and the ROS nodes run.
+struct ControllerConfig {
+  std::string controller;      ///< a registered name
+  ParameterValues parameters;  ///< every parameter of its table, in table order
+  bool operator==(const ControllerConfig& o) const = default;
+};
+
+/// `name`'s defaults at the loop's sample time with `settings` over them, checked
+/// without making a controller. Throws InputError prefixed with `where` for an
+/// unknown controller (listing the known ones), an unknown setting (listing its
+/// names), or a value out of range.
+ControllerConfig ResolveController(const std::string& name, const ControllerSettings& settings = {},
+                                   double sample_time_s = 0.1, const std::string& where = "");
+/// The controller of a resolved configuration.
+std::unique_ptr<Controller> MakeController(const ControllerConfig& config);
+/// MakeController(ResolveController(name, settings, sample_time_s)).
 std::unique_ptr<Controller> MakeController(const std::string& name,
                                            const ControllerSettings& settings = {},
                                            double sample_time_s = 0.1);
-/// The names MakeController accepts: the built-in controllers (one line each
-/// in controller.cpp, each defined in its own files), then the registered ones.
+/// The names MakeController accepts: the built-in controllers (ControllerTraits::BuiltIn),
+/// then the registered ones.
 std::vector<std::string> ControllerNames();
 /// Every registered controller, in the order of ControllerNames().
 std::vector<ControllerEntry> RegisteredControllers();
 /// Adds a controller (from a program or a test, at start-up, before other
 /// threads make controllers); throws InputError for an empty name, a name
-/// already taken or no `make`.
+/// already taken, no `make` or no parameter table (or one of another name).
 void RegisterController(ControllerEntry entry);
 
+/// The parameter rows every controller with the shared actuation mapping has:
+/// v_min, v_max, omega_max, pwm_scale_us and (with_limit) pwm_limit_us, with the
+/// defaults of ActuationParams, bound to `Params::actuation`.
+template <class Params>
+std::vector<typename BoundParameterTable<Params>::Row> ActuationRows(bool with_limit) {
+  const ActuationParams d;
+  std::vector<typename BoundParameterTable<Params>::Row> rows = {
+      {{"v_min", "duty", d.v_min, AnyValue(), kNotTuned, "lower saturation of v_c"},
+       &FieldOf<&Params::actuation, &ActuationParams::v_min>},
+      {{"v_max", "duty", d.v_max, AnyValue(), kNotTuned, "upper saturation of v_c (> v_min)"},
+       &FieldOf<&Params::actuation, &ActuationParams::v_max>},
+      {{"omega_max", "duty", d.omega_max, Above(0), kNotTuned, "|omega_c| saturation"},
+       &FieldOf<&Params::actuation, &ActuationParams::omega_max>},
+      {{"pwm_scale_us", "us", d.pwm_scale_us, Above(0), kNotTuned, "PWM per unit command"},
+       &FieldOf<&Params::actuation, &ActuationParams::pwm_scale_us>}};
+  if (with_limit)
+    rows.push_back({{"pwm_limit_us", "us", d.pwm_limit_us, Above(0), kNotTuned, "|PWM| clip"},
+                    &FieldOf<&Params::actuation, &ActuationParams::pwm_limit_us>});
+  return rows;
+}
+/// The relation of the actuation rows: v_max > v_min.
+ParameterRelation ActuationRelation();
+
 }  // namespace ugv
-
-namespace ugv::detail {
-/// A named parameter field, for the Configure/Settings implementations.
-struct SettingField {
-  const char* name;
-  double* value;
-};
-/// Writes `settings` into `fields`; throws InputError "<who>: unknown setting 'x' (known: ...)"
-/// or for a non-finite value.
-void ApplySettings(const ControllerSettings& settings, const SettingField* fields,
-                   std::size_t count, const std::string& who);
-ControllerSettings ReadSettings(const SettingField* fields, std::size_t count);
-
-/// Controller::Configure for a parameter struct: `current` with `settings` applied
-/// through `fields(params)` (a std::array of SettingField), then `validate(params)`.
-template <class Params, class FieldsFn, class ValidateFn>
-Params ConfiguredParams(const Params& current, const ControllerSettings& settings,
-                        FieldsFn fields, ValidateFn validate, const std::string& who) {
-  Params p = current;
-  const auto f = fields(p);
-  ApplySettings(settings, f.data(), f.size(), who);
-  validate(p);
-  return p;
-}
-/// Controller::Settings for a parameter struct (see ConfiguredParams).
-template <class Params, class FieldsFn>
-ControllerSettings SettingsOf(Params p, FieldsFn fields) {
-  const auto f = fields(p);
-  return ReadSettings(f.data(), f.size());
-}
-}  // namespace ugv::detail

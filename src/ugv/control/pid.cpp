@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 
 #include "ugv/core/angles.h"
@@ -12,25 +11,34 @@
 namespace ugv {
 namespace {
 
-std::array<detail::SettingField, 14> Fields(PidParams& p) {
-  return {{{"k_ff", &p.k_ff},
-           {"speed_kp", &p.speed.kp},
-           {"speed_ki", &p.speed.ki},
-           {"speed_kd", &p.speed.kd},
-           {"speed_tau_d_s", &p.speed.tau_d_s},
-           {"heading_kp", &p.heading.kp},
-           {"heading_ki", &p.heading.ki},
-           {"heading_kd", &p.heading.kd},
-           {"heading_tau_d_s", &p.heading.tau_d_s},
-           {"sample_time_s", &p.sample_time_s},
-           {"v_min", &p.actuation.v_min},
-           {"v_max", &p.actuation.v_max},
-           {"omega_max", &p.actuation.omega_max},
-           {"pwm_scale_us", &p.actuation.pwm_scale_us}}};
-}
-
-void Check(bool ok, const char* name, double v, const char* range) {
-  if (!ok) throw InputError(fmt::format("pid: {} = {} is out of range ({})", name, v, range));
+BoundParameterTable<PidParams> MakePidTable() {
+  using T = BoundParameterTable<PidParams>;
+  std::vector<T::Row> rows = {
+      {{"k_ff", "", 1.0, AtLeast(0), LinearBounds(0.5, 1.5),
+        "speed feedforward: v_c includes k_ff V_d"},
+       &FieldOf<&PidParams::k_ff>},
+      {{"speed_kp", "duty s/m", 0.8, AtLeast(0), LogBounds(0.05, 5.0), "speed loop: kp"},
+       &FieldOf<&PidParams::speed, &PidGains::kp>},
+      {{"speed_ki", "duty/m", 1.0, AtLeast(0), LogBounds(0.01, 5.0), "speed loop: ki"},
+       &FieldOf<&PidParams::speed, &PidGains::ki>},
+      {{"speed_kd", "duty s^2/m", 0.0, AtLeast(0), LinearBounds(0.0, 0.5), "speed loop: kd"},
+       &FieldOf<&PidParams::speed, &PidGains::kd>},
+      {{"speed_tau_d_s", "s", 0.2, AtLeast(0), kNotTuned,
+        "speed loop: derivative filter time constant"},
+       &FieldOf<&PidParams::speed, &PidGains::tau_d_s>},
+      {{"heading_kp", "duty/rad", 0.35, AtLeast(0), LogBounds(0.05, 5.0), "heading loop: kp"},
+       &FieldOf<&PidParams::heading, &PidGains::kp>},
+      {{"heading_ki", "duty/(rad s)", 0.02, AtLeast(0), LogBounds(0.001, 1.0), "heading loop: ki"},
+       &FieldOf<&PidParams::heading, &PidGains::ki>},
+      {{"heading_kd", "duty s/rad", 0.05, AtLeast(0), LinearBounds(0.0, 0.5), "heading loop: kd"},
+       &FieldOf<&PidParams::heading, &PidGains::kd>},
+      {{"heading_tau_d_s", "s", 0.2, AtLeast(0), kNotTuned,
+        "heading loop: derivative filter time constant"},
+       &FieldOf<&PidParams::heading, &PidGains::tau_d_s>},
+      {{"sample_time_s", "s", 0.1, Above(0), kNotTuned, "Ts of the loop", true},
+       &FieldOf<&PidParams::sample_time_s>}};
+  for (T::Row& r : ActuationRows<PidParams>(false)) rows.push_back(std::move(r));
+  return T("pid", std::move(rows), {ActuationRelation()});
 }
 
 }  // namespace
@@ -63,20 +71,6 @@ PidStepResult PidLoopStep(const PidGains& g, const PidLoopState& s, double error
   return r;
 }
 
-void ValidatePidParams(const PidParams& p) {
-  for (const PidGains* g : {&p.speed, &p.heading}) {
-    const char* which = g == &p.speed ? "speed" : "heading";
-    if (!(g->kp >= 0 && g->ki >= 0 && g->kd >= 0 && g->tau_d_s >= 0))
-      throw InputError(fmt::format("pid: {} gains must be >= 0 (kp {}, ki {}, kd {}, tau_d_s {})",
-                                   which, g->kp, g->ki, g->kd, g->tau_d_s));
-  }
-  Check(p.k_ff >= 0, "k_ff", p.k_ff, ">= 0");
-  Check(p.sample_time_s > 0, "sample_time_s", p.sample_time_s, "> 0");
-  Check(p.actuation.v_max > p.actuation.v_min, "v_max", p.actuation.v_max, "> v_min");
-  Check(p.actuation.omega_max > 0, "omega_max", p.actuation.omega_max, "> 0");
-  Check(p.actuation.pwm_scale_us > 0, "pwm_scale_us", p.actuation.pwm_scale_us, "> 0");
-}
-
 ControllerOutput PidStep(const PidParams& p, const PidState& state, const ControllerInput& in,
                          PidState* next) {
   const ActuationParams& a = p.actuation;
@@ -102,25 +96,29 @@ ControllerOutput PidStep(const PidParams& p, const PidState& state, const Contro
   return out;
 }
 
+const BoundParameterTable<PidParams>& PidParameterTable() {
+  static const BoundParameterTable<PidParams> table = MakePidTable();
+  return table;
+}
+
+PidParams::PidParams() { PidParameterTable().SetDefaults(*this); }
+
 PidController::PidController(PidParams params) : params_(params) {
-  ValidatePidParams(params_);
+  PidParameterTable().Check(params_, "pid");
   Reset();
 }
 
 void PidController::Configure(const ControllerSettings& settings) {
-  params_ = detail::ConfiguredParams(params_, settings, Fields, ValidatePidParams, "pid");
+  params_ = PidParameterTable().Configured(params_, settings, "pid");
   Reset();
 }
 
-ControllerSettings PidController::Settings() const {
-  return detail::SettingsOf(params_, Fields);
-}
+ControllerSettings PidController::Settings() const { return PidParameterTable().Settings(params_); }
 
 ControllerEntry PidControllerEntry() {
-  return {"pid", "PID loops on speed and heading", [](double ts) {
-            PidParams p;
-            p.sample_time_s = ts;
-            return std::make_unique<PidController>(p);
+  return {"pid", "PID loops on speed and heading", PidParameterTable().table(),
+          [](const ParameterValues& v) {
+            return std::make_unique<PidController>(PidParameterTable().With(PidParams{}, v));
           }};
 }
 

@@ -44,18 +44,19 @@ PidStepResult PidLoopStep(const PidGains& g, const PidLoopState& s, double error
                           double measurement, bool angular, double out_min, double out_max,
                           double ts_s, PidLoopState* next);
 
-/// Gains tuned on the identified plant (docs/simulation.md, "PID tuning").
+/// Gains tuned on the identified plant (docs/simulation.md, "PID tuning"). Names, units,
+/// defaults, ranges and tuning bounds are those of the parameter table (PidParameterTable,
+/// pid.cpp; `ugv tune --help` prints it).
 struct PidParams {
-  double k_ff =
-      1.0;  ///< speed feedforward: v_c includes k_ff V_d (the same duty-like mapping the SMC uses)
-  PidGains speed{0.8, 1.0, 0.0, 0.2};
-  PidGains heading{0.35, 0.02, 0.05, 0.2};
-  double sample_time_s = 0.1;
-  ActuationParams
-      actuation;  ///< v_min/v_max/omega_max here bound the loops' outputs as for the SMC
+  PidParams();  ///< the table's defaults at Ts = 0.1 s
+  double k_ff;  ///< speed feedforward: v_c includes k_ff V_d (the SMC's duty-like mapping)
+  PidGains speed;
+  PidGains heading;
+  double sample_time_s;
+  ActuationParams actuation;  ///< v_min/v_max/omega_max bound the loops' outputs as for the SMC
 };
 
-void ValidatePidParams(const PidParams& p);
+const BoundParameterTable<PidParams>& PidParameterTable();
 
 struct PidState {
   PidLoopState speed;

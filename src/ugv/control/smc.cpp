@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 
 #include "ugv/core/angles.h"
@@ -12,61 +11,58 @@
 namespace ugv {
 namespace {
 
-std::array<detail::SettingField, 13> Fields(SmcParams& p) {
-  return {{{"q1", &p.q1},
-           {"p1", &p.p1},
-           {"eps1", &p.eps1},
-           {"q2", &p.q2},
-           {"p2", &p.p2},
-           {"eps2", &p.eps2},
-           {"sample_time_s", &p.sample_time_s},
-           {"min_denominator", &p.min_denominator},
-           {"v_min", &p.actuation.v_min},
-           {"v_max", &p.actuation.v_max},
-           {"omega_max", &p.actuation.omega_max},
-           {"pwm_scale_us", &p.actuation.pwm_scale_us},
-           {"pwm_limit_us", &p.actuation.pwm_limit_us}}};
-}
-
-void Check(bool ok, const char* name, double v, const char* range) {
-  if (!ok) throw InputError(fmt::format("smc: {} = {} is out of range ({})", name, v, range));
-}
-
 // The listing's wrap: one conditional shift by 2 pi (Appendix A, lines 62-64).
 double ListingWrap(double a) {
   if (std::fabs(a) > kPi) a -= kTwoPi * (a > 0 ? 1.0 : -1.0);
   return a;
 }
 
+BoundParameterTable<SmcParams> MakeSmcTable(SmcVariant variant) {
+  using T = BoundParameterTable<SmcParams>;
+  const bool listing = variant == SmcVariant::kListing;
+  std::vector<T::Row> rows = {
+      {{"q1", "1/s", 0.90, Above(0), LogBounds(0.05, 5.0), "proportional reaching gain of s1"},
+       &FieldOf<&SmcParams::q1>},
+      {{"p1", "", listing ? 0.7 : 0.77, Above(0), LogBounds(0.05, 5.0),
+        "constant reaching gain of s1 (Table 4.1: 0.77, listing: 0.7)"},
+       &FieldOf<&SmcParams::p1>},
+      {{"eps1", "", 0.30, OpenInterval(0, 1), LinearBounds(0.02, 0.98), "boundary layer of s1"},
+       &FieldOf<&SmcParams::eps1>},
+      {{"q2", "1/s", 0.01, Above(0), LogBounds(0.001, 1.0), "proportional reaching gain of s2"},
+       &FieldOf<&SmcParams::q2>},
+      {{"p2", "", 0.50, Above(0), LogBounds(0.05, 5.0), "constant reaching gain of s2"},
+       &FieldOf<&SmcParams::p2>},
+      {{"eps2", "", 0.90, OpenInterval(0, 1), LinearBounds(0.02, 0.98), "boundary layer of s2"},
+       &FieldOf<&SmcParams::eps2>},
+      {{"sample_time_s", "s", 0.1, Above(0), kNotTuned, "Ts of the loop", true},
+       &FieldOf<&SmcParams::sample_time_s>},
+      {{"min_denominator", "", 1e-3, OpenInterval(0, 1), kNotTuned, "guard on |1 + x_e v_d / D|"},
+       &FieldOf<&SmcParams::min_denominator>}};
+  for (T::Row& r : ActuationRows<SmcParams>(true)) rows.push_back(std::move(r));
+  return T(listing ? "smc-listing" : "smc", std::move(rows), {ActuationRelation()});
+}
+
 }  // namespace
+
+const BoundParameterTable<SmcParams>& SmcParameterTable(SmcVariant variant) {
+  static const BoundParameterTable<SmcParams> equation = MakeSmcTable(SmcVariant::kEquation);
+  static const BoundParameterTable<SmcParams> listing = MakeSmcTable(SmcVariant::kListing);
+  return variant == SmcVariant::kListing ? listing : equation;
+}
+
+SmcParams::SmcParams() { SmcParameterTable(SmcVariant::kEquation).SetDefaults(*this); }
 
 SmcParams SmcEquationPreset(double sample_time_s) {
   SmcParams p;
-  p.sample_time_s = sample_time_s;
+  SmcParameterTable(SmcVariant::kEquation).SetDefaults(p, sample_time_s);
   return p;
 }
 
 SmcParams SmcListingPreset(double sample_time_s) {
-  SmcParams p = SmcEquationPreset(sample_time_s);
+  SmcParams p;
   p.variant = SmcVariant::kListing;
-  p.p1 = 0.7;
+  SmcParameterTable(SmcVariant::kListing).SetDefaults(p, sample_time_s);
   return p;
-}
-
-void ValidateSmcParams(const SmcParams& p) {
-  Check(p.q1 > 0, "q1", p.q1, "> 0");
-  Check(p.p1 > 0, "p1", p.p1, "> 0");
-  Check(p.eps1 > 0 && p.eps1 < 1, "eps1", p.eps1, "0 < eps1 < 1");
-  Check(p.q2 > 0, "q2", p.q2, "> 0");
-  Check(p.p2 > 0, "p2", p.p2, "> 0");
-  Check(p.eps2 > 0 && p.eps2 < 1, "eps2", p.eps2, "0 < eps2 < 1");
-  Check(p.sample_time_s > 0, "sample_time_s", p.sample_time_s, "> 0");
-  Check(p.min_denominator > 0 && p.min_denominator < 1, "min_denominator", p.min_denominator,
-        "0 < x < 1");
-  Check(p.actuation.v_max > p.actuation.v_min, "v_max", p.actuation.v_max, "> v_min");
-  Check(p.actuation.omega_max > 0, "omega_max", p.actuation.omega_max, "> 0");
-  Check(p.actuation.pwm_scale_us > 0, "pwm_scale_us", p.actuation.pwm_scale_us, "> 0");
-  Check(p.actuation.pwm_limit_us > 0, "pwm_limit_us", p.actuation.pwm_limit_us, "> 0");
 }
 
 SmcState SmcInitialState(const SmcParams& p) {
@@ -93,8 +89,7 @@ ControllerOutput SmcStep(const SmcParams& p, const SmcState& state, const Contro
   // serves the errors and eq. 4.4.
   ControllerOutput out;
   ControllerDiagnostics& d = out.diag;
-  d.psi_e_rad = listing ? ListingWrap(psid - in.pose.psi_rad)
-                        : AngleDiff(psid, in.pose.psi_rad);
+  d.psi_e_rad = listing ? ListingWrap(psid - in.pose.psi_rad) : AngleDiff(psid, in.pose.psi_rad);
   const double psie = d.psi_e_rad;
   const double cos_e = std::cos(psie), sin_e = std::sin(psie);
   d.x_e_m = vd * ts * cos_e;
@@ -112,8 +107,7 @@ ControllerOutput SmcStep(const SmcParams& p, const SmcState& state, const Contro
   //             / [g (D + x_e v_d)],                      sw = s2 (text) or s1 (listing),
   // the same quotient multiplied through by g D; the guarded case keeps the text's form.
   const double big_d = 1.0 + (ye * vd) * (ye * vd);
-  d.v_unsat =
-      p.q1 * s1 + p.p1 * s1 / (std::fabs(s1) + p.eps1) + in.omega_rad_s * ye + vd * cos_e;
+  d.v_unsat = p.q1 * s1 + p.p1 * s1 / (std::fabs(s1) + p.eps1) + in.omega_rad_s * ye + vd * cos_e;
   const double g = std::fabs(s2) + p.eps2;
   const double sw = listing ? s1 : s2;
   const double feedforward = ye * vd_dot + vd * vd * sin_e;
@@ -123,8 +117,8 @@ ControllerOutput SmcStep(const SmcParams& p, const SmcState& state, const Contro
     d.omega_unsat = numerator / (denominator_d < 0 ? -p.min_denominator : p.min_denominator);
     d.denominator_guarded = true;
   } else {
-    d.omega_unsat = ((p.q2 * s2 * g + p.p2 * sw + wd * g) * big_d + feedforward * g) /
-                    (g * denominator_d);
+    d.omega_unsat =
+        ((p.q2 * s2 * g + p.p2 * sw + wd * g) * big_d + feedforward * g) / (g * denominator_d);
   }
 
   // Saturations (listing lines 76-86), then the PWM mapping (lines 88-101).
@@ -142,7 +136,7 @@ ControllerOutput SmcStep(const SmcParams& p, const SmcState& state, const Contro
 }
 
 SmcController::SmcController(SmcParams params) : params_(params) {
-  ValidateSmcParams(params_);
+  SmcParameterTable(params_.variant).Check(params_, Name());
   Reset();
 }
 
@@ -151,24 +145,31 @@ std::string SmcController::Name() const {
 }
 
 void SmcController::Configure(const ControllerSettings& settings) {
-  params_ = detail::ConfiguredParams(params_, settings, Fields, ValidateSmcParams, Name());
+  params_ = SmcParameterTable(params_.variant).Configured(params_, settings, Name());
   Reset();
 }
 
 ControllerSettings SmcController::Settings() const {
-  return detail::SettingsOf(params_, Fields);
+  return SmcParameterTable(params_.variant).Settings(params_);
 }
 
-ControllerEntry SmcControllerEntry() {
-  return {"smc", "sliding-mode control, thesis Table 4.1 / eq. 4.4", [](double ts) {
-            return std::make_unique<SmcController>(SmcEquationPreset(ts));
+namespace {
+ControllerEntry SmcEntry(SmcVariant variant, const char* summary) {
+  const BoundParameterTable<SmcParams>& t = SmcParameterTable(variant);
+  return {t.table()->owner(), summary, t.table(), [variant](const ParameterValues& v) {
+            const SmcParams base =
+                variant == SmcVariant::kListing ? SmcListingPreset() : SmcEquationPreset();
+            return std::make_unique<SmcController>(SmcParameterTable(variant).With(base, v));
           }};
+}
+}  // namespace
+
+ControllerEntry SmcControllerEntry() {
+  return SmcEntry(SmcVariant::kEquation, "sliding-mode control, thesis Table 4.1 / eq. 4.4");
 }
 
 ControllerEntry SmcListingControllerEntry() {
-  return {"smc-listing", "sliding-mode control as the Appendix A listing", [](double ts) {
-            return std::make_unique<SmcController>(SmcListingPreset(ts));
-          }};
+  return SmcEntry(SmcVariant::kListing, "sliding-mode control as the Appendix A listing");
 }
 
 }  // namespace ugv

@@ -31,25 +31,24 @@ namespace ugv {
 
 enum class SmcVariant { kEquation, kListing };
 
+/// The parameters of both presets; names, units, defaults, ranges and tuning bounds are
+/// those of the parameter table (SmcParameterTable, smc.cpp; `ugv tune --help` prints it).
 struct SmcParams {
+  SmcParams();  ///< the kEquation preset at Ts = 0.1 s
   SmcVariant variant = SmcVariant::kEquation;
-  double q1 = 0.90;               ///< proportional reaching gain of s1 [1/s], > 0
-  double p1 = 0.77;               ///< constant reaching gain of s1, > 0 (listing: 0.7)
-  double eps1 = 0.30;             ///< boundary layer of s1, in (0, 1)
-  double q2 = 0.01;               ///< proportional reaching gain of s2 [1/s], > 0
-  double p2 = 0.50;               ///< constant reaching gain of s2, > 0
-  double eps2 = 0.90;             ///< boundary layer of s2, in (0, 1)
-  double sample_time_s = 0.1;     ///< Ts of the loop, > 0
-  double min_denominator = 1e-3;  ///< guard on |1 + x_e v_d / D|, > 0
+  double q1, p1, eps1;        ///< reaching gains and boundary layer of s1
+  double q2, p2, eps2;        ///< reaching gains and boundary layer of s2
+  double sample_time_s;       ///< Ts of the loop
+  double min_denominator;     ///< guard on |1 + x_e v_d / D|
   ActuationParams actuation;  ///< saturations (0 <= v_c <= 0.45, |omega_c| <= 0.10) and PWM mapping
 };
 
+/// The parameter table of a preset: "smc" (Table 4.1) or "smc-listing" (p1 = 0.7).
+const BoundParameterTable<SmcParams>& SmcParameterTable(SmcVariant variant);
 /// Table 4.1 / eq. 4.4 preset.
 SmcParams SmcEquationPreset(double sample_time_s = 0.1);
 /// Appendix A listing preset.
 SmcParams SmcListingPreset(double sample_time_s = 0.1);
-/// Throws InputError naming the first parameter out of range.
-void ValidateSmcParams(const SmcParams& p);
 
 struct SmcState {
   double psi_ref_prev_rad = 0.0;  ///< psi_d(k-1)

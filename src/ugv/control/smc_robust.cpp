@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 
 #include "ugv/core/angles.h"
@@ -12,38 +11,79 @@
 namespace ugv {
 namespace {
 
-std::array<detail::SettingField, 27> Fields(SmcRobustParams& p) {
-  return {{{"q1", &p.q1},
-           {"p1", &p.p1},
-           {"eps1", &p.eps1},
-           {"q2", &p.q2},
-           {"p2", &p.p2},
-           {"eps2", &p.eps2},
-           {"k_y", &p.k_y},
-           {"min_denominator", &p.min_denominator},
-           {"v_ref_scale", &p.v_ref_scale},
-           {"v_min_m_s", &p.v_min_m_s},
-           {"v_max_m_s", &p.v_max_m_s},
-           {"omega_max_rad_s", &p.omega_max_rad_s},
-           {"lead_max_m", &p.lead_max_m},
-           {"turn_enter_rad", &p.turn_enter_rad},
-           {"turn_exit_rad", &p.turn_exit_rad},
-           {"turn_gain", &p.turn_gain},
-           {"turn_rate_max_rad_s", &p.turn_rate_max_rad_s},
-           {"track_width_m", &p.track_width_m},
-           {"speed_per_duty_m_s", &p.speed_per_duty_m_s},
-           {"dead_zone_us", &p.dead_zone_us},
-           {"dead_zone_blend_m_s", &p.dead_zone_blend_m_s},
-           {"track_kp", &p.track_kp},
-           {"track_ki", &p.track_ki},
-           {"track_integral_max", &p.track_integral_max},
-           {"duty_max", &p.duty_max},
-           {"pwm_period_us", &p.pwm_period_us},
-           {"sample_time_s", &p.sample_time_s}}};
-}
-
-void Check(bool ok, const char* name, double v, const char* range) {
-  if (!ok) throw InputError(fmt::format("smc-robust: {} = {} is out of range ({})", name, v, range));
+BoundParameterTable<SmcRobustParams> MakeSmcRobustTable() {
+  using P = SmcRobustParams;
+  return BoundParameterTable<P>(
+      "smc-robust",
+      {{{"q1", "1/s", 1.0, Above(0), LogBounds(0.1, 5.0), "proportional reaching gain of s1"},
+        &FieldOf<&P::q1>},
+       {{"p1", "m/s", 0.05, Above(0), LogBounds(0.005, 0.5), "constant reaching gain of s1"},
+        &FieldOf<&P::p1>},
+       {{"eps1", "m", 0.05, Above(0), LogBounds(0.01, 0.5), "boundary layer of s1"},
+        &FieldOf<&P::eps1>},
+       {{"q2", "1/s", 1.0, Above(0), LogBounds(0.1, 5.0), "proportional reaching gain of s2"},
+        &FieldOf<&P::q2>},
+       {{"p2", "rad/s", 0.4, Above(0), LogBounds(0.05, 2.0), "constant reaching gain of s2"},
+        &FieldOf<&P::p2>},
+       {{"eps2", "rad", 0.3, Above(0), LogBounds(0.05, 1.0), "boundary layer of s2"},
+        &FieldOf<&P::eps2>},
+       {{"k_y", "s/m^2", 10.0, Above(0), LogBounds(1.0, 40.0), "lateral gain of s2"},
+        &FieldOf<&P::k_y>},
+       {{"min_denominator", "", 0.2, OpenInterval(0, 1), kNotTuned, "guard on 1 + k_y x_e v_r / D"},
+        &FieldOf<&P::min_denominator>},
+       {{"v_ref_scale", "", 0.5, Above(0), LinearBounds(0.2, 1.0),
+         "c_v: reference speed per unit of the APF's V_d"},
+        &FieldOf<&P::v_ref_scale>},
+       {{"v_min_m_s", "m/s", 0.0, AtMost(0), kNotTuned, "lower bound of v_c"},
+        &FieldOf<&P::v_min_m_s>},
+       {{"v_max_m_s", "m/s", 0.30, Above(0), LinearBounds(0.15, 0.5), "upper bound of v_r and v_c"},
+        &FieldOf<&P::v_max_m_s>},
+       {{"omega_max_rad_s", "rad/s", 1.5, Above(0), LinearBounds(0.5, 3.0),
+         "|omega_c| and |omega_d| bound"},
+        &FieldOf<&P::omega_max_rad_s>},
+       {{"lead_max_m", "m", 0.3, Above(0), LinearBounds(0.1, 1.0),
+         "L_max, how far the virtual vehicle may lead"},
+        &FieldOf<&P::lead_max_m>},
+       {{"turn_enter_rad", "rad", 1.0, AtMost(kPi, "pi"), kNotTuned,
+         "turn in place above this heading error"},
+        &FieldOf<&P::turn_enter_rad>},
+       {{"turn_exit_rad", "rad", 0.25, Above(0), kNotTuned, "track again below this heading error"},
+        &FieldOf<&P::turn_exit_rad>},
+       {{"turn_gain", "1/s", 2.0, Above(0), LogBounds(0.5, 5.0), "k_turn of the turn in place"},
+        &FieldOf<&P::turn_gain>},
+       {{"turn_rate_max_rad_s", "rad/s", 1.2, Above(0), LinearBounds(0.4, 2.5),
+         "yaw rate bound of the turn in place"},
+        &FieldOf<&P::turn_rate_max_rad_s>},
+       {{"track_width_m", "m", 0.18, Above(0), kNotTuned, "B of the odometry"},
+        &FieldOf<&P::track_width_m>},
+       {{"speed_per_duty_m_s", "m/s", 0.64, Above(0), kNotTuned,
+         "c_d: track speed per unit duty above the dead zone"},
+        &FieldOf<&P::speed_per_duty_m_s>},
+       {{"dead_zone_us", "us", 3200.0, AtLeast(0), kNotTuned, "dead-zone compensation"},
+        &FieldOf<&P::dead_zone_us>},
+       {{"dead_zone_blend_m_s", "m/s", 0.02, Above(0), kNotTuned,
+         "v_blend: full compensation above this track speed"},
+        &FieldOf<&P::dead_zone_blend_m_s>},
+       {{"track_kp", "duty s/m", 0.5, AtLeast(0), LogBounds(0.05, 2.0),
+         "k_p of the track-speed loop"},
+        &FieldOf<&P::track_kp>},
+       {{"track_ki", "duty/m", 3.0, AtLeast(0), LogBounds(0.3, 10.0),
+         "k_i of the track-speed loop"},
+        &FieldOf<&P::track_ki>},
+       {{"track_integral_max", "duty", 0.25, AtLeast(0), kNotTuned,
+         "I_max of the track-speed loop"},
+        &FieldOf<&P::track_integral_max>},
+       {{"duty_max", "", 0.6, LeftOpenInterval(0, 1), kNotTuned, "PWM limit as a duty"},
+        &FieldOf<&P::duty_max>},
+       {{"pwm_period_us", "us", 20000.0, Above(0), kNotTuned, "T_pwm"},
+        &FieldOf<&P::pwm_period_us>},
+       {{"sample_time_s", "s", 0.1, Above(0), kNotTuned, "Ts of the loop", true},
+        &FieldOf<&P::sample_time_s>}},
+      {{"turn_enter_rad", "> turn_exit_rad",
+        [](const ParameterLookup& v) { return v("turn_enter_rad") > v("turn_exit_rad"); }},
+       {"dead_zone_us", "< duty_max * pwm_period_us", [](const ParameterLookup& v) {
+          return v("dead_zone_us") < v("duty_max") * v("pwm_period_us");
+        }}});
 }
 
 double Sign(double x) { return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : 0.0); }
@@ -60,8 +100,8 @@ TrackCommand TrackStep(const SmcRobustParams& p, double target_m_s, double measu
   const double direction = Sign(target_m_s);
   const double dead_zone = direction * (p.dead_zone_us / p.pwm_period_us) *
                            std::min(1.0, std::fabs(target_m_s) / p.dead_zone_blend_m_s);
-  const double raw = target_m_s / p.speed_per_duty_m_s + p.track_kp * error +
-                     direction * integral + dead_zone;
+  const double raw =
+      target_m_s / p.speed_per_duty_m_s + p.track_kp * error + direction * integral + dead_zone;
   TrackCommand c;
   c.duty = std::clamp(raw, -p.duty_max, p.duty_max);
   c.clipped = c.duty != raw;
@@ -70,45 +110,11 @@ TrackCommand TrackStep(const SmcRobustParams& p, double target_m_s, double measu
   const double step = direction * p.track_ki * error * p.sample_time_s;
   const bool deepens = c.clipped && direction * step > 0.0 && Sign(raw) == direction;
   *next_integral =
-      deepens ? integral
-              : std::clamp(integral + step, -p.track_integral_max, p.track_integral_max);
+      deepens ? integral : std::clamp(integral + step, -p.track_integral_max, p.track_integral_max);
   return c;
 }
 
 }  // namespace
-
-void ValidateSmcRobustParams(const SmcRobustParams& p) {
-  Check(p.q1 > 0, "q1", p.q1, "> 0");
-  Check(p.p1 > 0, "p1", p.p1, "> 0");
-  Check(p.eps1 > 0, "eps1", p.eps1, "> 0");
-  Check(p.q2 > 0, "q2", p.q2, "> 0");
-  Check(p.p2 > 0, "p2", p.p2, "> 0");
-  Check(p.eps2 > 0, "eps2", p.eps2, "> 0");
-  Check(p.k_y > 0, "k_y", p.k_y, "> 0");
-  Check(p.min_denominator > 0 && p.min_denominator < 1, "min_denominator", p.min_denominator,
-        "0 < x < 1");
-  Check(p.v_ref_scale > 0, "v_ref_scale", p.v_ref_scale, "> 0");
-  Check(p.v_min_m_s <= 0, "v_min_m_s", p.v_min_m_s, "<= 0");
-  Check(p.v_max_m_s > 0, "v_max_m_s", p.v_max_m_s, "> 0");
-  Check(p.omega_max_rad_s > 0, "omega_max_rad_s", p.omega_max_rad_s, "> 0");
-  Check(p.lead_max_m > 0, "lead_max_m", p.lead_max_m, "> 0");
-  Check(p.turn_exit_rad > 0, "turn_exit_rad", p.turn_exit_rad, "> 0");
-  Check(p.turn_enter_rad > p.turn_exit_rad && p.turn_enter_rad <= kPi, "turn_enter_rad",
-        p.turn_enter_rad, "turn_exit_rad < x <= pi");
-  Check(p.turn_gain > 0, "turn_gain", p.turn_gain, "> 0");
-  Check(p.turn_rate_max_rad_s > 0, "turn_rate_max_rad_s", p.turn_rate_max_rad_s, "> 0");
-  Check(p.track_width_m > 0, "track_width_m", p.track_width_m, "> 0");
-  Check(p.speed_per_duty_m_s > 0, "speed_per_duty_m_s", p.speed_per_duty_m_s, "> 0");
-  Check(p.pwm_period_us > 0, "pwm_period_us", p.pwm_period_us, "> 0");
-  Check(p.duty_max > 0 && p.duty_max <= 1, "duty_max", p.duty_max, "0 < x <= 1");
-  Check(p.dead_zone_us >= 0 && p.dead_zone_us < p.duty_max * p.pwm_period_us, "dead_zone_us",
-        p.dead_zone_us, "0 <= x < duty_max * pwm_period_us");
-  Check(p.dead_zone_blend_m_s > 0, "dead_zone_blend_m_s", p.dead_zone_blend_m_s, "> 0");
-  Check(p.track_kp >= 0, "track_kp", p.track_kp, ">= 0");
-  Check(p.track_ki >= 0, "track_ki", p.track_ki, ">= 0");
-  Check(p.track_integral_max >= 0, "track_integral_max", p.track_integral_max, ">= 0");
-  Check(p.sample_time_s > 0, "sample_time_s", p.sample_time_s, "> 0");
-}
 
 ControllerOutput SmcRobustStep(const SmcRobustParams& p, const SmcRobustState& state,
                                const ControllerInput& in, SmcRobustState* next) {
@@ -117,8 +123,8 @@ ControllerOutput SmcRobustStep(const SmcRobustParams& p, const SmcRobustState& s
   const double vr = std::min(p.v_ref_scale * std::max(in.v_ref_m_s, 0.0), p.v_max_m_s);
   const double psid = in.psi_ref_rad;
   const double heading_error = AngleDiff(psid, psir);
-  const bool turning = std::fabs(heading_error) > (state.turning ? p.turn_exit_rad
-                                                                 : p.turn_enter_rad);
+  const bool turning =
+      std::fabs(heading_error) > (state.turning ? p.turn_exit_rad : p.turn_enter_rad);
   SmcRobustState n = state;
   n.turning = turning;
   ControllerOutput out;
@@ -149,8 +155,7 @@ ControllerOutput SmcRobustStep(const SmcRobustParams& p, const SmcRobustState& s
     d.s2 = heading_error + std::atan(a);
     const double s1 = d.s1, s2 = d.s2;
     const double cpe = std::cos(heading_error), spe = std::sin(heading_error);
-    d.v_unsat =
-        p.q1 * s1 + p.p1 * s1 / (std::fabs(s1) + p.eps1) + in.omega_rad_s * ye + vr * cpe;
+    d.v_unsat = p.q1 * s1 + p.p1 * s1 / (std::fabs(s1) + p.eps1) + in.omega_rad_s * ye + vr * cpe;
     const double big_d = 1.0 + a * a;
     const double numerator = p.q2 * s2 + p.p2 * s2 / (std::fabs(s2) + p.eps2) + wd +
                              p.k_y * (ye * vr_dot + vr * vr * spe) / big_d;
@@ -194,27 +199,33 @@ ControllerOutput SmcRobustStep(const SmcRobustParams& p, const SmcRobustState& s
   return out;
 }
 
+const BoundParameterTable<SmcRobustParams>& SmcRobustParameterTable() {
+  static const BoundParameterTable<SmcRobustParams> table = MakeSmcRobustTable();
+  return table;
+}
+
+SmcRobustParams::SmcRobustParams() { SmcRobustParameterTable().SetDefaults(*this); }
+
 SmcRobustController::SmcRobustController(SmcRobustParams params) : params_(params) {
-  ValidateSmcRobustParams(params_);
+  SmcRobustParameterTable().Check(params_, Name());
   Reset();
 }
 
 void SmcRobustController::Configure(const ControllerSettings& settings) {
-  params_ = detail::ConfiguredParams(params_, settings, Fields, ValidateSmcRobustParams, Name());
+  params_ = SmcRobustParameterTable().Configured(params_, settings, Name());
   Reset();
 }
 
 ControllerSettings SmcRobustController::Settings() const {
-  return detail::SettingsOf(params_, Fields);
+  return SmcRobustParameterTable().Settings(params_);
 }
 
 ControllerEntry SmcRobustControllerEntry() {
   return {"smc-robust",
           "sliding-mode tracking of a virtual vehicle, turn in place, dead-zone compensation",
-          [](double ts) {
-            SmcRobustParams p;
-            p.sample_time_s = ts;
-            return std::make_unique<SmcRobustController>(p);
+          SmcRobustParameterTable().table(), [](const ParameterValues& v) {
+            return std::make_unique<SmcRobustController>(
+                SmcRobustParameterTable().With(SmcRobustParams{}, v));
           }};
 }
 

@@ -17,9 +17,9 @@
 //   s1 = x_e,   s2 = psi_e + atan(k_y v_r y_e)
 // Reaching law (eq. 4.3): s_i' = -q_i s_i - p_i s_i / (|s_i| + eps_i), which eq. 4.4
 // enforces for the unicycle error dynamics
-//   x_e' = omega y_e - v + v_r cos psi_e,  y_e' = -omega x_e + v_r sin psi_e,  psi_e' = omega_d - omega:
-//   v_c     = q1 s1 + p1 s1 / (|s1| + eps1) + omega_r y_e + v_r cos(psi_e)
-//   omega_c = [q2 s2 + p2 s2 / (|s2| + eps2) + omega_d + k_y (y_e v_r' + v_r^2 sin psi_e) / D]
+//   x_e' = omega y_e - v + v_r cos psi_e,  y_e' = -omega x_e + v_r sin psi_e,  psi_e' = omega_d -
+//   omega: v_c     = q1 s1 + p1 s1 / (|s1| + eps1) + omega_r y_e + v_r cos(psi_e) omega_c = [q2 s2
+//   + p2 s2 / (|s2| + eps2) + omega_d + k_y (y_e v_r' + v_r^2 sin psi_e) / D]
 //             / (1 + k_y x_e v_r / D),                      D = 1 + (k_y v_r y_e)^2,
 // omega_d = wrap(psi_d(k) - psi_d(k-1)) / Ts clamped to +-omega_max, v_r' likewise
 // by difference; the denominator is kept >= min_denominator. v_c in [v_min, v_max],
@@ -31,8 +31,9 @@
 //
 // Inner loop, per track i (L: sign -1, R: +1), from the commanded and measured body twist
 // (v_i* = v_c +- omega_c B/2, v_i = v_r +- omega_r B/2):
-//   u_i = v_i* / c_d + k_p (v_i* - v_i) + I_i,   I_i(k+1) = clamp(I_i + k_i (v_i* - v_i) Ts, +-I_max)
-//   PWM_i = T_pwm [u_i + sgn(v_i*) d_z min(1, |v_i*| / v_blend)],   |PWM_i| <= duty_max T_pwm
+//   u_i = v_i* / c_d + k_p (v_i* - v_i) + I_i,   I_i(k+1) = clamp(I_i + k_i (v_i* - v_i) Ts,
+//   +-I_max) PWM_i = T_pwm [u_i + sgn(v_i*) d_z min(1, |v_i*| / v_blend)],   |PWM_i| <= duty_max
+//   T_pwm
 // c_d: track speed per unit duty above the dead zone, d_z = dead_zone_us / T_pwm the
 // dead-zone compensation (a configured value; pass an identified or grey-box estimate as
 // the setting dead_zone_us). The integral is frozen while the PWM is clipped in the
@@ -46,42 +47,34 @@
 
 namespace ugv {
 
+/// Names, units, defaults, ranges and tuning bounds of these are those of the parameter
+/// table (SmcRobustParameterTable, smc_robust.cpp; `ugv tune --help` prints it).
 struct SmcRobustParams {
+  SmcRobustParams();  ///< the table's defaults at Ts = 0.1 s
   // Sliding mode (eq. 4.4).
-  double q1 = 1.0;               ///< [1/s], > 0
-  double p1 = 0.05;              ///< [m/s], > 0
-  double eps1 = 0.05;            ///< boundary layer of s1 [m], > 0
-  double q2 = 1.0;               ///< [1/s], > 0
-  double p2 = 0.4;               ///< [rad/s], > 0
-  double eps2 = 0.3;             ///< boundary layer of s2 [rad], > 0
-  double k_y = 10.0;             ///< lateral gain of s2 [s/m^2], > 0
-  double min_denominator = 0.2;  ///< guard on 1 + k_y x_e v_r / D, in (0, 1)
+  double q1, p1, eps1, q2, p2, eps2;
+  double k_y;              ///< lateral gain of s2
+  double min_denominator;  ///< guard on 1 + k_y x_e v_r / D
   // Reference (virtual vehicle).
-  double v_ref_scale = 0.5;  ///< c_v: reference speed per unit of the APF's V_d, > 0
-  double v_min_m_s = 0.0;    ///< lower bound of v_c [m/s], <= 0
-  double v_max_m_s = 0.30;   ///< upper bound of v_r and v_c [m/s], > 0
-  double omega_max_rad_s = 1.5;  ///< |omega_c| and |omega_d| bound [rad/s], > 0
-  double lead_max_m = 0.3;       ///< L_max, how far the virtual vehicle may lead [m], > 0
+  double v_ref_scale;      ///< c_v: reference speed per unit of the APF's V_d
+  double v_min_m_s;        ///< lower bound of v_c
+  double v_max_m_s;        ///< upper bound of v_r and v_c
+  double omega_max_rad_s;  ///< |omega_c| and |omega_d| bound
+  double lead_max_m;       ///< L_max, how far the virtual vehicle may lead
   // Turn in place.
-  double turn_enter_rad = 1.0;        ///< > turn_exit_rad, <= pi
-  double turn_exit_rad = 0.25;        ///< > 0
-  double turn_gain = 2.0;             ///< k_turn [1/s], > 0
-  double turn_rate_max_rad_s = 1.2;   ///< [rad/s], > 0
+  double turn_enter_rad, turn_exit_rad, turn_gain, turn_rate_max_rad_s;
   // Actuator model and track-speed loop.
-  double track_width_m = 0.18;        ///< B of the odometry [m], > 0
-  double speed_per_duty_m_s = 0.64;   ///< c_d [m/s per unit duty], > 0
-  double dead_zone_us = 3200.0;       ///< dead-zone compensation [us], in [0, duty_max T_pwm)
-  double dead_zone_blend_m_s = 0.02;  ///< v_blend [m/s], > 0
-  double track_kp = 0.5;              ///< k_p [duty s/m], >= 0
-  double track_ki = 3.0;              ///< k_i [duty/m], >= 0
-  double track_integral_max = 0.25;   ///< I_max [duty], >= 0
-  double duty_max = 0.6;              ///< PWM limit as a duty, in (0, 1]
-  double pwm_period_us = 20000.0;     ///< T_pwm [us], > 0
-  double sample_time_s = 0.1;         ///< Ts [s], > 0
+  double track_width_m;                           ///< B of the odometry
+  double speed_per_duty_m_s;                      ///< c_d
+  double dead_zone_us;                            ///< dead-zone compensation
+  double dead_zone_blend_m_s;                     ///< v_blend
+  double track_kp, track_ki, track_integral_max;  ///< k_p, k_i, I_max
+  double duty_max;                                ///< PWM limit as a duty
+  double pwm_period_us;                           ///< T_pwm
+  double sample_time_s;                           ///< Ts
 };
 
-/// Throws InputError naming the first parameter out of range.
-void ValidateSmcRobustParams(const SmcRobustParams& p);
+const BoundParameterTable<SmcRobustParams>& SmcRobustParameterTable();
 
 struct SmcRobustState {
   double x_v_m = 0.0, y_v_m = 0.0;  ///< virtual vehicle position (valid when anchored)

@@ -31,16 +31,39 @@ SurfaceDistance Surface(const ApfParams& p, Vec2 q, const Obstacle& obs) {
 
 }  // namespace
 
+const BoundParameterTable<ApfParams>& ApfParameterTable() {
+  using P = ApfParams;
+  static const BoundParameterTable<P> table(
+      "apf",
+      {{{"k_att", "1/s", 1.0, Above(0), LogBounds(0.2, 5.0), "K, attractive gain"},
+        &FieldOf<&P::k_att>},
+       {{"d_m", "m", 1.0, Above(0), LinearBounds(0.2, 3.0),
+         "d, quadratic-to-conic switch distance"},
+        &FieldOf<&P::d_m>},
+       {{"eta", "m^3/s", 0.2, AtLeast(0), LogBounds(0.01, 2.0), "eta, repulsive gain"},
+        &FieldOf<&P::eta>},
+       {{"rho0_m", "m", 0.8, Above(0), LinearBounds(0.3, 2.0), "rho0, obstacle influence distance"},
+        &FieldOf<&P::rho0_m>},
+       {{"v_max_m_s", "m/s", 0.45, Above(0), LinearBounds(0.15, 0.6),
+         "V_max, speed reference with no heading error"},
+        &FieldOf<&P::v_max_m_s>},
+       {{"theta_rad", "rad", 1.0, Above(0), LinearBounds(0.2, 2.0),
+         "theta, heading error at which V_d = V_max / 2"},
+        &FieldOf<&P::theta_rad>},
+       {{"h", "", 2.0, Above(0), LinearBounds(1.0, 6.0), "h, sharpness of the speed roll-off"},
+        &FieldOf<&P::h>},
+       {{"min_distance_m", "m", 0.02, Above(0), kNotTuned,
+         "surface distance below which rho is clamped"},
+        &FieldOf<&P::min_distance_m>}},
+      {{"min_distance_m", "< rho0_m",
+        [](const ParameterLookup& v) { return v("min_distance_m") < v("rho0_m"); }}});
+  return table;
+}
+
+ApfParams::ApfParams() { ApfParameterTable().SetDefaults(*this); }
+
 void ValidateApfParams(const ApfParams& p, const char* where) {
-  Require(p.k_att > 0 && std::isfinite(p.k_att), where, "k_att", p.k_att, "> 0");
-  Require(p.d_m > 0 && std::isfinite(p.d_m), where, "d_m", p.d_m, "> 0");
-  Require(p.eta >= 0 && std::isfinite(p.eta), where, "eta", p.eta, ">= 0");
-  Require(p.rho0_m > 0 && std::isfinite(p.rho0_m), where, "rho0_m", p.rho0_m, "> 0");
-  Require(p.v_max_m_s > 0 && std::isfinite(p.v_max_m_s), where, "v_max_m_s", p.v_max_m_s, "> 0");
-  Require(p.theta_rad > 0 && std::isfinite(p.theta_rad), where, "theta_rad", p.theta_rad, "> 0");
-  Require(p.h > 0 && std::isfinite(p.h), where, "h", p.h, "> 0");
-  Require(p.min_distance_m > 0 && p.min_distance_m < p.rho0_m, where, "min_distance_m",
-          p.min_distance_m, "> 0 and < rho0_m");
+  ApfParameterTable().Check(p, where);
 }
 
 Vec2 AttractiveForce(const ApfParams& p, Vec2 q, Vec2 goal) {

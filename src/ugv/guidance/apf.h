@@ -14,7 +14,8 @@
 //   F = F_att + sum F_rep
 //   references:  psi_d = atan2(F_y, F_x)
 //                V_d   = V_max theta^h / (theta^h + Delta^h),  Delta = |wrap(psi_d - psi)|
-//   so the robot slows down to turn (Delta is left undefined by the thesis; this is the project's choice).
+//   so the robot slows down to turn (Delta is left undefined by the thesis; this is the project's
+//   choice).
 //
 // Known weakness of the method: local minima (F = 0 away from the goal). The
 // StuckDetector below reports a lack of progress; the optional escape turns
@@ -26,6 +27,7 @@
 
 #include <span>
 
+#include "ugv/core/parameter_table.h"
 #include "ugv/core/pose.h"
 
 namespace ugv {
@@ -37,20 +39,28 @@ struct Obstacle {
 };
 
 /// APF parameters. Defaults make the three thesis missions succeed on the
-/// identified plant and on the twin (see docs/simulation.md for the choice).
+/// identified plant and on the twin (see docs/simulation.md for the choice). Names,
+/// units, defaults, ranges and default tuning bounds are those of the parameter
+/// table (ApfParameterTable, apf.cpp; `ugv tune --help` prints it).
 struct ApfParams {
-  double k_att = 1.0;       ///< K, attractive gain [1/s when F is read as a velocity], > 0
-  double d_m = 1.0;         ///< d, quadratic-to-conic switch distance [m], > 0
-  double eta = 0.2;         ///< eta, repulsive gain [m^3/s], >= 0
-  double rho0_m = 0.8;      ///< rho0, obstacle influence distance [m], > 0
-  double v_max_m_s = 0.45;  ///< V_max, speed reference with no heading error [m/s], > 0
-  double theta_rad = 1.0;   ///< theta, heading error at which V_d = V_max / 2 [rad], > 0
-  double h = 2.0;           ///< h, sharpness of the speed roll-off, > 0
-  /// Surface distance below which rho is clamped (the field is singular on the surface) [m], > 0.
-  double min_distance_m = 0.02;
+  ApfParams();       ///< the table's defaults
+  double k_att;      ///< K, attractive gain [1/s when F is read as a velocity]
+  double d_m;        ///< d, quadratic-to-conic switch distance [m]
+  double eta;        ///< eta, repulsive gain [m^3/s]
+  double rho0_m;     ///< rho0, obstacle influence distance [m]
+  double v_max_m_s;  ///< V_max, speed reference with no heading error [m/s]
+  double theta_rad;  ///< theta, heading error at which V_d = V_max / 2 [rad]
+  double h;          ///< h, sharpness of the speed roll-off
+  /// Surface distance below which rho is clamped (the field is singular on the surface) [m].
+  double min_distance_m;
 };
 
-/// Throws InputError naming the first parameter out of range; `where` prefixes the message.
+/// The APF's parameter table ("apf"): what a mission's and a settings file's `apf`
+/// mappings accept, and the APF part of `ugv tune`'s search space.
+const BoundParameterTable<ApfParams>& ApfParameterTable();
+
+/// Throws InputError "<where>: <name> = <value> is out of range (...)" for the first
+/// parameter out of its range (ApfParameterTable).
 void ValidateApfParams(const ApfParams& p, const char* where);
 
 struct ApfReference {

@@ -5,13 +5,13 @@
 //
 //   version: 1
 //   controller: smc                  # a registered controller (ControllerNames())
-//   controller_settings: {q1: 0.3, eps2: 0.02}   # any of its Settings(); others keep their defaults
-//   apf: {k_att: 1.2, rho0_m: 0.9}   # any of ApfSettingNames(); others keep the mission's values
+//   controller_settings: {q1: 0.3, eps2: 0.02}   # any of its parameter table; others keep defaults
+//   apf: {k_att: 1.2, rho0_m: 0.9}   # any of ApfParameterTable(); others keep the mission's
 //
 // Applied to a mission, the APF keys given override the mission's `apf` and the
 // controller settings override the mission's `controllers: <name>` entry key by key.
 
-#include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -21,22 +21,29 @@
 
 namespace ugv {
 
+/// A settings file as read: the controller's name and the values it overrides, each
+/// checked against the controller's and the APF's parameter tables.
 struct GncSettings {
   std::string controller;
   ControllerSettings controller_settings;
-  ControllerSettings apf;  ///< APF parameters by name (ApfSettingNames())
+  ControllerSettings apf;  ///< APF parameters by name (ApfParameterTable)
 };
 
-/// The APF parameters by name, as in a mission file's `apf` mapping:
+/// The typed settings of one mission: a controller with every parameter resolved and
+/// the APF gains, checked. What a run, a tuning candidate or a node uses.
+struct GncConfig {
+  ControllerConfig controller;
+  ApfParams apf;
+};
+
+/// The APF parameters by name, as in a mission file's `apf` mapping (ApfParameterTable):
 /// k_att, d_m, eta, rho0_m, v_max_m_s, theta_rad, h, min_distance_m.
 std::vector<std::string> ApfSettingNames();
-/// `p` with the named parameters set; throws InputError "<where>: unknown APF parameter ..."
-/// or for a value out of range (ValidateApfParams).
+/// `p` with the named parameters set; throws InputError "<where>: apf: unknown setting ..."
+/// or for a value out of range.
 ApfParams WithApfSettings(ApfParams p, const ControllerSettings& apf, const std::string& where);
 /// The named parameters of `p`.
 ControllerSettings ApfSettings(const ApfParams& p);
-/// The names and fields behind ApfSettingNames (one list for settings files and mission files).
-std::array<detail::SettingField, 8> ApfSettingFields(ApfParams& p);
 
 /// Reads a settings file; strict (unknown keys are errors naming file and line),
 /// and the controller name, its settings and the APF values are checked.
@@ -45,5 +52,15 @@ GncSettings LoadGncSettings(const std::string& path);
 std::string GncSettingsToYaml(const GncSettings& s, const std::string& comment = "");
 /// The mission with the settings applied (see above); `where` names the settings' source.
 Mission ApplyGncSettings(Mission m, const GncSettings& s, const std::string& where);
+/// The mission's APF values and `controller` resolved for it (MissionController).
+GncConfig ResolveGnc(const Mission& m, const std::string& controller);
+
+/// The controller a program runs: `requested` when the user named one (`given`),
+/// else the settings file's when there is one, else `requested`. A named one other
+/// than the file's throws InputError "<option> X: <settings_source> is for controller 'Y'"
+/// (settings_source: how the caller names the file, e.g. its option and path).
+std::string ChooseController(const std::string& requested, bool given,
+                             const std::optional<GncSettings>& settings,
+                             const std::string& settings_source, const std::string& option);
 
 }  // namespace ugv

@@ -1,10 +1,9 @@
 #include "ugv/sim/mission.h"
 
-#include <limits>
-
 #include <fmt/format.h>
 
 #include <filesystem>
+#include <limits>
 
 #include "ugv/core/error.h"
 #include "ugv/core/yaml_io.h"
@@ -23,7 +22,11 @@ Mission Base(const std::string& name, Vec2 goal, double timeout_s) {
 
 ApfParams ReadApf(const YamlMap& y) {
   ApfParams p;
-  for (const detail::SettingField& f : ApfSettingFields(p)) *f.value = y.Number(f.name, *f.value);
+  const BoundParameterTable<ApfParams>& table = ApfParameterTable();
+  std::vector<double> values = table.ValuesOf(p);
+  for (std::size_t i = 0; i < values.size(); ++i)
+    values[i] = y.Number((*table.table())[i].name, values[i]);
+  table.Set(p, values);
   y.RejectUnknownKeys();
   return p;
 }
@@ -55,8 +58,9 @@ void ValidateMission(const Mission& m, const std::string& where) {
     bad(fmt::format("{} obstacles: at most {} are supported", m.obstacles.size(),
                     kMaxMissionObstacles));
   if (!(m.timeout_s / m.sample_time_s <= kMaxMissionSteps))
-    bad(fmt::format("timeout_s = {} at sample_time_s = {} is {:.3g} steps: at most {:.0f} are supported",
-                    m.timeout_s, m.sample_time_s, m.timeout_s / m.sample_time_s, kMaxMissionSteps));
+    bad(fmt::format(
+        "timeout_s = {} at sample_time_s = {} is {:.3g} steps: at most {:.0f} are supported",
+        m.timeout_s, m.sample_time_s, m.timeout_s / m.sample_time_s, kMaxMissionSteps));
   for (std::size_t i = 0; i < m.obstacles.size(); ++i)
     if (!(m.obstacles[i].radius_m >= 0))
       bad(fmt::format("obstacles[{}]: radius_m must be >= 0", i));
@@ -65,29 +69,30 @@ void ValidateMission(const Mission& m, const std::string& where) {
   const std::string stuck_where = where + ": stuck";
   ValidateStuckParams(m.stuck, stuck_where.c_str());
   for (const auto& [name, settings] : m.controller_settings)
-    MakeController(name, settings, m.sample_time_s);
+    ResolveController(name, settings, m.sample_time_s, where + ": controllers");
 
   // Missions that cannot succeed are refused before they run.
   std::size_t i = 0;
   const double start_clearance = ObstacleClearance(m, m.start.Position(), &i);
   if (start_clearance < m.collision_radius_m)
-    bad(fmt::format("the start ({}, {}) is in collision with obstacles[{}]: {:.3f} m from its "
+    bad(
+        fmt::format("the start ({}, {}) is in collision with obstacles[{}]: {:.3f} m from its "
                     "surface, closer than collision_radius_m = {}",
                     m.start.x_m, m.start.y_m, i, start_clearance, m.collision_radius_m));
   // Every point within the goal tolerance collides with one obstacle.
   const double goal_clearance = ObstacleClearance(m, m.goal_m, &i);
   if (goal_clearance + m.goal_tolerance_m < m.collision_radius_m)
-    bad(fmt::format("the goal ({}, {}) is inside obstacles[{}]: {:.3f} m from its surface, so no "
-                    "point within goal_tolerance_m = {} of it is farther than "
-                    "collision_radius_m = {}",
-                    m.goal_m.x, m.goal_m.y, i, goal_clearance, m.goal_tolerance_m,
-                    m.collision_radius_m));
+    bad(fmt::format(
+        "the goal ({}, {}) is inside obstacles[{}]: {:.3f} m from its surface, so no "
+        "point within goal_tolerance_m = {} of it is farther than "
+        "collision_radius_m = {}",
+        m.goal_m.x, m.goal_m.y, i, goal_clearance, m.goal_tolerance_m, m.collision_radius_m));
   const double distance = (m.goal_m - m.start.Position()).Norm() - m.goal_tolerance_m;
   if (distance > m.apf.v_max_m_s * m.timeout_s)
-    bad(fmt::format("the goal is {:.3f} m from the start: at apf.v_max_m_s = {} m/s the mission "
-                    "needs at least {:.1f} s, more than timeout_s = {}",
-                    distance + m.goal_tolerance_m, m.apf.v_max_m_s, distance / m.apf.v_max_m_s,
-                    m.timeout_s));
+    bad(fmt::format(
+        "the goal is {:.3f} m from the start: at apf.v_max_m_s = {} m/s the mission "
+        "needs at least {:.1f} s, more than timeout_s = {}",
+        distance + m.goal_tolerance_m, m.apf.v_max_m_s, distance / m.apf.v_max_m_s, m.timeout_s));
 }
 
 double ObstacleClearance(const Mission& m, Vec2 p, std::size_t* index) {
@@ -200,6 +205,14 @@ Mission ResolveMission(const std::string& name_or_path) {
   if (!std::filesystem::exists(name_or_path))
     BuiltinMission(name_or_path);  // throws, naming the built-ins
   return LoadMission(name_or_path);
+}
+
+ControllerConfig MissionController(const Mission& m, const std::string& controller,
+                                   const std::string& where) {
+  const auto it = m.controller_settings.find(controller);
+  return ResolveController(controller,
+                           it != m.controller_settings.end() ? it->second : ControllerSettings{},
+                           m.sample_time_s, where);
 }
 
 std::string MissionToYaml(const Mission& m) {

@@ -56,6 +56,11 @@ Mission BuiltinMission(const std::string& name);
 Mission LoadMission(const std::string& path);
 /// A built-in name, or else a file path.
 Mission ResolveMission(const std::string& name_or_path);
+/// `controller` as the mission runs it: its defaults at the mission's sample time with
+/// the mission's `controllers: <name>` settings over them, checked (ResolveController;
+/// errors prefixed with `where`).
+ControllerConfig MissionController(const Mission& m, const std::string& controller,
+                                   const std::string& where = "");
 /// YAML text of a mission, loadable by LoadMission (deterministic).
 std::string MissionToYaml(const Mission& m);
 

@@ -51,7 +51,8 @@ int ParallelFor(int begin, int end, int threads, const std::function<void(int)>&
                 const std::atomic<bool>* stop) {
   const int n = std::max(0, end - begin);
   const int used = std::max(
-      1, std::min(n, threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency())));
+      1,
+      std::min(n, threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency())));
   std::atomic<int> next{begin};
   std::mutex mutex;  // guards the first error
   std::exception_ptr error;
@@ -79,27 +80,27 @@ int ParallelFor(int begin, int end, int threads, const std::function<void(int)>&
   return used;
 }
 
-SimMetrics RunMonteCarloSample(const Mission& mission, const std::string& controller,
+SimMetrics RunMonteCarloSample(const Mission& mission, const ControllerConfig& controller,
                                const PlantSpec& plant, const UncertaintySpec& uncertainty,
                                std::uint64_t seed, int i) {
   const std::uint64_t run_seed = MixSeed(seed, static_cast<std::uint64_t>(i));
   Rng rng(run_seed);
   SimOptions sim;
-  sim.controller = controller;
   sim.plant = plant;
   sim.uncertainty = DrawUncertainty(uncertainty, rng);
   sim.seed = MixSeed(run_seed, 1);
   sim.record = false;
-  return RunMission(mission, sim).metrics;
+  return RunMission(mission, controller, sim).metrics;
 }
 
 MonteCarloSummary RunMonteCarlo(const Mission& mission, const MonteCarloOptions& o) {
   if (o.runs < 1) throw InputError(fmt::format("number of runs {} must be >= 1", o.runs));
   if (o.share.count < 1 || o.share.index < 0 || o.share.index >= o.share.count)
-    throw InputError(fmt::format("work share {} of {} is out of range", o.share.index, o.share.count));
+    throw InputError(
+        fmt::format("work share {} of {} is out of range", o.share.index, o.share.count));
   ValidateUncertainty(o.uncertainty, "uncertainty");
-  MakeController(o.controller, {},
-                 mission.sample_time_s);  // an unknown name fails before any thread starts
+  // Resolved once (an unknown name or setting fails before any thread starts).
+  const ControllerConfig controller = MissionController(mission, o.controller);
   std::vector<SimMetrics> per_run(static_cast<std::size_t>(o.runs));
   const int begin = o.share.Begin(o.runs), end = o.share.End(o.runs);
   std::atomic<int> done{0};
@@ -109,7 +110,7 @@ MonteCarloSummary RunMonteCarlo(const Mission& mission, const MonteCarloOptions&
       begin, end, o.threads,
       [&](int i) {
         per_run[static_cast<std::size_t>(i)] =
-            RunMonteCarloSample(mission, o.controller, o.plant, o.uncertainty, o.seed, i);
+            RunMonteCarloSample(mission, controller, o.plant, o.uncertainty, o.seed, i);
         const int d = done.fetch_add(1) + 1;
         if (o.progress) {
           std::lock_guard<std::mutex> lock(mutex);

@@ -32,7 +32,7 @@ int ParallelFor(int begin, int end, int threads, const std::function<void(int)>&
                 const std::atomic<bool>* stop = nullptr);
 
 struct MonteCarloOptions {
-  std::string controller = "smc";
+  std::string controller = "smc";  ///< resolved once against the mission (MissionController)
   PlantSpec plant;
   UncertaintySpec uncertainty;
   int runs = 500;  ///< >= 1
@@ -77,9 +77,9 @@ struct MonteCarloSummary {
 MonteCarloSummary RunMonteCarlo(const Mission& mission, const MonteCarloOptions& options);
 
 /// Run i of a campaign with `seed`: uncertainty drawn from Rng(MixSeed(seed, i)), plant
-/// and sensor noise seeded by MixSeed(MixSeed(seed, i), 1). The controller's settings
-/// come from the mission (Mission::controller_settings).
-SimMetrics RunMonteCarloSample(const Mission& mission, const std::string& controller,
+/// and sensor noise seeded by MixSeed(MixSeed(seed, i), 1), with the controller resolved
+/// once for the campaign (e.g. MissionController(mission, name)).
+SimMetrics RunMonteCarloSample(const Mission& mission, const ControllerConfig& controller,
                                const PlantSpec& plant, const UncertaintySpec& uncertainty,
                                std::uint64_t seed, int i);
 

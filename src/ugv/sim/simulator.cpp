@@ -159,24 +159,27 @@ Termination ClosedLoopSim::Step(SimSample* sample) {
 }
 
 SimResult RunMission(const Mission& mission, const SimOptions& options) {
-  const auto it = mission.controller_settings.find(options.controller);
-  const ControllerSettings settings =
-      it != mission.controller_settings.end() ? it->second : ControllerSettings{};
-  auto controller = MakeController(options.controller, settings, mission.sample_time_s);
+  return RunMission(mission, MissionController(mission, options.controller), options);
+}
+
+SimResult RunMission(const Mission& mission, const ControllerConfig& config,
+                     const SimOptions& options) {
+  auto controller = MakeController(config);
   auto plant = MakePlant(options.plant, options.uncertainty, options.seed, mission.sample_time_s,
                          mission.start);
   SimResult result;
   result.plant_description = options.plant.IsTwin()
                                  ? "twin"
                                  : std::filesystem::path(options.plant.source).filename().string();
-  result.controller = options.controller;
+  result.controller = config.controller;
   ClosedLoopSim sim(mission, std::move(plant), std::move(controller), options.plant.geometry,
                     options.uncertainty, options.seed);
   if (mission.stuck.dead_zone_us < 0) {
     const UncertaintySample& u = options.uncertainty;
     PwmCommand band = TwinDeadZoneUs(options.plant.IsTwin() ? ApplyToTwin(options.plant.twin, u)
                                                             : options.plant.twin);
-    if (!options.plant.IsTwin()) band = {band.left_us + u.dead_zone_us, band.right_us + u.dead_zone_us};
+    if (!options.plant.IsTwin())
+      band = {band.left_us + u.dead_zone_us, band.right_us + u.dead_zone_us};
     sim.SetDeadZone({band.left_us / u.gain_left, band.right_us / u.gain_right});
   }
   const int max_steps = static_cast<int>(std::ceil(mission.timeout_s / mission.sample_time_s)) + 2;

@@ -65,6 +65,7 @@ std::unique_ptr<PlantModel> MakePlant(const PlantSpec& spec, const UncertaintySa
                                       std::uint64_t seed, double sample_time_s, const Pose2& start);
 
 struct SimOptions {
+  /// Resolved against the mission (MissionController) by RunMission(mission, options).
   std::string controller = "smc";
   PlantSpec plant;
   UncertaintySample uncertainty;  ///< nominal by default
@@ -117,8 +118,12 @@ class ClosedLoopSim {
 /// Runs a mission to its end. Unless the mission sets stuck.dead_zone_us, the dead band
 /// for explaining a stuck end is TwinDeadZoneUs of the plant's twin configuration (with
 /// the run's uncertainty: the twin's friction, or an identified plant's extra dead band),
-/// divided by the run's motor gains.
+/// divided by the run's motor gains. The controller is options.controller as the mission
+/// configures it (MissionController).
 SimResult RunMission(const Mission& mission, const SimOptions& options);
+/// The same with the controller given, resolved (options.controller is not used).
+SimResult RunMission(const Mission& mission, const ControllerConfig& controller,
+                     const SimOptions& options);
 
 /// Writes the time series as CSV (one row per sample; columns in the file header).
 void WriteTrace(const std::string& path, const SimResult& result);

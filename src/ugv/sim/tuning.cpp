@@ -33,7 +33,8 @@ TuneCostWeights ReadWeights(const YamlMap& y) {
   for (const double v : {w.failure, w.time_s_per_m, w.cross_track_m, w.clearance_m,
                          w.safe_clearance_m, w.effort, w.chattering})
     if (!(v >= 0) || !std::isfinite(v))
-      throw InputError(fmt::format("{}: every weight must be finite and >= 0 (got {})", y.where(), v));
+      throw InputError(
+          fmt::format("{}: every weight must be finite and >= 0 (got {})", y.where(), v));
   return w;
 }
 
@@ -68,6 +69,86 @@ YAML::Node RequireMap(const YAML::Node& node, const std::string& where) {
   return node;
 }
 
+// A table row's bounds as a tuned parameter.
+TuneParameter FromRow(const ParameterSpec& row, std::size_t index, bool apf) {
+  TuneParameter p;
+  p.name = row.name;
+  p.apf = apf;
+  p.index = index;
+  p.lo = row.tune->lo;
+  p.hi = row.tune->hi;
+  p.log = row.tune->log;
+  return p;
+}
+
+// The rows with tuning bounds, the controller's then the APF's (start values unset).
+TuneSpace TableSpace(const GncConfig& start) {
+  TuneSpace space;
+  space.controller = start.controller.controller;
+  space.start = start;
+  const ParameterTable& c = start.controller.parameters.table();
+  for (std::size_t i = 0; i < c.size(); ++i)
+    if (c[i].tune) space.parameters.push_back(FromRow(c[i], i, false));
+  const ParameterTable& a = *ApfParameterTable().table();
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (a[i].tune) space.parameters.push_back(FromRow(a[i], i, true));
+  return space;
+}
+
+// Sets each parameter's start value; throws when one lies outside its bounds.
+void CheckStart(TuneSpace& space, const std::string& where) {
+  const std::vector<double> apf = ApfParameterTable().ValuesOf(space.start.apf);
+  for (TuneParameter& p : space.parameters) {
+    p.start = p.apf ? apf[p.index] : space.start.controller.parameters[p.index];
+    if (!(p.start >= p.lo && p.start <= p.hi))
+      throw InputError(
+          fmt::format("{}: {}{}: the start value {} is outside [lo, hi] = [{}, {}]", where,
+                      p.apf ? "apf: " : "controllers: " + space.controller + ": ", p.name,
+                      FormatDouble(p.start), FormatDouble(p.lo), FormatDouble(p.hi)));
+  }
+}
+
+// Replaces the bounds of `p` where it stands in the space, or adds it after the other
+// parameters of its kind (the controller's before the APF's).
+void Upsert(TuneSpace& space, const TuneParameter& p) {
+  std::vector<TuneParameter>& v = space.parameters;
+  for (TuneParameter& q : v)
+    if (q.apf == p.apf && q.name == p.name) {
+      q = p;
+      return;
+    }
+  const auto first_apf =
+      std::find_if(v.begin(), v.end(), [](const TuneParameter& q) { return q.apf; });
+  v.insert(p.apf ? v.end() : first_apf, p);
+}
+
+// One section (`controllers: NAME:` or `apf:`) of a bounds file, checked against `table`;
+// applied to `space` when given.
+void ReadSection(const YAML::Node& node, const std::string& where, const ParameterTable& table,
+                 bool apf, TuneSpace* space) {
+  for (const auto& entry : RequireMap(node, where)) {
+    const std::string key = entry.first.as<std::string>();
+    const auto index = table.Find(key);
+    if (!index)
+      throw InputError(fmt::format("{}: unknown {} '{}' (line {}; known: {})", where,
+                                   apf ? "APF parameter" : "setting", key,
+                                   entry.first.Mark().line + 1, table.NameList()));
+    if (entry.second.IsScalar() && entry.second.Scalar() == "fixed") {
+      if (space != nullptr)
+        std::erase_if(space->parameters,
+                      [&](const TuneParameter& p) { return p.apf == apf && p.name == key; });
+      continue;
+    }
+    TuneParameter p = ReadBound(key, entry.second, where, apf, [&](double v) {
+      std::vector<double> values = table.Defaults();
+      values[*index] = v;
+      table.Check(values, table.owner());
+    });
+    p.index = *index;
+    if (space != nullptr) Upsert(*space, p);
+  }
+}
+
 }  // namespace
 
 double TuneParameter::FromUnit(double z) const {
@@ -94,101 +175,63 @@ double RunCost(const SimMetrics& m, const Mission& mission, const TuneCostWeight
   return c;
 }
 
-TuneSpace LoadTuneSpace(const std::string& path, const GncSettings& start) {
+TuneSpace DefaultTuneSpace(const GncConfig& start) {
+  TuneSpace space = TableSpace(start);
+  CheckStart(space, "the parameter tables' tuning bounds");
+  return space;
+}
+
+TuneSpace LoadTuneSpace(const std::string& path, const GncConfig& start) {
   const YAML::Node root = LoadYamlFile(path);
   const YamlMap y(root, path);
   const int version = y.Integer("version");
   if (version != 1)
-    throw InputError(fmt::format("{}: unsupported tuning file version {} (expected 1)", path, version));
-  TuneSpace space;
-  space.controller = start.controller;
-  space.start = start;
+    throw InputError(
+        fmt::format("{}: unsupported tuning file version {} (expected 1)", path, version));
+  TuneSpace space = TableSpace(start);
+  if (!y.Boolean("table_bounds", true)) space.parameters.clear();
   if (y.Has("cost")) space.weights = ReadWeights(y.Map("cost"));
-  bool found = false;
   if (y.Has("controllers")) {
     const std::string where = path + ": controllers";
     for (const auto& kv : RequireMap(y.Raw("controllers"), where)) {
       const std::string cname = kv.first.as<std::string>();
-      const std::string cwhere = where + ": " + cname;
-      std::unique_ptr<Controller> probe;
-      try {
-        probe = MakeController(cname);
-      } catch (const InputError& e) {
-        throw InputError(fmt::format("{}: {}", cwhere, e.what()));
-      }
-      const ControllerSettings known = probe->Settings();
-      for (const auto& entry : RequireMap(kv.second, cwhere)) {
-        const std::string key = entry.first.as<std::string>();
-        if (known.count(key) == 0) {
-          std::string names;
-          for (const auto& [k, v] : known) names += (names.empty() ? "" : ", ") + k;
-          throw InputError(fmt::format("{}: unknown setting '{}' (line {}; known: {})", cwhere, key,
-                                       entry.first.Mark().line + 1, names));
-        }
-        TuneParameter p = ReadBound(key, entry.second, cwhere, false, [&](double v) {
-          MakeController(cname, {{key, v}});
-        });
-        if (cname == start.controller) space.parameters.push_back(p);
-      }
-      found = found || cname == start.controller;
+      const ControllerEntry entry = FindController(cname, where + ": " + cname);
+      ReadSection(kv.second, where + ": " + cname, *entry.parameters, false,
+                  cname == start.controller.controller ? &space : nullptr);
     }
   }
-  if (y.Has("apf")) {
-    const std::string where = path + ": apf";
-    const std::vector<std::string> names = ApfSettingNames();
-    for (const auto& entry : RequireMap(y.Raw("apf"), where)) {
-      const std::string key = entry.first.as<std::string>();
-      if (std::find(names.begin(), names.end(), key) == names.end()) {
-        std::string known;
-        for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
-        throw InputError(fmt::format("{}: unknown APF parameter '{}' (line {}; known: {})", where, key,
-                                     entry.first.Mark().line + 1, known));
-      }
-      space.parameters.push_back(ReadBound(key, entry.second, where, true, [&](double v) {
-        WithApfSettings(ApfParams{}, {{key, v}}, "");
-      }));
-    }
-  }
+  if (y.Has("apf"))
+    ReadSection(y.Raw("apf"), path + ": apf", *ApfParameterTable().table(), true, &space);
   y.RejectUnknownKeys();
-  if (!found) {
-    std::string names;
-    for (const auto& [k, v] : start.controller_settings)
-      names += fmt::format("{}{} (now {})", names.empty() ? "" : ", ", k, FormatDouble(v));
-    throw InputError(fmt::format(
-        "{}: no bounds for controller '{}' (add controllers: {}: with any of: {})", path,
-        start.controller, start.controller, names));
-  }
-  for (TuneParameter& p : space.parameters) {
-    const ControllerSettings& values = p.apf ? start.apf : start.controller_settings;
-    const auto it = values.find(p.name);
-    UGV_DEMAND(it != values.end());  // the start holds every setting
-    p.start = it->second;
-    if (!(p.start >= p.lo && p.start <= p.hi))
-      throw InputError(fmt::format("{}: {}{}: the start value {} is outside [lo, hi] = [{}, {}]",
-                                   path, p.apf ? "apf: " : "controllers: " + start.controller + ": ",
-                                   p.name, FormatDouble(p.start), FormatDouble(p.lo),
-                                   FormatDouble(p.hi)));
-  }
+  CheckStart(space, path);
   return space;
 }
 
-GncSettings SettingsAt(const TuneSpace& space, const std::vector<double>& z) {
+GncConfig SettingsAt(const TuneSpace& space, const std::vector<double>& z) {
   UGV_DEMAND(z.size() == space.parameters.size());
-  GncSettings s = space.start;
+  GncConfig s = space.start;
+  std::vector<double> apf = ApfParameterTable().ValuesOf(s.apf);
   for (std::size_t i = 0; i < z.size(); ++i) {
     const TuneParameter& p = space.parameters[i];
-    (p.apf ? s.apf : s.controller_settings)[p.name] = p.FromUnit(z[i]);
+    if (p.apf)
+      apf[p.index] = p.FromUnit(z[i]);
+    else
+      s.controller.parameters.Set(p.index, p.FromUnit(z[i]));
   }
+  ApfParameterTable().Set(s.apf, apf);
   return s;
 }
 
-CampaignCost EvaluateCampaign(const GncSettings& settings, const TuneCampaign& c,
+CampaignCost EvaluateCampaign(const GncConfig& settings, const TuneCampaign& c,
                               const TuneCostWeights& weights, const TuneExecution& x) {
   if (c.runs < 1) throw InputError(fmt::format("runs per mission {} must be >= 1", c.runs));
   if (c.missions.empty()) throw InputError("the campaign has no mission");
   if (c.plants.empty()) throw InputError("the campaign has no plant");
-  std::vector<Mission> missions;
-  for (const Mission& m : c.missions) missions.push_back(ApplyGncSettings(m, settings, m.name));
+  const ParameterValues& parameters = settings.controller.parameters;
+  parameters.table().Check(parameters.values(), parameters.table().owner());
+  ValidateApfParams(settings.apf, "apf");
+  std::vector<Mission> missions = c.missions;
+  for (Mission& m : missions) m.apf = settings.apf;
   const int n_plants = static_cast<int>(c.plants.size());
   const int n = static_cast<int>(missions.size()) * n_plants * c.runs;
   // Per run: cost, success; then the number of runs this process did not finish.
@@ -202,8 +245,9 @@ CampaignCost EvaluateCampaign(const GncSettings& settings, const TuneCampaign& c
         const int j = k / (n_plants * c.runs), p = (k / c.runs) % n_plants;
         const Mission& m = missions[static_cast<std::size_t>(j)];
         const std::uint64_t seed = j == 0 ? c.seed : MixSeed(c.seed, static_cast<std::uint64_t>(j));
-        const SimMetrics metrics = RunMonteCarloSample(m, settings.controller, c.plants[static_cast<std::size_t>(p)],
-                                                       c.uncertainty, seed, k % c.runs);
+        const SimMetrics metrics =
+            RunMonteCarloSample(m, settings.controller, c.plants[static_cast<std::size_t>(p)],
+                                c.uncertainty, seed, k % c.runs);
         values[2 * static_cast<std::size_t>(k)] = RunCost(metrics, m, weights);
         values[2 * static_cast<std::size_t>(k) + 1] = metrics.success ? 1.0 : 0.0;
         done[static_cast<std::size_t>(k)] = 1;
@@ -312,9 +356,12 @@ void Tuner::Initialise() {
   Impl& s = *impl_;
   const std::size_t n = s.space.parameters.size();
   std::vector<double> z0(n);
-  for (std::size_t i = 0; i < n; ++i) z0[i] = s.space.parameters[i].ToUnit(s.space.parameters[i].start);
+  for (std::size_t i = 0; i < n; ++i)
+    z0[i] = s.space.parameters[i].ToUnit(s.space.parameters[i].start);
   const unsigned seed = static_cast<unsigned>(MixSeed(s.options.seed, 0) & 0xffffffffu);
-  s.population = std::make_unique<pagmo::population>(pagmo::problem(TuneUdp{[&s](const std::vector<double>& z) { return s.Cost(z); }, n}), 0u, seed);
+  s.population = std::make_unique<pagmo::population>(
+      pagmo::problem(TuneUdp{[&s](const std::vector<double>& z) { return s.Cost(z); }, n}), 0u,
+      seed);
   Rng rng(MixSeed(s.options.seed, 1));
   for (int i = 0; i < s.options.population; ++i) {
     std::vector<double> z = z0;
@@ -324,9 +371,10 @@ void Tuner::Initialise() {
     if (i == 0) s.start_cost = cost;
     s.population->push_back(z, {cost});
   }
-  s.algorithm = std::make_unique<pagmo::cmaes>(1u, -1, -1, -1, -1, s.options.sigma0, 1e-6, 1e-6,
-                                               /*memory=*/true, /*force_bounds=*/true,
-                                               static_cast<unsigned>(MixSeed(s.options.seed, 2) & 0xffffffffu));
+  s.algorithm = std::make_unique<pagmo::cmaes>(
+      1u, -1, -1, -1, -1, s.options.sigma0, 1e-6, 1e-6,
+      /*memory=*/true, /*force_bounds=*/true,
+      static_cast<unsigned>(MixSeed(s.options.seed, 2) & 0xffffffffu));
   s.termination = s.interrupted ? "interrupted during the start population" : "running";
   s.Report(0);
 }

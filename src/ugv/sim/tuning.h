@@ -1,7 +1,9 @@
 #pragma once
 // Joint tuning of a controller's settings and the APF gains (docs/tuning.md).
 //
-// The tuned parameters and their bounds come from a YAML file (config/tune.yaml);
+// The tuned parameters and their bounds come from the parameter tables (the rows with
+// tuning bounds of the controller's table, then of the APF's, in table order:
+// DefaultTuneSpace), optionally overridden by a bounds file (LoadTuneSpace, --bounds);
 // each is mapped to z in [0, 1]:
 //   z = (x - lo) / (hi - lo)               linear
 //   z = ln(x / lo) / ln(hi / lo)           log: true (lo > 0)
@@ -14,7 +16,8 @@
 // so J is a deterministic function of theta and candidates are compared on equal terms:
 //   J(theta) = 1 / (M N) sum_{j, r} c_{j,r}
 //   c = w_failure [not success]
-//     + w_time      t / L                       t: time to goal, the mission timeout on failure [s];
+//     + w_time      t / L                       t: time to goal, the mission timeout on failure
+//     [s];
 //                                               L: straight start-goal distance [m]
 //     + w_cross     max |e_ct|                  [m]
 //     + w_clearance max(0, c_safe - c_min)      c_min: minimum clearance to obstacle surfaces [m]
@@ -44,13 +47,13 @@ namespace ugv {
 
 /// Weights of the per-run cost c (see above); all >= 0.
 struct TuneCostWeights {
-  double failure = 10.0;        ///< w_failure, per failed run
-  double time_s_per_m = 0.1;    ///< w_time [1 / (s/m)]
-  double cross_track_m = 0.5;   ///< w_cross [1/m]
-  double clearance_m = 2.0;     ///< w_clearance [1/m]
+  double failure = 10.0;           ///< w_failure, per failed run
+  double time_s_per_m = 0.1;       ///< w_time [1 / (s/m)]
+  double cross_track_m = 0.5;      ///< w_cross [1/m]
+  double clearance_m = 2.0;        ///< w_clearance [1/m]
   double safe_clearance_m = 0.35;  ///< c_safe [m]
-  double effort = 0.1;          ///< w_effort
-  double chattering = 2.0;      ///< w_chatter
+  double effort = 0.1;             ///< w_effort
+  double chattering = 2.0;         ///< w_chatter
 };
 
 /// The per-run cost c of one finished run of `mission`.
@@ -60,6 +63,7 @@ double RunCost(const SimMetrics& m, const Mission& mission, const TuneCostWeight
 struct TuneParameter {
   std::string name;
   bool apf = false;
+  std::size_t index = 0;  ///< its row in the controller's or the APF's parameter table
   double lo = 0.0, hi = 0.0;
   bool log = false;
   double start = 0.0;  ///< its value at the start point (within [lo, hi])
@@ -68,22 +72,34 @@ struct TuneParameter {
   double ToUnit(double x) const;
 };
 
-/// What a bounds file gives for one controller.
+/// The search space for one controller.
 struct TuneSpace {
   std::string controller;
   std::vector<TuneParameter> parameters;
   TuneCostWeights weights;
-  GncSettings start;  ///< the start point: every setting of the controller and every APF value
+  GncConfig start;  ///< the start point: every setting of the controller and every APF value
 };
 
-/// Reads a bounds file for `start.controller` (start: the full settings and APF values the
-/// search starts from). Throws InputError naming the file and key for: an unknown key, a
-/// controller the file has no bounds for, lo > hi, a bound the controller or the APF refuses,
-/// log with lo <= 0, or a start value outside [lo, hi].
-TuneSpace LoadTuneSpace(const std::string& path, const GncSettings& start);
+/// The tables' space for `start.controller`: every row of its parameter table with tuning
+/// bounds, then every such row of the APF's, in table order, default cost weights. Throws
+/// InputError for a start value outside its bounds.
+TuneSpace DefaultTuneSpace(const GncConfig& start);
+
+/// DefaultTuneSpace with a bounds file over it (docs/tuning.md, "What is searched"):
+///   version: 1
+///   table_bounds: true     # false: only the entries below are searched, in file order
+///   cost: {failure: 10, ...}
+///   controllers: {smc: {q1: {lo: 0.1, hi: 2, log: true}, q2: fixed}}
+///   apf: {k_att: {lo: 0.5, hi: 2}}
+/// An entry replaces a parameter's bounds where it stands, adds one the table does not
+/// search (after the table's), or (`fixed`) keeps it at its start value. Every section is
+/// checked; only that of start.controller is used. Throws InputError naming the file and
+/// key for: an unknown key, controller or setting, lo > hi, a bound outside the table's
+/// range, log with lo <= 0, or a start value outside [lo, hi].
+TuneSpace LoadTuneSpace(const std::string& path, const GncConfig& start);
 
 /// The settings a decision vector z stands for (untuned values from space.start).
-GncSettings SettingsAt(const TuneSpace& space, const std::vector<double>& z);
+GncConfig SettingsAt(const TuneSpace& space, const std::vector<double>& z);
 
 /// A Monte-Carlo evaluation campaign: missions x plants x runs, common random numbers
 /// (the same uncertainty draws for every candidate, and for every plant of a mission).
@@ -113,14 +129,15 @@ struct CampaignCost {
   bool interrupted = false;  ///< stopped before every run finished (cost then meaningless)
 };
 
-/// J and the success rate of `settings` over a campaign (same result for any threads/shares).
-CampaignCost EvaluateCampaign(const GncSettings& settings, const TuneCampaign& campaign,
+/// J and the success rate of `settings` over a campaign (same result for any threads/shares):
+/// every mission runs with its APF values and controller.
+CampaignCost EvaluateCampaign(const GncConfig& settings, const TuneCampaign& campaign,
                               const TuneCostWeights& weights, const TuneExecution& execution);
 
 struct TuneOptions {
-  int generations = 20;   ///< >= 1
-  int population = 12;    ///< CMA-ES lambda, >= 5
-  double sigma0 = 0.2;    ///< initial step size in z units, in (0, 1]
+  int generations = 20;    ///< >= 1
+  int population = 12;     ///< CMA-ES lambda, >= 5
+  double sigma0 = 0.2;     ///< initial step size in z units, in (0, 1]
   std::uint64_t seed = 1;  ///< the optimiser's randomness (the campaign has its own seed)
   /// After each generation (0 is the start population) on every process.
   std::function<void(const struct TuneGeneration&)> progress;
@@ -128,14 +145,14 @@ struct TuneOptions {
 
 struct TuneGeneration {
   int generation = 0;
-  int evaluations = 0;         ///< candidates evaluated so far
-  double best_cost = 0.0;      ///< best J so far
+  int evaluations = 0;     ///< candidates evaluated so far
+  double best_cost = 0.0;  ///< best J so far
   double generation_best = 0.0;
   double generation_mean = 0.0;
 };
 
 struct TuneResult {
-  GncSettings best;
+  GncConfig best;
   double best_cost = 0.0;
   double start_cost = 0.0;  ///< J at the start point
   int generations = 0;      ///< completed after generation 0
