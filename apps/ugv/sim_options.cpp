@@ -37,9 +37,9 @@ std::string ControllerHelp() { return Join(ControllerNames(), " | "); }
 
 std::string ParameterTablesHelp() {
   std::string out =
-      "Parameters: a settings file's controller_settings and apf, a mission file's controllers: "
-      "and apf:, ROS ~settings; the tuning bounds are ugv tune's default search space (--bounds "
-      "overrides them within the range)\n";
+      "Parameters (a settings file's controller_settings and apf, a mission file's controllers:\n"
+      "and apf:, ROS ~settings). The tuning bounds are ugv tune's default search space;\n"
+      "--bounds FILE overrides them within the range.\n";
   for (const ControllerEntry& e : RegisteredControllers())
     out += fmt::format("\n{} ({}):\n{}", e.name, e.summary, e.parameters->Help());
   out += fmt::format("\napf (APF guidance):\n{}", ApfParameterTable().table()->Help());

@@ -58,7 +58,8 @@ struct ControllerOutput {
   ControllerDiagnostics diag;
 };
 
-/// Actuation limits and mapping shared by all controllers.
+/// Actuation limits and mapping shared by all controllers. These defaults are those of the
+/// actuation rows of every controller's parameter table (ActuationRows).
 struct ActuationParams {
   double v_min = 0.0;             ///< lower saturation of v_c (listing: 0)
   double v_max = 0.45;            ///< upper saturation of v_c (listing: 0.45, i.e. 45 % duty)
