@@ -5,10 +5,10 @@
 #include <string>
 
 #include "ugv/sysid/data/data_source.h"
+#include "ugv/sysid/data/manifest.h"
 #include "ugv/sysid/greybox/greybox_file.h"
 #include "ugv/sysid/greybox/greybox_fit.h"
 #include "ugv/sysid/greybox/greybox_registry.h"
-#include "ugv/sysid/data/manifest.h"
 
 namespace ugv {
 namespace {

@@ -36,7 +36,9 @@ std::vector<std::uint8_t> MixedStream(int frames, int* valid) {
   for (int i = 0; i < frames; ++i) {
     Message m;
     switch (i % 4) {
-      case 0: m = Heartbeat{}; break;
+      case 0:
+        m = Heartbeat{};
+        break;
       case 1: {
         HighresImu imu;
         imu.time_usec = static_cast<std::uint64_t>(i) * 10000;
@@ -84,7 +86,8 @@ void BM_MavlinkParse(benchmark::State& state) {
   }
   state.SetItemsProcessed(frames);
   state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * stream.size()));
-  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
+  state.counters["frames_per_s"] =
+      benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_MavlinkParse);
 
@@ -169,7 +172,8 @@ BENCHMARK(BM_MavlinkPackHeartbeat);
 
 void BM_MavlinkPackSysStatus(benchmark::State& state) {
   SysStatus s;
-  s.sensors_present = s.sensors_enabled = s.sensors_health = kSensor3dGyro | kSensor3dAccel | kSensor3dMag;
+  s.sensors_present = s.sensors_enabled = s.sensors_health =
+      kSensor3dGyro | kSensor3dAccel | kSensor3dMag;
   s.load_permille = 230;
   s.errors_comm = 2;
   PackLoop(state, s);
@@ -207,7 +211,8 @@ void BM_MavlinkPackWheelDistance(benchmark::State& state) {
 BENCHMARK(BM_MavlinkPackWheelDistance);
 
 void BM_MavlinkPackStatustext(benchmark::State& state) {
-  PackLoop(state, Statustext::Make(kSeverityWarning, "arming refused: magnetometer not calibrated"));
+  PackLoop(state,
+           Statustext::Make(kSeverityWarning, "arming refused: magnetometer not calibrated"));
 }
 BENCHMARK(BM_MavlinkPackStatustext);
 

@@ -6,9 +6,9 @@
 #include <vector>
 
 #include "ugv/core/rng.h"
-#include "ugv/sysid/narx/fit.h"
 #include "ugv/sysid/data/manifest.h"
 #include "ugv/sysid/model_file.h"
+#include "ugv/sysid/narx/fit.h"
 
 namespace ugv {
 namespace {

@@ -35,10 +35,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const std::size_t plen = std::min(len, size - pos);
     FrameHeader h;
     h.sysid = selector;
-    const std::size_t n =
-        SerializeFrame(h, id, std::span(data + pos, plen), extra, true, frame);
+    const std::size_t n = SerializeFrame(h, id, std::span(data + pos, plen), extra, true, frame);
     pos += plen;
-    for (std::size_t i = 0; i < kSignatureLen && pos < size; ++i) frame[n - kSignatureLen + i] = data[pos++];
+    for (std::size_t i = 0; i < kSignatureLen && pos < size; ++i)
+      frame[n - kSignatureLen + i] = data[pos++];
     local_ts += selector;
     rx.Receive(std::span(frame.data(), n), local_ts, [](const FrameView&, const Message&) {
       // A random 48-bit signature matching is a 2^-48 event: treat it as a bug.

@@ -32,14 +32,14 @@
 
 #include "receive_input.h"
 #include "ugv/control/controller.h"
+#include "ugv/core/csv.h"
 #include "ugv/core/error.h"
 #include "ugv/core/rng.h"
 #include "ugv/mavlink/link.h"
 #include "ugv/sim/mission.h"
-#include "ugv/core/csv.h"
-#include "ugv/sysid/narx/fit.h"
 #include "ugv/sysid/data/manifest.h"
 #include "ugv/sysid/model_file.h"
+#include "ugv/sysid/narx/fit.h"
 
 namespace {
 

@@ -4,15 +4,15 @@
 // "<program>: error: ..." to stderr and exits 1. Number options are checked to
 // be finite and in range (CLI::Range lets NaN through).
 
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <optional>
 #include <string>
-
-#include <CLI/CLI.hpp>
-#include <fmt/format.h>
 
 #ifndef UGV_VERSION
 #error "UGV_VERSION must be defined by the build (the project version)"
@@ -38,7 +38,8 @@ inline CLI::Validator FiniteRange(double lo, double hi, const std::string& unit 
   return CLI::Validator(
       [lo, hi, range](std::string& text) -> std::string {
         double v = 0.0;
-        if (!CLI::detail::lexical_cast(text, v)) return fmt::format("'{}' is not a number ({})", text, range);
+        if (!CLI::detail::lexical_cast(text, v))
+          return fmt::format("'{}' is not a number ({})", text, range);
         if (!std::isfinite(v)) return fmt::format("'{}' is not a finite number ({})", text, range);
         if (v < lo || v > hi) return fmt::format("{} is out of range ({})", text, range);
         return std::string();
@@ -60,8 +61,9 @@ inline CLI::Validator IntegerRange(long long lo, unsigned long long hi) {
         }
         errno = 0;
         const unsigned long long magnitude = std::strtoull(digits.c_str(), nullptr, 10);
-        const bool too_big = errno == ERANGE || (negative ? magnitude > static_cast<unsigned long long>(-lo)
-                                                          : magnitude > hi);
+        const bool too_big =
+            errno == ERANGE ||
+            (negative ? magnitude > static_cast<unsigned long long>(-lo) : magnitude > hi);
         if (too_big) return fmt::format("{} is out of range ({})", text, range);
         return std::string();
       },
@@ -70,7 +72,8 @@ inline CLI::Validator IntegerRange(long long lo, unsigned long long hi) {
 
 /// Parses the command line. Returns the exit status when the program must stop
 /// now (help or version: 0; a bad option: 1, after its one-line error).
-inline std::optional<int> ParseCommandLine(CLI::App& app, int argc, char** argv, const char* program) {
+inline std::optional<int> ParseCommandLine(CLI::App& app, int argc, char** argv,
+                                           const char* program) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -2,14 +2,14 @@
 // (software in the loop). Argument parsing and wiring only; the runtime is
 // ugv::firmware::Firmware, the hardware the host HAL.
 
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
 #include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <limits>
 #include <sstream>
-
-#include <CLI/CLI.hpp>
-#include <fmt/format.h>
 
 #include "program_cli.h"
 #include "ugv/core/error.h"
@@ -25,7 +25,7 @@ extern "C" void OnSignal(int) { g_stop.store(true); }
 
 // SIGINT / SIGTERM stop the firmware cleanly; a closed shell socket does not kill it.
 void InstallSignalHandlers() {
-  struct sigaction sa{};
+  struct sigaction sa {};
   sa.sa_handler = OnSignal;
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);
@@ -37,28 +37,36 @@ void InstallSignalHandlers() {
 
 int main(int argc, char** argv) {
   constexpr const char* kProgram = "ugv-firmware";
-  CLI::App app{"ugv-firmware: Devastator firmware (state machine, commander, shell, logger, "
-               "MAVLink v2 over UDP) running on the digital twin"};
+  CLI::App app{
+      "ugv-firmware: Devastator firmware (state machine, commander, shell, logger, "
+      "MAVLink v2 over UDP) running on the digital twin"};
   app.set_version_flag("--version", ugv::cli::VersionLine(kProgram), "Print the version and exit");
-  std::string udp_local = "127.0.0.1:14556", udp_remote = "127.0.0.1:14550", storage = "ugv_storage";
+  std::string udp_local = "127.0.0.1:14556", udp_remote = "127.0.0.1:14550",
+              storage = "ugv_storage";
   int shell_port = 5770;
   std::string key_file, twin;
   bool require_signing = false, no_terminal = false, no_truth = false, no_storage = false;
   std::uint64_t seed = 1;
   double link_timeout_s = 0.5;
   double time_scale = 1.0;
-  app.add_option("--udp-local", udp_local, "HOST:PORT where MAVLink is received")->capture_default_str();
-  app.add_option("--udp-remote", udp_remote, "HOST:PORT where telemetry is sent")->capture_default_str();
+  app.add_option("--udp-local", udp_local, "HOST:PORT where MAVLink is received")
+      ->capture_default_str();
+  app.add_option("--udp-remote", udp_remote, "HOST:PORT where telemetry is sent")
+      ->capture_default_str();
   CLI::Option* storage_opt =
-      app.add_option("--storage", storage,
-                     "Storage directory (the SD card); not / nor a system directory such as /etc or /proc")
+      app.add_option(
+             "--storage", storage,
+             "Storage directory (the SD card); not / nor a system directory such as /etc or /proc")
           ->capture_default_str();
-  app.add_flag("--no-storage", no_storage, "Run without storage: no logging, calibration kept in memory only")
+  app.add_flag("--no-storage", no_storage,
+               "Run without storage: no logging, calibration kept in memory only")
       ->excludes(storage_opt);
-  app.add_option("--shell-port", shell_port, "Loopback TCP port of the shell (0: any free port, -1: none)")
+  app.add_option("--shell-port", shell_port,
+                 "Loopback TCP port of the shell (0: any free port, -1: none)")
       ->capture_default_str()
       ->check(ugv::cli::IntegerRange(-1, 65535));
-  app.add_option("--signing-key", key_file, "File with the 32-byte signing secret as 64 hex characters");
+  app.add_option("--signing-key", key_file,
+                 "File with the 32-byte signing secret as 64 hex characters");
   app.add_flag("--require-signing", require_signing,
                "Drop unsigned or badly signed frames without an answer (needs --signing-key)");
   app.add_option("--twin", twin, "Twin parameter file (default: config/devastator_twin.yaml)");
@@ -68,14 +76,17 @@ int main(int argc, char** argv) {
   app.add_option("--link-timeout", link_timeout_s, "Link-loss failsafe timeout T [s]")
       ->capture_default_str()
       ->check(ugv::cli::FiniteRange(0.05, 60.0, "s"));
-  app.add_option("--time-scale", time_scale,
-                 "Run the twin and the firmware's clock K times faster than real time (recordings and tests "
-                 "in simulation; every period and timeout, --link-timeout too, is in the firmware's time)")
+  app.add_option(
+         "--time-scale", time_scale,
+         "Run the twin and the firmware's clock K times faster than real time (recordings and "
+         "tests "
+         "in simulation; every period and timeout, --link-timeout too, is in the firmware's time)")
       ->capture_default_str()
       ->check(ugv::cli::FiniteRange(1.0, 64.0, ""));
   app.add_flag("--no-terminal", no_terminal, "No shell on stdin/stdout (the TCP shell stays)");
   app.add_flag("--no-truth", no_truth, "Do not publish the twin's ground truth (UGV_TRUTH)");
-  if (const auto exit_code = ugv::cli::ParseCommandLine(app, argc, argv, kProgram)) return *exit_code;
+  if (const auto exit_code = ugv::cli::ParseCommandLine(app, argc, argv, kProgram))
+    return *exit_code;
 
   try {
     namespace fw = ugv::firmware;
@@ -108,14 +119,18 @@ int main(int argc, char** argv) {
     fo.wheel_radius_m = hal.world().params().geometry.wheel_radius_m;
     InstallSignalHandlers();
     const std::string shell =
-        hal.shell_server() ? fmt::format("shell tcp 127.0.0.1:{}", hal.shell_server()->port()) : "shell off";
+        hal.shell_server() ? fmt::format("shell tcp 127.0.0.1:{}", hal.shell_server()->port())
+                           : "shell off";
     const std::string storage_text =
         no_storage ? std::string("storage off (--no-storage): not logging, calibration not stored")
                    : "storage " + storage;
-    std::fprintf(stderr, "ugv-firmware: MAVLink on udp %s (local) -> %s (remote), %s, %s, signing %s%s\n",
+    std::fprintf(stderr,
+                 "ugv-firmware: MAVLink on udp %s (local) -> %s (remote), %s, %s, signing %s%s\n",
                  udp_local.c_str(), udp_remote.c_str(), shell.c_str(), storage_text.c_str(),
                  fo.link.key ? (require_signing ? "required" : "on") : "off",
-                 time_scale == 1.0 ? "" : fmt::format(", time x{:g} (faster than real time)", time_scale).c_str());
+                 time_scale == 1.0
+                     ? ""
+                     : fmt::format(", time x{:g} (faster than real time)", time_scale).c_str());
     for (;;) {
       fw::Firmware firmware(hal.hal(), fo);
       const fw::StopReason r = firmware.Run();

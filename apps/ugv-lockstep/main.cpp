@@ -4,14 +4,13 @@
 // what the core did, the lines the Cortex-M4F image ugv_lockstep_mps2.elf prints
 // for the same file.
 
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <fstream>
 #include <iterator>
 #include <limits>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
 
 #include "program_cli.h"
 #include "ugv/core/error.h"
@@ -42,7 +41,8 @@ int Run(const std::string& path) {
     ugv::cli::PrintError(kProgram, path + ": cannot open");
     return 1;
   }
-  const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                                        std::istreambuf_iterator<char>());
   const ugv::firmware::LockstepResult r = ugv::firmware::RunLockstep(bytes, &WriteStdout, nullptr);
   std::fflush(stdout);
   if (!r.ok) {
@@ -55,17 +55,21 @@ int Run(const std::string& path) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"ugv-lockstep: record the lockstep stream, or replay one through the host build of the firmware core"};
+  CLI::App app{
+      "ugv-lockstep: record the lockstep stream, or replay one through the host build of the "
+      "firmware core"};
   app.set_version_flag("--version", ugv::cli::VersionLine(kProgram), "Print the version and exit");
   app.require_subcommand(1);
   std::string record_path, run_path;
   std::uint64_t seed = 1;
-  CLI::App* record = app.add_subcommand("record", "Write the recorded stream (companion session and sensors)");
+  CLI::App* record =
+      app.add_subcommand("record", "Write the recorded stream (companion session and sensors)");
   record->add_option("FILE", record_path, "Output stream file")->required();
   record->add_option("--seed", seed, "Seed of the sensor noise")
       ->capture_default_str()
       ->check(ugv::cli::IntegerRange(0, std::numeric_limits<std::uint64_t>::max()));
-  CLI::App* run = app.add_subcommand("run", "Replay a stream through the firmware core; the output on stdout");
+  CLI::App* run =
+      app.add_subcommand("run", "Replay a stream through the firmware core; the output on stdout");
   run->add_option("FILE", run_path, "Stream file")->required();
   try {
     app.parse(argc, argv);

@@ -2,12 +2,13 @@
 // "From the firmware's logs", "From a rosbag").
 //
 //   ugv import firmware-logs STORAGE_DIR --out DIR   the firmware's sensor and actuation logs
-//   ugv import rosbag BAG --out DIR                   a ROS 1 bag (when built with ROS's bag library)
+//   ugv import rosbag BAG --out DIR                   a ROS 1 bag (when built with ROS's bag
+//   library)
+
+#include <fmt/format.h>
 
 #include <filesystem>
 #include <memory>
-
-#include <fmt/format.h>
 
 #include "command.h"
 #include "ugv/core/error.h"
@@ -41,11 +42,13 @@ ExperimentRole ParseRole(const std::string& text, const std::string& entry) {
 void Prepare(ImportOptions& o) {
   if (o.out.empty()) throw InputError("--out: the directory name is empty");
   if (!o.force && std::filesystem::exists(o.out + "/dataset.yaml"))
-    throw InputError(fmt::format("{}/dataset.yaml: a dataset already exists there (pass --force to overwrite)", o.out));
+    throw InputError(fmt::format(
+        "{}/dataset.yaml: a dataset already exists there (pass --force to overwrite)", o.out));
   for (const std::string& entry : o.roles) {
     const std::size_t eq = entry.find('=');
     if (eq == std::string::npos || eq == 0)
-      throw InputError(fmt::format("--role {}: expected NAME=estimation or NAME=validation", entry));
+      throw InputError(
+          fmt::format("--role {}: expected NAME=estimation or NAME=validation", entry));
     o.import.roles[entry.substr(0, eq)] = ParseRole(entry.substr(eq + 1), entry);
   }
 }
@@ -60,7 +63,8 @@ void PrintImport(const FirmwareLogImport& r, const ImportOptions& o, const std::
   }
   fmt::print("imported {} experiment{} ({} estimation, {} validation, {:.1f} s) from {} into {}\n",
              r.experiments.size(), r.experiments.size() == 1 ? "" : "s",
-             r.experiments.size() - static_cast<std::size_t>(validation), validation, seconds, what, o.out);
+             r.experiments.size() - static_cast<std::size_t>(validation), validation, seconds, what,
+             o.out);
   for (const FirmwareExperiment& e : r.experiments) {
     fmt::print("  {:<10} {:<10} {:6.1f} s from {} time {:.3f} s\n", e.name,
                e.role == ExperimentRole::kValidation ? "validation" : "estimation",
@@ -91,7 +95,8 @@ int RunRosbag(ImportOptions o) {
 #else
   (void)o;
   throw InputError(
-      "this ugv was built without the ROS 1 bag library: install librosbag-storage-dev, libsensor-msgs-dev "
+      "this ugv was built without the ROS 1 bag library: install librosbag-storage-dev, "
+      "libsensor-msgs-dev "
       "and libnav-msgs-dev (scripts/install-deps.sh does) and rebuild");
 #endif
 }
@@ -99,20 +104,25 @@ int RunRosbag(ImportOptions o) {
 // The options both imports take.
 void AddCommonOptions(CLI::App* app, ImportOptions& o, double default_max_gap_s) {
   o.import.max_gap_s = default_max_gap_s;
-  app->add_option("--out", o.out, "Output directory (CSV per experiment + dataset.yaml)")->required();
+  app->add_option("--out", o.out, "Output directory (CSV per experiment + dataset.yaml)")
+      ->required();
   app->add_option("--ts", o.import.sample_time_s, "Sample time of the dataset [s]")
       ->capture_default_str()
       ->check(CLI::Range(0.001, 10.0));
-  app->add_option("--max-gap", o.import.max_gap_s, "A gap in a log longer than this ends an experiment [s]")
+  app->add_option("--max-gap", o.import.max_gap_s,
+                  "A gap in a log longer than this ends an experiment [s]")
       ->capture_default_str()
       ->check(CLI::Range(0.001, 3600.0));
-  app->add_option("--min-duration", o.import.min_duration_s, "Shorter driven stretches are left out [s]")
+  app->add_option("--min-duration", o.import.min_duration_s,
+                  "Shorter driven stretches are left out [s]")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1e6));
-  app->add_option("--validation-every", o.import.validation_every, "Every Nth experiment is for validation (0: none)")
+  app->add_option("--validation-every", o.import.validation_every,
+                  "Every Nth experiment is for validation (0: none)")
       ->capture_default_str()
       ->check(CLI::Range(0, 1000));
-  app->add_option("--role", o.roles, "NAME=estimation|validation: the role of one experiment (repeatable)");
+  app->add_option("--role", o.roles,
+                  "NAME=estimation|validation: the role of one experiment (repeatable)");
   app->add_flag("--force", o.force, "Overwrite an existing dataset in --out");
 }
 
@@ -123,38 +133,50 @@ const bool kRegistered = RegisterCommand({
     [](CLI::App& app) -> RunFn {
       app.require_subcommand(1, 1);
       auto fw = std::make_shared<ImportOptions>();
-      CLI::App* logs = app.add_subcommand(
-          "firmware-logs",
-          "The firmware's sensors_NNNN.csv and actuation_NNNN.csv (its storage directory, e.g. the SD card)");
+      CLI::App* logs = app.add_subcommand("firmware-logs",
+                                          "The firmware's sensors_NNNN.csv and actuation_NNNN.csv "
+                                          "(its storage directory, e.g. the SD card)");
       logs->add_option("STORAGE_DIR", fw->source, "The firmware's storage directory")->required();
       AddCommonOptions(logs, *fw, 0.25);
       logs->footer(
-          "An experiment is a stretch in which the robot was armed in SYS_RUN_AUTO or SYS_RUN_MANUAL;\n"
-          "a mode change, a disarm, a gap or a firmware restart ends it. Row k holds the PWM applied\n"
-          "from t_k on and the mean wheel speeds measured over (t_k - Ts, t_k], as `ugv record` writes.");
+          "An experiment is a stretch in which the robot was armed in SYS_RUN_AUTO or "
+          "SYS_RUN_MANUAL;\n"
+          "a mode change, a disarm, a gap or a firmware restart ends it. Row k holds the PWM "
+          "applied\n"
+          "from t_k on and the mean wheel speeds measured over (t_k - Ts, t_k], as `ugv record` "
+          "writes.");
 
       auto bag = std::make_shared<ImportOptions>();
-      CLI::App* rb = app.add_subcommand("rosbag", "A ROS 1 bag of the motor commands and the wheel speeds");
+      CLI::App* rb =
+          app.add_subcommand("rosbag", "A ROS 1 bag of the motor commands and the wheel speeds");
       rb->add_option("BAG", bag->source, "The bag file")->required();
       AddCommonOptions(rb, *bag, 0.5);
-      rb->add_option("--pwm-topic", bag->bag.pwm_topic, "Motor commands (PWM_cmd: PWM_left, PWM_right [us])")
+      rb->add_option("--pwm-topic", bag->bag.pwm_topic,
+                     "Motor commands (PWM_cmd: PWM_left, PWM_right [us])")
           ->capture_default_str();
-      rb->add_option("--wheel-topic", bag->bag.wheel_topic,
-                     "Wheel speeds (sensor_msgs/JointState [rad/s] or nav_msgs/Odometry of the tracks)")
+      rb->add_option(
+            "--wheel-topic", bag->bag.wheel_topic,
+            "Wheel speeds (sensor_msgs/JointState [rad/s] or nav_msgs/Odometry of the tracks)")
           ->capture_default_str();
-      rb->add_option("--state-topic", bag->bag.state_topic, "Firmware state (std_msgs/UInt32), when recorded")
+      rb->add_option("--state-topic", bag->bag.state_topic,
+                     "Firmware state (std_msgs/UInt32), when recorded")
           ->capture_default_str();
-      rb->add_option("--armed-topic", bag->bag.armed_topic, "Firmware armed flag (std_msgs/Bool), when recorded")
+      rb->add_option("--armed-topic", bag->bag.armed_topic,
+                     "Firmware armed flag (std_msgs/Bool), when recorded")
           ->capture_default_str();
-      rb->add_option("--stamps", bag->stamps, "Times from the bag (receive time) or the message headers")
+      rb->add_option("--stamps", bag->stamps,
+                     "Times from the bag (receive time) or the message headers")
           ->capture_default_str()
           ->check(CLI::IsMember({"bag", "header"}));
       rb->add_option("--twin", bag->twin,
-                     "Twin parameter file whose sprocket radius and track width turn Odometry into wheel speeds "
+                     "Twin parameter file whose sprocket radius and track width turn Odometry into "
+                     "wheel speeds "
                      "(default: config/devastator_twin.yaml)");
       rb->footer(
-          "With the firmware's state and armed topics in the bag, an experiment is a stretch armed in\n"
-          "SYS_RUN_AUTO or SYS_RUN_MANUAL; without them every stretch of commands is one. A gap longer\n"
+          "With the firmware's state and armed topics in the bag, an experiment is a stretch armed "
+          "in\n"
+          "SYS_RUN_AUTO or SYS_RUN_MANUAL; without them every stretch of commands is one. A gap "
+          "longer\n"
           "than --max-gap ends it. Rows as for firmware-logs.");
       return [fw, logs, bag, rb]() {
         if (logs->parsed()) return RunFirmwareLogs(*fw);

@@ -1,17 +1,17 @@
 // ugv record: run the thesis's recording protocol on the digital twin, or through
 // a running firmware (--firmware: record_firmware.h).
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <memory>
 
-#include <fmt/format.h>
-
 #include "command.h"
 #include "interrupt.h"
 #include "record_firmware.h"
-#include "ugv/io/signing_key.h"
 #include "ugv/core/error.h"
+#include "ugv/io/signing_key.h"
 #include "ugv/model/twin.h"
 #include "ugv/sim/recording.h"
 #include "ugv/sysid/data/manifest.h"
@@ -46,7 +46,8 @@ int RecordFirmware(const Options& o, const RecordingProtocol& protocol) {
   fo.link.sysid = 255;   // a ground station
   fo.link.compid = 190;  // MAV_COMP_ID_MISSIONPLANNER
   if (!o.key_file.empty()) fo.link.key = io::ReadSigningKeyFile(o.key_file, "--signing-key");
-  fo.wheel_radius_m = LoadTwinParams(o.twin.empty() ? DefaultTwinParamsPath() : o.twin).geometry.wheel_radius_m;
+  fo.wheel_radius_m =
+      LoadTwinParams(o.twin.empty() ? DefaultTwinParamsPath() : o.twin).geometry.wheel_radius_m;
   fo.connect_timeout_s = o.connect_timeout_s;
   InterruptScope interrupt;
   fo.stop = InterruptScope::flag();
@@ -55,19 +56,23 @@ int RecordFirmware(const Options& o, const RecordingProtocol& protocol) {
   if (!r.experiments.empty()) {
     const std::string provenance = fmt::format(
         "protocol:\n  generator: ugv record --firmware\n  seed: {}\n  samples_per_experiment: {}\n"
-        "  constant_estimation: {}\n  constant_validation: {}\n  joystick_estimation: {}\n  joystick_validation: {}\n"
-        "  firmware: {}\n  signed: {}\n  complete: {}\n  max_command_lag_s: {:.4f}\n  late_slots: {}\n"
+        "  constant_estimation: {}\n  constant_validation: {}\n  joystick_estimation: {}\n  "
+        "joystick_validation: {}\n"
+        "  firmware: {}\n  signed: {}\n  complete: {}\n  max_command_lag_s: {:.4f}\n  late_slots: "
+        "{}\n"
         "  max_slot_delay_s: {:.4f}\n  repeated_experiments: {}\n",
-        o.seed, protocol.samples_per_experiment, protocol.constant_estimation, protocol.constant_validation,
-        protocol.joystick_estimation, protocol.joystick_validation, YamlQuoted(o.udp_remote),
-        fo.link.key ? "true" : "false", r.complete ? "true" : "false", r.max_command_lag_s, r.late_slots,
-        r.max_slot_delay_s, r.repeated);
+        o.seed, protocol.samples_per_experiment, protocol.constant_estimation,
+        protocol.constant_validation, protocol.joystick_estimation, protocol.joystick_validation,
+        YamlQuoted(o.udp_remote), fo.link.key ? "true" : "false", r.complete ? "true" : "false",
+        r.max_command_lag_s, r.late_slots, r.max_slot_delay_s, r.repeated);
     WriteFirmwareDataset(o.out, r.experiments, protocol.sample_time_s, provenance, o.force);
   }
-  fmt::print("recorded {} of {} experiments through the firmware into {} (worst command lag {:.1f} ms, {} late "
-             "slots, {} experiments recorded again)\n",
-             r.experiments.size(), plan.size(), r.experiments.empty() ? std::string("nothing") : o.out,
-             1e3 * r.max_command_lag_s, r.late_slots, r.repeated);
+  fmt::print(
+      "recorded {} of {} experiments through the firmware into {} (worst command lag {:.1f} ms, {} "
+      "late "
+      "slots, {} experiments recorded again)\n",
+      r.experiments.size(), plan.size(), r.experiments.empty() ? std::string("nothing") : o.out,
+      1e3 * r.max_command_lag_s, r.late_slots, r.repeated);
   if (r.complete) return kExitOk;
   fmt::print(stderr, "ugv record: stopped: {}{}\n", r.stopped_by,
              r.experiments.empty() ? "" : " (the complete experiments are written)");
@@ -80,47 +85,64 @@ const bool kRegistered = RegisterCommand({
     10,
     [](CLI::App& app) -> RunFn {
       auto o = std::make_shared<Options>();
-      app.add_option("--out", o->out, "Output directory (CSV per experiment + dataset.yaml)")->required();
-      app.add_option("--twin", o->twin, "Twin parameter file (default: config/devastator_twin.yaml)");
-      app.add_option("--seed", o->seed, "Seed for the protocol and the twin's noise")->capture_default_str();
-      app.add_option("--samples", o->samples, "Samples per experiment")->capture_default_str()->check(CLI::Range(10, 1000000));
-      app.add_option("--experiments", o->experiments,
-                     "Counts CE,CV,JE,JV: constant-PWM and joystick experiments for estimation and validation "
-                     "(default 4,1,4,2)");
+      app.add_option("--out", o->out, "Output directory (CSV per experiment + dataset.yaml)")
+          ->required();
+      app.add_option("--twin", o->twin,
+                     "Twin parameter file (default: config/devastator_twin.yaml)");
+      app.add_option("--seed", o->seed, "Seed for the protocol and the twin's noise")
+          ->capture_default_str();
+      app.add_option("--samples", o->samples, "Samples per experiment")
+          ->capture_default_str()
+          ->check(CLI::Range(10, 1000000));
+      app.add_option(
+          "--experiments", o->experiments,
+          "Counts CE,CV,JE,JV: constant-PWM and joystick experiments for estimation and validation "
+          "(default 4,1,4,2)");
       app.add_option("--max-pwm", o->max_pwm_us,
                      "Scale every command into |PWM| <= this (us): the protocol at low PWM")
           ->capture_default_str()
           ->check(CLI::Range(1.0, 20000.0));
       app.add_flag("--force", o->force, "Overwrite an existing dataset in --out");
-      app.add_flag("--firmware", o->firmware,
-                   "Record through a running firmware over MAVLink (real time) instead of the twin");
-      app.add_option("--udp-local", o->udp_local, "With --firmware: HOST:PORT where the telemetry arrives")
+      app.add_flag(
+          "--firmware", o->firmware,
+          "Record through a running firmware over MAVLink (real time) instead of the twin");
+      app.add_option("--udp-local", o->udp_local,
+                     "With --firmware: HOST:PORT where the telemetry arrives")
           ->capture_default_str();
-      app.add_option("--udp-remote", o->udp_remote, "With --firmware: HOST:PORT of the firmware (its --udp-local)")
+      app.add_option("--udp-remote", o->udp_remote,
+                     "With --firmware: HOST:PORT of the firmware (its --udp-local)")
           ->capture_default_str();
-      app.add_option("--signing-key", o->key_file, "With --firmware: file with the 32-byte signing secret (64 hex)");
-      app.add_option("--connect-timeout", o->connect_timeout_s, "With --firmware: seconds to wait for its HEARTBEAT")
+      app.add_option("--signing-key", o->key_file,
+                     "With --firmware: file with the 32-byte signing secret (64 hex)");
+      app.add_option("--connect-timeout", o->connect_timeout_s,
+                     "With --firmware: seconds to wait for its HEARTBEAT")
           ->capture_default_str()
           ->check(CLI::Range(0.1, 3600.0));
       app.footer(
-          "With --firmware the protocol runs in real time (samples x Ts per experiment, plus a stop between\n"
-          "experiments): arm, SYS_RUN_AUTO, PWM commands at Ts, wheel speeds from WHEEL_DISTANCE on the\n"
-          "firmware's clock; Ctrl-C stops, leaves the firmware safe and disarmed and keeps the complete\n"
+          "With --firmware the protocol runs in real time (samples x Ts per experiment, plus a "
+          "stop between\n"
+          "experiments): arm, SYS_RUN_AUTO, PWM commands at Ts, wheel speeds from WHEEL_DISTANCE "
+          "on the\n"
+          "firmware's clock; Ctrl-C stops, leaves the firmware safe and disarmed and keeps the "
+          "complete\n"
           "experiments. The seed selects the same commands as on the twin.");
       return [o]() {
         // Where the dataset goes is checked before the protocol runs.
         if (o->out.empty()) throw InputError("--out: the directory name is empty");
         if (!o->force && std::filesystem::exists(o->out + "/dataset.yaml"))
-          throw InputError(fmt::format("{}/dataset.yaml: a dataset already exists there (pass --force to overwrite)",
-                                       o->out));
+          throw InputError(fmt::format(
+              "{}/dataset.yaml: a dataset already exists there (pass --force to overwrite)",
+              o->out));
         const RecordingProtocol protocol = Protocol(*o);
         if (o->firmware) return RecordFirmware(*o, protocol);
-        const TwinParams params = LoadTwinParams(o->twin.empty() ? DefaultTwinParamsPath() : o->twin);
+        const TwinParams params =
+            LoadTwinParams(o->twin.empty() ? DefaultTwinParamsPath() : o->twin);
         const auto experiments = RunRecordingProtocol(params, o->seed, protocol);
         WriteRecording(o->out, experiments, params, o->seed, protocol, o->force);
         const RoleSplit data = LoadManifestData(o->out + "/dataset.yaml");
-        fmt::print("recorded {} experiments ({} estimation, {} validation) into {}\n", experiments.size(),
-                   data.estimation.experiments().size(), data.validation.experiments().size(), o->out);
+        fmt::print("recorded {} experiments ({} estimation, {} validation) into {}\n",
+                   experiments.size(), data.estimation.experiments().size(),
+                   data.validation.experiments().size(), o->out);
         return 0;
       };
     },

@@ -9,8 +9,8 @@
 #include "command.h"
 #include "sim_options.h"
 #include "ugv/control/controller.h"
-#include "ugv/core/error.h"
 #include "ugv/core/csv.h"
+#include "ugv/core/error.h"
 
 namespace ugv::cli {
 namespace {

@@ -23,13 +23,13 @@
 #include "serial_bridge.h"
 #include "sim_options.h"
 #include "sim_report.h"
+#include "ugv/core/csv.h"
 #include "ugv/core/error.h"
 #include "ugv/io/udp_socket.h"
 #include "ugv/mavlink/link.h"
 #include "ugv/mavlink/system_mode.h"
 #include "ugv/sim/mission.h"
 #include "ugv/sim/simulator.h"
-#include "ugv/core/csv.h"
 
 namespace ugv::cli {
 namespace {

@@ -191,9 +191,9 @@ void TerminalUi::PrintSummary(bool clean) const {
   }
   std::string truth = "no UGV_TRUTH received (firmware started with --no-truth?)";
   if (m.truth) {
-    truth = fmt::format(
-        "drove {:.3f} m ({:+.3f} m forward), final pose ({:.3f}, {:.3f}) m, {:.3f} rad", m.path_m,
-        m.forward_m(), m.last.x_m, m.last.y_m, WrapAngle(m.last.psi_rad));
+    truth =
+        fmt::format("drove {:.3f} m ({:+.3f} m forward), final pose ({:.3f}, {:.3f}) m, {:.3f} rad",
+                    m.path_m, m.forward_m(), m.last.x_m, m.last.y_m, WrapAngle(m.last.psi_rad));
   }
   fmt::print("teleop: {} keys in {:.1f} s, {}; {}, {}{}\n", keys_, duration_s, truth,
              t.armed ? "armed" : "disarmed", t.ModeName(),
@@ -205,12 +205,12 @@ int TerminalUi::Run() {
   status_line_ = terminal_ && ::isatty(STDOUT_FILENO) != 0;
   fmt::print(stderr, "ugv teleop: waiting for the firmware's HEARTBEAT on udp {} (sending to {})\n",
              o_.udp_local, o_.udp_remote);
-  session_.Start(
-      o_.connect_timeout_s,
-      fmt::format("no HEARTBEAT from the firmware within {:.1f} s: is ugv-firmware running and sending to {} "
-                  "(--udp-local), listening on {} (--udp-remote)?",
-                  o_.connect_timeout_s, o_.udp_local, o_.udp_remote),
-      [](const std::string& step) { fmt::print(stderr, "ugv teleop: {}\n", step); });
+  session_.Start(o_.connect_timeout_s,
+                 fmt::format("no HEARTBEAT from the firmware within {:.1f} s: is ugv-firmware "
+                             "running and sending to {} "
+                             "(--udp-local), listening on {} (--udp-remote)?",
+                             o_.connect_timeout_s, o_.udp_local, o_.udp_remote),
+                 [](const std::string& step) { fmt::print(stderr, "ugv teleop: {}\n", step); });
   {
     teleop::RawTerminal raw(STDIN_FILENO);
     Drive();
@@ -239,7 +239,8 @@ const bool kRegistered = RegisterCommand({
           "so the stick is not held: each press moves it one --step and it stays there.\n"
           "On start: waits for the firmware's HEARTBEAT, runs the magnetometer calibration when "
           "the\n"
-          "firmware reports it uncalibrated (the robot turns in place, about 2 s on the twin), arms and selects\n"
+          "firmware reports it uncalibrated (the robot turns in place, about 2 s on the twin), "
+          "arms and selects\n"
           "SYS_RUN_MANUAL. On q, end of input or Ctrl-C: zero stick, SYS_SAFE, disarm.\n"
           "When stdin is not a terminal, its bytes are the keys (scripted input): the same keys "
           "and\n"

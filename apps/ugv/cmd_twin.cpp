@@ -1,9 +1,9 @@
 // ugv twin: drive the digital twin with a constant PWM and report what it does.
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <memory>
-
-#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "command.h"
@@ -28,9 +28,13 @@ const bool kRegistered = RegisterCommand({
     15,
     [](CLI::App& app) -> RunFn {
       auto o = std::make_shared<Options>();
-      app.add_option("--twin", o->twin, "Twin parameter file (default: config/devastator_twin.yaml)");
-      app.add_option("--pwm", o->pwm, "Left,right PWM in us (-20000..20000)")->capture_default_str();
-      app.add_option("--duration", o->duration_s, "Seconds to drive")->capture_default_str()->check(CLI::Range(0.1, 3600.0));
+      app.add_option("--twin", o->twin,
+                     "Twin parameter file (default: config/devastator_twin.yaml)");
+      app.add_option("--pwm", o->pwm, "Left,right PWM in us (-20000..20000)")
+          ->capture_default_str();
+      app.add_option("--duration", o->duration_s, "Seconds to drive")
+          ->capture_default_str()
+          ->check(CLI::Range(0.1, 3600.0));
       app.add_option("--seed", o->seed, "Noise seed")->capture_default_str();
       app.add_flag("--lifted", o->lifted, "No ground contact (bench test of the drive alone)");
       app.add_flag("--json", o->json, "Print one JSON object");
@@ -64,11 +68,15 @@ const bool kRegistered = RegisterCommand({
           fmt::print("{}\n", j.dump());
           return 0;
         }
-        fmt::print("after {:.1f} s at PWM ({}, {}) us{}:\n", t.time_s, pwm[0], pwm[1], p.wheels_lifted ? ", lifted" : "");
-        fmt::print("  wheel speeds   L {:7.3f}  R {:7.3f} rad/s (encoders {:.3f}, {:.3f})\n", t.wheels.left_rad_s,
-                   t.wheels.right_rad_s, s.encoder_speed.left_rad_s, s.encoder_speed.right_rad_s);
-        fmt::print("  body           v {:.3f} m/s  omega {:.3f} rad/s\n", t.twist.v_m_s, t.twist.omega_rad_s);
-        fmt::print("  pose           x {:.3f} m  y {:.3f} m  psi {:.3f} rad\n", t.pose.x_m, t.pose.y_m, t.pose.psi_rad);
+        fmt::print("after {:.1f} s at PWM ({}, {}) us{}:\n", t.time_s, pwm[0], pwm[1],
+                   p.wheels_lifted ? ", lifted" : "");
+        fmt::print("  wheel speeds   L {:7.3f}  R {:7.3f} rad/s (encoders {:.3f}, {:.3f})\n",
+                   t.wheels.left_rad_s, t.wheels.right_rad_s, s.encoder_speed.left_rad_s,
+                   s.encoder_speed.right_rad_s);
+        fmt::print("  body           v {:.3f} m/s  omega {:.3f} rad/s\n", t.twist.v_m_s,
+                   t.twist.omega_rad_s);
+        fmt::print("  pose           x {:.3f} m  y {:.3f} m  psi {:.3f} rad\n", t.pose.x_m,
+                   t.pose.y_m, t.pose.psi_rad);
         fmt::print("  currents       L {:.3f}  R {:.3f} A\n", t.current_left_a, t.current_right_a);
         return 0;
       };

@@ -14,14 +14,14 @@
 #include "command.h"
 #include "data_flags.h"
 #include "sim_report.h"
+#include "ugv/core/csv.h"
 #include "ugv/core/error.h"
 #include "ugv/core/files.h"
-#include "ugv/core/csv.h"
 #include "ugv/sysid/data/data_source.h"
 #include "ugv/sysid/identify.h"
 #include "ugv/sysid/metrics/metrics.h"
-#include "ugv/sysid/model_file.h"
 #include "ugv/sysid/metrics/residuals.h"
+#include "ugv/sysid/model_file.h"
 
 namespace ugv::cli {
 namespace {
@@ -250,8 +250,9 @@ const bool kRegistered = RegisterCommand({
                      "Write comparison and residual plots (PNG, with CSV data) into DIR")
           ->type_name("DIR");
       app.add_flag("--json", o->json, "Print one JSON object with the report on stdout");
-      app.add_flag("--allow-channel-rename", o->allow_channel_rename,
-                   "Accept data channels whose names or units differ from the model's (by position)");
+      app.add_flag(
+          "--allow-channel-rename", o->allow_channel_rename,
+          "Accept data channels whose names or units differ from the model's (by position)");
       app.footer(
           "For a CSV / .mat file, --inputs and --outputs default to the model's channel names; "
           "the data's channels must match the model's in order, name and unit.");

@@ -3,12 +3,11 @@
 // calls RegisterCommand at static-initialisation time, so adding a command
 // touches no shared file.
 
+#include <CLI/CLI.hpp>
 #include <functional>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <CLI/CLI.hpp>
 
 #include "ugv/core/text.h"
 

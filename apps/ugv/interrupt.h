@@ -9,11 +9,13 @@ namespace ugv::cli {
 
 /// Exit statuses of `ugv` (documented once, in docs/cli.md).
 enum ExitCode : int {
-  kExitOk = 0,             ///< the command did what it was asked
-  kExitError = 1,          ///< bad input (file, value, model) or a failure to run; one line on stderr
-  kExitUsage = 2,          ///< the command line itself is wrong (unknown flag, bad value)
-  kExitMissionFailed = 3,  ///< a mission ran but did not reach its goal (`sitl`; `simulate`/`compare` --strict)
-  kExitInterrupted = 128,  ///< + signal number: stopped by SIGINT (130) or SIGTERM (143), partial results kept
+  kExitOk = 0,     ///< the command did what it was asked
+  kExitError = 1,  ///< bad input (file, value, model) or a failure to run; one line on stderr
+  kExitUsage = 2,  ///< the command line itself is wrong (unknown flag, bad value)
+  kExitMissionFailed =
+      3,  ///< a mission ran but did not reach its goal (`sitl`; `simulate`/`compare` --strict)
+  kExitInterrupted =
+      128,  ///< + signal number: stopped by SIGINT (130) or SIGTERM (143), partial results kept
 };
 
 /// While alive, SIGINT and SIGTERM set a flag instead of killing the process

@@ -1,13 +1,13 @@
 // ugv: the command-line entry point. Argument parsing and wiring only.
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
 #include <map>
-
-#include <fmt/format.h>
 
 #include "command.h"
 #include "interrupt.h"
@@ -64,7 +64,8 @@ bool IsNonFiniteNumber(const std::string& text) {
 void RejectNonFiniteValues(const CLI::App& sub) {
   for (const CLI::Option* opt : sub.get_options()) {
     const std::string type = opt->get_type_name();
-    if (type == "TEXT" || type == "DIR" || type.empty() || type.find('|') != std::string::npos) continue;
+    if (type == "TEXT" || type == "DIR" || type.empty() || type.find('|') != std::string::npos)
+      continue;
     for (const std::string& r : opt->results()) {
       if (IsNonFiniteNumber(r))
         throw CLI::ValidationError(opt->get_name(), fmt::format("'{}' is not a finite number", r));
@@ -91,7 +92,8 @@ std::string DescribeParseError(const CLI::ParseError& e) {
     char* end = nullptr;
     std::strtod(value.c_str(), &end);
     if (value.empty() || end != value.c_str() + value.size())
-      what = what.substr(0, at) + "'" + value + "' is not a number (expected " + what.substr(in + mid.size()) + ")";
+      what = what.substr(0, at) + "'" + value + "' is not a number (expected " +
+             what.substr(in + mid.size()) + ")";
   }
   return what;
 }
@@ -103,15 +105,20 @@ int main(int argc, char** argv) {
   std::string controllers;  // as the controller registry lists them
   for (const auto& n : ugv::ControllerNames()) controllers += (controllers.empty() ? "" : "/") + n;
   CLI::App app{
-      "ugv: the toolchain for a DFRobot Devastator tracked robot: record experiments on the digital\n"
-      "twin, identify ARX/NARX plant models, simulate APF guidance with " + controllers + " control,\n"
+      "ugv: the toolchain for a DFRobot Devastator tracked robot: record experiments on the "
+      "digital\n"
+      "twin, identify ARX/NARX plant models, simulate APF guidance with " +
+      controllers +
+      " control,\n"
       "and run the firmware/companion stack in software-in-the-loop."};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("ugv ") + UGV_VERSION);
-  app.footer("Exit status: 0 success, 1 error, 2 bad command line, 3 mission failed, 130/143 "
-             "interrupted (docs/cli.md). 'ugv help COMMAND' = 'ugv COMMAND --help'.");
+  app.footer(
+      "Exit status: 0 success, 1 error, 2 bad command line, 3 mission failed, 130/143 "
+      "interrupted (docs/cli.md). 'ugv help COMMAND' = 'ugv COMMAND --help'.");
   std::vector<Command> commands = Commands();
-  std::stable_sort(commands.begin(), commands.end(), [](const Command& a, const Command& b) { return a.order < b.order; });
+  std::stable_sort(commands.begin(), commands.end(),
+                   [](const Command& a, const Command& b) { return a.order < b.order; });
   std::map<CLI::App*, RunFn> runners;
   std::string names;
   for (const Command& c : commands) {
@@ -129,8 +136,9 @@ int main(int argc, char** argv) {
     }
     args.push_back("--help");
   }
-  const bool known = std::any_of(commands.begin(), commands.end(),
-                                 [&](const Command& c) { return !args.empty() && c.name == args[0]; });
+  const bool known = std::any_of(commands.begin(), commands.end(), [&](const Command& c) {
+    return !args.empty() && c.name == args[0];
+  });
   if (!args.empty() && !args[0].empty() && args[0][0] != '-' && !known) {
     std::fprintf(stderr, "ugv: error: unknown command '%s' (commands: %s; see 'ugv --help')\n",
                  args[0].c_str(), names.c_str());
@@ -158,7 +166,8 @@ int main(int argc, char** argv) {
     for (auto& [sub, run] : runners)
       if (sub->parsed()) command = "ugv " + sub->get_name();
     if (dynamic_cast<const CLI::RequiredError*>(&e) != nullptr && command == "ugv")
-      std::fprintf(stderr, "ugv: error: give a command (commands: %s; see 'ugv --help')\n", names.c_str());
+      std::fprintf(stderr, "ugv: error: give a command (commands: %s; see 'ugv --help')\n",
+                   names.c_str());
     else
       std::fprintf(stderr, "%s: error: %s (see '%s --help')\n", command.c_str(),
                    DescribeParseError(e).c_str(), command.c_str());

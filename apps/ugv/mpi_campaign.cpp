@@ -65,7 +65,8 @@ void MpiCampaign::GatherRuns(std::vector<SimMetrics>& per_run) const {
   constexpr long long kBytes = sizeof(SimMetrics);
   if (static_cast<long long>(n) * kBytes > 0x7fffffffLL)
     throw InputError("too many runs to gather over MPI in one message (at most 2 GiB)");
-  std::vector<int> counts(static_cast<std::size_t>(size_)), offsets(static_cast<std::size_t>(size_));
+  std::vector<int> counts(static_cast<std::size_t>(size_)),
+      offsets(static_cast<std::size_t>(size_));
   for (int r = 0; r < size_; ++r) {
     const WorkShare s{r, size_};
     counts[static_cast<std::size_t>(r)] = static_cast<int>((s.End(n) - s.Begin(n)) * kBytes);

@@ -12,7 +12,8 @@ class ChildProcess {
  public:
   /// Starts `argv` (argv[0] is a path) with stdout and stderr appended to the given files
   /// ("" = inherit). Throws InputError when it cannot start.
-  ChildProcess(const std::vector<std::string>& argv, const std::string& stdout_path, const std::string& stderr_path);
+  ChildProcess(const std::vector<std::string>& argv, const std::string& stdout_path,
+               const std::string& stderr_path);
   ~ChildProcess();  ///< kills the process if it still runs
   ChildProcess(const ChildProcess&) = delete;
   ChildProcess& operator=(const ChildProcess&) = delete;

@@ -1,11 +1,11 @@
 #include "record_firmware.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <optional>
 #include <stdexcept>
-
-#include <fmt/format.h>
 
 #include "command.h"
 #include "ugv/client/firmware_client.h"
@@ -39,9 +39,10 @@ struct SlotTiming {
 // One experiment from rest (see the header comment); nullopt when the recording must
 // stop (out.stopped_by says why).
 template <class Problem>
-std::optional<FirmwareExperiment> RecordOne(client::FirmwareClient& fw, const PlannedExperiment& e, double ts,
-                                            const FirmwareRecordingOptions& o, const Problem& problem,
-                                            FirmwareRecording& out, SlotTiming& timing) {
+std::optional<FirmwareExperiment> RecordOne(client::FirmwareClient& fw, const PlannedExperiment& e,
+                                            double ts, const FirmwareRecordingOptions& o,
+                                            const Problem& problem, FirmwareRecording& out,
+                                            SlotTiming& timing) {
   // From rest: PWM 0 until both sprockets stay slower than the rest speed.
   fw.SendPwm(0.0, 0.0);
   Steady::time_point rest_since{};
@@ -49,10 +50,12 @@ std::optional<FirmwareExperiment> RecordOne(client::FirmwareClient& fw, const Pl
       [&](const client::Telemetry& t) {
         const bool still = t.wheels && std::abs(t.wheels->left_rad_s) < o.rest_speed_rad_s &&
                            std::abs(t.wheels->right_rad_s) < o.rest_speed_rad_s;
-        if (!still) rest_since = {};
-        else if (rest_since == Steady::time_point{}) rest_since = Steady::now();
-        return !problem(t).empty() ||
-               (still && Steady::now() - rest_since >= std::chrono::duration<double>(o.rest_hold_s));
+        if (!still)
+          rest_since = {};
+        else if (rest_since == Steady::time_point{})
+          rest_since = Steady::now();
+        return !problem(t).empty() || (still && Steady::now() - rest_since >=
+                                                    std::chrono::duration<double>(o.rest_hold_s));
       },
       o.rest_timeout_s);
   if (const std::string p = problem(fw.telemetry()); !p.empty()) {
@@ -60,7 +63,8 @@ std::optional<FirmwareExperiment> RecordOne(client::FirmwareClient& fw, const Pl
     return std::nullopt;
   }
   if (!at_rest) {
-    out.stopped_by = fmt::format("{}: the robot did not come to rest within {:.0f} s", e.name, o.rest_timeout_s);
+    out.stopped_by =
+        fmt::format("{}: the robot did not come to rest within {:.0f} s", e.name, o.rest_timeout_s);
     return std::nullopt;
   }
   FirmwareExperiment x;
@@ -98,18 +102,20 @@ std::optional<FirmwareExperiment> RecordOne(client::FirmwareClient& fw, const Pl
         },
         o.telemetry_timeout_s + ts);
     const client::Telemetry t = fw.telemetry();
-    if (std::string p = problem(t); !p.empty() || !t.wheel_distance || t.wheel_distance->time_us < due_us) {
+    if (std::string p = problem(t);
+        !p.empty() || !t.wheel_distance || t.wheel_distance->time_us < due_us) {
       if (p.empty()) p = fmt::format("no WHEEL_DISTANCE for {:.1f} s", o.telemetry_timeout_s + ts);
       out.stopped_by = fmt::format("{} at row {}: {}", e.name, k, p);
       whole = false;
       break;
     }
     const client::WheelDistanceSample now = *t.wheel_distance;
-    const double delay_s = 1e-6 * static_cast<double>(now.time_us - std::min(now.time_us, slot_us(k)));
+    const double delay_s =
+        1e-6 * static_cast<double>(now.time_us - std::min(now.time_us, slot_us(k)));
     timing.worst_s = std::max(timing.worst_s, delay_s);
     bool late = delay_s > o.late_slot_s;
-    out.max_command_lag_s =
-        std::max(out.max_command_lag_s, std::chrono::duration<double>(Steady::now() - now.received).count());
+    out.max_command_lag_s = std::max(
+        out.max_command_lag_s, std::chrono::duration<double>(Steady::now() - now.received).count());
     if (now.time_us > prev.time_us) {
       const double dt = 1e-6 * static_cast<double>(now.time_us - prev.time_us);
       last_l = (now.left_m - prev.left_m) / dt / o.wheel_radius_m;
@@ -144,9 +150,10 @@ RecordingProtocol ProtocolFromFlags(int samples, const std::string& experiments)
   if (experiments.empty()) return p;
   const std::vector<int> n = ParseIntList(experiments, "--experiments");
   if (n.size() != 4 || *std::min_element(n.begin(), n.end()) < 0 || n[0] + n[1] + n[2] + n[3] == 0)
-    throw InputError(fmt::format("--experiments {}: give four counts >= 0 (constant estimation, constant "
-                                 "validation, joystick estimation, joystick validation), not all 0",
-                                 experiments));
+    throw InputError(
+        fmt::format("--experiments {}: give four counts >= 0 (constant estimation, constant "
+                    "validation, joystick estimation, joystick validation), not all 0",
+                    experiments));
   p.constant_estimation = n[0];
   p.constant_validation = n[1];
   p.joystick_estimation = n[2];
@@ -171,9 +178,10 @@ FirmwareRecording RecordThroughFirmware(const std::vector<PlannedExperiment>& pl
   if (!started.ok()) {
     if (started.armed) fw.Stop();
     if (started.failure == "no-link")
-      throw std::runtime_error(fmt::format("{}: is ugv-firmware running, sending to {} (--udp-local) and listening "
-                                           "on {} (--udp-remote)?",
-                                           started.message, o.udp_local, o.udp_remote));
+      throw std::runtime_error(
+          fmt::format("{}: is ugv-firmware running, sending to {} (--udp-local) and listening "
+                      "on {} (--udp-remote)?",
+                      started.message, o.udp_local, o.udp_remote));
     throw std::runtime_error(started.failure + ": " + started.message);
   }
 
@@ -184,7 +192,8 @@ FirmwareRecording RecordThroughFirmware(const std::vector<PlannedExperiment>& pl
     if (t.SecondsSinceMessage() > o.telemetry_timeout_s)
       return fmt::format("link lost: no telemetry for {:.1f} s", t.SecondsSinceMessage());
     if (!t.armed || !t.InMode(mav::SystemMode::kRunAuto))
-      return fmt::format("the firmware left SYS_RUN_AUTO (now {}{}){}", t.ModeName(), t.armed ? "" : ", disarmed",
+      return fmt::format("the firmware left SYS_RUN_AUTO (now {}{}){}", t.ModeName(),
+                         t.armed ? "" : ", disarmed",
                          t.statustext.empty() ? "" : ": " + t.statustext);
     return "";
   };
@@ -197,16 +206,22 @@ FirmwareRecording RecordThroughFirmware(const std::vector<PlannedExperiment>& pl
         stop = true;
         break;
       }
-      const int allowed = static_cast<int>(o.max_late_fraction * static_cast<double>(e.pwm_us.size()));
+      const int allowed =
+          static_cast<int>(o.max_late_fraction * static_cast<double>(e.pwm_us.size()));
       if (timing.late > allowed && attempt < o.max_attempts) {
-        fmt::print(stderr, "ugv record: {}: {} of {} slots late (worst {:.0f} ms after the slot's start): the host "
+        fmt::print(stderr,
+                   "ugv record: {}: {} of {} slots late (worst {:.0f} ms after the slot's start): "
+                   "the host "
                    "fell behind the firmware's clock; recording it again ({} of {})\n",
-                   e.name, timing.late, e.pwm_us.size(), 1e3 * timing.worst_s, attempt + 1, o.max_attempts);
+                   e.name, timing.late, e.pwm_us.size(), 1e3 * timing.worst_s, attempt + 1,
+                   o.max_attempts);
         ++out.repeated;
         continue;
       }
       if (timing.late > allowed)
-        fmt::print(stderr, "ugv record: warning: {}: {} of {} slots late (worst {:.0f} ms), kept after {} attempts\n",
+        fmt::print(stderr,
+                   "ugv record: warning: {}: {} of {} slots late (worst {:.0f} ms), kept after {} "
+                   "attempts\n",
                    e.name, timing.late, e.pwm_us.size(), 1e3 * timing.worst_s, attempt);
       out.late_slots += timing.late;
       out.max_slot_delay_s = std::max(out.max_slot_delay_s, timing.worst_s);
@@ -219,7 +234,8 @@ FirmwareRecording RecordThroughFirmware(const std::vector<PlannedExperiment>& pl
   out.complete = out.experiments.size() == plan.size();
   const client::StopResult stopped = fw.Stop();
   if (!stopped.ok)
-    fmt::print(stderr, "ugv record: warning: the firmware did not confirm SYS_SAFE and disarmed ({}; {})\n",
+    fmt::print(stderr,
+               "ugv record: warning: the firmware did not confirm SYS_SAFE and disarmed ({}; {})\n",
                stopped.safe.reason, stopped.disarm.reason);
   return out;
 }

@@ -25,11 +25,12 @@ RecordingProtocol ProtocolFromFlags(int samples, const std::string& experiments)
 struct FirmwareRecordingOptions {
   std::string udp_local = "127.0.0.1:14550";
   std::string udp_remote = "127.0.0.1:14556";
-  mavlink::LinkConfig link;          ///< this end (a ground station) and its signing key
-  double wheel_radius_m = 0.025;     ///< the firmware's WHEEL_DISTANCE radius
+  mavlink::LinkConfig link;       ///< this end (a ground station) and its signing key
+  double wheel_radius_m = 0.025;  ///< the firmware's WHEEL_DISTANCE radius
   double connect_timeout_s = 10.0;
-  double rest_speed_rad_s = 0.05;    ///< "at rest" between experiments: both sprockets slower than this
-  double rest_hold_s = 1.0;          ///< ... for this long
+  double rest_speed_rad_s =
+      0.05;                  ///< "at rest" between experiments: both sprockets slower than this
+  double rest_hold_s = 1.0;  ///< ... for this long
   double rest_timeout_s = 20.0;
   double telemetry_timeout_s = 1.0;  ///< no telemetry this long = link lost: the recording stops
   /// A slot is late when its WHEEL_DISTANCE sample is stamped more than this after the
@@ -45,19 +46,21 @@ struct FirmwareRecordingOptions {
 
 struct FirmwareRecording {
   std::vector<FirmwareExperiment> experiments;  ///< the complete ones, in order
-  bool complete = false;   ///< every planned experiment was recorded
+  bool complete = false;                        ///< every planned experiment was recorded
   std::string stopped_by;  ///< why not ("interrupted", "link lost at ...", the firmware's failsafe)
   /// Worst delay from the arrival of a slot's WHEEL_DISTANCE to its command going out.
   double max_command_lag_s = 0.0;
-  int late_slots = 0;            ///< in the experiments kept
-  double max_slot_delay_s = 0.0;  ///< worst stamp of a slot's sample after the slot's start (kept experiments)
-  int repeated = 0;              ///< experiments recorded again because too many slots were late
+  int late_slots = 0;  ///< in the experiments kept
+  double max_slot_delay_s =
+      0.0;           ///< worst stamp of a slot's sample after the slot's start (kept experiments)
+  int repeated = 0;  ///< experiments recorded again because too many slots were late
 };
 
 /// Runs `plan` through the firmware. Throws std::runtime_error when the firmware
 /// cannot be started (no link, refused arming, ...); a recording stopped midway
 /// returns what it completed (the firmware is left safe and disarmed).
-FirmwareRecording RecordThroughFirmware(const std::vector<PlannedExperiment>& plan, double sample_time_s,
+FirmwareRecording RecordThroughFirmware(const std::vector<PlannedExperiment>& plan,
+                                        double sample_time_s,
                                         const FirmwareRecordingOptions& options);
 
 }  // namespace ugv::cli

@@ -1,6 +1,7 @@
 #include "serial_bridge.h"
 
 #include <arpa/inet.h>
+#include <fmt/format.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
 #include <poll.h>
@@ -11,14 +12,12 @@
 #include <cerrno>
 #include <chrono>
 
-#include <fmt/format.h>
-
 #include "ugv/core/error.h"
 
 namespace ugv::cli {
 
-SerialBridge::SerialBridge(int tcp_port, const io::SocketAddress& udp_local, const io::SocketAddress& udp_remote,
-                           double connect_timeout_s)
+SerialBridge::SerialBridge(int tcp_port, const io::SocketAddress& udp_local,
+                           const io::SocketAddress& udp_remote, double connect_timeout_s)
     : udp_(udp_local, udp_remote) {
   const auto t0 = std::chrono::steady_clock::now();
   sockaddr_in a{};
@@ -31,9 +30,10 @@ SerialBridge::SerialBridge(int tcp_port, const io::SocketAddress& udp_local, con
     if (::connect(tcp_, reinterpret_cast<const sockaddr*>(&a), sizeof(a)) == 0) break;
     ::close(tcp_);
     tcp_ = -1;
-    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > connect_timeout_s) {
-      RaiseInputError(fmt::format("serial bridge: nothing listens on 127.0.0.1:{} after {:.0f} s", tcp_port,
-                                  connect_timeout_s));
+    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() >
+        connect_timeout_s) {
+      RaiseInputError(fmt::format("serial bridge: nothing listens on 127.0.0.1:{} after {:.0f} s",
+                                  tcp_port, connect_timeout_s));
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
@@ -57,7 +57,8 @@ void SerialBridge::Run() {
       if (n <= 0) break;
       std::size_t off = 0;
       while (off < static_cast<std::size_t>(n)) {
-        const ssize_t w = ::send(tcp_, buf.data() + off, static_cast<std::size_t>(n) - off, MSG_NOSIGNAL);
+        const ssize_t w =
+            ::send(tcp_, buf.data() + off, static_cast<std::size_t>(n) - off, MSG_NOSIGNAL);
         if (w <= 0) return;  // the emulator went away
         off += static_cast<std::size_t>(w);
       }

@@ -19,8 +19,8 @@ class SerialBridge {
   /// Connects to tcp_port on 127.0.0.1 (retrying up to connect_timeout_s);
   /// throws InputError when it cannot. Datagrams arriving at udp_local go to the
   /// stream, stream bytes are sent to udp_remote.
-  SerialBridge(int tcp_port, const io::SocketAddress& udp_local, const io::SocketAddress& udp_remote,
-               double connect_timeout_s);
+  SerialBridge(int tcp_port, const io::SocketAddress& udp_local,
+               const io::SocketAddress& udp_remote, double connect_timeout_s);
   ~SerialBridge();
   SerialBridge(const SerialBridge&) = delete;
   SerialBridge& operator=(const SerialBridge&) = delete;

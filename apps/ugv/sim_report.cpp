@@ -9,12 +9,12 @@
 #include <fstream>
 #include <sstream>
 
+#include "interrupt.h"
+#include "ugv/core/csv.h"
 #include "ugv/core/error.h"
 #include "ugv/core/files.h"
 #include "ugv/core/yaml_io.h"
 #include "ugv/sim/stop_reason.h"
-#include "ugv/core/csv.h"
-#include "interrupt.h"
 
 namespace ugv::cli {
 namespace {
@@ -121,9 +121,7 @@ std::string WriteScene(const std::string& dir, const Mission& m, const std::stri
   return plot;
 }
 
-
-int MissionExitStatus(const std::string& command, const std::vector<SimResult>& runs,
-                      bool strict) {
+int MissionExitStatus(const std::string& command, const std::vector<SimResult>& runs, bool strict) {
   std::fflush(stdout);
   for (const SimResult& r : runs)
     if (r.metrics.termination == Termination::kPlantFault) {
@@ -137,7 +135,8 @@ int MissionExitStatus(const std::string& command, const std::vector<SimResult>& 
   int status = kExitOk;
   for (const SimResult& r : runs)
     if (!r.metrics.success && strict) {
-      std::fprintf(stderr, "ugv %s: mission failed: %s ended '%s' after %.1f s, %.3f m from the goal%s\n",
+      std::fprintf(stderr,
+                   "ugv %s: mission failed: %s ended '%s' after %.1f s, %.3f m from the goal%s\n",
                    command.c_str(), r.controller.c_str(), TerminationName(r.metrics.termination),
                    r.metrics.time_s, r.metrics.final_distance_m,
                    r.metrics.termination == Termination::kStuck

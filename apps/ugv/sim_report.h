@@ -14,8 +14,7 @@ namespace ugv::cli {
 /// The exit status of `simulate` / `compare` after their report (docs/cli.md):
 /// a plant fault is an error (1, the model is broken) with one stderr line; a
 /// run that did not reach its goal is kExitMissionFailed with --strict, else 0.
-int MissionExitStatus(const std::string& command, const std::vector<SimResult>& runs,
-                      bool strict);
+int MissionExitStatus(const std::string& command, const std::vector<SimResult>& runs, bool strict);
 
 /// The `ugv simulate --json` object (keys as documented in docs/simulation.md).
 nlohmann::json MetricsJson(const SimMetrics& m);

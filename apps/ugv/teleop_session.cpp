@@ -1,16 +1,17 @@
 #include "teleop_session.h"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
-
-#include <fmt/format.h>
 
 namespace ugv::cli::teleop {
 namespace mav = ugv::mavlink;
 namespace {
 
-client::FirmwareClientConfig ClientConfig(const mav::LinkConfig& link, const std::atomic<bool>* stop) {
+client::FirmwareClientConfig ClientConfig(const mav::LinkConfig& link,
+                                          const std::atomic<bool>* stop) {
   client::FirmwareClientConfig c;
   c.link = link;
   c.target_system = 1;
@@ -26,13 +27,16 @@ client::FirmwareClientConfig ClientConfig(const mav::LinkConfig& link, const std
 
 double DriveMeasurement::forward_m() const {
   if (!truth) return 0.0;
-  return (last.x_m - start.x_m) * std::cos(start.psi_rad) + (last.y_m - start.y_m) * std::sin(start.psi_rad);
+  return (last.x_m - start.x_m) * std::cos(start.psi_rad) +
+         (last.y_m - start.y_m) * std::sin(start.psi_rad);
 }
 
-TeleopSession::TeleopSession(io::DatagramSocket& socket, const mav::LinkConfig& link, const std::atomic<bool>* stop)
-    : client_(socket, ClientConfig(link, stop), [this](const mav::FrameView&, const mav::Message& m) {
-        if (const auto* t = std::get_if<mav::UgvTruth>(&m)) OnTruth(*t);
-      }) {}
+TeleopSession::TeleopSession(io::DatagramSocket& socket, const mav::LinkConfig& link,
+                             const std::atomic<bool>* stop)
+    : client_(socket, ClientConfig(link, stop),
+              [this](const mav::FrameView&, const mav::Message& m) {
+                if (const auto* t = std::get_if<mav::UgvTruth>(&m)) OnTruth(*t);
+              }) {}
 
 void TeleopSession::OnTruth(const mav::UgvTruth& t) {
   std::lock_guard lock(mutex_);
@@ -67,13 +71,15 @@ void TeleopSession::Start(double connect_timeout_s, const std::string& no_link,
   calibrated_now_ = r.calibrated_here;
   if (r.ok()) return;
   if (r.armed) Stop();  // never leave the robot armed behind a failed start
-  if (r.failure == "interrupted") throw std::runtime_error("interrupted while starting the session");
+  if (r.failure == "interrupted")
+    throw std::runtime_error("interrupted while starting the session");
   if (r.failure == "no-link" && !client_.telemetry().heartbeat) throw std::runtime_error(no_link);
   throw std::runtime_error(r.message);
 }
 
 void TeleopSession::SetStick(Stick s) {
-  client_.SendManualControl(static_cast<std::int16_t>(s.throttle), static_cast<std::int16_t>(s.steer));
+  client_.SendManualControl(static_cast<std::int16_t>(s.throttle),
+                            static_cast<std::int16_t>(s.steer));
 }
 
 void TeleopSession::BeginMeasuring() {
@@ -94,7 +100,8 @@ bool TeleopSession::Stop() {
   }
   if (!r.safe.accepted() && !(r.safe.result && r.in_failure))
     fmt::print(stderr, "ugv teleop: selecting SYS_SAFE failed: {}\n", r.safe.reason);
-  if (!r.disarm.accepted()) fmt::print(stderr, "ugv teleop: disarming failed: {}\n", r.disarm.reason);
+  if (!r.disarm.accepted())
+    fmt::print(stderr, "ugv teleop: disarming failed: {}\n", r.disarm.reason);
   return r.ok;
 }
 

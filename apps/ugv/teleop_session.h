@@ -30,7 +30,8 @@ class TeleopSession {
  public:
   /// MANUAL_CONTROL is repeated every 0.1 s (the stick is held); `stop` is the
   /// Ctrl-C flag that ends waits.
-  TeleopSession(io::DatagramSocket& socket, const mavlink::LinkConfig& link, const std::atomic<bool>* stop);
+  TeleopSession(io::DatagramSocket& socket, const mavlink::LinkConfig& link,
+                const std::atomic<bool>* stop);
 
   /// Heartbeat, magnetometer calibration when needed, arm, SYS_RUN_MANUAL. Throws
   /// std::runtime_error with one line (the firmware's reason when it gave one);
@@ -61,6 +62,8 @@ class TeleopSession {
 };
 
 /// "SYS_SAFE", ... for a HEARTBEAT custom_mode.
-inline std::string StateName(std::uint32_t custom_mode) { return mavlink::CustomModeName(custom_mode); }
+inline std::string StateName(std::uint32_t custom_mode) {
+  return mavlink::CustomModeName(custom_mode);
+}
 
 }  // namespace ugv::cli::teleop

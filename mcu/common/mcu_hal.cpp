@@ -1,9 +1,9 @@
 #include "mcu_hal.h"
 
+#include <fmt/format.h>
+
 #include <cstdio>
 #include <new>
-
-#include <fmt/format.h>
 
 #include "board.h"
 #include "cortex_m.h"
@@ -16,7 +16,9 @@ constexpr std::uint64_t kUnixOriginUs = 1704067200ull * 1000000ull;  // 2024-01-
 }  // namespace
 
 std::int64_t McuClock::MonotonicUs() { return mcu::MonotonicUs(); }
-std::uint64_t McuClock::UnixUs() { return kUnixOriginUs + static_cast<std::uint64_t>(mcu::MonotonicUs()); }
+std::uint64_t McuClock::UnixUs() {
+  return kUnixOriginUs + static_cast<std::uint64_t>(mcu::MonotonicUs());
+}
 void McuClock::SleepUntilUs(std::int64_t t) {
   while (mcu::MonotonicUs() < t) cm::WaitForInterrupt();
 }
@@ -25,14 +27,16 @@ std::vector<firmware::ThreadStat> McuPlatform::Threads() {
   std::vector<firmware::ThreadStat> out;
   const double hz = static_cast<double>(BoardCoreClockHz());
   for (int i = 0; i < scheduler_.count(); ++i) {
-    out.push_back({scheduler_.name(i), i, static_cast<double>(scheduler_.stats(i).total_ticks) / hz});
+    out.push_back(
+        {scheduler_.name(i), i, static_cast<double>(scheduler_.stats(i).total_ticks) / hz});
   }
   return out;
 }
 
 std::string McuPlatform::HardwareInfo() {
   return fmt::format("{}\ncore clock {} MHz\nheap {} bytes in use, {} allocations after start-up\n",
-                     BoardDescription(), BoardCoreClockHz() / 1000000, Heap().in_use_bytes, Heap().allocations);
+                     BoardDescription(), BoardCoreClockHz() / 1000000, Heap().in_use_bytes,
+                     Heap().allocations);
 }
 
 std::uint64_t McuPlatform::ResidentBytes() {
@@ -44,19 +48,23 @@ void PrintTaskStats(const Scheduler& s) {
   auto put = [&line](const fmt::format_to_n_result<char*>& r) {
     BoardConsoleWrite(line, r.size < sizeof(line) ? r.size : sizeof(line));
   };
-  put(fmt::format_to_n(line, sizeof(line), "task-stats core_clock_hz {} uptime_us {}\n", BoardCoreClockHz(),
-                       mcu::MonotonicUs()));
+  put(fmt::format_to_n(line, sizeof(line), "task-stats core_clock_hz {} uptime_us {}\n",
+                       BoardCoreClockHz(), mcu::MonotonicUs()));
   for (int i = 0; i < s.count(); ++i) {
     const TaskStats t = s.stats(i);
     put(fmt::format_to_n(line, sizeof(line),
-                         "task {} {} period_us {} runs {} mean_ticks {} max_ticks {} max_late_us {} late_runs {} max_stack_bytes {} allocations {}\n",
-                         s.name(i), s.foreground(i) ? "foreground" : "background", s.period_us(i), t.runs,
-                         t.runs > 0 ? t.total_ticks / t.runs : 0, t.max_ticks, t.max_late_us, t.late_runs, t.max_stack_bytes,
+                         "task {} {} period_us {} runs {} mean_ticks {} max_ticks {} max_late_us "
+                         "{} late_runs {} max_stack_bytes {} allocations {}\n",
+                         s.name(i), s.foreground(i) ? "foreground" : "background", s.period_us(i),
+                         t.runs, t.runs > 0 ? t.total_ticks / t.runs : 0, t.max_ticks,
+                         t.max_late_us, t.late_runs, t.max_stack_bytes,
                          AllocationsAfterStartup(i)));
   }
 }
 
-void ReportTaskStats(void* scheduler, std::int64_t) { PrintTaskStats(*static_cast<const Scheduler*>(scheduler)); }
+void ReportTaskStats(void* scheduler, std::int64_t) {
+  PrintTaskStats(*static_cast<const Scheduler*>(scheduler));
+}
 
 namespace {
 
@@ -73,8 +81,8 @@ void Logger(void* fw, std::int64_t) { static_cast<firmware::Firmware*>(fw)->Logg
 
 }  // namespace
 
-void RunFirmwareImage(const firmware::Hal& hal, const firmware::FirmwareOptions& options, Scheduler& scheduler,
-                      const ExtraTask* extra, int n_extra) {
+void RunFirmwareImage(const firmware::Hal& hal, const firmware::FirmwareOptions& options,
+                      Scheduler& scheduler, const ExtraTask* extra, int n_extra) {
   for (;;) {
     g_fw = new (g_firmware_storage) firmware::Firmware(hal, options);
     firmware::Firmware& fw = *g_fw;
@@ -82,7 +90,8 @@ void RunFirmwareImage(const firmware::Hal& hal, const firmware::FirmwareOptions&
     const auto spec = fw.tasks();
     scheduler.Clear();
     for (int i = 0; i < n_extra; ++i) {
-      scheduler.Add(extra[i].name, extra[i].period_us, extra[i].priority, extra[i].step, extra[i].context);
+      scheduler.Add(extra[i].name, extra[i].period_us, extra[i].priority, extra[i].step,
+                    extra[i].context);
     }
     // Priorities: the real-time pair in the foreground (the SysTick handler; sensing
     // before actuation within a period), then in the background the link,
@@ -96,10 +105,13 @@ void RunFirmwareImage(const firmware::Hal& hal, const firmware::FirmwareOptions&
     scheduler.Add(spec[firmware::kTaskSend].name, 2000, 30, &Send, &fw);
     scheduler.Add(spec[firmware::kTaskSupervise].name, spec[firmware::kTaskSupervise].period_us, 20,
                   &Periodic<&firmware::Firmware::SuperviseStep>, &fw);
-    if (logging) scheduler.Add(spec[firmware::kTaskLogger].name, spec[firmware::kTaskLogger].period_us, 10, &Logger, &fw);
+    if (logging)
+      scheduler.Add(spec[firmware::kTaskLogger].name, spec[firmware::kTaskLogger].period_us, 10,
+                    &Logger, &fw);
     MarkStartupDone();
     // The scheduler stops when the core requests a stop (a reboot command).
-    scheduler.Run([](void* f) { return static_cast<firmware::Firmware*>(f)->stop_requested(); }, &fw);
+    scheduler.Run([](void* f) { return static_cast<firmware::Firmware*>(f)->stop_requested(); },
+                  &fw);
     fw.Finish();
     std::printf("ugv-firmware: software reset\n");
     fw.~Firmware();

@@ -55,7 +55,8 @@ void ReportTaskStats(void* scheduler, std::int64_t now_us);
 /// Firmware::tasks() (event-driven ones polled every millisecond), the extra
 /// tasks, until a stop; a software reset starts a fresh core in the same
 /// static storage, as a reboot would. Never returns.
-[[noreturn]] void RunFirmwareImage(const firmware::Hal& hal, const firmware::FirmwareOptions& options,
-                                   Scheduler& scheduler, const ExtraTask* extra, int n_extra);
+[[noreturn]] void RunFirmwareImage(const firmware::Hal& hal,
+                                   const firmware::FirmwareOptions& options, Scheduler& scheduler,
+                                   const ExtraTask* extra, int n_extra);
 
 }  // namespace ugv::mcu

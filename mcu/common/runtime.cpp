@@ -170,13 +170,16 @@ std::uint64_t __atomic_exchange_8(volatile void* p, std::uint64_t v, int) {
   UGV_ATOMIC8_END;
   return old;
 }
-bool __atomic_compare_exchange_8(volatile void* p, void* expected, std::uint64_t desired, bool, int, int) {
+bool __atomic_compare_exchange_8(volatile void* p, void* expected, std::uint64_t desired, bool, int,
+                                 int) {
   UGV_ATOMIC8_BEGIN;
   auto* q = static_cast<volatile std::uint64_t*>(p);
   auto* e = static_cast<std::uint64_t*>(expected);
   const bool ok = *q == *e;
-  if (ok) *q = desired;
-  else *e = *q;
+  if (ok)
+    *q = desired;
+  else
+    *e = *q;
   UGV_ATOMIC8_END;
   return ok;
 }

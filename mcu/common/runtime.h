@@ -18,8 +18,8 @@ std::int64_t MonotonicUs();
 std::uint64_t CoreTicks();
 
 struct HeapStats {
-  std::uint32_t allocations = 0;  ///< malloc calls since start-up ended
-  std::uint32_t in_use_bytes = 0; ///< sbrk high-water mark
+  std::uint32_t allocations = 0;   ///< malloc calls since start-up ended
+  std::uint32_t in_use_bytes = 0;  ///< sbrk high-water mark
 };
 /// Ends start-up: allocations from now on are counted, per task (SetHeapTask).
 void MarkStartupDone();

@@ -5,7 +5,8 @@
 
 namespace ugv::mcu {
 
-int Scheduler::Add(const char* name, std::int64_t period_us, int priority, Step step, void* context) {
+int Scheduler::Add(const char* name, std::int64_t period_us, int priority, Step step,
+                   void* context) {
   if (count_ == kMaxTasks) return -1;
   Task& t = tasks_[static_cast<std::size_t>(count_)];
   t = Task{};
@@ -65,14 +66,16 @@ void Scheduler::RunStep(int index, std::int64_t now) {
     volatile std::uint32_t* p = window;
     while (p < sp0 && *p == kPaint) ++p;
     depth = static_cast<std::uint32_t>(sp0 - p) * 4;
-    if (p == window && t.probe_words < 16384) t.probe_words *= 2;  // reached the end: look deeper next time
+    if (p == window && t.probe_words < 16384)
+      t.probe_words *= 2;  // reached the end: look deeper next time
   }
   const std::uint32_t primask = cm::DisableInterrupts();
   if (depth > t.stats.max_stack_bytes) t.stats.max_stack_bytes = depth;
   t.stats.runs++;
   t.stats.total_ticks += dt;
   if (dt > t.stats.max_ticks) t.stats.max_ticks = static_cast<std::uint32_t>(dt);
-  if (late > static_cast<std::int64_t>(t.stats.max_late_us)) t.stats.max_late_us = static_cast<std::uint32_t>(late);
+  if (late > static_cast<std::int64_t>(t.stats.max_late_us))
+    t.stats.max_late_us = static_cast<std::uint32_t>(late);
   if (late > 1000) t.stats.late_runs++;
   cm::RestoreInterrupts(primask);
 }

@@ -11,12 +11,11 @@
 //    priority (ties: the one registered first) to completion, then the loop looks
 //    again; with nothing ready it sleeps (WFI) until the next interrupt.
 // Exception priorities: the UART interrupts 0 preempt everything, then SysTick
-// (the time base keeps counting during a long foreground step), PendSV lowest. Deadlines are absolute (next += period); after an overrun of more than
-// ten periods a task restarts from now instead of catching up.
-// Per task it records the runs, the longest and total step time in core clock
-// ticks (CoreTicks; a background step's time includes the foreground's preemptions),
-// the largest lateness (start of the step after its due time) and its heap
-// allocations after start-up.
+// (the time base keeps counting during a long foreground step), PendSV lowest. Deadlines are
+// absolute (next += period); after an overrun of more than ten periods a task restarts from now
+// instead of catching up. Per task it records the runs, the longest and total step time in core
+// clock ticks (CoreTicks; a background step's time includes the foreground's preemptions), the
+// largest lateness (start of the step after its due time) and its heap allocations after start-up.
 
 #include <array>
 #include <cstdint>
@@ -48,7 +47,9 @@ class Scheduler {
   int count() const { return count_; }
   const char* name(int i) const { return tasks_[static_cast<std::size_t>(i)].name; }
   std::int64_t period_us(int i) const { return tasks_[static_cast<std::size_t>(i)].period_us; }
-  bool foreground(int i) const { return tasks_[static_cast<std::size_t>(i)].priority >= kForegroundPriority; }
+  bool foreground(int i) const {
+    return tasks_[static_cast<std::size_t>(i)].priority >= kForegroundPriority;
+  }
   /// A consistent copy (the foreground may be updating it).
   TaskStats stats(int i) const;
   /// Measures each step's stack depth: before the step the free stack below it is

@@ -18,9 +18,11 @@ void __libc_init_array();
   cm::Reg(cm::kScbCpacr) |= 0xFu << 20;  // CP10, CP11 full access: the FPU
   asm volatile("dsb\n isb");
   std::memcpy(&__data_start, &__data_load,
-              static_cast<std::size_t>(reinterpret_cast<char*>(&__data_end) - reinterpret_cast<char*>(&__data_start)));
+              static_cast<std::size_t>(reinterpret_cast<char*>(&__data_end) -
+                                       reinterpret_cast<char*>(&__data_start)));
   std::memset(&__bss_start, 0,
-              static_cast<std::size_t>(reinterpret_cast<char*>(&__bss_end) - reinterpret_cast<char*>(&__bss_start)));
+              static_cast<std::size_t>(reinterpret_cast<char*>(&__bss_end) -
+                                       reinterpret_cast<char*>(&__bss_start)));
   __libc_init_array();
   main();
   for (;;) cm::WaitForInterrupt();
@@ -45,17 +47,19 @@ void Irq33_Handler() __attribute__((weak, alias("Default_Handler")));  // K64F U
 using Handler = void (*)();
 // 16 core vectors + 48 device interrupts (enough for both boards' UARTs).
 __attribute__((section(".isr_vector"), used)) const Handler g_vectors[16 + 48] = {
-    reinterpret_cast<Handler>(&__stack_top), Reset_Handler, Default_Handler /*NMI*/, HardFault_Handler,
-    Default_Handler /*MemManage*/, Default_Handler /*BusFault*/, Default_Handler /*UsageFault*/, nullptr,
-    nullptr, nullptr, nullptr, Default_Handler /*SVCall*/, Default_Handler /*DebugMon*/, nullptr,
-    PendSV_Handler, SysTick_Handler,
+    reinterpret_cast<Handler>(&__stack_top), Reset_Handler, Default_Handler /*NMI*/,
+    HardFault_Handler, Default_Handler /*MemManage*/, Default_Handler /*BusFault*/,
+    Default_Handler /*UsageFault*/, nullptr, nullptr, nullptr, nullptr, Default_Handler /*SVCall*/,
+    Default_Handler /*DebugMon*/, nullptr, PendSV_Handler, SysTick_Handler,
     // IRQ 0..47
-    Irq0_Handler, Irq1_Handler, Irq2_Handler, Irq3_Handler, Irq4_Handler, Irq5_Handler, Default_Handler,
-    Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
-    Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
-    Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
-    Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
-    Irq31_Handler, Default_Handler, Irq33_Handler, Default_Handler, Default_Handler, Default_Handler,
-    Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
-    Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler};
+    Irq0_Handler, Irq1_Handler, Irq2_Handler, Irq3_Handler, Irq4_Handler, Irq5_Handler,
+    Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
+    Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
+    Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
+    Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
+    Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
+    Irq31_Handler, Default_Handler, Irq33_Handler, Default_Handler, Default_Handler,
+    Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
+    Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
+    Default_Handler, Default_Handler};
 }

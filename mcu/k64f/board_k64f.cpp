@@ -6,8 +6,8 @@
 // hardware. Register definitions: mk64f12.h.
 
 #include <cmath>
-#include <numbers>
 #include <cstdio>
+#include <numbers>
 
 #include "../common/board.h"
 #include "../common/cortex_m.h"
@@ -36,25 +36,27 @@ void PinMux(std::uintptr_t port, int pin, std::uint32_t alt) { R32(Pcr(port, pin
 
 // --- Clocks: FEI -> FBE -> PBE -> PEE (§25.5.3.1), 50 MHz / 20 * 48 = 120 MHz. ---
 void InitClocks() {
-  R32(kSimClkdiv1) = (0u << 28) | (1u << 24) | (1u << 20) | (4u << 16);  // core 120, bus 60, FlexBus 60, flash 24
-  R8(kMcgC2) = 0x00;                                          // external reference clock (the PHY's 50 MHz)
-  R8(kMcgC1) = (2u << 6) | (7u << 3);                          // CLKS = external, FRDIV = 1536
-  while ((R8(kMcgS) & 0x10) != 0) {                           // IREFST: FLL reference is external
+  R32(kSimClkdiv1) =
+      (0u << 28) | (1u << 24) | (1u << 20) | (4u << 16);  // core 120, bus 60, FlexBus 60, flash 24
+  R8(kMcgC2) = 0x00;                   // external reference clock (the PHY's 50 MHz)
+  R8(kMcgC1) = (2u << 6) | (7u << 3);  // CLKS = external, FRDIV = 1536
+  while ((R8(kMcgS) & 0x10) != 0) {    // IREFST: FLL reference is external
   }
-  while (((R8(kMcgS) >> 2) & 0x3) != 2) {                     // CLKST: external clock selected
+  while (((R8(kMcgS) >> 2) & 0x3) != 2) {  // CLKST: external clock selected
   }
-  R8(kMcgC5) = 19;                                            // PRDIV0: /20 = 2.5 MHz
-  R8(kMcgC6) = 0x40 | 24;                                     // PLLS, VDIV0: x48 = 120 MHz
-  while ((R8(kMcgS) & 0x20) == 0) {                           // PLLST
+  R8(kMcgC5) = 19;                   // PRDIV0: /20 = 2.5 MHz
+  R8(kMcgC6) = 0x40 | 24;            // PLLS, VDIV0: x48 = 120 MHz
+  while ((R8(kMcgS) & 0x20) == 0) {  // PLLST
   }
-  while ((R8(kMcgS) & 0x40) == 0) {                           // LOCK0
+  while ((R8(kMcgS) & 0x40) == 0) {  // LOCK0
   }
-  R8(kMcgC1) = (0u << 6) | (7u << 3);                          // CLKS = PLL
+  R8(kMcgC1) = (0u << 6) | (7u << 3);  // CLKS = PLL
   while (((R8(kMcgS) >> 2) & 0x3) != 3) {
   }
 }
 
-// --- UART0 on PTB16 (RX) / PTB17 (TX), ALT3, 460800 baud from the 120 MHz core clock (§52.4.3). ---
+// --- UART0 on PTB16 (RX) / PTB17 (TX), ALT3, 460800 baud from the 120 MHz core clock (§52.4.3).
+// ---
 class K64fUart final : public UartPort {
  public:
   void Init() {
@@ -108,7 +110,8 @@ class FtmPwm final : public firmware::PwmOut {
   static void Side(int ch, int dir_pin, double pwm_us) {
     const double duty = std::fmin(1.0, std::fabs(pwm_us) / 20000.0);
     R32(kGpioC + (pwm_us < 0 ? 0x8 : 0x4)) = 1u << dir_pin;  // PCOR / PSOR
-    R32(kFtm0 + 0x10 + 8 * static_cast<std::uintptr_t>(ch)) = static_cast<std::uint32_t>(duty * (kMod + 1));
+    R32(kFtm0 + 0x10 + 8 * static_cast<std::uintptr_t>(ch)) =
+        static_cast<std::uint32_t>(duty * (kMod + 1));
   }
 };
 
@@ -132,12 +135,17 @@ class FtmEncoders final : public firmware::Encoders {
     const std::int64_t now = mcu::MonotonicUs();
     for (int i = 0; i < 2; ++i) {
       const auto cnt = static_cast<std::uint16_t>(R32((i == 0 ? kFtm1 : kFtm2) + 0x04));
-      counts_[i] += static_cast<std::int16_t>(static_cast<std::uint16_t>(cnt - last_[i]));  // 16-bit wrap
+      counts_[i] +=
+          static_cast<std::int16_t>(static_cast<std::uint16_t>(cnt - last_[i]));  // 16-bit wrap
       last_[i] = cnt;
     }
     const double dt = last_us_ > 0 ? static_cast<double>(now - last_us_) * 1e-6 : 0.0;
-    out.left_rad_s = dt > 0 ? static_cast<double>(counts_[0] - prev_[0]) * 2 * std::numbers::pi / kCountsPerRev / dt : 0.0;
-    out.right_rad_s = dt > 0 ? static_cast<double>(counts_[1] - prev_[1]) * 2 * std::numbers::pi / kCountsPerRev / dt : 0.0;
+    out.left_rad_s = dt > 0 ? static_cast<double>(counts_[0] - prev_[0]) * 2 * std::numbers::pi /
+                                  kCountsPerRev / dt
+                            : 0.0;
+    out.right_rad_s = dt > 0 ? static_cast<double>(counts_[1] - prev_[1]) * 2 * std::numbers::pi /
+                                   kCountsPerRev / dt
+                             : 0.0;
     prev_[0] = counts_[0];
     prev_[1] = counts_[1];
     last_us_ = now;
@@ -168,13 +176,14 @@ class I2c0 {
     R8(kI2c0 + 2) |= 0x04;  // RSTA
     if (!Byte(static_cast<std::uint8_t>(addr << 1 | 1))) return Stop(false);
     R8(kI2c0 + 2) &= static_cast<std::uint8_t>(~0x10);  // receive
-    if (n == 1) R8(kI2c0 + 2) |= 0x08;                    // TXAK on the last byte
-    const std::uint8_t dummy = R8(kI2c0 + 4);             // a dummy read starts the transfer
+    if (n == 1) R8(kI2c0 + 2) |= 0x08;                  // TXAK on the last byte
+    const std::uint8_t dummy = R8(kI2c0 + 4);           // a dummy read starts the transfer
     (void)dummy;
     for (int i = 0; i < n; ++i) {
       if (!Wait()) return Stop(false);
       if (i == n - 2) R8(kI2c0 + 2) |= 0x08;
-      if (i == n - 1) R8(kI2c0 + 2) &= static_cast<std::uint8_t>(~0x20);  // STOP before the last read
+      if (i == n - 1)
+        R8(kI2c0 + 2) &= static_cast<std::uint8_t>(~0x20);  // STOP before the last read
       out[i] = R8(kI2c0 + 4);
     }
     R8(kI2c0 + 2) &= static_cast<std::uint8_t>(~0x08);
@@ -218,8 +227,9 @@ std::int16_t Be16(const std::uint8_t* p) { return static_cast<std::int16_t>(p[0]
 class I2cImu final : public firmware::Imu {
  public:
   bool Init() {
-    return g_i2c.Write(kFxos, 0x2A, 0x00) && g_i2c.Write(kFxos, 0x5B, 0x1F) && g_i2c.Write(kFxos, 0x5C, 0x20) &&
-           g_i2c.Write(kFxos, 0x0E, 0x00) && g_i2c.Write(kFxos, 0x2A, 0x0D) &&  // 200 Hz hybrid, active
+    return g_i2c.Write(kFxos, 0x2A, 0x00) && g_i2c.Write(kFxos, 0x5B, 0x1F) &&
+           g_i2c.Write(kFxos, 0x5C, 0x20) && g_i2c.Write(kFxos, 0x0E, 0x00) &&
+           g_i2c.Write(kFxos, 0x2A, 0x0D) &&  // 200 Hz hybrid, active
            g_i2c.Write(kMpu, 0x6B, 0x00) && g_i2c.Write(kMpu, 0x1B, 0x08);
   }
   bool Read(firmware::ImuReading& out) override {
@@ -264,7 +274,8 @@ const char* BoardDescription() { return "NXP FRDM-K64F (MK64FN1M0VLL12, Cortex-M
 
 extern "C" void Irq31_Handler() {
   using namespace ugv::mcu::k64f;
-  while (R8(kUart0 + 0x4) & 0x20) ugv::mcu::g_socket.PushFromIsr(R8(kUart0 + 0x7));  // RDRF: S1 then D
+  while (R8(kUart0 + 0x4) & 0x20)
+    ugv::mcu::g_socket.PushFromIsr(R8(kUart0 + 0x7));  // RDRF: S1 then D
 }
 
 namespace {

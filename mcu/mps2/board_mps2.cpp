@@ -11,7 +11,8 @@ namespace {
 // CMSDK APB UART registers (DDI 0479C §4.3.2): DATA, STATE (bit0 TX full, bit1 RX
 // full), CTRL (bit0 TX enable, bit1 RX enable, bit3 RX interrupt enable),
 // INTSTATUS/INTCLEAR (bit1 RX), BAUDDIV (>= 16).
-constexpr std::uintptr_t kData = 0x00, kState = 0x04, kCtrl = 0x08, kIntClear = 0x0C, kBaudDiv = 0x10;
+constexpr std::uintptr_t kData = 0x00, kState = 0x04, kCtrl = 0x08, kIntClear = 0x0C,
+                         kBaudDiv = 0x10;
 constexpr std::uint32_t kSysClkHz = 25000000;  // AN386: 25 MHz FPGA system clock
 constexpr std::uintptr_t kUart0 = 0x40004000;
 constexpr int kUart0RxIrq = 0;  // AN386 interrupt map: UART0 RX 0, TX 1
@@ -47,7 +48,8 @@ void CmsdkUart::WriteBlocking(const std::uint8_t* data, std::size_t len) {
 
 void CmsdkUart::ServiceRx(UartDatagramSocket& sink) {
   cm::Reg(base_ + kIntClear) = 0x2;
-  while (cm::Reg(base_ + kState) & 0x2) sink.PushFromIsr(static_cast<std::uint8_t>(cm::Reg(base_ + kData)));
+  while (cm::Reg(base_ + kState) & 0x2)
+    sink.PushFromIsr(static_cast<std::uint8_t>(cm::Reg(base_ + kData)));
 }
 
 CmsdkUart& MavlinkUart() {
@@ -81,7 +83,8 @@ void BoardConsoleWrite(const char* text, std::size_t len) {
 }
 
 void BoardExit(int code) {
-  mps2::Semihost(kSysExit, reinterpret_cast<const void*>(code == 0 ? kAdpStoppedApplicationExit : kAdpStoppedRunTimeError));
+  mps2::Semihost(kSysExit, reinterpret_cast<const void*>(code == 0 ? kAdpStoppedApplicationExit
+                                                                   : kAdpStoppedRunTimeError));
   for (;;) {
   }
 }
@@ -91,4 +94,6 @@ const char* BoardDescription() { return "ARM MPS2 AN386 (Cortex-M4F), emulated b
 }  // namespace ugv::mcu
 
 extern "C" void Irq1_Handler() { ugv::mcu::cm::Reg(0x40004000 + 0x0C) = 0x1; }  // UART0 TX: clear
-extern "C" void Irq0_Handler() { ugv::mcu::mps2::MavlinkUart().ServiceRx(ugv::mcu::mps2::MavlinkSocket()); }
+extern "C" void Irq0_Handler() {
+  ugv::mcu::mps2::MavlinkUart().ServiceRx(ugv::mcu::mps2::MavlinkSocket());
+}

@@ -23,7 +23,8 @@ namespace {
 using namespace ugv;
 
 // Semihosting operations (ARM IHI 0098 §6).
-constexpr int kSysOpen = 0x01, kSysClose = 0x02, kSysRead = 0x06, kSysFlen = 0x0C, kSysGetCmdline = 0x15;
+constexpr int kSysOpen = 0x01, kSysClose = 0x02, kSysRead = 0x06, kSysFlen = 0x0C,
+              kSysGetCmdline = 0x15;
 constexpr int kOpenReadBinary = 1;  // "rb"
 constexpr long kMaxStream = 2L * 1024 * 1024;
 
@@ -48,7 +49,8 @@ int main() {
   if (mcu::mps2::Semihost(kSysGetCmdline, &cmd) != 0) Fail("no semihosting command line", "");
   cmdline[cmd.length] = '\0';
   const char* path = std::strchr(cmdline, ' ');
-  if (path == nullptr || path[1] == '\0') Fail("usage: -semihosting-config ...,arg=lockstep,arg=STREAM; got: ", cmdline);
+  if (path == nullptr || path[1] == '\0')
+    Fail("usage: -semihosting-config ...,arg=lockstep,arg=STREAM; got: ", cmdline);
   ++path;
 
   struct {
@@ -73,11 +75,13 @@ int main() {
   firmware::LockstepHooks hooks;
   hooks.started = &Started;
   hooks.allocations = &Allocations;
-  const firmware::LockstepResult r = firmware::RunLockstep(
-      std::span<const std::uint8_t>(bytes, static_cast<std::size_t>(size)), &Write, nullptr, &hooks);
+  const firmware::LockstepResult r =
+      firmware::RunLockstep(std::span<const std::uint8_t>(bytes, static_cast<std::size_t>(size)),
+                            &Write, nullptr, &hooks);
   if (!r.ok) {
-    std::printf("ugv-lockstep (mps2-an386): %s: %.*s at byte %u\n", path, static_cast<int>(r.error.size()),
-                r.error.data(), static_cast<unsigned>(r.error_offset));
+    std::printf("ugv-lockstep (mps2-an386): %s: %.*s at byte %u\n", path,
+                static_cast<int>(r.error.size()), r.error.data(),
+                static_cast<unsigned>(r.error_offset));
     std::fflush(stdout);
     mcu::BoardExit(1);
   }

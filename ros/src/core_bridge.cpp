@@ -1,9 +1,8 @@
 // C++20 side of the seam (see core_bridge.h): direct calls of the core.
 #include "core_bridge.h"
 
-#include <cmath>
-
 #include <Eigen/Dense>
+#include <cmath>
 
 #include "ugv/control/controller.h"
 #include "ugv/core/angles.h"
@@ -45,7 +44,8 @@ MissionInfo LoadMission(const std::string& name_or_path) {
   i.goal_tolerance_m = m.goal_tolerance_m;
   i.sample_time_s = m.sample_time_s;
   i.timeout_s = m.timeout_s;
-  for (const ugv::Obstacle& o : m.obstacles) i.obstacles.push_back({o.position_m.x, o.position_m.y, o.radius_m});
+  for (const ugv::Obstacle& o : m.obstacles)
+    i.obstacles.push_back({o.position_m.x, o.position_m.y, o.radius_m});
   return i;
 }
 
@@ -65,7 +65,8 @@ Guidance::Guidance(const std::string& mission, const std::string& settings_file)
     : impl_(std::make_unique<Impl>()) {
   impl_->mission = Translate([&] {
     ugv::Mission m = ugv::ResolveMission(mission);
-    if (!settings_file.empty()) m = ugv::ApplyGncSettings(m, ugv::LoadGncSettings(settings_file), settings_file);
+    if (!settings_file.empty())
+      m = ugv::ApplyGncSettings(m, ugv::LoadGncSettings(settings_file), settings_file);
     return m;
   });
   impl_->goal = impl_->mission.goal_m;
@@ -75,11 +76,12 @@ Guidance::~Guidance() = default;
 Guidance::Reference Guidance::Compute(const Pose& pose, double time_s) {
   const ugv::Pose2 q = ToCore(pose);
   ugv::StuckState next;
-  const ugv::StuckVerdict verdict =
-      ugv::StuckStep(impl_->mission.stuck, impl_->stuck, time_s, (q.Position() - impl_->goal).Norm(), &next);
+  const ugv::StuckVerdict verdict = ugv::StuckStep(impl_->mission.stuck, impl_->stuck, time_s,
+                                                   (q.Position() - impl_->goal).Norm(), &next);
   impl_->stuck = next;
   const bool escaping = verdict == ugv::StuckVerdict::kEscaping;
-  const ugv::ApfReference r = ugv::ComputeApf(impl_->mission.apf, q, impl_->goal, impl_->mission.obstacles, escaping);
+  const ugv::ApfReference r =
+      ugv::ComputeApf(impl_->mission.apf, q, impl_->goal, impl_->mission.obstacles, escaping);
   return {r.v_ref_m_s, r.psi_ref_rad, verdict == ugv::StuckVerdict::kStuck, escaping};
 }
 void Guidance::SetGoal(double x_m, double y_m) { impl_->goal = {x_m, y_m}; }
@@ -91,7 +93,8 @@ struct Controller::Impl {
   std::unique_ptr<ugv::Controller> c;
 };
 
-Controller::Controller(const std::string& name, const std::map<std::string, double>& settings, double sample_time_s)
+Controller::Controller(const std::string& name, const std::map<std::string, double>& settings,
+                       double sample_time_s)
     : impl_(std::make_unique<Impl>()) {
   impl_->c = Translate([&] { return ugv::MakeController(name, settings, sample_time_s); });
 }
@@ -117,8 +120,9 @@ struct Filter::Impl {
 };
 
 Filter::Filter(const std::string& config)
-    : impl_(std::make_unique<Impl>(
-          Translate([&] { return ugv::LoadEkfParams(config.empty() ? ugv::DefaultEkfParamsPath() : config); }))) {}
+    : impl_(std::make_unique<Impl>(Translate([&] {
+        return ugv::LoadEkfParams(config.empty() ? ugv::DefaultEkfParamsPath() : config);
+      }))) {}
 Filter::~Filter() = default;
 
 void Filter::Reset(const Pose& start, double time_s) { impl_->ekf.Reset(ToCore(start), time_s); }
@@ -127,7 +131,8 @@ bool Filter::PredictTo(double time_s) {
   impl_->ekf.PredictTo(time_s);
   return impl_->ekf.stats().late_measurements == late;
 }
-std::string Filter::CorrectTwist(double v_m_s, double omega_rad_s, const std::array<double, 4>& cov) {
+std::string Filter::CorrectTwist(double v_m_s, double omega_rad_s,
+                                 const std::array<double, 4>& cov) {
   ugv::TwistMeasurement z;
   z.twist = {v_m_s, omega_rad_s};
   z.covariance << cov[0], cov[1], cov[2], cov[3];
@@ -151,22 +156,26 @@ Filter::Estimate Filter::Output() const {
 }
 std::string Filter::StatsLine() const {
   const ugv::EkfStats& s = impl_->ekf.stats();
-  return "accepted " + std::to_string(s.accepted) + ", gated " + std::to_string(s.gated) + ", non-finite " +
-         std::to_string(s.non_finite) + ", bad variance " + std::to_string(s.bad_variance) + ", late " +
-         std::to_string(s.late_measurements);
+  return "accepted " + std::to_string(s.accepted) + ", gated " + std::to_string(s.gated) +
+         ", non-finite " + std::to_string(s.non_finite) + ", bad variance " +
+         std::to_string(s.bad_variance) + ", late " + std::to_string(s.late_measurements);
 }
 
 // ---- WheelOdometer ------------------------------------------------------------
 struct WheelOdometer::Impl {
-  explicit Impl(ugv::EkfParams p, const ugv::Pose2& start) : ekf(std::move(p)), odometry(ekf.geometry, start) {}
+  explicit Impl(ugv::EkfParams p, const ugv::Pose2& start)
+      : ekf(std::move(p)), odometry(ekf.geometry, start) {}
   ugv::EkfParams ekf;
   ugv::Odometry odometry;
 };
 
 WheelOdometer::WheelOdometer(const std::string& ekf_config, const Pose& start)
-    : impl_(std::make_unique<Impl>(
-          Translate([&] { return ugv::LoadEkfParams(ekf_config.empty() ? ugv::DefaultEkfParamsPath() : ekf_config); }),
-          ToCore(start))) {}
+    : impl_(std::make_unique<Impl>(Translate([&] {
+                                     return ugv::LoadEkfParams(ekf_config.empty()
+                                                                   ? ugv::DefaultEkfParamsPath()
+                                                                   : ekf_config);
+                                   }),
+                                   ToCore(start))) {}
 WheelOdometer::~WheelOdometer() = default;
 void WheelOdometer::Reset(const Pose& start) { impl_->odometry.Reset(ToCore(start)); }
 
@@ -182,20 +191,24 @@ WheelOdometer::Output WheelOdometer::Update(double left_rad_s, double right_rad_
   const double r = impl_->ekf.geometry.wheel_radius_m, b = impl_->ekf.geometry.track_width_m;
   Eigen::Matrix2d J;
   J << r / 2, r / 2, -r / b, r / b;
-  const Eigen::Matrix2d cov = J * Eigen::Vector2d(z.left_var_rad2_s2, z.right_var_rad2_s2).asDiagonal() * J.transpose();
+  const Eigen::Matrix2d cov =
+      J * Eigen::Vector2d(z.left_var_rad2_s2, z.right_var_rad2_s2).asDiagonal() * J.transpose();
   o.twist_cov = {cov(0, 0), cov(0, 1), cov(1, 0), cov(1, 1)};
   return o;
 }
 
 SensorVariances EkfSensorVariances(const std::string& ekf_config) {
-  const ugv::EkfParams p =
-      Translate([&] { return ugv::LoadEkfParams(ekf_config.empty() ? ugv::DefaultEkfParamsPath() : ekf_config); });
-  return {p.sensors.gyro_rad_s * p.sensors.gyro_rad_s, p.sensors.heading_rad * p.sensors.heading_rad};
+  const ugv::EkfParams p = Translate([&] {
+    return ugv::LoadEkfParams(ekf_config.empty() ? ugv::DefaultEkfParamsPath() : ekf_config);
+  });
+  return {p.sensors.gyro_rad_s * p.sensors.gyro_rad_s,
+          p.sensors.heading_rad * p.sensors.heading_rad};
 }
 
 double TwinWheelRadius(const std::string& twin_config) {
   return Translate([&] {
-    return ugv::LoadTwinParams(twin_config.empty() ? ugv::DefaultTwinParamsPath() : twin_config).geometry.wheel_radius_m;
+    return ugv::LoadTwinParams(twin_config.empty() ? ugv::DefaultTwinParamsPath() : twin_config)
+        .geometry.wheel_radius_m;
   });
 }
 
@@ -230,10 +243,12 @@ Plant::Plant(const Config& c) : impl_(std::make_unique<Impl>()) {
     impl_->ts = c.sample_time_s > 0.0 ? c.sample_time_s : mission.sample_time_s;
     impl_->spec = ugv::ResolvePlantSpec(c.source);
     if (!c.twin_config.empty()) impl_->spec.twin = ugv::LoadTwinParams(c.twin_config);
-    impl_->ekf = ugv::LoadEkfParams(c.ekf_config.empty() ? ugv::DefaultEkfParamsPath() : c.ekf_config);
+    impl_->ekf =
+        ugv::LoadEkfParams(c.ekf_config.empty() ? ugv::DefaultEkfParamsPath() : c.ekf_config);
     const auto seed = static_cast<std::uint64_t>(c.seed);
     impl_->rng = ugv::Rng(seed ^ 0x9e3779b97f4a7c15ULL);
-    impl_->plant = ugv::MakePlant(impl_->spec, ugv::UncertaintySample{}, seed, impl_->ts, mission.start);
+    impl_->plant =
+        ugv::MakePlant(impl_->spec, ugv::UncertaintySample{}, seed, impl_->ts, mission.start);
     impl_->twin = dynamic_cast<const ugv::TwinPlant*>(impl_->plant.get());
     impl_->truth = mission.start;
     impl_->odometry = std::make_unique<WheelOdometer>(c.ekf_config, FromCore(mission.start));
@@ -279,6 +294,8 @@ Plant::Sample Plant::Step(double pwm_left_us, double pwm_right_us) {
   return s;
 }
 double Plant::sample_time_s() const { return impl_->ts; }
-std::string Plant::Describe() const { return impl_->spec.IsTwin() ? "digital twin" : impl_->plant->Describe(); }
+std::string Plant::Describe() const {
+  return impl_->spec.IsTwin() ? "digital twin" : impl_->plant->Describe();
+}
 
 }  // namespace ugv_bridge

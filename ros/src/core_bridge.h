@@ -38,7 +38,8 @@ struct Obstacle {
 struct MissionInfo {
   std::string name;
   Pose start;
-  double goal_x_m = 0.0, goal_y_m = 0.0, goal_tolerance_m = 0.1, sample_time_s = 0.1, timeout_s = 60.0;
+  double goal_x_m = 0.0, goal_y_m = 0.0, goal_tolerance_m = 0.1, sample_time_s = 0.1,
+         timeout_s = 60.0;
   std::vector<Obstacle> obstacles;
 };
 MissionInfo LoadMission(const std::string& name_or_path);
@@ -74,11 +75,12 @@ class Guidance {
 /// A controller by name: ugv::MakeController + Controller::Compute.
 class Controller {
  public:
-  Controller(const std::string& name, const std::map<std::string, double>& settings, double sample_time_s);
+  Controller(const std::string& name, const std::map<std::string, double>& settings,
+             double sample_time_s);
   ~Controller();
   struct Input {
     Pose pose;
-    double v_m_s = 0.0, omega_rad_s = 0.0;         ///< body-frame twist
+    double v_m_s = 0.0, omega_rad_s = 0.0;          ///< body-frame twist
     double vx_world_m_s = 0.0, vy_world_m_s = 0.0;  ///< world-frame velocity
     double v_ref_m_s = 0.0, psi_ref_rad = 0.0;
   };
@@ -103,7 +105,8 @@ class Filter {
   /// Predicts to time_s; returns false for a late (earlier) time.
   bool PredictTo(double time_s);
   /// Each returns the correction status name ("accepted", "gated", "non-finite", "bad-variance").
-  std::string CorrectTwist(double v_m_s, double omega_rad_s, const std::array<double, 4>& cov_v_omega);
+  std::string CorrectTwist(double v_m_s, double omega_rad_s,
+                           const std::array<double, 4>& cov_v_omega);
   std::string CorrectGyro(double yaw_rate_rad_s, double var);
   std::string CorrectHeading(double heading_rad, double var);
   struct Estimate {
@@ -160,16 +163,16 @@ double TwinWheelRadius(const std::string& twin_config);
 class Plant {
  public:
   struct Config {
-    std::string source = "twin";  ///< "twin" or a model file
-    std::string twin_config;      ///< empty: config/devastator_twin.yaml
-    std::string ekf_config;       ///< effective geometry and sensor sigmas; empty: config/ekf.yaml
-    std::string mission = "real"; ///< start pose and sample time
-    double sample_time_s = 0.0;   ///< <= 0: the mission's
+    std::string source = "twin";   ///< "twin" or a model file
+    std::string twin_config;       ///< empty: config/devastator_twin.yaml
+    std::string ekf_config;        ///< effective geometry and sensor sigmas; empty: config/ekf.yaml
+    std::string mission = "real";  ///< start pose and sample time
+    double sample_time_s = 0.0;    ///< <= 0: the mission's
     int seed = 1;
   };
   struct Sample {
     double wheel_left_rad_s = 0.0, wheel_right_rad_s = 0.0;
-    Pose odom_pose;                      ///< wheel odometry (effective geometry)
+    Pose odom_pose;  ///< wheel odometry (effective geometry)
     double odom_v_m_s = 0.0, odom_omega_rad_s = 0.0;
     std::array<double, 4> odom_twist_cov{};  ///< (v, omega) 2x2 row-major
     double gyro_rad_s = 0.0, gyro_var = 0.0;

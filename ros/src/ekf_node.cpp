@@ -14,9 +14,9 @@
 // ~publish_tf (true).
 // Each message predicts the filter to its stamp first; a message stamped before
 // the filter time is applied at the filter time and counted.
+#include <geometry_msgs/TransformStamped.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
-#include <geometry_msgs/TransformStamped.h>
 #include <sensor_msgs/Imu.h>
 #include <tf2_ros/transform_broadcaster.h>
 
@@ -28,7 +28,8 @@ namespace {
 class EkfNode {
  public:
   EkfNode() : pnh_("~"), ekf_(ugv_ros::Param<std::string>(pnh_, "config", "")) {
-    if (pnh_.hasParam("mission")) start_ = ugv_bridge::LoadMission(ugv_ros::Param<std::string>(pnh_, "mission", "")).start;
+    if (pnh_.hasParam("mission"))
+      start_ = ugv_bridge::LoadMission(ugv_ros::Param<std::string>(pnh_, "mission", "")).start;
     start_.x_m = ugv_ros::NumberParam(pnh_, "x0", start_.x_m);
     start_.y_m = ugv_ros::NumberParam(pnh_, "y0", start_.y_m);
     start_.psi_rad = ugv_ros::NumberParam(pnh_, "psi0", start_.psi_rad);
@@ -40,8 +41,8 @@ class EkfNode {
     pub_ = nh_.advertise<nav_msgs::Odometry>("odometry/filtered", 10);
     wheel_sub_ = nh_.subscribe("wheel_odom", 20, &EkfNode::OnWheels, this);
     imu_sub_ = nh_.subscribe("imu/data", 20, &EkfNode::OnImu, this);
-    ROS_INFO("ekf_node: start (%.3f, %.3f, %.3f), heading %s, gyro %s, tf %s", start_.x_m, start_.y_m, start_.psi_rad,
-             use_heading_ ? "on" : "off", use_gyro_ ? "on" : "off",
+    ROS_INFO("ekf_node: start (%.3f, %.3f, %.3f), heading %s, gyro %s, tf %s", start_.x_m,
+             start_.y_m, start_.psi_rad, use_heading_ ? "on" : "off", use_gyro_ ? "on" : "off",
              publish_tf_ ? (world_frame_ + " -> " + base_frame_).c_str() : "off");
   }
 
@@ -58,7 +59,8 @@ class EkfNode {
   void OnWheels(const nav_msgs::Odometry& m) {
     Advance(m.header.stamp);
     const auto& c = m.twist.covariance;
-    Report("wheel odometry", ekf_.CorrectTwist(m.twist.twist.linear.x, m.twist.twist.angular.z, {c[0], c[5], c[30], c[35]}));
+    Report("wheel odometry", ekf_.CorrectTwist(m.twist.twist.linear.x, m.twist.twist.angular.z,
+                                               {c[0], c[5], c[30], c[35]}));
     const ugv_bridge::Filter::Estimate e = ekf_.Output();
     nav_msgs::Odometry out;
     out.header.stamp = m.header.stamp;
@@ -89,12 +91,14 @@ class EkfNode {
     if (use_gyro_ && m.angular_velocity_covariance[0] != -1.0)
       Report("gyro", ekf_.CorrectGyro(m.angular_velocity.z, m.angular_velocity_covariance[8]));
     if (use_heading_ && m.orientation_covariance[0] != -1.0)
-      Report("heading", ekf_.CorrectHeading(ugv_ros::QuaternionToYaw(m.orientation), m.orientation_covariance[8]));
+      Report("heading", ekf_.CorrectHeading(ugv_ros::QuaternionToYaw(m.orientation),
+                                            m.orientation_covariance[8]));
   }
 
   void Report(const char* what, const std::string& status) {
     if (status != "accepted")
-      ROS_WARN_THROTTLE(2.0, "ekf_node: %s measurement %s; totals: %s", what, status.c_str(), ekf_.StatsLine().c_str());
+      ROS_WARN_THROTTLE(2.0, "ekf_node: %s measurement %s; totals: %s", what, status.c_str(),
+                        ekf_.StatsLine().c_str());
   }
 
   ros::NodeHandle nh_, pnh_;

@@ -22,14 +22,18 @@ std::uint8_t Byte(int v, const char* what) {
   return static_cast<std::uint8_t>(v);
 }
 
-int ResultCode(const client::CommandResult& r) { return r.result ? static_cast<int>(*r.result) : kFwNoAck; }
+int ResultCode(const client::CommandResult& r) {
+  return r.result ? static_cast<int>(*r.result) : kFwNoAck;
+}
 
 client::FirmwareClientConfig ClientConfig(const FirmwareLinkConfig& c) {
   client::FirmwareClientConfig cc;
   cc.link.sysid = Byte(c.sysid, "sysid");
   cc.link.compid = Byte(c.compid, "compid");
-  if (!c.signing_key_file.empty()) cc.link.key = ugv::io::ReadSigningKeyFile(c.signing_key_file, "signing_key_file");
-  if (c.require_signing && !cc.link.key) throw LinkError("require_signing needs a signing key file");
+  if (!c.signing_key_file.empty())
+    cc.link.key = ugv::io::ReadSigningKeyFile(c.signing_key_file, "signing_key_file");
+  if (c.require_signing && !cc.link.key)
+    throw LinkError("require_signing needs a signing key file");
   cc.link.require_signing = c.require_signing;
   cc.target_system = Byte(c.target_system, "target_system");
   cc.target_component = Byte(c.target_component, "target_component");
@@ -49,7 +53,8 @@ client::FirmwareClientConfig ClientConfig(const FirmwareLinkConfig& c) {
 std::string FwStateName(std::uint32_t m) { return mav::CustomModeName(m); }
 
 std::string FwResultName(int r) {
-  return client::ResultName(r < 0 ? std::nullopt : std::optional<std::uint8_t>(static_cast<std::uint8_t>(r)));
+  return client::ResultName(r < 0 ? std::nullopt
+                                  : std::optional<std::uint8_t>(static_cast<std::uint8_t>(r)));
 }
 
 // ---- FirmwareSession ----------------------------------------------------------
@@ -57,10 +62,12 @@ struct FirmwareSession::Impl {
   Impl(const FirmwareLinkConfig& c, client::FirmwareClientConfig cc, TelemetrySink* s)
       : socket(Address(c.udp_local, "udp_local"), Address(c.udp_remote, "udp_remote"), "udp_local"),
         sink(s),
-        client(socket, std::move(cc), [this](const mav::FrameView&, const mav::Message& m) { Handle(m); },
-               [this](std::uint8_t severity, const std::string& text) {
-                 if (sink) sink->OnStatusText(severity, text);
-               }) {}
+        client(
+            socket, std::move(cc),
+            [this](const mav::FrameView&, const mav::Message& m) { Handle(m); },
+            [this](std::uint8_t severity, const std::string& text) {
+              if (sink) sink->OnStatusText(severity, text);
+            }) {}
 
   static ugv::io::SocketAddress Address(const std::string& text, const char* what) {
     return ugv::io::ParseSocketAddress(text, what);
@@ -70,7 +77,8 @@ struct FirmwareSession::Impl {
   void Handle(const mav::Message& m) {
     if (!sink) return;
     if (const auto* hb = std::get_if<mav::Heartbeat>(&m)) {
-      sink->OnHeartbeat({hb->custom_mode, hb->base_mode, (hb->base_mode & mav::kModeFlagSafetyArmed) != 0});
+      sink->OnHeartbeat(
+          {hb->custom_mode, hb->base_mode, (hb->base_mode & mav::kModeFlagSafetyArmed) != 0});
     } else if (const auto* imu = std::get_if<mav::HighresImu>(&m)) {
       FwImu o;
       o.time_us = imu->time_usec;
@@ -81,13 +89,14 @@ struct FirmwareSession::Impl {
       }
       sink->OnImu(o);
     } else if (const auto* wd = std::get_if<mav::WheelDistance>(&m)) {
-      if (wd->count >= 2) sink->OnWheelDistance({wd->time_usec, wd->distance_m[0], wd->distance_m[1]});
+      if (wd->count >= 2)
+        sink->OnWheelDistance({wd->time_usec, wd->distance_m[0], wd->distance_m[1]});
     } else if (const auto* mh = std::get_if<mav::UgvMagHeading>(&m)) {
       const bool cal = mh->calibrated != 0 && std::isfinite(mh->heading_rad);
       sink->OnMagHeading({mh->time_usec, static_cast<double>(mh->heading_rad), cal});
     } else if (const auto* t = std::get_if<mav::UgvTruth>(&m)) {
-      sink->OnTruth({t->time_usec, t->x_m, t->y_m, t->psi_rad, t->v_m_s, t->omega_rad_s, t->omega_left_rad_s,
-                     t->omega_right_rad_s});
+      sink->OnTruth({t->time_usec, t->x_m, t->y_m, t->psi_rad, t->v_m_s, t->omega_rad_s,
+                     t->omega_left_rad_s, t->omega_right_rad_s});
     }
   }
 
@@ -156,13 +165,15 @@ struct MissionFrame::Impl {
 };
 
 MissionFrame::MissionFrame(const Pose2d& start, std::optional<double> psi_north_rad)
-    : impl_(std::make_unique<Impl>(Impl{client::MissionFrame({start.x_m, start.y_m, start.psi_rad}, psi_north_rad)})) {}
+    : impl_(std::make_unique<Impl>(
+          Impl{client::MissionFrame({start.x_m, start.y_m, start.psi_rad}, psi_north_rad)})) {}
 MissionFrame::~MissionFrame() = default;
 
 void MissionFrame::Anchor(const std::optional<Pose2d>& truth_now, double heading_now_rad) {
-  impl_->frame.Anchor(truth_now ? std::optional<ugv::Pose2>({truth_now->x_m, truth_now->y_m, truth_now->psi_rad})
-                                : std::nullopt,
-                      heading_now_rad);
+  impl_->frame.Anchor(
+      truth_now ? std::optional<ugv::Pose2>({truth_now->x_m, truth_now->y_m, truth_now->psi_rad})
+                : std::nullopt,
+      heading_now_rad);
 }
 
 MissionFrame::Pose2d MissionFrame::Truth(const Pose2d& p) const {

@@ -38,7 +38,7 @@ struct FirmwareLinkConfig {
   int target_system = 1, target_component = 1;  ///< the firmware
   double keepalive_period_s = 0.2;
   double command_timeout_s = 0.5;
-  const std::atomic<bool>* stop = nullptr;      ///< ends the start sequence's waits
+  const std::atomic<bool>* stop = nullptr;  ///< ends the start sequence's waits
 };
 
 // Telemetry as plain values. time_us: the firmware's time since boot.
@@ -87,9 +87,9 @@ std::string FwStateName(std::uint32_t custom_mode);
 std::string FwResultName(int result);
 
 struct FwStartOptions {
-  double connect_timeout_s = 30.0;      ///< for the first HEARTBEAT and UGV_MAG_HEADING
+  double connect_timeout_s = 30.0;  ///< for the first HEARTBEAT and UGV_MAG_HEADING
   double calibration_timeout_s = 60.0;
-  double settle_time_s = 1.0;           ///< after the calibration turn
+  double settle_time_s = 1.0;  ///< after the calibration turn
   /// After arming, before the auto mode: anchor the mission frame here (the keep-alive
   /// with PWM 0 is already on).
   std::function<void()> on_armed;
@@ -97,7 +97,8 @@ struct FwStartOptions {
 };
 struct FwStartResult {
   bool ok = false;
-  std::string failure;  ///< "no-link", "calibration-failed", "arming-refused", "mode-refused", "interrupted"
+  std::string failure;  ///< "no-link", "calibration-failed", "arming-refused", "mode-refused",
+                        ///< "interrupted"
   std::string message;  ///< the reason (the firmware's STATUSTEXT when it gave one)
   bool calibrated_here = false;
 };

@@ -49,8 +49,8 @@
 
 #include "core_bridge.h"
 #include "firmware_link.h"
-#include "ugv/client/wheel_speed.h"
 #include "ros_util.h"
+#include "ugv/client/wheel_speed.h"
 #include "ugv_ros/PWM_cmd.h"
 
 namespace {
@@ -184,14 +184,14 @@ class BridgeNode final : public ugv_bridge::TelemetrySink {
     }
     const ugv_bridge::FwStopResult r = session_->Stop(0.3, 2);
     const ugv_bridge::LinkCounters c = session_->counters();
-    std::fprintf(stderr,
-                 "mavlink_bridge_node: stop: PWM 0, safe mode %s, disarm %s; frames accepted %llu, "
-                 "sent %llu, bad "
-                 "checksum %llu\n",
-                 ugv_bridge::FwResultName(r.safe).c_str(), ugv_bridge::FwResultName(r.disarm).c_str(),
-                 static_cast<unsigned long long>(c.accepted),
-                 static_cast<unsigned long long>(c.sent),
-                 static_cast<unsigned long long>(c.bad_checksum));
+    std::fprintf(
+        stderr,
+        "mavlink_bridge_node: stop: PWM 0, safe mode %s, disarm %s; frames accepted %llu, "
+        "sent %llu, bad "
+        "checksum %llu\n",
+        ugv_bridge::FwResultName(r.safe).c_str(), ugv_bridge::FwResultName(r.disarm).c_str(),
+        static_cast<unsigned long long>(c.accepted), static_cast<unsigned long long>(c.sent),
+        static_cast<unsigned long long>(c.bad_checksum));
   }
 
   /// The node's own shutdown (the session's threads stop before ROS goes away).

@@ -11,13 +11,13 @@
 //        (sensor_msgs/MagneticField, raw, twin only), ground_truth (nav_msgs/Odometry)
 // Parameters: ~plant (twin | model file), ~twin_config, ~ekf_config, ~mission,
 // ~sample_time, ~seed, ~command_topic, ~command_timeout.
-#include <cmath>
-
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 #include <sensor_msgs/Imu.h>
 #include <sensor_msgs/JointState.h>
 #include <sensor_msgs/MagneticField.h>
+
+#include <cmath>
 
 #include "core_bridge.h"
 #include "ros_util.h"
@@ -25,7 +25,8 @@
 
 namespace {
 
-constexpr double kUnusedVariance = 1e-9;  // 2-D: z / roll / pitch rows (robot_localization two_d_mode)
+constexpr double kUnusedVariance =
+    1e-9;  // 2-D: z / roll / pitch rows (robot_localization two_d_mode)
 
 ugv_bridge::Plant::Config ReadConfig(const ros::NodeHandle& pnh) {
   ugv_bridge::Plant::Config c;
@@ -47,7 +48,8 @@ class PlantNode {
     joint_pub_ = nh_.advertise<sensor_msgs::JointState>("wheel_speeds", 10);
     truth_pub_ = nh_.advertise<nav_msgs::Odometry>("ground_truth", 10);
     mag_pub_ = nh_.advertise<sensor_msgs::MagneticField>("mag", 10);
-    cmd_sub_ = nh_.subscribe(ugv_ros::Param<std::string>(pnh_, "command_topic", "SMC_cmd"), 10, &PlantNode::OnCommand, this);
+    cmd_sub_ = nh_.subscribe(ugv_ros::Param<std::string>(pnh_, "command_topic", "SMC_cmd"), 10,
+                             &PlantNode::OnCommand, this);
     ROS_INFO("plant_node: %s, Ts %.3f s", plant_.Describe().c_str(), plant_.sample_time_s());
   }
 
@@ -72,8 +74,10 @@ class PlantNode {
   }
 
   void Step(const ros::Time& now) {
-    const bool fresh = !command_time_.isZero() && (now - command_time_).toSec() <= command_timeout_s_;
-    const ugv_bridge::Plant::Sample s = plant_.Step(fresh ? pwm_left_ : 0.0, fresh ? pwm_right_ : 0.0);
+    const bool fresh =
+        !command_time_.isZero() && (now - command_time_).toSec() <= command_timeout_s_;
+    const ugv_bridge::Plant::Sample s =
+        plant_.Step(fresh ? pwm_left_ : 0.0, fresh ? pwm_right_ : 0.0);
 
     sensor_msgs::JointState js;
     js.header.stamp = now;

@@ -1,11 +1,11 @@
 #pragma once
 // ROS-side helpers (C++17): message <-> plain-value conversions and strict
 // parameter reading. Shared by the nodes and the rostest nodes.
-#include <cmath>
-#include <string>
-
 #include <geometry_msgs/Pose.h>
 #include <ros/ros.h>
+
+#include <cmath>
+#include <string>
 
 #include "core_bridge.h"
 
@@ -41,7 +41,8 @@ template <typename T>
 T Param(const ros::NodeHandle& pnh, const std::string& name, const T& fallback) {
   if (!pnh.hasParam(name)) return fallback;
   T value;
-  if (!pnh.getParam(name, value)) throw ugv_bridge::Error(pnh.getNamespace() + "/" + name + ": parameter has the wrong type");
+  if (!pnh.getParam(name, value))
+    throw ugv_bridge::Error(pnh.getNamespace() + "/" + name + ": parameter has the wrong type");
   return value;
 }
 

@@ -11,11 +11,6 @@
 // with its arrival time and feeds it to the synchroniser as PoseStamped. The
 // listing receives the goal but never uses it; here ~stop_at_goal (default
 // true) sends zero PWM once the odometry is within ~goal_tolerance of it.
-#include <cmath>
-#include <map>
-#include <memory>
-
-#include <boost/bind/bind.hpp>
 #include <geometry_msgs/Pose.h>
 #include <geometry_msgs/PoseStamped.h>
 #include <message_filters/subscriber.h>
@@ -24,6 +19,11 @@
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 
+#include <boost/bind/bind.hpp>
+#include <cmath>
+#include <map>
+#include <memory>
+
 #include "core_bridge.h"
 #include "ros_util.h"
 #include "ugv_ros/APF_cmd.h"
@@ -31,8 +31,8 @@
 
 namespace {
 
-using Policy =
-    message_filters::sync_policies::ApproximateTime<ugv_ros::APF_cmd, nav_msgs::Odometry, geometry_msgs::PoseStamped>;
+using Policy = message_filters::sync_policies::ApproximateTime<ugv_ros::APF_cmd, nav_msgs::Odometry,
+                                                               geometry_msgs::PoseStamped>;
 
 class SmcNode {
  public:
@@ -47,12 +47,14 @@ class SmcNode {
       if (!pnh_.hasParam("controller"))
         name = f.controller;
       else if (name != f.controller)
-        throw ugv_bridge::Error(pnh_.getNamespace() + "/settings: " + settings_file + " is for controller '" +
-                                f.controller + "', ~controller is '" + name + "'");
+        throw ugv_bridge::Error(pnh_.getNamespace() + "/settings: " + settings_file +
+                                " is for controller '" + f.controller + "', ~controller is '" +
+                                name + "'");
       settings = f.controller_settings;
     } else if (pnh_.hasParam("settings") && !pnh_.getParam("settings", settings)) {
-      throw ugv_bridge::Error(pnh_.getNamespace() +
-                              "/settings: expected a dictionary of numbers or a settings file (ugv tune)");
+      throw ugv_bridge::Error(
+          pnh_.getNamespace() +
+          "/settings: expected a dictionary of numbers or a settings file (ugv tune)");
     }
     controller_ = std::make_unique<ugv_bridge::Controller>(name, settings, ts);
     stop_at_goal_ = ugv_ros::Param<bool>(pnh_, "stop_at_goal", true);
@@ -63,13 +65,14 @@ class SmcNode {
     pub_ = nh_.advertise<ugv_ros::PWM_cmd>("SMC_cmd", 10);
     apf_sub_.subscribe(nh_, "APF_output", static_cast<std::uint32_t>(queue));
     odom_sub_.subscribe(nh_, "odometry/filtered", static_cast<std::uint32_t>(queue));
-    sync_ = std::make_unique<message_filters::Synchronizer<Policy>>(Policy(static_cast<std::uint32_t>(queue)), apf_sub_,
-                                                                     odom_sub_);
+    sync_ = std::make_unique<message_filters::Synchronizer<Policy>>(
+        Policy(static_cast<std::uint32_t>(queue)), apf_sub_, odom_sub_);
     sync_->getPolicy()->setMaxIntervalDuration(ros::Duration(slop));
-    sync_->registerCallback(boost::bind(&SmcNode::OnSet, this, boost::placeholders::_1, boost::placeholders::_2,
-                                        boost::placeholders::_3));
+    sync_->registerCallback(boost::bind(&SmcNode::OnSet, this, boost::placeholders::_1,
+                                        boost::placeholders::_2, boost::placeholders::_3));
     goal_sub_ = nh_.subscribe("goal", static_cast<std::uint32_t>(queue), &SmcNode::OnGoal, this);
-    ROS_INFO("smc_node: controller '%s', Ts %.3f s, slop %.2f s", controller_->name().c_str(), ts, slop);
+    ROS_INFO("smc_node: controller '%s', Ts %.3f s, slop %.2f s", controller_->name().c_str(), ts,
+             slop);
   }
 
  private:

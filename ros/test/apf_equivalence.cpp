@@ -1,14 +1,14 @@
 // apf_node publishes, for each odometry message, the core APF's references for
 // that pose, and the mission's goal.
-#include <cmath>
-#include <map>
-#include <mutex>
-#include <vector>
-
 #include <geometry_msgs/Pose.h>
 #include <gtest/gtest.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
+
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <vector>
 
 #include "core_expected.h"
 #include "ros_util.h"
@@ -24,17 +24,23 @@ TEST(ApfNode, ReferencesEqualCoreApf) {
   std::mutex mu;
   std::vector<ugv_ros::APF_cmd> refs;
   std::vector<geometry_msgs::Pose> goals;
-  ros::Subscriber sub = nh.subscribe<ugv_ros::APF_cmd>("APF_output", 100, [&](const ugv_ros::APF_cmd::ConstPtr& m) {
-    std::lock_guard<std::mutex> lock(mu);
-    refs.push_back(*m);
-  });
-  ros::Subscriber gsub = nh.subscribe<geometry_msgs::Pose>("goal", 100, [&](const geometry_msgs::Pose::ConstPtr& m) {
-    std::lock_guard<std::mutex> lock(mu);
-    goals.push_back(*m);
-  });
+  ros::Subscriber sub =
+      nh.subscribe<ugv_ros::APF_cmd>("APF_output", 100, [&](const ugv_ros::APF_cmd::ConstPtr& m) {
+        std::lock_guard<std::mutex> lock(mu);
+        refs.push_back(*m);
+      });
+  ros::Subscriber gsub =
+      nh.subscribe<geometry_msgs::Pose>("goal", 100, [&](const geometry_msgs::Pose::ConstPtr& m) {
+        std::lock_guard<std::mutex> lock(mu);
+        goals.push_back(*m);
+      });
   ros::Publisher odom = nh.advertise<nav_msgs::Odometry>("odometry/filtered", 10);
   ASSERT_TRUE(ugv_ros::test::WaitFor(
-      [&] { return odom.getNumSubscribers() > 0 && sub.getNumPublishers() > 0 && gsub.getNumPublishers() > 0; }, 20.0));
+      [&] {
+        return odom.getNumSubscribers() > 0 && sub.getNumPublishers() > 0 &&
+               gsub.getNumPublishers() > 0;
+      },
+      20.0));
 
   // Poses along the obstacle field, including close passes where the repulsion dominates.
   constexpr int kPoses = 50;
@@ -42,7 +48,8 @@ TEST(ApfNode, ReferencesEqualCoreApf) {
   const ros::Time t0 = ros::Time::now();
   for (int k = 0; k < kPoses; ++k) {
     const double s = k / static_cast<double>(kPoses - 1);
-    const ugv_bridge::Pose pose{6.0 * s, 3.0 * s + 0.4 * std::sin(7.0 * s), ugv_bridge::WrapAngle(0.5 + 4.0 * s)};
+    const ugv_bridge::Pose pose{6.0 * s, 3.0 * s + 0.4 * std::sin(7.0 * s),
+                                ugv_bridge::WrapAngle(0.5 + 4.0 * s)};
     const ros::Time stamp = t0 + ros::Duration(0.1 * k);
     sent[stamp.toSec()] = pose;
     nav_msgs::Odometry o;
@@ -51,7 +58,12 @@ TEST(ApfNode, ReferencesEqualCoreApf) {
     odom.publish(o);
     ros::WallDuration(0.02).sleep();
   }
-  ASSERT_TRUE(ugv_ros::test::WaitFor([&] { std::lock_guard<std::mutex> lock(mu); return refs.size() >= kPoses; }, 5.0));
+  ASSERT_TRUE(ugv_ros::test::WaitFor(
+      [&] {
+        std::lock_guard<std::mutex> lock(mu);
+        return refs.size() >= kPoses;
+      },
+      5.0));
 
   std::lock_guard<std::mutex> lock(mu);
   ASSERT_EQ(refs.size(), static_cast<std::size_t>(kPoses));

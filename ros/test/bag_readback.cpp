@@ -2,16 +2,16 @@
 // mission topics read back with the project's message types, and which `ugv import
 // rosbag` turns into an identification dataset (the commands and wheel speeds of
 // the recorded stretch, one experiment).
-#include <cmath>
-#include <cstdio>
-#include <cstdlib>
-#include <fstream>
-
 #include <gtest/gtest.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
 
 #include "ros_util.h"
 #include "test_util.h"
@@ -27,7 +27,8 @@ TEST(Bag, RecordedMissionReadsBack) {
   const std::string path = ugv_ros::Param<std::string>(pnh, "bag", "");
   ASSERT_FALSE(path.empty());
   // rosbag record writes PATH.active and renames it to PATH when it closes (--duration).
-  ASSERT_TRUE(ugv_ros::test::WaitFor([&] { return FileExists(path) && !FileExists(path + ".active"); }, 40.0))
+  ASSERT_TRUE(ugv_ros::test::WaitFor(
+      [&] { return FileExists(path) && !FileExists(path + ".active"); }, 40.0))
       << "bag " << path << " was not closed";
   rosbag::Bag bag(path, rosbag::bagmode::Read);
   int apf = 0, pwm = 0, odom = 0;
@@ -56,18 +57,21 @@ TEST(Bag, RecordedMissionReadsBack) {
   EXPECT_GE(apf, 20);
   EXPECT_GE(pwm, 20);
   EXPECT_GE(odom, 20);
-  std::printf("bag %s: %d APF_output, %d SMC_cmd, %d odometry/filtered\n", path.c_str(), apf, pwm, odom);
+  std::printf("bag %s: %d APF_output, %d SMC_cmd, %d odometry/filtered\n", path.c_str(), apf, pwm,
+              odom);
 
   const std::string ugv = ugv_ros::Param<std::string>(pnh, "ugv", "");
   ASSERT_TRUE(FileExists(ugv)) << "no ugv executable at '" << ugv << "'";
   const std::string out = path + ".dataset";
-  const std::string cmd = ugv + " import rosbag " + path + " --out " + out + " --force --min-duration 1 --validation-every 0";
+  const std::string cmd = ugv + " import rosbag " + path + " --out " + out +
+                          " --force --min-duration 1 --validation-every 0";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   std::ifstream csv(out + "/bag_01.csv");
   ASSERT_TRUE(csv.good()) << "no experiment bag_01 in " << out;
   std::string line;
   std::getline(csv, line);
-  EXPECT_EQ(line, "time_s,pwm_left_us,pwm_right_us,omega_left_rad_s,omega_right_rad_s,firmware_time_s");
+  EXPECT_EQ(line,
+            "time_s,pwm_left_us,pwm_right_us,omega_left_rad_s,omega_right_rad_s,firmware_time_s");
   int rows = 0, moving = 0;
   while (std::getline(csv, line)) {
     ++rows;

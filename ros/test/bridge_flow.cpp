@@ -12,11 +12,10 @@
 #include <ros/network.h>
 #include <ros/ros.h>
 #include <sensor_msgs/Imu.h>
+#include <signal.h>
 #include <std_msgs/Bool.h>
 #include <std_msgs/UInt32.h>
 #include <xmlrpcpp/XmlRpcClient.h>
-
-#include <signal.h>
 
 #include <cmath>
 #include <fstream>
@@ -161,8 +160,8 @@ int BridgePid() {
   XmlRpc::XmlRpcClient client(host.c_str(), static_cast<int>(port), "/");
   XmlRpc::XmlRpcValue a, r;
   a[0] = ros::this_node::getName();
-  if (!client.execute("getPid", a, r) || r.getType() != XmlRpc::XmlRpcValue::TypeArray || r.size() < 3 ||
-      static_cast<int>(r[0]) != 1)
+  if (!client.execute("getPid", a, r) || r.getType() != XmlRpc::XmlRpcValue::TypeArray ||
+      r.size() < 3 || static_cast<int>(r[0]) != 1)
     return -1;
   return static_cast<int>(r[2]);
 }
@@ -202,13 +201,16 @@ TEST(Bridge, SignalledWhileDrivingItSendsPwmZeroThenSafeModeThenDisarm) {
   }
   const double t_signal = g_tap->Now();
   ASSERT_EQ(kill(pid, SIGINT), 0);
-  EXPECT_TRUE(ugv_ros::test::WaitFor([pid] { return Exited(pid); }, 10.0)) << "the bridge did not exit";
+  EXPECT_TRUE(ugv_ros::test::WaitFor([pid] { return Exited(pid); }, 10.0))
+      << "the bridge did not exit";
   // The firmware's HEARTBEATs go on through the tap: wait for one after the disarm's ACK.
   auto disarmed_heartbeat = [&](const std::vector<TapFrame>& f) {
     const std::size_t d = First(f, 0, [&](const TapFrame& x) {
-      return x.t_s >= t_signal && !x.from_bridge && x.kind == TapFrame::kCommandAck && x.command == kArmDisarm;
+      return x.t_s >= t_signal && !x.from_bridge && x.kind == TapFrame::kCommandAck &&
+             x.command == kArmDisarm;
     });
-    return First(f, d, [](const TapFrame& x) { return !x.from_bridge && x.kind == TapFrame::kHeartbeat; });
+    return First(
+        f, d, [](const TapFrame& x) { return !x.from_bridge && x.kind == TapFrame::kHeartbeat; });
   };
   std::vector<TapFrame> frames;
   ugv_ros::test::WaitFor(
@@ -220,14 +222,17 @@ TEST(Bridge, SignalledWhileDrivingItSendsPwmZeroThenSafeModeThenDisarm) {
 
   const std::size_t signal = First(frames, 0, [&](const TapFrame& x) { return x.t_s >= t_signal; });
   const auto driving = [](const TapFrame& x) {
-    return x.from_bridge && x.kind == TapFrame::kActuatorTarget && (x.control_left != 0.0f || x.control_right != 0.0f);
+    return x.from_bridge && x.kind == TapFrame::kActuatorTarget &&
+           (x.control_left != 0.0f || x.control_right != 0.0f);
   };
   const std::size_t drive = First(frames, 0, driving);
-  ASSERT_LT(drive, signal) << "no SET_ACTUATOR_CONTROL_TARGET with the drive command before the signal";
+  ASSERT_LT(drive, signal)
+      << "no SET_ACTUATOR_CONTROL_TARGET with the drive command before the signal";
   EXPECT_NEAR(frames[drive].control_left, 0.45f, 1e-6f) << "PWM 9000 / 20000";
 
   const std::size_t zero = First(frames, signal, [](const TapFrame& x) {
-    return x.from_bridge && x.kind == TapFrame::kActuatorTarget && x.control_left == 0.0f && x.control_right == 0.0f;
+    return x.from_bridge && x.kind == TapFrame::kActuatorTarget && x.control_left == 0.0f &&
+           x.control_right == 0.0f;
   });
   const std::size_t safe = First(frames, signal, [&](const TapFrame& x) {
     return x.from_bridge && x.kind == TapFrame::kCommandLong && x.command == kSetMode;
@@ -244,9 +249,11 @@ TEST(Bridge, SignalledWhileDrivingItSendsPwmZeroThenSafeModeThenDisarm) {
   EXPECT_FLOAT_EQ(frames[safe].param2, static_cast<float>(kSafe)) << "custom_mode SYS_SAFE";
   EXPECT_FLOAT_EQ(frames[disarm].param1, 0.0f) << "disarm";
   EXPECT_EQ(First(frames, zero, driving), frames.size()) << "a drive command after PWM 0";
-  EXPECT_EQ(First(frames, disarm + 1, [&](const TapFrame& x) {
-              return x.from_bridge && x.kind == TapFrame::kCommandLong && x.command == kArmDisarm && x.param1 != 0.0f;
-            }),
+  EXPECT_EQ(First(frames, disarm + 1,
+                  [&](const TapFrame& x) {
+                    return x.from_bridge && x.kind == TapFrame::kCommandLong &&
+                           x.command == kArmDisarm && x.param1 != 0.0f;
+                  }),
             frames.size())
       << "an arm command after the disarm";
 
@@ -275,9 +282,11 @@ TEST(Bridge, SignalledWhileDrivingItSendsPwmZeroThenSafeModeThenDisarm) {
   EXPECT_EQ(frames[last_hb].custom_mode, kSafe);
   EXPECT_FALSE(frames[last_hb].armed);
   const auto ms = [&](std::size_t i) { return 1e3 * (frames[i].t_s - t_signal); };
-  std::printf("bridge_flow: after SIGINT: PWM 0 +%.1f ms, SYS_SAFE +%.1f ms (ACK +%.1f ms), disarm +%.1f ms (ACK "
-              "+%.1f ms)\n",
-              ms(zero), ms(safe), ms(safe_ack), ms(disarm), ms(disarm_ack));
+  std::printf(
+      "bridge_flow: after SIGINT: PWM 0 +%.1f ms, SYS_SAFE +%.1f ms (ACK +%.1f ms), disarm +%.1f "
+      "ms (ACK "
+      "+%.1f ms)\n",
+      ms(zero), ms(safe), ms(safe_ack), ms(disarm), ms(disarm_ack));
 }
 
 }  // namespace
@@ -286,8 +295,11 @@ int main(int argc, char** argv) {
   testing::InitGoogleTest(&argc, argv);
   ros::init(argc, argv, "bridge_flow_test");
   ros::NodeHandle nh, pnh("~");
-  const auto port = [&](const char* name) { return static_cast<int>(ugv_ros::NumberParam(pnh, name, 0)); };
-  ugv_ros::test::MavlinkTap tap(port("tap_bridge_port"), port("bridge_port"), port("tap_fw_port"), port("fw_port"));
+  const auto port = [&](const char* name) {
+    return static_cast<int>(ugv_ros::NumberParam(pnh, name, 0));
+  };
+  ugv_ros::test::MavlinkTap tap(port("tap_bridge_port"), port("bridge_port"), port("tap_fw_port"),
+                                port("fw_port"));
   g_tap = &tap;
   Observer obs(nh);
   ros::Publisher cmd = nh.advertise<ugv_ros::PWM_cmd>("SMC_cmd", 10);

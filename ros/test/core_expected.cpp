@@ -25,7 +25,8 @@ std::vector<Pwm> CoreControllerPwm(const std::string& name, const std::vector<In
 
 Reference CoreApf(const std::string& mission, const ugv_bridge::Pose& pose) {
   const ugv::Mission m = ugv::ResolveMission(mission);
-  const ugv::ApfReference r = ugv::ComputeApf(m.apf, {pose.x_m, pose.y_m, pose.psi_rad}, m.goal_m, m.obstacles);
+  const ugv::ApfReference r =
+      ugv::ComputeApf(m.apf, {pose.x_m, pose.y_m, pose.psi_rad}, m.goal_m, m.obstacles);
   return {r.v_ref_m_s, r.psi_ref_rad};
 }
 

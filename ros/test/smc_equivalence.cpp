@@ -1,14 +1,14 @@
 // smc_node publishes, for each synchronised (APF_output, odometry, goal) set,
 // exactly what the core controller computes on the same inputs in the same order.
-#include <cmath>
-#include <map>
-#include <mutex>
-#include <vector>
-
 #include <geometry_msgs/Pose.h>
 #include <gtest/gtest.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
+
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <vector>
 
 #include "core_expected.h"
 #include "ros_util.h"
@@ -37,17 +37,18 @@ TEST(SmcNode, OutputEqualsCoreControllerOnTheSameInputs) {
   const std::string name = ugv_ros::Param<std::string>(pnh, "controller", "smc");
   std::mutex mu;
   std::vector<ugv_ros::PWM_cmd> received;
-  ros::Subscriber sub = nh.subscribe<ugv_ros::PWM_cmd>("SMC_cmd", 100, [&](const ugv_ros::PWM_cmd::ConstPtr& m) {
-    std::lock_guard<std::mutex> lock(mu);
-    received.push_back(*m);
-  });
+  ros::Subscriber sub =
+      nh.subscribe<ugv_ros::PWM_cmd>("SMC_cmd", 100, [&](const ugv_ros::PWM_cmd::ConstPtr& m) {
+        std::lock_guard<std::mutex> lock(mu);
+        received.push_back(*m);
+      });
   ros::Publisher apf = nh.advertise<ugv_ros::APF_cmd>("APF_output", 10);
   ros::Publisher odom = nh.advertise<nav_msgs::Odometry>("odometry/filtered", 10);
   ros::Publisher goal = nh.advertise<geometry_msgs::Pose>("goal", 10);
   ASSERT_TRUE(ugv_ros::test::WaitFor(
       [&] {
-        return apf.getNumSubscribers() > 0 && odom.getNumSubscribers() > 0 && goal.getNumSubscribers() > 0 &&
-               sub.getNumPublishers() > 0;
+        return apf.getNumSubscribers() > 0 && odom.getNumSubscribers() > 0 &&
+               goal.getNumSubscribers() > 0 && sub.getNumPublishers() > 0;
       },
       20.0))
       << "smc_node did not connect";
@@ -78,14 +79,20 @@ TEST(SmcNode, OutputEqualsCoreControllerOnTheSameInputs) {
     goal.publish(g);
     rate.sleep();
   }
-  ugv_ros::test::WaitFor([&] { std::lock_guard<std::mutex> lock(mu); return received.size() >= kSets - 1; }, 3.0);
+  ugv_ros::test::WaitFor(
+      [&] {
+        std::lock_guard<std::mutex> lock(mu);
+        return received.size() >= kSets - 1;
+      },
+      3.0);
 
   std::lock_guard<std::mutex> lock(mu);
   // The synchroniser drops a set whose three messages a starved process delivers too
   // far apart (measured: 0-3 of 60 on an idle 2-core machine, up to 5 under a parallel
   // build); what this test checks is that every set that comes through is computed
   // exactly as the core computes it.
-  ASSERT_GE(received.size(), static_cast<std::size_t>(kSets * 3 / 4)) << "sets lost by the synchroniser";
+  ASSERT_GE(received.size(), static_cast<std::size_t>(kSets * 3 / 4))
+      << "sets lost by the synchroniser";
   std::vector<InputSet> used;
   for (const ugv_ros::PWM_cmd& out : received) {
     const auto it = sent.find(out.header.stamp.toSec());

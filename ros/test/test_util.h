@@ -1,8 +1,8 @@
 #pragma once
 // Helpers for the rostest gtest nodes.
-#include <functional>
-
 #include <ros/ros.h>
+
+#include <functional>
 
 namespace ugv_ros::test {
 

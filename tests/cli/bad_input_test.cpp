@@ -2,18 +2,17 @@
 // error line (or the right result) and the documented exit status
 // (docs/cli.md). Inputs are generated here, not committed.
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
 #include <matio.h>
 
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "cli_util.h"
 
@@ -59,8 +58,9 @@ TEST(BadInput, HugeCellIsRefusedNamingTheChannel) {
   for (const std::string cell : {"1e308", "1e200", "1e20"}) {
     const fs::path csv = WriteSystemCsv(dir, cell);
     for (const std::string model : {"", "--nonlinearity linear", "--model arx"}) {
-      const Result r = RunUgv("identify --data " + csv.string() + " --inputs u --outputs y --ts 0.1 " + model +
-                              " --out " + (dir / "m.json").string());
+      const Result r =
+          RunUgv("identify --data " + csv.string() + " --inputs u --outputs y --ts 0.1 " + model +
+                 " --out " + (dir / "m.json").string());
       ExpectOneLineError(r, 1, "output 'y'");
       EXPECT_THAT(r.err, HasSubstr("sample 101")) << cell << " " << model;
       EXPECT_THAT(r.out, Not(HasSubstr("model written")));
@@ -83,7 +83,8 @@ TEST(BadInput, NonFiniteModelsAreErrors) {
     const auto end = text.find_first_of(",}", at + key.size());
     text.replace(at + key.size(), end - at - key.size(), "1e999");
     std::ofstream(dir / "inf.json") << text;
-    const Result r = RunUgv("validate --model " + (dir / "inf.json").string() + " --data " + kJoystick + " --ts 0.1");
+    const Result r = RunUgv("validate --model " + (dir / "inf.json").string() + " --data " +
+                            kJoystick + " --ts 0.1");
     ExpectOneLineError(r, 1, "inf.json");
     EXPECT_THAT(r.err, HasSubstr("1e999"));
     EXPECT_THAT(r.err, HasSubstr("not a finite number"));
@@ -95,7 +96,8 @@ TEST(BadInput, NonFiniteModelsAreErrors) {
   for (auto& map : j["nonlinearities"]) map["offset"] = 1e308;
   std::ofstream(dir / "huge.json") << j.dump();
   {
-    const Result r = RunUgv("validate --model " + (dir / "huge.json").string() + " --data " + kJoystick + " --ts 0.1");
+    const Result r = RunUgv("validate --model " + (dir / "huge.json").string() + " --data " +
+                            kJoystick + " --ts 0.1");
     EXPECT_EQ(r.status, 1) << r.err;
     EXPECT_THAT(r.err, HasSubstr("not finite"));
     EXPECT_THAT(r.out, Not(HasSubstr("nan")));
@@ -132,11 +134,13 @@ TEST(BadInput, MatFileLyingAboutItsSizeIsRefusedAtOnce) {
   const std::string dims("\xC8\x00\x00\x00\x01\x00\x00\x00", 8);
   const std::string lie("\x00\xCA\x9A\x3B\x01\x00\x00\x00", 8);
   std::string lying = bytes;
-  for (auto at = lying.find(dims); at != std::string::npos; at = lying.find(dims, at + 8)) lying.replace(at, 8, lie);
+  for (auto at = lying.find(dims); at != std::string::npos; at = lying.find(dims, at + 8))
+    lying.replace(at, 8, lie);
   ASSERT_NE(lying, bytes);
   std::ofstream(dir / "liedims.mat", std::ios::binary) << lying;
-  const Result r = RunUgv("identify --data " + (dir / "liedims.mat").string() +
-                          " --inputs u --outputs y --ts 0.1 --model arx --out " + (dir / "m.json").string());
+  const Result r =
+      RunUgv("identify --data " + (dir / "liedims.mat").string() +
+             " --inputs u --outputs y --ts 0.1 --model arx --out " + (dir / "m.json").string());
   ExpectOneLineError(r, 1, "liedims.mat");
   EXPECT_THAT(r.err, HasSubstr("1000000000 elements"));
 
@@ -146,32 +150,38 @@ TEST(BadInput, MatFileLyingAboutItsSizeIsRefusedAtOnce) {
   std::string small = bytes;
   small.replace(136, 4, std::string("\x06\x00\x20\x00", 4));
   std::ofstream(dir / "small.mat", std::ios::binary) << small;
-  const Result sm = RunUgv("identify --data " + (dir / "small.mat").string() +
-                           " --inputs u --outputs y --ts 0.1 --model arx --out " + (dir / "m.json").string());
+  const Result sm =
+      RunUgv("identify --data " + (dir / "small.mat").string() +
+             " --inputs u --outputs y --ts 0.1 --model arx --out " + (dir / "m.json").string());
   ExpectOneLineError(sm, 1, "small.mat");
   EXPECT_THAT(sm.err, HasSubstr("small data element at byte 136 claims 32 bytes"));
   std::string overrun = bytes;
   overrun.replace(156, 4, std::string("\xF0\xFF\xFF\x7F", 4));  // the dimensions' byte count
   std::ofstream(dir / "overrun.mat", std::ios::binary) << overrun;
-  const Result ov = RunUgv("identify --data " + (dir / "overrun.mat").string() +
-                           " --inputs u --outputs y --ts 0.1 --model arx --out " + (dir / "m.json").string());
+  const Result ov =
+      RunUgv("identify --data " + (dir / "overrun.mat").string() +
+             " --inputs u --outputs y --ts 0.1 --model arx --out " + (dir / "m.json").string());
   ExpectOneLineError(ov, 1, "overrun.mat");
   EXPECT_THAT(ov.err, HasSubstr("the sub-element at byte 152 declares 2147483632 bytes"));
 
   // Two files fuzz_mat found (fuzz/corpus/mat/regress_*): a cell claiming 8e8 elements in 152
   // bytes, and a MAT 5 file carrying an HDF5 signature at byte 512 (matio reads it as MAT 5).
   for (const auto& [file, message] :
-       {std::pair{"regress_cell_dims_oom.mat", "the cell or struct at byte 1272 claims 805306369 elements"},
-        std::pair{"regress_hdf5_signature_in_mat5.mat", "the sub-element at byte 240 declares 1090519048 bytes"}}) {
-    const Result f = RunUgv("identify --data " + kSource + "/fuzz/corpus/mat/" + file +
-                            " --inputs x --outputs x --ts 0.1 --model arx --out " + (dir / "m.json").string());
+       {std::pair{"regress_cell_dims_oom.mat",
+                  "the cell or struct at byte 1272 claims 805306369 elements"},
+        std::pair{"regress_hdf5_signature_in_mat5.mat",
+                  "the sub-element at byte 240 declares 1090519048 bytes"}}) {
+    const Result f =
+        RunUgv("identify --data " + kSource + "/fuzz/corpus/mat/" + file +
+               " --inputs x --outputs x --ts 0.1 --model arx --out " + (dir / "m.json").string());
     ExpectOneLineError(f, 1, file);
     EXPECT_THAT(f.err, HasSubstr(message));
   }
 
   std::ofstream(dir / "cut.mat", std::ios::binary) << bytes.substr(0, bytes.size() - 100);
-  const Result t = RunUgv("identify --data " + (dir / "cut.mat").string() +
-                          " --inputs u --outputs y --ts 0.1 --model arx --out " + (dir / "m.json").string());
+  const Result t =
+      RunUgv("identify --data " + (dir / "cut.mat").string() +
+             " --inputs u --outputs y --ts 0.1 --model arx --out " + (dir / "m.json").string());
   ExpectOneLineError(t, 1, "cut.mat");
   EXPECT_THAT(t.err, HasSubstr("truncated"));
 }
@@ -179,7 +189,8 @@ TEST(BadInput, MatFileLyingAboutItsSizeIsRefusedAtOnce) {
 // Row 4: SIGINT stops a long Monte-Carlo campaign and keeps the runs done.
 TEST(BadInput, InterruptedMonteCarloPrintsThePartialStatistics) {
   const fs::path dir = Scratch("mc_sigint");
-  UgvProcess p({"montecarlo", "--mission", "obstacle-free", "--runs", "10000000", "--threads", "2"}, dir);
+  UgvProcess p({"montecarlo", "--mission", "obstacle-free", "--runs", "10000000", "--threads", "2"},
+               dir);
   ASSERT_TRUE(WaitFor([&] { return p.err().find("/10000000 runs") != std::string::npos; }, 120.0))
       << p.err();
   ASSERT_EQ(kill(p.pid(), SIGINT), 0);
@@ -193,9 +204,9 @@ TEST(BadInput, InterruptedMonteCarloPrintsThePartialStatistics) {
 TEST(BadInput, InterruptedIdentifyKeepsTheModelAndExits130) {
   const fs::path dir = Scratch("id_sigint");
   const fs::path model = dir / "m.json";
-  UgvProcess p({"identify", "--data", kSource + "/data/devastator/dataset.yaml", "--nonlinearity", "sigmoidnet",
-                "--units", "40", "--na", "2", "--nb", "2", "--nk", "1", "--focus", "simulation",
-                "--max-iterations", "500", "--out", model.string()},
+  UgvProcess p({"identify", "--data", kSource + "/data/devastator/dataset.yaml", "--nonlinearity",
+                "sigmoidnet", "--units", "40", "--na", "2", "--nb", "2", "--nk", "1", "--focus",
+                "simulation", "--max-iterations", "500", "--out", model.string()},
                dir);
   ASSERT_TRUE(WaitFor([&] { return Catches(p.pid(), SIGINT); }, 60.0));
   ASSERT_EQ(kill(p.pid(), SIGINT), 0);
@@ -227,7 +238,8 @@ TEST(BadInput, MissionNamesStayInsideTheOutputDirectory) {
   // The same name, another mission: refused, the first mission's files intact.
   const std::string before = Slurp(out / "escaped_smc.csv");
   ASSERT_FALSE(before.empty());
-  const fs::path other = WriteMission(dir, "other.yaml", "name: ../../escaped\ngoal: {x_m: 0, y_m: 1}\n");
+  const fs::path other =
+      WriteMission(dir, "other.yaml", "name: ../../escaped\ngoal: {x_m: 0, y_m: 1}\n");
   const Result second = RunUgv("simulate --mission " + other.string() + " --out " + out.string());
   ExpectOneLineError(second, 1, "different mission named '../../escaped'");
   EXPECT_EQ(Slurp(out / "escaped_smc.csv"), before);
@@ -237,14 +249,16 @@ TEST(BadInput, MissionNamesStayInsideTheOutputDirectory) {
 
 // Row 6: channel names and units are checked against the model file.
 TEST(BadInput, ValidateRefusesSwappedChannels) {
-  const std::string base = "validate --model " + kThesisModel + " --data " + kJoystick + " --ts 0.1 ";
-  const Result swapped =
-      RunUgv(base + "--inputs pwm_right_us,pwm_left_us --outputs omega_left_rad_s,omega_right_rad_s");
+  const std::string base =
+      "validate --model " + kThesisModel + " --data " + kJoystick + " --ts 0.1 ";
+  const Result swapped = RunUgv(
+      base + "--inputs pwm_right_us,pwm_left_us --outputs omega_left_rad_s,omega_right_rad_s");
   ExpectOneLineError(swapped, 1, "input 1 of the data is 'pwm_right_us'");
   EXPECT_THAT(swapped.err, HasSubstr("--allow-channel-rename"));
-  const Result renamed = RunUgv(base +
-                                "--inputs pwm_right_us,pwm_left_us --outputs omega_left_rad_s,omega_right_rad_s "
-                                "--allow-channel-rename --json");
+  const Result renamed =
+      RunUgv(base +
+             "--inputs pwm_right_us,pwm_left_us --outputs omega_left_rad_s,omega_right_rad_s "
+             "--allow-channel-rename --json");
   EXPECT_EQ(renamed.status, 0) << renamed.err;
   // Without --inputs/--outputs the model's own channel names are read.
   const Result defaults = RunUgv(base + "--json");
@@ -256,31 +270,36 @@ TEST(BadInput, ValidateRefusesSwappedChannels) {
 // Row 8: duplicate keys and duplicate experiment names are errors with file and line.
 TEST(BadInput, DuplicateYamlKeysAreErrorsWithTheLine) {
   const fs::path dir = Scratch("dupkeys");
-  const fs::path m = WriteMission(dir, "dup.yaml", "goal: {x_m: 1, y_m: 0}\ngoal: {x_m: 5, y_m: 5}\n");
-  ExpectOneLineError(RunUgv("simulate --mission " + m.string()), 1, "dup.yaml:4: duplicate key 'goal' (first given at line 3)");
-  const fs::path t = WriteMission(dir, "dupt.yaml", "goal: {x_m: 1, y_m: 0}\ntimeout_s: 30\ntimeout_s: 3\n");
+  const fs::path m =
+      WriteMission(dir, "dup.yaml", "goal: {x_m: 1, y_m: 0}\ngoal: {x_m: 5, y_m: 5}\n");
+  ExpectOneLineError(RunUgv("simulate --mission " + m.string()), 1,
+                     "dup.yaml:4: duplicate key 'goal' (first given at line 3)");
+  const fs::path t =
+      WriteMission(dir, "dupt.yaml", "goal: {x_m: 1, y_m: 0}\ntimeout_s: 30\ntimeout_s: 3\n");
   ExpectOneLineError(RunUgv("simulate --mission " + t.string()), 1, "duplicate key 'timeout_s'");
 
   std::string manifest = Slurp(kSource + "/data/devastator/dataset.yaml");
   fs::copy(kSource + "/data/devastator", dir / "data", fs::copy_options::recursive);
   std::ofstream(dir / "data/dataset.yaml") << "version: 1\n" << manifest;
-  ExpectOneLineError(RunUgv("identify --model arx --data " + (dir / "data/dataset.yaml").string() + " --out " +
-                            (dir / "m.json").string()),
+  ExpectOneLineError(RunUgv("identify --model arx --data " + (dir / "data/dataset.yaml").string() +
+                            " --out " + (dir / "m.json").string()),
                      1, "duplicate key 'version'");
   {
     const auto s = manifest.find("seed: ");
     ASSERT_NE(s, std::string::npos);
-    std::ofstream(dir / "data/dataset.yaml") << manifest.substr(0, s) << "seed: 2n" << manifest.substr(s + 7);
-    ExpectOneLineError(RunUgv("identify --model arx --data " + (dir / "data/dataset.yaml").string() + " --out " +
-                              (dir / "m.json").string()),
-                       1, "dataset.yaml (line 6): 'seed': expected a whole number");
+    std::ofstream(dir / "data/dataset.yaml")
+        << manifest.substr(0, s) << "seed: 2n" << manifest.substr(s + 7);
+    ExpectOneLineError(
+        RunUgv("identify --model arx --data " + (dir / "data/dataset.yaml").string() + " --out " +
+               (dir / "m.json").string()),
+        1, "dataset.yaml (line 6): 'seed': expected a whole number");
   }
   const auto at = manifest.find("name: const_02");
   ASSERT_NE(at, std::string::npos);
   manifest.replace(at, 14, "name: const_01");
   std::ofstream(dir / "data/dataset.yaml") << manifest;
-  ExpectOneLineError(RunUgv("identify --model arx --data " + (dir / "data/dataset.yaml").string() + " --out " +
-                            (dir / "m.json").string()),
+  ExpectOneLineError(RunUgv("identify --model arx --data " + (dir / "data/dataset.yaml").string() +
+                            " --out " + (dir / "m.json").string()),
                      1, "duplicate experiment name 'const_01'");
 }
 
@@ -303,14 +322,16 @@ TEST(BadInput, MissionResourceBounds) {
     out << "version: 1\nstart: {x_m: 0, y_m: 0}\ngoal: {x_m: 1, y_m: 0}\nobstacles:\n";
     for (int i = 0; i < 10001; ++i) out << "  - {x_m: " << 10 + i << ", y_m: 50}\n";
   }
-  ExpectOneLineError(RunUgv("simulate --mission " + (dir / "many.yaml").string()), 1, "10001 obstacles");
+  ExpectOneLineError(RunUgv("simulate --mission " + (dir / "many.yaml").string()), 1,
+                     "10001 obstacles");
   {
     std::ofstream out(dir / "big.yaml");
     out << "version: 1\n";
     const std::string pad = "# " + std::string(1000, 'x') + "\n";
     for (int i = 0; i < 17 * 1024; ++i) out << pad;
   }
-  ExpectOneLineError(RunUgv("simulate --mission " + (dir / "big.yaml").string()), 1, "MiB a YAML file may have");
+  ExpectOneLineError(RunUgv("simulate --mission " + (dir / "big.yaml").string()), 1,
+                     "MiB a YAML file may have");
 }
 
 // Row 12: unclear messages made clear.
@@ -318,14 +339,16 @@ TEST(BadInput, ClearMessagesForCommonMistakes) {
   const fs::path dir = Scratch("unclear");
   const fs::path csv = WriteSystemCsv(dir);
   const std::string id = "identify --data " + csv.string() + " --inputs u --outputs y --ts 0.1 ";
-  ExpectOneLineError(RunUgv(id + "--model arx --na -1 --out " + (dir / "m.json").string()), 1, "--na");
+  ExpectOneLineError(RunUgv(id + "--model arx --na -1 --out " + (dir / "m.json").string()), 1,
+                     "--na");
   ExpectOneLineError(RunUgv(id + "--model arx --na 5000 --out " + (dir / "m.json").string()), 1,
                      "--na: order 5000 must be in 0 .. 1000");
   const Result big = RunUgv(id + "--model arx --na 300 --out " + (dir / "m.json").string());
   ExpectOneLineError(big, 1, "--na");
   EXPECT_THAT(big.err, HasSubstr("longest estimation experiment has 400"));
-  ExpectOneLineError(RunUgv("validate --model " + dir.string() + " --data " + csv.string() + " --ts 0.1"), 1,
-                     "is a directory");
+  ExpectOneLineError(
+      RunUgv("validate --model " + dir.string() + " --data " + csv.string() + " --ts 0.1"), 1,
+      "is a directory");
   ExpectOneLineError(RunUgv(id + "--model arx --out " + dir.string()), 1, "is a directory");
   ExpectOneLineError(RunUgv(id + "--model arx --out ''"), 1, "empty");
   for (const auto& e : fs::directory_iterator(fs::current_path()))
@@ -358,7 +381,8 @@ TEST(BadInput, CommandLineErrorsNameCommandAndOption) {
   const Result lowpass = RunUgv("identify --data x.csv --lowpass inf --out m.json");
   ExpectOneLineError(lowpass, 2, "--lowpass");
   // An unsigned option does not wrap "-1" into 2^64 - 1.
-  ExpectOneLineError(RunUgv("simulate --mission real --seed -1"), 2, "--seed: '-1' must not be negative");
+  ExpectOneLineError(RunUgv("simulate --mission real --seed -1"), 2,
+                     "--seed: '-1' must not be negative");
   // record checks where the dataset goes before running the protocol.
   ExpectOneLineError(RunUgv("record --out ''"), 1, "--out: the directory name is empty");
   ExpectOneLineError(RunUgv("record --samples 2000000 --out x"), 2, "--samples");
@@ -387,21 +411,26 @@ TEST(BadInput, StrictMissionExitStatus) {
 // Row 16: missions that cannot succeed are refused before they run, with the reason.
 TEST(BadInput, ImpossibleMissionsAreRefused) {
   const fs::path dir = Scratch("impossible");
-  const fs::path goal_in = WriteMission(dir, "goal_in.yaml",
-                                        "goal: {x_m: 2, y_m: 0}\nobstacles:\n  - {x_m: 2, y_m: 0, radius_m: 0.3}\n");
-  ExpectOneLineError(RunUgv("simulate --mission " + goal_in.string()), 1, "the goal (2, 0) is inside obstacles[0]");
-  const fs::path start_in = WriteMission(dir, "start_in.yaml",
-                                         "goal: {x_m: 2, y_m: 0}\nobstacles:\n  - {x_m: 0.1, y_m: 0}\n");
-  ExpectOneLineError(RunUgv("simulate --mission " + start_in.string()), 1, "is in collision with obstacles[0]");
+  const fs::path goal_in =
+      WriteMission(dir, "goal_in.yaml",
+                   "goal: {x_m: 2, y_m: 0}\nobstacles:\n  - {x_m: 2, y_m: 0, radius_m: 0.3}\n");
+  ExpectOneLineError(RunUgv("simulate --mission " + goal_in.string()), 1,
+                     "the goal (2, 0) is inside obstacles[0]");
+  const fs::path start_in = WriteMission(
+      dir, "start_in.yaml", "goal: {x_m: 2, y_m: 0}\nobstacles:\n  - {x_m: 0.1, y_m: 0}\n");
+  ExpectOneLineError(RunUgv("simulate --mission " + start_in.string()), 1,
+                     "is in collision with obstacles[0]");
   const fs::path far = WriteMission(dir, "far.yaml", "goal: {x_m: 20, y_m: 0}\ntimeout_s: 30\n");
   const Result r = RunUgv("simulate --mission " + far.string());
   ExpectOneLineError(r, 1, "needs at least");
   EXPECT_THAT(r.err, HasSubstr("timeout_s = 30"));
   // The goal close to an obstacle: allowed, with a warning.
-  const fs::path near = WriteMission(dir, "near.yaml",
-                                     "goal: {x_m: 2, y_m: 0}\nobstacles:\n  - {x_m: 2.5, y_m: 0}\n");
+  const fs::path near = WriteMission(
+      dir, "near.yaml", "goal: {x_m: 2, y_m: 0}\nobstacles:\n  - {x_m: 2.5, y_m: 0}\n");
   const Result w = RunUgv("simulate --mission " + near.string());
-  EXPECT_THAT(w.err, HasSubstr("ugv simulate: warning: mission near: the goal is 0.500 m from the surface"));
+  EXPECT_THAT(
+      w.err,
+      HasSubstr("ugv simulate: warning: mission near: the goal is 0.500 m from the surface"));
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
 // The `ugv` executable as a user runs it: exit codes, one-line errors, help,
 // and the byte-for-byte reproduction of the committed default dataset.
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <array>
@@ -9,12 +11,9 @@
 #include <fstream>
 #include <sstream>
 
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
-
 #include "cli_util.h"
-#include "ugv/sysid/data/manifest.h"
 #include "test_temp.h"
+#include "ugv/sysid/data/manifest.h"
 
 namespace {
 
@@ -79,7 +78,8 @@ TEST(Cli, MissingRequiredFlagIsOneLineError) {
 TEST(Cli, BadTwinFileIsOneLineErrorNamingIt) {
   const fs::path bad = fs::path(ugv::test::TempPath("bad_twin.yaml"));
   std::ofstream(bad) << "power:\n  supply_voltage_v: -3\n";
-  const Result r = RunUgv("record --out " + ugv::test::TempPath("never") + " --twin " + bad.string());
+  const Result r =
+      RunUgv("record --out " + ugv::test::TempPath("never") + " --twin " + bad.string());
   EXPECT_EQ(r.status, 1);
   EXPECT_EQ(Lines(r.err), 1) << r.err;
   EXPECT_THAT(r.err, HasSubstr("bad_twin.yaml"));
@@ -114,7 +114,8 @@ TEST(Cli, RecordReproducesTheDefaultDatasetByteForByte) {
     EXPECT_TRUE(Slurp(entry.path()) == Slurp(dir / name)) << name << " differs";
   }
   int produced = 0;
-  for (const auto& entry : fs::directory_iterator(dir)) produced += entry.path().filename() != "README.md";
+  for (const auto& entry : fs::directory_iterator(dir))
+    produced += entry.path().filename() != "README.md";
   EXPECT_EQ(files, produced);
   EXPECT_EQ(files, 12);  // 11 experiments + the manifest
 }

@@ -1,6 +1,7 @@
 #pragma once
 // Running the `ugv` executable from tests: exit status, stdout and stderr.
 
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -14,8 +15,6 @@
 #include <sstream>
 #include <string>
 #include <thread>
-
-#include <gtest/gtest.h>
 
 namespace ugv::testing_cli {
 
@@ -59,7 +58,9 @@ inline Result RunUgv(const std::string& args) {
   return {DecodeStatus(raw), Slurp(out), Slurp(err)};
 }
 
-inline int Lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+inline int Lines(const std::string& s) {
+  return static_cast<int>(std::count(s.begin(), s.end(), '\n'));
+}
 
 /// Polls `done` every 20 ms until it holds or `timeout_s` passes.
 inline bool WaitFor(const std::function<bool()>& done, double timeout_s) {
@@ -109,11 +110,13 @@ class UgvProcess {
   pid_t pid() const { return pid_; }
   /// Waits for the exit; returns the status (128 + signal), -1 after `timeout_s`.
   int Wait(double timeout_s) {
-    WaitFor([&] {
-      int raw = 0;
-      if (waitpid(pid_, &raw, WNOHANG) == pid_) status_ = DecodeStatus(raw);
-      return status_ >= 0;
-    }, timeout_s);
+    WaitFor(
+        [&] {
+          int raw = 0;
+          if (waitpid(pid_, &raw, WNOHANG) == pid_) status_ = DecodeStatus(raw);
+          return status_ >= 0;
+        },
+        timeout_s);
     return status_;
   }
   std::string out() const { return Slurp(out_); }

@@ -45,7 +45,8 @@ class MemoryLink {
     long Receive(std::span<std::uint8_t> buf, int timeout_ms) override {
       Queue& q = l_.q_[side_];
       std::unique_lock lock(q.m);
-      if (!q.cv.wait_for(lock, std::chrono::milliseconds(timeout_ms), [&] { return !q.d.empty(); })) return 0;
+      if (!q.cv.wait_for(lock, std::chrono::milliseconds(timeout_ms), [&] { return !q.d.empty(); }))
+        return 0;
       const auto d = std::move(q.d.front());
       q.d.pop_front();
       const std::size_t n = std::min(d.size(), buf.size());
@@ -78,10 +79,12 @@ class FakeFirmware {
     mav::Message m;
   };
   // Returns the ACK result to send for a command (nullopt: stay silent).
-  using OnCommand = std::function<std::optional<std::uint8_t>(FakeFirmware&, const mav::CommandLong&)>;
+  using OnCommand =
+      std::function<std::optional<std::uint8_t>(FakeFirmware&, const mav::CommandLong&)>;
 
   /// `calibrated`: the magnetometer state from the first UGV_MAG_HEADING on.
-  FakeFirmware(io::DatagramSocket& socket, OnCommand on_command, mav::LinkConfig cfg = {}, bool calibrated = true)
+  FakeFirmware(io::DatagramSocket& socket, OnCommand on_command, mav::LinkConfig cfg = {},
+               bool calibrated = true)
       : socket_(socket), link_(cfg), on_command_(std::move(on_command)), calibrated_(calibrated) {
     thread_ = std::jthread([this](std::stop_token st) { Loop(st); });
   }
@@ -163,21 +166,22 @@ class FakeFirmware {
       }
       const long n = socket_.Receive(buf, 5);
       if (n <= 0) continue;
-      link_.Receive(std::span<const std::uint8_t>(buf.data(), static_cast<std::size_t>(n)), SigningNow(),
-                    [&](const mav::FrameView&, const mav::Message& m) {
-                      {
-                        std::lock_guard lock(m_);
-                        received_.push_back({std::chrono::duration<double>(Steady::now() - t0_).count(), m});
-                      }
-                      if (const auto* c = std::get_if<mav::CommandLong>(&m)) {
-                        const auto r = on_command_(*this, *c);
-                        if (!r) return;
-                        mav::CommandAck ack;
-                        ack.command = c->command;
-                        ack.result = *r;
-                        Send(ack);
-                      }
-                    });
+      link_.Receive(
+          std::span<const std::uint8_t>(buf.data(), static_cast<std::size_t>(n)), SigningNow(),
+          [&](const mav::FrameView&, const mav::Message& m) {
+            {
+              std::lock_guard lock(m_);
+              received_.push_back({std::chrono::duration<double>(Steady::now() - t0_).count(), m});
+            }
+            if (const auto* c = std::get_if<mav::CommandLong>(&m)) {
+              const auto r = on_command_(*this, *c);
+              if (!r) return;
+              mav::CommandAck ack;
+              ack.command = c->command;
+              ack.result = *r;
+              Send(ack);
+            }
+          });
     }
   }
 
@@ -201,7 +205,8 @@ struct StatefulRules {
   bool armed = false;
   std::optional<std::uint8_t> operator()(FakeFirmware& fw, const mav::CommandLong& c) {
     if (c.command == mav::kCmdComponentArmDisarm) armed = c.param[0] > 0.5f;
-    if (c.command == mav::kCmdDoSetMode) mode = static_cast<SystemMode>(static_cast<int>(c.param[1]));
+    if (c.command == mav::kCmdDoSetMode)
+      mode = static_cast<SystemMode>(static_cast<int>(c.param[1]));
     fw.Set(mode, armed);
     return mav::kResultAccepted;
   }
@@ -220,7 +225,7 @@ FirmwareClientConfig FastConfig() {
 
 TEST(WheelSpeedEstimator, DifferencesOverAtLeastThePeriod) {
   WheelSpeedEstimator w(0.025, 0.1);
-  EXPECT_FALSE(w.Update(1'000'000, 0.0, 0.0));  // the first sample starts the interval
+  EXPECT_FALSE(w.Update(1'000'000, 0.0, 0.0));       // the first sample starts the interval
   EXPECT_FALSE(w.Update(1'050'000, 0.005, -0.005));  // 50 ms < 100 ms
   const auto s = w.Update(1'100'000, 0.010, -0.020);
   ASSERT_TRUE(s);
@@ -257,7 +262,8 @@ TEST(MissionFrame, AnchorPoseMapsToTheStartAndMotionIsRotatedWithIt) {
   EXPECT_NEAR(at.y_m, -2.0, 1e-12);
   EXPECT_NEAR(at.psi_rad, 0.5, 1e-12);
   // One metre ahead of the anchor pose is one metre ahead of the start pose.
-  const Pose2 ahead = f.Truth({anchor.x_m + std::cos(anchor.psi_rad), anchor.y_m + std::sin(anchor.psi_rad), -1.0});
+  const Pose2 ahead =
+      f.Truth({anchor.x_m + std::cos(anchor.psi_rad), anchor.y_m + std::sin(anchor.psi_rad), -1.0});
   EXPECT_NEAR(ahead.x_m, 1.0 + std::cos(0.5), 1e-12);
   EXPECT_NEAR(ahead.y_m, -2.0 + std::sin(0.5), 1e-12);
   // Headings: the anchor's heading is the start heading.
@@ -297,11 +303,13 @@ TEST(FirmwareClient, TelemetryIsCachedAndOnlyTheTargetSystemCounts) {
   mav::LinkConfig other;
   other.sysid = 7;
   std::atomic<int> seen{0};
-  FirmwareClient client(link.client(), FastConfig(), [&](const mav::FrameView& f, const mav::Message&) {
-    EXPECT_EQ(f.sysid, 1);
-    ++seen;
-  });
-  ASSERT_TRUE(client.WaitFor([](const Telemetry& t) { return t.heartbeat && t.mag_calibrated; }, 2.0));
+  FirmwareClient client(link.client(), FastConfig(),
+                        [&](const mav::FrameView& f, const mav::Message&) {
+                          EXPECT_EQ(f.sysid, 1);
+                          ++seen;
+                        });
+  ASSERT_TRUE(
+      client.WaitFor([](const Telemetry& t) { return t.heartbeat && t.mag_calibrated; }, 2.0));
   // A frame of system 7 (another vehicle on the network) is not taken.
   {
     mav::Link l7(other);
@@ -325,10 +333,11 @@ TEST(FirmwareClient, TelemetryIsCachedAndOnlyTheTargetSystemCounts) {
 TEST(FirmwareClient, CommandIsRetriedUntilAcknowledged) {
   MemoryLink link;
   int calls = 0;
-  FakeFirmware fw(link.firmware(), [&](FakeFirmware&, const mav::CommandLong&) -> std::optional<std::uint8_t> {
-    if (++calls < 3) return std::nullopt;  // the first two get lost
-    return mav::kResultAccepted;
-  });
+  FakeFirmware fw(link.firmware(),
+                  [&](FakeFirmware&, const mav::CommandLong&) -> std::optional<std::uint8_t> {
+                    if (++calls < 3) return std::nullopt;  // the first two get lost
+                    return mav::kResultAccepted;
+                  });
   FirmwareClient client(link.client(), FastConfig());
   const CommandResult r = client.Arm(true);
   EXPECT_TRUE(r.accepted()) << r.reason;
@@ -345,11 +354,12 @@ TEST(FirmwareClient, CommandIsRetriedUntilAcknowledged) {
 
 TEST(FirmwareClient, RefusalCarriesTheFirmwaresReason) {
   MemoryLink link;
-  FakeFirmware fw(link.firmware(), [](FakeFirmware& f, const mav::CommandLong&) -> std::optional<std::uint8_t> {
-    // The firmware acknowledges first, then says why (commander.cpp's order).
-    f.Later(30, [&f] { f.SendText("arming refused: magnetometer not calibrated"); });
-    return mav::kResultDenied;
-  });
+  FakeFirmware fw(
+      link.firmware(), [](FakeFirmware& f, const mav::CommandLong&) -> std::optional<std::uint8_t> {
+        // The firmware acknowledges first, then says why (commander.cpp's order).
+        f.Later(30, [&f] { f.SendText("arming refused: magnetometer not calibrated"); });
+        return mav::kResultDenied;
+      });
   FirmwareClient client(link.client(), FastConfig());
   const CommandResult r = client.Arm(true);
   ASSERT_TRUE(r.result);
@@ -363,8 +373,10 @@ TEST(FirmwareClient, NoAnswerFromASigningFirmwareHintsAtTheKey) {
   mav::LinkConfig signing;
   signing.key = mav::SecretKey{};
   signing.key->fill(7);
-  FakeFirmware fw(link.firmware(), [](FakeFirmware&, const mav::CommandLong&) { return std::optional<std::uint8_t>(); },
-                  signing);
+  FakeFirmware fw(
+      link.firmware(),
+      [](FakeFirmware&, const mav::CommandLong&) { return std::optional<std::uint8_t>(); },
+      signing);
   FirmwareClient client(link.client(), FastConfig());
   ASSERT_TRUE(client.WaitFor([](const Telemetry& t) { return t.heartbeat; }, 2.0));
   EXPECT_TRUE(client.telemetry().signed_frames);
@@ -410,18 +422,21 @@ TEST(FirmwareClient, KeepAliveRepeatsTheCommandAndZeroesItWhenStale) {
 TEST(FirmwareClient, StartCalibratesArmsRunsTheHookAndSelectsTheMode) {
   MemoryLink link;
   StatefulRules rules;
-  FakeFirmware fw(link.firmware(), [&](FakeFirmware& f, const mav::CommandLong& c) -> std::optional<std::uint8_t> {
-    if (c.command == mav::kCmdPreflightCalibration) {
-      f.Set(SystemMode::kCalibrating, false);
-      f.Later(200, [&f] {
-        f.SendText("calibration done: hard iron (1.00, 2.00) uT");
-        f.SetCalibrated(true);
-        f.Set(SystemMode::kSafe, false);
-      });
-      return mav::kResultAccepted;
-    }
-    return rules(f, c);
-  }, {}, false);
+  FakeFirmware fw(
+      link.firmware(),
+      [&](FakeFirmware& f, const mav::CommandLong& c) -> std::optional<std::uint8_t> {
+        if (c.command == mav::kCmdPreflightCalibration) {
+          f.Set(SystemMode::kCalibrating, false);
+          f.Later(200, [&f] {
+            f.SendText("calibration done: hard iron (1.00, 2.00) uT");
+            f.SetCalibrated(true);
+            f.Set(SystemMode::kSafe, false);
+          });
+          return mav::kResultAccepted;
+        }
+        return rules(f, c);
+      },
+      {}, false);
   FirmwareClient client(link.client(), FastConfig());
   StartOptions o;
   o.mode = SystemMode::kRunManual;
@@ -445,7 +460,7 @@ TEST(FirmwareClient, StartCalibratesArmsRunsTheHookAndSelectsTheMode) {
   EXPECT_EQ(cmds[1].second.command, mav::kCmdComponentArmDisarm);
   EXPECT_EQ(cmds[2].second.command, mav::kCmdDoSetMode);
   EXPECT_EQ(cmds[2].second.param[1], 4.0f);  // SYS_RUN_MANUAL
-  EXPECT_EQ(commands_at_hook, 2);           // after arming, before the mode
+  EXPECT_EQ(commands_at_hook, 2);            // after arming, before the mode
   const Telemetry t = client.telemetry();
   EXPECT_TRUE(t.armed);
   EXPECT_TRUE(t.InMode(SystemMode::kRunManual));
@@ -457,9 +472,12 @@ TEST(FirmwareClient, StartCalibratesArmsRunsTheHookAndSelectsTheMode) {
   const auto all = fw.received();
   std::vector<std::string> order;
   for (const auto& rcv : all) {
-    if (const auto* mc = std::get_if<mav::ManualControl>(&rcv.m)) order.push_back(mc->x == 0 ? "zero" : "drive");
-    if (const auto* c = std::get_if<mav::CommandLong>(&rcv.m); c && c->command != mav::kCmdPreflightCalibration)
-      order.push_back(c->command == mav::kCmdDoSetMode ? (c->param[1] == 2.0f ? "safe" : "mode") : (c->param[0] > 0 ? "arm" : "disarm"));
+    if (const auto* mc = std::get_if<mav::ManualControl>(&rcv.m))
+      order.push_back(mc->x == 0 ? "zero" : "drive");
+    if (const auto* c = std::get_if<mav::CommandLong>(&rcv.m);
+        c && c->command != mav::kCmdPreflightCalibration)
+      order.push_back(c->command == mav::kCmdDoSetMode ? (c->param[1] == 2.0f ? "safe" : "mode")
+                                                       : (c->param[0] > 0 ? "arm" : "disarm"));
   }
   const std::vector<std::string> want = {"arm", "mode", "drive", "zero", "safe", "disarm"};
   EXPECT_EQ(order, want);
@@ -469,10 +487,13 @@ TEST(FirmwareClient, StartCalibratesArmsRunsTheHookAndSelectsTheMode) {
 TEST(FirmwareClient, StartReportsTheCalibrationFailureAndArmingRefusal) {
   {
     MemoryLink link;
-    FakeFirmware fw(link.firmware(), [](FakeFirmware& f, const mav::CommandLong&) -> std::optional<std::uint8_t> {
-      f.Later(50, [&f] { f.SendText("calibration failed: timed out after 20 s"); });
-      return mav::kResultAccepted;
-    }, {}, false);
+    FakeFirmware fw(
+        link.firmware(),
+        [](FakeFirmware& f, const mav::CommandLong&) -> std::optional<std::uint8_t> {
+          f.Later(50, [&f] { f.SendText("calibration failed: timed out after 20 s"); });
+          return mav::kResultAccepted;
+        },
+        {}, false);
     FirmwareClient client(link.client(), FastConfig());
     const StartResult r = client.Start({});
     EXPECT_EQ(r.failure, "calibration-failed");
@@ -481,10 +502,11 @@ TEST(FirmwareClient, StartReportsTheCalibrationFailureAndArmingRefusal) {
   }
   {
     MemoryLink link;
-    FakeFirmware fw(link.firmware(), [](FakeFirmware& f, const mav::CommandLong&) -> std::optional<std::uint8_t> {
-      f.SendText("arming refused: state does not allow arming");
-      return mav::kResultDenied;
-    });
+    FakeFirmware fw(link.firmware(),
+                    [](FakeFirmware& f, const mav::CommandLong&) -> std::optional<std::uint8_t> {
+                      f.SendText("arming refused: state does not allow arming");
+                      return mav::kResultDenied;
+                    });
     FirmwareClient client(link.client(), FastConfig());
     StartOptions o;
     bool hook = false;
@@ -536,7 +558,8 @@ TEST(FirmwareClient, BadConfigurationIsRefused) {
 TEST(FirmwareClientEndToEnd, StartDriveAndStopOnTheRealFirmware) {
   namespace fw = ugv::firmware;
   namespace host = ugv::firmware::host;
-  const auto dir = std::filesystem::temp_directory_path() / ("ugv_client_e2e_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("ugv_client_e2e_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   const int client_port = io::FreeUdpPort();
   host::HostHalOptions ho;

@@ -208,12 +208,21 @@ TEST(SmcRobust, EveryGainIsANamedSettingAndBadValuesAreInputErrors) {
     EXPECT_EQ(s.count(key), 1u) << key;
   c->Configure({{"q2", 2.5}});
   EXPECT_DOUBLE_EQ(c->Settings().at("q2"), 2.5);
-  EXPECT_THAT([&] { c->Configure({{"q3", 1.0}}); },
-              ::testing::ThrowsMessage<InputError>(::testing::HasSubstr("unknown setting 'q3'")));
-  EXPECT_THAT([&] { c->Configure({{"turn_exit_rad", 2.0}}); },
-              ::testing::ThrowsMessage<InputError>(::testing::HasSubstr("turn_enter_rad")));
-  EXPECT_THAT([&] { c->Configure({{"dead_zone_us", 15000.0}}); },
-              ::testing::ThrowsMessage<InputError>(::testing::HasSubstr("dead_zone_us")));
+  EXPECT_THAT(
+      [&] {
+        c->Configure({{"q3", 1.0}});
+      },
+      ::testing::ThrowsMessage<InputError>(::testing::HasSubstr("unknown setting 'q3'")));
+  EXPECT_THAT(
+      [&] {
+        c->Configure({{"turn_exit_rad", 2.0}});
+      },
+      ::testing::ThrowsMessage<InputError>(::testing::HasSubstr("turn_enter_rad")));
+  EXPECT_THAT(
+      [&] {
+        c->Configure({{"dead_zone_us", 15000.0}});
+      },
+      ::testing::ThrowsMessage<InputError>(::testing::HasSubstr("dead_zone_us")));
 }
 
 }  // namespace

@@ -1,16 +1,16 @@
 #include "ugv/core/angles.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 namespace ugv {
 namespace {
 
 TEST(WrapAngle, MapsIntoHalfOpenInterval) {
   EXPECT_DOUBLE_EQ(WrapAngle(0.0), 0.0);
-  EXPECT_DOUBLE_EQ(WrapAngle(kPi), kPi);             // +pi stays
-  EXPECT_DOUBLE_EQ(WrapAngle(-kPi), kPi);            // -pi maps to +pi
+  EXPECT_DOUBLE_EQ(WrapAngle(kPi), kPi);   // +pi stays
+  EXPECT_DOUBLE_EQ(WrapAngle(-kPi), kPi);  // -pi maps to +pi
   EXPECT_NEAR(WrapAngle(3 * kPi), kPi, 1e-12);
   EXPECT_NEAR(WrapAngle(-3 * kPi / 2), kPi / 2, 1e-12);
   EXPECT_NEAR(WrapAngle(7.0), 7.0 - kTwoPi, 1e-12);

@@ -1,16 +1,17 @@
 // Strict YAML reading: duplicate keys, size bound, file and line in messages.
 
-#include <filesystem>
-#include <fstream>
-#include <string>
+#include "ugv/core/yaml_io.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "test_temp.h"
 #include "ugv/core/error.h"
 #include "ugv/core/files.h"
-#include "ugv/core/yaml_io.h"
-#include "test_temp.h"
 
 namespace {
 

@@ -1,16 +1,16 @@
 // Data I/O (issue: foundation): CSV and .mat import, the dataset type and
 // every documented error path, each naming the file, the line and the column.
 
-#include <cmath>
-#include <filesystem>
-#include <fstream>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <matio.h>
 
-#include "ugv/core/error.h"
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
 #include "ugv/core/csv.h"
+#include "ugv/core/error.h"
 #include "ugv/sysid/data/dataset.h"
 #include "ugv/sysid/data/manifest.h"
 
@@ -24,7 +24,8 @@ class DataFiles : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = std::filesystem::path(::testing::TempDir()) /
-           ("ugv_data_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+           ("ugv_data_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_);
   }
@@ -55,7 +56,8 @@ const char* kGood =
 
 TEST_F(DataFiles, CsvColumnsAreSelectedByName) {
   const std::string p = Write("a.csv", kGood);
-  const Experiment e = ExperimentFromCsv(p, {"pwm_right_us", "pwm_left_us"}, {"omega_left_rad_s"}, 0.1, "time_s");
+  const Experiment e =
+      ExperimentFromCsv(p, {"pwm_right_us", "pwm_left_us"}, {"omega_left_rad_s"}, 0.1, "time_s");
   ASSERT_EQ(e.samples(), 3);
   EXPECT_EQ(e.u(2, 0), 2200);
   EXPECT_EQ(e.u(2, 1), 1200);
@@ -119,7 +121,8 @@ TEST_F(DataFiles, EmptyFileAndHeaderOnlyFileAreErrors) {
   EXPECT_THAT(ErrorOf([&] { CsvTable::Read(p); }), AllOf(HasSubstr(p), HasSubstr("empty file")));
   const std::string q = Write("k.csv", "u,y\n");
   EXPECT_THAT(ErrorOf([&] { CsvTable::Read(q); }), HasSubstr("no data rows"));
-  EXPECT_THAT(ErrorOf([&] { CsvTable::Read((dir_ / "missing.csv").string()); }), HasSubstr("cannot open"));
+  EXPECT_THAT(ErrorOf([&] { CsvTable::Read((dir_ / "missing.csv").string()); }),
+              HasSubstr("cannot open"));
 }
 
 TEST_F(DataFiles, WrittenCsvReadsBackExactly) {
@@ -173,7 +176,8 @@ INSTANTIATE_TEST_SUITE_P(V5AndV73, MatVersions, ::testing::Values(MAT_FT_MAT5, M
 
 TEST_F(DataFiles, NotAMatFileIsAnError) {
   const std::string p = Write("bad.mat", "hello");
-  EXPECT_THAT(ErrorOf([&] { ExperimentFromMat(p, {"x"}, {"y"}); }), HasSubstr("cannot open as a MATLAB"));
+  EXPECT_THAT(ErrorOf([&] { ExperimentFromMat(p, {"x"}, {"y"}); }),
+              HasSubstr("cannot open as a MATLAB"));
 }
 
 TEST(Dataset, ExperimentsStayApartAndSizesAreChecked) {
@@ -182,7 +186,8 @@ TEST(Dataset, ExperimentsStayApartAndSizesAreChecked) {
   d.Add({"b", Eigen::MatrixXd::Ones(3, 1), Eigen::MatrixXd::Zero(3, 1), 0.0, ""});
   EXPECT_EQ(d.experiments().size(), 2u);
   EXPECT_EQ(d.TotalSamples(), 8);
-  EXPECT_THROW(d.Add({"c", Eigen::MatrixXd::Ones(3, 2), Eigen::MatrixXd::Zero(3, 1), 0.0, ""}), InputError);
+  EXPECT_THROW(d.Add({"c", Eigen::MatrixXd::Ones(3, 2), Eigen::MatrixXd::Zero(3, 1), 0.0, ""}),
+               InputError);
   Eigen::MatrixXd bad = Eigen::MatrixXd::Zero(3, 1);
   bad(1, 0) = std::nan("");
   EXPECT_THROW(d.Add({"d", Eigen::MatrixXd::Ones(3, 1), bad, 0.0, ""}), InputError);
@@ -214,12 +219,13 @@ TEST(Dataset, SplitByFractionKeepsEveryExperimentInBothParts) {
 TEST_F(DataFiles, ManifestSplitsExperimentsByRole) {
   Write("e1.csv", kGood);
   Write("v1.csv", kGood);
-  const std::string m = Write("dataset.yaml",
-                              "format: ugv-dataset\nversion: 1\nsample_time_s: 0.1\ntime_column: time_s\n"
-                              "inputs: [{name: pwm_left_us, unit: us}, {name: pwm_right_us, unit: us}]\n"
-                              "outputs: [{name: omega_left_rad_s, unit: rad/s}, {name: omega_right_rad_s, unit: rad/s}]\n"
-                              "experiments:\n  - {name: e1, file: e1.csv, role: estimation}\n"
-                              "  - {name: v1, file: v1.csv, role: validation}\n");
+  const std::string m = Write(
+      "dataset.yaml",
+      "format: ugv-dataset\nversion: 1\nsample_time_s: 0.1\ntime_column: time_s\n"
+      "inputs: [{name: pwm_left_us, unit: us}, {name: pwm_right_us, unit: us}]\n"
+      "outputs: [{name: omega_left_rad_s, unit: rad/s}, {name: omega_right_rad_s, unit: rad/s}]\n"
+      "experiments:\n  - {name: e1, file: e1.csv, role: estimation}\n"
+      "  - {name: v1, file: v1.csv, role: validation}\n");
   const RoleSplit s = LoadManifestData(m);
   EXPECT_EQ(s.estimation.experiments().size(), 1u);
   EXPECT_EQ(s.validation.experiments().size(), 1u);
@@ -232,16 +238,27 @@ TEST_F(DataFiles, ManifestErrorsNameTheEntry) {
   const std::string head =
       "format: ugv-dataset\nversion: 1\nsample_time_s: 0.1\n"
       "inputs: [{name: pwm_left_us}]\noutputs: [{name: omega_left_rad_s}]\n";
-  EXPECT_THAT(ErrorOf([&] { LoadManifest(Write("m1.yaml", head + "experiments:\n  - {name: e1, file: e1.csv, role: test}\n")); }),
+  EXPECT_THAT(ErrorOf([&] {
+                LoadManifest(Write(
+                    "m1.yaml", head + "experiments:\n  - {name: e1, file: e1.csv, role: test}\n"));
+              }),
               AllOf(HasSubstr("experiments[0].role"), HasSubstr("'test'")));
-  EXPECT_THAT(ErrorOf([&] { LoadManifest(Write("m2.yaml", head + "experiments:\n  - {name: e1, file: nope.csv, role: estimation}\n")); }),
-              HasSubstr("nope.csv' not found"));
-  EXPECT_THAT(ErrorOf([&] { LoadManifest(Write("m3.yaml", head + "experimens: []\n")); }), HasSubstr("missing key 'experiments'"));
-  EXPECT_THAT(ErrorOf([&] { LoadManifest(Write("m4.yaml", "format: ugv-dataset\nversion: [1\n")); }), HasSubstr("YAML syntax error"));
+  EXPECT_THAT(
+      ErrorOf([&] {
+        LoadManifest(Write(
+            "m2.yaml", head + "experiments:\n  - {name: e1, file: nope.csv, role: estimation}\n"));
+      }),
+      HasSubstr("nope.csv' not found"));
+  EXPECT_THAT(ErrorOf([&] { LoadManifest(Write("m3.yaml", head + "experimens: []\n")); }),
+              HasSubstr("missing key 'experiments'"));
+  EXPECT_THAT(
+      ErrorOf([&] { LoadManifest(Write("m4.yaml", "format: ugv-dataset\nversion: [1\n")); }),
+      HasSubstr("YAML syntax error"));
 }
 
 TEST(DefaultDataset, HasTheRequiredShape) {
-  const RoleSplit s = LoadManifestData(std::string(UGV_SOURCE_DIR) + "/data/devastator/dataset.yaml");
+  const RoleSplit s =
+      LoadManifestData(std::string(UGV_SOURCE_DIR) + "/data/devastator/dataset.yaml");
   EXPECT_GE(s.estimation.experiments().size(), 8u);
   EXPECT_GE(s.validation.experiments().size(), 3u);
   bool val_const = false, val_joy = false;

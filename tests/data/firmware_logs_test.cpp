@@ -2,17 +2,18 @@
 // with a mode change, a gap, a restart, a short stretch and a last line cut short
 // (the firmware killed mid-write); the resampling convention checked number by number.
 
-#include <cmath>
-#include <filesystem>
-#include <fstream>
-#include <functional>
+#include "ugv/sysid/data/firmware_logs.h"
 
 #include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+
 #include "ugv/core/error.h"
-#include "ugv/sysid/data/firmware_logs.h"
 #include "ugv/sysid/data/manifest.h"
 
 namespace ugv {
@@ -23,8 +24,10 @@ using ::testing::HasSubstr;
 
 // The firmware's headers (firmware/logger.cpp; the client tests read real ones).
 constexpr const char* kSensorHeader =
-    "time_s,enc_left_counts,enc_right_counts,omega_left_rad_s,omega_right_rad_s,gyro_x_rad_s,gyro_y_rad_s,"
-    "gyro_z_rad_s,accel_x_m_s2,accel_y_m_s2,accel_z_m_s2,mag_x_ut,mag_y_ut,mag_z_ut,mag_heading_rad,status,"
+    "time_s,enc_left_counts,enc_right_counts,omega_left_rad_s,omega_right_rad_s,gyro_x_rad_s,gyro_"
+    "y_rad_s,"
+    "gyro_z_rad_s,accel_x_m_s2,accel_y_m_s2,accel_z_m_s2,mag_x_ut,mag_y_ut,mag_z_ut,mag_heading_"
+    "rad,status,"
     "truth_x_m,truth_y_m,truth_psi_rad,truth_v_m_s,truth_omega_rad_s\n";
 constexpr const char* kActuationHeader = "time_s,pwm_left_us,pwm_right_us,state,armed\n";
 
@@ -39,7 +42,8 @@ class FirmwareLogs : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::path(::testing::TempDir()) /
-           ("ugv_fwlogs_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+           ("ugv_fwlogs_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -48,8 +52,10 @@ class FirmwareLogs : public ::testing::Test {
   static double Right(double t) { return -5.0 * t; }
   // Logs at 100 Hz over the phases (sensors everywhere except in `sensor_gaps`).
   void WriteLogs(const std::string& index, const std::vector<Phase>& phases,
-                 const std::vector<std::pair<double, double>>& sensor_gaps = {}, const std::string& act_tail = "") {
-    std::ofstream sensors(dir_ / ("sensors_" + index + ".csv")), act(dir_ / ("actuation_" + index + ".csv"));
+                 const std::vector<std::pair<double, double>>& sensor_gaps = {},
+                 const std::string& act_tail = "") {
+    std::ofstream sensors(dir_ / ("sensors_" + index + ".csv")),
+        act(dir_ / ("actuation_" + index + ".csv"));
     sensors << kSensorHeader;
     act << kActuationHeader;
     for (const Phase& p : phases) {
@@ -58,10 +64,11 @@ class FirmwareLogs : public ::testing::Test {
         bool gap = false;
         for (const auto& g : sensor_gaps) gap |= t >= g.first && t < g.second;
         if (!gap)
-          sensors << fmt::format("{:.6f},0,0,{:.5f},{:.5f},0,0,0,0,0,9.81,20,0,-40,0,7,0,0,0,0,0\n", t, Left(t),
-                                 Right(t));
+          sensors << fmt::format("{:.6f},0,0,{:.5f},{:.5f},0,0,0,0,0,9.81,20,0,-40,0,7,0,0,0,0,0\n",
+                                 t, Left(t), Right(t));
         if (p.state != nullptr)
-          act << fmt::format("{:.6f},{:.1f},{:.1f},{},{}\n", t, p.left_us, p.right_us, p.state, p.armed);
+          act << fmt::format("{:.6f},{:.1f},{:.1f},{},{}\n", t, p.left_us, p.right_us, p.state,
+                             p.armed);
       }
     }
     act << act_tail;
@@ -151,8 +158,10 @@ TEST_F(FirmwareLogs, ASensorGapARestartAndRoleOverrides) {
   EXPECT_EQ(r.experiments[2].pwm_left_us.front(), 2000.0);
   EXPECT_NEAR(r.experiments[2].firmware_time_s.front(), 1.1, 1e-9);
   o.roles["nope"] = ExperimentRole::kValidation;
-  EXPECT_THAT(ErrorOf([&] { ImportFirmwareLogs(dir(), o); }),
-              HasSubstr("role for 'nope': no such experiment (the import found: auto_01, auto_02, auto_03)"));
+  EXPECT_THAT(
+      ErrorOf([&] { ImportFirmwareLogs(dir(), o); }),
+      HasSubstr(
+          "role for 'nope': no such experiment (the import found: auto_01, auto_02, auto_03)"));
 }
 
 TEST_F(FirmwareLogs, AStalledSensorLoopIsBridgedByTheRecordAfterIt) {
@@ -180,7 +189,8 @@ TEST_F(FirmwareLogs, AStalledSensorLoopIsBridgedByTheRecordAfterIt) {
 }
 
 TEST_F(FirmwareLogs, TheDatasetLoadsAndKeepsTheFirmwareTime) {
-  WriteLogs("0001", {{1.0, 5.0, "SYS_RUN_MANUAL", 1, 700, -700}, {5.0, 9.0, "SYS_RUN_AUTO", 1, 900, 900}});
+  WriteLogs("0001",
+            {{1.0, 5.0, "SYS_RUN_MANUAL", 1, 700, -700}, {5.0, 9.0, "SYS_RUN_AUTO", 1, 900, 900}});
   FirmwareLogImportOptions o;
   o.validation_every = 2;
   const FirmwareLogImport r = ImportFirmwareLogs(dir(), o);
@@ -196,38 +206,47 @@ TEST_F(FirmwareLogs, TheDatasetLoadsAndKeepsTheFirmwareTime) {
   std::ifstream csv(out + "/auto_02.csv");
   std::string header;
   std::getline(csv, header);
-  EXPECT_EQ(header, "time_s,pwm_left_us,pwm_right_us,omega_left_rad_s,omega_right_rad_s,firmware_time_s");
+  EXPECT_EQ(header,
+            "time_s,pwm_left_us,pwm_right_us,omega_left_rad_s,omega_right_rad_s,firmware_time_s");
   const Manifest m = LoadManifest(out + "/dataset.yaml");
   EXPECT_EQ(m.experiments[1].kind, "firmware-auto");
   // An existing dataset is not replaced without asking.
-  EXPECT_THAT(ErrorOf([&] { WriteImportedDataset(out, r, o, dir(), false); }), HasSubstr("a dataset already exists"));
+  EXPECT_THAT(ErrorOf([&] { WriteImportedDataset(out, r, o, dir(), false); }),
+              HasSubstr("a dataset already exists"));
   EXPECT_NO_THROW(WriteImportedDataset(out, r, o, dir(), true));
 }
 
 TEST_F(FirmwareLogs, BadLogsAreErrorsNamingTheFileAndLine) {
   EXPECT_THAT(ErrorOf([&] { ImportFirmwareLogs(dir()); }), HasSubstr("no firmware logs"));
-  EXPECT_THAT(ErrorOf([&] { ImportFirmwareLogs((dir_ / "missing").string()); }), HasSubstr("not a directory"));
+  EXPECT_THAT(ErrorOf([&] { ImportFirmwareLogs((dir_ / "missing").string()); }),
+              HasSubstr("not a directory"));
   WriteLogs("0001", {{1.0, 3.0, "SYS_SAFE", 0, 0, 0}});
   EXPECT_THAT(ErrorOf([&] { ImportFirmwareLogs(dir()); }), HasSubstr("no driven stretch"));
   {
     std::ofstream act(dir_ / "actuation_0001.csv");
-    act << kActuationHeader << "1.000000,0.0,0.0,SYS_SAFE,0\n1.010000,zero,0.0,SYS_SAFE,0\n1.020000,0.0,0.0,SYS_SAFE,0\n";
+    act << kActuationHeader
+        << "1.000000,0.0,0.0,SYS_SAFE,0\n1.010000,zero,0.0,SYS_SAFE,0\n1.020000,0.0,0.0,SYS_SAFE,"
+           "0\n";
   }
-  EXPECT_THAT(ErrorOf([&] { ImportFirmwareLogs(dir()); }),
-              HasSubstr("actuation_0001.csv:3: column 'pwm_left_us': 'zero' is not a finite number"));
+  EXPECT_THAT(
+      ErrorOf([&] { ImportFirmwareLogs(dir()); }),
+      HasSubstr("actuation_0001.csv:3: column 'pwm_left_us': 'zero' is not a finite number"));
   {
     std::ofstream act(dir_ / "actuation_0001.csv");
     act << kActuationHeader << "1.000000,0.0,0.0,SYS_SAFE\n1.010000,0.0,0.0,SYS_SAFE,0\n";
   }
-  EXPECT_THAT(ErrorOf([&] { ImportFirmwareLogs(dir()); }), HasSubstr("actuation_0001.csv:2: 4 fields where the header has 5"));
+  EXPECT_THAT(ErrorOf([&] { ImportFirmwareLogs(dir()); }),
+              HasSubstr("actuation_0001.csv:2: 4 fields where the header has 5"));
   {
     std::ofstream act(dir_ / "actuation_0001.csv");
     act << "time_s,left,right\n";
   }
-  EXPECT_THAT(ErrorOf([&] { ImportFirmwareLogs(dir()); }), HasSubstr("actuation_0001.csv:1: no column 'pwm_left_us'"));
+  EXPECT_THAT(ErrorOf([&] { ImportFirmwareLogs(dir()); }),
+              HasSubstr("actuation_0001.csv:1: no column 'pwm_left_us'"));
   FirmwareLogImportOptions o;
   o.sample_time_s = 0.0;
-  EXPECT_THAT(ErrorOf([&] { ImportFirmwareLogs(dir(), o); }), HasSubstr("sample time 0 s must be > 0"));
+  EXPECT_THAT(ErrorOf([&] { ImportFirmwareLogs(dir(), o); }),
+              HasSubstr("sample time 0 s must be > 0"));
 }
 
 }  // namespace

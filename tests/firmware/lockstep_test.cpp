@@ -3,22 +3,24 @@
 // board, tests/mcu/check_lockstep.py, compares something), deterministically,
 // and malformed streams are refused with the offset of the bad record.
 
-#include <gtest/gtest.h>
+#include "ugv/firmware/lockstep.h"
 
 #include <fmt/format.h>
+#include <gtest/gtest.h>
 
 #include <cmath>
 #include <regex>
 #include <string>
 #include <vector>
 
-#include "ugv/firmware/lockstep.h"
 #include "ugv/firmware/lockstep_scenario.h"
 
 namespace ugv::firmware {
 namespace {
 
-void Collect(void* ctx, const char* text, std::size_t len) { static_cast<std::string*>(ctx)->append(text, len); }
+void Collect(void* ctx, const char* text, std::size_t len) {
+  static_cast<std::string*>(ctx)->append(text, len);
+}
 
 std::string Replay(const std::vector<std::uint8_t>& stream, LockstepResult* result = nullptr) {
   std::string out;
@@ -27,7 +29,9 @@ std::string Replay(const std::vector<std::uint8_t>& stream, LockstepResult* resu
   return out;
 }
 
-bool Has(const std::string& out, const std::string& pattern) { return std::regex_search(out, std::regex(pattern)); }
+bool Has(const std::string& out, const std::string& pattern) {
+  return std::regex_search(out, std::regex(pattern));
+}
 
 TEST(Lockstep, TheRecordedStreamGoesThroughEveryCase) {
   const std::vector<std::uint8_t> stream = MakeLockstepScenario();
@@ -35,8 +39,10 @@ TEST(Lockstep, TheRecordedStreamGoesThroughEveryCase) {
   const std::string out = Replay(stream, &r);
   ASSERT_TRUE(r.ok) << r.error;
   SCOPED_TRACE(out);
-  EXPECT_TRUE(Has(out, "\nls 150[0-9] ack command 400 result 2\n"));  // arming refused: not calibrated
-  EXPECT_TRUE(Has(out, "text severity \\d+ id \\d+ chunk 0 'arming refused: magnetometer not calibrated'"));
+  EXPECT_TRUE(
+      Has(out, "\nls 150[0-9] ack command 400 result 2\n"));  // arming refused: not calibrated
+  EXPECT_TRUE(
+      Has(out, "text severity \\d+ id \\d+ chunk 0 'arming refused: magnetometer not calibrated'"));
   EXPECT_TRUE(Has(out, "ls 2000 state SYS_SAFE -> SYS_CALIBRATING"));
   EXPECT_TRUE(Has(out, "ls 5[0-9]{3} state SYS_CALIBRATING -> SYS_SAFE"));
   EXPECT_TRUE(Has(out, "'calibration done: hard iron"));
@@ -45,7 +51,8 @@ TEST(Lockstep, TheRecordedStreamGoesThroughEveryCase) {
   // The first actuator command (6.7 s): round(20000 (0.3 + 0.1 sin 6.7)) on both sides' formula.
   const double l = std::round(20000.0 * static_cast<float>(0.30 + 0.10 * std::sin(6.7)));
   const double rr = std::round(20000.0 * static_cast<float>(0.30 + 0.10 * std::cos(1.3 * 6.7)));
-  EXPECT_TRUE(Has(out, fmt::format("ls 67[0-9]{{2}} pwm {:.6f} {:.6f}\n", l, rr))) << l << " " << rr;
+  EXPECT_TRUE(Has(out, fmt::format("ls 67[0-9]{{2}} pwm {:.6f} {:.6f}\n", l, rr)))
+      << l << " " << rr;
   EXPECT_TRUE(Has(out, "ls 8000 rx dropped bad-signature"));
   EXPECT_TRUE(Has(out, "ls 8500 rx dropped replayed"));
   EXPECT_TRUE(Has(out, "ls 9000 rx dropped unsigned"));

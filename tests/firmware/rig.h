@@ -20,8 +20,8 @@
 namespace ugv::firmware::testing {
 
 inline std::string TempDir(const std::string& tag) {
-  const auto p = std::filesystem::temp_directory_path() /
-                 ("ugv_fw_" + tag + "_" + std::to_string(::getpid()));
+  const auto p =
+      std::filesystem::temp_directory_path() / ("ugv_fw_" + tag + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(p);
   std::filesystem::create_directories(p);
   return p.string();
@@ -32,9 +32,10 @@ inline void WriteCalibration(const std::string& dir) {
   host::DirectoryStorage s(dir);
   std::string why;
   s.Mount(&why);
-  s.WriteFileAtomic(kCalibrationFile,
-                    R"({"hard_iron_ut":[11.0,-7.0],"soft_iron_correction":[0.911780,-0.070137,-0.070137,1.102152],)"
-                    R"("field_ut":22.955})");
+  s.WriteFileAtomic(
+      kCalibrationFile,
+      R"({"hard_iron_ut":[11.0,-7.0],"soft_iron_correction":[0.911780,-0.070137,-0.070137,1.102152],)"
+      R"("field_ut":22.955})");
 }
 
 /// The companion side: a UDP socket and a MAVLink Link (sysid 255).
@@ -73,10 +74,10 @@ class Peer {
   }
   void Send(const mavlink::Message& m) { SendRaw(Pack(m)); }
   static std::uint64_t Now() {
-    return mavlink::SigningTimestampFromUnixUs(static_cast<std::uint64_t>(
-        std::chrono::duration_cast<std::chrono::microseconds>(
-            std::chrono::system_clock::now().time_since_epoch())
-            .count()));
+    return mavlink::SigningTimestampFromUnixUs(
+        static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
+                                       std::chrono::system_clock::now().time_since_epoch())
+                                       .count()));
   }
   /// Receives until pred(message) returns true or timeout; returns whether it did.
   bool WaitFor(const std::function<bool(const mavlink::Message&)>& pred, double timeout_s) {

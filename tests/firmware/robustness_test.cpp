@@ -2,9 +2,8 @@
 // allocations in the real-time loops, a kill -9 of the logger, and the
 // command-line contract of the ugv-firmware program.
 
-#include <gtest/gtest.h>
-
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <pthread.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -112,7 +111,8 @@ TEST(FirmwareRobustness, FloodOfGarbageAndValidFramesDoesNotDelayTheLoops) {
   long sent = 0;
   std::array<std::uint8_t, 300> garbage{};
   while (true) {
-    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double t =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (t >= duration_s) break;
     const long due = static_cast<long>(t * rate_hz);
     for (; sent < due; ++sent) {
@@ -121,21 +121,24 @@ TEST(FirmwareRobustness, FloodOfGarbageAndValidFramesDoesNotDelayTheLoops) {
       } else {
         const std::size_t n = 1 + static_cast<std::size_t>(rng.Uniform() * 280);
         for (std::size_t i = 0; i < n; ++i) {
-          garbage[i] = rng.Uniform() < 0.05 ? mav::kMagicV2 : static_cast<std::uint8_t>(rng.Uniform() * 256);
+          garbage[i] =
+              rng.Uniform() < 0.05 ? mav::kMagicV2 : static_cast<std::uint8_t>(rng.Uniform() * 256);
         }
         flooder.SendRaw(std::span(garbage.data(), n));
       }
     }
     std::this_thread::sleep_for(std::chrono::microseconds(200));
   }
-  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double elapsed =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const JitterStats j = rig.fw().sensing_jitter();
   const double act_max = rig.fw().actuation_max_period_us();
-  std::printf("flood: %ld datagrams in %.2f s (%.0f /s); sensing jitter p99 %.0f us, max %.0f us; "
-              "actuation max period %.0f us; accepted %llu, bad checksum %llu\n",
-              sent, elapsed, static_cast<double>(sent) / elapsed, j.p99_us, j.max_us, act_max,
-              static_cast<unsigned long long>(rig.fw().link_stats().accepted),
-              static_cast<unsigned long long>(rig.fw().parser_stats().bad_checksum));
+  std::printf(
+      "flood: %ld datagrams in %.2f s (%.0f /s); sensing jitter p99 %.0f us, max %.0f us; "
+      "actuation max period %.0f us; accepted %llu, bad checksum %llu\n",
+      sent, elapsed, static_cast<double>(sent) / elapsed, j.p99_us, j.max_us, act_max,
+      static_cast<unsigned long long>(rig.fw().link_stats().accepted),
+      static_cast<unsigned long long>(rig.fw().parser_stats().bad_checksum));
   EXPECT_GE(static_cast<double>(sent) / elapsed, 20000.0);
   EXPECT_TRUE(rig.fw().running());
   EXPECT_GT(rig.fw().link_stats().accepted, 1000u);
@@ -162,7 +165,8 @@ TEST(FirmwareLogger, KillDashNineLeavesEveryFileReadableAndKeepsFlushedRecords) 
   if (pid == 0) {
     const std::string bin = std::string(UGV_BIN_DIR) + "/ugv-firmware";
     ::execl(bin.c_str(), bin.c_str(), "--storage", dir.c_str(), "--udp-local", "127.0.0.1:0",
-            "--udp-remote", "127.0.0.1:9", "--shell-port", "-1", "--no-terminal", static_cast<char*>(nullptr));
+            "--udp-remote", "127.0.0.1:9", "--shell-port", "-1", "--no-terminal",
+            static_cast<char*>(nullptr));
     std::_Exit(127);
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
@@ -203,7 +207,8 @@ TEST(FirmwareShutdown, SigtermStopsAllThreadsCleanly) {
   if (pid == 0) {
     const std::string bin = std::string(UGV_BIN_DIR) + "/ugv-firmware";
     ::execl(bin.c_str(), bin.c_str(), "--storage", dir.c_str(), "--udp-local", "127.0.0.1:0",
-            "--udp-remote", "127.0.0.1:9", "--shell-port", "0", "--no-terminal", static_cast<char*>(nullptr));
+            "--udp-remote", "127.0.0.1:9", "--shell-port", "0", "--no-terminal",
+            static_cast<char*>(nullptr));
     std::_Exit(127);
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(700));
@@ -211,7 +216,8 @@ TEST(FirmwareShutdown, SigtermStopsAllThreadsCleanly) {
   ::kill(pid, SIGTERM);
   int status = 0;
   ::waitpid(pid, &status, 0);
-  const double stop_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double stop_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 0);
   EXPECT_LT(stop_s, 1.0);
@@ -233,8 +239,8 @@ std::string Slurp(const std::string& path) {
 /// apart. A firmware that starts instead of refusing is killed after 20 s (status 137).
 AppResult RunFirmwareApp(const std::string& args) {
   const std::string dir = testing::TempDir("app_io");
-  const std::string cmd = "timeout -s KILL 20 " + std::string(UGV_BIN_DIR) + "/ugv-firmware " + args + " >" + dir +
-                          "/out 2>" + dir + "/err </dev/null";
+  const std::string cmd = "timeout -s KILL 20 " + std::string(UGV_BIN_DIR) + "/ugv-firmware " +
+                          args + " >" + dir + "/out 2>" + dir + "/err </dev/null";
   const int raw = std::system(cmd.c_str());
   return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, Slurp(dir + "/out"), Slurp(dir + "/err")};
 }
@@ -256,42 +262,50 @@ TEST(FirmwareApp, BadOptionsGiveOneLineErrorsAndExitOne) {
   const std::string dir = testing::TempDir("badopt");
   const std::string base = "--no-terminal --storage " + dir + " ";
   ExpectOneLineError(base + "--udp-local nonsense", "--udp-local: 'nonsense' is not HOST:PORT");
-  {
-    std::ofstream(dir + "/key.txt") << "abc\n";
-  }
+  { std::ofstream(dir + "/key.txt") << "abc\n"; }
   ExpectOneLineError(base + "--signing-key " + dir + "/key.txt", "64 hexadecimal");
   ExpectOneLineError(base + "--require-signing", "--require-signing needs --signing-key");
   // What the option parser itself rejects follows the same contract.
   ExpectOneLineError(base + "--bogus", "--bogus");
   ExpectOneLineError(base + "--udp-local", "--udp-local");
-  ExpectOneLineError(base + "--shell-port 70000", "--shell-port: 70000 is out of range (an integer from -1 to 65535)");
+  ExpectOneLineError(base + "--shell-port 70000",
+                     "--shell-port: 70000 is out of range (an integer from -1 to 65535)");
   ExpectOneLineError(base + "--shell-port=-2", "--shell-port: -2 is out of range");
-  ExpectOneLineError(base + "--shell-port abc", "--shell-port: 'abc' is not an integer from -1 to 65535");
+  ExpectOneLineError(base + "--shell-port abc",
+                     "--shell-port: 'abc' is not an integer from -1 to 65535");
   ExpectOneLineError(base + "--shell-port nan", "--shell-port: 'nan' is not an integer");
   // An unsigned option: "-1" must not wrap to the largest value.
-  ExpectOneLineError(base + "--seed=-1", "--seed: '-1' is not an integer from 0 to 18446744073709551615");
+  ExpectOneLineError(base + "--seed=-1",
+                     "--seed: '-1' is not an integer from 0 to 18446744073709551615");
   ExpectOneLineError(base + "--seed nan", "--seed: 'nan' is not an integer");
   ExpectOneLineError(base + "--seed 1.5", "--seed: '1.5' is not an integer");
-  ExpectOneLineError(base + "--seed 18446744073709551616", "--seed: 18446744073709551616 is out of range");
+  ExpectOneLineError(base + "--seed 18446744073709551616",
+                     "--seed: 18446744073709551616 is out of range");
   ExpectOneLineError(base + "--no-storage", "--storage excludes --no-storage");
 }
 
 TEST(FirmwareApp, LinkTimeoutMustBeAFiniteNumberInRange) {
-  const std::string base = "--no-terminal --storage " + testing::TempDir("badtimeout") + " --link-timeout=";
+  const std::string base =
+      "--no-terminal --storage " + testing::TempDir("badtimeout") + " --link-timeout=";
   for (const char* v : {"nan", "NaN", "inf", "-inf", "1e400"}) {
     ExpectOneLineError(base + v, "--link-timeout: '" + std::string(v) + "' is not");
   }
   for (const char* v : {"0", "-1", "0.01", "61"}) {
-    ExpectOneLineError(base + v, "--link-timeout: " + std::string(v) + " is out of range (0.05 to 60 s)");
+    ExpectOneLineError(base + v,
+                       "--link-timeout: " + std::string(v) + " is out of range (0.05 to 60 s)");
   }
   ExpectOneLineError(base + "abc", "--link-timeout: 'abc' is not a number");
-  ExpectOneLineError("--no-terminal --link-timeout nan", "--link-timeout: 'nan' is not a finite number");
+  ExpectOneLineError("--no-terminal --link-timeout nan",
+                     "--link-timeout: 'nan' is not a finite number");
 }
 
 TEST(FirmwareApp, StorageRootSystemAndEmptyPathsAreRefusedAtArgumentValidation) {
-  ExpectOneLineError("--no-terminal --storage /proc/nope", "--storage '/proc/nope': refused: inside the system directory /proc");
-  ExpectOneLineError("--no-terminal --storage /", "--storage '/': refused: the root directory cannot be the storage");
-  ExpectOneLineError("--no-terminal --storage ''", "--storage '': the storage directory must be a path, not empty");
+  ExpectOneLineError("--no-terminal --storage /proc/nope",
+                     "--storage '/proc/nope': refused: inside the system directory /proc");
+  ExpectOneLineError("--no-terminal --storage /",
+                     "--storage '/': refused: the root directory cannot be the storage");
+  ExpectOneLineError("--no-terminal --storage ''",
+                     "--storage '': the storage directory must be a path, not empty");
   ExpectOneLineError("--no-terminal --storage /etc", "system directory /etc");
   ExpectOneLineError("--no-terminal --storage /usr/share/ugv", "system directory /usr");
   ExpectOneLineError("--no-terminal --storage /run/ugv", "system directory /run");
@@ -312,7 +326,8 @@ TEST(FirmwareApp, VersionAndHelpExitZero) {
 
 /// Starts ugv-firmware with `args`, waits until its stderr holds `marker`, stops it
 /// with SIGTERM; returns its stderr and exit status.
-AppResult RunFirmwareUntil(const std::vector<std::string>& args, const std::string& marker, double timeout_s = 10.0) {
+AppResult RunFirmwareUntil(const std::vector<std::string>& args, const std::string& marker,
+                           double timeout_s = 10.0) {
   const std::string dir = testing::TempDir("app_until");
   const std::string err_path = dir + "/err";
   const pid_t pid = ::fork();
@@ -337,26 +352,31 @@ AppResult RunFirmwareUntil(const std::vector<std::string>& args, const std::stri
 }
 
 TEST(FirmwareApp, BannerSaysShellOffAndNoStorage) {
-  const AppResult r = RunFirmwareUntil({"--no-terminal", "--shell-port", "-1", "--no-storage", "--udp-local",
-                                        "127.0.0.1:0", "--udp-remote", "127.0.0.1:9"},
-                                       "ugv-firmware ready");
+  const AppResult r =
+      RunFirmwareUntil({"--no-terminal", "--shell-port", "-1", "--no-storage", "--udp-local",
+                        "127.0.0.1:0", "--udp-remote", "127.0.0.1:9"},
+                       "ugv-firmware ready");
   EXPECT_EQ(r.status, 0) << r.err;
-  EXPECT_NE(r.err.find(", shell off, storage off (--no-storage): not logging, calibration not stored,"),
-            std::string::npos)
+  EXPECT_NE(
+      r.err.find(", shell off, storage off (--no-storage): not logging, calibration not stored,"),
+      std::string::npos)
       << r.err;
   EXPECT_EQ(r.err.find(":-1"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("ugv-firmware ready: SYS_SAFE, no storage: not logging"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("ugv-firmware ready: SYS_SAFE, no storage: not logging"), std::string::npos)
+      << r.err;
 }
 
 TEST(FirmwareApp, StorageThatIsARegularFileIsReportedAsAFailure) {
   const std::string file = testing::TempDir("app_storage_file") + "/file";
   std::ofstream(file) << "x";
-  const AppResult r = RunFirmwareUntil({"--no-terminal", "--shell-port", "0", "--storage", file, "--udp-local",
-                                        "127.0.0.1:0", "--udp-remote", "127.0.0.1:9"},
-                                       "SYS_FAILSAFE_STORAGE");
+  const AppResult r =
+      RunFirmwareUntil({"--no-terminal", "--shell-port", "0", "--storage", file, "--udp-local",
+                        "127.0.0.1:0", "--udp-remote", "127.0.0.1:9"},
+                       "SYS_FAILSAFE_STORAGE");
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.err.find("ugv-firmware: FAILSAFE: storage not mounted (path '" + file +
-                       "' is not a directory): SYS_FAILSAFE_STORAGE, arming refused until a restart mounts it\n"),
+                       "' is not a directory): SYS_FAILSAFE_STORAGE, arming refused until a "
+                       "restart mounts it\n"),
             std::string::npos)
       << r.err;
   EXPECT_NE(r.err.find("shell tcp 127.0.0.1:"), std::string::npos) << r.err;

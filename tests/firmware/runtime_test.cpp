@@ -1,15 +1,13 @@
 // The firmware in-process over real loopback UDP: telemetry, commands and
 // acknowledgements, failsafes, signing policy, shell, calibration.
 
-#include <gtest/gtest.h>
-
-#include <limits>
-
 #include <arpa/inet.h>
+#include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
 
 #include <cmath>
+#include <limits>
 
 #include "rig.h"
 #include "ugv/core/angles.h"
@@ -32,7 +30,8 @@ TEST(FirmwareTelemetry, HeartbeatAndSensorsFlowWithoutAnyPeerMessage) {
         imu |= std::holds_alternative<mav::HighresImu>(m);
         wheels |= std::holds_alternative<mav::WheelDistance>(m);
         // The very first HEARTBEAT may still report SYS_STARTUP.
-        return status && imu && wheels && hb.custom_mode == static_cast<std::uint32_t>(FsmState::kSafe);
+        return status && imu && wheels &&
+               hb.custom_mode == static_cast<std::uint32_t>(FsmState::kSafe);
       },
       3.0));
   EXPECT_EQ(hb.type, mav::kMavTypeGroundRover);
@@ -111,7 +110,8 @@ TEST(FirmwareCommands, SetModeWithANonWholeParameterIsDenied) {
     EXPECT_EQ(rig.peer().WaitAck(mav::kCmdDoSetMode), mav::kResultDenied) << bad;
   }
   EXPECT_EQ(rig.fw().state(), FsmState::kSafe);
-  rig.peer().Send(Command(mav::kCmdPreflightRebootShutdown, std::numeric_limits<float>::quiet_NaN()));
+  rig.peer().Send(
+      Command(mav::kCmdPreflightRebootShutdown, std::numeric_limits<float>::quiet_NaN()));
   EXPECT_EQ(rig.peer().WaitAck(mav::kCmdPreflightRebootShutdown), mav::kResultUnsupported);
 }
 
@@ -185,9 +185,9 @@ TEST(FirmwareActuation, OtherStampsApplyAtOnce) {
   const char* const what[] = {"0", "the past", "Unix time", "too far ahead"};
   for (int i = 0; i < 4; ++i) {
     const std::int64_t now = rig.fw().uptime_us();
-    const std::uint64_t stamps[] = {0, static_cast<std::uint64_t>(std::max<std::int64_t>(1, now - 200'000)),
-                                    1'700'000'000'000'000ULL,
-                                    static_cast<std::uint64_t>(now + kMaxScheduleAheadUs + 100'000)};
+    const std::uint64_t stamps[] = {
+        0, static_cast<std::uint64_t>(std::max<std::int64_t>(1, now - 200'000)),
+        1'700'000'000'000'000ULL, static_cast<std::uint64_t>(now + kMaxScheduleAheadUs + 100'000)};
     const double pwm = 2000.0 + 1000.0 * i;
     rig.peer().Send(Pwm(pwm, pwm, stamps[i]));
     const std::int64_t applied = FirstTickWith(rig, pwm, 2.0);
@@ -356,14 +356,19 @@ TEST(FirmwareSigning, ReplayedAndStaleCommandsAreIgnoredSignedOneIsAcknowledged)
 TEST(FirmwareSigning, TelemetryIsSignedWithTheKey) {
   Rig rig("sign_tx", RequireSigning(), true, Signed(0x42, true));
   // The peer requires signing too: it only sees frames signed with the key.
-  EXPECT_TRUE(rig.peer().WaitFor([](const mav::Message& m) { return std::holds_alternative<mav::Heartbeat>(m); }, 2.0));
+  EXPECT_TRUE(rig.peer().WaitFor(
+      [](const mav::Message& m) { return std::holds_alternative<mav::Heartbeat>(m); }, 2.0));
 }
 
 TEST(FirmwareCalibration, MavlinkCalibrationStoresAFitThatGivesTheTrueHeading) {
   Rig rig("calibration", {}, /*calibrated=*/false);
   rig.peer().Send(Command(mav::kCmdPreflightCalibration, 0, 1));
   EXPECT_EQ(rig.peer().WaitAck(mav::kCmdPreflightCalibration), mav::kResultAccepted);
-  ASSERT_TRUE(WaitUntil([&] { return rig.fw().state() == FsmState::kSafe && rig.fw().flags().magnetometer_calibrated; }, 30.0))
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        return rig.fw().state() == FsmState::kSafe && rig.fw().flags().magnetometer_calibrated;
+      },
+      30.0))
       << rig.fw().last_calibration_message();
   std::string stored;
   EXPECT_TRUE(rig.hal().storage().ReadFile(kCalibrationFile, &stored));
@@ -380,7 +385,9 @@ TEST(FirmwareCalibration, LoadedAtStart) {
   EXPECT_TRUE(rig.fw().flags().magnetometer_calibrated);
   ASSERT_TRUE(WaitUntil([&] { return std::isfinite(rig.fw().sensors().mag_heading_rad); }, 1.0));
   const SensorData s = rig.fw().sensors();
-  EXPECT_NEAR(AngleDiff(s.mag_heading_rad + rig.hal().world().params().mag_north_rad, s.truth.psi_rad), 0.0, 0.05);
+  EXPECT_NEAR(
+      AngleDiff(s.mag_heading_rad + rig.hal().world().params().mag_north_rad, s.truth.psi_rad), 0.0,
+      0.05);
 }
 
 TEST(FirmwareCalibration, MalformedFileLeavesMagnetometerUncalibrated) {
@@ -420,18 +427,20 @@ std::string TcpShell(int port, const std::string& commands) {
 TEST(FirmwareShell, TcpShellAnswersHelpLsCatDisplayInfoThread) {
   Rig rig("shell");
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  const std::string out = TcpShell(rig.hal().shell_server()->port(),
-                                   "help\nls\ncat mag_calibration.json\ndisplay\ninfo\nthread\nbogus\n");
-  for (const char* expected : {"calibration  magnetometer", "sensors_0001.csv", "\"hard_iron_ut\"",
-                               "state SYS_SAFE", "resident memory", "sensing", "unknown command 'bogus'"}) {
+  const std::string out =
+      TcpShell(rig.hal().shell_server()->port(),
+               "help\nls\ncat mag_calibration.json\ndisplay\ninfo\nthread\nbogus\n");
+  for (const char* expected :
+       {"calibration  magnetometer", "sensors_0001.csv", "\"hard_iron_ut\"", "state SYS_SAFE",
+        "resident memory", "sensing", "unknown command 'bogus'"}) {
     EXPECT_NE(out.find(expected), std::string::npos) << expected << "\n" << out;
   }
 }
 
 TEST(FirmwareShell, ArmAutoManualAndCatOfAMissingFile) {
   Rig rig("shell2");
-  const std::string out =
-      TcpShell(rig.hal().shell_server()->port(), "arm\nauto\nmanual\nsafe\ncat nothing.txt\ncat ../etc/passwd\n");
+  const std::string out = TcpShell(rig.hal().shell_server()->port(),
+                                   "arm\nauto\nmanual\nsafe\ncat nothing.txt\ncat ../etc/passwd\n");
   EXPECT_NE(out.find("armed"), std::string::npos) << out;
   EXPECT_NE(out.find("state SYS_RUN_AUTO"), std::string::npos) << out;
   EXPECT_NE(out.find("state SYS_RUN_MANUAL"), std::string::npos) << out;

@@ -3,9 +3,8 @@
 // policy of the shell's file commands, the shell server's session limit and the
 // reclaiming of finished sessions, and long STATUSTEXTs sent in chunks.
 
-#include <gtest/gtest.h>
-
 #include <arpa/inet.h>
+#include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
 
@@ -90,7 +89,8 @@ class ShellClient {
 
 /// Receives until `pred(whole text)` holds for a reassembled STATUSTEXT or the ACK of
 /// `ack_command` (when not 0) arrived and pred held; returns the ACK result (-1 none).
-int WaitTextAndAck(testing::Peer& peer, std::uint16_t ack_command, const std::function<bool(const std::string&)>& pred,
+int WaitTextAndAck(testing::Peer& peer, std::uint16_t ack_command,
+                   const std::function<bool(const std::string&)>& pred,
                    std::vector<std::string>* texts, double timeout_s = 3.0) {
   mav::StatustextAssembler assembler;
   int ack = -1;
@@ -98,7 +98,8 @@ int WaitTextAndAck(testing::Peer& peer, std::uint16_t ack_command, const std::fu
   // Peer::WaitFor hides the frame header: every STATUSTEXT here comes from the firmware (1, 1).
   peer.WaitFor(
       [&](const mav::Message& m) {
-        if (const auto* a = std::get_if<mav::CommandAck>(&m); a && a->command == ack_command) ack = a->result;
+        if (const auto* a = std::get_if<mav::CommandAck>(&m); a && a->command == ack_command)
+          ack = a->result;
         if (const auto* s = std::get_if<mav::Statustext>(&m)) {
           for (auto& t : assembler.Add(1, 1, *s)) {
             if (pred(t.text)) seen = true;
@@ -175,7 +176,8 @@ TEST(FirmwareStorage, StorageThatCannotBeCreatedIsAFailureState) {
   const std::string missing = testing::TempDir("storage_missing") + "/no/such/parent";
   Rig rig("storage_missing", {}, true, testing::Peer::DefaultConfig(), missing);
   ASSERT_TRUE(WaitUntil([&] { return rig.fw().state() == FsmState::kFailsafeStorage; }, 3.0));
-  EXPECT_NE(rig.fw().storage_problem().find("path '" + missing + "' cannot be created"), std::string::npos)
+  EXPECT_NE(rig.fw().storage_problem().find("path '" + missing + "' cannot be created"),
+            std::string::npos)
       << rig.fw().storage_problem();
   rig.peer().Send(Command(mav::kCmdComponentArmDisarm, 1));
   EXPECT_EQ(rig.peer().WaitAck(mav::kCmdComponentArmDisarm), mav::kResultDenied);
@@ -192,8 +194,11 @@ TEST(FirmwareStorage, NoStorageRunsWithoutLoggingAndKeepsTheCalibrationInMemory)
   EXPECT_EQ(rig.fw().Arm().reason, "magnetometer not calibrated") << "not a storage refusal";
   rig.peer().Send(Command(mav::kCmdPreflightCalibration, 0, 1));
   ASSERT_EQ(rig.peer().WaitAck(mav::kCmdPreflightCalibration), mav::kResultAccepted);
-  ASSERT_TRUE(WaitUntil([&] { return rig.fw().state() == FsmState::kSafe && rig.fw().flags().magnetometer_calibrated; },
-                        30.0))
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        return rig.fw().state() == FsmState::kSafe && rig.fw().flags().magnetometer_calibrated;
+      },
+      30.0))
       << rig.fw().last_calibration_message();
   EXPECT_NE(rig.fw().last_calibration_message().find("kept in memory"), std::string::npos)
       << rig.fw().last_calibration_message();
@@ -207,8 +212,9 @@ TEST(FirmwareStorage, NoStorageRunsWithoutLoggingAndKeepsTheCalibrationInMemory)
 
 TEST(FirmwareStorage, RootEmptyAndSystemDirectoriesAreRefused) {
   using host::StorageDirProblem;
-  for (const char* dir : {"/", "//", "/proc", "/proc/nope", "/sys/x", "/dev", "/etc/", "/etc/ugv", "/usr/lib/ugv",
-                          "/bin", "/sbin/x", "/lib/x", "/boot", "/run/ugv", "/tmp/../etc/ugv", "/./proc/./x"}) {
+  for (const char* dir :
+       {"/", "//", "/proc", "/proc/nope", "/sys/x", "/dev", "/etc/", "/etc/ugv", "/usr/lib/ugv",
+        "/bin", "/sbin/x", "/lib/x", "/boot", "/run/ugv", "/tmp/../etc/ugv", "/./proc/./x"}) {
     const std::string why = StorageDirProblem(dir);
     EXPECT_EQ(why.rfind("refused: ", 0), 0u) << dir << ": " << why;
   }
@@ -216,8 +222,8 @@ TEST(FirmwareStorage, RootEmptyAndSystemDirectoriesAreRefused) {
   EXPECT_NE(StorageDirProblem("/proc/nope").find("system directory /proc"), std::string::npos);
   EXPECT_NE(StorageDirProblem("").find("not empty"), std::string::npos);
   const std::string tmp = testing::TempDir("storage_paths");
-  for (const std::string& dir : {tmp, tmp + "/new", std::string("/procedures_ugv_x"), std::string("/var/tmp/ugv_x"),
-                                std::string("relative_storage")}) {
+  for (const std::string& dir : {tmp, tmp + "/new", std::string("/procedures_ugv_x"),
+                                 std::string("/var/tmp/ugv_x"), std::string("relative_storage")}) {
     EXPECT_EQ(StorageDirProblem(dir), "") << dir;
   }
   // A symbolic link into a system directory is resolved.
@@ -236,7 +242,8 @@ TEST(FirmwareStorage, RootEmptyAndSystemDirectoriesAreRefused) {
 TEST(FirmwareShell, FileCommandsRefuseSymlinksLeadingOutOfTheStorage) {
   Rig rig("symlinks");
   const std::string outside =
-      (fs::path(rig.dir()).parent_path() / ("ugv_fw_outside_" + std::to_string(::getpid()))).string();
+      (fs::path(rig.dir()).parent_path() / ("ugv_fw_outside_" + std::to_string(::getpid())))
+          .string();
   std::ofstream(outside) << "OUTSIDE-SECRET\n";
   fs::create_symlink("/etc/hostname", rig.dir() + "/link.csv");
   fs::create_symlink("../" + fs::path(outside).filename().string(), rig.dir() + "/relative.csv");
@@ -247,10 +254,12 @@ TEST(FirmwareShell, FileCommandsRefuseSymlinksLeadingOutOfTheStorage) {
   ShellClient shell(rig.hal().shell_server()->port());
   ASSERT_TRUE(shell.WaitFor(kPrompt));
   EXPECT_TRUE(shell.Run("cat link.csv", "cat: link.csv: refused: ")) << shell.output();
-  EXPECT_TRUE(shell.Run("cat relative.csv",
-                        "cat: relative.csv: refused: a symbolic link leading out of the storage directory"))
+  EXPECT_TRUE(
+      shell.Run("cat relative.csv",
+                "cat: relative.csv: refused: a symbolic link leading out of the storage directory"))
       << shell.output();
-  EXPECT_TRUE(shell.Run("cat inside.json", "\"hard_iron_ut\"")) << "a link inside the storage is fine";
+  EXPECT_TRUE(shell.Run("cat inside.json", "\"hard_iron_ut\""))
+      << "a link inside the storage is fine";
   EXPECT_TRUE(shell.Run("ls", "inside.json")) << shell.output();
   EXPECT_EQ(shell.output().find("OUTSIDE-SECRET"), std::string::npos) << shell.output();
   if (!hostname.empty()) {
@@ -280,7 +289,8 @@ TEST(FirmwareShell, HundredSequentialSessionsAllWork) {
     ASSERT_TRUE(c.WaitFor(kPrompt)) << "session " << i + 1 << ": " << c.output();
     ASSERT_TRUE(c.Run("display", "state SYS_SAFE")) << "session " << i + 1 << ": " << c.output();
   }
-  EXPECT_TRUE(WaitUntil([&] { return rig.fw().shell_sessions() == 0; }, 3.0)) << rig.fw().shell_sessions();
+  EXPECT_TRUE(WaitUntil([&] { return rig.fw().shell_sessions() == 0; }, 3.0))
+      << rig.fw().shell_sessions();
 }
 
 TEST(FirmwareShell, EightConcurrentSessionsANinthIsRefusedAndClosedOnesAreReclaimed) {
@@ -295,12 +305,14 @@ TEST(FirmwareShell, EightConcurrentSessionsANinthIsRefusedAndClosedOnesAreReclai
     for (auto& c : open) ASSERT_TRUE(c->Run("display", "state SYS_SAFE")) << c->output();
     EXPECT_EQ(rig.fw().shell_sessions(), kMaxShellSessions);
     ShellClient ninth(port);
-    EXPECT_TRUE(ninth.WaitFor("too many shell sessions: 8 are open, the limit; close one and retry"))
+    EXPECT_TRUE(
+        ninth.WaitFor("too many shell sessions: 8 are open, the limit; close one and retry"))
         << ninth.output();
     EXPECT_TRUE(ninth.WaitClosed()) << "the refused connection is closed";
     EXPECT_TRUE(open[0]->Run("info", "shell sessions: 8 open (limit 8)")) << open[0]->output();
     open.clear();  // all close
-    ASSERT_TRUE(WaitUntil([&] { return rig.fw().shell_sessions() == 0; }, 3.0)) << rig.fw().shell_sessions();
+    ASSERT_TRUE(WaitUntil([&] { return rig.fw().shell_sessions() == 0; }, 3.0))
+        << rig.fw().shell_sessions();
     ShellClient again(port);
     ASSERT_TRUE(again.WaitFor(kPrompt)) << again.output();
     EXPECT_TRUE(again.Run("display", "state SYS_SAFE"));
@@ -321,8 +333,10 @@ TEST(FirmwareShell, SessionClosedDuringACalibrationIsReclaimedAtOnce) {
     ASSERT_TRUE(c.WaitFor("rotating in place")) << c.output();
     EXPECT_EQ(rig.fw().shell_sessions(), 1);
   }
-  EXPECT_TRUE(WaitUntil([&] { return rig.fw().shell_sessions() == 0; }, 2.0)) << rig.fw().shell_sessions();
-  EXPECT_EQ(rig.fw().state(), FsmState::kCalibrating) << "the calibration goes on without the terminal";
+  EXPECT_TRUE(WaitUntil([&] { return rig.fw().shell_sessions() == 0; }, 2.0))
+      << rig.fw().shell_sessions();
+  EXPECT_EQ(rig.fw().state(), FsmState::kCalibrating)
+      << "the calibration goes on without the terminal";
 }
 
 // --- Long status texts. ---

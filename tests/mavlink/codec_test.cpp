@@ -3,6 +3,8 @@
 // published values, round trips of every message, zero-fill of truncated
 // payloads.
 
+#include "ugv/mavlink/codec.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -11,7 +13,6 @@
 #include <vector>
 
 #include "ugv/core/rng.h"
-#include "ugv/mavlink/codec.h"
 #include "ugv/mavlink/crc.h"
 #include "ugv/mavlink/link.h"
 #include "ugv/mavlink/messages.h"
@@ -24,7 +25,8 @@ template <class F>
 void ForEachMessage(F&& f) {
   [&]<std::size_t... I>(std::index_sequence<I...>) {
     (f(std::type_identity<std::variant_alternative_t<I, Message>>{}), ...);
-  }(std::make_index_sequence<std::variant_size_v<Message>>{});
+  }
+  (std::make_index_sequence<std::variant_size_v<Message>>{});
 }
 
 /// Payload offset of the wire field `name` of M, or -1.
@@ -34,7 +36,8 @@ int OffsetOf(std::string_view name) {
   const auto all = L::kFields.all();
   const auto names = [&]<std::size_t... I>(std::index_sequence<I...>) {
     return std::array<std::string_view, L::kCount>{std::get<I>(all).name...};
-  }(std::make_index_sequence<L::kCount>{});
+  }
+  (std::make_index_sequence<L::kCount>{});
   for (std::size_t i = 0; i < names.size(); ++i) {
     if (names[i] == name) return static_cast<int>(L::kOffset[i]);
   }
@@ -57,7 +60,8 @@ void FillFields(M& m, Rng& rng, double zero_p) {
   using L = Layout<M>;
   [&]<std::size_t... I>(std::index_sequence<I...>) {
     (FillField<typename L::template FieldAt<I>>(m, rng, zero_p), ...);
-  }(std::make_index_sequence<L::kCount>{});
+  }
+  (std::make_index_sequence<L::kCount>{});
 }
 
 /// The untruncated payload of `m`, as EncodeFields writes it.
@@ -84,7 +88,8 @@ TEST(MavlinkCodecCrc, SlicedChecksumEqualsTheBitwiseOne) {
       const auto init = static_cast<std::uint16_t>(rng.Uniform() * 65536);
       std::uint16_t bitwise = init;
       for (std::size_t i = 0; i < n; ++i) bitwise = CrcAccumulate(data[start + i], bitwise);
-      ASSERT_EQ(CrcAccumulate(data.data() + start, n, init), bitwise) << "n " << n << " start " << start;
+      ASSERT_EQ(CrcAccumulate(data.data() + start, n, init), bitwise)
+          << "n " << n << " start " << start;
     }
   }
 }
@@ -185,25 +190,24 @@ struct LayoutProbe {
   double d = 0;
   std::array<std::uint32_t, 2> e{};  ///< e1, e2 as scalar wire fields
   std::int64_t f = 0;
-  std::uint8_t g = 0;       ///< extension
-  std::uint64_t h = 0;      ///< extension: not sorted before g
+  std::uint8_t g = 0;        ///< extension
+  std::uint64_t h = 0;       ///< extension: not sorted before g
   std::array<float, 3> i{};  ///< extension
   static constexpr auto Fields() {
     using M = LayoutProbe;
-    return FieldList(Base(Field<&M::a>("a"), Field<&M::b>("b"), Field<&M::c>("c"), Field<&M::d>("d"),
-                          Elements<&M::e>("e1", "e2"), Field<&M::f>("f")),
+    return FieldList(Base(Field<&M::a>("a"), Field<&M::b>("b"), Field<&M::c>("c"),
+                          Field<&M::d>("d"), Elements<&M::e>("e1", "e2"), Field<&M::f>("f")),
                      Extensions(Field<&M::g>("g"), Field<&M::h>("h"), Field<&M::i>("i")));
   }
   // The expected wire order d, f (8), e1, e2 (4), b (2), a, c (1): CRC_EXTRA
   // from that order, written out independently of the codec.
-  static constexpr std::uint8_t kCrcExtra =
-      ComputeCrcExtra("LAYOUT_PROBE", {{"double", "d"},
-                                       {"int64_t", "f"},
-                                       {"uint32_t", "e1"},
-                                       {"uint32_t", "e2"},
-                                       {"int16_t", "b"},
-                                       {"uint8_t", "a"},
-                                       {"char", "c", 5}});
+  static constexpr std::uint8_t kCrcExtra = ComputeCrcExtra("LAYOUT_PROBE", {{"double", "d"},
+                                                                             {"int64_t", "f"},
+                                                                             {"uint32_t", "e1"},
+                                                                             {"uint32_t", "e2"},
+                                                                             {"int16_t", "b"},
+                                                                             {"uint8_t", "a"},
+                                                                             {"char", "c", 5}});
 };
 static_assert(CheckMessage<LayoutProbe>());
 
@@ -308,7 +312,8 @@ TEST(MavlinkCodecTruncation, TruncatedPayloadsDecodeWithZeroFilledTails) {
       FrameView f;
       f.msgid = M::kId;
       // A copy of exactly `len` bytes, so reading past it is a sanitizer error.
-      std::vector<std::uint8_t> received(wire.begin(), wire.begin() + static_cast<std::ptrdiff_t>(len));
+      std::vector<std::uint8_t> received(wire.begin(),
+                                         wire.begin() + static_cast<std::ptrdiff_t>(len));
       f.payload = received.data();
       f.payload_len = static_cast<std::uint8_t>(len);
       const std::optional<Message> d = DecodeMessage(f);
@@ -332,10 +337,12 @@ TEST(MavlinkCodecTruncation, ShortFrameOnTheWireDecodesWithZeroExtensions) {
   std::vector<std::uint8_t> payload = Payload(imu);
   payload.resize(Layout<HighresImu>::kBaseLength);
   std::array<std::uint8_t, kMaxFrameLen> buf{};
-  const std::size_t n = SerializeFrame({}, HighresImu::kId, payload, HighresImu::kCrcExtra, false, buf);
+  const std::size_t n =
+      SerializeFrame({}, HighresImu::kId, payload, HighresImu::kCrcExtra, false, buf);
   Link rx({});
   std::vector<Message> got;
-  rx.Receive(std::span(buf.data(), n), 0, [&](const FrameView&, const Message& m) { got.push_back(m); });
+  rx.Receive(std::span(buf.data(), n), 0,
+             [&](const FrameView&, const Message& m) { got.push_back(m); });
   ASSERT_EQ(got.size(), 1u);
   const auto& d = std::get<HighresImu>(got[0]);
   EXPECT_EQ(d.time_usec, 42u);

@@ -45,12 +45,12 @@ TEST(MavlinkCrc, CrcExtraMatchesCommonXmlForIdsNotStaticallyChecked) {
   // The static_asserts at the Message list already pin every value (the
   // common.xml ones and the dialect's); this spells a dialect field list out by
   // hand, independently of the description in messages.h.
-  EXPECT_EQ(UgvMagHeading::kCrcExtra, ComputeCrcExtra("UGV_MAG_HEADING",
-                                                      {{"uint64_t", "time_usec"},
-                                                       {"float", "heading_rad"},
-                                                       {"float", "mag_x_ut"},
-                                                       {"float", "mag_y_ut"},
-                                                       {"uint8_t", "calibrated"}}));
+  EXPECT_EQ(UgvMagHeading::kCrcExtra,
+            ComputeCrcExtra("UGV_MAG_HEADING", {{"uint64_t", "time_usec"},
+                                                {"float", "heading_rad"},
+                                                {"float", "mag_x_ut"},
+                                                {"float", "mag_y_ut"},
+                                                {"uint8_t", "calibrated"}}));
   std::uint8_t extra = 0;
   EXPECT_TRUE(KnownCrcExtra(0, &extra));
   EXPECT_EQ(extra, 50);
@@ -67,8 +67,9 @@ TEST(MavlinkFrame, HeartbeatGoldenBytes) {
   hb.base_mode = kModeFlagCustomModeEnabled;
   hb.system_status = kMavStateStandby;
   const auto bytes = PackOne(link, hb);
-  const std::vector<std::uint8_t> golden = {0xfd, 0x09, 0x00, 0x00, 0x00, 0x01, 0x01, 0x00, 0x00, 0x00, 0x00,
-                                            0x00, 0x00, 0x00, 0x0a, 0x00, 0x01, 0x03, 0x03, 0x60, 0x7b};
+  const std::vector<std::uint8_t> golden = {0xfd, 0x09, 0x00, 0x00, 0x00, 0x01, 0x01,
+                                            0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,
+                                            0x0a, 0x00, 0x01, 0x03, 0x03, 0x60, 0x7b};
   EXPECT_EQ(bytes, golden);
 }
 
@@ -116,8 +117,9 @@ TEST(MavlinkFrame, EveryMessageRoundTrips) {
   UgvTruth truth;
   truth.x_m = 1.5f;
   truth.psi_rad = -0.7f;
-  const std::vector<Message> sent = {Heartbeat{}, SysStatus{}, imu, servo, CommandLong{}, CommandAck{},
-                                     ManualControl{}, st, wd, act, UgvMagHeading{}, truth};
+  const std::vector<Message> sent = {
+      Heartbeat{},     SysStatus{}, imu, servo, CommandLong{},   CommandAck{},
+      ManualControl{}, st,          wd,  act,   UgvMagHeading{}, truth};
   std::vector<std::uint8_t> stream;
   for (const auto& m : sent) {
     const auto b = PackOne(tx, m);
@@ -145,7 +147,8 @@ TEST(MavlinkParser, ResynchronisesOnGarbageAndPartialFrames) {
     const int garbage = static_cast<int>(rng.Uniform() * 40);
     for (int g = 0; g < garbage; ++g) {
       // Garbage that includes magic bytes to exercise resynchronisation.
-      stream.push_back(rng.Uniform() < 0.2 ? kMagicV2 : static_cast<std::uint8_t>(rng.Uniform() * 256));
+      stream.push_back(rng.Uniform() < 0.2 ? kMagicV2
+                                           : static_cast<std::uint8_t>(rng.Uniform() * 256));
     }
     Heartbeat hb;
     hb.custom_mode = static_cast<std::uint32_t>(i);
@@ -165,7 +168,8 @@ TEST(MavlinkParser, ResynchronisesOnGarbageAndPartialFrames) {
     pos += n;
   }
   ASSERT_EQ(modes.size(), static_cast<std::size_t>(valid));
-  for (int i = 0; i < valid; ++i) EXPECT_EQ(modes[static_cast<std::size_t>(i)], static_cast<std::uint32_t>(i));
+  for (int i = 0; i < valid; ++i)
+    EXPECT_EQ(modes[static_cast<std::size_t>(i)], static_cast<std::uint32_t>(i));
 }
 
 TEST(MavlinkParser, FrameWithUnknownIncompatFlagIsRejected) {
@@ -262,7 +266,8 @@ TEST(MavlinkSigning, SenderTimestampsStrictlyIncreaseAtTheSameClock) {
   std::array<std::uint8_t, kMaxFrameLen> buf{};
   std::array<std::uint8_t, 9> payload{};
   payload[0] = 1;
-  const std::size_t n = SerializeFrame({}, Heartbeat::kId, payload, Heartbeat::kCrcExtra, true, buf);
+  const std::size_t n =
+      SerializeFrame({}, Heartbeat::kId, payload, Heartbeat::kCrcExtra, true, buf);
   const std::uint64_t t1 = s.Sign(std::span(buf.data(), n), 777);
   const std::uint64_t t2 = s.Sign(std::span(buf.data(), n), 777);
   EXPECT_EQ(t1, 777u);
@@ -288,7 +293,6 @@ TEST(MavlinkSigning, TamperedPayloadFailsSignatureEvenWithFixedChecksum) {
   EXPECT_EQ(rx.stats().dropped_bad_signature, 1u);
 }
 
-
 // --- STATUSTEXT chunking (MAVLink 2 id / chunk_seq). ---
 
 std::string Text(std::size_t n) {
@@ -310,7 +314,8 @@ std::vector<std::string> OverTheWire(const std::vector<Statustext>& chunks) {
   return out;
 }
 
-std::vector<Statustext> Split(std::string_view text, std::uint16_t id = 7, std::size_t capacity = 16) {
+std::vector<Statustext> Split(std::string_view text, std::uint16_t id = 7,
+                              std::size_t capacity = 16) {
   std::vector<Statustext> buf(capacity);
   buf.resize(SplitStatustext(kSeverityWarning, text, id, buf));
   return buf;
@@ -329,7 +334,8 @@ TEST(MavlinkStatustext, LongTextsGoOutInChunksAndComeBackWhole) {
         EXPECT_EQ(chunks[i].id, 7);
         EXPECT_EQ(chunks[i].chunk_seq, i);
         EXPECT_EQ(chunks[i].severity, kSeverityWarning);
-        EXPECT_EQ(chunks[i].has_terminator(), i + 1 == chunks.size()) << "only the last chunk holds a NUL";
+        EXPECT_EQ(chunks[i].has_terminator(), i + 1 == chunks.size())
+            << "only the last chunk holds a NUL";
       }
     }
     const std::vector<std::string> got = OverTheWire(chunks);

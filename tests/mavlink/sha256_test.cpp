@@ -2,6 +2,8 @@
 // block and padding boundaries, split updates, and the MAVLink signature of
 // signed frames recomputed with OpenSSL.
 
+#include "ugv/mavlink/sha256.h"
+
 #include <gtest/gtest.h>
 #include <openssl/evp.h>
 
@@ -11,7 +13,6 @@
 
 #include "ugv/core/rng.h"
 #include "ugv/mavlink/link.h"
-#include "ugv/mavlink/sha256.h"
 #include "ugv/mavlink/signing.h"
 
 namespace ugv::mavlink {
@@ -37,9 +38,10 @@ std::array<std::uint8_t, 32> OwnSha256(const std::vector<std::uint8_t>& data, st
 TEST(Sha256, FipsExampleAbc) {
   // FIPS 180-4 example (NIST CSRC "SHA256.pdf"): SHA-256("abc").
   const std::vector<std::uint8_t> abc = {'a', 'b', 'c'};
-  const std::array<std::uint8_t, 32> expected = {
-      0xba, 0x78, 0x16, 0xbf, 0x8f, 0x01, 0xcf, 0xea, 0x41, 0x41, 0x40, 0xde, 0x5d, 0xae, 0x22, 0x23,
-      0xb0, 0x03, 0x61, 0xa3, 0x96, 0x17, 0x7a, 0x9c, 0xb4, 0x10, 0xff, 0x61, 0xf2, 0x00, 0x15, 0xad};
+  const std::array<std::uint8_t, 32> expected = {0xba, 0x78, 0x16, 0xbf, 0x8f, 0x01, 0xcf, 0xea,
+                                                 0x41, 0x41, 0x40, 0xde, 0x5d, 0xae, 0x22, 0x23,
+                                                 0xb0, 0x03, 0x61, 0xa3, 0x96, 0x17, 0x7a, 0x9c,
+                                                 0xb4, 0x10, 0xff, 0x61, 0xf2, 0x00, 0x15, 0xad};
   EXPECT_EQ(OwnSha256(abc, 1), expected);
 }
 

@@ -1,8 +1,8 @@
 #include "ugv/model/kinematics.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 namespace ugv {
 namespace {

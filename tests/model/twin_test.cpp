@@ -3,13 +3,12 @@
 
 #include "ugv/model/twin.h"
 
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <fstream>
 #include <set>
-
-#include <gtest/gtest.h>
 
 #include "ugv/core/error.h"
 
@@ -41,8 +40,9 @@ TEST(Twin, FullPwmNoLoadSpeedMatchesMotorRatingScaledBySupply) {
   // steady state eta*Ke*i = tau_c + b*w and V = R i + Ke w.
   const TwinSideParams& s = p.left;
   const double kt = s.gear_efficiency * s.back_emf_v_s_rad;
-  const double w_expected = (v_motor - s.resistance_ohm * s.coulomb_friction_n_m / kt) /
-                            (s.back_emf_v_s_rad + s.resistance_ohm * s.viscous_friction_n_m_s_rad / kt);
+  const double w_expected =
+      (v_motor - s.resistance_ohm * s.coulomb_friction_n_m / kt) /
+      (s.back_emf_v_s_rad + s.resistance_ohm * s.viscous_friction_n_m_s_rad / kt);
   EXPECT_NEAR(twin.truth().wheels.left_rad_s, w_expected, 0.01 * w_expected);
   EXPECT_NEAR(twin.truth().wheels.left_rad_s, rated, 0.15 * rated);
 }
@@ -103,7 +103,8 @@ TEST(Twin, MagnetometerUncalibratedHeadingIsWrong) {
   double worst = 0.0;
   for (int k = 0; k < 80; ++k) {  // spin in place through all headings
     twin.Step(-14000, 14000, 0.1);
-    worst = std::max(worst, std::abs(AngleDiff(twin.UncalibratedMagHeading(), twin.truth().pose.psi_rad)));
+    worst = std::max(worst,
+                     std::abs(AngleDiff(twin.UncalibratedMagHeading(), twin.truth().pose.psi_rad)));
   }
   EXPECT_GT(worst, DegToRad(20.0));
   // Without distortion the same reading is right.
@@ -122,7 +123,8 @@ TEST(Twin, GyroMeasuresYawRatePlusBias) {
   p.gyro_bias_walk_rad_s2 = 0.0;
   DevastatorTwin twin(p, 9);
   for (int k = 0; k < 30; ++k) twin.Step(6000, 12000, 0.1);
-  EXPECT_NEAR(twin.sensors().gyro_rad_s.z(), twin.truth().twist.omega_rad_s + p.gyro_bias_rad_s, 1e-12);
+  EXPECT_NEAR(twin.sensors().gyro_rad_s.z(), twin.truth().twist.omega_rad_s + p.gyro_bias_rad_s,
+              1e-12);
 }
 
 TEST(Twin, DeterministicForASeedAndDifferentAcrossSeeds) {

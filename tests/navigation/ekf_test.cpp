@@ -1,20 +1,21 @@
 // EKF tests (SPEC §7). Twin-based tests use tests/navigation/twin_run.h; the
 // rest drive the filter with synthetic measurements.
+#include "ugv/navigation/ekf.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <boost/math/distributions/chi_squared.hpp>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <limits>
 
-#include <boost/math/distributions/chi_squared.hpp>
-#include <Eigen/Eigenvalues>
-#include <gtest/gtest.h>
-
+#include "test_temp.h"
 #include "twin_run.h"
 #include "ugv/core/angles.h"
 #include "ugv/core/error.h"
-#include "ugv/navigation/ekf.h"
-#include "test_temp.h"
 
 namespace ugv {
 namespace {
@@ -55,9 +56,11 @@ TEST(EkfTwin, PoseAndBiasNeesInsideChiSquareBand) {
   const double n = static_cast<double>(count);
   const double mean_nees = sum / n;
   // Reported for docs/navigation.md.
-  std::printf("mean NEES over %d runs x %zu steps: (x,y,psi,b) %.3f, (x,y,psi) %.3f, all 6 states %.3f; "
-              "position error RMS %.4f m, max %.4f m\n",
-              kRuns, count / kRuns, mean_nees, sum_pose / n, sum_full / n, std::sqrt(sum_sq_pos / n), max_pos);
+  std::printf(
+      "mean NEES over %d runs x %zu steps: (x,y,psi,b) %.3f, (x,y,psi) %.3f, all 6 states %.3f; "
+      "position error RMS %.4f m, max %.4f m\n",
+      kRuns, count / kRuns, mean_nees, sum_pose / n, sum_full / n, std::sqrt(sum_sq_pos / n),
+      max_pos);
   const double lo = ChiSquareQuantile(kStates * kRuns, 0.025) / kRuns;
   const double hi = ChiSquareQuantile(kStates * kRuns, 0.975) / kRuns;
   EXPECT_GT(mean_nees, lo) << "filter pessimistic: mean NEES " << mean_nees;
@@ -68,7 +71,8 @@ TEST(EkfTwin, PositionErrorStaysBelowThreeCentimetres) {
   const test::TwinRunResult r = test::RunEkfOnTwin(DefaultParams(), 42);
   double worst = 0.0;
   for (const test::StepRecord& s : r.steps) worst = std::max(worst, s.position_error_m);
-  EXPECT_LT(worst, 0.03);  // over a 25 s, ~4.4 m drive at the twin's 0.2 m/s (0.7 % of the distance)
+  EXPECT_LT(worst,
+            0.03);  // over a 25 s, ~4.4 m drive at the twin's 0.2 m/s (0.7 % of the distance)
   EXPECT_EQ(r.stats.gated, 0u) << "no consistent measurement may be gated on a clean run";
 }
 
@@ -116,8 +120,12 @@ struct SyntheticRun {
   WheelSpeedMeasurement Wheels() const {
     return MakeWheelSpeedMeasurement(params.sensors, TwistToWheels(params.geometry, twist));
   }
-  GyroMeasurement Gyro() const { return MakeGyroMeasurement(params.sensors, twist.omega_rad_s + bias_rad_s); }
-  HeadingMeasurement Heading() const { return MakeHeadingMeasurement(params.sensors, truth.psi_rad); }
+  GyroMeasurement Gyro() const {
+    return MakeGyroMeasurement(params.sensors, twist.omega_rad_s + bias_rad_s);
+  }
+  HeadingMeasurement Heading() const {
+    return MakeHeadingMeasurement(params.sensors, truth.psi_rad);
+  }
   void CorrectAll() {
     ekf.Correct(Wheels());
     ekf.Correct(Gyro());
@@ -229,7 +237,8 @@ TEST(EkfHeading, InnovationTakesTheShortWayRound) {
   // -3.13 rad is 0.0532 rad counter-clockwise of 3.1 rad, not 6.23 rad clockwise.
   const CorrectionResult r = EkfCorrect(p, HeadingMeasurement{-3.13, 0.01 * 0.01}, s);
   ASSERT_EQ(r.status, CorrectionStatus::kAccepted);
-  EXPECT_NEAR(r.mahalanobis_sq, std::pow(-3.13 + kTwoPi - 3.1, 2) / (0.02 * 0.02 + 0.01 * 0.01), 1e-9);
+  EXPECT_NEAR(r.mahalanobis_sq, std::pow(-3.13 + kTwoPi - 3.1, 2) / (0.02 * 0.02 + 0.01 * 0.01),
+              1e-9);
   // Gain 0.8: 3.1 + 0.8 * 0.0532 = 3.1426, past +pi, reported wrapped.
   EXPECT_NEAR(s.x(kEkfPsi), WrapAngle(3.1 + 0.8 * (-3.13 + kTwoPi - 3.1)), 1e-12);
   EXPECT_LT(s.x(kEkfPsi), -3.14);
@@ -258,7 +267,8 @@ TEST(EkfPredict, JacobianMatchesFiniteDifferences) {
     EkfPredict(p, dt, minus);
     EkfVector fd = (plus.x - minus.x) / (2 * h);
     fd(kEkfPsi) = AngleDiff(plus.x(kEkfPsi), minus.x(kEkfPsi)) / (2 * h);
-    for (int r = 0; r < kEkfStateSize; ++r) EXPECT_NEAR(unit.P(r, i), fd(r), 1e-7) << "F(" << r << "," << i << ")";
+    for (int r = 0; r < kEkfStateSize; ++r)
+      EXPECT_NEAR(unit.P(r, i), fd(r), 1e-7) << "F(" << r << "," << i << ")";
   }
 }
 
@@ -318,7 +328,8 @@ TEST(EkfUpdate, ExactWheelSpeedsLeaveTheTwistUnchanged) {
   EkfCorrect(p, MakeWheelSpeedMeasurement(p.sensors, w), s);
   EXPECT_NEAR(s.x(kEkfV), 0.12, 1e-15);
   EXPECT_NEAR(s.x(kEkfOmega), -0.3, 1e-15);
-  EXPECT_LT(s.P(kEkfV, kEkfV), before.P(kEkfV, kEkfV)) << "a measurement must reduce the uncertainty";
+  EXPECT_LT(s.P(kEkfV, kEkfV), before.P(kEkfV, kEkfV))
+      << "a measurement must reduce the uncertainty";
 }
 
 TEST(EkfUpdate, TwistMeasurementPullsTowardsTheMeasurement) {
@@ -353,7 +364,8 @@ TEST(EkfOutput, CovarianceUsesTheNavMsgsLayout) {
   EXPECT_EQ(o.Cov(o.twist_covariance, 5, 5), s.P(kEkfOmega, kEkfOmega));
   EXPECT_EQ(o.gyro_bias_var_rad2_s2, s.P(kEkfGyroBias, kEkfGyroBias));
   for (int r = 0; r < 6; ++r)
-    for (int c = 0; c < 6; ++c) EXPECT_EQ(o.Cov(o.pose_covariance, r, c), o.Cov(o.pose_covariance, c, r));
+    for (int c = 0; c < 6; ++c)
+      EXPECT_EQ(o.Cov(o.pose_covariance, r, c), o.Cov(o.pose_covariance, c, r));
   EXPECT_DOUBLE_EQ(o.pose.psi_rad, s.x(kEkfPsi));
 }
 
@@ -376,7 +388,8 @@ std::string WriteTemp(const std::string& name, const std::string& text) {
 }
 
 TEST(EkfParamsFile, UnknownKeyIsAnErrorNamingFileAndKey) {
-  const std::string path = WriteTemp("ekf_unknown.yaml", "process:\n  speed_m2_s3: 0.1\n  sped: 3\n");
+  const std::string path =
+      WriteTemp("ekf_unknown.yaml", "process:\n  speed_m2_s3: 0.1\n  sped: 3\n");
   try {
     LoadEkfParams(path);
     FAIL() << "expected InputError";

@@ -1,16 +1,16 @@
 // Ellipse fit of the magnetometer calibration: recovers known hard/soft iron.
 
+#include "ugv/navigation/mag_calibration.h"
+
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
 #include <cmath>
 #include <numbers>
 #include <vector>
 
-#include <Eigen/Dense>
-
 #include "ugv/core/angles.h"
 #include "ugv/core/rng.h"
-#include "ugv/navigation/mag_calibration.h"
 
 namespace ugv {
 namespace {
@@ -33,7 +33,8 @@ std::vector<Eigen::Vector2d> Rotation(const Distortion& d, double span_rad, int 
   return s;
 }
 
-const Distortion kTwinLike{(Eigen::Matrix2d() << 1.10, 0.07, 0.07, 0.91).finished(), {11.0, -7.0}, 23.0};
+const Distortion kTwinLike{
+    (Eigen::Matrix2d() << 1.10, 0.07, 0.07, 0.91).finished(), {11.0, -7.0}, 23.0};
 
 TEST(MagCalibration, RecoversHardAndSoftIronWithoutNoise) {
   const auto s = Rotation(kTwinLike, 2 * std::numbers::pi, 200, 0.0, 1);
@@ -41,7 +42,8 @@ TEST(MagCalibration, RecoversHardAndSoftIronWithoutNoise) {
   ASSERT_TRUE(r.ok) << r.message.view();
   EXPECT_NEAR(r.calibration.hard_iron_ut.x(), 11.0, 1e-9);
   EXPECT_NEAR(r.calibration.hard_iron_ut.y(), -7.0, 1e-9);
-  const Eigen::Matrix2d expected = kTwinLike.soft.inverse() * std::sqrt(kTwinLike.soft.determinant());
+  const Eigen::Matrix2d expected =
+      kTwinLike.soft.inverse() * std::sqrt(kTwinLike.soft.determinant());
   EXPECT_LT((r.calibration.soft_iron_correction - expected).norm(), 1e-9);
   EXPECT_NEAR(r.calibration.field_ut, 23.0 * std::sqrt(kTwinLike.soft.determinant()), 1e-9);
   EXPECT_LT(r.rms_residual_ut, 1e-9);
@@ -53,7 +55,8 @@ TEST(MagCalibration, RecoversParametersUnderTwinNoise) {
   ASSERT_TRUE(r.ok) << r.message.view();
   EXPECT_NEAR(r.calibration.hard_iron_ut.x(), 11.0, 0.1);
   EXPECT_NEAR(r.calibration.hard_iron_ut.y(), -7.0, 0.1);
-  const Eigen::Matrix2d expected = kTwinLike.soft.inverse() * std::sqrt(kTwinLike.soft.determinant());
+  const Eigen::Matrix2d expected =
+      kTwinLike.soft.inverse() * std::sqrt(kTwinLike.soft.determinant());
   EXPECT_LT((r.calibration.soft_iron_correction - expected).norm(), 0.01);
   EXPECT_NEAR(r.rms_residual_ut, 0.3, 0.1);
 }
@@ -65,7 +68,8 @@ TEST(MagCalibration, CalibratedHeadingFollowsTheFieldDirection) {
   double worst = 0.0;
   for (int i = 0; i < 36; ++i) {
     const double a = 0.17 * i;
-    const Eigen::Vector2d raw = kTwinLike.soft * Eigen::Vector2d(std::cos(a), std::sin(a)) * 23.0 + kTwinLike.hard;
+    const Eigen::Vector2d raw =
+        kTwinLike.soft * Eigen::Vector2d(std::cos(a), std::sin(a)) * 23.0 + kTwinLike.hard;
     worst = std::max(worst, std::abs(AngleDiff(r.calibration.HeadingRad(raw), -a)));
   }
   EXPECT_LT(worst, 1e-9);

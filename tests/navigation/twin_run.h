@@ -5,11 +5,10 @@
 // inverse of the twin's hard/soft-iron distortion (what a perfect calibration
 // gives), plus the twin's own noise.
 
+#include <Eigen/Dense>
 #include <cmath>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Dense>
 
 #include "ugv/core/angles.h"
 #include "ugv/model/twin.h"
@@ -27,8 +26,8 @@ struct PwmSegment {
 /// to the 45 % duty cap, gentle turns both ways within the SMC's +-0.1 yaw
 /// command (+-2000 us differential), a slow-down and a stop.
 inline std::vector<PwmSegment> MissionLikeSequence() {
-  return {{0, 0, 1.0},        {9000, 9000, 3.0},  {8000, 10000, 3.0}, {9000, 9500, 4.0},
-          {10000, 8000, 4.0}, {7000, 7600, 3.0},  {9000, 9000, 5.0},  {0, 0, 2.0}};
+  return {{0, 0, 1.0},        {9000, 9000, 3.0}, {8000, 10000, 3.0}, {9000, 9500, 4.0},
+          {10000, 8000, 4.0}, {7000, 7600, 3.0}, {9000, 9000, 5.0},  {0, 0, 2.0}};
 }
 
 /// World-frame heading from a raw twin magnetometer sample, undoing the twin's
@@ -44,8 +43,8 @@ inline double CalibratedMagHeading(const TwinParams& p, const Eigen::Vector3d& m
 
 struct StepRecord {
   double time_s = 0.0;
-  double nees = 0.0;          ///< full 6-state NEES
-  double nees_pose = 0.0;     ///< (x, y, psi) block
+  double nees = 0.0;            ///< full 6-state NEES
+  double nees_pose = 0.0;       ///< (x, y, psi) block
   double nees_pose_bias = 0.0;  ///< (x, y, psi, b): the states whose truth is a point value
   EkfVector normalised_sq = EkfVector::Zero();  ///< e_i^2 / P_ii per state
   double position_error_m = 0.0;
@@ -61,7 +60,8 @@ struct TwinRunResult {
 
 inline EkfVector TruthVector(const TwinTruth& t) {
   EkfVector x;
-  x << t.pose.x_m, t.pose.y_m, t.pose.psi_rad, t.twist.v_m_s, t.twist.omega_rad_s, t.gyro_bias_rad_s;
+  x << t.pose.x_m, t.pose.y_m, t.pose.psi_rad, t.twist.v_m_s, t.twist.omega_rad_s,
+      t.gyro_bias_rad_s;
   return x;
 }
 

@@ -1,15 +1,14 @@
 #include "bag_writer.h"
 
-#include <openssl/evp.h>
-
-#include <cstdio>
-
 #include <nav_msgs/Odometry.h>
+#include <openssl/evp.h>
 #include <rosbag/bag.h>
 #include <sensor_msgs/JointState.h>
 #include <std_msgs/Bool.h>
 #include <std_msgs/Float64.h>
 #include <std_msgs/UInt32.h>
+
+#include <cstdio>
 
 #include "ugv/rosbag/pwm_cmd_msg.h"
 
@@ -21,7 +20,8 @@ void WriteBag(const std::string& path, const BagSpec& spec) {
   std::size_t c = 0, w = 0, s = 0;
   auto next_time = [&](std::size_t i, const auto& v) { return i < v.size() ? v[i].t_s : 1e300; };
   for (;;) {
-    const double tc = next_time(c, spec.commands), tw = next_time(w, spec.wheels), ts = next_time(s, spec.states);
+    const double tc = next_time(c, spec.commands), tw = next_time(w, spec.wheels),
+                 ts = next_time(s, spec.states);
     if (tc == 1e300 && tw == 1e300 && ts == 1e300) break;
     if (ts <= tc && ts <= tw) {
       const auto& x = spec.states[s++];
@@ -47,7 +47,8 @@ void WriteBag(const std::string& path, const BagSpec& spec) {
         nav_msgs::Odometry o;
         o.header.stamp = stamp;
         o.twist.twist.linear.x = spec.wheel_radius_m * (x.left_rad_s + x.right_rad_s) / 2.0;
-        o.twist.twist.angular.z = spec.wheel_radius_m * (x.right_rad_s - x.left_rad_s) / spec.track_width_m;
+        o.twist.twist.angular.z =
+            spec.wheel_radius_m * (x.right_rad_s - x.left_rad_s) / spec.track_width_m;
         bag.write(spec.wheel_topic, ros::Time(x.t_s), o);
       } else {
         sensor_msgs::JointState js;

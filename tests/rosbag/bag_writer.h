@@ -28,8 +28,8 @@ struct BagSpec {
   std::string pwm_topic = "/SMC_cmd", wheel_topic = "/wheel_speeds";
   bool odometry = false;
   double wheel_radius_m = 0.025, track_width_m = 0.18;  ///< for odometry
-  bool state_without_armed = false;  ///< leave /firmware/armed out
-  double header_offset_s = 0.0;      ///< header stamp = bag time + this
+  bool state_without_armed = false;                     ///< leave /firmware/armed out
+  double header_offset_s = 0.0;                         ///< header stamp = bag time + this
 };
 
 /// Writes `spec` (times are bag times, all >= kBagStart_s) to `path`.

@@ -3,12 +3,12 @@
 // wheel speeds at 50 Hz, the firmware's state and armed flag — imported and checked
 // number by number; the errors a user meets; `ugv import rosbag` end to end.
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "../cli/cli_util.h"
 #include "bag_writer.h"
@@ -21,9 +21,9 @@ namespace ugv {
 namespace {
 
 namespace fs = std::filesystem;
-using ::testing::HasSubstr;
 using test::BagSpec;
 using test::kBagStart_s;
+using ::testing::HasSubstr;
 
 constexpr std::uint32_t Mode(mavlink::SystemMode m) { return mavlink::ToCustomMode(m); }
 
@@ -41,14 +41,16 @@ void AddWheels(BagSpec& spec, double to_s) {
 
 // Commands at 10 Hz on [from_s, to_s), at the 0.05 s phase.
 void AddCommands(BagSpec& spec, double from_s, double to_s, double left_us, double right_us) {
-  for (int k = 0; from_s + 0.05 + 0.1 * k < to_s; ++k) spec.commands.push_back({from_s + 0.05 + 0.1 * k, left_us, right_us});
+  for (int k = 0; from_s + 0.05 + 0.1 * k < to_s; ++k)
+    spec.commands.push_back({from_s + 0.05 + 0.1 * k, left_us, right_us});
 }
 
 class RosbagImport : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::path(::testing::TempDir()) /
-           ("ugv_rosbag_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+           ("ugv_rosbag_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -159,9 +161,11 @@ TEST_F(RosbagImport, HeaderStampsReplaceTheBagTimesWhenAsked) {
   s.header_offset_s = 500.0;
   const std::string bag = Bag(s);
   RosbagImportOptions o;
-  EXPECT_NEAR(ImportRosbag(bag, o).experiments.at(0).firmware_time_s.front(), kBagStart_s + 0.05, 1e-9);
+  EXPECT_NEAR(ImportRosbag(bag, o).experiments.at(0).firmware_time_s.front(), kBagStart_s + 0.05,
+              1e-9);
   o.header_stamps = true;
-  EXPECT_NEAR(ImportRosbag(bag, o).experiments.at(0).firmware_time_s.front(), kBagStart_s + 500.05, 1e-9);
+  EXPECT_NEAR(ImportRosbag(bag, o).experiments.at(0).firmware_time_s.front(), kBagStart_s + 500.05,
+              1e-9);
 }
 
 TEST_F(RosbagImport, ErrorsNameTheBagTheTopicAndWhatTheBagHas) {
@@ -179,27 +183,32 @@ TEST_F(RosbagImport, ErrorsNameTheBagTheTopicAndWhatTheBagHas) {
   AddWheels(renamed, kBagStart_s + 5.0);
   renamed.pwm_topic = "/PWM_cmd";
   const std::string bag = Bag(renamed);
-  EXPECT_THAT(message(bag, defaults), HasSubstr(bag + ": no topic /SMC_cmd (motor commands); the bag has /PWM_cmd "
-                                              "(ugv_ros/PWM_cmd), /wheel_speeds (sensor_msgs/JointState)"));
+  EXPECT_THAT(message(bag, defaults),
+              HasSubstr(bag + ": no topic /SMC_cmd (motor commands); the bag has /PWM_cmd "
+                              "(ugv_ros/PWM_cmd), /wheel_speeds (sensor_msgs/JointState)"));
   RosbagImportOptions wheels_wrong;
   wheels_wrong.pwm_topic = "/PWM_cmd";
   wheels_wrong.wheel_topic = "/PWM_cmd";
-  EXPECT_THAT(message(bag, wheels_wrong),
-              HasSubstr("topic /PWM_cmd is ugv_ros/PWM_cmd: wheel speeds must be sensor_msgs/JointState"));
+  EXPECT_THAT(
+      message(bag, wheels_wrong),
+      HasSubstr("topic /PWM_cmd is ugv_ros/PWM_cmd: wheel speeds must be sensor_msgs/JointState"));
 
   const std::string wrong = (dir_ / "wrong.bag").string();
   test::WriteBagWithWrongCommandType(wrong);
   EXPECT_THAT(message(wrong, defaults), HasSubstr("topic /SMC_cmd is std_msgs/Float64 (MD5 "));
-  EXPECT_THAT(message(wrong, defaults), HasSubstr("not a PWM_cmd (Header header, float64 PWM_left, float64 PWM_right)"));
+  EXPECT_THAT(message(wrong, defaults),
+              HasSubstr("not a PWM_cmd (Header header, float64 PWM_left, float64 PWM_right)"));
 
   BagSpec half = FirmwareDrive();
   half.state_without_armed = true;
-  EXPECT_THAT(message(Bag(half, "half.bag"), defaults), HasSubstr("has /firmware/state but not /firmware/armed"));
+  EXPECT_THAT(message(Bag(half, "half.bag"), defaults),
+              HasSubstr("has /firmware/state but not /firmware/armed"));
 
   const std::string text = (dir_ / "notes.bag").string();
   std::ofstream(text) << "not a bag\n";
   EXPECT_THAT(message(text, defaults), HasSubstr(text + ": not a readable ROS 1 bag"));
-  EXPECT_THAT(message((dir_ / "missing.bag").string(), defaults), HasSubstr("missing.bag: no such bag file"));
+  EXPECT_THAT(message((dir_ / "missing.bag").string(), defaults),
+              HasSubstr("missing.bag: no such bag file"));
 }
 
 TEST(RosbagPwmCmd, DeclaredMd5IsTheOneRosComputesFromTheDefinition) {
@@ -209,9 +218,11 @@ TEST(RosbagPwmCmd, DeclaredMd5IsTheOneRosComputesFromTheDefinition) {
 TEST_F(RosbagImport, CommandLineWritesADatasetTheIdentificationReads) {
   const std::string bag = Bag(FirmwareDrive());
   const std::string out = (dir_ / "dataset").string();
-  const auto r = testing_cli::RunUgv("import rosbag " + bag + " --out " + out + " --validation-every 2");
+  const auto r =
+      testing_cli::RunUgv("import rosbag " + bag + " --out " + out + " --validation-every 2");
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_THAT(r.out, HasSubstr("imported 2 experiments (1 estimation, 1 validation, 15.0 s) from the bag"));
+  EXPECT_THAT(
+      r.out, HasSubstr("imported 2 experiments (1 estimation, 1 validation, 15.0 s) from the bag"));
   const RoleSplit data = LoadManifestData(out + "/dataset.yaml");
   EXPECT_EQ(data.estimation.experiments().size(), 1u);
   EXPECT_EQ(data.validation.experiments().size(), 1u);

@@ -125,7 +125,7 @@ TEST(RandomObstacles, EveryFieldHasAFreePathAndPassesTheMissionChecks) {
         break;
       }
   }
-  EXPECT_GE(counts.size(), 5u);  // the count is random
+  EXPECT_GE(counts.size(), 5u);                      // the count is random
   EXPECT_GE(fields_blocking_the_straight_line, 10);  // the straight line is often blocked
 }
 

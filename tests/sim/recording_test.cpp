@@ -1,11 +1,12 @@
 // The recording protocol's plan (src/ugv/sim/recording.h).
 
+#include "ugv/sim/recording.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "ugv/core/error.h"
-#include "ugv/sim/recording.h"
 
 namespace ugv {
 namespace {
@@ -24,7 +25,8 @@ TEST(Recording, MaxPwmScalesEveryCommandOfTheSamePlan) {
     for (std::size_t k = 0; k < a[e].pwm_us.size(); ++k) {
       EXPECT_EQ(b[e].pwm_us[k].first, std::round(a[e].pwm_us[k].first * 0.4));
       EXPECT_EQ(b[e].pwm_us[k].second, std::round(a[e].pwm_us[k].second * 0.4));
-      largest = std::max({largest, std::fabs(b[e].pwm_us[k].first), std::fabs(b[e].pwm_us[k].second)});
+      largest =
+          std::max({largest, std::fabs(b[e].pwm_us[k].first), std::fabs(b[e].pwm_us[k].second)});
     }
   }
   EXPECT_LE(largest, 8000.0);

@@ -5,9 +5,9 @@
 #include <cstdlib>
 #include <fstream>
 
+#include "test_temp.h"
 #include "ugv/control/controller.h"
 #include "ugv/core/csv.h"
-#include "test_temp.h"
 
 namespace ugv {
 namespace {

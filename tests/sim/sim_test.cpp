@@ -4,15 +4,14 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
-
 #include <cmath>
 #include <fstream>
 
+#include "test_temp.h"
 #include "ugv/core/error.h"
 #include "ugv/sim/mission.h"
 #include "ugv/sim/montecarlo.h"
 #include "ugv/sim/simulator.h"
-#include "test_temp.h"
 
 namespace ugv {
 namespace {
@@ -232,7 +231,8 @@ TEST(Mission, MissionsThatCannotSucceedAreRefused) {
   EXPECT_EQ(MissionError(m), "");
   Mission start = m;
   start.obstacles = {{{0.1, 0.0}, 0.0}};
-  EXPECT_THAT(MissionError(start), ::testing::HasSubstr("the start (0, 0) is in collision with obstacles[0]"));
+  EXPECT_THAT(MissionError(start),
+              ::testing::HasSubstr("the start (0, 0) is in collision with obstacles[0]"));
   Mission goal = m;
   goal.obstacles = {{{5.0, 5.0}, 0.0}, {{1.0, 0.05}, 0.2}};
   EXPECT_THAT(MissionError(goal), ::testing::HasSubstr("the goal (1, 0) is inside obstacles[1]"));
@@ -245,7 +245,8 @@ TEST(Mission, MissionsThatCannotSucceedAreRefused) {
   Mission far = m;
   far.goal_m = {20.0, 0.0};
   far.timeout_s = 30.0;
-  EXPECT_THAT(MissionError(far), ::testing::HasSubstr("needs at least 44.2 s, more than timeout_s = 30"));
+  EXPECT_THAT(MissionError(far),
+              ::testing::HasSubstr("needs at least 44.2 s, more than timeout_s = 30"));
   Mission steps = m;
   steps.timeout_s = 1e8;
   EXPECT_THAT(MissionError(steps), ::testing::HasSubstr("at most 2000000 are supported"));

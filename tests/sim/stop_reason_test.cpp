@@ -7,8 +7,8 @@
 
 #include <fstream>
 
-#include "ugv/sim/simulator.h"
 #include "test_temp.h"
+#include "ugv/sim/simulator.h"
 
 namespace ugv {
 namespace {
@@ -88,7 +88,8 @@ TEST(StopReason, ReversingTurnCommandsWithoutProgressAreOscillating) {
   EXPECT_EQ(r.cause, StopCause::kOscillating);
   EXPECT_EQ(r.reversals, 11);
   EXPECT_NEAR(r.travelled_m, 0.6, 1e-12);
-  EXPECT_THAT(StopReasonText(r), ::testing::StartsWith("oscillating: the turn command reversed 11 times"));
+  EXPECT_THAT(StopReasonText(r),
+              ::testing::StartsWith("oscillating: the turn command reversed 11 times"));
   d.Restart(6.0);  // progress forgets it
   EXPECT_EQ(d.Explain(m, 6.1, Pose2{}, {3000.0, 3000.0}).cause, StopCause::kNoProgress);
 }

@@ -2,6 +2,7 @@
 // error line and exit 1 for a bad option, 0 for help and version) and its JSON
 // report when the firmware never answers (nothing measured: null, not 0).
 
+#include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -9,11 +10,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
-
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 namespace {
 
@@ -32,11 +31,13 @@ std::string Slurp(const fs::path& p) {
 }
 
 Result RunCompanion(const std::string& args) {
-  const fs::path dir = fs::path(::testing::TempDir()) / ("ugv_companion_cli_" + std::to_string(getpid()));
+  const fs::path dir =
+      fs::path(::testing::TempDir()) / ("ugv_companion_cli_" + std::to_string(getpid()));
   fs::create_directories(dir);
   // A companion that runs instead of refusing is killed after 30 s (status 137).
-  const std::string cmd = "timeout -s KILL 30 " + std::string(UGV_BIN_DIR) + "/ugv-companion " + args + " >" +
-                          (dir / "out").string() + " 2>" + (dir / "err").string() + " </dev/null";
+  const std::string cmd = "timeout -s KILL 30 " + std::string(UGV_BIN_DIR) + "/ugv-companion " +
+                          args + " >" + (dir / "out").string() + " 2>" + (dir / "err").string() +
+                          " </dev/null";
   const int raw = std::system(cmd.c_str());
   return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, Slurp(dir / "out"), Slurp(dir / "err")};
 }
@@ -59,7 +60,8 @@ TEST(CompanionApp, BadOptionsGiveOneLineErrorsAndExitOne) {
   ExpectOneLineError("--controller nope", "nope");
   ExpectOneLineError("--udp-local nonsense", "--udp-local: 'nonsense' is not HOST:PORT");
   for (const char* v : {"nan", "inf", "-inf", "1e999"}) {
-    ExpectOneLineError(std::string("--link-wait=") + v, "--link-wait: '" + std::string(v) + "' is not");
+    ExpectOneLineError(std::string("--link-wait=") + v,
+                       "--link-wait: '" + std::string(v) + "' is not");
   }
   for (const char* v : {"0", "-1", "0.05", "601"}) {
     ExpectOneLineError(std::string("--link-wait=") + v,
@@ -81,16 +83,18 @@ TEST(CompanionApp, VersionAndHelpExitZero) {
 
 TEST(CompanionApp, NoLinkReportsUnmeasuredMetricsAsNull) {
   // Nobody listens on the discard port: the firmware never answers.
-  const Result r = RunCompanion("--json --link-wait 0.3 --udp-local 127.0.0.1:0 --udp-remote 127.0.0.1:9");
+  const Result r =
+      RunCompanion("--json --link-wait 0.3 --udp-local 127.0.0.1:0 --udp-remote 127.0.0.1:9");
   EXPECT_EQ(r.status, 3) << r.err;
   nlohmann::json j;
   ASSERT_NO_THROW(j = nlohmann::json::parse(r.out)) << r.out;
   EXPECT_EQ(j["termination"], "no-link");
   EXPECT_FALSE(j["success"].get<bool>());
-  for (const char* key : {"final_distance_m", "time_to_goal_s", "elapsed_s", "path_length_m", "max_abs_cross_track_m",
-                          "rms_cross_track_m", "min_clearance_m", "saturation_fraction", "command_total_variation",
-                          "control_effort_s", "true_goal_reached", "ekf_rms_position_error_m",
-                          "ekf_max_position_error_m"}) {
+  for (const char* key :
+       {"final_distance_m", "time_to_goal_s", "elapsed_s", "path_length_m", "max_abs_cross_track_m",
+        "rms_cross_track_m", "min_clearance_m", "saturation_fraction", "command_total_variation",
+        "control_effort_s", "true_goal_reached", "ekf_rms_position_error_m",
+        "ekf_max_position_error_m"}) {
     ASSERT_TRUE(j.contains(key)) << key;
     EXPECT_TRUE(j[key].is_null()) << key << " = " << j[key].dump();
   }

@@ -5,6 +5,8 @@
 // the simulation on it — and the round trip against the same protocol recorded
 // directly on the twin.
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -12,11 +14,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <string>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "../cli/cli_util.h"
 
@@ -26,12 +25,13 @@ namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
 TEST(DeployedDemo, ShortProtocolRecordsThroughTheFirmwareIdentifiesAndFliesTheModel) {
-  const fs::path dir = fs::path(::testing::TempDir()) / ("ugv_deployed_" + std::to_string(getpid()));
+  const fs::path dir =
+      fs::path(::testing::TempDir()) / ("ugv_deployed_" + std::to_string(getpid()));
   fs::remove_all(dir);
   // 6 experiments of 250 samples (25 s each in the firmware's time, about 6 s at x4):
   // 1000 estimation samples, the fewest the thesis preset's 545 parameters allow with margin.
-  const auto r = ugv::testing_cli::RunUgv("demo --deployed --time-scale 4 --samples 250 --experiments 2,1,2,1 --out " +
-                                          dir.string());
+  const auto r = ugv::testing_cli::RunUgv(
+      "demo --deployed --time-scale 4 --samples 250 --experiments 2,1,2,1 --out " + dir.string());
   // 0, or 3 when a simulated mission on this small model fails; the checks below say which.
   ASSERT_TRUE(r.status == 0 || r.status == 3) << r.err;
   EXPECT_THAT(r.out, HasSubstr("== 1/5 record 6 experiments of 250 samples through ugv-firmware"));
@@ -52,13 +52,14 @@ TEST(DeployedDemo, ShortProtocolRecordsThroughTheFirmwareIdentifiesAndFliesTheMo
     }
   ASSERT_TRUE(j["round_trip"]["max_abs_difference_pp"].is_number());
   // Every thesis mission was simulated on the model from the firmware recording...
-  for (const char* run : {"obstacle-free/smc", "obstacle-free/pid", "obstacles/smc", "obstacles/pid", "real/smc",
-                          "real/pid"})
+  for (const char* run : {"obstacle-free/smc", "obstacle-free/pid", "obstacles/smc",
+                          "obstacles/pid", "real/smc", "real/pid"})
     EXPECT_TRUE(j["simulate"].contains(run)) << run;
   EXPECT_TRUE(j["simulate"]["real/smc"]["success"].get<bool>()) << j["simulate"]["real/smc"].dump();
   // ... and the SITL mission flew beside the simulation on that model.
   EXPECT_TRUE(j["sitl"]["success"].get<bool>()) << j["sitl"].dump();
-  EXPECT_THAT(j["sitl"]["simulation"]["plant"].get<std::string>(), HasSubstr("narx_from_firmware.json"));
+  EXPECT_THAT(j["sitl"]["simulation"]["plant"].get<std::string>(),
+              HasSubstr("narx_from_firmware.json"));
 }
 
 // The round trip: the protocol of the bundled dataset (data/devastator: 4 + 1
@@ -73,7 +74,8 @@ TEST(DeployedDemo, ShortProtocolRecordsThroughTheFirmwareIdentifiesAndFliesTheMo
 // 95.6 % left, scripts/fit-spread.py; the one-step fit over 0.6), on shorter ones
 // far more (docs/deployed.md, "the thesis preset's spread"). About 3.5 minutes.
 TEST(DeployedDemo, TheBundledProtocolThroughTheFirmwareIdentifiesAsTheTwinRecordingDoes) {
-  const fs::path dir = fs::path(::testing::TempDir()) / ("ugv_roundtrip_" + std::to_string(getpid()));
+  const fs::path dir =
+      fs::path(::testing::TempDir()) / ("ugv_roundtrip_" + std::to_string(getpid()));
   fs::remove_all(dir);
   const auto r = ugv::testing_cli::RunUgv(
       "demo --deployed --time-scale 16 --samples 2400 --experiments 4,1,4,2 --out " + dir.string());
@@ -88,10 +90,12 @@ TEST(DeployedDemo, TheBundledProtocolThroughTheFirmwareIdentifiesAsTheTwinRecord
   for (const char* wheel : {"omega_left_rad_s", "omega_right_rad_s"}) {
     const auto& pred = rt[wheel]["prediction"];
     const auto& free = rt[wheel];
-    ASSERT_TRUE(pred["difference_pp"].is_number() && free["difference_pp"].is_number()) << rt.dump(2);
-    std::printf("[ measured ] %s: one-step %.2f / %.2f %% direct, free run %.2f / %.2f %% direct\n", wheel,
-                pred["through_firmware_pct"].get<double>(), pred["direct_twin_pct"].get<double>(),
-                free["through_firmware_pct"].get<double>(), free["direct_twin_pct"].get<double>());
+    ASSERT_TRUE(pred["difference_pp"].is_number() && free["difference_pp"].is_number())
+        << rt.dump(2);
+    std::printf("[ measured ] %s: one-step %.2f / %.2f %% direct, free run %.2f / %.2f %% direct\n",
+                wheel, pred["through_firmware_pct"].get<double>(),
+                pred["direct_twin_pct"].get<double>(), free["through_firmware_pct"].get<double>(),
+                free["direct_twin_pct"].get<double>());
     EXPECT_LE(std::abs(pred["difference_pp"].get<double>()), 3.0) << wheel << " (" << dir << ")";
     EXPECT_LE(std::abs(free["difference_pp"].get<double>()), 5.0) << wheel << " (" << dir << ")";
     // Both are good models, not two equally poor ones.

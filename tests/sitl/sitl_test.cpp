@@ -1,20 +1,19 @@
 // End-to-end software-in-the-loop: ugv-firmware on the twin and ugv-companion
 // as separate processes over loopback UDP, driven through `ugv sitl`.
 
+#include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 
-#include <gtest/gtest.h>
-
 #include "../cli/cli_util.h"
-#include <nlohmann/json.hpp>
-#include <unistd.h>
 
 namespace {
 
@@ -23,8 +22,9 @@ namespace fs = std::filesystem;
 nlohmann::json RunSitl(const std::string& args, const std::string& name) {
   const fs::path dir = fs::path(::testing::TempDir()) / (name + "_" + std::to_string(getpid()));
   fs::remove_all(dir);
-  const std::string cmd = std::string(UGV_BIN_DIR) + "/ugv sitl --json --no-plots --out " + dir.string() + " " + args +
-                          " > " + dir.string() + ".json 2> " + dir.string() + ".err";
+  const std::string cmd = std::string(UGV_BIN_DIR) + "/ugv sitl --json --no-plots --out " +
+                          dir.string() + " " + args + " > " + dir.string() + ".json 2> " +
+                          dir.string() + ".err";
   std::system(cmd.c_str());
   std::ifstream in(dir.string() + ".json");
   nlohmann::json j;
@@ -49,12 +49,14 @@ TEST(Sitl, RealMissionWithSmcReachesTheGoalWithAnAccurateEkf) {
   EXPECT_LT(j["ekf_rms_position_error_m"].get<double>(), 0.10);
   EXPECT_LT(j["time_to_goal_s"].get<double>(), 30.0);
   EXPECT_TRUE(j["firmware_stopped_cleanly"].get<bool>());
-  EXPECT_TRUE(j["calibrated_magnetometer"].get<bool>());  // fresh storage: the companion calibrates first
+  EXPECT_TRUE(
+      j["calibrated_magnetometer"].get<bool>());  // fresh storage: the companion calibrates first
 }
 
 TEST(Sitl, KillingTheCompanionMidMissionTriggersTheFirmwareFailsafe) {
   // Calibration takes ~2 s and the mission ~7 s after it, so at 9 s the robot is driving.
-  const nlohmann::json j = RunSitl("--mission real --controller smc --kill-companion-after 9", "sitl_kill");
+  const nlohmann::json j =
+      RunSitl("--mission real --controller smc --kill-companion-after 9", "sitl_kill");
   ASSERT_TRUE(j.contains("failsafe")) << j.dump();
   EXPECT_EQ(j["termination"], "companion-killed");
   const auto& f = j["failsafe"];
@@ -76,8 +78,8 @@ TEST(Sitl, AFailedMissionExits3WithOneLineSayingSo) {
   std::ofstream(dir / "short.yaml") << "version: 1\nname: short\nstart: {x_m: 0, y_m: 0}\n"
                                        "goal: {x_m: 1, y_m: -1}\ntimeout_s: 3.5\n";
   const std::string cmd = std::string(UGV_BIN_DIR) + "/ugv sitl --no-plots --mission " +
-                          (dir / "short.yaml").string() + " --out " + (dir / "out").string() + " > " +
-                          (dir / "stdout").string() + " 2> " + (dir / "stderr").string();
+                          (dir / "short.yaml").string() + " --out " + (dir / "out").string() +
+                          " > " + (dir / "stdout").string() + " 2> " + (dir / "stderr").string();
   const int raw = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(raw));
   EXPECT_EQ(WEXITSTATUS(raw), 3);
@@ -95,8 +97,9 @@ TEST(Sitl, SigtermStopsBothProcessesAndExits143) {
   const fs::path out = dir / "out";
   UgvProcess p({"sitl", "--no-plots", "--mission", "real", "--out", out.string()}, dir);
   // The companion logs once it runs; the mission is then under way.
-  ASSERT_TRUE(WaitFor([&] { return fs::exists(out / "companion.log") && fs::file_size(out / "companion.log") > 0; },
-                      60.0));
+  ASSERT_TRUE(WaitFor(
+      [&] { return fs::exists(out / "companion.log") && fs::file_size(out / "companion.log") > 0; },
+      60.0));
   ASSERT_EQ(kill(p.pid(), SIGTERM), 0);
   EXPECT_EQ(p.Wait(30.0), 143) << p.err();
   EXPECT_NE(p.err().find("ugv sitl: interrupted"), std::string::npos) << p.err();

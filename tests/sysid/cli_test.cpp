@@ -83,10 +83,10 @@ TEST(Cli, IdentifyJsonHasTheDocumentedShape) {
   for (const char* part : {"estimation", "validation"}) {
     ASSERT_TRUE(j[part]["outputs"].is_array());
     const auto& o = j[part]["outputs"][0];
-    for (const char* key : {"name", "fit_prediction_pct", "fit_simulation_pct", "rmse_prediction",
-                            "rmse_simulation", "nrmse_simulation", "fit_simulation_held_pct",
-                            "rmse_simulation_held", "nrmse_simulation_held",
-                            "stable_free_run_held"})
+    for (const char* key :
+         {"name", "fit_prediction_pct", "fit_simulation_pct", "rmse_prediction", "rmse_simulation",
+          "nrmse_simulation", "fit_simulation_held_pct", "rmse_simulation_held",
+          "nrmse_simulation_held", "stable_free_run_held"})
       EXPECT_TRUE(o.contains(key)) << part << "." << key;
     EXPECT_TRUE(j[part].contains("fpe"));
   }

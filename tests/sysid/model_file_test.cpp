@@ -8,9 +8,9 @@
 
 #include "sysid_test_util.h"
 #include "ugv/core/error.h"
-#include "ugv/sysid/narx/fit.h"
 #include "ugv/sysid/data/manifest.h"
 #include "ugv/sysid/metrics/metrics.h"
+#include "ugv/sysid/narx/fit.h"
 
 namespace ugv {
 namespace {

@@ -14,16 +14,21 @@ namespace {
 TEST(GreyboxCli, IdentifiesADevastatorAndFliesAMissionOnIt) {
   const fs::path dir = Scratch("greybox_cli");
   const std::string data = (dir / "data").string(), model = (dir / "gb.json").string();
-  ASSERT_EQ(RunUgv("record --out " + data + " --samples 300 --experiments 1,1,1,0 --seed 3").status, 0);
-  const Result fit = RunUgv("identify --data " + data + "/dataset.yaml --structure devastator-tracks "
-                            "--initial-state fixed --window 0 --max-iterations 4 --json --out " + model);
+  ASSERT_EQ(RunUgv("record --out " + data + " --samples 300 --experiments 1,1,1,0 --seed 3").status,
+            0);
+  const Result fit = RunUgv("identify --data " + data +
+                            "/dataset.yaml --structure devastator-tracks "
+                            "--initial-state fixed --window 0 --max-iterations 4 --json --out " +
+                            model);
   ASSERT_EQ(fit.status, 0) << fit.err;
   const nlohmann::json j = nlohmann::json::parse(fit.out);
   EXPECT_EQ(j["model"]["structure"], "greybox");
   EXPECT_EQ(j["model"]["greybox"], "devastator-tracks");
   // A physical model of the twin fits its unseen experiment well even after a few iterations.
-  for (const auto& o : j["validation"]["outputs"]) EXPECT_GT(o["fit_simulation_pct"].get<double>(), 80.0);
-  const Result val = RunUgv("validate --model " + model + " --data " + data + "/dataset.yaml --json");
+  for (const auto& o : j["validation"]["outputs"])
+    EXPECT_GT(o["fit_simulation_pct"].get<double>(), 80.0);
+  const Result val =
+      RunUgv("validate --model " + model + " --data " + data + "/dataset.yaml --json");
   ASSERT_EQ(val.status, 0) << val.err;
   EXPECT_EQ(nlohmann::json::parse(val.out)["model"]["structure"], "greybox");
   const Result sim = RunUgv("simulate --mission real --plant " + model + " --json");
@@ -91,15 +96,21 @@ TEST(GreyboxCli, RefusesAModelWithAParameterOutsideItsBounds) {
     out << "u,y\n";
     for (int t = 0; t < 60; ++t) out << (t % 20 < 10 ? 3.0 : 5.0) << "," << 5.0 + 0.01 * t << "\n";
   }
-  ASSERT_EQ(RunUgv("identify --data " + csv + " --inputs u --outputs y --ts 4 --structure "
-                   "cascaded-tanks --max-iterations 1 --window 0 --out " + model).status, 0);
+  ASSERT_EQ(RunUgv("identify --data " + csv +
+                   " --inputs u --outputs y --ts 4 --structure "
+                   "cascaded-tanks --max-iterations 1 --window 0 --out " +
+                   model)
+                .status,
+            0);
   nlohmann::json j = nlohmann::json::parse(Slurp(model));
   for (auto& p : j["parameters"])
     if (p["name"] == "k5") p["value"] = 12.5;  // bounds [0, 10]
   std::ofstream(model) << j.dump();
-  const Result r = RunUgv("validate --model " + model + " --data " + csv + " --inputs u --outputs y --ts 4");
+  const Result r =
+      RunUgv("validate --model " + model + " --data " + csv + " --inputs u --outputs y --ts 4");
   EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.err.find("parameter k5 = 12.5 - is outside its bounds [0, 10]"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("parameter k5 = 12.5 - is outside its bounds [0, 10]"), std::string::npos)
+      << r.err;
 }
 
 TEST(GreyboxCli, RefusesToStartFromAModelOfAnotherStructure) {

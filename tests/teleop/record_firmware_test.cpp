@@ -3,12 +3,12 @@
 // directly (the same commands; the wheel speeds agree within the twins' noise), and
 // the firmware's own logs of that drive imported with `ugv import firmware-logs`.
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <filesystem>
 #include <string>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "process.h"
 #include "ugv/sysid/data/manifest.h"
@@ -27,15 +27,16 @@ TEST(RecordThroughFirmware, ShortProtocolMatchesTheTwinRecordingAndTheLogsImport
   FirmwareProcess fw(dir, fw_port, gcs_port);
   ASSERT_TRUE(fw.child.started());
   // Two experiments of 60 samples (6 s each at Ts = 0.1 s): a constant-PWM and a joystick one.
-  Child rec({Ugv(), "record", "--firmware", "--udp-local", "127.0.0.1:" + std::to_string(gcs_port), "--udp-remote",
-             "127.0.0.1:" + std::to_string(fw_port), "--samples", "60", "--experiments", "1,0,1,0", "--out",
-             (dir / "fw").string()},
+  Child rec({Ugv(), "record", "--firmware", "--udp-local", "127.0.0.1:" + std::to_string(gcs_port),
+             "--udp-remote", "127.0.0.1:" + std::to_string(fw_port), "--samples", "60",
+             "--experiments", "1,0,1,0", "--out", (dir / "fw").string()},
             dir / "rec.out", dir / "rec.err", "/dev/null");
   ASSERT_EQ(rec.Wait(60.0), 0) << Slurp(dir / "rec.err");
   const std::string summary = Slurp(dir / "rec.out");
   EXPECT_THAT(summary, HasSubstr("recorded 2 of 2 experiments through the firmware"));
   std::printf("[ measured ] %s", summary.c_str());
-  Child twin({Ugv(), "record", "--samples", "60", "--experiments", "1,0,1,0", "--out", (dir / "twin").string()},
+  Child twin({Ugv(), "record", "--samples", "60", "--experiments", "1,0,1,0", "--out",
+              (dir / "twin").string()},
              dir / "twin.out", dir / "twin.err", "/dev/null");
   ASSERT_EQ(twin.Wait(30.0), 0) << Slurp(dir / "twin.err");
 
@@ -59,14 +60,17 @@ TEST(RecordThroughFirmware, ShortProtocolMatchesTheTwinRecordingAndTheLogsImport
     // command shifted by a sample fails.
     const double rms = std::sqrt(y.y.squaredNorm() / static_cast<double>(y.y.size()));
     const double diff = std::sqrt((x.y - y.y).squaredNorm() / static_cast<double>(y.y.size()));
-    std::printf("[ measured ] %s: wheel speed RMS %.3f rad/s, firmware vs direct RMS difference %.3f rad/s\n",
-                x.name.c_str(), rms, diff);
+    std::printf(
+        "[ measured ] %s: wheel speed RMS %.3f rad/s, firmware vs direct RMS difference %.3f "
+        "rad/s\n",
+        x.name.c_str(), rms, diff);
     EXPECT_GT(rms, 0.3) << x.name << ": the robot moved";
     EXPECT_LT(diff, 0.20 * rms) << x.name;
   }
   // The firmware is left safe and disarmed; its own logs of the drive import.
   ASSERT_EQ(fw.Stop(), 0);
-  Child imp({Ugv(), "import", "firmware-logs", (dir / "storage").string(), "--out", (dir / "logs").string()},
+  Child imp({Ugv(), "import", "firmware-logs", (dir / "storage").string(), "--out",
+             (dir / "logs").string()},
             dir / "imp.out", dir / "imp.err", "/dev/null");
   ASSERT_EQ(imp.Wait(30.0), 0) << Slurp(dir / "imp.err");
   const Manifest m = LoadManifest((dir / "logs" / "dataset.yaml").string());
@@ -81,8 +85,8 @@ TEST(RecordThroughFirmware, NoFirmwareIsAOneLineErrorAndNothingIsWritten) {
   const fs::path dir = ScratchDir("record_nofw");
   const int fw_port = FreeUdpPort(), gcs_port = FreeUdpPort();
   Child rec({Ugv(), "record", "--firmware", "--connect-timeout", "0.5", "--udp-local",
-             "127.0.0.1:" + std::to_string(gcs_port), "--udp-remote", "127.0.0.1:" + std::to_string(fw_port),
-             "--out", (dir / "fw").string()},
+             "127.0.0.1:" + std::to_string(gcs_port), "--udp-remote",
+             "127.0.0.1:" + std::to_string(fw_port), "--out", (dir / "fw").string()},
             dir / "rec.out", dir / "rec.err", "/dev/null");
   EXPECT_EQ(rec.Wait(20.0), 1);
   const std::string err = Slurp(dir / "rec.err");

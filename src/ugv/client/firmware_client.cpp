@@ -1,8 +1,8 @@
 #include "ugv/client/firmware_client.h"
 
-#include <algorithm>
-
 #include <fmt/format.h>
+
+#include <algorithm>
 
 #include "ugv/core/error.h"
 
@@ -41,30 +41,41 @@ double Telemetry::SecondsSinceMessage() const {
 std::string ResultName(const std::optional<std::uint8_t>& r) {
   if (!r) return "no answer";
   switch (*r) {
-    case mav::kResultAccepted: return "ACCEPTED";
-    case mav::kResultTemporarilyRejected: return "TEMPORARILY_REJECTED";
-    case mav::kResultDenied: return "DENIED";
-    case mav::kResultUnsupported: return "UNSUPPORTED";
-    case mav::kResultFailed: return "FAILED";
-    case mav::kResultInProgress: return "IN_PROGRESS";
-    default: return fmt::format("result {}", *r);
+    case mav::kResultAccepted:
+      return "ACCEPTED";
+    case mav::kResultTemporarilyRejected:
+      return "TEMPORARILY_REJECTED";
+    case mav::kResultDenied:
+      return "DENIED";
+    case mav::kResultUnsupported:
+      return "UNSUPPORTED";
+    case mav::kResultFailed:
+      return "FAILED";
+    case mav::kResultInProgress:
+      return "IN_PROGRESS";
+    default:
+      return fmt::format("result {}", *r);
   }
 }
 
-FirmwareClient::FirmwareClient(io::DatagramSocket& socket, FirmwareClientConfig config, MessageHandler on_message,
-                               TextHandler on_text)
+FirmwareClient::FirmwareClient(io::DatagramSocket& socket, FirmwareClientConfig config,
+                               MessageHandler on_message, TextHandler on_text)
     : socket_(socket),
       config_(std::move(config)),
       on_message_(std::move(on_message)),
       on_text_(std::move(on_text)),
       link_(config_.link),
-      wheels_(config_.wheel_radius_m > 0 ? config_.wheel_radius_m : 1.0, std::max(0.0, config_.wheel_speed_period_s)) {
+      wheels_(config_.wheel_radius_m > 0 ? config_.wheel_radius_m : 1.0,
+              std::max(0.0, config_.wheel_speed_period_s)) {
   const FirmwareClientConfig& c = config_;
-  if (c.link.require_signing && !c.link.key) throw InputError("requiring signed frames needs a signing key");
+  if (c.link.require_signing && !c.link.key)
+    throw InputError("requiring signed frames needs a signing key");
   if (!(c.keepalive_period_s > 0 && c.keepalive_period_s < 0.5))
-    throw InputError(fmt::format("keep-alive period {} s must be in (0, 0.5): the firmware's link timeout is 0.5 s",
-                                 c.keepalive_period_s));
-  if (!(c.command_timeout_s > 0)) throw InputError(fmt::format("command timeout {} s must be > 0", c.command_timeout_s));
+    throw InputError(fmt::format(
+        "keep-alive period {} s must be in (0, 0.5): the firmware's link timeout is 0.5 s",
+        c.keepalive_period_s));
+  if (!(c.command_timeout_s > 0))
+    throw InputError(fmt::format("command timeout {} s must be > 0", c.command_timeout_s));
   if (!(c.heartbeat_period_s > 0 && std::isfinite(c.heartbeat_period_s)))
     throw InputError(fmt::format("heartbeat period {} s must be > 0", c.heartbeat_period_s));
   if (!(c.ack_timeout_s > 0 && std::isfinite(c.ack_timeout_s)) || c.command_attempts < 1)
@@ -89,8 +100,8 @@ void FirmwareClient::ReceiveLoop(const std::stop_token& st) {
   while (!st.stop_requested()) {
     const long n = socket_.Receive(buf, 20);
     if (n <= 0) continue;
-    link_.Receive(std::span<const std::uint8_t>(buf.data(), static_cast<std::size_t>(n)), SigningNow(),
-                  [this](const mav::FrameView& f, const mav::Message& m) {
+    link_.Receive(std::span<const std::uint8_t>(buf.data(), static_cast<std::size_t>(n)),
+                  SigningNow(), [this](const mav::FrameView& f, const mav::Message& m) {
                     if (f.sysid == config_.target_system) Handle(f, m);
                   });
     std::lock_guard lock(mutex_);
@@ -128,8 +139,10 @@ void FirmwareClient::Handle(const mav::FrameView& f, const mav::Message& m) {
     } else if (const auto* mh = std::get_if<mav::UgvMagHeading>(&m)) {
       t.mag_calibrated = mh->calibrated != 0 && std::isfinite(mh->heading_rad);
       if (*t.mag_calibrated) t.mag_heading_rad = mh->heading_rad;
-    } else if (const auto* wd = std::get_if<mav::WheelDistance>(&m); wd != nullptr && wd->count >= 2) {
-      t.wheel_distance = WheelDistanceSample{wd->time_usec, wd->distance_m[0], wd->distance_m[1], t.last_message};
+    } else if (const auto* wd = std::get_if<mav::WheelDistance>(&m);
+               wd != nullptr && wd->count >= 2) {
+      t.wheel_distance =
+          WheelDistanceSample{wd->time_usec, wd->distance_m[0], wd->distance_m[1], t.last_message};
     } else if (const auto* tr = std::get_if<mav::UgvTruth>(&m)) {
       TruthTelemetry x;
       x.time_us = tr->time_usec;
@@ -162,7 +175,8 @@ Telemetry FirmwareClient::telemetry() const {
   return t_;
 }
 
-bool FirmwareClient::WaitFor(const std::function<bool(const Telemetry&)>& pred, double timeout_s, bool interruptible) {
+bool FirmwareClient::WaitFor(const std::function<bool(const Telemetry&)>& pred, double timeout_s,
+                             bool interruptible) {
   const auto end = SteadyClock::now() + Duration(std::min(timeout_s, 1e6));
   std::unique_lock lock(mutex_);
   while (!pred(t_)) {
@@ -242,7 +256,8 @@ void FirmwareClient::TickLoop(const std::stop_token& st) {
       std::lock_guard lock(drive_mutex_);
       if (keepalive_ && drive_) {
         if (now - drive_sent_at_ >= keepalive) {
-          const bool stale = std::chrono::duration<double>(now - drive_at_).count() > config_.command_timeout_s;
+          const bool stale =
+              std::chrono::duration<double>(now - drive_at_).count() > config_.command_timeout_s;
           SendDrive(*drive_, stale);
           drive_sent_at_ = now;
         }
@@ -250,7 +265,8 @@ void FirmwareClient::TickLoop(const std::stop_token& st) {
       }
     }
     // Short naps: SendPwm from another thread moves the next keep-alive later.
-    std::this_thread::sleep_until(std::min(wake, SteadyClock::now() + std::chrono::milliseconds(20)));
+    std::this_thread::sleep_until(
+        std::min(wake, SteadyClock::now() + std::chrono::milliseconds(20)));
   }
 }
 
@@ -270,7 +286,9 @@ ClientCounters FirmwareClient::counters() const {
 std::string FirmwareClient::NoAck(const std::string& what) const {
   std::string hint;
   if (!config_.link.key && telemetry().signed_frames)
-    hint = ": the firmware signs its frames and may require signed commands (give this end the signing key)";
+    hint =
+        ": the firmware signs its frames and may require signed commands (give this end the "
+        "signing key)";
   return fmt::format("no COMMAND_ACK for {}{}", what, hint);
 }
 
@@ -306,7 +324,9 @@ CommandResult FirmwareClient::Command(std::uint16_t command, const std::array<fl
       // The firmware queues the STATUSTEXT with its reason right after the ACK.
       WaitFor([&](const Telemetry& t) { return t.statustexts > texts_before; }, 0.5, false);
       std::lock_guard lock(mutex_);
-      out.reason = t_.statustexts > texts_before ? t_.statustext : fmt::format("COMMAND_ACK result {}", *out.result);
+      out.reason = t_.statustexts > texts_before
+                       ? t_.statustext
+                       : fmt::format("COMMAND_ACK result {}", *out.result);
     }
     return out;
   }
@@ -321,8 +341,8 @@ CommandResult FirmwareClient::Arm(bool arm, double t, int n) {
 
 CommandResult FirmwareClient::SetMode(SystemMode mode, double t, int n) {
   return Command(mav::kCmdDoSetMode,
-                 {static_cast<float>(mav::kModeFlagCustomModeEnabled), static_cast<float>(mav::ToCustomMode(mode)), 0,
-                  0, 0, 0, 0},
+                 {static_cast<float>(mav::kModeFlagCustomModeEnabled),
+                  static_cast<float>(mav::ToCustomMode(mode)), 0, 0, 0, 0, 0},
                  fmt::format("selecting {} (COMMAND_LONG 176)", mav::SystemModeName(mode)), t, n);
 }
 
@@ -345,10 +365,14 @@ StartResult FirmwareClient::Start(const StartOptions& o) {
     return fail("no-link", fmt::format("no HEARTBEAT from the firmware (system {}) within {:.1f} s",
                                        config_.target_system, o.link_wait_s));
   if (!WaitFor([](const Telemetry& t) { return t.mag_calibrated.has_value(); }, o.link_wait_s))
-    return fail("no-link", fmt::format("no UGV_MAG_HEADING from the firmware within {:.1f} s", o.link_wait_s));
+    return fail("no-link",
+                fmt::format("no UGV_MAG_HEADING from the firmware within {:.1f} s", o.link_wait_s));
   // 2. A firmware still starting up refuses everything: wait until it is past it.
-  WaitFor([](const Telemetry& t) { return !t.InMode(SystemMode::kInit) && !t.InMode(SystemMode::kStartup); },
-          o.startup_wait_s);
+  WaitFor(
+      [](const Telemetry& t) {
+        return !t.InMode(SystemMode::kInit) && !t.InMode(SystemMode::kStartup);
+      },
+      o.startup_wait_s);
   if (stop_requested()) return fail("interrupted", "interrupted");
   // 3. Magnetometer calibration when the firmware has none (arming requires it).
   if (o.calibrate && !telemetry().mag_calibrated.value_or(false)) {
@@ -369,10 +393,12 @@ StartResult FirmwareClient::Start(const StartOptions& o) {
     if (!failed.empty()) return fail("calibration-failed", failed);
     if (!done)
       return fail("calibration-failed",
-                  fmt::format("the magnetometer calibration did not finish within {:.0f} s", o.calibration_timeout_s));
+                  fmt::format("the magnetometer calibration did not finish within {:.0f} s",
+                              o.calibration_timeout_s));
     const Telemetry t = telemetry();
     res.calibrated_here = true;
-    res.calibration_message = t.statustext.rfind("calibration done", 0) == 0 ? t.statustext : "calibration done";
+    res.calibration_message =
+        t.statustext.rfind("calibration done", 0) == 0 ? t.statustext : "calibration done";
     if (o.progress) o.progress(res.calibration_message);
     // The turn ends with the robot still coasting: let it come to rest.
     WaitFor([](const Telemetry&) { return false; }, o.settle_s);
@@ -386,7 +412,8 @@ StartResult FirmwareClient::Start(const StartOptions& o) {
   const CommandResult mode = SetMode(o.mode);
   if (!mode.accepted()) return fail("mode-refused", mode.reason);
   // The ACK says the firmware switched; its next HEARTBEAT shows it.
-  WaitFor([&](const Telemetry& t) { return t.armed && t.InMode(o.mode); }, 1.5 * config_.heartbeat_period_s, false);
+  WaitFor([&](const Telemetry& t) { return t.armed && t.InMode(o.mode); },
+          1.5 * config_.heartbeat_period_s, false);
   return res;
 }
 
@@ -409,11 +436,13 @@ StopResult FirmwareClient::Stop(double ack_timeout_s, int attempts) {
   // What the firmware says after the disarm: its next HEARTBEAT.
   const std::uint64_t hb_before = telemetry().heartbeats;
   if (res.disarm.result)
-    WaitFor([&](const Telemetry& t) { return t.heartbeats > hb_before; }, 1.5 * config_.heartbeat_period_s, false);
+    WaitFor([&](const Telemetry& t) { return t.heartbeats > hb_before; },
+            1.5 * config_.heartbeat_period_s, false);
   res.armed_after = telemetry().armed;
   // A failure state has stopped the motors and disarmed already; it leaves to
   // SYS_SAFE by itself (docs/firmware.md), so a refused SYS_SAFE is no fault there.
-  res.ok = (res.safe.accepted() || (res.safe.result && res.in_failure)) && res.disarm.accepted() && !res.armed_after;
+  res.ok = (res.safe.accepted() || (res.safe.result && res.in_failure)) && res.disarm.accepted() &&
+           !res.armed_after;
   return res;
 }
 

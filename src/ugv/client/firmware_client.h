@@ -60,8 +60,8 @@ struct FirmwareClientConfig {
   double keepalive_period_s = 0.2;  ///< < the firmware's link timeout (0.5 s)
   /// A drive command older than this is repeated as zero; infinity: held (teleop's stick).
   double command_timeout_s = std::numeric_limits<double>::infinity();
-  double wheel_radius_m = 0.025;       ///< the firmware's WHEEL_DISTANCE radius
-  double wheel_speed_period_s = 0.2;   ///< Telemetry::wheels: differences over >= this
+  double wheel_radius_m = 0.025;      ///< the firmware's WHEEL_DISTANCE radius
+  double wheel_speed_period_s = 0.2;  ///< Telemetry::wheels: differences over >= this
   /// Waits (WaitFor, Start) return early when this is set (e.g. on SIGINT).
   const std::atomic<bool>* stop = nullptr;
 };
@@ -82,21 +82,21 @@ struct WheelDistanceSample {
 
 /// What the firmware last told this client.
 struct Telemetry {
-  bool heartbeat = false;          ///< at least one HEARTBEAT
+  bool heartbeat = false;  ///< at least one HEARTBEAT
   std::uint64_t heartbeats = 0;
   SteadyClock::time_point last_heartbeat{};
-  std::uint32_t mode = 0;          ///< HEARTBEAT custom_mode (mavlink::SystemMode)
+  std::uint32_t mode = 0;  ///< HEARTBEAT custom_mode (mavlink::SystemMode)
   bool armed = false;
   std::uint8_t system_status = 0;
   bool any_message = false;
   SteadyClock::time_point last_message{};  ///< any accepted frame of the firmware
-  bool signed_frames = false;      ///< the firmware signs (it may require signed commands)
-  std::optional<bool> mag_calibrated;  ///< from UGV_MAG_HEADING
-  double mag_heading_rad = NAN;    ///< the last calibrated heading
-  std::optional<WheelSpeeds> wheels;   ///< over >= wheel_speed_period_s
+  bool signed_frames = false;              ///< the firmware signs (it may require signed commands)
+  std::optional<bool> mag_calibrated;      ///< from UGV_MAG_HEADING
+  double mag_heading_rad = NAN;            ///< the last calibrated heading
+  std::optional<WheelSpeeds> wheels;       ///< over >= wheel_speed_period_s
   std::optional<WheelDistanceSample> wheel_distance;
   std::optional<TruthTelemetry> truth;
-  std::string statustext;          ///< the newest whole STATUSTEXT
+  std::string statustext;  ///< the newest whole STATUSTEXT
   std::uint64_t statustexts = 0;
   /// A failure state or a "FAILSAFE" text was seen (and the first such, named).
   bool failure_seen = false;
@@ -120,11 +120,11 @@ std::string ResultName(const std::optional<std::uint8_t>& result);
 
 struct StartOptions {
   mavlink::SystemMode mode = mavlink::SystemMode::kRunAuto;
-  double link_wait_s = 10.0;        ///< for the first HEARTBEAT and UGV_MAG_HEADING
-  double startup_wait_s = 10.0;     ///< while the firmware is in SYS_INIT / SYS_STARTUP
-  bool calibrate = true;            ///< calibrate the magnetometer when it has none
+  double link_wait_s = 10.0;     ///< for the first HEARTBEAT and UGV_MAG_HEADING
+  double startup_wait_s = 10.0;  ///< while the firmware is in SYS_INIT / SYS_STARTUP
+  bool calibrate = true;         ///< calibrate the magnetometer when it has none
   double calibration_timeout_s = 60.0;
-  double settle_s = 0.5;            ///< after the calibration turn (the robot coasts)
+  double settle_s = 0.5;  ///< after the calibration turn (the robot coasts)
   /// Called after arming, before the mode switch (anchor the mission frame, start
   /// the keep-alive with a zero command).
   std::function<void()> on_armed;
@@ -136,7 +136,7 @@ struct StartResult {
   /// "" when the firmware is armed in the mode; else "no-link", "calibration-failed",
   /// "arming-refused", "mode-refused" or "interrupted".
   std::string failure;
-  std::string message;              ///< why, in words (the firmware's reason when it gave one)
+  std::string message;  ///< why, in words (the firmware's reason when it gave one)
   bool calibrated_here = false;
   std::string calibration_message;  ///< the firmware's "calibration done: ..." text
   bool armed = false;               ///< this start armed the firmware (Stop disarms it)
@@ -152,7 +152,8 @@ struct StopResult {
 };
 
 struct ClientCounters {
-  std::uint64_t accepted = 0, bad_checksum = 0, dropped_unsigned = 0, dropped_bad_signature = 0, sent = 0;
+  std::uint64_t accepted = 0, bad_checksum = 0, dropped_unsigned = 0, dropped_bad_signature = 0,
+                sent = 0;
 };
 
 class FirmwareClient {
@@ -163,21 +164,22 @@ class FirmwareClient {
   using TextHandler = std::function<void(std::uint8_t severity, const std::string& text)>;
 
   /// Starts the threads; throws InputError on a bad configuration.
-  FirmwareClient(io::DatagramSocket& socket, FirmwareClientConfig config, MessageHandler on_message = {},
-                 TextHandler on_text = {});
+  FirmwareClient(io::DatagramSocket& socket, FirmwareClientConfig config,
+                 MessageHandler on_message = {}, TextHandler on_text = {});
   ~FirmwareClient();  ///< stops the threads (no stop sequence: call Stop first)
   FirmwareClient(const FirmwareClient&) = delete;
   FirmwareClient& operator=(const FirmwareClient&) = delete;
 
   Telemetry telemetry() const;
   /// Waits until pred(telemetry) holds (true), or timeout_s / the stop flag (false).
-  bool WaitFor(const std::function<bool(const Telemetry&)>& pred, double timeout_s, bool interruptible = true);
+  bool WaitFor(const std::function<bool(const Telemetry&)>& pred, double timeout_s,
+               bool interruptible = true);
   bool stop_requested() const { return config_.stop != nullptr && config_.stop->load(); }
 
   /// COMMAND_LONG with ACK wait and retries (attempts x ack timeout; defaults from
   /// the configuration). Not interruptible: a stop sequence must get through.
-  CommandResult Command(std::uint16_t command, const std::array<float, 7>& params, const std::string& what,
-                        double ack_timeout_s = -1.0, int attempts = -1);
+  CommandResult Command(std::uint16_t command, const std::array<float, 7>& params,
+                        const std::string& what, double ack_timeout_s = -1.0, int attempts = -1);
   CommandResult Arm(bool arm, double ack_timeout_s = -1.0, int attempts = -1);
   CommandResult SetMode(mavlink::SystemMode mode, double ack_timeout_s = -1.0, int attempts = -1);
   CommandResult CalibrateMagnetometer();

@@ -9,9 +9,11 @@ namespace ugv::client {
 WheelSpeedEstimator::WheelSpeedEstimator(double wheel_radius_m, double min_period_s)
     : r_m_(wheel_radius_m), min_period_s_(min_period_s) {
   if (!(wheel_radius_m > 0) || !std::isfinite(wheel_radius_m))
-    throw std::invalid_argument("wheel radius " + std::to_string(wheel_radius_m) + " m must be > 0");
+    throw std::invalid_argument("wheel radius " + std::to_string(wheel_radius_m) +
+                                " m must be > 0");
   if (!(min_period_s >= 0) || !std::isfinite(min_period_s))
-    throw std::invalid_argument("wheel speed period " + std::to_string(min_period_s) + " s must be >= 0");
+    throw std::invalid_argument("wheel speed period " + std::to_string(min_period_s) +
+                                " s must be >= 0");
 }
 
 std::optional<WheelSpeeds> WheelSpeedEstimator::Update(std::uint64_t t_us, double l_m, double r_m) {

@@ -1,13 +1,13 @@
 #include "ugv/core/csv.h"
 
+#include <fmt/format.h>
+
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <unordered_set>
-
-#include <fmt/format.h>
 
 #include "ugv/core/error.h"
 #include "ugv/core/files.h"
@@ -21,7 +21,8 @@ std::string Trim(std::string_view s) {
   while (b < e && (s[b] == ' ' || s[b] == '\t' || s[b] == '\r')) ++b;
   while (e > b && (s[e - 1] == ' ' || s[e - 1] == '\t' || s[e - 1] == '\r')) --e;
   std::string out(s.substr(b, e - b));
-  if (out.size() >= 2 && out.front() == '"' && out.back() == '"') out = out.substr(1, out.size() - 2);
+  if (out.size() >= 2 && out.front() == '"' && out.back() == '"')
+    out = out.substr(1, out.size() - 2);
   return out;
 }
 
@@ -30,7 +31,8 @@ std::vector<std::string> SplitFields(const std::string& line) {
   std::size_t start = 0;
   while (true) {
     const std::size_t comma = line.find(',', start);
-    out.push_back(Trim(std::string_view(line).substr(start, comma == std::string::npos ? std::string::npos : comma - start)));
+    out.push_back(Trim(std::string_view(line).substr(
+        start, comma == std::string::npos ? std::string::npos : comma - start)));
     if (comma == std::string::npos) break;
     start = comma + 1;
   }
@@ -58,17 +60,20 @@ CsvTable CsvTable::Read(const std::string& path) {
       for (std::size_t i = 0; i < t.header_.size(); ++i) {
         const std::string& name = t.header_[i];
         if (name.empty() && i + 1 == t.header_.size() && i > 0) continue;
-        if (name.empty()) throw InputError(fmt::format("{}:{}: header column {} has no name", path, line_no, i + 1));
+        if (name.empty())
+          throw InputError(
+              fmt::format("{}:{}: header column {} has no name", path, line_no, i + 1));
         if (!seen.insert(name).second)
-          throw InputError(fmt::format("{}:{}: header names column '{}' twice", path, line_no, name));
+          throw InputError(
+              fmt::format("{}:{}: header names column '{}' twice", path, line_no, name));
       }
       have_header = true;
       continue;
     }
     std::vector<std::string> fields = SplitFields(line);
     if (fields.size() != t.header_.size())
-      throw InputError(fmt::format("{}:{}: ragged row: {} fields where the header has {}", path, line_no,
-                                   fields.size(), t.header_.size()));
+      throw InputError(fmt::format("{}:{}: ragged row: {} fields where the header has {}", path,
+                                   line_no, fields.size(), t.header_.size()));
     t.rows_.push_back(std::move(fields));
     t.line_of_row_.push_back(line_no);
   }
@@ -95,18 +100,22 @@ std::size_t CsvTable::Index(const std::string& name) const {
 double CsvTable::Parse(std::size_t row, std::size_t col) const {
   const std::string& cell = rows_[row][col];
   const int line = line_of_row_[row];
-  if (cell.empty()) throw InputError(fmt::format("{}:{}: column '{}': empty cell", path_, line, header_[col]));
+  if (cell.empty())
+    throw InputError(fmt::format("{}:{}: column '{}': empty cell", path_, line, header_[col]));
   double v = 0.0;
   const char* first = cell.data();
   const char* last = cell.data() + cell.size();
   if (*first == '+') ++first;
   auto [ptr, ec] = std::from_chars(first, last, v);
   if (ec == std::errc::result_out_of_range)
-    throw InputError(fmt::format("{}:{}: column '{}': value '{}' is out of range", path_, line, header_[col], cell));
+    throw InputError(fmt::format("{}:{}: column '{}': value '{}' is out of range", path_, line,
+                                 header_[col], cell));
   if (ec != std::errc() || ptr != last)
-    throw InputError(fmt::format("{}:{}: column '{}': '{}' is not a number", path_, line, header_[col], cell));
+    throw InputError(
+        fmt::format("{}:{}: column '{}': '{}' is not a number", path_, line, header_[col], cell));
   if (!std::isfinite(v))
-    throw InputError(fmt::format("{}:{}: column '{}': value '{}' is not finite", path_, line, header_[col], cell));
+    throw InputError(fmt::format("{}:{}: column '{}': value '{}' is not finite", path_, line,
+                                 header_[col], cell));
   return v;
 }
 
@@ -124,7 +133,8 @@ std::vector<double> CsvTable::NumbersUntilEmpty(const std::string& name) const {
   for (; r < rows_.size() && !rows_[r][col].empty(); ++r) out.push_back(Parse(r, col));
   for (; r < rows_.size(); ++r)
     if (!rows_[r][col].empty())
-      throw InputError(fmt::format("{}:{}: column '{}': value after an empty cell", path_, line_of_row_[r], name));
+      throw InputError(fmt::format("{}:{}: column '{}': value after an empty cell", path_,
+                                   line_of_row_[r], name));
   if (out.empty()) throw InputError(fmt::format("{}: column '{}' has no values", path_, name));
   return out;
 }

@@ -46,6 +46,7 @@ class CsvTable {
 /// unless `decimals` >= 0 (then fixed with that many decimals). Writes to a
 /// temporary file and renames it, so an existing file is never left half-written.
 void WriteCsv(const std::string& path, const std::vector<std::string>& header,
-              const std::vector<std::vector<double>>& columns, const std::vector<int>& decimals = {});
+              const std::vector<std::vector<double>>& columns,
+              const std::vector<int>& decimals = {});
 
 }  // namespace ugv

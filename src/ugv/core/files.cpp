@@ -1,10 +1,10 @@
 #include "ugv/core/files.h"
 
+#include <fmt/format.h>
+
 #include <cctype>
 #include <cstdio>
 #include <filesystem>
-
-#include <fmt/format.h>
 
 #include "ugv/core/error.h"
 
@@ -13,7 +13,8 @@ namespace ugv {
 std::string SafeFileStem(const std::string& name) {
   std::string s;
   for (const char c : name) {
-    const bool keep = std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_' || c == '-' || c == '.';
+    const bool keep =
+        std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_' || c == '-' || c == '.';
     const char out = keep ? c : '_';
     if (s.empty() && (out == '.' || out == '_')) continue;  // no hidden file, no leading "_.._"
     if (out == '.' && s.back() == '.') {

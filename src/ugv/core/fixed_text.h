@@ -3,13 +3,13 @@
 // used (the firmware's tasks after start-up, docs/firmware.md). Formatting and
 // appending truncate at the capacity instead of allocating.
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cstddef>
 #include <cstring>
 #include <string_view>
 #include <utility>
-
-#include <fmt/format.h>
 
 namespace ugv {
 
@@ -18,7 +18,9 @@ class FixedText {
  public:
   static constexpr std::size_t kCapacity = N;
   FixedText() = default;
-  FixedText(std::string_view s) { Assign(s); }  // NOLINT(google-explicit-constructor): like a string
+  FixedText(std::string_view s) {
+    Assign(s);
+  }  // NOLINT(google-explicit-constructor): like a string
   FixedText& operator=(std::string_view s) {
     Assign(s);
     return *this;

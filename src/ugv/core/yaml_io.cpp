@@ -1,12 +1,12 @@
 #include "ugv/core/yaml_io.h"
 
+#include <fmt/format.h>
+
 #include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
-
-#include <fmt/format.h>
 
 #include "ugv/core/error.h"
 #include "ugv/core/files.h"
@@ -28,7 +28,8 @@ void RejectDuplicateKeys(const YAML::Node& node, const std::string& path) {
     const int line = kv.first.Mark().line + 1;
     // Keys are names: a list or mapping as a key is a mistake (and readers take keys as text).
     if (!kv.first.IsScalar())
-      throw InputError(fmt::format("{}:{}: a key must be a plain name, not a list or mapping", path, line));
+      throw InputError(
+          fmt::format("{}:{}: a key must be a plain name, not a list or mapping", path, line));
     const auto [it, inserted] = first_line.emplace(kv.first.Scalar(), line);
     if (!inserted)
       throw InputError(fmt::format("{}:{}: duplicate key '{}' (first given at line {})", path, line,
@@ -45,7 +46,8 @@ YAML::Node LoadYamlFile(const std::string& path) {
   if (!in) throw InputError(fmt::format("{}: cannot open file", path));
   try {
     YAML::Node node = YAML::Load(in);
-    if (!node.IsDefined() || node.IsNull()) throw InputError(fmt::format("{}: empty YAML file", path));
+    if (!node.IsDefined() || node.IsNull())
+      throw InputError(fmt::format("{}: empty YAML file", path));
     RejectDuplicateKeys(node, path);
     return node;
   } catch (const YAML::Exception& e) {
@@ -53,7 +55,8 @@ YAML::Node LoadYamlFile(const std::string& path) {
   }
 }
 
-YamlMap::YamlMap(YAML::Node node, std::string where) : node_(std::move(node)), where_(std::move(where)) {
+YamlMap::YamlMap(YAML::Node node, std::string where)
+    : node_(std::move(node)), where_(std::move(where)) {
   if (!node_.IsMap()) throw InputError(fmt::format("{}: expected a mapping", where_));
 }
 
@@ -76,7 +79,8 @@ double YamlMap::Number(const std::string& key) const {
   YAML::Node n = Lookup(key);
   double v = 0.0;
   if (!n.IsScalar() || !YAML::convert<double>::decode(n, v))
-    throw InputError(fmt::format("{}: expected a number, got '{}'", At(key), n.IsScalar() ? n.Scalar() : "non-scalar"));
+    throw InputError(fmt::format("{}: expected a number, got '{}'", At(key),
+                                 n.IsScalar() ? n.Scalar() : "non-scalar"));
   if (!std::isfinite(v)) throw InputError(fmt::format("{}: value must be finite", At(key)));
   return v;
 }
@@ -88,7 +92,8 @@ int YamlMap::Integer(const std::string& key) const {
   YAML::Node n = Lookup(key);
   int v = 0;
   if (!n.IsScalar() || !YAML::convert<int>::decode(n, v))
-    throw InputError(fmt::format("{}: expected an integer, got '{}'", At(key), n.IsScalar() ? n.Scalar() : "non-scalar"));
+    throw InputError(fmt::format("{}: expected an integer, got '{}'", At(key),
+                                 n.IsScalar() ? n.Scalar() : "non-scalar"));
   return v;
 }
 int YamlMap::Integer(const std::string& key, int fallback) const {
@@ -125,14 +130,17 @@ std::vector<double> YamlMap::Numbers(const std::string& key) const {
   }
   return out;
 }
-YamlMap YamlMap::Map(const std::string& key) const { return YamlMap(Lookup(key), where_ + ": " + key); }
+YamlMap YamlMap::Map(const std::string& key) const {
+  return YamlMap(Lookup(key), where_ + ": " + key);
+}
 YAML::Node YamlMap::Raw(const std::string& key) const { return Lookup(key); }
 
 void YamlMap::RejectUnknownKeys() const {
   for (const auto& kv : node_) {
     const std::string key = kv.first.as<std::string>();
     if (!used_.count(key))
-      throw InputError(fmt::format("{} (line {}): unknown key '{}'", where_, kv.first.Mark().line + 1, key));
+      throw InputError(
+          fmt::format("{} (line {}): unknown key '{}'", where_, kv.first.Mark().line + 1, key));
   }
 }
 

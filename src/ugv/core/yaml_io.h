@@ -3,11 +3,11 @@
 // keys that are not understood are errors (a typo must not silently become a
 // default).
 
+#include <yaml-cpp/yaml.h>
+
 #include <set>
 #include <string>
 #include <vector>
-
-#include <yaml-cpp/yaml.h>
 
 namespace ugv {
 

@@ -6,18 +6,30 @@ std::string_view ToString(FsmState s) { return mavlink::SystemModeName(s); }
 
 std::string_view ToString(FsmEvent e) {
   switch (e) {
-    case FsmEvent::kInitDone: return "init_done";
-    case FsmEvent::kStartupDone: return "startup_done";
-    case FsmEvent::kSelectSafe: return "select_safe";
-    case FsmEvent::kSelectAuto: return "select_auto";
-    case FsmEvent::kSelectManual: return "select_manual";
-    case FsmEvent::kCalibrationStart: return "calibration_start";
-    case FsmEvent::kCalibrationDone: return "calibration_done";
-    case FsmEvent::kLinkLost: return "link_lost";
-    case FsmEvent::kLinkRestored: return "link_restored";
-    case FsmEvent::kSensorFailed: return "sensor_failed";
-    case FsmEvent::kSensorsRecovered: return "sensors_recovered";
-    case FsmEvent::kStorageFailed: return "storage_failed";
+    case FsmEvent::kInitDone:
+      return "init_done";
+    case FsmEvent::kStartupDone:
+      return "startup_done";
+    case FsmEvent::kSelectSafe:
+      return "select_safe";
+    case FsmEvent::kSelectAuto:
+      return "select_auto";
+    case FsmEvent::kSelectManual:
+      return "select_manual";
+    case FsmEvent::kCalibrationStart:
+      return "calibration_start";
+    case FsmEvent::kCalibrationDone:
+      return "calibration_done";
+    case FsmEvent::kLinkLost:
+      return "link_lost";
+    case FsmEvent::kLinkRestored:
+      return "link_restored";
+    case FsmEvent::kSensorFailed:
+      return "sensor_failed";
+    case FsmEvent::kSensorsRecovered:
+      return "sensors_recovered";
+    case FsmEvent::kStorageFailed:
+      return "storage_failed";
   }
   return "?";
 }

@@ -1,10 +1,9 @@
 #pragma once
 // Hardware abstraction layer of the firmware (docs/firmware.md): everything the core
 // needs from the board and the OS. The host build implements it on the
-// digital twin and POSIX (host/twin_hal.h, host/posix_hal.h); a microcontroller port (Mbed OS on the
-// K64F) would implement these interfaces and reuse the core unchanged.
-// Besides the HAL, the core uses only the C++ standard library (threads,
-// mutexes, atomics), which Mbed OS also provides.
+// digital twin and POSIX (host/twin_hal.h, host/posix_hal.h); a microcontroller port (Mbed OS on
+// the K64F) would implement these interfaces and reuse the core unchanged. Besides the HAL, the
+// core uses only the C++ standard library (threads, mutexes, atomics), which Mbed OS also provides.
 //
 // Real-time reads (sensors, PWM, clock) must not allocate or block.
 
@@ -87,7 +86,9 @@ class Storage {
   /// Reads a whole file; false when it cannot, with the reason in `reason` when not
   /// null ("no such file in the storage", a refused symbolic link, ...).
   virtual bool ReadFile(std::string_view name, std::string* content, std::string* reason) = 0;
-  bool ReadFile(std::string_view name, std::string* content) { return ReadFile(name, content, nullptr); }
+  bool ReadFile(std::string_view name, std::string* content) {
+    return ReadFile(name, content, nullptr);
+  }
   /// Replaces a file atomically (a crash leaves the old or the new content).
   virtual bool WriteFileAtomic(std::string_view name, std::string_view content) = 0;
   virtual bool Remove(std::string_view name) = 0;

@@ -1,11 +1,11 @@
 #include "ugv/firmware/lockstep.h"
 
+#include <fmt/format.h>
+
 #include <bit>
 #include <cmath>
 #include <cstring>
 #include <new>
-
-#include <fmt/format.h>
 
 #include "ugv/core/fixed_text.h"
 #include "ugv/firmware/firmware.h"
@@ -45,7 +45,8 @@ struct Record {
 };
 
 /// Parses the record at `pos`; false (error set) when malformed.
-bool ParseRecord(std::span<const std::uint8_t> s, std::size_t pos, Record* r, std::size_t* next, const char** error) {
+bool ParseRecord(std::span<const std::uint8_t> s, std::size_t pos, Record* r, std::size_t* next,
+                 const char** error) {
   if (s.size() - pos < kRecordHeader) return (*error = "record header cut short", false);
   r->kind = static_cast<LockstepRecordKind>(s[pos]);
   r->t_us = Load<std::int64_t>(&s[pos + 1]);
@@ -55,12 +56,18 @@ bool ParseRecord(std::span<const std::uint8_t> s, std::size_t pos, Record* r, st
       if (s.size() - p < 2) return (*error = "datagram length cut short", false);
       r->length = Load<std::uint16_t>(&s[p]);
       p += 2;
-      if (r->length == 0 || r->length > kMaxLockstepDatagram) return (*error = "datagram length 0 or above 512", false);
+      if (r->length == 0 || r->length > kMaxLockstepDatagram)
+        return (*error = "datagram length 0 or above 512", false);
       break;
     }
-    case LockstepRecordKind::kSensors: r->length = kSensorsPayload; break;
-    case LockstepRecordKind::kEnd: r->length = 0; break;
-    default: return (*error = "unknown record kind (1 datagram, 2 sensors, 3 end)", false);
+    case LockstepRecordKind::kSensors:
+      r->length = kSensorsPayload;
+      break;
+    case LockstepRecordKind::kEnd:
+      r->length = 0;
+      break;
+    default:
+      return (*error = "unknown record kind (1 datagram, 2 sensors, 3 end)", false);
   }
   if (s.size() - p < r->length) return (*error = "record payload cut short", false);
   r->payload = &s[p];
@@ -94,7 +101,8 @@ class Replay {
 
   /// Checks every record; sets the end time.
   bool Validate(LockstepResult* result) {
-    if (stream_.size() < sizeof kLockstepMagic || std::memcmp(stream_.data(), kLockstepMagic, sizeof kLockstepMagic) != 0) {
+    if (stream_.size() < sizeof kLockstepMagic ||
+        std::memcmp(stream_.data(), kLockstepMagic, sizeof kLockstepMagic) != 0) {
       result->error = "not a lockstep stream (no UGVLOCK1 header)";
       return false;
     }
@@ -156,7 +164,8 @@ class Replay {
   long TakeDatagram(std::span<std::uint8_t> out) {
     Record r;
     std::size_t end = 0;
-    if (!Next(&datagram_pos_, LockstepRecordKind::kDatagram, &r, &end) || r.t_us > now_ || r.length > out.size())
+    if (!Next(&datagram_pos_, LockstepRecordKind::kDatagram, &r, &end) || r.t_us > now_ ||
+        r.length > out.size())
       return 0;
     std::memcpy(out.data(), r.payload, r.length);
     datagram_pos_ = end;
@@ -213,7 +222,9 @@ class ReplayClock final : public Clock {
  public:
   explicit ReplayClock(const Replay& r) : r_(r) {}
   std::int64_t MonotonicUs() override { return r_.now(); }
-  std::uint64_t UnixUs() override { return kLockstepUnixOriginUs + static_cast<std::uint64_t>(r_.now()); }
+  std::uint64_t UnixUs() override {
+    return kLockstepUnixOriginUs + static_cast<std::uint64_t>(r_.now());
+  }
   void SleepUntilUs(std::int64_t) override {}
 
  private:
@@ -224,7 +235,8 @@ class ReplayPwm final : public PwmOut {
  public:
   explicit ReplayPwm(Replay& r) : r_(r) {}
   bool Write(double left_us, double right_us) override {
-    if (!written_ || left_us != left_ || right_us != right_) r_.Line("pwm {:.6f} {:.6f}", left_us, right_us);
+    if (!written_ || left_us != left_ || right_us != right_)
+      r_.Line("pwm {:.6f} {:.6f}", left_us, right_us);
     written_ = true;
     left_ = left_us;
     right_ = right_us;
@@ -238,7 +250,8 @@ class ReplayPwm final : public PwmOut {
 };
 
 /// A sensor of the replay HAL: the current record's reading and online flag.
-template <class Device, class Reading, Reading LockstepSensors::*kReading, bool LockstepSensors::*kOnline>
+template <class Device, class Reading, Reading LockstepSensors::*kReading,
+          bool LockstepSensors::*kOnline>
 class ReplaySensor final : public Device {
  public:
   explicit ReplaySensor(const Replay& r) : r_(r) {}
@@ -250,10 +263,12 @@ class ReplaySensor final : public Device {
  private:
   const Replay& r_;
 };
-using ReplayEncoders =
-    ReplaySensor<Encoders, EncoderReading, &LockstepSensors::encoders, &LockstepSensors::encoders_online>;
-using ReplayImu = ReplaySensor<Imu, ImuReading, &LockstepSensors::imu, &LockstepSensors::imu_online>;
-using ReplayMag = ReplaySensor<Magnetometer, MagReading, &LockstepSensors::mag, &LockstepSensors::mag_online>;
+using ReplayEncoders = ReplaySensor<Encoders, EncoderReading, &LockstepSensors::encoders,
+                                    &LockstepSensors::encoders_online>;
+using ReplayImu =
+    ReplaySensor<Imu, ImuReading, &LockstepSensors::imu, &LockstepSensors::imu_online>;
+using ReplayMag =
+    ReplaySensor<Magnetometer, MagReading, &LockstepSensors::mag, &LockstepSensors::mag_online>;
 
 /// The link: datagrams from the stream in; what the firmware sends is checked
 /// and decoded by a companion-side link with the same key.
@@ -262,14 +277,16 @@ class ReplaySocket final : public DatagramSocket {
   ReplaySocket(Replay& r, Clock& clock) : r_(r), clock_(clock), companion_(CompanionConfig()) {}
   long Receive(std::span<std::uint8_t> buffer, int) override { return r_.TakeDatagram(buffer); }
   bool Send(std::span<const std::uint8_t> datagram) override {
-    companion_.Receive(datagram, mav::SigningTimestampFromUnixUs(clock_.UnixUs()), [this](const mav::FrameView&, const mav::Message& m) {
-      ++sent_frames_;
-      if (const auto* ack = std::get_if<mav::CommandAck>(&m)) {
-        r_.Line("ack command {} result {}", ack->command, ack->result);
-      } else if (const auto* st = std::get_if<mav::Statustext>(&m)) {
-        r_.Line("text severity {} id {} chunk {} '{}'", st->severity, st->id, st->chunk_seq, st->view());
-      }
-    });
+    companion_.Receive(datagram, mav::SigningTimestampFromUnixUs(clock_.UnixUs()),
+                       [this](const mav::FrameView&, const mav::Message& m) {
+                         ++sent_frames_;
+                         if (const auto* ack = std::get_if<mav::CommandAck>(&m)) {
+                           r_.Line("ack command {} result {}", ack->command, ack->result);
+                         } else if (const auto* st = std::get_if<mav::Statustext>(&m)) {
+                           r_.Line("text severity {} id {} chunk {} '{}'", st->severity, st->id,
+                                   st->chunk_seq, st->view());
+                         }
+                       });
     return true;
   }
   const mav::LinkStats& companion_stats() const { return companion_.stats(); }
@@ -312,10 +329,11 @@ class Watch {
     }
     const SystemFlags f = fw_.flags();
     const int bits = (f.armed ? 1 : 0) | (f.encoders_online ? 2 : 0) | (f.imu_online ? 4 : 0) |
-                     (f.magnetometer_online ? 8 : 0) | (f.magnetometer_calibrated ? 16 : 0) | (f.pwm_active ? 32 : 0);
+                     (f.magnetometer_online ? 8 : 0) | (f.magnetometer_calibrated ? 16 : 0) |
+                     (f.pwm_active ? 32 : 0);
     if (bits != flags_) {
-      r_.Line("flags armed {} encoders {} imu {} mag {} calibrated {} pwm {}", bits & 1, (bits >> 1) & 1,
-              (bits >> 2) & 1, (bits >> 3) & 1, (bits >> 4) & 1, (bits >> 5) & 1);
+      r_.Line("flags armed {} encoders {} imu {} mag {} calibrated {} pwm {}", bits & 1,
+              (bits >> 1) & 1, (bits >> 2) & 1, (bits >> 3) & 1, (bits >> 4) & 1, (bits >> 5) & 1);
       flags_ = bits;
     }
   }
@@ -339,7 +357,8 @@ void ReceiveDue(Replay& replay, Firmware& fw, AfterStep after_step) {
     if (replay.datagrams_taken() == taken) break;
     const mav::LinkStats after = fw.link_stats();
     if (after.dropped_unsigned != before.dropped_unsigned) replay.Line("rx dropped unsigned");
-    if (after.dropped_bad_signature != before.dropped_bad_signature) replay.Line("rx dropped bad-signature");
+    if (after.dropped_bad_signature != before.dropped_bad_signature)
+      replay.Line("rx dropped bad-signature");
     if (after.dropped_replayed != before.dropped_replayed) replay.Line("rx dropped replayed");
     if (after.dropped_stale != before.dropped_stale) replay.Line("rx dropped stale");
   }
@@ -348,20 +367,23 @@ void ReceiveDue(Replay& replay, Firmware& fw, AfterStep after_step) {
 void ReportSample(Replay& replay, const Firmware& fw) {
   const SensorData s = fw.sensors();
   const ActuationData a = fw.actuation();
-  replay.Line("sample heading {:.12g} mag_cal {:.12g} {:.12g} wheels {:.12g} {:.12g} pwm {:.6f} {:.6f}",
-              s.mag_heading_rad, s.mag_cal_x_ut, s.mag_cal_y_ut, s.encoders.left_rad_s, s.encoders.right_rad_s,
-              a.pwm_left_us, a.pwm_right_us);
+  replay.Line(
+      "sample heading {:.12g} mag_cal {:.12g} {:.12g} wheels {:.12g} {:.12g} pwm {:.6f} {:.6f}",
+      s.mag_heading_rad, s.mag_cal_x_ut, s.mag_cal_y_ut, s.encoders.left_rad_s,
+      s.encoders.right_rad_s, a.pwm_left_us, a.pwm_right_us);
 }
 
 void ReportTotals(Replay& replay, const Firmware& fw, const ReplaySocket& socket) {
   const mav::LinkStats ls = fw.link_stats();
   const mav::ParserStats ps = fw.parser_stats();
-  replay.Line("link accepted {} unsigned {} bad_signature {} replayed {} stale {} undecodable {}", ls.accepted,
-              ls.dropped_unsigned, ls.dropped_bad_signature, ls.dropped_replayed, ls.dropped_stale, ls.undecodable);
+  replay.Line("link accepted {} unsigned {} bad_signature {} replayed {} stale {} undecodable {}",
+              ls.accepted, ls.dropped_unsigned, ls.dropped_bad_signature, ls.dropped_replayed,
+              ls.dropped_stale, ls.undecodable);
   replay.Line("parser frames {} bad_checksum {}", ps.frames, ps.bad_checksum);
   const mav::LinkStats cs = socket.companion_stats();
-  replay.Line("sent frames {} companion_rejected {}", socket.sent_frames(),
-              cs.dropped_unsigned + cs.dropped_bad_signature + cs.dropped_replayed + cs.dropped_stale);
+  replay.Line(
+      "sent frames {} companion_rejected {}", socket.sent_frames(),
+      cs.dropped_unsigned + cs.dropped_bad_signature + cs.dropped_replayed + cs.dropped_stale);
 }
 
 }  // namespace
@@ -417,7 +439,8 @@ LockstepResult RunLockstep(std::span<const std::uint8_t> stream, LockstepWrite w
     heap_seen = n;
   };
   const auto spec = fw.tasks();
-  const std::int64_t sense_us = spec[kTaskSensing].period_us, act_us = spec[kTaskActuation].period_us;
+  const std::int64_t sense_us = spec[kTaskSensing].period_us,
+                     act_us = spec[kTaskActuation].period_us;
   const std::int64_t supervise_us = spec[kTaskSupervise].period_us;
   for (std::int64_t now = t0 + 1000; now <= replay.end_us() && !fw.stop_requested(); now += 1000) {
     replay.SetTime(now);
@@ -464,19 +487,22 @@ void AppendLockstepHeader(std::vector<std::uint8_t>& out) {
 }
 
 namespace {
-void AppendRecordHeader(std::vector<std::uint8_t>& out, LockstepRecordKind kind, std::int64_t t_us) {
+void AppendRecordHeader(std::vector<std::uint8_t>& out, LockstepRecordKind kind,
+                        std::int64_t t_us) {
   out.push_back(static_cast<std::uint8_t>(kind));
   Store(out, t_us);
 }
 }  // namespace
 
-void AppendLockstepDatagram(std::vector<std::uint8_t>& out, std::int64_t t_us, std::span<const std::uint8_t> bytes) {
+void AppendLockstepDatagram(std::vector<std::uint8_t>& out, std::int64_t t_us,
+                            std::span<const std::uint8_t> bytes) {
   AppendRecordHeader(out, LockstepRecordKind::kDatagram, t_us);
   Store(out, static_cast<std::uint16_t>(bytes.size()));
   out.insert(out.end(), bytes.begin(), bytes.end());
 }
 
-void AppendLockstepSensors(std::vector<std::uint8_t>& out, std::int64_t t_us, const LockstepSensors& s) {
+void AppendLockstepSensors(std::vector<std::uint8_t>& out, std::int64_t t_us,
+                           const LockstepSensors& s) {
   AppendRecordHeader(out, LockstepRecordKind::kSensors, t_us);
   Store(out, s.encoders.left_counts);
   Store(out, s.encoders.right_counts);
@@ -486,7 +512,8 @@ void AppendLockstepSensors(std::vector<std::uint8_t>& out, std::int64_t t_us, co
   for (double v : s.imu.gyro_rad_s) Store(out, v);
   for (double v : s.imu.accel_m_s2) Store(out, v);
   for (double v : s.mag.field_ut) Store(out, v);
-  out.push_back(static_cast<std::uint8_t>((s.encoders_online ? 1 : 0) | (s.imu_online ? 2 : 0) | (s.mag_online ? 4 : 0)));
+  out.push_back(static_cast<std::uint8_t>((s.encoders_online ? 1 : 0) | (s.imu_online ? 2 : 0) |
+                                          (s.mag_online ? 4 : 0)));
 }
 
 void AppendLockstepEnd(std::vector<std::uint8_t>& out, std::int64_t t_us) {

@@ -55,7 +55,7 @@ using LockstepWrite = void (*)(void* ctx, const char* text, std::size_t len);
 
 struct LockstepResult {
   bool ok = false;
-  std::string_view error;  ///< a static description when !ok (malformed stream)
+  std::string_view error;        ///< a static description when !ok (malformed stream)
   std::size_t error_offset = 0;  ///< byte offset of the malformed record
   std::uint64_t lines = 0;
 };
@@ -79,8 +79,10 @@ LockstepResult RunLockstep(std::span<const std::uint8_t> stream, LockstepWrite w
 
 // --- Writing streams (the host's recorder, tests). ---
 void AppendLockstepHeader(std::vector<std::uint8_t>& out);
-void AppendLockstepDatagram(std::vector<std::uint8_t>& out, std::int64_t t_us, std::span<const std::uint8_t> bytes);
-void AppendLockstepSensors(std::vector<std::uint8_t>& out, std::int64_t t_us, const LockstepSensors& s);
+void AppendLockstepDatagram(std::vector<std::uint8_t>& out, std::int64_t t_us,
+                            std::span<const std::uint8_t> bytes);
+void AppendLockstepSensors(std::vector<std::uint8_t>& out, std::int64_t t_us,
+                           const LockstepSensors& s);
 void AppendLockstepEnd(std::vector<std::uint8_t>& out, std::int64_t t_us);
 
 }  // namespace ugv::firmware

@@ -43,13 +43,16 @@ class Recorder {
   std::vector<std::uint8_t> Send(std::int64_t t, const M& m, Sender who = Sender::kSigned) {
     std::array<std::uint8_t, mav::kMaxFrameLen> buf{};
     mav::Link& link = who == Sender::kSigned ? signed_ : who == Sender::kForged ? forger_ : plain_;
-    const std::uint64_t ts = mav::SigningTimestampFromUnixUs(kLockstepUnixOriginUs + static_cast<std::uint64_t>(t));
+    const std::uint64_t ts =
+        mav::SigningTimestampFromUnixUs(kLockstepUnixOriginUs + static_cast<std::uint64_t>(t));
     const std::size_t n = link.Pack(m, ts, buf);
     std::vector<std::uint8_t> frame(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(n));
     AppendLockstepDatagram(out_, t, frame);
     return frame;
   }
-  void SendBytes(std::int64_t t, const std::vector<std::uint8_t>& frame) { AppendLockstepDatagram(out_, t, frame); }
+  void SendBytes(std::int64_t t, const std::vector<std::uint8_t>& frame) {
+    AppendLockstepDatagram(out_, t, frame);
+  }
 
  private:
   std::vector<std::uint8_t> out_;
@@ -66,7 +69,8 @@ mav::CommandLong Command(std::uint16_t command, float p1 = 0, float p2 = 0) {
   return c;
 }
 mav::CommandLong SetMode(FsmState s) {
-  return Command(mav::kCmdDoSetMode, static_cast<float>(mav::kModeFlagCustomModeEnabled), static_cast<float>(s));
+  return Command(mav::kCmdDoSetMode, static_cast<float>(mav::kModeFlagCustomModeEnabled),
+                 static_cast<float>(s));
 }
 mav::SetActuatorControlTarget Actuators(std::int64_t t, double left, double right) {
   mav::SetActuatorControlTarget a;
@@ -121,23 +125,31 @@ std::vector<std::uint8_t> MakeLockstepScenario(const LockstepScenarioOptions& op
   for (std::int64_t t = t_start; t <= t_end; t += kMs) {
     const double ts = static_cast<double>(t) * 1e-6;
     // --- What the companion sends (the expected firmware reaction in comments). ---
-    const bool link_silent = t >= S(10.0) && t < S(11.2);  // link loss: failsafe 0.5 s after the last command
+    const bool link_silent =
+        t >= S(10.0) && t < S(11.2);  // link loss: failsafe 0.5 s after the last command
     if (!link_silent && t >= S(1.1) && (t - S(1.1)) % S(0.25) == 0) rec.Send(t, mav::Heartbeat{});
-    if (t == S(1.3)) rec.Send(t, mav::Heartbeat{}, Sender::kUnsigned);      // dropped: unsigned
-    if (t == S(1.5)) rec.Send(t, Command(mav::kCmdComponentArmDisarm, 1));  // denied: not calibrated
-    if (t == S(2.0)) rec.Send(t, Command(mav::kCmdPreflightCalibration, 0, 1));  // calibration starts
+    if (t == S(1.3)) rec.Send(t, mav::Heartbeat{}, Sender::kUnsigned);  // dropped: unsigned
+    if (t == S(1.5))
+      rec.Send(t, Command(mav::kCmdComponentArmDisarm, 1));  // denied: not calibrated
+    if (t == S(2.0))
+      rec.Send(t, Command(mav::kCmdPreflightCalibration, 0, 1));  // calibration starts
     if (t == S(6.5)) rec.Send(t, SetMode(FsmState::kRunAuto));
     if (t == S(6.6)) rec.Send(t, Command(mav::kCmdComponentArmDisarm, 1));  // armed
     const bool auto1 = t >= S(6.7) && t < S(10.0), auto2 = t >= S(11.7) && t < S(13.0);
     if ((auto1 || auto2) && (t - S(6.7)) % S(0.02) == 0) {
-      const double l = auto1 ? 0.30 + 0.10 * std::sin(ts) : -0.25, r = auto1 ? 0.30 + 0.10 * std::cos(1.3 * ts) : 0.35;
+      const double l = auto1 ? 0.30 + 0.10 * std::sin(ts) : -0.25,
+                   r = auto1 ? 0.30 + 0.10 * std::cos(1.3 * ts) : 0.35;
       const std::vector<std::uint8_t> frame = rec.Send(t, Actuators(t, l, r));
       if (t == S(7.5)) to_replay = frame;
     }
-    if (t == S(8.0)) rec.Send(t, Command(mav::kCmdComponentArmDisarm, 0), Sender::kForged);   // dropped: bad signature
-    if (t == S(8.5)) rec.SendBytes(t, to_replay);                                             // dropped: replayed
-    if (t == S(9.0)) rec.Send(t, Command(mav::kCmdComponentArmDisarm, 0), Sender::kUnsigned); // dropped: unsigned
-    if (t == S(9.3)) rec.Send(t, Command(mav::kCmdDoSetMode, 1, 7));   // denied: mode 7 not selectable
+    if (t == S(8.0))
+      rec.Send(t, Command(mav::kCmdComponentArmDisarm, 0),
+               Sender::kForged);                   // dropped: bad signature
+    if (t == S(8.5)) rec.SendBytes(t, to_replay);  // dropped: replayed
+    if (t == S(9.0))
+      rec.Send(t, Command(mav::kCmdComponentArmDisarm, 0), Sender::kUnsigned);  // dropped: unsigned
+    if (t == S(9.3))
+      rec.Send(t, Command(mav::kCmdDoSetMode, 1, 7));  // denied: mode 7 not selectable
     if (t == S(11.5)) rec.Send(t, SetMode(FsmState::kRunAuto));
     if (t == S(11.6)) rec.Send(t, Command(mav::kCmdComponentArmDisarm, 1));
     // Magnetometer offline 12.5-12.8 s while armed: FAILSAFE_SENSOR, recovered ~13.8 s.
@@ -153,7 +165,8 @@ std::vector<std::uint8_t> MakeLockstepScenario(const LockstepScenarioOptions& op
     if (t == S(16.2)) rec.Send(t, Command(mav::kCmdComponentArmDisarm, 0));
     if (t == S(16.3)) rec.Send(t, SetMode(FsmState::kSafe));
     // IMU gyro non-finite at 17.2 s (in SYS_SAFE): FAILSAFE_SENSOR, recovered ~18.2 s.
-    if (t == S(18.8)) rec.Send(t, Command(mav::kCmdPreflightRebootShutdown, 1));  // reboot 0.2 s later
+    if (t == S(18.8))
+      rec.Send(t, Command(mav::kCmdPreflightRebootShutdown, 1));  // reboot 0.2 s later
 
     // --- What the sensors read, every 10 ms between the firmware's samples. ---
     if ((t - t_start) % (10 * kMs) == 5 * kMs) {

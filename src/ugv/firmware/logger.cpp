@@ -68,12 +68,13 @@ void AppendSensor(std::string& out, const SensorData& s) {
   char line[512];
   const int n = std::snprintf(
       line, sizeof(line),
-      "%.6f,%lld,%lld,%.5f,%.5f,%.6f,%.6f,%.6f,%.5f,%.5f,%.5f,%.4f,%.4f,%.4f,%.6f,%d,%.6f,%.6f,%.6f,%.6f,%.6f\n",
+      "%.6f,%lld,%lld,%.5f,%.5f,%.6f,%.6f,%.6f,%.5f,%.5f,%.5f,%.4f,%.4f,%.4f,%.6f,%d,%.6f,%.6f,%."
+      "6f,%.6f,%.6f\n",
       static_cast<double>(s.time_us) * 1e-6, static_cast<long long>(s.encoders.left_counts),
-      static_cast<long long>(s.encoders.right_counts), s.encoders.left_rad_s, s.encoders.right_rad_s,
-      s.imu.gyro_rad_s[0], s.imu.gyro_rad_s[1], s.imu.gyro_rad_s[2], s.imu.accel_m_s2[0],
-      s.imu.accel_m_s2[1], s.imu.accel_m_s2[2], s.mag.field_ut[0], s.mag.field_ut[1],
-      s.mag.field_ut[2], s.mag_heading_rad,
+      static_cast<long long>(s.encoders.right_counts), s.encoders.left_rad_s,
+      s.encoders.right_rad_s, s.imu.gyro_rad_s[0], s.imu.gyro_rad_s[1], s.imu.gyro_rad_s[2],
+      s.imu.accel_m_s2[0], s.imu.accel_m_s2[1], s.imu.accel_m_s2[2], s.mag.field_ut[0],
+      s.mag.field_ut[1], s.mag.field_ut[2], s.mag_heading_rad,
       (s.encoders_ok ? 1 : 0) | (s.imu_ok ? 2 : 0) | (s.mag_ok ? 4 : 0), s.truth.x_m, s.truth.y_m,
       s.truth.psi_rad, s.truth.v_m_s, s.truth.omega_rad_s);
   if (n > 0) out.append(line, static_cast<std::size_t>(std::min<int>(n, sizeof(line) - 1)));
@@ -120,7 +121,8 @@ bool StorageLogger::Rotate(Stream& s) {
   }
   std::sort(indices.begin(), indices.end());
   const int excess = static_cast<int>(indices.size()) - options_.max_files;
-  for (int i = 0; i < excess; ++i) storage_.Remove(FileName(s.prefix, indices[static_cast<std::size_t>(i)]));
+  for (int i = 0; i < excess; ++i)
+    storage_.Remove(FileName(s.prefix, indices[static_cast<std::size_t>(i)]));
   return true;
 }
 
@@ -141,10 +143,12 @@ bool StorageLogger::Write(std::span<const LogRecord> records) {
     if (r.kind == LogRecord::Kind::kSensor) {
       AppendSensor(sensor_buf_, r.sensor);
       // Rotation happens between lines, never inside one.
-      if (sensors_.bytes + sensor_buf_.size() >= options_.max_file_bytes) ok &= Flush(sensors_, sensor_buf_);
+      if (sensors_.bytes + sensor_buf_.size() >= options_.max_file_bytes)
+        ok &= Flush(sensors_, sensor_buf_);
     } else {
       AppendActuation(actuation_buf_, r.actuation);
-      if (actuation_.bytes + actuation_buf_.size() >= options_.max_file_bytes) ok &= Flush(actuation_, actuation_buf_);
+      if (actuation_.bytes + actuation_buf_.size() >= options_.max_file_bytes)
+        ok &= Flush(actuation_, actuation_buf_);
     }
     ++records_;
   }

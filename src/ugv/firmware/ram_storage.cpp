@@ -15,7 +15,8 @@ RamStorage::File* RamStorage::Find(std::string_view name) {
 }
 
 RamStorage::File* RamStorage::Create(std::string_view name) {
-  if (name.empty() || name.size() > kMaxName || name.find('/') != std::string_view::npos) return nullptr;
+  if (name.empty() || name.size() > kMaxName || name.find('/') != std::string_view::npos)
+    return nullptr;
   if (File* f = Find(name)) return f;
   for (File& f : files_) {
     if (f.used) continue;
@@ -68,7 +69,8 @@ int RamStorage::OpenAppend(std::string_view name) {
 }
 
 bool RamStorage::Append(int handle, std::span<const char> bytes) {
-  if (handle < 0 || static_cast<std::size_t>(handle) >= kMaxFiles || !files_[static_cast<std::size_t>(handle)].used) {
+  if (handle < 0 || static_cast<std::size_t>(handle) >= kMaxFiles ||
+      !files_[static_cast<std::size_t>(handle)].used) {
     return false;
   }
   File& f = files_[static_cast<std::size_t>(handle)];

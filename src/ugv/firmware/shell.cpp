@@ -1,9 +1,9 @@
 #include "ugv/firmware/shell.h"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <map>
-
-#include <fmt/format.h>
 
 #include "ugv/firmware/firmware.h"
 
@@ -13,8 +13,10 @@ namespace {
 constexpr const char* kPrompt = "ugv@firmware >> ";
 
 std::string_view Trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t' || s.front() == '\r')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t' || s.front() == '\r'))
+    s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
+    s.remove_suffix(1);
   return s;
 }
 }  // namespace
@@ -52,16 +54,17 @@ std::string Shell::Display() const {
       "mag       {:8.3f} {:8.3f} {:8.3f} uT  [{}]  heading {} ({})\n"
       "pwm       L {:8.1f} us  R {:8.1f} us\n",
       ToString(fw_.state()), f.armed ? "yes" : "no", static_cast<double>(s.time_us) * 1e-6,
-      s.encoders.left_counts, s.encoders.left_rad_s, s.encoders.right_counts, s.encoders.right_rad_s,
-      s.encoders_ok ? "online" : "OFFLINE", s.imu.gyro_rad_s[0], s.imu.gyro_rad_s[1],
-      s.imu.gyro_rad_s[2], s.imu_ok ? "online" : "OFFLINE", s.imu.accel_m_s2[0], s.imu.accel_m_s2[1],
-      s.imu.accel_m_s2[2], s.mag.field_ut[0], s.mag.field_ut[1], s.mag.field_ut[2],
-      s.mag_ok ? "online" : "OFFLINE",
-      std::isfinite(s.mag_heading_rad) ? fmt::format("{:.4f} rad", s.mag_heading_rad) : std::string("-"),
+      s.encoders.left_counts, s.encoders.left_rad_s, s.encoders.right_counts,
+      s.encoders.right_rad_s, s.encoders_ok ? "online" : "OFFLINE", s.imu.gyro_rad_s[0],
+      s.imu.gyro_rad_s[1], s.imu.gyro_rad_s[2], s.imu_ok ? "online" : "OFFLINE",
+      s.imu.accel_m_s2[0], s.imu.accel_m_s2[1], s.imu.accel_m_s2[2], s.mag.field_ut[0],
+      s.mag.field_ut[1], s.mag.field_ut[2], s.mag_ok ? "online" : "OFFLINE",
+      std::isfinite(s.mag_heading_rad) ? fmt::format("{:.4f} rad", s.mag_heading_rad)
+                                       : std::string("-"),
       s.mag_calibrated ? "calibrated" : "UNCALIBRATED", a.pwm_left_us, a.pwm_right_us);
   if (s.truth_valid) {
-    out += fmt::format("truth     x {:.3f} m  y {:.3f} m  psi {:.4f} rad  v {:.3f} m/s\n", s.truth.x_m,
-                       s.truth.y_m, s.truth.psi_rad, s.truth.v_m_s);
+    out += fmt::format("truth     x {:.3f} m  y {:.3f} m  psi {:.4f} rad  v {:.3f} m/s\n",
+                       s.truth.x_m, s.truth.y_m, s.truth.psi_rad, s.truth.v_m_s);
   }
   return out;
 }
@@ -82,7 +85,8 @@ std::string Shell::Top() const {
   std::map<long, double> now_cpu;
   for (const ThreadStat& th : fw_.hal().platform->Threads()) {
     const auto it = last_cpu.find(th.tid);
-    const double pct = (dt > 0.0 && it != last_cpu.end()) ? 100.0 * (th.cpu_s - it->second) / dt : 0.0;
+    const double pct =
+        (dt > 0.0 && it != last_cpu.end()) ? 100.0 * (th.cpu_s - it->second) / dt : 0.0;
     out += fmt::format("{:<16} {:>8} {:>10.3f} {:>8.1f}\n", th.name, th.tid, th.cpu_s, pct);
     now_cpu[th.tid] = th.cpu_s;
   }
@@ -110,7 +114,8 @@ void Shell::Execute(std::string_view raw, ShellIo& io, const std::atomic<bool>& 
   if (line.empty()) return;
   const std::size_t sp = line.find(' ');
   const std::string_view cmd = line.substr(0, sp);
-  const std::string_view arg = sp == std::string_view::npos ? std::string_view{} : Trim(line.substr(sp + 1));
+  const std::string_view arg =
+      sp == std::string_view::npos ? std::string_view{} : Trim(line.substr(sp + 1));
   Storage& storage = *fw_.hal().storage;
 
   if (cmd == "help") {
@@ -133,16 +138,19 @@ void Shell::Execute(std::string_view raw, ShellIo& io, const std::atomic<bool>& 
     const SystemFlags f = fw_.flags();
     io.Write(fw_.hal().platform->HardwareInfo());
     io.Write(fmt::format(
-        "resident memory: {:.1f} MiB\nuptime: {:.1f} s\nsensing scheduling: {}\nsensing jitter: p50 {:.0f} us, p99 {:.0f} us, "
-        "max {:.0f} us over {} periods\nlink: {} accepted, {} unsigned dropped, {} bad signature, {} "
+        "resident memory: {:.1f} MiB\nuptime: {:.1f} s\nsensing scheduling: {}\nsensing jitter: "
+        "p50 {:.0f} us, p99 {:.0f} us, "
+        "max {:.0f} us over {} periods\nlink: {} accepted, {} unsigned dropped, {} bad signature, "
+        "{} "
         "replayed, {} stale; parser {} bad checksum, {} bytes skipped\n{}, logger {} "
         "({} records dropped)\ncalibration: {}\nshell sessions: {} open (limit {})\n",
         static_cast<double>(fw_.hal().platform->ResidentBytes()) / (1024.0 * 1024.0),
         static_cast<double>(fw_.uptime_us()) * 1e-6,
-        fw_.realtime_sensing() ? "SCHED_FIFO 80" : "normal (real-time refused)", j.p50_us, j.p99_us, j.max_us, j.samples,
-        ls.accepted, ls.dropped_unsigned, ls.dropped_bad_signature, ls.dropped_replayed, ls.dropped_stale,
-        ps.bad_checksum, ps.skipped_bytes, StorageStatus(), f.logger_running ? "running" : "off",
-        fw_.logger_dropped(), fw_.last_calibration_message(), fw_.shell_sessions(), kMaxShellSessions));
+        fw_.realtime_sensing() ? "SCHED_FIFO 80" : "normal (real-time refused)", j.p50_us, j.p99_us,
+        j.max_us, j.samples, ls.accepted, ls.dropped_unsigned, ls.dropped_bad_signature,
+        ls.dropped_replayed, ls.dropped_stale, ps.bad_checksum, ps.skipped_bytes, StorageStatus(),
+        f.logger_running ? "running" : "off", fw_.logger_dropped(), fw_.last_calibration_message(),
+        fw_.shell_sessions(), kMaxShellSessions));
   } else if (cmd == "thread") {
     for (const ThreadStat& th : fw_.hal().platform->Threads()) {
       io.Write(fmt::format("{:<16} tid {}\n", th.name, th.tid));
@@ -154,7 +162,7 @@ void Shell::Execute(std::string_view raw, ShellIo& io, const std::atomic<bool>& 
     fw_.Disarm();
     io.Write("disarmed\n");
   } else if (cmd == "auto" || cmd == "manual" || cmd == "safe") {
-    const FsmEvent e = cmd == "auto" ? FsmEvent::kSelectAuto
+    const FsmEvent e = cmd == "auto"     ? FsmEvent::kSelectAuto
                        : cmd == "manual" ? FsmEvent::kSelectManual
                                          : FsmEvent::kSelectSafe;
     Reason why;
@@ -172,7 +180,8 @@ void Shell::Execute(std::string_view raw, ShellIo& io, const std::atomic<bool>& 
     io.Write("rotating in place...\n");
     // The calibration is not interruptible by a key: it ends itself. A terminal
     // that closes meanwhile ends the wait (the session ends, the calibration goes on).
-    while (!stop.load() && fw_.state() == FsmState::kCalibrating && !io.closed()) io.KeyPressed(500);
+    while (!stop.load() && fw_.state() == FsmState::kCalibrating && !io.closed())
+      io.KeyPressed(500);
     if (io.closed()) return;
     io.Write(fw_.last_calibration_message() + "\n");
   } else if (cmd == "ls" || cmd == "cat") {
@@ -181,7 +190,8 @@ void Shell::Execute(std::string_view raw, ShellIo& io, const std::atomic<bool>& 
       return;
     }
     if (cmd == "ls") {
-      for (const FileInfo& f : storage.List()) io.Write(fmt::format("{:>10}  {}\n", f.size_bytes, f.name));
+      for (const FileInfo& f : storage.List())
+        io.Write(fmt::format("{:>10}  {}\n", f.size_bytes, f.name));
       return;
     }
     if (arg.empty()) {

@@ -80,7 +80,8 @@ class Signal {
   /// Waits until notified or timeout_us passed; clears the wake-up.
   void WaitFor(std::int64_t timeout_us) {
     std::unique_lock lock(mutex_);
-    cv_.wait_for(lock, std::chrono::microseconds(timeout_us > 0 ? timeout_us : 0), [this] { return pending_; });
+    cv_.wait_for(lock, std::chrono::microseconds(timeout_us > 0 ? timeout_us : 0),
+                 [this] { return pending_; });
     pending_ = false;
   }
 

@@ -43,7 +43,9 @@ void TwinWorld::Sample(TwinSensors* sensors, TwinTruth* truth) {
   if (truth) *truth = twin_.truth();
 }
 
-void TwinWorld::SetOffline(SensorKind kind, bool off) { offline_[static_cast<int>(kind)].store(off); }
+void TwinWorld::SetOffline(SensorKind kind, bool off) {
+  offline_[static_cast<int>(kind)].store(off);
+}
 bool TwinWorld::offline(SensorKind kind) const { return offline_[static_cast<int>(kind)].load(); }
 
 bool TwinPwm::Write(double left_us, double right_us) {

@@ -50,6 +50,7 @@ class TwinPwm final : public PwmOut {
  public:
   explicit TwinPwm(TwinWorld& w) : w_(w) {}
   bool Write(double left_us, double right_us) override;
+
  private:
   TwinWorld& w_;
 };
@@ -59,6 +60,7 @@ class TwinEncoders final : public Encoders {
   /// Counts, and the speed as their difference since the previous read over
   /// the time between the reads (as an encoder driver measures it).
   bool Read(EncoderReading& out) override;
+
  private:
   TwinWorld& w_;
   bool have_previous_ = false;
@@ -69,6 +71,7 @@ class TwinImu final : public Imu {
  public:
   explicit TwinImu(TwinWorld& w) : w_(w) {}
   bool Read(ImuReading& out) override;
+
  private:
   TwinWorld& w_;
 };
@@ -76,6 +79,7 @@ class TwinMagnetometer final : public Magnetometer {
  public:
   explicit TwinMagnetometer(TwinWorld& w) : w_(w) {}
   bool Read(MagReading& out) override;
+
  private:
   TwinWorld& w_;
 };
@@ -83,6 +87,7 @@ class TwinTruthSource final : public TruthSource {
  public:
   explicit TwinTruthSource(TwinWorld& w) : w_(w) {}
   bool Read(TruthReading& out) override;
+
  private:
   TwinWorld& w_;
 };

@@ -1,9 +1,9 @@
 #include "ugv/io/signing_key.h"
 
+#include <fmt/format.h>
+
 #include <fstream>
 #include <sstream>
-
-#include <fmt/format.h>
 
 #include "ugv/core/error.h"
 
@@ -16,7 +16,8 @@ mavlink::SecretKey ReadSigningKeyFile(const std::string& path, const std::string
   ss << in.rdbuf();
   const auto key = mavlink::ParseHexKey(ss.str());
   if (!key) {
-    throw InputError(fmt::format("{} {}: expected the 32-byte secret as 64 hexadecimal characters", what, path));
+    throw InputError(
+        fmt::format("{} {}: expected the 32-byte secret as 64 hexadecimal characters", what, path));
   }
   return *key;
 }

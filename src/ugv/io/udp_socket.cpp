@@ -1,6 +1,7 @@
 #include "ugv/io/udp_socket.h"
 
 #include <arpa/inet.h>
+#include <fmt/format.h>
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
@@ -10,8 +11,6 @@
 #include <cctype>
 #include <cerrno>
 #include <cstring>
-
-#include <fmt/format.h>
 
 #include "ugv/core/error.h"
 
@@ -43,8 +42,9 @@ SocketAddress ParseSocketAddress(const std::string& text, const std::string& wha
     throw InputError(fmt::format("{}: '{}' is not an IPv4 address", what, a.host));
   }
   const std::string port = text.substr(colon + 1);
-  const bool digits = !port.empty() && port.size() <= 5 &&
-                      std::all_of(port.begin(), port.end(), [](unsigned char c) { return std::isdigit(c) != 0; });
+  const bool digits =
+      !port.empty() && port.size() <= 5 &&
+      std::all_of(port.begin(), port.end(), [](unsigned char c) { return std::isdigit(c) != 0; });
   if (!digits || std::stoi(port) > 65535) {
     throw InputError(fmt::format("{}: port '{}' is not a number in 0..65535", what, port));
   }
@@ -52,14 +52,16 @@ SocketAddress ParseSocketAddress(const std::string& text, const std::string& wha
   return a;
 }
 
-UdpSocket::UdpSocket(const SocketAddress& local, const SocketAddress& remote, const std::string& local_what) {
+UdpSocket::UdpSocket(const SocketAddress& local, const SocketAddress& remote,
+                     const std::string& local_what) {
   fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
   if (fd_ < 0) throw InputError(fmt::format("UDP socket: {}", std::strerror(errno)));
   const sockaddr_in l = ToSockaddr(local);
   if (::bind(fd_, reinterpret_cast<const sockaddr*>(&l), sizeof(l)) != 0) {
     const int e = errno;
     ::close(fd_);
-    throw InputError(fmt::format("{} {}: cannot bind: {}", local_what, local.ToString(), std::strerror(e)));
+    throw InputError(
+        fmt::format("{} {}: cannot bind: {}", local_what, local.ToString(), std::strerror(e)));
   }
   sockaddr_in bound{};
   socklen_t len = sizeof(bound);
@@ -77,7 +79,8 @@ UdpSocket::~UdpSocket() {
 }
 
 bool UdpSocket::Send(std::span<const std::uint8_t> d) {
-  return ::sendto(fd_, d.data(), d.size(), MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(remote_.data()),
+  return ::sendto(fd_, d.data(), d.size(), MSG_DONTWAIT,
+                  reinterpret_cast<const sockaddr*>(remote_.data()),
                   sizeof(sockaddr_in)) == static_cast<ssize_t>(d.size());
 }
 

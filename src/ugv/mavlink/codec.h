@@ -148,7 +148,8 @@ template <auto Member, std::size_t First = 0, class... Names>
 constexpr auto Elements(Names... names) {
   return [&]<std::size_t... I>(std::index_sequence<I...>) {
     return std::tuple{Field<Member, First + I>(std::string_view(names))...};
-  }(std::index_sequence_for<Names...>{});
+  }
+  (std::index_sequence_for<Names...>{});
 }
 
 namespace detail {
@@ -218,9 +219,11 @@ struct Layout {
   /// Definition indices in wire order: base fields stably sorted by scalar size
   /// (largest first), then the extensions as given.
   static constexpr std::array<std::size_t, kCount> kWireOrder = [] {
-    constexpr std::array<std::size_t, kCount> scalar = []<std::size_t... I>(std::index_sequence<I...>) {
+    constexpr std::array<std::size_t, kCount> scalar =
+        []<std::size_t... I>(std::index_sequence<I...>) {
       return std::array<std::size_t, kCount>{sizeof(typename FieldAt<I>::Scalar)...};
-    }(std::make_index_sequence<kCount>{});
+    }
+    (std::make_index_sequence<kCount>{});
     std::array<std::size_t, kCount> order{};
     for (std::size_t i = 0; i < kCount; ++i) order[i] = i;
     // Insertion sort: stable, and constexpr (std::stable_sort is not in C++20).
@@ -232,9 +235,11 @@ struct Layout {
     return order;
   }();
 
-  static constexpr std::array<std::size_t, kCount> kSizes = []<std::size_t... I>(std::index_sequence<I...>) {
+  static constexpr std::array<std::size_t, kCount> kSizes =
+      []<std::size_t... I>(std::index_sequence<I...>) {
     return std::array<std::size_t, kCount>{FieldAt<I>::kSize...};
-  }(std::make_index_sequence<kCount>{});
+  }
+  (std::make_index_sequence<kCount>{});
 
   /// Payload offset of each field (by definition index).
   static constexpr std::array<std::size_t, kCount> kOffset = [] {
@@ -267,7 +272,8 @@ struct Layout {
       return std::array<FieldDef, kCount>{
           FieldDef{kWireTypeName<typename FieldAt<I>::Scalar>, std::get<I>(all).name,
                    static_cast<std::uint8_t>(FieldAt<I>::kWireArray ? FieldAt<I>::kCount : 0)}...};
-    }(std::make_index_sequence<kCount>{});
+    }
+    (std::make_index_sequence<kCount>{});
     std::array<FieldDef, kBaseCount> wire{};
     for (std::size_t k = 0; k < kBaseCount; ++k) wire[k] = defs[kWireOrder[k]];
     return ComputeCrcExtra(M::kName, wire);
@@ -279,8 +285,11 @@ template <class M>
 inline void EncodeFields(const M& m, std::uint8_t* out) {
   using L = Layout<M>;
   [&]<std::size_t... I>(std::index_sequence<I...>) {
-    (std::memcpy(out + L::kOffset[I], L::template FieldAt<I>::Data(m), L::template FieldAt<I>::kSize), ...);
-  }(std::make_index_sequence<L::kCount>{});
+    (std::memcpy(out + L::kOffset[I], L::template FieldAt<I>::Data(m),
+                 L::template FieldAt<I>::kSize),
+     ...);
+  }
+  (std::make_index_sequence<L::kCount>{});
 }
 
 /// Reads every field of `m` from a payload of `len` bytes; fields and bytes
@@ -290,8 +299,11 @@ inline void DecodeFields(const std::uint8_t* payload, std::size_t len, M& m) {
   using L = Layout<M>;
   const auto read = [&m](const std::uint8_t* in) {
     [&]<std::size_t... I>(std::index_sequence<I...>) {
-      (std::memcpy(L::template FieldAt<I>::Data(m), in + L::kOffset[I], L::template FieldAt<I>::kSize), ...);
-    }(std::make_index_sequence<L::kCount>{});
+      (std::memcpy(L::template FieldAt<I>::Data(m), in + L::kOffset[I],
+                   L::template FieldAt<I>::kSize),
+       ...);
+    }
+    (std::make_index_sequence<L::kCount>{});
   };
   if (len >= L::kMaxLength) {
     read(payload);
@@ -345,7 +357,8 @@ constexpr bool Overlap() {
   if constexpr (!SameMember<PI::kMember, PJ::kMember>()) {
     return false;
   } else {
-    return PI::kElement == kWholeMember || PJ::kElement == kWholeMember || PI::kElement == PJ::kElement;
+    return PI::kElement == kWholeMember || PJ::kElement == kWholeMember ||
+           PI::kElement == PJ::kElement;
   }
 }
 
@@ -374,17 +387,21 @@ constexpr bool CheckMessage() {
   static_assert(M::kId < (1u << 24), "a MAVLink v2 message id has 24 bits");
   constexpr bool all_of_m = []<std::size_t... I>(std::index_sequence<I...>) {
     return (std::is_same_v<typename L::template FieldAt<I>::Message, M> && ...);
-  }(std::make_index_sequence<L::kCount>{});
+  }
+  (std::make_index_sequence<L::kCount>{});
   static_assert(all_of_m, "every field of the description is a member of the message");
   constexpr bool disjoint = []<std::size_t... I>(std::index_sequence<I...>) {
     const auto row = []<std::size_t A, std::size_t... J>(std::integral_constant<std::size_t, A>,
                                                          std::index_sequence<J...>) {
-      return ((A < J &&
-               detail::Overlap<typename L::template FieldAt<A>, typename L::template FieldAt<J>>()) ||
-              ...);
+      return (
+          (A < J &&
+           detail::Overlap<typename L::template FieldAt<A>, typename L::template FieldAt<J>>()) ||
+          ...);
     };
-    return !(row(std::integral_constant<std::size_t, I>{}, std::make_index_sequence<L::kCount>{}) || ...);
-  }(std::make_index_sequence<L::kCount>{});
+    return !(row(std::integral_constant<std::size_t, I>{}, std::make_index_sequence<L::kCount>{}) ||
+             ...);
+  }
+  (std::make_index_sequence<L::kCount>{});
   static_assert(disjoint, "a member (or array element) is described twice");
   // Elements<> must map every element of an array member: with no overlap,
   // that is as many fields naming the member as it has elements.
@@ -404,8 +421,11 @@ constexpr bool CheckMessage() {
         return same == FA::Array::kSize;
       }
     };
-    return (covered(std::integral_constant<std::size_t, I>{}, std::make_index_sequence<L::kCount>{}) && ...);
-  }(std::make_index_sequence<L::kCount>{});
+    return (
+        covered(std::integral_constant<std::size_t, I>{}, std::make_index_sequence<L::kCount>{}) &&
+        ...);
+  }
+  (std::make_index_sequence<L::kCount>{});
   static_assert(arrays_covered, "Elements<> of a std::array member leave elements out");
   return true;
 }

@@ -63,15 +63,16 @@ constexpr CrcSlices MakeCrcSlices() {
 
 inline constexpr CrcSlices kCrcSlices = MakeCrcSlices();
 
-inline std::uint16_t CrcAccumulateSliced(const std::uint8_t* data, std::size_t n, std::uint16_t crc) {
+inline std::uint16_t CrcAccumulateSliced(const std::uint8_t* data, std::size_t n,
+                                         std::uint16_t crc) {
   const CrcSlices& t = kCrcSlices;
   while (n >= 8) {
     std::uint64_t x;
     std::memcpy(&x, data, 8);  // little endian (payload codec, codec.h)
     x ^= crc;
-    crc = static_cast<std::uint16_t>(t[7][x & 0xFF] ^ t[6][(x >> 8) & 0xFF] ^ t[5][(x >> 16) & 0xFF] ^
-                                     t[4][(x >> 24) & 0xFF] ^ t[3][(x >> 32) & 0xFF] ^
-                                     t[2][(x >> 40) & 0xFF] ^ t[1][(x >> 48) & 0xFF] ^ t[0][x >> 56]);
+    crc = static_cast<std::uint16_t>(
+        t[7][x & 0xFF] ^ t[6][(x >> 8) & 0xFF] ^ t[5][(x >> 16) & 0xFF] ^ t[4][(x >> 24) & 0xFF] ^
+        t[3][(x >> 32) & 0xFF] ^ t[2][(x >> 40) & 0xFF] ^ t[1][(x >> 48) & 0xFF] ^ t[0][x >> 56]);
     data += 8;
     n -= 8;
   }
@@ -120,7 +121,8 @@ constexpr std::uint8_t ComputeCrcExtra(std::string_view message_name,
 
 constexpr std::uint8_t ComputeCrcExtra(std::string_view message_name,
                                        std::initializer_list<FieldDef> wire_fields) {
-  return ComputeCrcExtra(message_name, std::span<const FieldDef>(wire_fields.begin(), wire_fields.size()));
+  return ComputeCrcExtra(message_name,
+                         std::span<const FieldDef>(wire_fields.begin(), wire_fields.size()));
 }
 
 }  // namespace ugv::mavlink

@@ -72,7 +72,8 @@ bool FrameParser::Poll(FrameView& f) {
     if (avail == 0) return false;
     if (start[0] != kMagicV2) {
       const void* m = std::memchr(start, kMagicV2, avail);
-      const std::size_t skip = m ? static_cast<std::size_t>(static_cast<const std::uint8_t*>(m) - start) : avail;
+      const std::size_t skip =
+          m ? static_cast<std::size_t>(static_cast<const std::uint8_t*>(m) - start) : avail;
       stats_.skipped_bytes += skip;
       Drop(skip);
       continue;
@@ -110,8 +111,8 @@ bool FrameParser::Poll(FrameView& f) {
     }
     std::uint16_t crc = CrcAccumulate(start + 1, kHeaderLen - 1 + len, kCrcInit);
     crc = CrcAccumulate(crc_extra, crc);
-    const std::uint16_t wire = static_cast<std::uint16_t>(start[kHeaderLen + len] |
-                                                          (start[kHeaderLen + len + 1] << 8));
+    const std::uint16_t wire =
+        static_cast<std::uint16_t>(start[kHeaderLen + len] | (start[kHeaderLen + len + 1] << 8));
     if (crc != wire) {
       ++stats_.bad_checksum;
       ++stats_.skipped_bytes;

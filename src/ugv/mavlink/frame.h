@@ -24,7 +24,8 @@ inline constexpr std::size_t kHeaderLen = 10;  ///< including the magic byte
 inline constexpr std::size_t kChecksumLen = 2;
 inline constexpr std::size_t kSignatureLen = 13;  ///< link id + 48-bit timestamp + 48-bit signature
 inline constexpr std::size_t kMaxPayloadLen = 255;
-inline constexpr std::size_t kMaxFrameLen = kHeaderLen + kMaxPayloadLen + kChecksumLen + kSignatureLen;
+inline constexpr std::size_t kMaxFrameLen =
+    kHeaderLen + kMaxPayloadLen + kChecksumLen + kSignatureLen;
 inline constexpr std::uint8_t kIncompatSigned = 0x01;
 inline constexpr std::uint8_t kKnownIncompatFlags = kIncompatSigned;
 
@@ -74,11 +75,11 @@ std::size_t FinishFrame(const FrameHeader& header, std::uint32_t msgid, std::siz
                         std::span<std::uint8_t, kMaxFrameLen> out);
 
 struct ParserStats {
-  std::uint64_t frames = 0;            ///< frames with a valid checksum
-  std::uint64_t bad_checksum = 0;      ///< candidate frames whose checksum failed
-  std::uint64_t unknown_msgid = 0;     ///< candidate frames with an id we cannot check
-  std::uint64_t bad_incompat = 0;      ///< candidate frames with unknown incompat flags
-  std::uint64_t skipped_bytes = 0;     ///< bytes discarded while resynchronising
+  std::uint64_t frames = 0;         ///< frames with a valid checksum
+  std::uint64_t bad_checksum = 0;   ///< candidate frames whose checksum failed
+  std::uint64_t unknown_msgid = 0;  ///< candidate frames with an id we cannot check
+  std::uint64_t bad_incompat = 0;   ///< candidate frames with unknown incompat flags
+  std::uint64_t skipped_bytes = 0;  ///< bytes discarded while resynchronising
 };
 
 /// Stream parser: accepts bytes in arbitrary pieces (partial frames, several

@@ -36,14 +36,21 @@ std::size_t Link::Finish(const EncodedPayload& e, std::uint64_t now_ts,
 bool Link::Admit(const FrameView& f, std::uint64_t now_ts) {
   if (!verifier_) return true;
   switch (verifier_->Verify(f, now_ts)) {
-    case VerifyResult::kAccepted: return true;
+    case VerifyResult::kAccepted:
+      return true;
     case VerifyResult::kUnsigned:
       if (!config_.require_signing) return true;
       ++stats_.dropped_unsigned;
       return false;
-    case VerifyResult::kBadSignature: ++stats_.dropped_bad_signature; return false;
-    case VerifyResult::kReplayed: ++stats_.dropped_replayed; return false;
-    case VerifyResult::kStale: ++stats_.dropped_stale; return false;
+    case VerifyResult::kBadSignature:
+      ++stats_.dropped_bad_signature;
+      return false;
+    case VerifyResult::kReplayed:
+      ++stats_.dropped_replayed;
+      return false;
+    case VerifyResult::kStale:
+      ++stats_.dropped_stale;
+      return false;
   }
   return false;
 }

@@ -53,8 +53,10 @@ class Link {
   /// The same for a message of known type: encoded straight into `out`
   /// without building a Message first.
   template <MessageType M>
-  std::size_t Pack(const M& message, std::uint64_t now_ts, std::span<std::uint8_t, kMaxFrameLen> out) {
-    const EncodedPayload e = EncodePayload(message, out.template subspan<kHeaderLen, kMaxPayloadLen>());
+  std::size_t Pack(const M& message, std::uint64_t now_ts,
+                   std::span<std::uint8_t, kMaxFrameLen> out) {
+    const EncodedPayload e =
+        EncodePayload(message, out.template subspan<kHeaderLen, kMaxPayloadLen>());
     return Finish(e, now_ts, out);
   }
 

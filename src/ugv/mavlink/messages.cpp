@@ -5,13 +5,6 @@
 
 namespace ugv::mavlink {
 
-
-
-
-
-
-
-
 Statustext Statustext::Make(std::uint8_t sev, std::string_view s) {
   Statustext m;
   m.severity = sev;
@@ -21,11 +14,13 @@ Statustext Statustext::Make(std::uint8_t sev, std::string_view s) {
 }
 std::string_view Statustext::view() const {
   const void* nul = std::memchr(text.data(), 0, text.size());
-  const std::size_t n = nul ? static_cast<std::size_t>(static_cast<const char*>(nul) - text.data())
-                            : text.size();
+  const std::size_t n =
+      nul ? static_cast<std::size_t>(static_cast<const char*>(nul) - text.data()) : text.size();
   return {text.data(), n};
 }
-bool Statustext::has_terminator() const { return std::memchr(text.data(), 0, text.size()) != nullptr; }
+bool Statustext::has_terminator() const {
+  return std::memchr(text.data(), 0, text.size()) != nullptr;
+}
 
 std::size_t SplitStatustext(std::uint8_t severity, std::string_view text, std::uint16_t id,
                             std::span<Statustext> out) {
@@ -61,7 +56,8 @@ std::size_t SplitStatustext(std::uint8_t severity, std::string_view text, std::u
   return chunks;
 }
 
-std::vector<StatustextAssembler::Text> StatustextAssembler::Add(std::uint8_t sysid, std::uint8_t compid,
+std::vector<StatustextAssembler::Text> StatustextAssembler::Add(std::uint8_t sysid,
+                                                                std::uint8_t compid,
                                                                 const Statustext& m) {
   std::vector<Text> done;
   if (m.id == 0) {
@@ -74,15 +70,17 @@ std::vector<StatustextAssembler::Text> StatustextAssembler::Add(std::uint8_t sys
   if (it != pending_.end() && m.chunk_seq < it->next_seq) {
     // A chunk already taken again: a duplicate, unless a different chunk 0 starts
     // a new text under the same id (then the old one lost its end).
-    if (m.chunk_seq != 0 || std::string_view(it->text).substr(0, m.view().size()) == m.view()) return done;
+    if (m.chunk_seq != 0 || std::string_view(it->text).substr(0, m.view().size()) == m.view())
+      return done;
     done.push_back({it->severity, it->text + "..."});
     pending_.erase(it);
     it = pending_.end();
   }
   if (it == pending_.end()) {
     if (pending_.size() >= kMaxPending) {
-      auto oldest = std::min_element(pending_.begin(), pending_.end(),
-                                     [](const Pending& a, const Pending& b) { return a.started < b.started; });
+      auto oldest = std::min_element(
+          pending_.begin(), pending_.end(),
+          [](const Pending& a, const Pending& b) { return a.started < b.started; });
       done.push_back({oldest->severity, oldest->text + "..."});
       pending_.erase(oldest);
     }
@@ -104,11 +102,6 @@ std::vector<StatustextAssembler::Text> StatustextAssembler::Add(std::uint8_t sys
   }
   return done;
 }
-
-
-
-
-
 
 bool KnownCrcExtra(std::uint32_t msgid, std::uint8_t* crc_extra) {
   return VisitMessageId(msgid, [&]<class M>(std::type_identity<M>) { *crc_extra = M::kCrcExtra; });

@@ -30,7 +30,11 @@
 namespace ugv::mavlink {
 
 // --- Enumerations used by the link (values from common.xml / minimal.xml). ---
-enum MavType : std::uint8_t { kMavTypeGcs = 6, kMavTypeGroundRover = 10, kMavTypeOnboardController = 18 };
+enum MavType : std::uint8_t {
+  kMavTypeGcs = 6,
+  kMavTypeGroundRover = 10,
+  kMavTypeOnboardController = 18
+};
 enum MavAutopilot : std::uint8_t { kMavAutopilotGeneric = 0, kMavAutopilotInvalid = 8 };
 enum MavModeFlag : std::uint8_t {
   kModeFlagCustomModeEnabled = 1,
@@ -125,10 +129,10 @@ struct SysStatus {
   static constexpr std::string_view kName = "SYS_STATUS";
   static constexpr std::uint8_t kCrcExtra = 124;
   std::uint32_t sensors_present = 0, sensors_enabled = 0, sensors_health = 0;
-  std::uint16_t load_permille = 0;       ///< [0.1 %]
+  std::uint16_t load_permille = 0;                ///< [0.1 %]
   std::uint16_t voltage_battery_mv = UINT16_MAX;  ///< UINT16_MAX = unknown
-  std::int16_t current_battery_ca = -1;  ///< [10 mA], -1 = unknown
-  std::uint16_t drop_rate_comm = 0;      ///< [0.01 %]
+  std::int16_t current_battery_ca = -1;           ///< [10 mA], -1 = unknown
+  std::uint16_t drop_rate_comm = 0;               ///< [0.01 %]
   std::uint16_t errors_comm = 0;
   std::array<std::uint16_t, 4> errors_count{};
   std::int8_t battery_remaining_pct = -1;
@@ -136,15 +140,16 @@ struct SysStatus {
   /// ignored when a sender includes them.
   static constexpr auto Fields() {
     using M = SysStatus;
-    return FieldList(Base(Field<&M::sensors_present>("onboard_control_sensors_present"),
-                          Field<&M::sensors_enabled>("onboard_control_sensors_enabled"),
-                          Field<&M::sensors_health>("onboard_control_sensors_health"),
-                          Field<&M::load_permille>("load"), Field<&M::voltage_battery_mv>("voltage_battery"),
-                          Field<&M::current_battery_ca>("current_battery"),
-                          Field<&M::battery_remaining_pct>("battery_remaining"),
-                          Field<&M::drop_rate_comm>("drop_rate_comm"), Field<&M::errors_comm>("errors_comm"),
-                          Elements<&M::errors_count>("errors_count1", "errors_count2", "errors_count3",
-                                                     "errors_count4")));
+    return FieldList(
+        Base(Field<&M::sensors_present>("onboard_control_sensors_present"),
+             Field<&M::sensors_enabled>("onboard_control_sensors_enabled"),
+             Field<&M::sensors_health>("onboard_control_sensors_health"),
+             Field<&M::load_permille>("load"), Field<&M::voltage_battery_mv>("voltage_battery"),
+             Field<&M::current_battery_ca>("current_battery"),
+             Field<&M::battery_remaining_pct>("battery_remaining"),
+             Field<&M::drop_rate_comm>("drop_rate_comm"), Field<&M::errors_comm>("errors_comm"),
+             Elements<&M::errors_count>("errors_count1", "errors_count2", "errors_count3",
+                                        "errors_count4")));
   }
 };
 
@@ -162,16 +167,15 @@ struct HighresImu {
   std::uint8_t id = 0;               ///< extension
   static constexpr auto Fields() {
     using M = HighresImu;
-    return FieldList(Base(Field<&M::time_usec>("time_usec"),
-                          Elements<&M::acc_m_s2>("xacc", "yacc", "zacc"),
-                          Elements<&M::gyro_rad_s>("xgyro", "ygyro", "zgyro"),
-                          Elements<&M::mag_gauss>("xmag", "ymag", "zmag"),
-                          Field<&M::abs_pressure_hpa>("abs_pressure"),
-                          Field<&M::diff_pressure_hpa>("diff_pressure"),
-                          Field<&M::pressure_alt_m>("pressure_alt"),
-                          Field<&M::temperature_degc>("temperature"),
-                          Field<&M::fields_updated>("fields_updated")),
-                     Extensions(Field<&M::id>("id")));
+    return FieldList(
+        Base(Field<&M::time_usec>("time_usec"), Elements<&M::acc_m_s2>("xacc", "yacc", "zacc"),
+             Elements<&M::gyro_rad_s>("xgyro", "ygyro", "zgyro"),
+             Elements<&M::mag_gauss>("xmag", "ymag", "zmag"),
+             Field<&M::abs_pressure_hpa>("abs_pressure"),
+             Field<&M::diff_pressure_hpa>("diff_pressure"),
+             Field<&M::pressure_alt_m>("pressure_alt"), Field<&M::temperature_degc>("temperature"),
+             Field<&M::fields_updated>("fields_updated")),
+        Extensions(Field<&M::id>("id")));
   }
 };
 
@@ -184,13 +188,13 @@ struct ServoOutputRaw {
   std::uint8_t port = 0;
   static constexpr auto Fields() {
     using M = ServoOutputRaw;
-    return FieldList(Base(Field<&M::time_usec>("time_usec"), Field<&M::port>("port"),
-                          Elements<&M::servo_raw, 0>("servo1_raw", "servo2_raw", "servo3_raw",
-                                                     "servo4_raw", "servo5_raw", "servo6_raw",
-                                                     "servo7_raw", "servo8_raw")),
-                     Extensions(Elements<&M::servo_raw, 8>("servo9_raw", "servo10_raw", "servo11_raw",
-                                                           "servo12_raw", "servo13_raw", "servo14_raw",
-                                                           "servo15_raw", "servo16_raw")));
+    return FieldList(
+        Base(Field<&M::time_usec>("time_usec"), Field<&M::port>("port"),
+             Elements<&M::servo_raw, 0>("servo1_raw", "servo2_raw", "servo3_raw", "servo4_raw",
+                                        "servo5_raw", "servo6_raw", "servo7_raw", "servo8_raw")),
+        Extensions(Elements<&M::servo_raw, 8>("servo9_raw", "servo10_raw", "servo11_raw",
+                                              "servo12_raw", "servo13_raw", "servo14_raw",
+                                              "servo15_raw", "servo16_raw")));
   }
 };
 
@@ -203,11 +207,10 @@ struct CommandLong {
   std::uint8_t target_system = 0, target_component = 0, confirmation = 0;
   static constexpr auto Fields() {
     using M = CommandLong;
-    return FieldList(Base(Field<&M::target_system>("target_system"),
-                          Field<&M::target_component>("target_component"), Field<&M::command>("command"),
-                          Field<&M::confirmation>("confirmation"),
-                          Elements<&M::param>("param1", "param2", "param3", "param4", "param5", "param6",
-                                              "param7")));
+    return FieldList(Base(
+        Field<&M::target_system>("target_system"), Field<&M::target_component>("target_component"),
+        Field<&M::command>("command"), Field<&M::confirmation>("confirmation"),
+        Elements<&M::param>("param1", "param2", "param3", "param4", "param5", "param6", "param7")));
   }
 };
 
@@ -217,15 +220,16 @@ struct CommandAck {
   static constexpr std::uint8_t kCrcExtra = 143;
   std::uint16_t command = 0;
   std::uint8_t result = 0;
-  std::uint8_t progress = 0;           ///< extension
-  std::int32_t result_param2 = 0;      ///< extension
+  std::uint8_t progress = 0;                             ///< extension
+  std::int32_t result_param2 = 0;                        ///< extension
   std::uint8_t target_system = 0, target_component = 0;  ///< extension
   static constexpr auto Fields() {
     using M = CommandAck;
-    return FieldList(Base(Field<&M::command>("command"), Field<&M::result>("result")),
-                     Extensions(Field<&M::progress>("progress"), Field<&M::result_param2>("result_param2"),
-                                Field<&M::target_system>("target_system"),
-                                Field<&M::target_component>("target_component")));
+    return FieldList(
+        Base(Field<&M::command>("command"), Field<&M::result>("result")),
+        Extensions(Field<&M::progress>("progress"), Field<&M::result_param2>("result_param2"),
+                   Field<&M::target_system>("target_system"),
+                   Field<&M::target_component>("target_component")));
   }
 };
 
@@ -237,17 +241,17 @@ struct ManualControl {
   std::int16_t x = 0, y = 0, z = 0, r = 0;
   std::uint16_t buttons = 0;
   std::uint8_t target = 0;
-  std::uint16_t buttons2 = 0;          ///< extension
-  std::uint8_t enabled_extensions = 0; ///< extension
-  std::int16_t s = 0, t = 0;           ///< extension
+  std::uint16_t buttons2 = 0;           ///< extension
+  std::uint8_t enabled_extensions = 0;  ///< extension
+  std::int16_t s = 0, t = 0;            ///< extension
   /// The later extensions aux1..aux6 are not used (ignored when received).
   static constexpr auto Fields() {
     using M = ManualControl;
     return FieldList(Base(Field<&M::target>("target"), Field<&M::x>("x"), Field<&M::y>("y"),
                           Field<&M::z>("z"), Field<&M::r>("r"), Field<&M::buttons>("buttons")),
                      Extensions(Field<&M::buttons2>("buttons2"),
-                                Field<&M::enabled_extensions>("enabled_extensions"), Field<&M::s>("s"),
-                                Field<&M::t>("t")));
+                                Field<&M::enabled_extensions>("enabled_extensions"),
+                                Field<&M::s>("s"), Field<&M::t>("t")));
   }
 };
 
@@ -299,7 +303,8 @@ struct SetActuatorControlTarget {
     using M = SetActuatorControlTarget;
     return FieldList(Base(Field<&M::time_usec>("time_usec"), Field<&M::group_mlx>("group_mlx"),
                           Field<&M::target_system>("target_system"),
-                          Field<&M::target_component>("target_component"), Field<&M::controls>("controls")));
+                          Field<&M::target_component>("target_component"),
+                          Field<&M::controls>("controls")));
   }
 };
 
@@ -312,7 +317,7 @@ struct UgvMagHeading {
   static constexpr std::string_view kName = "UGV_MAG_HEADING";
   static constexpr std::uint8_t kCrcExtra = 223;  ///< the dialect's value (docs/firmware.md)
   std::uint64_t time_usec = 0;
-  float heading_rad = 0;  ///< NaN when uncalibrated
+  float heading_rad = 0;             ///< NaN when uncalibrated
   float mag_x_ut = 0, mag_y_ut = 0;  ///< calibrated horizontal field [µT]
   std::uint8_t calibrated = 0;
   static constexpr auto Fields() {
@@ -334,9 +339,9 @@ struct UgvTruth {
   float omega_left_rad_s = 0, omega_right_rad_s = 0;
   static constexpr auto Fields() {
     using M = UgvTruth;
-    return FieldList(Base(Field<&M::time_usec>("time_usec"), Field<&M::x_m>("x_m"), Field<&M::y_m>("y_m"),
-                          Field<&M::psi_rad>("psi_rad"), Field<&M::v_m_s>("v_m_s"),
-                          Field<&M::omega_rad_s>("omega_rad_s"),
+    return FieldList(Base(Field<&M::time_usec>("time_usec"), Field<&M::x_m>("x_m"),
+                          Field<&M::y_m>("y_m"), Field<&M::psi_rad>("psi_rad"),
+                          Field<&M::v_m_s>("v_m_s"), Field<&M::omega_rad_s>("omega_rad_s"),
                           Field<&M::omega_left_rad_s>("omega_left_rad_s"),
                           Field<&M::omega_right_rad_s>("omega_right_rad_s")));
   }

@@ -60,11 +60,16 @@ std::uint64_t FrameSigner::Sign(std::span<std::uint8_t> frame, std::uint64_t now
 
 std::string_view ToString(VerifyResult r) {
   switch (r) {
-    case VerifyResult::kAccepted: return "accepted";
-    case VerifyResult::kUnsigned: return "unsigned";
-    case VerifyResult::kBadSignature: return "bad signature";
-    case VerifyResult::kReplayed: return "replayed timestamp";
-    case VerifyResult::kStale: return "stale timestamp";
+    case VerifyResult::kAccepted:
+      return "accepted";
+    case VerifyResult::kUnsigned:
+      return "unsigned";
+    case VerifyResult::kBadSignature:
+      return "bad signature";
+    case VerifyResult::kReplayed:
+      return "replayed timestamp";
+    case VerifyResult::kStale:
+      return "stale timestamp";
   }
   return "?";
 }
@@ -95,8 +100,9 @@ VerifyResult SignatureVerifier::Verify(const FrameView& f, std::uint64_t local_n
       stream = &streams_[n_streams_++];
     } else {
       // Table full: reuse the least recently active stream.
-      stream = &*std::min_element(streams_.begin(), streams_.end(),
-                                  [](const Stream& a, const Stream& b) { return a.last_ts < b.last_ts; });
+      stream = &*std::min_element(
+          streams_.begin(), streams_.end(),
+          [](const Stream& a, const Stream& b) { return a.last_ts < b.last_ts; });
     }
     stream->sysid = f.sysid;
     stream->compid = f.compid;

@@ -26,15 +26,24 @@ inline constexpr std::uint8_t kSystemModeCount = 9;
 /// "SYS_SAFE", ...; "?" for a number outside the enumeration.
 constexpr std::string_view SystemModeName(SystemMode m) {
   switch (m) {
-    case SystemMode::kInit: return "SYS_INIT";
-    case SystemMode::kStartup: return "SYS_STARTUP";
-    case SystemMode::kSafe: return "SYS_SAFE";
-    case SystemMode::kRunAuto: return "SYS_RUN_AUTO";
-    case SystemMode::kRunManual: return "SYS_RUN_MANUAL";
-    case SystemMode::kCalibrating: return "SYS_CALIBRATING";
-    case SystemMode::kFailsafeLink: return "SYS_FAILSAFE_LINK";
-    case SystemMode::kFailsafeSensor: return "SYS_FAILSAFE_SENSOR";
-    case SystemMode::kFailsafeStorage: return "SYS_FAILSAFE_STORAGE";
+    case SystemMode::kInit:
+      return "SYS_INIT";
+    case SystemMode::kStartup:
+      return "SYS_STARTUP";
+    case SystemMode::kSafe:
+      return "SYS_SAFE";
+    case SystemMode::kRunAuto:
+      return "SYS_RUN_AUTO";
+    case SystemMode::kRunManual:
+      return "SYS_RUN_MANUAL";
+    case SystemMode::kCalibrating:
+      return "SYS_CALIBRATING";
+    case SystemMode::kFailsafeLink:
+      return "SYS_FAILSAFE_LINK";
+    case SystemMode::kFailsafeSensor:
+      return "SYS_FAILSAFE_SENSOR";
+    case SystemMode::kFailsafeStorage:
+      return "SYS_FAILSAFE_STORAGE";
   }
   return "?";
 }
@@ -49,7 +58,8 @@ constexpr std::uint32_t ToCustomMode(SystemMode m) { return static_cast<std::uin
 
 /// The failure states: entering one stops the motors and disarms.
 constexpr bool IsFailureMode(SystemMode m) {
-  return m == SystemMode::kFailsafeLink || m == SystemMode::kFailsafeSensor || m == SystemMode::kFailsafeStorage;
+  return m == SystemMode::kFailsafeLink || m == SystemMode::kFailsafeSensor ||
+         m == SystemMode::kFailsafeStorage;
 }
 constexpr bool IsFailureCustomMode(std::uint32_t custom_mode) {
   return custom_mode < kSystemModeCount && IsFailureMode(static_cast<SystemMode>(custom_mode));

@@ -27,7 +27,8 @@ Pose2 IntegrateUnicycle(const Pose2& q, BodyTwist t, double dt_s) {
   }
   const double chord = ds * sinc_half;
   const double mid = q.psi_rad + h;
-  return {q.x_m + chord * std::cos(mid), q.y_m + chord * std::sin(mid), WrapAngle(q.psi_rad + dpsi)};
+  return {q.x_m + chord * std::cos(mid), q.y_m + chord * std::sin(mid),
+          WrapAngle(q.psi_rad + dpsi)};
 }
 
 const Pose2& Odometry::Update(WheelSpeeds w, double dt_s) {

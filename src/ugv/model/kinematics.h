@@ -12,8 +12,8 @@
 namespace ugv {
 
 struct DiffDriveParams {
-  double wheel_radius_m = 0.0215;   ///< sprocket radius r, > 0
-  double track_width_m = 0.18;      ///< track separation B (centre to centre), > 0
+  double wheel_radius_m = 0.0215;  ///< sprocket radius r, > 0
+  double track_width_m = 0.18;     ///< track separation B (centre to centre), > 0
 };
 
 struct BodyTwist {
@@ -39,7 +39,10 @@ Pose2 IntegrateUnicycle(const Pose2& q, BodyTwist t, double dt_s);
 class Odometry {
  public:
   explicit Odometry(DiffDriveParams params, Pose2 start = {}) : params_(params), pose_(start) {}
-  void Reset(Pose2 start) { pose_ = start; twist_ = {}; }
+  void Reset(Pose2 start) {
+    pose_ = start;
+    twist_ = {};
+  }
   /// Advances by dt with the wheel speeds measured over that step.
   const Pose2& Update(WheelSpeeds w, double dt_s);
   const Pose2& pose() const { return pose_; }

@@ -11,7 +11,7 @@
 namespace ugv {
 
 struct PwmCommand {
-  double left_us = 0.0;   ///< signed pulse width, -20000 ... 20000 (sign = direction)
+  double left_us = 0.0;  ///< signed pulse width, -20000 ... 20000 (sign = direction)
   double right_us = 0.0;
 };
 

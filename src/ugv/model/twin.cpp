@@ -1,10 +1,10 @@
 #include "ugv/model/twin.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <functional>
-
-#include <fmt/format.h>
 
 #include "ugv/core/error.h"
 #if !defined(UGV_BARE_METAL)  // the microcontroller image uses the compiled-in defaults
@@ -56,10 +56,12 @@ std::vector<ParamRef> ParamTable(TwinParams& p) {
     t.push_back({"sensors", names[i], &p.mag_hard_iron_ut[i], -1000.0, 1000.0});
   }
   for (int i = 0; i < 4; ++i) {
-    static const char* names[] = {"mag_soft_iron_xx", "mag_soft_iron_xy", "mag_soft_iron_yx", "mag_soft_iron_yy"};
+    static const char* names[] = {"mag_soft_iron_xx", "mag_soft_iron_xy", "mag_soft_iron_yx",
+                                  "mag_soft_iron_yy"};
     t.push_back({"sensors", names[i], &p.mag_soft_iron[i], -10.0, 10.0});
   }
-  for (auto [group, side] : {std::pair<const char*, TwinSideParams*>{"left", &p.left}, {"right", &p.right}}) {
+  for (auto [group, side] :
+       {std::pair<const char*, TwinSideParams*>{"left", &p.left}, {"right", &p.right}}) {
     t.push_back({group, "resistance_ohm", &side->resistance_ohm, 1e-3, 1e3});
     t.push_back({group, "inductance_h", &side->inductance_h, 1e-6, 10.0});
     t.push_back({group, "back_emf_v_s_rad", &side->back_emf_v_s_rad, 1e-4, 100.0});
@@ -68,7 +70,8 @@ std::vector<ParamRef> ParamTable(TwinParams& p) {
     t.push_back({group, "coulomb_friction_n_m", &side->coulomb_friction_n_m, 0.0, 100.0});
     t.push_back({group, "stiction_n_m", &side->stiction_n_m, 0.0, 100.0});
     t.push_back({group, "stribeck_speed_rad_s", &side->stribeck_speed_rad_s, 1e-4, 100.0});
-    t.push_back({group, "viscous_friction_n_m_s_rad", &side->viscous_friction_n_m_s_rad, 0.0, 100.0});
+    t.push_back(
+        {group, "viscous_friction_n_m_s_rad", &side->viscous_friction_n_m_s_rad, 0.0, 100.0});
   }
   return t;
 }
@@ -88,7 +91,8 @@ void ValidateTwinParams(const TwinParams& p_in) {
     if (s->stiction_n_m < s->coulomb_friction_n_m)
       RaiseInputError("twin parameter stiction_n_m must be >= coulomb_friction_n_m");
   }
-  if (p.encoder_counts_per_rev < 1) RaiseInputError("twin parameter sensors.encoder_counts_per_rev must be >= 1");
+  if (p.encoder_counts_per_rev < 1)
+    RaiseInputError("twin parameter sensors.encoder_counts_per_rev must be >= 1");
 }
 
 #if !defined(UGV_BARE_METAL)
@@ -125,7 +129,8 @@ std::string TwinParamsToYaml(const TwinParams& p_in, int indent) {
   for (const char* group : kGroups) {
     out += fmt::format("{}{}:\n", pad, group);
     for (const ParamRef& r : table) {
-      if (std::string(r.group) == group) out += fmt::format("{}  {}: {}\n", pad, r.key, FormatDouble(*r.value));
+      if (std::string(r.group) == group)
+        out += fmt::format("{}  {}: {}\n", pad, r.key, FormatDouble(*r.value));
     }
     if (std::string(group) == "sensors")
       out += fmt::format("{}  encoder_counts_per_rev: {}\n", pad, p.encoder_counts_per_rev);
@@ -135,7 +140,9 @@ std::string TwinParamsToYaml(const TwinParams& p_in, int indent) {
   return out;
 }
 
-std::string DefaultTwinParamsPath() { return std::string(UGV_SOURCE_DIR) + "/config/devastator_twin.yaml"; }
+std::string DefaultTwinParamsPath() {
+  return std::string(UGV_SOURCE_DIR) + "/config/devastator_twin.yaml";
+}
 #endif
 
 DevastatorTwin::DevastatorTwin(TwinParams params, std::uint64_t seed)
@@ -163,7 +170,9 @@ void DevastatorTwin::Step(double pwm_left_us, double pwm_right_us, double dt_s) 
   UGV_DEMAND(dt_s > 0.0 && std::isfinite(dt_s));
   const double period = params_.pwm_period_us;
   // A non-finite command is treated as 0: the H-bridge never sees garbage.
-  auto duty = [period](double pwm) { return std::isfinite(pwm) ? std::clamp(pwm / period, -1.0, 1.0) : 0.0; };
+  auto duty = [period](double pwm) {
+    return std::isfinite(pwm) ? std::clamp(pwm / period, -1.0, 1.0) : 0.0;
+  };
   duty_left_ = duty(pwm_left_us);
   duty_right_ = duty(pwm_right_us);
   const int n = std::max(1, static_cast<int>(std::ceil(dt_s / params_.integration_dt_s - 1e-9)));
@@ -179,8 +188,10 @@ void DevastatorTwin::Step(double pwm_left_us, double pwm_right_us, double dt_s) 
 // Advances the armature current exactly and returns the sprocket's angular
 // acceleration, applying stiction (the sprocket is held while the drive
 // torque cannot overcome tau_s).
-double DevastatorTwin::SideDerivative(const TwinSideParams& sp, const SideState& s, double traction_n) const {
-  const double drive = sp.gear_efficiency * sp.back_emf_v_s_rad * s.current_a - traction_n * params_.geometry.wheel_radius_m;
+double DevastatorTwin::SideDerivative(const TwinSideParams& sp, const SideState& s,
+                                      double traction_n) const {
+  const double drive = sp.gear_efficiency * sp.back_emf_v_s_rad * s.current_a -
+                       traction_n * params_.geometry.wheel_radius_m;
   const double w = s.omega_rad_s;
   if (std::abs(w) < 1e-6) {
     if (std::abs(drive) <= sp.stiction_n_m) return 0.0;
@@ -189,7 +200,8 @@ double DevastatorTwin::SideDerivative(const TwinSideParams& sp, const SideState&
   }
   const double sgn = w > 0 ? 1.0 : -1.0;
   const double coulomb =
-      sp.coulomb_friction_n_m + (sp.stiction_n_m - sp.coulomb_friction_n_m) * std::exp(-std::abs(w) / sp.stribeck_speed_rad_s);
+      sp.coulomb_friction_n_m + (sp.stiction_n_m - sp.coulomb_friction_n_m) *
+                                    std::exp(-std::abs(w) / sp.stribeck_speed_rad_s);
   return (drive - coulomb * sgn - sp.viscous_friction_n_m_s_rad * w) / sp.inertia_kg_m2;
 }
 
@@ -237,7 +249,8 @@ void DevastatorTwin::Substep(double h) {
 
   // Body.
   const double g = kGravity_m_s2;
-  const double roll = p.rolling_resistance * p.mass_kg * g * std::tanh(v_m_s_ / p.slip_velocity_m_s);
+  const double roll =
+      p.rolling_resistance * p.mass_kg * g * std::tanh(v_m_s_ / p.slip_velocity_m_s);
   const double m_turn = p.turning_resistance * p.mass_kg * g * p.track_contact_length_m / 4.0;
   const double turn = m_turn * std::tanh(omega_z_rad_s_ / p.turning_smoothing_rad_s);
   const double v0 = v_m_s_, w0 = omega_z_rad_s_;
@@ -249,11 +262,15 @@ void DevastatorTwin::Substep(double h) {
 void DevastatorTwin::SampleSensors(double dt_s) {
   const TwinParams& p = params_;
   const double cpr = p.encoder_counts_per_rev;
-  const auto counts = [cpr](double angle) { return static_cast<std::int64_t>(std::floor(angle * cpr / kTwoPi)); };
+  const auto counts = [cpr](double angle) {
+    return static_cast<std::int64_t>(std::floor(angle * cpr / kTwoPi));
+  };
   const std::int64_t cl = counts(left_.angle_rad), cr = counts(right_.angle_rad);
   if (dt_s > 0.0) {
-    sensors_.encoder_speed.left_rad_s = static_cast<double>(cl - sensors_.encoder_left_counts) * kTwoPi / cpr / dt_s;
-    sensors_.encoder_speed.right_rad_s = static_cast<double>(cr - sensors_.encoder_right_counts) * kTwoPi / cpr / dt_s;
+    sensors_.encoder_speed.left_rad_s =
+        static_cast<double>(cl - sensors_.encoder_left_counts) * kTwoPi / cpr / dt_s;
+    sensors_.encoder_speed.right_rad_s =
+        static_cast<double>(cr - sensors_.encoder_right_counts) * kTwoPi / cpr / dt_s;
   } else {
     sensors_.encoder_speed = {};
   }

@@ -20,11 +20,10 @@
 // Sensors: quantised incremental encoders, gyro with bias and noise,
 // accelerometer, magnetometer with hard/soft-iron distortion.
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
 #include <string>
-
-#include <Eigen/Core>
 
 #include "ugv/core/pose.h"
 #include "ugv/core/rng.h"
@@ -36,12 +35,12 @@ namespace ugv {
 struct TwinSideParams {
   double resistance_ohm = 2.61;
   double inductance_h = 0.0015;
-  double back_emf_v_s_rad = 0.4064;       ///< K_e referred to the sprocket
-  double gear_efficiency = 0.47;          ///< eta in (0, 1]
-  double inertia_kg_m2 = 0.003;           ///< rotor + gearbox + sprocket + track, at the sprocket
-  double coulomb_friction_n_m = 0.085;    ///< tau_c at the sprocket (motor + track drive)
-  double stiction_n_m = 0.125;            ///< tau_s >= tau_c
-  double stribeck_speed_rad_s = 0.5;      ///< w_s
+  double back_emf_v_s_rad = 0.4064;     ///< K_e referred to the sprocket
+  double gear_efficiency = 0.47;        ///< eta in (0, 1]
+  double inertia_kg_m2 = 0.003;         ///< rotor + gearbox + sprocket + track, at the sprocket
+  double coulomb_friction_n_m = 0.085;  ///< tau_c at the sprocket (motor + track drive)
+  double stiction_n_m = 0.125;          ///< tau_s >= tau_c
+  double stribeck_speed_rad_s = 0.5;    ///< w_s
   double viscous_friction_n_m_s_rad = 0.0005;  ///< b >= 0
 };
 
@@ -76,12 +75,12 @@ struct TwinParams {
   double accel_noise_m_s2 = 0.05;
   double mag_horizontal_ut = 23.0;
   double mag_vertical_ut = -40.0;
-  double mag_north_rad = 0.35;            ///< direction of magnetic north in the world frame
+  double mag_north_rad = 0.35;  ///< direction of magnetic north in the world frame
   std::array<double, 3> mag_hard_iron_ut = {11.0, -7.0, 3.0};
   std::array<double, 4> mag_soft_iron = {1.10, 0.07, 0.07, 0.91};  ///< 2x2 row-major, horizontal
   double mag_noise_ut = 0.3;
   // Numerics.
-  double integration_dt_s = 0.0005;      ///< internal substep upper bound
+  double integration_dt_s = 0.0005;  ///< internal substep upper bound
 };
 
 /// Loads parameters from a YAML file (see config/devastator_twin.yaml); every
@@ -97,7 +96,7 @@ void ValidateTwinParams(const TwinParams& p);
 
 struct TwinSensors {
   double time_s = 0.0;
-  WheelSpeeds encoder_speed;     ///< count difference over the last Step / dt
+  WheelSpeeds encoder_speed;  ///< count difference over the last Step / dt
   std::int64_t encoder_left_counts = 0;
   std::int64_t encoder_right_counts = 0;
   Eigen::Vector3d gyro_rad_s = Eigen::Vector3d::Zero();

@@ -1,11 +1,11 @@
 #include "ugv/navigation/ekf.h"
 
-#include <cmath>
-#include <limits>
+#include <fmt/format.h>
 
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
-#include <fmt/format.h>
+#include <cmath>
+#include <limits>
 
 #include "ugv/core/angles.h"
 #include "ugv/core/error.h"
@@ -117,10 +117,14 @@ EkfMatrix ProcessNoise(const EkfProcessNoise& q, double v_m_s, double c, double 
 
 const char* ToString(CorrectionStatus s) {
   switch (s) {
-    case CorrectionStatus::kAccepted: return "accepted";
-    case CorrectionStatus::kGated: return "gated";
-    case CorrectionStatus::kNonFinite: return "non-finite";
-    case CorrectionStatus::kBadVariance: return "bad-variance";
+    case CorrectionStatus::kAccepted:
+      return "accepted";
+    case CorrectionStatus::kGated:
+      return "gated";
+    case CorrectionStatus::kNonFinite:
+      return "non-finite";
+    case CorrectionStatus::kBadVariance:
+      return "bad-variance";
   }
   return "unknown";
 }
@@ -131,8 +135,8 @@ void ValidateEkfParams(const EkfParams& p_in) {
     const double x = *v.value;
     const bool ok = std::isfinite(x) && (v.strictly_positive ? x > 0.0 : x >= 0.0);
     if (!ok)
-      throw InputError(fmt::format("ekf parameter {}.{} = {} must be finite and {} 0", v.group, v.key, x,
-                                   v.strictly_positive ? ">" : ">="));
+      throw InputError(fmt::format("ekf parameter {}.{} = {} must be finite and {} 0", v.group,
+                                   v.key, x, v.strictly_positive ? ">" : ">="));
   }
 }
 
@@ -164,7 +168,8 @@ std::string DefaultEkfParamsPath() { return std::string(UGV_SOURCE_DIR) + "/conf
 WheelSpeedMeasurement MakeWheelSpeedMeasurement(const EkfSensorNoise& n, WheelSpeeds w) {
   // Track slip makes the encoder yaw rate wrong in proportion to how hard the
   // robot turns; quantisation sets the floor.
-  const double sigma = n.wheel_speed_rad_s + n.wheel_turn_fraction * std::abs(w.right_rad_s - w.left_rad_s);
+  const double sigma =
+      n.wheel_speed_rad_s + n.wheel_turn_fraction * std::abs(w.right_rad_s - w.left_rad_s);
   return {w, sigma * sigma, sigma * sigma};
 }
 
@@ -176,7 +181,8 @@ HeadingMeasurement MakeHeadingMeasurement(const EkfSensorNoise& n, double headin
   return {heading_rad, n.heading_rad * n.heading_rad};
 }
 
-EkfState MakeInitialEkfState(const EkfParams& p, const Pose2& pose, double time_s, double gyro_bias_rad_s) {
+EkfState MakeInitialEkfState(const EkfParams& p, const Pose2& pose, double time_s,
+                             double gyro_bias_rad_s) {
   EkfState s;
   s.x.setZero();
   s.x(kEkfX) = pose.x_m;
@@ -185,8 +191,8 @@ EkfState MakeInitialEkfState(const EkfParams& p, const Pose2& pose, double time_
   s.x(kEkfGyroBias) = gyro_bias_rad_s;
   const auto sq = [](double v) { return v * v; };
   EkfVector d;
-  d << sq(p.initial.position_m), sq(p.initial.position_m), sq(p.initial.heading_rad), sq(p.initial.speed_m_s),
-      sq(p.initial.yaw_rate_rad_s), sq(p.initial.gyro_bias_rad_s);
+  d << sq(p.initial.position_m), sq(p.initial.position_m), sq(p.initial.heading_rad),
+      sq(p.initial.speed_m_s), sq(p.initial.yaw_rate_rad_s), sq(p.initial.gyro_bias_rad_s);
   s.P = d.asDiagonal();
   s.time_s = time_s;
   return s;
@@ -224,10 +230,12 @@ PredictStatus EkfPredict(const EkfParams& p, double dt_s, EkfState& s) {
 }
 
 CorrectionResult EkfCorrect(const EkfParams& p, const WheelSpeedMeasurement& z, EkfState& s) {
-  const double vals[] = {z.speed.left_rad_s, z.speed.right_rad_s, z.left_var_rad2_s2, z.right_var_rad2_s2};
+  const double vals[] = {z.speed.left_rad_s, z.speed.right_rad_s, z.left_var_rad2_s2,
+                         z.right_var_rad2_s2};
   for (double v : vals)
     if (!std::isfinite(v)) return Rejected(CorrectionStatus::kNonFinite, 2);
-  if (!(z.left_var_rad2_s2 > 0.0) || !(z.right_var_rad2_s2 > 0.0)) return Rejected(CorrectionStatus::kBadVariance, 2);
+  if (!(z.left_var_rad2_s2 > 0.0) || !(z.right_var_rad2_s2 > 0.0))
+    return Rejected(CorrectionStatus::kBadVariance, 2);
   const double r = p.geometry.wheel_radius_m, half_b = 0.5 * p.geometry.track_width_m;
   Eigen::Matrix<double, 2, kEkfStateSize> H = Eigen::Matrix<double, 2, kEkfStateSize>::Zero();
   H(0, kEkfV) = 1.0 / r;
@@ -241,10 +249,12 @@ CorrectionResult EkfCorrect(const EkfParams& p, const WheelSpeedMeasurement& z, 
 }
 
 CorrectionResult EkfCorrect(const EkfParams& p, const TwistMeasurement& z, EkfState& s) {
-  if (!std::isfinite(z.twist.v_m_s) || !std::isfinite(z.twist.omega_rad_s) || !z.covariance.allFinite())
+  if (!std::isfinite(z.twist.v_m_s) || !std::isfinite(z.twist.omega_rad_s) ||
+      !z.covariance.allFinite())
     return Rejected(CorrectionStatus::kNonFinite, 2);
   const Eigen::Matrix2d R = 0.5 * (z.covariance + z.covariance.transpose());
-  if (!(R(0, 0) > 0.0) || !(R(1, 1) > 0.0) || R.determinant() <= 0.0) return Rejected(CorrectionStatus::kBadVariance, 2);
+  if (!(R(0, 0) > 0.0) || !(R(1, 1) > 0.0) || R.determinant() <= 0.0)
+    return Rejected(CorrectionStatus::kBadVariance, 2);
   Eigen::Matrix<double, 2, kEkfStateSize> H = Eigen::Matrix<double, 2, kEkfStateSize>::Zero();
   H(0, kEkfV) = 1.0;
   H(1, kEkfOmega) = 1.0;
@@ -253,7 +263,8 @@ CorrectionResult EkfCorrect(const EkfParams& p, const TwistMeasurement& z, EkfSt
 }
 
 CorrectionResult EkfCorrect(const EkfParams& p, const GyroMeasurement& z, EkfState& s) {
-  if (!std::isfinite(z.yaw_rate_rad_s) || !std::isfinite(z.var_rad2_s2)) return Rejected(CorrectionStatus::kNonFinite, 1);
+  if (!std::isfinite(z.yaw_rate_rad_s) || !std::isfinite(z.var_rad2_s2))
+    return Rejected(CorrectionStatus::kNonFinite, 1);
   if (!(z.var_rad2_s2 > 0.0)) return Rejected(CorrectionStatus::kBadVariance, 1);
   Eigen::Matrix<double, 1, kEkfStateSize> H = Eigen::Matrix<double, 1, kEkfStateSize>::Zero();
   H(0, kEkfOmega) = 1.0;
@@ -264,7 +275,8 @@ CorrectionResult EkfCorrect(const EkfParams& p, const GyroMeasurement& z, EkfSta
 }
 
 CorrectionResult EkfCorrect(const EkfParams& p, const HeadingMeasurement& z, EkfState& s) {
-  if (!std::isfinite(z.heading_rad) || !std::isfinite(z.var_rad2)) return Rejected(CorrectionStatus::kNonFinite, 1);
+  if (!std::isfinite(z.heading_rad) || !std::isfinite(z.var_rad2))
+    return Rejected(CorrectionStatus::kNonFinite, 1);
   if (!(z.var_rad2 > 0.0)) return Rejected(CorrectionStatus::kBadVariance, 1);
   Eigen::Matrix<double, 1, kEkfStateSize> H = Eigen::Matrix<double, 1, kEkfStateSize>::Zero();
   H(0, kEkfPsi) = 1.0;
@@ -290,7 +302,8 @@ OdometryEstimate ToOdometry(const EkfState& s) {
   constexpr int kTwistStates[2] = {kEkfV, kEkfOmega};
   const auto at = [](int row, int col) { return static_cast<std::size_t>(6 * row + col); };
   for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) o.pose_covariance[at(kPoseRows[i], kPoseRows[j])] = s.P(kPoseStates[i], kPoseStates[j]);
+    for (int j = 0; j < 3; ++j)
+      o.pose_covariance[at(kPoseRows[i], kPoseRows[j])] = s.P(kPoseStates[i], kPoseStates[j]);
   for (int i = 0; i < 2; ++i)
     for (int j = 0; j < 2; ++j)
       o.twist_covariance[at(kTwistRows[i], kTwistRows[j])] = s.P(kTwistStates[i], kTwistStates[j]);
@@ -312,10 +325,18 @@ void Ekf::Reset(const Pose2& pose, double time_s, double gyro_bias_rad_s) {
 PredictStatus Ekf::Predict(double dt_s) {
   const PredictStatus st = EkfPredict(params_, dt_s, state_);
   switch (st) {
-    case PredictStatus::kPredicted: ++stats_.predictions; break;
-    case PredictStatus::kClamped: ++stats_.predictions; ++stats_.dt_clamped; break;
-    case PredictStatus::kZeroDt: break;
-    case PredictStatus::kRejectedDt: ++stats_.dt_rejected; break;
+    case PredictStatus::kPredicted:
+      ++stats_.predictions;
+      break;
+    case PredictStatus::kClamped:
+      ++stats_.predictions;
+      ++stats_.dt_clamped;
+      break;
+    case PredictStatus::kZeroDt:
+      break;
+    case PredictStatus::kRejectedDt:
+      ++stats_.dt_rejected;
+      break;
   }
   return st;
 }
@@ -339,10 +360,18 @@ PredictStatus Ekf::PredictTo(double time_s) {
 
 CorrectionResult Ekf::Count(CorrectionResult r) {
   switch (r.status) {
-    case CorrectionStatus::kAccepted: ++stats_.accepted; break;
-    case CorrectionStatus::kGated: ++stats_.gated; break;
-    case CorrectionStatus::kNonFinite: ++stats_.non_finite; break;
-    case CorrectionStatus::kBadVariance: ++stats_.bad_variance; break;
+    case CorrectionStatus::kAccepted:
+      ++stats_.accepted;
+      break;
+    case CorrectionStatus::kGated:
+      ++stats_.gated;
+      break;
+    case CorrectionStatus::kNonFinite:
+      ++stats_.non_finite;
+      break;
+    case CorrectionStatus::kBadVariance:
+      ++stats_.bad_variance;
+      break;
   }
   return r;
 }

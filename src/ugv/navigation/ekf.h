@@ -37,11 +37,10 @@
 // the encoders is larger than the true one (skid-steer slip), so B is the
 // effective track separation, not the mechanical one (docs/navigation.md).
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
 #include <string>
-
-#include <Eigen/Core>
 
 #include "ugv/core/pose.h"
 #include "ugv/model/kinematics.h"
@@ -64,22 +63,23 @@ using EkfMatrix = Eigen::Matrix<double, kEkfStateSize, kEkfStateSize>;
 
 /// Process noise densities (variance per second of prediction). All >= 0.
 struct EkfProcessNoise {
-  double position_m2_s = 1e-6;         ///< q_pos: isotropic position diffusion
-  double slip_m2_per_m = 3e-4;         ///< q_slip: along-track position variance per metre driven
-  double heading_rad2_s = 1e-5;        ///< q_psi
-  double speed_m2_s3 = 0.1;            ///< q_v: forward-acceleration white noise
-  double yaw_rate_rad2_s3 = 1.0;       ///< q_omega: yaw-acceleration white noise
-  double gyro_bias_rad2_s3 = 4e-8;     ///< q_b: bias random walk (= walk density^2)
+  double position_m2_s = 1e-6;      ///< q_pos: isotropic position diffusion
+  double slip_m2_per_m = 3e-4;      ///< q_slip: along-track position variance per metre driven
+  double heading_rad2_s = 1e-5;     ///< q_psi
+  double speed_m2_s3 = 0.1;         ///< q_v: forward-acceleration white noise
+  double yaw_rate_rad2_s3 = 1.0;    ///< q_omega: yaw-acceleration white noise
+  double gyro_bias_rad2_s3 = 4e-8;  ///< q_b: bias random walk (= walk density^2)
 };
 
 /// Sensor noise the wrappers attach to measurements they build (1-sigma, > 0).
 /// A measurement carries its own variance, so a source that knows better
 /// (a ROS message's covariance) can supply it instead.
 struct EkfSensorNoise {
-  double wheel_speed_rad_s = 0.12;       ///< per wheel: encoder quantisation + straight-line slip
-  double wheel_turn_fraction = 0.05;     ///< per-wheel sigma grows by this fraction of |omega_R - omega_L|
+  double wheel_speed_rad_s = 0.12;  ///< per wheel: encoder quantisation + straight-line slip
+  double wheel_turn_fraction =
+      0.05;  ///< per-wheel sigma grows by this fraction of |omega_R - omega_L|
   double gyro_rad_s = 0.003;
-  double heading_rad = 0.015;            ///< calibrated magnetometer heading
+  double heading_rad = 0.015;  ///< calibrated magnetometer heading
 };
 
 /// Mahalanobis gates: chi-square thresholds on d^2 (defaults: 0.999 quantiles).
@@ -134,8 +134,8 @@ struct WheelSpeedMeasurement {
 };
 
 struct TwistMeasurement {
-  BodyTwist twist;                                            ///< wheel odometry twist
-  Eigen::Matrix2d covariance = Eigen::Matrix2d::Identity();   ///< over (v, omega), SPD
+  BodyTwist twist;                                           ///< wheel odometry twist
+  Eigen::Matrix2d covariance = Eigen::Matrix2d::Identity();  ///< over (v, omega), SPD
 };
 
 struct GyroMeasurement {
@@ -186,14 +186,16 @@ inline constexpr double kTwoDUnusedVariance = 1e-9;
 
 struct OdometryEstimate {
   double time_s = 0.0;
-  Pose2 pose;                  ///< world frame ("odom")
-  BodyTwist twist;             ///< body frame ("base_link")
+  Pose2 pose;       ///< world frame ("odom")
+  BodyTwist twist;  ///< body frame ("base_link")
   double gyro_bias_rad_s = 0.0;
   Covariance6 pose_covariance{};
   Covariance6 twist_covariance{};
   double gyro_bias_var_rad2_s2 = 0.0;
 
-  double Cov(const Covariance6& c, int row, int col) const { return c[static_cast<std::size_t>(6 * row + col)]; }
+  double Cov(const Covariance6& c, int row, int col) const {
+    return c[static_cast<std::size_t>(6 * row + col)];
+  }
 };
 
 OdometryEstimate ToOdometry(const EkfState& s);
@@ -204,11 +206,12 @@ struct EkfStats {
   std::uint64_t predictions = 0;
   std::uint64_t dt_clamped = 0;
   std::uint64_t dt_rejected = 0;
-  std::uint64_t late_measurements = 0;  ///< stamped before the filter time: applied at the filter time
+  std::uint64_t late_measurements =
+      0;  ///< stamped before the filter time: applied at the filter time
   std::uint64_t accepted = 0;
   std::uint64_t gated = 0;
-  std::uint64_t non_finite = 0;   ///< NaN/inf value or variance
-  std::uint64_t bad_variance = 0; ///< non-positive variance / non-SPD covariance
+  std::uint64_t non_finite = 0;    ///< NaN/inf value or variance
+  std::uint64_t bad_variance = 0;  ///< non-positive variance / non-SPD covariance
 };
 
 class Ekf {

@@ -1,12 +1,12 @@
 #include "ugv/navigation/mag_calibration.h"
 
-#include <algorithm>
-#include <cmath>
-#include <array>
-#include <numbers>
+#include <fmt/format.h>
 
 #include <Eigen/Dense>
-#include <fmt/format.h>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numbers>
 
 namespace ugv {
 
@@ -31,17 +31,22 @@ double Coverage(std::span<const Eigen::Vector2d> s, const Eigen::Vector2d& c) {
   for (const auto& p : s) {
     // Single precision is plenty for a span compared with a threshold, and is the
     // microcontroller's hardware floating point (the double one is software).
-    const double a = static_cast<double>(std::atan2(static_cast<float>(p.y() - c.y()), static_cast<float>(p.x() - c.x()))) +
+    const double a = static_cast<double>(std::atan2(static_cast<float>(p.y() - c.y()),
+                                                    static_cast<float>(p.x() - c.x()))) +
                      std::numbers::pi;  // [0, 2 pi]
     const int b = std::clamp(static_cast<int>(a / kTwoPi * kBins), 0, kBins - 1);
-    lo[static_cast<std::size_t>(b)] = std::min(lo[static_cast<std::size_t>(b)], static_cast<float>(a));
-    hi[static_cast<std::size_t>(b)] = std::max(hi[static_cast<std::size_t>(b)], static_cast<float>(a));
+    lo[static_cast<std::size_t>(b)] =
+        std::min(lo[static_cast<std::size_t>(b)], static_cast<float>(a));
+    hi[static_cast<std::size_t>(b)] =
+        std::max(hi[static_cast<std::size_t>(b)], static_cast<float>(a));
   }
   double gap = 0.0, first = -1.0, last = -1.0;
   for (std::size_t b = 0; b < kBins; ++b) {
     if (lo[b] > hi[b]) continue;  // empty sector
-    if (first < 0) first = lo[b];
-    else gap = std::max(gap, static_cast<double>(lo[b]) - last);
+    if (first < 0)
+      first = lo[b];
+    else
+      gap = std::max(gap, static_cast<double>(lo[b]) - last);
     last = hi[b];
   }
   if (first < 0) return 0.0;
@@ -121,7 +126,8 @@ MagFitResult FitMagCalibration(std::span<const Eigen::Vector2d> samples,
   r.coverage_rad = Coverage(samples, center);
   if (r.coverage_rad < options.min_coverage_rad) {
     r.message.Format("rotation covered only {:.0f} deg, at least {:.0f} deg needed",
-                     r.coverage_rad * 180 / std::numbers::pi, options.min_coverage_rad * 180 / std::numbers::pi);
+                     r.coverage_rad * 180 / std::numbers::pi,
+                     options.min_coverage_rad * 180 / std::numbers::pi);
     return r;
   }
   r.ok = true;

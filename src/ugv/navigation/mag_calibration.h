@@ -19,9 +19,8 @@
 // Heading (docs/conventions.md, counter-clockwise): heading = atan2(-m_y, m_x) of the
 // calibrated field, the body heading relative to magnetic north.
 
-#include <span>
-
 #include <Eigen/Core>
+#include <span>
 
 #include "ugv/core/fixed_text.h"
 
@@ -40,7 +39,8 @@ struct MagCalibration {
 
 struct MagFitOptions {
   int min_samples = 20;
-  double min_coverage_rad = 5.0;  ///< angular span the samples must cover around the centre (~286 deg)
+  double min_coverage_rad =
+      5.0;  ///< angular span the samples must cover around the centre (~286 deg)
 };
 
 struct MagFitResult {

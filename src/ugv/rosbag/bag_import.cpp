@@ -1,9 +1,9 @@
 #include "ugv/rosbag/bag_import.h"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <filesystem>
-
-#include <fmt/format.h>
 
 #include "ugv/core/error.h"
 #include "ugv/mavlink/system_mode.h"
@@ -13,7 +13,9 @@ namespace ugv {
 namespace {
 
 // "SMC_cmd" and "/SMC_cmd" name the same topic of a bag.
-std::string Absolute(const std::string& topic) { return topic.empty() || topic[0] == '/' ? topic : "/" + topic; }
+std::string Absolute(const std::string& topic) {
+  return topic.empty() || topic[0] == '/' ? topic : "/" + topic;
+}
 
 // A command's mode as the import sees it: "auto", "manual", "" (not driven); "bag"
 // when the bag has no firmware state (every command drives).
@@ -31,12 +33,13 @@ FirmwareLogImport ImportRosbag(const std::string& bag_path, const RosbagImportOp
   const DiffDriveParams& g = o.geometry;
   if (!(g.wheel_radius_m > 0.0 && std::isfinite(g.wheel_radius_m)) ||
       !(g.track_width_m > 0.0 && std::isfinite(g.track_width_m)))
-    throw InputError(fmt::format("wheel radius {} m and track width {} m must be > 0", g.wheel_radius_m,
-                                 g.track_width_m));
+    throw InputError(fmt::format("wheel radius {} m and track width {} m must be > 0",
+                                 g.wheel_radius_m, g.track_width_m));
   rosbag_io::BagContents bag;
   try {
-    bag = rosbag_io::ReadBag(bag_path, {Absolute(o.pwm_topic), Absolute(o.wheel_topic), Absolute(o.state_topic),
-                                        Absolute(o.armed_topic), o.header_stamps});
+    bag = rosbag_io::ReadBag(
+        bag_path, {Absolute(o.pwm_topic), Absolute(o.wheel_topic), Absolute(o.state_topic),
+                   Absolute(o.armed_topic), o.header_stamps});
   } catch (const rosbag_io::BagError& e) {
     throw InputError(e.what());
   }
@@ -59,17 +62,18 @@ FirmwareLogImport ImportRosbag(const std::string& bag_path, const RosbagImportOp
   return out;
 }
 
-void WriteRosbagDataset(const std::string& dir, const FirmwareLogImport& import, const RosbagImportOptions& o,
-                        const std::string& bag_path, bool overwrite) {
+void WriteRosbagDataset(const std::string& dir, const FirmwareLogImport& import,
+                        const RosbagImportOptions& o, const std::string& bag_path, bool overwrite) {
   std::string topics;
   for (const std::string& t : import.files) topics += (topics.empty() ? "" : ", ") + YamlQuoted(t);
-  WriteFirmwareDataset(dir, import.experiments, o.import.sample_time_s,
-                       fmt::format("import:\n  generator: ugv import rosbag\n  source: {}\n  topics: [{}]\n"
-                                   "  times: {}\n  max_gap_s: {}\n  min_duration_s: {}\n  validation_every: {}\n",
-                                   YamlQuoted(std::filesystem::absolute(bag_path).string()), topics,
-                                   o.header_stamps ? "header" : "bag", o.import.max_gap_s, o.import.min_duration_s,
-                                   o.import.validation_every),
-                       overwrite);
+  WriteFirmwareDataset(
+      dir, import.experiments, o.import.sample_time_s,
+      fmt::format("import:\n  generator: ugv import rosbag\n  source: {}\n  topics: [{}]\n"
+                  "  times: {}\n  max_gap_s: {}\n  min_duration_s: {}\n  validation_every: {}\n",
+                  YamlQuoted(std::filesystem::absolute(bag_path).string()), topics,
+                  o.header_stamps ? "header" : "bag", o.import.max_gap_s, o.import.min_duration_s,
+                  o.import.validation_every),
+      overwrite);
 }
 
 }  // namespace ugv

@@ -43,7 +43,8 @@ struct RosbagImportOptions {
 FirmwareLogImport ImportRosbag(const std::string& bag_path, const RosbagImportOptions& options);
 
 /// WriteFirmwareDataset with the import's provenance (the bag, its topics, the options).
-void WriteRosbagDataset(const std::string& dir, const FirmwareLogImport& import, const RosbagImportOptions& options,
-                        const std::string& bag_path, bool overwrite);
+void WriteRosbagDataset(const std::string& dir, const FirmwareLogImport& import,
+                        const RosbagImportOptions& options, const std::string& bag_path,
+                        bool overwrite);
 
 }  // namespace ugv

@@ -1,11 +1,5 @@
 #include "ugv/rosbag/bag_reader.h"
 
-#include <algorithm>
-#include <cmath>
-#include <filesystem>
-#include <initializer_list>
-#include <optional>
-
 #include <fmt/format.h>
 #include <nav_msgs/Odometry.h>
 #include <rosbag/bag.h>
@@ -13,6 +7,12 @@
 #include <sensor_msgs/JointState.h>
 #include <std_msgs/Bool.h>
 #include <std_msgs/UInt32.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <initializer_list>
+#include <optional>
 
 #include "ugv/rosbag/pwm_cmd_msg.h"
 
@@ -40,7 +40,8 @@ class Reader {
  public:
   Reader(const std::string& path, const BagTopics& topics) : path_(path), t_(topics) {
     std::error_code ec;
-    if (!std::filesystem::is_regular_file(path, ec)) throw BagError(fmt::format("{}: no such bag file", path));
+    if (!std::filesystem::is_regular_file(path, ec))
+      throw BagError(fmt::format("{}: no such bag file", path));
     try {
       bag_.open(path, rosbag::bagmode::Read);
     } catch (const rosbag::BagException& e) {
@@ -52,20 +53,23 @@ class Reader {
     BagContents out;
     const TopicType pwm_type = Require(t_.pwm, "motor commands");
     if (!Is<rosmsg::PwmCmd>(pwm_type))
-      throw BagError(fmt::format("{}: topic {} is {} (MD5 {}), not a PWM_cmd (Header header, float64 PWM_left, "
-                                 "float64 PWM_right)",
-                                 path_, t_.pwm, pwm_type.datatype, pwm_type.md5));
+      throw BagError(fmt::format(
+          "{}: topic {} is {} (MD5 {}), not a PWM_cmd (Header header, float64 PWM_left, "
+          "float64 PWM_right)",
+          path_, t_.pwm, pwm_type.datatype, pwm_type.md5));
     const TopicType wheel_type = Require(t_.wheels, "wheel speeds");
     out.wheels_are_twist = Is<nav_msgs::Odometry>(wheel_type);
     if (!out.wheels_are_twist && !Is<sensor_msgs::JointState>(wheel_type))
-      throw BagError(fmt::format("{}: topic {} is {}: wheel speeds must be sensor_msgs/JointState or "
-                                 "nav_msgs/Odometry",
-                                 path_, t_.wheels, wheel_type.datatype));
+      throw BagError(
+          fmt::format("{}: topic {} is {}: wheel speeds must be sensor_msgs/JointState or "
+                      "nav_msgs/Odometry",
+                      path_, t_.wheels, wheel_type.datatype));
     const std::optional<TopicType> state_type = TypeOf(t_.state), armed_type = TypeOf(t_.armed);
     if (state_type.has_value() != armed_type.has_value())
-      throw BagError(fmt::format("{}: the bag has {} but not {}: record both (the firmware's state and armed "
-                                 "flag) or neither",
-                                 path_, state_type ? t_.state : t_.armed, state_type ? t_.armed : t_.state));
+      throw BagError(
+          fmt::format("{}: the bag has {} but not {}: record both (the firmware's state and armed "
+                      "flag) or neither",
+                      path_, state_type ? t_.state : t_.armed, state_type ? t_.armed : t_.state));
     out.has_state = state_type.has_value();
     if (out.has_state) {
       CheckType<std_msgs::UInt32>(t_.state, *state_type);
@@ -89,10 +93,12 @@ class Reader {
       } else if (topic == t_.wheels && !out.wheels_are_twist) {
         const auto js = m.instantiate<sensor_msgs::JointState>();
         if (js->velocity.size() < 2)
-          throw BagError(fmt::format("{}: message {} on {}: {} joint velocities, need left and right", path_, index,
-                                     topic, js->velocity.size()));
+          throw BagError(
+              fmt::format("{}: message {} on {}: {} joint velocities, need left and right", path_,
+                          index, topic, js->velocity.size()));
         const double t = Time(m, js->header.stamp);
-        const double l = js->velocity[JointIndex(*js, "left", 0)], r = js->velocity[JointIndex(*js, "right", 1)];
+        const double l = js->velocity[JointIndex(*js, "left", 0)],
+                     r = js->velocity[JointIndex(*js, "right", 1)];
         Finite(topic, index, t, {l, r});
         out.wheels.push_back({t, l, r});
       } else if (topic == t_.wheels) {
@@ -108,7 +114,8 @@ class Reader {
       }
     }
     if (out.commands.empty() || out.wheels.empty())
-      throw BagError(fmt::format("{}: no messages on {}", path_, out.commands.empty() ? t_.pwm : t_.wheels));
+      throw BagError(
+          fmt::format("{}: no messages on {}", path_, out.commands.empty() ? t_.pwm : t_.wheels));
     // Header stamps from different publishers need not come in the bag's order.
     if (t_.header_stamps) {
       auto by_time = [](const auto& a, const auto& b) { return a.t_s < b.t_s; };
@@ -124,8 +131,8 @@ class Reader {
     std::optional<TopicType> type;
     for (const rosbag::ConnectionInfo* c : view.getConnections()) {
       if (type && type->md5 != c->md5sum)
-        throw BagError(fmt::format("{}: topic {} carries two message types ({} and {})", path_, topic,
-                                   type->datatype, c->datatype));
+        throw BagError(fmt::format("{}: topic {} carries two message types ({} and {})", path_,
+                                   topic, type->datatype, c->datatype));
       type = TopicType{c->datatype, c->md5sum};
     }
     return type;
@@ -133,7 +140,9 @@ class Reader {
 
   TopicType Require(const std::string& topic, const char* what) {
     const std::optional<TopicType> type = TypeOf(topic);
-    if (!type) throw BagError(fmt::format("{}: no topic {} ({}); the bag has {}", path_, topic, what, TopicList()));
+    if (!type)
+      throw BagError(
+          fmt::format("{}: no topic {} ({}); the bag has {}", path_, topic, what, TopicList()));
     return *type;
   }
 
@@ -160,17 +169,19 @@ class Reader {
   double Time(const rosbag::MessageInstance& m, const ros::Time& stamp) const {
     if (!t_.header_stamps) return m.getTime().toSec();
     if (stamp.isZero())
-      throw BagError(fmt::format("{}: a message on {} at bag time {:.3f} s has no header stamp (import with the "
-                                 "bag's times)",
-                                 path_, m.getTopic(), m.getTime().toSec()));
+      throw BagError(fmt::format(
+          "{}: a message on {} at bag time {:.3f} s has no header stamp (import with the "
+          "bag's times)",
+          path_, m.getTopic(), m.getTime().toSec()));
     return stamp.toSec();
   }
 
-  void Finite(const std::string& topic, std::size_t index, double t, std::initializer_list<double> values) const {
+  void Finite(const std::string& topic, std::size_t index, double t,
+              std::initializer_list<double> values) const {
     for (const double v : values)
       if (!std::isfinite(v))
-        throw BagError(fmt::format("{}: message {} on {} (time {:.3f} s): a value is not finite", path_, index,
-                                   topic, t));
+        throw BagError(fmt::format("{}: message {} on {} (time {:.3f} s): a value is not finite",
+                                   path_, index, topic, t));
   }
 
   std::string path_;

@@ -31,8 +31,8 @@ struct CommandMessage {
 struct BagContents {
   std::vector<WheelMessage> wheels;
   std::vector<CommandMessage> commands;
-  bool wheels_are_twist = false;  ///< the wheel topic is nav_msgs/Odometry
-  bool has_state = false;         ///< the bag has the state and armed topics
+  bool wheels_are_twist = false;    ///< the wheel topic is nav_msgs/Odometry
+  bool has_state = false;           ///< the bag has the state and armed topics
   std::vector<std::string> topics;  ///< the topics read
 };
 

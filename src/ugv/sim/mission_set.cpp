@@ -33,8 +33,7 @@ std::uint64_t ParseUnsigned(const std::string& text, const char* set, const char
 }
 
 std::vector<Mission> AnyHeadingFromArgs(const std::vector<std::string>& args) {
-  if (!args.empty())
-    throw InputError("mission set any-heading takes no arguments");
+  if (!args.empty()) throw InputError("mission set any-heading takes no arguments");
   return AnyHeadingMissions();
 }
 
@@ -80,7 +79,8 @@ std::vector<Mission> ResolveMissionSet(const std::string& spec) {
     std::size_t start = 0;
     for (;;) {
       const std::size_t comma = spec.find(',', start);
-      std::string part = spec.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+      std::string part =
+          spec.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
       const std::size_t b = part.find_first_not_of(' '), e = part.find_last_not_of(' ');
       part = b == std::string::npos ? std::string() : part.substr(b, e - b + 1);
       if (part.empty()) throw InputError(fmt::format("mission list '{}': an empty entry", spec));
@@ -101,9 +101,9 @@ std::vector<Mission> ResolveMissionSet(const std::string& spec) {
       for (const std::string& n : BuiltinMissionNames()) known += (known.empty() ? "" : ", ") + n;
       std::string sets;
       for (const MissionSetEntry& e : MissionSets()) sets += (sets.empty() ? "" : ", ") + e.syntax;
-      throw InputError(fmt::format(
-          "unknown mission '{}' (built-in: {}; sets: {}; or give a .yaml file)", spec, known,
-          sets));
+      throw InputError(
+          fmt::format("unknown mission '{}' (built-in: {}; sets: {}; or give a .yaml file)", spec,
+                      known, sets));
     }
   }
   return {ResolveMission(spec)};

@@ -65,8 +65,8 @@ RandomField RandomObstacleField(std::uint64_t seed, int index, const RandomField
 std::vector<Mission> RandomObstacleMissions(int count, std::uint64_t seed,
                                             const RandomFieldParams& p) {
   if (count < 1 || count > kMaxRandomMissions)
-    throw InputError(fmt::format("random-obstacles: COUNT = {} must be in [1, {}]", count,
-                                 kMaxRandomMissions));
+    throw InputError(
+        fmt::format("random-obstacles: COUNT = {} must be in [1, {}]", count, kMaxRandomMissions));
   std::vector<Mission> out;
   out.reserve(static_cast<std::size_t>(count));
   for (int i = 0; i < count; ++i) out.push_back(RandomObstacleField(seed, i, p).mission);

@@ -1,15 +1,15 @@
 #include "ugv/sim/recording.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 
-#include <fmt/format.h>
-
+#include "ugv/core/csv.h"
 #include "ugv/core/error.h"
 #include "ugv/core/rng.h"
 #include "ugv/core/yaml_io.h"
-#include "ugv/core/csv.h"
 #include "ugv/sysid/data/manifest.h"
 
 namespace ugv {
@@ -27,7 +27,8 @@ constexpr double kPwmMax_us = 20000.0;
 
 // Plateaus of constant PWM, 6-15 s each, returning to rest now and then.
 std::vector<std::pair<double, double>> ConstantPwmProfile(Rng& rng, int samples, double ts) {
-  static constexpr double kLevels_us[] = {2000, 3500, 5000, 6500, 8000, 10000, 12500, 15000, 17500, 20000};
+  static constexpr double kLevels_us[] = {2000,  3500,  5000,  6500,  8000,
+                                          10000, 12500, 15000, 17500, 20000};
   std::vector<std::pair<double, double>> u;
   while (static_cast<int>(u.size()) < samples) {
     const int hold = static_cast<int>(std::round(rng.Uniform(6.0, 15.0) / ts));
@@ -40,7 +41,8 @@ std::vector<std::pair<double, double>> ConstantPwmProfile(Rng& rng, int samples,
       const double level = kLevels_us[rng.UniformInt(0, 9)];
       left = right = sign * level;
       if (kind > 0.55) {  // unequal sides: one side at another level, sometimes opposite
-        const double other = kLevels_us[rng.UniformInt(0, 9)] * (rng.Uniform() < 0.8 ? sign : -sign);
+        const double other =
+            kLevels_us[rng.UniformInt(0, 9)] * (rng.Uniform() < 0.8 ? sign : -sign);
         (rng.Uniform() < 0.5 ? left : right) = other;
       }
     }
@@ -78,11 +80,14 @@ std::vector<std::pair<double, double>> JoystickProfile(Rng& rng, int samples, do
 
 }  // namespace
 
-std::vector<PlannedExperiment> PlanRecording(std::uint64_t seed, const RecordingProtocol& protocol) {
+std::vector<PlannedExperiment> PlanRecording(std::uint64_t seed,
+                                             const RecordingProtocol& protocol) {
   if (!(protocol.sample_time_s > 0.0)) throw InputError("recording sample time must be > 0");
-  if (protocol.samples_per_experiment < 10) throw InputError("recording needs >= 10 samples per experiment");
+  if (protocol.samples_per_experiment < 10)
+    throw InputError("recording needs >= 10 samples per experiment");
   if (!(protocol.max_pwm_us > 0.0 && protocol.max_pwm_us <= kPwmMax_us))
-    throw InputError(fmt::format("recording max_pwm_us {} must be in (0, {}]", protocol.max_pwm_us, kPwmMax_us));
+    throw InputError(
+        fmt::format("recording max_pwm_us {} must be in (0, {}]", protocol.max_pwm_us, kPwmMax_us));
   struct Plan {
     std::string kind;
     bool validation;
@@ -105,7 +110,8 @@ std::vector<PlannedExperiment> PlanRecording(std::uint64_t seed, const Recording
     e.name = fmt::format("{}_{:02d}", plan.kind == "joystick" ? "joystick" : "const", plan.index);
     e.kind = plan.kind;
     e.validation = plan.validation;
-    e.pwm_us = plan.kind == "joystick" ? JoystickProfile(profile_rng, n, ts) : ConstantPwmProfile(profile_rng, n, ts);
+    e.pwm_us = plan.kind == "joystick" ? JoystickProfile(profile_rng, n, ts)
+                                       : ConstantPwmProfile(profile_rng, n, ts);
     if (protocol.max_pwm_us != kPwmMax_us)
       for (auto& [l, r] : e.pwm_us) {
         l = std::round(l * protocol.max_pwm_us / kPwmMax_us);
@@ -150,7 +156,9 @@ void WriteRecording(const std::string& dir, const std::vector<RecordedExperiment
   if (ec) throw InputError(fmt::format("{}: cannot create directory: {}", dir, ec.message()));
   const fs::path manifest_path = fs::path(dir) / "dataset.yaml";
   if (fs::exists(manifest_path) && !overwrite)
-    throw InputError(fmt::format("{}: a dataset already exists there (overwriting it must be asked for)", manifest_path.string()));
+    throw InputError(
+        fmt::format("{}: a dataset already exists there (overwriting it must be asked for)",
+                    manifest_path.string()));
 
   Manifest m;
   m.sample_time_s = protocol.sample_time_s;
@@ -163,16 +171,21 @@ void WriteRecording(const std::string& dir, const std::vector<RecordedExperiment
     const std::string file = e.name + ".csv";
     WriteCsv((fs::path(dir) / file).string(),
              {"time_s", "pwm_left_us", "pwm_right_us", "omega_left_rad_s", "omega_right_rad_s"},
-             {e.time_s, e.pwm_left_us, e.pwm_right_us, e.omega_left_rad_s, e.omega_right_rad_s}, {3, 0, 0, 6, 6});
-    m.experiments.push_back({e.name, file, e.validation ? ExperimentRole::kValidation : ExperimentRole::kEstimation, e.kind});
+             {e.time_s, e.pwm_left_us, e.pwm_right_us, e.omega_left_rad_s, e.omega_right_rad_s},
+             {3, 0, 0, 6, 6});
+    m.experiments.push_back(
+        {e.name, file, e.validation ? ExperimentRole::kValidation : ExperimentRole::kEstimation,
+         e.kind});
   }
   m.extra_yaml = fmt::format(
-      "protocol:\n  generator: ugv record\n  samples_per_experiment: {}\n  constant_estimation: {}\n"
+      "protocol:\n  generator: ugv record\n  samples_per_experiment: {}\n  constant_estimation: "
+      "{}\n"
       "  constant_validation: {}\n  joystick_estimation: {}\n  joystick_validation: {}\n{}"
       "twin:\n{}",
       protocol.samples_per_experiment, protocol.constant_estimation, protocol.constant_validation,
       protocol.joystick_estimation, protocol.joystick_validation,
-      protocol.max_pwm_us != kPwmMax_us ? fmt::format("  max_pwm_us: {}\n", protocol.max_pwm_us) : std::string(),
+      protocol.max_pwm_us != kPwmMax_us ? fmt::format("  max_pwm_us: {}\n", protocol.max_pwm_us)
+                                        : std::string(),
       TwinParamsToYaml(params, 2));
   WriteManifest(manifest_path.string(), m);
 }

@@ -30,7 +30,7 @@ struct RecordingProtocol {
 
 struct RecordedExperiment {
   std::string name;
-  std::string kind;   ///< "constant-pwm" or "joystick"
+  std::string kind;  ///< "constant-pwm" or "joystick"
   bool validation = false;
   std::vector<double> time_s, pwm_left_us, pwm_right_us, omega_left_rad_s, omega_right_rad_s;
 };

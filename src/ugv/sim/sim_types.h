@@ -35,15 +35,15 @@ const char* StopCauseName(StopCause c);
 
 struct StopReason {
   StopCause cause = StopCause::kNone;
-  double window_s = 0.0;      ///< time since the last progress
-  double duration_s = 0.0;    ///< time the commands were inside the dead band (of window_s)
-  PwmCommand band_us;         ///< dead-zone: the band
-  int obstacle = -1;          ///< blocked: the nearest obstacle
-  double clearance_m = 0.0;   ///< blocked: distance to its surface
-  double force_ratio = 0.0;   ///< blocked: |F| / |F_att| at the end
-  double travelled_m = 0.0;   ///< true path since the last progress
-  double progress_m = 0.0;    ///< the detector's progress distance
-  int reversals = 0;          ///< sign reversals of omega_c since the last progress
+  double window_s = 0.0;     ///< time since the last progress
+  double duration_s = 0.0;   ///< time the commands were inside the dead band (of window_s)
+  PwmCommand band_us;        ///< dead-zone: the band
+  int obstacle = -1;         ///< blocked: the nearest obstacle
+  double clearance_m = 0.0;  ///< blocked: distance to its surface
+  double force_ratio = 0.0;  ///< blocked: |F| / |F_att| at the end
+  double travelled_m = 0.0;  ///< true path since the last progress
+  double progress_m = 0.0;   ///< the detector's progress distance
+  int reversals = 0;         ///< sign reversals of omega_c since the last progress
   ControlMode mode = ControlMode::kTrack;  ///< the controller's mode at the end
 };
 

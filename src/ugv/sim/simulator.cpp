@@ -7,10 +7,10 @@
 #include <filesystem>
 #include <limits>
 
+#include "ugv/core/csv.h"
 #include "ugv/core/error.h"
 #include "ugv/model/twin_plant.h"
 #include "ugv/sim/mission_executor.h"
-#include "ugv/core/csv.h"
 #include "ugv/sysid/model_file.h"
 
 namespace ugv {

@@ -48,9 +48,10 @@ std::string StopReasonText(const StopReason& r) {
           r.reversals, r.travelled_m, r.window_s, r.progress_m);
       break;
     case StopCause::kNoProgress:
-      text = fmt::format("no progress: {:.2f} m travelled in {:.1f} s without getting {} m closer "
-                         "to the goal",
-                         r.travelled_m, r.window_s, r.progress_m);
+      text = fmt::format(
+          "no progress: {:.2f} m travelled in {:.1f} s without getting {} m closer "
+          "to the goal",
+          r.travelled_m, r.window_s, r.progress_m);
       break;
   }
   if (r.mode == ControlMode::kTurnInPlace) text += " (the controller was turning in place)";

@@ -105,11 +105,13 @@ NarxModel ModelFromJson(const nlohmann::json& j, const std::string& where) {
   CheckModelHeader(j, where);
   const auto& structure = JsonField(j, "structure", where);
   if (structure == "greybox")
-    throw InputError(fmt::format("{}: is a grey-box model (structure \"greybox\"), not an ARX or "
-                                 "NARX model (read it with LoadGreyboxModel)",
-                                 where));
+    throw InputError(
+        fmt::format("{}: is a grey-box model (structure \"greybox\"), not an ARX or "
+                    "NARX model (read it with LoadGreyboxModel)",
+                    where));
   if (!structure.is_string() || (structure != "arx" && structure != "narx"))
-    throw InputError(fmt::format("{}: 'structure' must be \"arx\", \"narx\" or \"greybox\"", where));
+    throw InputError(
+        fmt::format("{}: 'structure' must be \"arx\", \"narx\" or \"greybox\"", where));
   const double ts = JsonNumber(j, "sample_time_s", where);
   if (!(ts > 0.0)) throw InputError(fmt::format("{}.sample_time_s: must be > 0", where));
   std::vector<Channel> inputs = ChannelsFromJson(JsonField(j, "inputs", where), where + ".inputs");
@@ -154,7 +156,8 @@ namespace {
 // JSON has no NaN or infinity (the library would write null): a model or a
 // report holding one is broken and is not written. Names the first such value.
 // `skip` is a key of `j` left out (the free-form provenance, whose metrics may be null).
-void RejectNonFinite(const nlohmann::json& j, const std::string& where, const char* skip = nullptr) {
+void RejectNonFinite(const nlohmann::json& j, const std::string& where,
+                     const char* skip = nullptr) {
   if (j.is_number_float()) {
     if (!std::isfinite(j.get<double>()))
       throw InputError(fmt::format("{}: is not a finite number", where));
@@ -162,7 +165,8 @@ void RejectNonFinite(const nlohmann::json& j, const std::string& where, const ch
     for (auto it = j.begin(); it != j.end(); ++it)
       if (skip == nullptr || it.key() != skip) RejectNonFinite(it.value(), where + "." + it.key());
   } else if (j.is_array()) {
-    for (std::size_t i = 0; i < j.size(); ++i) RejectNonFinite(j[i], fmt::format("{}[{}]", where, i));
+    for (std::size_t i = 0; i < j.size(); ++i)
+      RejectNonFinite(j[i], fmt::format("{}[{}]", where, i));
   }
 }
 
@@ -190,7 +194,8 @@ nlohmann::json ReadModelJson(const std::string& path) {
 
 void WriteModelJson(const std::string& path, const nlohmann::json& content) {
   if (path.empty()) throw InputError("the model file name is empty");
-  RejectNonFinite(content, fmt::format("{}: refusing to write the model: field model", path), "provenance");
+  RejectNonFinite(content, fmt::format("{}: refusing to write the model: field model", path),
+                  "provenance");
   WriteFileAtomically(path, content.dump(1) + "\n");
 }
 
@@ -221,21 +226,23 @@ void CheckChannels(const std::vector<Channel>& inputs, const std::vector<Channel
                    const std::string& rename_hint) {
   auto names = [](const std::vector<Channel>& c) {
     std::string s;
-    for (const auto& x : c) s += (s.empty() ? "" : ", ") + x.name + (x.unit.empty() ? "" : " [" + x.unit + "]");
+    for (const auto& x : c)
+      s += (s.empty() ? "" : ", ") + x.name + (x.unit.empty() ? "" : " [" + x.unit + "]");
     return "(" + s + ")";
   };
   auto check = [&](const std::vector<Channel>& m, const std::vector<Channel>& d, const char* kind) {
     if (m.size() != d.size())
-      throw InputError(fmt::format("{}: the model has {} {}s {}, the data {} {}", where, m.size(), kind,
-                                   names(m), d.size(), names(d)));
+      throw InputError(fmt::format("{}: the model has {} {}s {}, the data {} {}", where, m.size(),
+                                   kind, names(m), d.size(), names(d)));
     if (allow_rename) return;
     for (std::size_t k = 0; k < m.size(); ++k)
-      if (m[k].name != d[k].name || (!m[k].unit.empty() && !d[k].unit.empty() && m[k].unit != d[k].unit))
+      if (m[k].name != d[k].name ||
+          (!m[k].unit.empty() && !d[k].unit.empty() && m[k].unit != d[k].unit))
         throw InputError(fmt::format(
             "{}: {} {} of the data is '{}'{} where the model's is '{}'{}: the model's {}s are {}, "
             "the data's {} (give the columns in the model's order, or {})",
-            where, kind, k + 1, d[k].name, d[k].unit.empty() ? "" : " [" + d[k].unit + "]", m[k].name,
-            m[k].unit.empty() ? "" : " [" + m[k].unit + "]", kind, names(m), names(d),
+            where, kind, k + 1, d[k].name, d[k].unit.empty() ? "" : " [" + d[k].unit + "]",
+            m[k].name, m[k].unit.empty() ? "" : " [" + m[k].unit + "]", kind, names(m), names(d),
             rename_hint));
   };
   check(inputs, data.inputs(), "input");
@@ -257,9 +264,9 @@ void CheckPlantChannels(const std::vector<Channel>& inputs, const std::vector<Ch
   };
   auto check = [&](const std::vector<Channel>& c, const char* kind, const char* unit) {
     if (side(c[0].name) == 1 || side(c[1].name) == -1)
-      throw InputError(fmt::format(
-          "a plant model's {}s must be (left, right); this model's are ({}, {})", kind, c[0].name,
-          c[1].name));
+      throw InputError(
+          fmt::format("a plant model's {}s must be (left, right); this model's are ({}, {})", kind,
+                      c[0].name, c[1].name));
     for (const auto& x : c)
       if (!x.unit.empty() && x.unit != unit)
         throw InputError(fmt::format("a plant model's {}s must be in {}; '{}' is in {}", kind, unit,

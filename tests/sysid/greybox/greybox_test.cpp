@@ -1,6 +1,8 @@
 // Grey-box models (src/ugv/sysid/greybox*.h): estimation, derivatives,
 // bounds, the model file and the plant.
 
+#include "ugv/sysid/greybox/greybox.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,7 +11,6 @@
 
 #include "ugv/core/error.h"
 #include "ugv/core/rng.h"
-#include "ugv/sysid/greybox/greybox.h"
 #include "ugv/sysid/greybox/greybox_file.h"
 #include "ugv/sysid/greybox/greybox_fit.h"
 #include "ugv/sysid/greybox/greybox_registry.h"
@@ -29,7 +30,9 @@ class Oscillator final : public GreyboxEquations<Oscillator> {
   std::vector<GreyboxState> states() const override {
     return {{"position", "m", 1.0}, {"velocity", "m/s", 1.0}};
   }
-  int DefaultSubsteps(double ts_s) const override { return std::max(1, static_cast<int>(ts_s / 0.05)); }
+  int DefaultSubsteps(double ts_s) const override {
+    return std::max(1, static_cast<int>(ts_s / 0.05));
+  }
   std::vector<GreyboxParameter> parameters() const override {
     return {{"gain", "m/s^2/N", 1.0, 0.0, 10.0, false, ""},
             {"stiffness", "1/s^2", 2.0, 0.0, 50.0, false, ""},
@@ -93,7 +96,8 @@ Dataset OscillatorData(double noise_std, std::uint64_t seed, int n = 200) {
 GreyboxModel Perturbed(InitialStates mode) {
   GreyboxModel m = TrueOscillator(mode);
   const double factor[4] = {1.3, 0.75, 1.4, 0.6};
-  for (int k = 0; k < 4; ++k) m.mutable_parameters()[static_cast<std::size_t>(k)].value *= factor[k];
+  for (int k = 0; k < 4; ++k)
+    m.mutable_parameters()[static_cast<std::size_t>(k)].value *= factor[k];
   return m;
 }
 
@@ -164,7 +168,8 @@ void ExpectJacobianMatchesFiniteDifferences(const GreyboxModel& m, const Dataset
 }
 
 TEST(Greybox, AutodiffJacobianMatchesFiniteDifferences) {
-  ExpectJacobianMatchesFiniteDifferences(Perturbed(InitialStates::kFixed), OscillatorData(0.0, 3, 60));
+  ExpectJacobianMatchesFiniteDifferences(Perturbed(InitialStates::kFixed),
+                                         OscillatorData(0.0, 3, 60));
 }
 
 TEST(Greybox, DevastatorJacobianMatchesFiniteDifferences) {
@@ -224,7 +229,7 @@ TEST(Greybox, FixedParametersKeepTheirValuesAndBoundsHold) {
   FitGreybox(m, d, o);
   EXPECT_EQ(m.parameters()[2].value, 0.9);
   EXPECT_LE(m.parameters()[1].value, 2.5);
-  EXPECT_NEAR(m.parameters()[1].value, 2.5, 1e-9);  // pressed against the bound
+  EXPECT_NEAR(m.parameters()[1].value, 2.5, 1e-9);   // pressed against the bound
   EXPECT_TRUE(std::isnan(m.estimate().std_dev[2]));  // a fixed parameter has no interval
 }
 

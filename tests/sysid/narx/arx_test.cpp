@@ -3,8 +3,8 @@
 #include "sysid/sysid_test_util.h"
 #include "ugv/core/error.h"
 #include "ugv/core/rng.h"
-#include "ugv/sysid/narx/fit.h"
 #include "ugv/sysid/metrics/metrics.h"
+#include "ugv/sysid/narx/fit.h"
 
 namespace ugv {
 namespace {

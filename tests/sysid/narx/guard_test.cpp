@@ -6,13 +6,13 @@
 #include <cmath>
 
 #include "sysid/sysid_test_util.h"
+#include "test_temp.h"
 #include "ugv/core/error.h"
-#include "ugv/sysid/narx/fit.h"
 #include "ugv/sysid/metrics/metrics.h"
 #include "ugv/sysid/model_file.h"
+#include "ugv/sysid/narx/fit.h"
 #include "ugv/sysid/narx/refine.h"
 #include "ugv/sysid/narx/scaling.h"
-#include "test_temp.h"
 
 namespace ugv {
 namespace {

@@ -4,9 +4,9 @@
 
 #include "sysid/sysid_test_util.h"
 #include "ugv/core/error.h"
-#include "ugv/sysid/narx/fit.h"
 #include "ugv/sysid/metrics/metrics.h"
 #include "ugv/sysid/model_file.h"
+#include "ugv/sysid/narx/fit.h"
 #include "ugv/sysid/narx/order_selection.h"
 
 namespace ugv {

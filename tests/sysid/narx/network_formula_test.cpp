@@ -225,10 +225,10 @@ TEST(NetworkFormula, ThesisModelValuePathEqualsDerivativePath) {
       const Eigen::VectorXd theta = f.parameters();
       Eigen::VectorXd dtheta(f.num_parameters());
       const double one_step = f.Evaluate(theta.data(), x.data(), dtheta.data(), nullptr);
-      free_run(t, i) = model.limits().Apply(
-          i, f.Evaluate(theta.data(), x_free.data(), dtheta.data(), nullptr));
-      const double on_free_run = model.limits().Apply(
-          i, f.Evaluate(theta.data(), x_sim.data(), dtheta.data(), nullptr));
+      free_run(t, i) =
+          model.limits().Apply(i, f.Evaluate(theta.data(), x_free.data(), dtheta.data(), nullptr));
+      const double on_free_run =
+          model.limits().Apply(i, f.Evaluate(theta.data(), x_sim.data(), dtheta.data(), nullptr));
       ExpectAgree(model.limits().Apply(i, predicted(t, i)), model.limits().Apply(i, one_step),
                   "one-step");
       ExpectAgree(simulated(t, i), on_free_run, "on the free run's regressors");

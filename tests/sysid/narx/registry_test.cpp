@@ -10,13 +10,13 @@
 #include <filesystem>
 
 #include "sysid/sysid_test_util.h"
+#include "test_temp.h"
 #include "ugv/core/error.h"
-#include "ugv/sysid/narx/fit.h"
 #include "ugv/sysid/metrics/metrics.h"
 #include "ugv/sysid/model_file.h"
+#include "ugv/sysid/narx/fit.h"
 #include "ugv/sysid/narx/network_init.h"
 #include "ugv/sysid/narx/nonlinearity_kind.h"
-#include "test_temp.h"
 
 namespace ugv {
 namespace {
@@ -156,8 +156,7 @@ TEST(NonlinearityRegistry, ARegisteredFamilyIsFittedSavedLoadedAndSimulatedByNam
   EXPECT_LT(EvaluateModel(FitNarx(est, orders, o), val).outputs[0].fit_simulation_pct, cubic_fit);
 
   // The model file keeps the family's own JSON and reads back to the same model.
-  const std::string path =
-      ugv::test::TempPath("cubic_model.json");
+  const std::string path = ugv::test::TempPath("cubic_model.json");
   SaveModel(path, m, {{"test", "registry"}});
   const NarxModel back = LoadModel(path);
   EXPECT_EQ(back.map(0).type(), "cubic");

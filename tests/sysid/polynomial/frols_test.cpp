@@ -16,9 +16,9 @@
 #include "ugv/core/rng.h"
 #include "ugv/sysid/auto_select.h"
 #include "ugv/sysid/data/data_source.h"
-#include "ugv/sysid/narx/fit.h"
 #include "ugv/sysid/metrics/metrics.h"
 #include "ugv/sysid/model_file.h"
+#include "ugv/sysid/narx/fit.h"
 #include "ugv/sysid/polynomial/polynomial.h"
 #include "ugv/sysid/polynomial/polynomial_search.h"
 

@@ -3,6 +3,7 @@
 #include <arpa/inet.h>
 #include <dirent.h>
 #include <fcntl.h>
+#include <fmt/format.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
 #include <poll.h>
@@ -24,8 +25,6 @@
 #include <fstream>
 #include <sstream>
 #include <thread>
-
-#include <fmt/format.h>
 
 #include "ugv/core/error.h"
 
@@ -51,12 +50,14 @@ std::int64_t HostClock::MonotonicUs() {
   return origin_us_ + static_cast<std::int64_t>(static_cast<double>(raw - origin_us_) * scale_);
 }
 std::int64_t HostClock::RealDurationUs(std::int64_t duration_us) const {
-  return scale_ == 1.0 ? duration_us : static_cast<std::int64_t>(static_cast<double>(duration_us) / scale_);
+  return scale_ == 1.0 ? duration_us
+                       : static_cast<std::int64_t>(static_cast<double>(duration_us) / scale_);
 }
 std::uint64_t HostClock::UnixUs() {
   timespec ts{};
   clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<std::uint64_t>(ts.tv_sec) * 1'000'000 + static_cast<std::uint64_t>(ts.tv_nsec / 1000);
+  return static_cast<std::uint64_t>(ts.tv_sec) * 1'000'000 +
+         static_cast<std::uint64_t>(ts.tv_nsec / 1000);
 }
 void HostClock::SleepUntilUs(std::int64_t t_us) {
   if (scale_ != 1.0) t_us = origin_us_ + RealDurationUs(t_us - origin_us_);
@@ -91,19 +92,24 @@ std::string StorageDirProblem(const std::string& dir) {
     std::string s = candidates[i].string();
     while (s.size() > 1 && s.back() == '/') s.pop_back();
     const std::string via = i == 0 ? "" : fmt::format("resolves to '{}', ", s);
-    if (s == "/" || s.empty()) return fmt::format("refused: {}the root directory cannot be the storage", via);
+    if (s == "/" || s.empty())
+      return fmt::format("refused: {}the root directory cannot be the storage", via);
     for (const std::string_view sys : kSystemDirs) {
-      if (s == sys || (s.size() > sys.size() && s.compare(0, sys.size(), sys) == 0 && s[sys.size()] == '/')) {
-        return fmt::format("refused: {}inside the system directory {} (choose a directory of its own, "
-                           "e.g. ugv_storage)",
-                           via, sys);
+      if (s == sys ||
+          (s.size() > sys.size() && s.compare(0, sys.size(), sys) == 0 && s[sys.size()] == '/')) {
+        return fmt::format(
+            "refused: {}inside the system directory {} (choose a directory of its own, "
+            "e.g. ugv_storage)",
+            via, sys);
       }
     }
   }
   return "";
 }
 
-std::string DirectoryStorage::Path(std::string_view name) const { return dir_ + "/" + std::string(name); }
+std::string DirectoryStorage::Path(std::string_view name) const {
+  return dir_ + "/" + std::string(name);
+}
 
 bool DirectoryStorage::Mount(std::string* reason) {
   auto fail = [&](std::string why) {
@@ -113,7 +119,7 @@ bool DirectoryStorage::Mount(std::string* reason) {
   if (const std::string problem = StorageDirProblem(dir_); !problem.empty()) {
     return fail(fmt::format("path '{}': {}", dir_, problem));
   }
-  struct stat st{};
+  struct stat st {};
   if (stat(dir_.c_str(), &st) != 0) {
     if (mkdir(dir_.c_str(), 0755) != 0) {
       return fail(fmt::format("path '{}' cannot be created: {}", dir_, std::strerror(errno)));
@@ -134,7 +140,7 @@ std::string DirectoryStorage::Resolve(std::string_view name, std::string* reason
   };
   if (!ValidName(name)) return fail("no such file in the storage");
   const std::string path = Path(name);
-  struct stat st{};
+  struct stat st {};
   if (lstat(path.c_str(), &st) != 0) return fail("no such file in the storage");
   if (!S_ISLNK(st.st_mode)) {
     if (!S_ISREG(st.st_mode)) return fail("not a regular file");
@@ -144,8 +150,8 @@ std::string DirectoryStorage::Resolve(std::string_view name, std::string* reason
   if (!realpath(dir_.c_str(), dir_real)) return fail("no such file in the storage");
   if (!realpath(path.c_str(), target)) return fail("refused: a symbolic link to nothing");
   const std::string_view t(target), d(dir_real);
-  const bool inside = t.size() > d.size() + 1 && t.compare(0, d.size(), d) == 0 && t[d.size()] == '/' &&
-                      t.find('/', d.size() + 1) == std::string_view::npos;
+  const bool inside = t.size() > d.size() + 1 && t.compare(0, d.size(), d) == 0 &&
+                      t[d.size()] == '/' && t.find('/', d.size() + 1) == std::string_view::npos;
   if (!inside) return fail("refused: a symbolic link leading out of the storage directory");
   if (stat(target, &st) != 0 || !S_ISREG(st.st_mode)) return fail("not a regular file");
   return target;
@@ -158,13 +164,14 @@ std::vector<FileInfo> DirectoryStorage::List() {
   while (dirent* e = readdir(d)) {
     // Only what `cat` would show: regular files, and links to files of the storage.
     const std::string file = Resolve(e->d_name, nullptr);
-    struct stat st{};
+    struct stat st {};
     if (!file.empty() && stat(file.c_str(), &st) == 0) {
       out.push_back({e->d_name, static_cast<std::uint64_t>(st.st_size)});
     }
   }
   closedir(d);
-  std::sort(out.begin(), out.end(), [](const FileInfo& a, const FileInfo& b) { return a.name < b.name; });
+  std::sort(out.begin(), out.end(),
+            [](const FileInfo& a, const FileInfo& b) { return a.name < b.name; });
   return out;
 }
 
@@ -203,8 +210,9 @@ bool DirectoryStorage::WriteFileAtomic(std::string_view name, std::string_view c
   const std::string tmp = Path(tmp_name);
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC | O_NOFOLLOW, 0644);
   if (fd < 0) return false;
-  const bool ok = ::write(fd, content.data(), content.size()) == static_cast<ssize_t>(content.size()) &&
-                  ::fsync(fd) == 0;
+  const bool ok =
+      ::write(fd, content.data(), content.size()) == static_cast<ssize_t>(content.size()) &&
+      ::fsync(fd) == 0;
   ::close(fd);
   return ok && std::rename(tmp.c_str(), Path(name).c_str()) == 0;
 }
@@ -309,7 +317,8 @@ TcpShellServer::TcpShellServer(int port) {
   if (::bind(fd_, reinterpret_cast<const sockaddr*>(&a), sizeof(a)) != 0 || ::listen(fd_, 4) != 0) {
     const int e = errno;
     ::close(fd_);
-    throw InputError(fmt::format("shell port {}: cannot listen on 127.0.0.1: {}", port, std::strerror(e)));
+    throw InputError(
+        fmt::format("shell port {}: cannot listen on 127.0.0.1: {}", port, std::strerror(e)));
   }
   sockaddr_in bound{};
   socklen_t len = sizeof(bound);
@@ -403,10 +412,11 @@ std::string LinuxPlatform::HardwareInfo() {
     s.erase(0, s.find_first_not_of(' '));
     return s;
   };
-  return fmt::format("hardware: host (software in the loop on the Devastator digital twin)\n"
-                     "cpu: {} x {}\nos: {} {} {}\nram: total {}, available {}\n",
-                     std::thread::hardware_concurrency(), cpu, u.sysname, u.release, u.machine,
-                     trim(mem_total), trim(mem_avail));
+  return fmt::format(
+      "hardware: host (software in the loop on the Devastator digital twin)\n"
+      "cpu: {} x {}\nos: {} {} {}\nram: total {}, available {}\n",
+      std::thread::hardware_concurrency(), cpu, u.sysname, u.release, u.machine, trim(mem_total),
+      trim(mem_avail));
 }
 
 std::uint64_t LinuxPlatform::ResidentBytes() {

@@ -40,8 +40,8 @@ class HostClock final : public Clock {
 /// inside them.
 std::string StorageDirProblem(const std::string& dir);
 /// The system directories StorageDirProblem refuses (with everything inside).
-inline constexpr const char* kSystemDirs[] = {"/proc", "/sys", "/dev", "/etc", "/usr", "/bin",
-                                              "/sbin", "/lib", "/boot", "/run"};
+inline constexpr const char* kSystemDirs[] = {"/proc", "/sys",  "/dev", "/etc",  "/usr",
+                                              "/bin",  "/sbin", "/lib", "/boot", "/run"};
 
 /// The "SD card": a directory (created when missing; StorageDirProblem decides
 /// which directories may be one). File names are plain names; anything with a

@@ -2,15 +2,15 @@
 
 #include <unistd.h>
 
-
 namespace ugv::firmware::host {
 
 // --- Wiring. ---
 
 HostHal::HostHal(const HostHalOptions& o)
     : clock_(o.time_scale),
-      world_(LoadTwinParams(o.twin_params_path.empty() ? DefaultTwinParamsPath() : o.twin_params_path),
-             o.seed, clock_),
+      world_(
+          LoadTwinParams(o.twin_params_path.empty() ? DefaultTwinParamsPath() : o.twin_params_path),
+          o.seed, clock_),
       pwm_(world_),
       encoders_(world_),
       imu_(world_),

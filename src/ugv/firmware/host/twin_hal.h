@@ -30,10 +30,10 @@ struct HostHalOptions {
   std::string storage_dir = "ugv_storage";
   io::SocketAddress udp_local{"127.0.0.1", 14556};
   io::SocketAddress udp_remote{"127.0.0.1", 14550};
-  int shell_port = -1;           ///< -1: no TCP shell; 0: any free port
-  bool terminal = false;         ///< shell on stdin/stdout
-  bool truth = true;             ///< publish the twin's ground truth
-  double time_scale = 1.0;       ///< HostClock: K times faster than real time, [1, 64]
+  int shell_port = -1;      ///< -1: no TCP shell; 0: any free port
+  bool terminal = false;    ///< shell on stdin/stdout
+  bool truth = true;        ///< publish the twin's ground truth
+  double time_scale = 1.0;  ///< HostClock: K times faster than real time, [1, 64]
 };
 
 class HostHal {

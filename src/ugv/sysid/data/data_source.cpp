@@ -54,8 +54,8 @@ RoleSplit LoadUnchecked(const DataSource& s) {
     CheckGiven(s.preprocess, s.preprocess_given, false, m.sample_time_s, n);
     const bool flags = s.preprocess_given.detrend || s.preprocess_given.lowpass_hz ||
                        s.preprocess_given.clip_outliers;
-    return LoadManifestData(
-        s.path, p, s.path + ": preprocessing" + (flags ? " with the given settings" : ""));
+    return LoadManifestData(s.path, p,
+                            s.path + ": preprocessing" + (flags ? " with the given settings" : ""));
   }
   if (s.inputs.empty()) throw InputError(n.inputs + ": name the input column(s) of " + s.path);
   if (s.outputs.empty()) throw InputError(n.outputs + ": name the output column(s) of " + s.path);
@@ -75,14 +75,13 @@ RoleSplit LoadUnchecked(const DataSource& s) {
     const auto& vo = s.val_outputs.empty() ? s.outputs : s.val_outputs;
     if (vi.size() != s.inputs.size() || vo.size() != s.outputs.size())
       throw InputError(fmt::format("{}/{}: give {} input and {} output columns like {} and {}",
-                                   n.val_inputs, n.val_outputs, s.inputs.size(),
-                                   s.outputs.size(), n.inputs, n.outputs));
+                                   n.val_inputs, n.val_outputs, s.inputs.size(), s.outputs.size(),
+                                   n.inputs, n.outputs));
     Experiment v = LoadFile(s.val_path, vi, vo, s.sample_time_s, n.val_path);
     v.name = "validation";
     split.validation.Add(std::move(v));
   } else if (!s.val_inputs.empty() || !s.val_outputs.empty()) {
-    throw InputError(
-        fmt::format("{}/{} need {} FILE", n.val_inputs, n.val_outputs, n.val_path));
+    throw InputError(fmt::format("{}/{} need {} FILE", n.val_inputs, n.val_outputs, n.val_path));
   }
   const std::string preprocessing = n.detrend + "/" + n.lowpass_hz + "/" + n.clip_outliers;
   split.estimation = Preprocess(split.estimation, s.preprocess, preprocessing);

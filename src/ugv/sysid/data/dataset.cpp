@@ -1,28 +1,29 @@
 #include "ugv/sysid/data/dataset.h"
 
+#include <fmt/format.h>
+#include <matio.h>
+#include <zlib.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <filesystem>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <limits>
 #include <memory>
 
-#include <fmt/format.h>
-#include <matio.h>
-#include <zlib.h>
-
-#include "ugv/core/error.h"
 #include "ugv/core/csv.h"
+#include "ugv/core/error.h"
 
 namespace ugv {
 
 Dataset::Dataset(double sample_time_s, std::vector<Channel> inputs, std::vector<Channel> outputs)
     : sample_time_s_(sample_time_s), inputs_(std::move(inputs)), outputs_(std::move(outputs)) {
   if (!(sample_time_s_ > 0.0) || !std::isfinite(sample_time_s_))
-    throw InputError(fmt::format("sample time must be a positive number of seconds, got {}", sample_time_s_));
+    throw InputError(
+        fmt::format("sample time must be a positive number of seconds, got {}", sample_time_s_));
   if (outputs_.empty()) throw InputError("a dataset needs at least one output channel");
 }
 
@@ -34,8 +35,9 @@ Eigen::Index Dataset::TotalSamples() const {
 
 void Dataset::Add(Experiment e) {
   if (e.u.cols() != nu() || e.y.cols() != ny() || e.u.rows() != e.y.rows())
-    throw InputError(fmt::format("experiment '{}': {}x{} inputs and {}x{} outputs do not match {} inputs, {} outputs",
-                                 e.name, e.u.rows(), e.u.cols(), e.y.rows(), e.y.cols(), nu(), ny()));
+    throw InputError(fmt::format(
+        "experiment '{}': {}x{} inputs and {}x{} outputs do not match {} inputs, {} outputs",
+        e.name, e.u.rows(), e.u.cols(), e.y.rows(), e.y.cols(), nu(), ny()));
   if (e.y.rows() == 0) throw InputError(fmt::format("experiment '{}' has no samples", e.name));
   if (!e.u.allFinite() || !e.y.allFinite())
     throw InputError(fmt::format("experiment '{}' holds a non-finite value", e.name));
@@ -56,10 +58,12 @@ Dataset Dataset::Trim(Eigen::Index first, Eigen::Index count) const {
 }
 
 std::pair<Dataset, Dataset> Dataset::SplitByFraction(double f) const {
-  if (!(f > 0.0 && f < 1.0)) throw InputError(fmt::format("split fraction must be in (0, 1), got {}", f));
+  if (!(f > 0.0 && f < 1.0))
+    throw InputError(fmt::format("split fraction must be in (0, 1), got {}", f));
   Dataset head(sample_time_s_, inputs_, outputs_), tail(sample_time_s_, inputs_, outputs_);
   for (const auto& e : experiments_) {
-    const Eigen::Index k = static_cast<Eigen::Index>(std::floor(f * static_cast<double>(e.samples())));
+    const Eigen::Index k =
+        static_cast<Eigen::Index>(std::floor(f * static_cast<double>(e.samples())));
     if (k > 0) head.Add({e.name, e.u.topRows(k), e.y.topRows(k), e.start_time_s, e.kind});
     if (e.samples() - k > 0)
       tail.Add({e.name, e.u.bottomRows(e.samples() - k), e.y.bottomRows(e.samples() - k),
@@ -74,7 +78,8 @@ Dataset Dataset::Decimate(int factor) const {
   for (const auto& e : experiments_) {
     const Eigen::Index n = e.samples() / factor;
     if (n == 0) continue;
-    Experiment d{e.name, Eigen::MatrixXd(n, nu()), Eigen::MatrixXd(n, ny()), e.start_time_s, e.kind};
+    Experiment d{e.name, Eigen::MatrixXd(n, nu()), Eigen::MatrixXd(n, ny()), e.start_time_s,
+                 e.kind};
     for (Eigen::Index i = 0; i < n; ++i) {
       d.u.row(i) = e.u.middleRows(i * factor, factor).colwise().mean();
       d.y.row(i) = e.y.middleRows(i * factor, factor).colwise().mean();
@@ -87,7 +92,8 @@ Dataset Dataset::Decimate(int factor) const {
 Dataset Dataset::SelectExperiments(const std::vector<std::string>& names) const {
   Dataset out(sample_time_s_, inputs_, outputs_);
   for (const auto& name : names) {
-    auto it = std::find_if(experiments_.begin(), experiments_.end(), [&](const Experiment& e) { return e.name == name; });
+    auto it = std::find_if(experiments_.begin(), experiments_.end(),
+                           [&](const Experiment& e) { return e.name == name; });
     if (it == experiments_.end()) throw InputError(fmt::format("no experiment named '{}'", name));
     out.Add(*it);
   }
@@ -97,9 +103,11 @@ Dataset Dataset::SelectExperiments(const std::vector<std::string>& names) const 
 std::string Dataset::Summary() const {
   std::string s;
   for (const auto& e : experiments_) {
-    s += fmt::format("  {:<14} {:>6} samples {:>7.1f} s", e.name, e.samples(), e.samples() * sample_time_s_);
+    s += fmt::format("  {:<14} {:>6} samples {:>7.1f} s", e.name, e.samples(),
+                     e.samples() * sample_time_s_);
     for (int j = 0; j < ny(); ++j)
-      s += fmt::format("  {} [{:.2f}, {:.2f}]", outputs_[j].name, e.y.col(j).minCoeff(), e.y.col(j).maxCoeff());
+      s += fmt::format("  {} [{:.2f}, {:.2f}]", outputs_[j].name, e.y.col(j).minCoeff(),
+                       e.y.col(j).maxCoeff());
     s += '\n';
   }
   return s;
@@ -115,20 +123,23 @@ Experiment ExperimentFromCsv(const std::string& path, const std::vector<std::str
   e.u.resize(n, static_cast<Eigen::Index>(inputs.size()));
   e.y.resize(n, static_cast<Eigen::Index>(outputs.size()));
   for (std::size_t j = 0; j < inputs.size(); ++j)
-    e.u.col(static_cast<Eigen::Index>(j)) = Eigen::Map<const Eigen::VectorXd>(t.Numbers(inputs[j]).data(), n);
+    e.u.col(static_cast<Eigen::Index>(j)) =
+        Eigen::Map<const Eigen::VectorXd>(t.Numbers(inputs[j]).data(), n);
   for (std::size_t j = 0; j < outputs.size(); ++j)
-    e.y.col(static_cast<Eigen::Index>(j)) = Eigen::Map<const Eigen::VectorXd>(t.Numbers(outputs[j]).data(), n);
+    e.y.col(static_cast<Eigen::Index>(j)) =
+        Eigen::Map<const Eigen::VectorXd>(t.Numbers(outputs[j]).data(), n);
   if (!time_column.empty()) {
     const std::vector<double> time = t.Numbers(time_column);
     e.start_time_s = time.front();
     for (std::size_t i = 1; i < time.size(); ++i) {
       const double dt = time[i] - time[i - 1];
       if (!(dt > 0.0))
-        throw InputError(fmt::format("{}:{}: column '{}': time is not increasing ({} after {})", path, t.line(i),
-                                     time_column, time[i], time[i - 1]));
+        throw InputError(fmt::format("{}:{}: column '{}': time is not increasing ({} after {})",
+                                     path, t.line(i), time_column, time[i], time[i - 1]));
       if (std::abs(dt - sample_time_s) > 1e-3 * sample_time_s)
-        throw InputError(fmt::format("{}:{}: column '{}': irregular sampling: step {} s where the sample time is {} s",
-                                     path, t.line(i), time_column, dt, sample_time_s));
+        throw InputError(fmt::format(
+            "{}:{}: column '{}': irregular sampling: step {} s where the sample time is {} s", path,
+            t.line(i), time_column, dt, sample_time_s));
     }
   }
   return e;
@@ -154,8 +165,10 @@ struct Mat5Walk {
   const std::string& path;
   bool little;
   std::uint32_t U32(const unsigned char* b) const {
-    return little ? std::uint32_t{b[0]} | std::uint32_t{b[1]} << 8 | std::uint32_t{b[2]} << 16 | std::uint32_t{b[3]} << 24
-                  : std::uint32_t{b[3]} | std::uint32_t{b[2]} << 8 | std::uint32_t{b[1]} << 16 | std::uint32_t{b[0]} << 24;
+    return little ? std::uint32_t{b[0]} | std::uint32_t{b[1]} << 8 | std::uint32_t{b[2]} << 16 |
+                        std::uint32_t{b[3]} << 24
+                  : std::uint32_t{b[3]} | std::uint32_t{b[2]} << 8 | std::uint32_t{b[1]} << 16 |
+                        std::uint32_t{b[0]} << 24;
   }
   // The position for messages ("byte 136", "byte 40 of the element compressed at byte 128").
   static std::string Where(std::uint64_t pos, const std::string& inside) {
@@ -163,55 +176,64 @@ struct Mat5Walk {
   }
 
   // The sub-elements of a matrix in [begin, end).
-  void Matrix(const ReadAt& read, std::uint64_t begin, std::uint64_t end, int depth, const std::string& inside) const {
+  void Matrix(const ReadAt& read, std::uint64_t begin, std::uint64_t end, int depth,
+              const std::string& inside) const {
     if (depth > 32)
-      throw InputError(fmt::format("{}: matrices nested more than 32 deep at {}: corrupt", path, Where(begin, inside)));
+      throw InputError(fmt::format("{}: matrices nested more than 32 deep at {}: corrupt", path,
+                                   Where(begin, inside)));
     unsigned char tag[8];
     std::uint32_t cls = 0, field_len = 0;
     long double elements = 1.0L;
     int k = 0;
     for (std::uint64_t p = begin; p < end; ++k) {
       if (p + 8 > end || !read(p, tag, 8))
-        throw InputError(fmt::format("{}: corrupt: a sub-element's tag at {} runs past its matrix", path,
-                                     Where(p, inside)));
+        throw InputError(fmt::format("{}: corrupt: a sub-element's tag at {} runs past its matrix",
+                                     path, Where(p, inside)));
       const std::uint32_t t = U32(tag);
       std::uint32_t n = U32(tag + 4);
       std::uint64_t data = p + 8, next = 0;
       if ((t >> 16) != 0) {  // small data element: type in the low, byte count in the high half
         n = t >> 16;
         if (n > 4)
-          throw InputError(fmt::format("{}: corrupt: the small data element at {} claims {} bytes (at most 4)", path,
-                                       Where(p, inside), n));
+          throw InputError(
+              fmt::format("{}: corrupt: the small data element at {} claims {} bytes (at most 4)",
+                          path, Where(p, inside), n));
         data = p + 4;
         next = p + 8;
       } else {
         if (p + 8 + n > end)
-          throw InputError(fmt::format("{}: corrupt: the sub-element at {} declares {} bytes, its matrix has {} left",
-                                       path, Where(p, inside), n, end - p - 8));
+          throw InputError(fmt::format(
+              "{}: corrupt: the sub-element at {} declares {} bytes, its matrix has {} left", path,
+              Where(p, inside), n, end - p - 8));
         next = p + 8 + (std::uint64_t{n} + 7) / 8 * 8;
       }
       unsigned char b[4] = {};
       if (k == 0 && n >= 4 && read(data, b, 4)) cls = U32(b) & 0xFF;  // array flags: the class
-      if (k == 1 && (t & 0xFFFF) == kMiInt32) {                      // dimensions
+      if (k == 1 && (t & 0xFFFF) == kMiInt32) {                       // dimensions
         for (std::uint32_t i = 0; i + 4 <= n && i < 4 * 64; i += 4) {
           if (!read(data + i, b, 4)) break;
           const auto d = static_cast<std::int32_t>(U32(b));
           if (d < 0)
-            throw InputError(fmt::format("{}: corrupt: a negative dimension ({}) at {}", path, d, Where(data + i, inside)));
+            throw InputError(fmt::format("{}: corrupt: a negative dimension ({}) at {}", path, d,
+                                         Where(data + i, inside)));
           elements *= d;
         }
       }
-      if (k == 3 && cls == kStructClass && n >= 4 && read(data, b, 4)) field_len = U32(b);  // field name length
-      if (k == 4 && cls == kStructClass && field_len > 0) elements *= n / field_len;         // x number of fields
-      if ((t & 0xFFFF) == kMiMatrix && (t >> 16) == 0) Matrix(read, p + 8, p + 8 + n, depth + 1, inside);
+      if (k == 3 && cls == kStructClass && n >= 4 && read(data, b, 4))
+        field_len = U32(b);  // field name length
+      if (k == 4 && cls == kStructClass && field_len > 0)
+        elements *= n / field_len;  // x number of fields
+      if ((t & 0xFFFF) == kMiMatrix && (t >> 16) == 0)
+        Matrix(read, p + 8, p + 8 + n, depth + 1, inside);
       p = next;
     }
     // Every element of a cell, struct or object is a matrix of its own (8 bytes at least).
     if ((cls == kCellClass || cls == kStructClass || cls == kObjectClass) &&
         elements > static_cast<long double>(end - begin) / 8.0L)
-      throw InputError(fmt::format("{}: corrupt: the cell or struct at {} claims {:.0f} elements, more than its {} "
-                                   "bytes can hold", path, Where(begin, inside), static_cast<double>(elements),
-                                   end - begin));
+      throw InputError(fmt::format(
+          "{}: corrupt: the cell or struct at {} claims {:.0f} elements, more than its {} "
+          "bytes can hold",
+          path, Where(begin, inside), static_cast<double>(elements), end - begin));
   }
 };
 
@@ -229,14 +251,17 @@ void CheckMat5Elements(const std::string& path) {
   const Mat5Walk walk{path, little};
   const ReadAt file = [&](std::uint64_t pos, unsigned char* out, std::size_t n) {
     in.clear();
-    return static_cast<bool>(in.seekg(static_cast<std::streamoff>(pos)) && in.read(reinterpret_cast<char*>(out), static_cast<std::streamsize>(n)));
+    return static_cast<bool>(
+        in.seekg(static_cast<std::streamoff>(pos)) &&
+        in.read(reinterpret_cast<char*>(out), static_cast<std::streamsize>(n)));
   };
   std::uint64_t pos = 128;
   unsigned char tag[8];
   while (pos < size) {
     if (pos + 8 > size || !file(pos, tag, 8))
-      throw InputError(fmt::format("{}: truncated: a data element's tag at byte {} is cut off (file size {})",
-                                   path, pos, size));
+      throw InputError(
+          fmt::format("{}: truncated: a data element's tag at byte {} is cut off (file size {})",
+                      path, pos, size));
     const std::uint32_t type = walk.U32(tag), bytes = walk.U32(tag + 4);
     std::uint64_t total = 8;
     if ((type >> 16) == 0) {  // not the 4-byte "small data element" form
@@ -245,15 +270,17 @@ void CheckMat5Elements(const std::string& path) {
     }
     if ((type >> 16) == 0 && pos + 8 + bytes > size)  // the last element may lack its padding
       throw InputError(fmt::format(
-          "{}: truncated: the data element at byte {} declares {} bytes, the file ends after {}", path,
-          pos, bytes, size - pos - 8));
+          "{}: truncated: the data element at byte {} declares {} bytes, the file ends after {}",
+          path, pos, bytes, size - pos - 8));
     if (type == kMiMatrix) walk.Matrix(file, pos + 8, pos + 8 + bytes, 0, "");
     if (type == kMiCompressed) {
       // Inflate (deflate expands at most 1032:1) and walk the elements inside.
       std::vector<unsigned char> packed(bytes);
       if (bytes > 0 && !file(pos + 8, packed.data(), bytes))
-        throw InputError(fmt::format("{}: cannot read the compressed element at byte {}", path, pos));
-      const std::uint64_t limit = std::min<std::uint64_t>(std::uint64_t{bytes} * 1032 + 64, std::uint64_t{1} << 30);
+        throw InputError(
+            fmt::format("{}: cannot read the compressed element at byte {}", path, pos));
+      const std::uint64_t limit =
+          std::min<std::uint64_t>(std::uint64_t{bytes} * 1032 + 64, std::uint64_t{1} << 30);
       std::vector<unsigned char> plain;
       z_stream z{};
       if (inflateInit(&z) != Z_OK) throw InputError(fmt::format("{}: zlib cannot start", path));
@@ -266,7 +293,8 @@ void CheckMat5Elements(const std::string& path) {
         z.avail_out = sizeof chunk;
         rc = inflate(&z, Z_NO_FLUSH);
         plain.insert(plain.end(), chunk, chunk + (sizeof chunk - z.avail_out));
-        if (rc == Z_BUF_ERROR && z.avail_in == 0) break;  // input ended before the stream: matio says so
+        if (rc == Z_BUF_ERROR && z.avail_in == 0)
+          break;  // input ended before the stream: matio says so
       }
       inflateEnd(&z);
       const std::string inside = fmt::format("the element compressed at byte {}", pos);
@@ -280,8 +308,9 @@ void CheckMat5Elements(const std::string& path) {
         const std::uint32_t t = walk.U32(tag), n = walk.U32(tag + 4);
         if ((t >> 16) != 0) break;
         if (q + 8 + n > plain.size())
-          throw InputError(fmt::format("{}: corrupt: the element at byte {} of {} declares {} bytes, {} are there",
-                                       path, q, inside, n, plain.size() - q - 8));
+          throw InputError(fmt::format(
+              "{}: corrupt: the element at byte {} of {} declares {} bytes, {} are there", path, q,
+              inside, n, plain.size() - q - 8));
         if (t == kMiMatrix) walk.Matrix(mem, q + 8, q + 8 + n, 0, inside);
         q += 8 + (std::uint64_t{n} + 7) / 8 * 8;
       }
@@ -303,13 +332,17 @@ void CheckMat4Matrices(const std::string& path) {
   unsigned char h[20];
   while (pos < size) {
     if (pos + 20 > size && pos == 0) return;  // too short for MAT 4: matio says it is no .mat file
-    if (pos + 20 > size || !in.seekg(static_cast<std::streamoff>(pos)) || !in.read(reinterpret_cast<char*>(h), 20))
-      throw InputError(fmt::format("{}: truncated: a matrix header at byte {} is cut off (file size {})", path, pos, size));
+    if (pos + 20 > size || !in.seekg(static_cast<std::streamoff>(pos)) ||
+        !in.read(reinterpret_cast<char*>(h), 20))
+      throw InputError(fmt::format(
+          "{}: truncated: a matrix header at byte {} is cut off (file size {})", path, pos, size));
     auto le = [&](int k) {
-      return std::uint32_t{h[k]} | std::uint32_t{h[k + 1]} << 8 | std::uint32_t{h[k + 2]} << 16 | std::uint32_t{h[k + 3]} << 24;
+      return std::uint32_t{h[k]} | std::uint32_t{h[k + 1]} << 8 | std::uint32_t{h[k + 2]} << 16 |
+             std::uint32_t{h[k + 3]} << 24;
     };
     auto be = [&](int k) {
-      return std::uint32_t{h[k + 3]} | std::uint32_t{h[k + 2]} << 8 | std::uint32_t{h[k + 1]} << 16 | std::uint32_t{h[k]} << 24;
+      return std::uint32_t{h[k + 3]} | std::uint32_t{h[k + 2]} << 8 |
+             std::uint32_t{h[k + 1]} << 16 | std::uint32_t{h[k]} << 24;
     };
     const bool little = le(0) < 5000;
     auto u32 = [&](int k) { return little ? le(k) : be(k); };
@@ -319,14 +352,16 @@ void CheckMat4Matrices(const std::string& path) {
     // MOPT: M machine 0-4, O 0, P precision 0-5, T 0-2 (full, text, sparse).
     const bool valid = type < 5000 && (type / 100) % 10 == 0 && precision <= 5 && type % 10 <= 2;
     if (!valid && pos == 0) return;  // not a MAT 4 file: matio judges
-    if (!valid) throw InputError(fmt::format("{}: matrix at byte {}: unknown type {}", path, pos, type));
+    if (!valid)
+      throw InputError(fmt::format("{}: matrix at byte {}: unknown type {}", path, pos, type));
     const std::uint64_t elements = std::uint64_t{u32(4)} * u32(8) * (u32(12) != 0 ? 2 : 1);
     const std::uint64_t total = 20 + std::uint64_t{u32(16)} + elements * kElementBytes[precision];
     if (pos + total > size)
-      throw InputError(fmt::format(
-          "{}: the matrix at byte {} claims {}x{} elements and a {}-byte name, more than the {} bytes left: "
-          "corrupt or truncated",
-          path, pos, u32(4), u32(8), u32(16), size - pos));
+      throw InputError(
+          fmt::format("{}: the matrix at byte {} claims {}x{} elements and a {}-byte name, more "
+                      "than the {} bytes left: "
+                      "corrupt or truncated",
+                      path, pos, u32(4), u32(8), u32(16), size - pos));
     pos += total;
   }
 }
@@ -341,7 +376,8 @@ void CheckMatLayout(const std::string& path) {
   const auto got = in.gcount();
   // As matio decides: a MAT header's version says 5 (checked here) or 7.3 (HDF5 after
   // the header, left to its library), whatever else the bytes hold.
-  if (got >= 128 && ((head[126] == 'I' && head[127] == 'M') || (head[126] == 'M' && head[127] == 'I'))) {
+  if (got >= 128 &&
+      ((head[126] == 'I' && head[127] == 'M') || (head[126] == 'M' && head[127] == 'I'))) {
     CheckMat5Elements(path);
     return;
   }
@@ -370,9 +406,11 @@ std::vector<double> ReadMatColumn(mat_t* mat, const std::string& path, const std
     try {
       column = std::stoi(spec.substr(colon + 1));
     } catch (const std::exception&) {
-      throw InputError(fmt::format("{}: '{}': column after ':' must be a positive integer", path, spec));
+      throw InputError(
+          fmt::format("{}: '{}': column after ':' must be a positive integer", path, spec));
     }
-    if (column < 1) throw InputError(fmt::format("{}: '{}': column after ':' must be >= 1", path, spec));
+    if (column < 1)
+      throw InputError(fmt::format("{}: '{}': column after ':' must be >= 1", path, spec));
   }
   // The header first: its dimensions are checked against the file's size before
   // anything is allocated (a corrupt header may claim 10^9 rows).
@@ -393,7 +431,8 @@ std::vector<double> ReadMatColumn(mat_t* mat, const std::string& path, const std
     for (int d = 0; d < info->rank; ++d) {
       const std::size_t dim = info->dims[d];
       if (dim != 0 && elements > std::numeric_limits<std::size_t>::max() / dim)
-        throw InputError(fmt::format("{}: variable '{}': its dimensions overflow (corrupt header)", path, name));
+        throw InputError(
+            fmt::format("{}: variable '{}': its dimensions overflow (corrupt header)", path, name));
       elements *= dim;
     }
     const std::size_t element_bytes = std::max<std::size_t>(1, Mat_SizeOfClass(info->class_type));
@@ -410,22 +449,26 @@ std::vector<double> ReadMatColumn(mat_t* mat, const std::string& path, const std
   }
   matvar_t* var = Mat_VarRead(mat, name.c_str());
   if (!var)
-    throw InputError(fmt::format("{}: variable '{}' is listed but its data cannot be read: the file is "
-                                 "truncated or corrupt",
-                                 path, name));
+    throw InputError(
+        fmt::format("{}: variable '{}' is listed but its data cannot be read: the file is "
+                    "truncated or corrupt",
+                    path, name));
   std::unique_ptr<matvar_t, void (*)(matvar_t*)> guard(var, Mat_VarFree);
-  if (var->rank != 2 || var->isComplex || var->class_type == MAT_C_CELL || var->class_type == MAT_C_STRUCT ||
-      var->class_type == MAT_C_CHAR || var->class_type == MAT_C_SPARSE)
+  if (var->rank != 2 || var->isComplex || var->class_type == MAT_C_CELL ||
+      var->class_type == MAT_C_STRUCT || var->class_type == MAT_C_CHAR ||
+      var->class_type == MAT_C_SPARSE)
     throw InputError(fmt::format("{}: variable '{}' is not a real numeric 2-D array", path, name));
   const std::size_t rows = var->dims[0], cols = var->dims[1];
   std::size_t n, stride = 1, offset = 0;
   if (column == 0) {
     if (rows != 1 && cols != 1)
-      throw InputError(fmt::format("{}: variable '{}' is a {}x{} matrix: name a column as '{}:J'", path, name, rows, cols, name));
+      throw InputError(fmt::format("{}: variable '{}' is a {}x{} matrix: name a column as '{}:J'",
+                                   path, name, rows, cols, name));
     n = rows * cols;
   } else {
     if (static_cast<std::size_t>(column) > cols)
-      throw InputError(fmt::format("{}: variable '{}' has {} columns, asked for column {}", path, name, cols, column));
+      throw InputError(fmt::format("{}: variable '{}' has {} columns, asked for column {}", path,
+                                   name, cols, column));
     n = rows;
     offset = static_cast<std::size_t>(column - 1) * rows;  // column-major
   }
@@ -434,21 +477,44 @@ std::vector<double> ReadMatColumn(mat_t* mat, const std::string& path, const std
     for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<double>(data[offset + i * stride]);
   };
   switch (var->class_type) {
-    case MAT_C_DOUBLE: copy(static_cast<const double*>(var->data)); break;
-    case MAT_C_SINGLE: copy(static_cast<const float*>(var->data)); break;
-    case MAT_C_INT8: copy(static_cast<const std::int8_t*>(var->data)); break;
-    case MAT_C_UINT8: copy(static_cast<const std::uint8_t*>(var->data)); break;
-    case MAT_C_INT16: copy(static_cast<const std::int16_t*>(var->data)); break;
-    case MAT_C_UINT16: copy(static_cast<const std::uint16_t*>(var->data)); break;
-    case MAT_C_INT32: copy(static_cast<const std::int32_t*>(var->data)); break;
-    case MAT_C_UINT32: copy(static_cast<const std::uint32_t*>(var->data)); break;
-    case MAT_C_INT64: copy(static_cast<const std::int64_t*>(var->data)); break;
-    case MAT_C_UINT64: copy(static_cast<const std::uint64_t*>(var->data)); break;
-    default: throw InputError(fmt::format("{}: variable '{}' has an unsupported numeric class", path, name));
+    case MAT_C_DOUBLE:
+      copy(static_cast<const double*>(var->data));
+      break;
+    case MAT_C_SINGLE:
+      copy(static_cast<const float*>(var->data));
+      break;
+    case MAT_C_INT8:
+      copy(static_cast<const std::int8_t*>(var->data));
+      break;
+    case MAT_C_UINT8:
+      copy(static_cast<const std::uint8_t*>(var->data));
+      break;
+    case MAT_C_INT16:
+      copy(static_cast<const std::int16_t*>(var->data));
+      break;
+    case MAT_C_UINT16:
+      copy(static_cast<const std::uint16_t*>(var->data));
+      break;
+    case MAT_C_INT32:
+      copy(static_cast<const std::int32_t*>(var->data));
+      break;
+    case MAT_C_UINT32:
+      copy(static_cast<const std::uint32_t*>(var->data));
+      break;
+    case MAT_C_INT64:
+      copy(static_cast<const std::int64_t*>(var->data));
+      break;
+    case MAT_C_UINT64:
+      copy(static_cast<const std::uint64_t*>(var->data));
+      break;
+    default:
+      throw InputError(
+          fmt::format("{}: variable '{}' has an unsupported numeric class", path, name));
   }
   for (std::size_t i = 0; i < n; ++i)
     if (!std::isfinite(out[i]))
-      throw InputError(fmt::format("{}: variable '{}': element {} is not finite", path, spec, i + 1));
+      throw InputError(
+          fmt::format("{}: variable '{}': element {} is not finite", path, spec, i + 1));
   return out;
 }
 
@@ -463,7 +529,8 @@ Experiment ExperimentFromMat(const std::string& path, const std::vector<std::str
   const std::size_t n = cols_y.empty() ? 0 : cols_y[0].size();
   auto check = [&](const std::vector<double>& c, const std::string& name) {
     if (c.size() != n)
-      throw InputError(fmt::format("{}: variable '{}' has {} samples where '{}' has {}", path, name, c.size(), outputs[0], n));
+      throw InputError(fmt::format("{}: variable '{}' has {} samples where '{}' has {}", path, name,
+                                   c.size(), outputs[0], n));
   };
   Experiment e;
   e.name = path;
@@ -471,11 +538,13 @@ Experiment ExperimentFromMat(const std::string& path, const std::vector<std::str
   e.y.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(outputs.size()));
   for (std::size_t j = 0; j < inputs.size(); ++j) {
     check(cols_u[j], inputs[j]);
-    e.u.col(static_cast<Eigen::Index>(j)) = Eigen::Map<const Eigen::VectorXd>(cols_u[j].data(), static_cast<Eigen::Index>(n));
+    e.u.col(static_cast<Eigen::Index>(j)) =
+        Eigen::Map<const Eigen::VectorXd>(cols_u[j].data(), static_cast<Eigen::Index>(n));
   }
   for (std::size_t j = 0; j < outputs.size(); ++j) {
     check(cols_y[j], outputs[j]);
-    e.y.col(static_cast<Eigen::Index>(j)) = Eigen::Map<const Eigen::VectorXd>(cols_y[j].data(), static_cast<Eigen::Index>(n));
+    e.y.col(static_cast<Eigen::Index>(j)) =
+        Eigen::Map<const Eigen::VectorXd>(cols_y[j].data(), static_cast<Eigen::Index>(n));
   }
   return e;
 }

@@ -3,10 +3,9 @@
 // unit-carrying channels, one sample time, and experiments kept apart so that
 // no regressor ever reaches across an experiment boundary.
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace ugv {
 
@@ -20,7 +19,7 @@ struct Experiment {
   Eigen::MatrixXd u;  ///< N x nu inputs, one row per sample
   Eigen::MatrixXd y;  ///< N x ny outputs
   double start_time_s = 0.0;
-  std::string kind;   ///< free text, e.g. "constant-pwm", "joystick"
+  std::string kind;  ///< free text, e.g. "constant-pwm", "joystick"
   Eigen::Index samples() const { return u.rows(); }
 };
 

@@ -1,5 +1,7 @@
 #include "ugv/sysid/data/firmware_logs.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -8,10 +10,8 @@
 #include <optional>
 #include <sstream>
 
-#include <fmt/format.h>
-
-#include "ugv/core/error.h"
 #include "ugv/core/csv.h"
+#include "ugv/core/error.h"
 
 namespace ugv {
 namespace {
@@ -61,7 +61,8 @@ std::vector<std::string> SplitFields(const std::string& line) {
   std::size_t start = 0;
   for (;;) {
     const std::size_t comma = line.find(',', start);
-    out.push_back(line.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+    out.push_back(
+        line.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
     if (comma == std::string::npos) return out;
     start = comma + 1;
   }
@@ -78,8 +79,8 @@ std::optional<double> Number(const std::string& text) {
 // One log file: the header's column indices for `wanted`, then each complete line's fields.
 // A last line without its newline (the firmware was killed mid-write) is skipped and noted.
 template <class OnRecord>
-void ReadLog(const std::string& path, const std::vector<std::string>& wanted, std::vector<std::string>* notes,
-             OnRecord&& on_record) {
+void ReadLog(const std::string& path, const std::vector<std::string>& wanted,
+             std::vector<std::string>* notes, OnRecord&& on_record) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(fmt::format("{}: cannot read the file", path));
   std::stringstream ss;
@@ -97,8 +98,8 @@ void ReadLog(const std::string& path, const std::vector<std::string>& wanted, st
     const std::size_t nl = text.find('\n', pos);
     ++line_no;
     if (nl == std::string::npos) {
-      notes->push_back(fmt::format("{}:{}: last line cut short (the firmware stopped mid-write), skipped", path,
-                                   line_no));
+      notes->push_back(fmt::format(
+          "{}:{}: last line cut short (the firmware stopped mid-write), skipped", path, line_no));
       return;
     }
     std::string line = text.substr(pos, nl - pos);
@@ -110,15 +111,16 @@ void ReadLog(const std::string& path, const std::vector<std::string>& wanted, st
       for (const std::string& w : wanted) {
         const auto it = std::find(fields.begin(), fields.end(), w);
         if (it == fields.end())
-          throw InputError(fmt::format("{}:1: no column '{}' (not a firmware log of this kind?)", path, w));
+          throw InputError(
+              fmt::format("{}:1: no column '{}' (not a firmware log of this kind?)", path, w));
         columns.push_back(static_cast<int>(it - fields.begin()));
       }
       continue;
     }
     if (line.empty()) continue;
     if (fields.size() != header_fields)
-      throw InputError(fmt::format("{}:{}: {} fields where the header has {}", path, line_no, fields.size(),
-                                   header_fields));
+      throw InputError(fmt::format("{}:{}: {} fields where the header has {}", path, line_no,
+                                   fields.size(), header_fields));
     std::vector<std::string> picked;
     for (const int c : columns) picked.push_back(fields[static_cast<std::size_t>(c)]);
     on_record(picked, line_no);
@@ -128,7 +130,9 @@ void ReadLog(const std::string& path, const std::vector<std::string>& wanted, st
 double Field(const std::vector<std::string>& f, std::size_t i, const std::string& path, int line,
              const std::string& column) {
   const auto v = Number(f[i]);
-  if (!v) throw InputError(fmt::format("{}:{}: column '{}': '{}' is not a finite number", path, line, column, f[i]));
+  if (!v)
+    throw InputError(
+        fmt::format("{}:{}: column '{}': '{}' is not a finite number", path, line, column, f[i]));
   return *v;
 }
 
@@ -163,28 +167,31 @@ void CheckOptions(const FirmwareLogImportOptions& o) {
 // The join, resampling, split and roles shared by every source (the records in the
 // order they were logged). Adds the experiments and notes to `out`.
 void BuildExperiments(std::vector<SensorRecord> sensors, std::vector<ActuationRecord> actuation,
-                      const FirmwareLogImportOptions& o, const std::string& source, const std::string& kind_prefix,
-                      FirmwareLogImport& out);
+                      const FirmwareLogImportOptions& o, const std::string& source,
+                      const std::string& kind_prefix, FirmwareLogImport& out);
 
 }  // namespace
 
 FirmwareLogImport ImportFirmwareLogs(const std::string& dir, const FirmwareLogImportOptions& o) {
   CheckOptions(o);
   std::error_code ec;
-  if (!fs::is_directory(dir, ec)) throw InputError(fmt::format("{}: not a directory (the firmware's storage)", dir));
+  if (!fs::is_directory(dir, ec))
+    throw InputError(fmt::format("{}: not a directory (the firmware's storage)", dir));
 
   FirmwareLogImport out;
   const auto sensor_files = LogFiles(dir, "sensors_");
   const auto actuation_files = LogFiles(dir, "actuation_");
   if (sensor_files.empty() || actuation_files.empty())
-    throw InputError(fmt::format("{}: no firmware logs (sensors_NNNN.csv and actuation_NNNN.csv)", dir));
+    throw InputError(
+        fmt::format("{}: no firmware logs (sensors_NNNN.csv and actuation_NNNN.csv)", dir));
 
   std::vector<SensorRecord> sensors;
   for (const std::string& path : sensor_files) {
     out.files.push_back(fs::path(path).filename().string());
     ReadLog(path, {"time_s", "omega_left_rad_s", "omega_right_rad_s"}, &out.notes,
             [&](const std::vector<std::string>& f, int line) {
-              sensors.push_back({Field(f, 0, path, line, "time_s"), Field(f, 1, path, line, "omega_left_rad_s"),
+              sensors.push_back({Field(f, 0, path, line, "time_s"),
+                                 Field(f, 1, path, line, "omega_left_rad_s"),
                                  Field(f, 2, path, line, "omega_right_rad_s")});
             });
   }
@@ -199,7 +206,8 @@ FirmwareLogImport ImportFirmwareLogs(const std::string& dir, const FirmwareLogIm
               a.right_us = Field(f, 2, path, line, "pwm_right_us");
               const double armed = Field(f, 4, path, line, "armed");
               if (armed != 0.0 && armed != 1.0)
-                throw InputError(fmt::format("{}:{}: column 'armed': '{}' is not 0 or 1", path, line, f[4]));
+                throw InputError(
+                    fmt::format("{}:{}: column 'armed': '{}' is not 0 or 1", path, line, f[4]));
               a.mode = DrivenMode(f[3], armed == 1.0);
               actuation.push_back(std::move(a));
             });
@@ -210,15 +218,18 @@ FirmwareLogImport ImportFirmwareLogs(const std::string& dir, const FirmwareLogIm
 
 FirmwareLogImport ExperimentsFromRecords(const std::vector<WheelSpeedLogRecord>& wheels,
                                          const std::vector<CommandLogRecord>& commands,
-                                         const FirmwareLogImportOptions& o, const std::string& source,
+                                         const FirmwareLogImportOptions& o,
+                                         const std::string& source,
                                          const std::string& kind_prefix) {
   CheckOptions(o);
   std::vector<SensorRecord> sensors;
   sensors.reserve(wheels.size());
-  for (const WheelSpeedLogRecord& w : wheels) sensors.push_back({w.t_s, w.left_rad_s, w.right_rad_s});
+  for (const WheelSpeedLogRecord& w : wheels)
+    sensors.push_back({w.t_s, w.left_rad_s, w.right_rad_s});
   std::vector<ActuationRecord> actuation;
   actuation.reserve(commands.size());
-  for (const CommandLogRecord& c : commands) actuation.push_back({c.t_s, c.left_us, c.right_us, c.mode});
+  for (const CommandLogRecord& c : commands)
+    actuation.push_back({c.t_s, c.left_us, c.right_us, c.mode});
   FirmwareLogImport out;
   BuildExperiments(std::move(sensors), std::move(actuation), o, source, kind_prefix, out);
   return out;
@@ -237,7 +248,8 @@ void SetSensorPeriods(std::vector<SensorRecord>& sensors, double ts) {
       steps.push_back(sensors[k].t_s - sensors[k - 1].t_s);
   double log_period_s = ts;
   if (!steps.empty()) {
-    std::nth_element(steps.begin(), steps.begin() + static_cast<long>(steps.size() / 2), steps.end());
+    std::nth_element(steps.begin(), steps.begin() + static_cast<long>(steps.size() / 2),
+                     steps.end());
     log_period_s = steps[steps.size() / 2];
   }
   for (std::size_t k = 0; k < sensors.size(); ++k) {
@@ -283,8 +295,9 @@ void StretchSplitter::Close(FirmwareExperiment& e, const std::string& mode, doub
     e.kind = kind_prefix_ + mode;
     out_.experiments.push_back(std::move(e));
   } else if (!e.time_s.empty()) {
-    out_.notes.push_back(fmt::format("{} stretch at firmware time {:.3f} s: {:.1f} s < the minimum {:.1f} s, left out",
-                                     mode, at_s, duration, o_.min_duration_s));
+    out_.notes.push_back(fmt::format(
+        "{} stretch at firmware time {:.3f} s: {:.1f} s < the minimum {:.1f} s, left out", mode,
+        at_s, duration, o_.min_duration_s));
   }
   e = FirmwareExperiment{};
 }
@@ -327,11 +340,14 @@ void StretchSplitter::Emit(std::size_t a_first, std::size_t a_last) {
     const double t = first.t_s + static_cast<double>(k) * ts;
     if (t > t_end + eps) break;
     while (a + 1 <= a_last && actuation_[a + 1].t_s <= t + eps) ++a;
-    while (s < sensors_.size() && sensors_[s].session == first.session && sensors_[s].t_s <= t - ts + eps) ++s;
+    while (s < sensors_.size() && sensors_[s].session == first.session &&
+           sensors_[s].t_s <= t - ts + eps)
+      ++s;
     double left = 0.0, right = 0.0;
     if (MeanSpeeds(s, first.session, t, &left, &right) < 0.5 * ts) {
       // A gap in the sensor log: the stretch ends here, a new one starts after it.
-      if (!e.time_s.empty()) out_.notes.push_back(fmt::format("gap in the sensor log at firmware time {:.3f} s", t));
+      if (!e.time_s.empty())
+        out_.notes.push_back(fmt::format("gap in the sensor log at firmware time {:.3f} s", t));
       Close(e, mode, t);
       continue;
     }
@@ -349,8 +365,10 @@ void StretchSplitter::Emit(std::size_t a_first, std::size_t a_last) {
 // Roles: the rule, then the overrides by name.
 void AssignRoles(const FirmwareLogImportOptions& o, FirmwareLogImport& out) {
   for (std::size_t k = 0; k < out.experiments.size(); ++k) {
-    const bool validation = o.validation_every > 0 && (k + 1) % static_cast<std::size_t>(o.validation_every) == 0;
-    out.experiments[k].role = validation ? ExperimentRole::kValidation : ExperimentRole::kEstimation;
+    const bool validation =
+        o.validation_every > 0 && (k + 1) % static_cast<std::size_t>(o.validation_every) == 0;
+    out.experiments[k].role =
+        validation ? ExperimentRole::kValidation : ExperimentRole::kEstimation;
   }
   for (const auto& entry : o.roles) {
     const std::string& name = entry.first;
@@ -360,15 +378,16 @@ void AssignRoles(const FirmwareLogImportOptions& o, FirmwareLogImport& out) {
     if (it == out.experiments.end()) {
       std::string names;
       for (const auto& e : out.experiments) names += (names.empty() ? "" : ", ") + e.name;
-      throw InputError(fmt::format("role for '{}': no such experiment (the import found: {})", name, names));
+      throw InputError(
+          fmt::format("role for '{}': no such experiment (the import found: {})", name, names));
     }
     it->role = role;
   }
 }
 
 void BuildExperiments(std::vector<SensorRecord> sensors, std::vector<ActuationRecord> actuation,
-                      const FirmwareLogImportOptions& o, const std::string& source, const std::string& kind_prefix,
-                      FirmwareLogImport& out) {
+                      const FirmwareLogImportOptions& o, const std::string& source,
+                      const std::string& kind_prefix, FirmwareLogImport& out) {
   AssignSessions(sensors);
   AssignSessions(actuation);
   SetSensorPeriods(sensors, o.sample_time_s);
@@ -382,19 +401,22 @@ void BuildExperiments(std::vector<SensorRecord> sensors, std::vector<ActuationRe
     }
     std::size_t j = i;
     while (j + 1 < actuation.size() && actuation[j + 1].mode == actuation[i].mode &&
-           actuation[j + 1].session == actuation[i].session && actuation[j + 1].t_s - actuation[j].t_s <= o.max_gap_s)
+           actuation[j + 1].session == actuation[i].session &&
+           actuation[j + 1].t_s - actuation[j].t_s <= o.max_gap_s)
       ++j;
     if (j + 1 < actuation.size() && actuation[j + 1].mode == actuation[i].mode &&
         actuation[j + 1].session == actuation[i].session)
-      out.notes.push_back(fmt::format("gap of {:.3f} s in the actuation log at firmware time {:.3f} s",
-                                      actuation[j + 1].t_s - actuation[j].t_s, actuation[j].t_s));
+      out.notes.push_back(
+          fmt::format("gap of {:.3f} s in the actuation log at firmware time {:.3f} s",
+                      actuation[j + 1].t_s - actuation[j].t_s, actuation[j].t_s));
     splitter.Emit(i, j);
     i = j + 1;
   }
   if (out.experiments.empty())
-    throw InputError(fmt::format("{}: no driven stretch (armed, SYS_RUN_AUTO or SYS_RUN_MANUAL) of at least {:.1f} s "
-                                 "in the logs",
-                                 source, o.min_duration_s));
+    throw InputError(fmt::format(
+        "{}: no driven stretch (armed, SYS_RUN_AUTO or SYS_RUN_MANUAL) of at least {:.1f} s "
+        "in the logs",
+        source, o.min_duration_s));
   AssignRoles(o, out);
 }
 
@@ -409,15 +431,17 @@ std::string YamlQuoted(const std::string& s) {
   return out + "\"";
 }
 
-void WriteFirmwareDataset(const std::string& dir, const std::vector<FirmwareExperiment>& experiments,
-                          double sample_time_s, const std::string& provenance_yaml, bool overwrite) {
+void WriteFirmwareDataset(const std::string& dir,
+                          const std::vector<FirmwareExperiment>& experiments, double sample_time_s,
+                          const std::string& provenance_yaml, bool overwrite) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) throw InputError(fmt::format("{}: cannot create directory: {}", dir, ec.message()));
   const fs::path manifest_path = fs::path(dir) / "dataset.yaml";
   if (fs::exists(manifest_path) && !overwrite)
-    throw InputError(fmt::format("{}: a dataset already exists there (allow overwriting to replace it)",
-                                 manifest_path.string()));
+    throw InputError(
+        fmt::format("{}: a dataset already exists there (allow overwriting to replace it)",
+                    manifest_path.string()));
   Manifest m;
   m.sample_time_s = sample_time_s;
   m.time_column = "time_s";
@@ -426,8 +450,10 @@ void WriteFirmwareDataset(const std::string& dir, const std::vector<FirmwareExpe
   for (const FirmwareExperiment& e : experiments) {
     const std::string file = e.name + ".csv";
     WriteCsv((fs::path(dir) / file).string(),
-             {"time_s", "pwm_left_us", "pwm_right_us", "omega_left_rad_s", "omega_right_rad_s", "firmware_time_s"},
-             {e.time_s, e.pwm_left_us, e.pwm_right_us, e.omega_left_rad_s, e.omega_right_rad_s, e.firmware_time_s},
+             {"time_s", "pwm_left_us", "pwm_right_us", "omega_left_rad_s", "omega_right_rad_s",
+              "firmware_time_s"},
+             {e.time_s, e.pwm_left_us, e.pwm_right_us, e.omega_left_rad_s, e.omega_right_rad_s,
+              e.firmware_time_s},
              {3, 1, 1, 6, 6, 6});
     m.experiments.push_back({e.name, file, e.role, e.kind});
   }
@@ -436,14 +462,16 @@ void WriteFirmwareDataset(const std::string& dir, const std::vector<FirmwareExpe
 }
 
 void WriteImportedDataset(const std::string& dir, const FirmwareLogImport& import,
-                          const FirmwareLogImportOptions& o, const std::string& source, bool overwrite) {
+                          const FirmwareLogImportOptions& o, const std::string& source,
+                          bool overwrite) {
   std::string files;
   for (const std::string& f : import.files) files += (files.empty() ? "" : ", ") + f;
-  WriteFirmwareDataset(dir, import.experiments, o.sample_time_s,
-                       fmt::format("import:\n  generator: ugv import firmware-logs\n  source: {}\n  files: [{}]\n"
-                                   "  max_gap_s: {}\n  min_duration_s: {}\n  validation_every: {}\n",
-                                   YamlQuoted(source), files, o.max_gap_s, o.min_duration_s, o.validation_every),
-                       overwrite);
+  WriteFirmwareDataset(
+      dir, import.experiments, o.sample_time_s,
+      fmt::format("import:\n  generator: ugv import firmware-logs\n  source: {}\n  files: [{}]\n"
+                  "  max_gap_s: {}\n  min_duration_s: {}\n  validation_every: {}\n",
+                  YamlQuoted(source), files, o.max_gap_s, o.min_duration_s, o.validation_every),
+      overwrite);
 }
 
 }  // namespace ugv

@@ -30,16 +30,16 @@ struct FirmwareLogImportOptions {
   double sample_time_s = 0.1;
   double max_gap_s = 0.25;
   double min_duration_s = 2.0;
-  int validation_every = 4;  ///< 0: every experiment is for estimation
+  int validation_every = 4;                     ///< 0: every experiment is for estimation
   std::map<std::string, ExperimentRole> roles;  ///< by experiment name; overrides the rule
 };
 
 /// An experiment recorded by or through a firmware (imported from its logs, or
 /// recorded from its telemetry by `ugv record --firmware`).
 struct FirmwareExperiment {
-  std::string name;           ///< "auto_01", "manual_02", ... (numbered in time order)
-  std::string mode;           ///< "auto" or "manual"
-  std::string kind;           ///< the manifest's kind: "firmware-auto", "constant-pwm", ...
+  std::string name;  ///< "auto_01", "manual_02", ... (numbered in time order)
+  std::string mode;  ///< "auto" or "manual"
+  std::string kind;  ///< the manifest's kind: "firmware-auto", "constant-pwm", ...
   ExperimentRole role = ExperimentRole::kEstimation;
   std::vector<double> time_s;           ///< from 0 at the experiment's start
   std::vector<double> firmware_time_s;  ///< the firmware's time since boot
@@ -55,7 +55,8 @@ struct FirmwareLogImport {
 /// Reads the logs of a storage directory; throws InputError naming the file and
 /// line of a malformed record, or the directory when it holds no logs or nothing
 /// was driven in them.
-FirmwareLogImport ImportFirmwareLogs(const std::string& storage_dir, const FirmwareLogImportOptions& options = {});
+FirmwareLogImport ImportFirmwareLogs(const std::string& storage_dir,
+                                     const FirmwareLogImportOptions& options = {});
 
 /// One logged wheel-speed sample: each speed is the count difference over the
 /// period since the previous sample (an encoder's mean speed over that period).
@@ -76,20 +77,22 @@ struct CommandLogRecord {
 /// kind_prefix + MODE. Throws InputError naming `source` when nothing was driven.
 FirmwareLogImport ExperimentsFromRecords(const std::vector<WheelSpeedLogRecord>& wheels,
                                          const std::vector<CommandLogRecord>& commands,
-                                         const FirmwareLogImportOptions& options, const std::string& source,
-                                         const std::string& kind_prefix);
+                                         const FirmwareLogImportOptions& options,
+                                         const std::string& source, const std::string& kind_prefix);
 
 /// Writes the experiments as a dataset (one CSV each, columns time_s,
 /// pwm_left_us, pwm_right_us, omega_left_rad_s, omega_right_rad_s,
 /// firmware_time_s, and DIR/dataset.yaml with the import's provenance). Refuses to
 /// replace an existing dataset.yaml unless `overwrite`.
 void WriteImportedDataset(const std::string& dir, const FirmwareLogImport& import,
-                          const FirmwareLogImportOptions& options, const std::string& source, bool overwrite);
+                          const FirmwareLogImportOptions& options, const std::string& source,
+                          bool overwrite);
 
 /// The dataset writer behind WriteImportedDataset: the same CSV columns, the
 /// experiments' kinds, and `provenance_yaml` (top-level YAML blocks) in the manifest.
-void WriteFirmwareDataset(const std::string& dir, const std::vector<FirmwareExperiment>& experiments,
-                          double sample_time_s, const std::string& provenance_yaml, bool overwrite);
+void WriteFirmwareDataset(const std::string& dir,
+                          const std::vector<FirmwareExperiment>& experiments, double sample_time_s,
+                          const std::string& provenance_yaml, bool overwrite);
 
 /// A YAML double-quoted scalar of `s` (for provenance blocks).
 std::string YamlQuoted(const std::string& s);

@@ -24,8 +24,9 @@ std::vector<Channel> ReadChannels(const YamlMap& root, const std::string& key) {
     c.RejectUnknownKeys();
     for (std::size_t k = 0; k + 1 < out.size(); ++k)
       if (out[k].name == out.back().name)
-        throw InputError(fmt::format("{} (line {}): {}[{}]: duplicate channel name '{}'", root.where(),
-                                     list[i].Mark().line + 1, key, i, out.back().name));
+        throw InputError(fmt::format("{} (line {}): {}[{}]: duplicate channel name '{}'",
+                                     root.where(), list[i].Mark().line + 1, key, i,
+                                     out.back().name));
   }
   return out;
 }
@@ -96,8 +97,8 @@ Manifest LoadManifest(const std::string& path) {
       used = 0;
     }
     if (text.empty() || used != text.size() || text[0] == '-')
-      throw InputError(fmt::format("{} (line {}): 'seed': expected a whole number >= 0, got '{}'", path,
-                                   seed.Mark().line + 1, text));
+      throw InputError(fmt::format("{} (line {}): 'seed': expected a whole number >= 0, got '{}'",
+                                   path, seed.Mark().line + 1, text));
   }
   YAML::Node list = root.Raw("experiments");
   if (!list.IsSequence() || list.size() == 0)
@@ -122,9 +123,10 @@ Manifest LoadManifest(const std::string& path) {
     e.RejectUnknownKeys();
     for (std::size_t k = 0; k < m.experiments.size(); ++k)
       if (m.experiments[k].name == entry.name)
-        throw InputError(fmt::format("{}:{}: experiments[{}]: duplicate experiment name '{}' (also "
-                                     "experiments[{}])",
-                                     path, list[i].Mark().line + 1, i, entry.name, k));
+        throw InputError(
+            fmt::format("{}:{}: experiments[{}]: duplicate experiment name '{}' (also "
+                        "experiments[{}])",
+                        path, list[i].Mark().line + 1, i, entry.name, k));
     if (!std::filesystem::exists(dir / entry.file))
       throw InputError(fmt::format("{}: experiments[{}]: file '{}' not found", path, i,
                                    (dir / entry.file).string()));

@@ -34,28 +34,68 @@ class CascadedTanks final : public GreyboxEquations<CascadedTanks> {
     p[kK2] = {"k2", "V^0.5/s", 0.1, 0.0, 10.0, false, "inflow of the lower tank from the upper"};
     p[kK3] = {"k3", "V^0.5/s", 0.1, 0.0, 10.0, false, "lower tank outflow coefficient"};
     p[kK4] = {"k4", "1/s", 0.05, 0.0, 10.0, false, "pump gain (level per second per volt)"};
-    p[kK5] = {"k5", "-", 0.5, 0.0, 10.0, false,
+    p[kK5] = {"k5",
+              "-",
+              0.5,
+              0.0,
+              10.0,
+              false,
               "overflow of the upper tank into the lower: the fraction that reaches it times the "
               "ratio of the tank sections (level rate of the lower per level rate of the upper)"};
-    p[kH1] = {"h1", "V", 10.0, 0.1, 100.0, true,
+    p[kH1] = {"h1",
+              "V",
+              10.0,
+              0.1,
+              100.0,
+              true,
               "upper tank overflow level: fixes the scale of the upper level, which the lower "
               "tank's sensor cannot observe"};
     p[kH2] = {"h2", "V", 10.0, 0.1, 100.0, false, "lower tank overflow level (sensor range)"};
-    p[kOffset] = {"sensor_offset", "V", 0.0, -10.0, 10.0, false,
+    p[kOffset] = {"sensor_offset",
+                  "V",
+                  0.0,
+                  -10.0,
+                  10.0,
+                  false,
                   "reading of the lower tank's sensor when the tank is empty"};
-    p[kSmoothing] = {"overflow_smoothing", "V", 0.05, 1e-4, 10.0, true,
+    p[kSmoothing] = {"overflow_smoothing",
+                     "V",
+                     0.05,
+                     1e-4,
+                     10.0,
+                     true,
                      "e, width of the smoothed overflow switch (numerical)"};
-    p[kSensorQuadratic] = {"sensor_quadratic", "1/V", 0.0, -1.0, 1.0, false,
+    p[kSensorQuadratic] = {"sensor_quadratic",
+                           "1/V",
+                           0.0,
+                           -1.0,
+                           1.0,
+                           false,
                            "b2 of the sensor's calibration y = offset + x2 + b2 x2^2 + b3 x2^3 "
                            "(the benchmark's sensors are not calibrated); 0: linear sensor"};
-    p[kSensorCubic] = {"sensor_cubic", "1/V^2", 0.0, -1.0, 1.0, false,
-                       "b3 of the sensor's calibration (above)"};
-    p[kPumpThreshold] = {"pump_threshold", "V", 0.0, 0.0, 10.0, true,
+    p[kSensorCubic] = {
+        "sensor_cubic", "1/V^2", 0.0, -1.0, 1.0, false, "b3 of the sensor's calibration (above)"};
+    p[kPumpThreshold] = {"pump_threshold",
+                         "V",
+                         0.0,
+                         0.0,
+                         10.0,
+                         true,
                          "u0: the pump delivers k4 max(u - u0, 0); "
                          "0: flow proportional to the voltage"};
-    p[kExponentUpper] = {"outflow_exponent_upper", "-", 0.5, 0.1, 2.0, true,
+    p[kExponentUpper] = {"outflow_exponent_upper",
+                         "-",
+                         0.5,
+                         0.1,
+                         2.0,
+                         true,
                          "a1 of the upper tank's outflow k1 x1^a1 (Torricelli: 1/2)"};
-    p[kExponentLower] = {"outflow_exponent_lower", "-", 0.5, 0.1, 2.0, true,
+    p[kExponentLower] = {"outflow_exponent_lower",
+                         "-",
+                         0.5,
+                         0.1,
+                         2.0,
+                         true,
                          "a2 of the lower tank's outflow k3 x2^a2 (Torricelli: 1/2)"};
     return p;
   }

@@ -68,22 +68,59 @@ class DevastatorTracks final : public GreyboxEquations<DevastatorTracks> {
     for (int s = 0; s < 2; ++s) {
       const std::string side = s == 0 ? "_left" : "_right";
       const std::string which = s == 0 ? "left" : "right";
-      auto at = [&](int k) -> GreyboxParameter& { return p[static_cast<std::size_t>(s * kSide + k)]; };
-      at(kEta) = {"gear_efficiency" + side, "-", 0.5, 0.05, 1.0, false,
+      auto at = [&](int k) -> GreyboxParameter& {
+        return p[static_cast<std::size_t>(s * kSide + k)];
+      };
+      at(kEta) = {"gear_efficiency" + side,
+                  "-",
+                  0.5,
+                  0.05,
+                  1.0,
+                  false,
                   "eta, gearbox efficiency, " + which + " (start: a typical spur gearbox)"};
-      at(kInertia) = {"inertia_kg_m2" + side, "kg*m^2", 0.002, 5e-4, 0.05, false,
+      at(kInertia) = {"inertia_kg_m2" + side,
+                      "kg*m^2",
+                      0.002,
+                      5e-4,
+                      0.05,
+                      false,
                       "J, rotor + gearbox + sprocket + track at the sprocket, " + which};
-      at(kCoulomb) = {"coulomb_friction_n_m" + side, "N*m", 0.05, 0.0, 1.0, false,
+      at(kCoulomb) = {"coulomb_friction_n_m" + side,
+                      "N*m",
+                      0.05,
+                      0.0,
+                      1.0,
+                      false,
                       "tau_c, Coulomb friction at the sprocket, " + which};
-      at(kStiction) = {"stiction_n_m" + side, "N*m", 0.1, 0.0, 1.0, false,
+      at(kStiction) = {"stiction_n_m" + side,
+                       "N*m",
+                       0.1,
+                       0.0,
+                       1.0,
+                       false,
                        "tau_s, break-away torque (the PWM dead zone), " + which};
       at(kViscous) = {"viscous_friction_n_m_s_rad" + side, "N*m*s/rad", 0.001, 0.0, 0.1, false,
                       "b, viscous friction, " + which};
-      at(kStribeck) = {"stribeck_speed_rad_s" + side, "rad/s", 0.5, 0.01, 10.0, true,
+      at(kStribeck) = {"stribeck_speed_rad_s" + side,
+                       "rad/s",
+                       0.5,
+                       0.01,
+                       10.0,
+                       true,
                        "w_s, decay of stiction into Coulomb friction, " + which};
-      at(kResistance) = {"resistance_ohm" + side, "ohm", 2.61, 0.1, 100.0, true,
+      at(kResistance) = {"resistance_ohm" + side,
+                         "ohm",
+                         2.61,
+                         0.1,
+                         100.0,
+                         true,
                          "R, armature resistance: 6 V / 2.3 A stall (motor data), " + which};
-      at(kBackEmf) = {"back_emf_v_s_rad" + side, "V*s/rad", 0.4064, 0.01, 10.0, true,
+      at(kBackEmf) = {"back_emf_v_s_rad" + side,
+                      "V*s/rad",
+                      0.4064,
+                      0.01,
+                      10.0,
+                      true,
                       "K_e at the sprocket: (6 V - 0.13 A R) / 13.93 rad/s (motor data), " + which};
     }
     p[kSupply] = {"supply_voltage_v", "V", 10.8, 0.0, 100.0, true, "V_supply, battery (3S Li-ion)"};
@@ -92,19 +129,44 @@ class DevastatorTracks final : public GreyboxEquations<DevastatorTracks> {
     p[kRadius] = {"wheel_radius_m", "m", 0.025, 1e-3, 1.0, true, "r, sprocket pitch radius"};
     p[kTrackWidth] = {"track_width_m", "m", 0.18, 1e-2, 10.0, true, "B, track separation"};
     p[kMass] = {"mass_kg", "kg", 1.6, 1e-2, 1e3, true, "m, robot mass"};
-    p[kYawInertia] = {"yaw_inertia_kg_m2", "kg*m^2", 0.0132, 1e-5, 1e3, true,
+    p[kYawInertia] = {"yaw_inertia_kg_m2",
+                      "kg*m^2",
+                      0.0132,
+                      1e-5,
+                      1e3,
+                      true,
                       "I_z, yaw inertia (box 0.225 x 0.22 m)"};
-    p[kContactLength] = {"track_contact_length_m", "m", 0.16, 1e-3, 10.0, true,
+    p[kContactLength] = {"track_contact_length_m",       "m", 0.16, 1e-3, 10.0, true,
                          "l, track length on the ground"};
     p[kTraction] = {"traction_coefficient", "-", 0.6, 1e-3, 10.0, true, "mu, track traction"};
-    p[kSlipVelocity] = {"slip_velocity_m_s", "m/s", 0.05, 1e-3, 10.0, true,
+    p[kSlipVelocity] = {"slip_velocity_m_s",
+                        "m/s",
+                        0.05,
+                        1e-3,
+                        10.0,
+                        true,
                         "v_0, slip at which traction saturates"};
     p[kRolling] = {"rolling_resistance", "-", 0.03, 0.0, 1.0, true, "c_rr, rolling resistance"};
-    p[kTurning] = {"turning_resistance", "-", 0.3, 0.0, 5.0, false,
+    p[kTurning] = {"turning_resistance",
+                   "-",
+                   0.3,
+                   0.0,
+                   5.0,
+                   false,
                    "mu_t, lateral track friction: skid-steer moment mu_t m g l / 4"};
-    p[kTurningSmoothing] = {"turning_smoothing_rad_s", "rad/s", 0.6, 1e-3, 100.0, true,
+    p[kTurningSmoothing] = {"turning_smoothing_rad_s",
+                            "rad/s",
+                            0.6,
+                            1e-3,
+                            100.0,
+                            true,
                             "w_0, yaw rate at which the turning moment saturates"};
-    p[kFrictionSmoothing] = {"friction_smoothing_rad_s", "rad/s", 0.1, 1e-3, 10.0, true,
+    p[kFrictionSmoothing] = {"friction_smoothing_rad_s",
+                             "rad/s",
+                             0.1,
+                             1e-3,
+                             10.0,
+                             true,
                              "w_e, smoothing of sgn(w) in the friction (numerical)"};
     return p;
   }
@@ -147,8 +209,8 @@ class DevastatorTracks final : public GreyboxEquations<DevastatorTracks> {
     const T mg = m * kGravity_m_s2;
     dx[2] = (force[0] + force[1] - p[kRolling] * mg * tanh(v / v0)) / m;
     const T turn = p[kTurning] * mg * p[kContactLength] / 4.0;
-    dx[3] = ((force[1] - force[0]) * half_b - turn * tanh(wz / p[kTurningSmoothing])) /
-            p[kYawInertia];
+    dx[3] =
+        ((force[1] - force[0]) * half_b - turn * tanh(wz / p[kTurningSmoothing])) / p[kYawInertia];
   }
 
   template <typename T>

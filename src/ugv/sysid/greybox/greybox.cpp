@@ -6,8 +6,8 @@
 
 namespace ugv {
 
-void GreyboxStructure::InitialState(const double* /*y0*/, const double* /*u0*/,
-                                    const double* /*p*/, double* x0) const {
+void GreyboxStructure::InitialState(const double* /*y0*/, const double* /*u0*/, const double* /*p*/,
+                                    double* x0) const {
   const std::size_t n = states().size();
   for (std::size_t i = 0; i < n; ++i) x0[i] = 0.0;
 }
@@ -42,9 +42,9 @@ GreyboxModel::GreyboxModel(std::shared_ptr<const GreyboxStructure> structure, do
     throw InputError(fmt::format("grey-box {}: the sample time must be > 0 (got {})", name, ts_));
   const auto want_u = structure_->inputs().size(), want_y = structure_->outputs().size();
   if (inputs_.size() != want_u || outputs_.size() != want_y)
-    throw InputError(fmt::format(
-        "grey-box structure {} has {} inputs and {} outputs; the data has {} and {}", name, want_u,
-        want_y, inputs_.size(), outputs_.size()));
+    throw InputError(
+        fmt::format("grey-box structure {} has {} inputs and {} outputs; the data has {} and {}",
+                    name, want_u, want_y, inputs_.size(), outputs_.size()));
   nx_ = static_cast<int>(structure_->states().size());
   UGV_DEMAND(nx_ >= 1 && nx_ <= kGreyboxMaxStates && ny() <= kGreyboxMaxStates);
   params_ = structure_->parameters();
@@ -71,7 +71,8 @@ int GreyboxModel::IndexOf(const std::string& name, const std::string& where) con
 
 Eigen::VectorXd GreyboxModel::values() const {
   Eigen::VectorXd v(static_cast<Eigen::Index>(params_.size()));
-  for (std::size_t k = 0; k < params_.size(); ++k) v[static_cast<Eigen::Index>(k)] = params_[k].value;
+  for (std::size_t k = 0; k < params_.size(); ++k)
+    v[static_cast<Eigen::Index>(k)] = params_[k].value;
   return v;
 }
 

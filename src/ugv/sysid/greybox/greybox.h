@@ -36,13 +36,12 @@
 
 #include <ceres/jet.h>
 
+#include <Eigen/Core>
 #include <array>
 #include <limits>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "ugv/core/error.h"
 #include "ugv/sysid/data/dataset.h"
@@ -52,8 +51,8 @@ namespace ugv {
 /// One named parameter of a structure. value in [lower, upper] (either bound
 /// may be infinite); a fixed parameter keeps its value in a fit.
 struct GreyboxParameter {
-  std::string name;         ///< unique within the structure, e.g. "gear_efficiency_left"
-  std::string unit;         ///< e.g. "N*m", "-" (dimensionless)
+  std::string name;  ///< unique within the structure, e.g. "gear_efficiency_left"
+  std::string unit;  ///< e.g. "N*m", "-" (dimensionless)
   double value = 0.0;
   double lower = -std::numeric_limits<double>::infinity();
   double upper = std::numeric_limits<double>::infinity();
@@ -97,11 +96,9 @@ class GreyboxStructure {
   /// The state at an experiment's start estimated from its first sample
   /// (initial states "data"): states that are outputs from y0, the others
   /// from what the structure knows (e.g. a tank at equilibrium). Default: zero.
-  virtual void InitialState(const double* y0, const double* u0, const double* p,
-                            double* x0) const;
+  virtual void InitialState(const double* y0, const double* u0, const double* p, double* x0) const;
 
-  virtual void Derivative(const double* x, const double* u, const double* p,
-                          double* dx) const = 0;
+  virtual void Derivative(const double* x, const double* u, const double* p, double* dx) const = 0;
   virtual void Derivative(const GreyboxJet* x, const double* u, const GreyboxJet* p,
                           GreyboxJet* dx) const = 0;
   virtual void Output(const double* x, const double* u, const double* p, double* y) const = 0;
@@ -183,12 +180,12 @@ InitialStates ParseInitialStates(const std::string& text, const std::string& whe
 /// What an identification adds to a model (informative; also in the file).
 struct GreyboxEstimate {
   bool estimated = false;
-  std::vector<double> std_dev;   ///< per parameter; NaN for fixed or not estimable
-  double noise_variance = 0.0;   ///< of the weighted residuals at the optimum
-  int degrees_of_freedom = 0;    ///< residuals minus estimated parameters
-  std::string covariance;        ///< "ok" or why no intervals could be computed
-  std::vector<std::string> experiments;           ///< names, for initial_states
-  std::vector<Eigen::VectorXd> initial_states;    ///< per estimation experiment
+  std::vector<double> std_dev;                  ///< per parameter; NaN for fixed or not estimable
+  double noise_variance = 0.0;                  ///< of the weighted residuals at the optimum
+  int degrees_of_freedom = 0;                   ///< residuals minus estimated parameters
+  std::string covariance;                       ///< "ok" or why no intervals could be computed
+  std::vector<std::string> experiments;         ///< names, for initial_states
+  std::vector<Eigen::VectorXd> initial_states;  ///< per estimation experiment
 };
 
 /// A structure with parameter values at a sample time, for data with given

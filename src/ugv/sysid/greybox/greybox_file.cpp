@@ -17,7 +17,9 @@ namespace {
 
 constexpr int kVersion = 1;  // of the model file (model_file.h)
 
-nlohmann::json Bound(double b) { return std::isfinite(b) ? nlohmann::json(b) : nlohmann::json(nullptr); }
+nlohmann::json Bound(double b) {
+  return std::isfinite(b) ? nlohmann::json(b) : nlohmann::json(nullptr);
+}
 
 double BoundFromJson(const nlohmann::json& j, const char* key, double infinite,
                      const std::string& where) {
@@ -26,7 +28,6 @@ double BoundFromJson(const nlohmann::json& j, const char* key, double infinite,
     throw InputError(fmt::format("{}.{}: must be a number or null (no bound)", where, key));
   return j[key].get<double>();
 }
-
 
 }  // namespace
 
@@ -60,9 +61,8 @@ nlohmann::json GreyboxToJson(const GreyboxModel& model, const nlohmann::json& pr
   const auto& est = model.estimate();
   for (std::size_t k = 0; k < model.parameters().size(); ++k) {
     const GreyboxParameter& p = model.parameters()[k];
-    nlohmann::json e = {{"name", p.name},         {"unit", p.unit},
-                        {"value", p.value},       {"lower", Bound(p.lower)},
-                        {"upper", Bound(p.upper)}, {"fixed", p.fixed}};
+    nlohmann::json e = {{"name", p.name},          {"unit", p.unit},          {"value", p.value},
+                        {"lower", Bound(p.lower)}, {"upper", Bound(p.upper)}, {"fixed", p.fixed}};
     if (k < est.std_dev.size() && std::isfinite(est.std_dev[k])) {
       e["std_dev"] = est.std_dev[k];
       const auto [lo, hi] = GreyboxInterval(model, k);

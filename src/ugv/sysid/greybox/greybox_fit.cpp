@@ -22,10 +22,10 @@ constexpr double kStartSpread = 3.0;
 /// What every window's residual needs to know about the model and the data.
 struct FitContext {
   const GreyboxModel* model;
-  std::vector<int> free;       ///< indices of the free parameters
-  Eigen::VectorXd values;      ///< all parameter values (fixed ones read from here)
-  Eigen::VectorXd weight;      ///< 1 / s_i per output
-  Eigen::VectorXd state_scale; ///< per state
+  std::vector<int> free;        ///< indices of the free parameters
+  Eigen::VectorXd values;       ///< all parameter values (fixed ones read from here)
+  Eigen::VectorXd weight;       ///< 1 / s_i per output
+  Eigen::VectorXd state_scale;  ///< per state
 };
 
 /// Weighted free-run residuals of one window [begin, end) of an experiment
@@ -140,16 +140,18 @@ FitContext MakeContext(const GreyboxModel& model, const Dataset& data) {
 void CheckData(const GreyboxModel& model, const Dataset& data) {
   const std::string name = model.structure().name();
   if (data.nu() != model.nu() || data.ny() != model.ny())
-    throw InputError(fmt::format("grey-box {}: the model has {} inputs and {} outputs, the data {} and {}",
-                                 name, model.nu(), model.ny(), data.nu(), data.ny()));
+    throw InputError(
+        fmt::format("grey-box {}: the model has {} inputs and {} outputs, the data {} and {}", name,
+                    model.nu(), model.ny(), data.nu(), data.ny()));
   if (std::fabs(data.sample_time_s() - model.sample_time_s()) > 1e-9 * model.sample_time_s())
     throw InputError(fmt::format("grey-box {}: the model's sample time is {} s, the data's {} s",
                                  name, model.sample_time_s(), data.sample_time_s()));
   if (data.empty()) throw InputError(fmt::format("grey-box {}: no experiments to fit", name));
   for (const auto& e : data.experiments())
     if (e.samples() < 2)
-      throw InputError(fmt::format("grey-box {}: experiment '{}' has {} samples (at least 2 needed)",
-                                   name, e.name, e.samples()));
+      throw InputError(
+          fmt::format("grey-box {}: experiment '{}' has {} samples (at least 2 needed)", name,
+                      e.name, e.samples()));
 }
 
 /// States x_0 .. x_{N-1} of the free run of experiment `e` from x0 with parameter values `p`.
@@ -382,7 +384,8 @@ void GreyboxFitter::EstimateCovariance(ceres::Problem& problem, GreyboxEstimate&
                                std::all_of(jacobian.values.begin(), jacobian.values.end(),
                                            [](double v) { return std::isfinite(v); });
   const int n_res = problem.NumResiduals();
-  const int d = static_cast<int>(theta_.size()) + (fit_x0_ ? nx_ * static_cast<int>(x0_.size()) : 0);
+  const int d =
+      static_cast<int>(theta_.size()) + (fit_x0_ ? nx_ * static_cast<int>(x0_.size()) : 0);
   est.degrees_of_freedom = n_res - d;
   est.noise_variance = est.degrees_of_freedom > 0 ? 2.0 * cost / est.degrees_of_freedom : 0.0;
   if (!has_theta_) {
@@ -456,7 +459,8 @@ Eigen::VectorXd GreyboxResiduals(const GreyboxModel& model, const Dataset& data,
     blocks.push_back(x0.data());
     const int n = functor.num_residuals();
     cost.SetNumResiduals(n);
-    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> J(n, std::max<Eigen::Index>(1, theta.size()));
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> J(
+        n, std::max<Eigen::Index>(1, theta.size()));
     std::vector<double*> jac_blocks(blocks.size(), nullptr);
     if (jacobian && has_theta) jac_blocks[0] = J.data();
     if (!cost.Evaluate(blocks.data(), r.data() + at, jacobian ? jac_blocks.data() : nullptr))

@@ -65,11 +65,11 @@ struct GreyboxFitOptions {
   /// (uniform within finite bounds for a value of 0), clamped to the bounds;
   /// the lowest final estimation cost wins (local optima of physical models).
   int starts = 1;
-  std::uint64_t seed = 1;    ///< of the further starts
+  std::uint64_t seed = 1;  ///< of the further starts
 };
 
 struct GreyboxFitSummary {
-  RefineResult lm;                  ///< over all stages (initial cost of the first, final of the last)
+  RefineResult lm;  ///< over all stages (initial cost of the first, final of the last)
   std::vector<std::string> stages;  ///< one line per stage: windows, iterations, termination
   int best_start = 1;               ///< the start kept (1: from the model's values)
 };

@@ -86,8 +86,7 @@ DatasetMetrics ScoreRuns(const Dataset& data, const std::vector<Eigen::MatrixXd>
   return m;
 }
 
-DatasetMetrics EvaluateModel(const NarxModel& model, const Dataset& data,
-                             bool score_held_inputs) {
+DatasetMetrics EvaluateModel(const NarxModel& model, const Dataset& data, bool score_held_inputs) {
   if (data.ny() != model.ny() || data.nu() != model.nu())
     throw InputError(fmt::format("the model has {} inputs and {} outputs, the data {} and {}",
                                  model.nu(), model.ny(), data.nu(), data.ny()));
@@ -108,7 +107,10 @@ DatasetMetrics EvaluateModel(const NarxModel& model, const Dataset& data,
   }
   const OutputEnvelope env =
       model.envelope().empty() ? OutputEnvelope::Around(data) : model.envelope();
-  return ScoreRuns(data, pred, sim, !score_held_inputs ? nullptr : held_differs ? &held : &sim,
+  return ScoreRuns(data, pred, sim,
+                   !score_held_inputs ? nullptr
+                   : held_differs     ? &held
+                                      : &sim,
                    lag, env, model.num_parameters());
 }
 

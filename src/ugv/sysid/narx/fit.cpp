@@ -28,8 +28,8 @@ Focus ParseFocus(const std::string& text, const std::string& where) {
 
 void CheckUnits(const std::vector<int>& units, int ny, const std::string& where) {
   if (units.size() > 1 && units.size() != static_cast<std::size_t>(ny))
-    throw InputError(fmt::format("{}: give one count or one per output ({}), got {}", where, ny,
-                                 units.size()));
+    throw InputError(
+        fmt::format("{}: give one count or one per output ({}), got {}", where, ny, units.size()));
   for (int u : units)
     if (u < -1 || u > 2000) throw InputError(fmt::format("{}: {} is outside 0 .. 2000", where, u));
 }
@@ -193,8 +193,8 @@ NarxModel FitScaled(const Dataset& est, const NarxOrders& orders, const NarxFitO
 
 // The divergence guard when even the initialisation diverges: fewer units
 // (terms) until the free run is bounded, or an InputError at the smallest size.
-NarxModel RefitSmaller(const Dataset& est, const NarxOrders& orders,
-                       const NarxFitOptions& options, const NarxModel& model, FitSummary& s) {
+NarxModel RefitSmaller(const Dataset& est, const NarxOrders& orders, const NarxFitOptions& options,
+                       const NarxModel& model, FitSummary& s) {
   const NonlinearityKind& kind = KindOf(options.nonlinearity);
   const int ny = est.ny();
   int largest = 0;
@@ -256,8 +256,7 @@ void RefineFreeRun(const Dataset& est, const NarxOrders& orders, const NarxFitOp
       on_all.lm.max_iterations = results[ug].best_iteration;
       on_all.patience = results[ug].best_iteration + 1;
       const RefineResult r2 = RefineSimulation(model, est, groups[ug], on_all);
-      results[ug].termination +=
-          fmt::format("; then {} iterations on all the data", r2.iterations);
+      results[ug].termination += fmt::format("; then {} iterations on all the data", r2.iterations);
       results[ug].iterations += r2.iterations;
     }
   });
@@ -291,9 +290,9 @@ NarxModel FitScaled(const Dataset& est, const NarxOrders& orders, const NarxFitO
   std::vector<OutputFit> fits(static_cast<std::size_t>(ny));
   RunParallel(ny, options.threads, [&](int i) {
     const auto ui = static_cast<std::size_t>(i);
-    fits[ui] = kind.Fit({est, layout, i, data[ui], units[ui], options,
-                         std::max(1, options.threads / ny),
-                         fmt::format("NARX output '{}'", OutputName(est, i))});
+    fits[ui] =
+        kind.Fit({est, layout, i, data[ui], units[ui], options, std::max(1, options.threads / ny),
+                  fmt::format("NARX output '{}'", OutputName(est, i))});
   });
   std::vector<std::unique_ptr<Nonlinearity>> maps, initial;
   for (auto& f : fits) {
@@ -372,8 +371,7 @@ NarxModel FitNarx(const Dataset& est, const NarxOrders& orders, const NarxFitOpt
 
   // Polynomials cannot absorb an offset in their regressors (it would mix
   // the terms): their data is scaled without centring.
-  const ChannelScaling scaling =
-      ChannelScaling::Estimate(est, kind.centres_data());
+  const ChannelScaling scaling = ChannelScaling::Estimate(est, kind.centres_data());
   FitSummary s;
   NarxModel model = scaling.Unapply(FitScaled(scaling.Apply(est), orders, options, units, &s));
   model.set_envelope(OutputEnvelope::Around(est));

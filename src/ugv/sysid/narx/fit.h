@@ -31,11 +31,11 @@
 #include <vector>
 
 #include "ugv/sysid/data/dataset.h"
-#include "ugv/sysid/polynomial/frols.h"
 #include "ugv/sysid/narx/narx.h"
 #include "ugv/sysid/narx/nonlinearity.h"
 #include "ugv/sysid/narx/refine.h"
 #include "ugv/sysid/narx/regressors.h"
+#include "ugv/sysid/polynomial/frols.h"
 
 namespace ugv {
 

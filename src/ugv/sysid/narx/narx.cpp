@@ -140,8 +140,7 @@ Eigen::MatrixXd NarxModel::Simulate(const Eigen::MatrixXd& u, const Eigen::Matri
   return FreeRun(u, y_initial, false, stop, diverged);
 }
 
-Eigen::MatrixXd NarxModel::SimulateHeld(const Eigen::MatrixXd& u,
-                                        const Eigen::MatrixXd& y_initial,
+Eigen::MatrixXd NarxModel::SimulateHeld(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y_initial,
                                         const OutputEnvelope* stop, bool* diverged) const {
   return FreeRun(u, y_initial, has_direct_input_terms(), stop, diverged);
 }

@@ -110,8 +110,8 @@ class NarxModel {
   void set_limits(OutputLimits l) { limits_ = std::move(l); }
 
  private:
-  Eigen::MatrixXd FreeRun(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y_initial,
-                          bool held, const OutputEnvelope* stop, bool* diverged) const;
+  Eigen::MatrixXd FreeRun(const Eigen::MatrixXd& u, const Eigen::MatrixXd& y_initial, bool held,
+                          const OutputEnvelope* stop, bool* diverged) const;
 
   ModelStructure structure_ = ModelStructure::kNarx;
   double sample_time_s_ = 0.0;

@@ -164,8 +164,8 @@ int ChooseUnits(const NetworkInit& ctx, const Eigen::MatrixXd& Xfit, const Eigen
 
 OutputFit FitNetworkOutput(const OutputFitProblem& p, const NetworkUnits* units, bool refine) {
   const NarxFitOptions& options = p.options;
-  const NetworkInit init{units, options.max_candidates, options.seed, p.output, options.interrupt,
-                         &options.progress};
+  const NetworkInit init{units,    options.max_candidates, options.seed,
+                         p.output, options.interrupt,      &options.progress};
   int count = p.units;
   if (count < 0) {
     const auto [fit, hold] = p.estimation.SplitByFraction(1.0 - options.holdout_fraction);

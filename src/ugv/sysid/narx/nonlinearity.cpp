@@ -154,14 +154,12 @@ std::unique_ptr<LinearMap> LinearMap::FromJson(const nlohmann::json& j, const st
   if (!ho.is_boolean())
     throw InputError(fmt::format("{}.has_offset: must be true or false", where));
   const bool has_offset = ho.get<bool>();
-  const Eigen::VectorXd lin =
-      JsonVector(JsonField(j, "linear", where), where + ".linear", p.dim());
+  const Eigen::VectorXd lin = JsonVector(JsonField(j, "linear", where), where + ".linear", p.dim());
   Eigen::VectorXd theta(lin.size() + (has_offset ? 1 : 0));
   if (has_offset) theta(0) = JsonNumber(j, "offset", where);
   theta.tail(lin.size()) = lin;
   return std::make_unique<LinearMap>(std::move(p), has_offset, std::move(theta));
 }
-
 
 RegressorProjection ProjectionFromJson(const nlohmann::json& j, const std::string& where) {
   RegressorProjection p;

@@ -171,5 +171,4 @@ std::unique_ptr<Nonlinearity> NonlinearityFromJson(const nlohmann::json& j,
 /// Reads the "mean" and "projection" fields of a map.
 RegressorProjection ProjectionFromJson(const nlohmann::json& j, const std::string& where);
 
-
 }  // namespace ugv

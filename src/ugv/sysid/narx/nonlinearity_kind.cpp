@@ -7,9 +7,9 @@
 
 #include "ugv/core/error.h"
 #include "ugv/core/registry.h"
-#include "ugv/sysid/polynomial/polynomial.h"
 #include "ugv/sysid/narx/sigmoidnet.h"
 #include "ugv/sysid/narx/wavenet.h"
+#include "ugv/sysid/polynomial/polynomial.h"
 
 namespace ugv {
 

@@ -58,10 +58,9 @@ NarxOrders SelectOrders(const Dataset& est, ModelStructure structure, const Narx
         if (options.interrupt && options.interrupt->load()) break;
       }
   if (!found)
-    throw InputError(
-        "order selection: no candidate order could be fitted on the estimation data" +
-        (last_error.empty() ? std::string(" (every candidate's free run diverged)")
-                            : " (last candidate: " + last_error + ")"));
+    throw InputError("order selection: no candidate order could be fitted on the estimation data" +
+                     (last_error.empty() ? std::string(" (every candidate's free run diverged)")
+                                         : " (last candidate: " + last_error + ")"));
   return best.orders;
 }
 

@@ -54,7 +54,8 @@ Eigen::MatrixXi ParseOrderMatrix(const std::vector<int>& values, int rows, int c
     throw InputError(fmt::format("{}: expected 1 or {} values ({}x{}, row-major), got {}", flag,
                                  rows * cols, rows, cols, values.size()));
   for (const int v : values)
-    if (v < 0 || v > 1000) throw InputError(fmt::format("{}: order {} must be in 0 .. 1000", flag, v));
+    if (v < 0 || v > 1000)
+      throw InputError(fmt::format("{}: order {} must be in 0 .. 1000", flag, v));
   if (values.size() == 1) return Eigen::MatrixXi::Constant(rows, cols, values[0]);
   Eigen::MatrixXi m(rows, cols);
   for (int r = 0; r < rows; ++r)

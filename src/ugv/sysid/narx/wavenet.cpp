@@ -17,7 +17,8 @@ namespace ugv {
 // ExpBatch and the value path below are compiled twice, for AVX2 and for the baseline, and
 // the CPU's version is chosen when the program loads: the same operations in the same
 // order (the avx2 target has no FMA), so the same numbers, ~1.4x faster (docs/benchmarks.md).
-__attribute__((target_clones("avx2", "default"))) void ExpBatch(const double* x, double* out, int n) {
+__attribute__((target_clones("avx2", "default"))) void ExpBatch(const double* x, double* out,
+                                                                int n) {
   constexpr double kLog2e = 0x1.71547652b82fep0;
   // ln2 = kLn2Hi + kLn2Lo (fdlibm): kLn2Hi has 32 significant bits, so
   // m kLn2Hi is exact for the |m| <= 1076 used here.
@@ -87,7 +88,8 @@ void WaveletNetwork::Pack() {
   }
 }
 
-__attribute__((target_clones("avx2", "default"))) double WaveletNetwork::EvaluateValue(const double* x) const {
+__attribute__((target_clones("avx2", "default"))) double WaveletNetwork::EvaluateValue(
+    const double* x) const {
   const int q = projection_.dim();
   UGV_DEMAND(q <= 256);
   double xq[256];

@@ -7,8 +7,8 @@
 #include <map>
 
 #include "ugv/core/error.h"
-#include "ugv/sysid/polynomial/frols.h"
 #include "ugv/sysid/narx/nonlinearity_kind.h"
+#include "ugv/sysid/polynomial/frols.h"
 
 namespace ugv {
 
@@ -180,8 +180,7 @@ class PolynomialKind final : public NonlinearityKind {
       for (const Monomial& m : terms)
         for (int j : m)
           if (j < 0 || j >= n)
-            throw InputError(
-                fmt::format("{}: a given term uses regressor {} of {}", p.what, j, n));
+            throw InputError(fmt::format("{}: a given term uses regressor {} of {}", p.what, j, n));
       out.map = std::make_unique<PolynomialMap>(
           n, terms,
           PrefixCoefficients(p.data.X, p.data.y, terms, options.polynomial.forgetting).back());

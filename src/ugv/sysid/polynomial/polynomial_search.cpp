@@ -9,11 +9,11 @@
 #include <tuple>
 
 #include "ugv/core/error.h"
-#include "ugv/sysid/polynomial/frols.h"
 #include "ugv/sysid/metrics/metrics.h"
-#include "ugv/sysid/polynomial/polynomial.h"
 #include "ugv/sysid/narx/refine.h"
 #include "ugv/sysid/narx/scaling.h"
+#include "ugv/sysid/polynomial/frols.h"
+#include "ugv/sysid/polynomial/polynomial.h"
 
 namespace ugv {
 namespace {
