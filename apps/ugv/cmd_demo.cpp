@@ -284,6 +284,62 @@ std::vector<std::string> ProtocolArgs(const Options& o) {
           "--seed",    std::to_string(o.seed),    "--force"};
 }
 
+// Step 1 of the deployed demo: `ugv record --firmware` against a ugv-firmware on the twin.
+void RecordThroughFirmware(const Options& o, const std::string& dir, const std::string& fw_data,
+                           double record_s) {
+  fs::remove_all(dir + "/storage");
+  const int fw_port = io::FreeUdpPort();
+  int rec_port = io::FreeUdpPort();
+  while (rec_port == fw_port) rec_port = io::FreeUdpPort();
+  const std::string fw_addr = fmt::format("127.0.0.1:{}", fw_port),
+                    rec_addr = fmt::format("127.0.0.1:{}", rec_port);
+  ChildProcess firmware(
+      {ExecutableDir() + "/ugv-firmware", "--udp-local", fw_addr, "--udp-remote", rec_addr,
+       "--storage", dir + "/storage", "--shell-port", "-1", "--no-terminal", "--seed",
+       std::to_string(o.seed), "--time-scale", fmt::format("{}", o.time_scale),
+       // The client's keep-alive runs on real time: the same margin in the firmware's time.
+       "--link-timeout", fmt::format("{}", 0.5 * o.time_scale)},
+      dir + "/firmware.log", dir + "/firmware.log");
+  std::vector<std::string> args = {"record",       "--firmware", "--udp-local", rec_addr,
+                                   "--udp-remote", fw_addr,      "--out",       fw_data};
+  const std::vector<std::string> protocol_args = ProtocolArgs(o);
+  args.insert(args.end(), protocol_args.begin(), protocol_args.end());
+  const json rec = RunStep(dir, "record_firmware", args, record_s + 120.0, false);
+  firmware.Stop(5.0);
+  fmt::print("   {} in {:.0f} s (firmware log {}/firmware.log, its own logs in {}/storage)\n",
+             fw_data, rec["_wall_s"].get<double>(), dir, dir);
+}
+
+// The round trip: the same protocol through the firmware and directly on the twin,
+// by the validation fits of one-step prediction and of the free run.
+json RoundTrip(const json& id, const json& id_twin) {
+  json round_trip;
+  const auto& vf = id["validation"]["outputs"];
+  const auto& vt = id_twin["validation"]["outputs"];
+  // The free run's entries stay at the top of each wheel (the summary's format before
+  // the one-step ones were added), the one-step ones under "prediction".
+  for (const auto& [key, label, worst_key, nested] :
+       {std::tuple{"fit_prediction_pct", "one-step", "max_abs_prediction_difference_pp", true},
+        std::tuple{"fit_simulation_pct", "free run", "max_abs_difference_pp", false}}) {
+    double worst = 0.0;
+    for (std::size_t i = 0; i < vf.size() && i < vt.size(); ++i) {
+      const std::string name = vf[i]["name"].get<std::string>();
+      const bool both = vf[i][key].is_number() && vt[i][key].is_number();
+      const double d = both ? vf[i][key].get<double>() - vt[i][key].get<double>() : NAN;
+      if (both) worst = std::max(worst, std::abs(d));
+      json& entry = nested ? round_trip[name]["prediction"] : round_trip[name];
+      entry["through_firmware_pct"] = vf[i][key];
+      entry["direct_twin_pct"] = vt[i][key];
+      entry["difference_pp"] = both ? json(d) : json(nullptr);
+      fmt::print(fmt::runtime(kRow), fmt::format("round trip {} (validation {})", name, label),
+                 fmt::format("{} / {} direct", Pct(vf[i], key), Pct(vt[i], key)),
+                 both ? fmt::format("difference {:+.2f} points", d) : std::string("-"));
+    }
+    round_trip[worst_key] = worst;
+  }
+  return round_trip;
+}
+
 int RunDeployed(const Options& o) {
   // The protocol is checked before anything starts: `ugv record`'s check, and the round
   // trip needs experiments of both roles.
@@ -311,29 +367,7 @@ int RunDeployed(const Options& o) {
       o.time_scale == 1.0 ? std::string("real time")
                           : fmt::format("{:g} x real time", o.time_scale),
       record_s);
-  {
-    fs::remove_all(dir + "/storage");
-    const int fw_port = io::FreeUdpPort();
-    int rec_port = io::FreeUdpPort();
-    while (rec_port == fw_port) rec_port = io::FreeUdpPort();
-    const std::string fw_addr = fmt::format("127.0.0.1:{}", fw_port),
-                      rec_addr = fmt::format("127.0.0.1:{}", rec_port);
-    ChildProcess firmware(
-        {ExecutableDir() + "/ugv-firmware", "--udp-local", fw_addr, "--udp-remote", rec_addr,
-         "--storage", dir + "/storage", "--shell-port", "-1", "--no-terminal", "--seed",
-         std::to_string(o.seed), "--time-scale", fmt::format("{}", o.time_scale),
-         // The client's keep-alive runs on real time: the same margin in the firmware's time.
-         "--link-timeout", fmt::format("{}", 0.5 * o.time_scale)},
-        dir + "/firmware.log", dir + "/firmware.log");
-    std::vector<std::string> args = {"record",       "--firmware", "--udp-local", rec_addr,
-                                     "--udp-remote", fw_addr,      "--out",       fw_data};
-    const std::vector<std::string> protocol_args = ProtocolArgs(o);
-    args.insert(args.end(), protocol_args.begin(), protocol_args.end());
-    const json rec = RunStep(dir, "record_firmware", args, record_s + 120.0, false);
-    firmware.Stop(5.0);
-    fmt::print("   {} in {:.0f} s (firmware log {}/firmware.log, its own logs in {}/storage)\n",
-               fw_data, rec["_wall_s"].get<double>(), dir, dir);
-  }
+  RecordThroughFirmware(o, dir, fw_data, record_s);
   fmt::print(
       "\n== 2/5 record the same protocol directly on the twin (the round trip's reference)\n");
   {
@@ -362,32 +396,7 @@ int RunDeployed(const Options& o) {
       "`ugv record --firmware`; thesis fit on real robot data. Not the same data: compare with "
       "care.",
       "through the firmware", id, runs, &sitl);
-  // The round trip: the same protocol through the firmware and directly on the twin,
-  // by the validation fits of one-step prediction and of the free run.
-  json round_trip;
-  const auto& vf = id["validation"]["outputs"];
-  const auto& vt = id_twin["validation"]["outputs"];
-  // The free run's entries stay at the top of each wheel (the summary's format before
-  // the one-step ones were added), the one-step ones under "prediction".
-  for (const auto& [key, label, worst_key, nested] :
-       {std::tuple{"fit_prediction_pct", "one-step", "max_abs_prediction_difference_pp", true},
-        std::tuple{"fit_simulation_pct", "free run", "max_abs_difference_pp", false}}) {
-    double worst = 0.0;
-    for (std::size_t i = 0; i < vf.size() && i < vt.size(); ++i) {
-      const std::string name = vf[i]["name"].get<std::string>();
-      const bool both = vf[i][key].is_number() && vt[i][key].is_number();
-      const double d = both ? vf[i][key].get<double>() - vt[i][key].get<double>() : NAN;
-      if (both) worst = std::max(worst, std::abs(d));
-      json& entry = nested ? round_trip[name]["prediction"] : round_trip[name];
-      entry["through_firmware_pct"] = vf[i][key];
-      entry["direct_twin_pct"] = vt[i][key];
-      entry["difference_pp"] = both ? json(d) : json(nullptr);
-      fmt::print(fmt::runtime(kRow), fmt::format("round trip {} (validation {})", name, label),
-                 fmt::format("{} / {} direct", Pct(vf[i], key), Pct(vt[i], key)),
-                 both ? fmt::format("difference {:+.2f} points", d) : std::string("-"));
-    }
-    round_trip[worst_key] = worst;
-  }
+  const json round_trip = RoundTrip(id, id_twin);
   WriteSummaryJson(
       dir, id, runs, &sitl,
       {{"deployed", true},

@@ -19,6 +19,7 @@
 #include "ugv/sim/simulator.h"
 #include "ugv/sysid/data/manifest.h"
 #include "ugv/sysid/model_file.h"
+#include "ugv/sysid/narx/fit.h"
 
 namespace ugv {
 namespace {
@@ -292,6 +293,42 @@ TEST(Identify, AFamilyCannotRedeclareAnOptionWithAnotherType) {
   };
   EXPECT_THROW(RegisterModelFamily(std::make_shared<Clash>()), InputError);
   EXPECT_THROW(RegisterModelFamily(ModelFamilyNamed("narx", "test")), InputError);
+}
+
+}  // namespace
+}  // namespace ugv
+
+namespace ugv {
+namespace {
+
+TEST(NarxFitOptions, ValidatesItselfNamingTheSetting) {
+  NarxFitOptions o;
+  std::string why;
+  EXPECT_TRUE(o.IsValid(&why)) << why;
+  o.holdout_fraction = 1.0;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_EQ(why, "the hold-out fraction must be in (0, 1)");
+  o = {};
+  o.units = {10, 5000};
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_EQ(why, "units: 5000 is outside 0 .. 2000");
+  o = {};
+  o.polynomial.forgetting = 0.0;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_EQ(why, "forgetting factor: 0 is outside (0, 1]");
+  o = {};
+  o.threads = 0;
+  EXPECT_FALSE(o.IsValid(nullptr));
+  // FitNarx refuses what IsValid refuses, before any work.
+  Dataset d(1.0, {{"u", ""}}, {{"y", ""}});
+  Experiment x;
+  x.name = "e";
+  x.u = Eigen::MatrixXd::Random(50, 1);
+  x.y = Eigen::MatrixXd::Random(50, 1);
+  d.Add(std::move(x));
+  o = {};
+  o.windows = {-4};
+  EXPECT_THROW(FitNarx(d, NarxOrders::Uniform(1, 1, 1, 1, 1), o), InputError);
 }
 
 }  // namespace

@@ -101,6 +101,48 @@ struct Robot {
   double yaw_rate() const { return turn_rate + 0.025 * (w_right - w_left) / 0.19; }
 };
 
+// The robot driven as the scenario's commands drive it, one 10 ms step, and
+// what its sensors read then (draws from `noise` in a fixed order).
+LockstepSensors Sense(Robot& robot, std::int64_t t, double ts, bool auto1, std::mt19937_64& rng,
+                      std::normal_distribution<double>& noise) {
+  robot.turn_rate = (t >= S(2.02) && t < S(6.0)) ? 2.0 : 0.0;
+  const bool armed_auto = (t >= S(6.62) && t < S(10.5)) || (t >= S(11.62) && t < S(12.5));
+  if (armed_auto) {
+    robot.pwm_left = 20000.0 * (auto1 ? 0.30 + 0.10 * std::sin(ts) : -0.25);
+    robot.pwm_right = 20000.0 * (auto1 ? 0.30 + 0.10 * std::cos(1.3 * ts) : 0.35);
+  } else if (t >= S(14.62) && t < S(16.2)) {
+    robot.pwm_left = 6000.0;
+    robot.pwm_right = 8000.0;
+  } else {
+    robot.pwm_left = robot.pwm_right = 0.0;
+  }
+  robot.Step(0.01);
+  LockstepSensors s;
+  s.encoders.counts_per_rev = 1920.0;
+  s.encoders.left_counts = static_cast<std::int64_t>(std::floor(robot.counts_left));
+  s.encoders.right_counts = static_cast<std::int64_t>(std::floor(robot.counts_right));
+  s.encoders.left_rad_s = robot.w_left + 0.01 * noise(rng);
+  s.encoders.right_rad_s = robot.w_right + 0.01 * noise(rng);
+  s.imu.gyro_rad_s[0] = 0.002 * noise(rng);
+  s.imu.gyro_rad_s[1] = 0.002 * noise(rng);
+  s.imu.gyro_rad_s[2] = robot.yaw_rate() + 0.002 * noise(rng);
+  s.imu.accel_m_s2[0] = 0.05 * noise(rng);
+  s.imu.accel_m_s2[1] = 0.05 * noise(rng);
+  s.imu.accel_m_s2[2] = 9.81 + 0.05 * noise(rng);
+  // Earth's horizontal field (28 uT) in the body frame, soft iron (1.15, 0.88
+  // with a 0.2 rad tilt of the axes), hard iron (12, -7) uT, noise 0.3 uT.
+  const double bx = 28.0 * std::cos(robot.psi), by = -28.0 * std::sin(robot.psi);
+  const double c = std::cos(0.2), sn = std::sin(0.2);
+  const double u = c * bx - sn * by, v = sn * bx + c * by;
+  const double sx = 1.15 * u, sy = 0.88 * v;
+  s.mag.field_ut[0] = 12.0 + c * sx + sn * sy + 0.3 * noise(rng);
+  s.mag.field_ut[1] = -7.0 - sn * sx + c * sy + 0.3 * noise(rng);
+  s.mag.field_ut[2] = -40.0 + 0.3 * noise(rng);
+  s.mag_online = !(t >= S(12.5) && t < S(12.8));
+  if (t == S(17.205)) s.imu.gyro_rad_s[2] = std::nan("");
+  return s;
+}
+
 }  // namespace
 
 std::vector<std::uint8_t> MakeLockstepScenario(const LockstepScenarioOptions& options) {
@@ -170,41 +212,7 @@ std::vector<std::uint8_t> MakeLockstepScenario(const LockstepScenarioOptions& op
 
     // --- What the sensors read, every 10 ms between the firmware's samples. ---
     if ((t - t_start) % (10 * kMs) == 5 * kMs) {
-      robot.turn_rate = (t >= S(2.02) && t < S(6.0)) ? 2.0 : 0.0;
-      const bool armed_auto = (t >= S(6.62) && t < S(10.5)) || (t >= S(11.62) && t < S(12.5));
-      if (armed_auto) {
-        robot.pwm_left = 20000.0 * (auto1 ? 0.30 + 0.10 * std::sin(ts) : -0.25);
-        robot.pwm_right = 20000.0 * (auto1 ? 0.30 + 0.10 * std::cos(1.3 * ts) : 0.35);
-      } else if (t >= S(14.62) && t < S(16.2)) {
-        robot.pwm_left = 6000.0;
-        robot.pwm_right = 8000.0;
-      } else {
-        robot.pwm_left = robot.pwm_right = 0.0;
-      }
-      robot.Step(0.01);
-      LockstepSensors s;
-      s.encoders.counts_per_rev = 1920.0;
-      s.encoders.left_counts = static_cast<std::int64_t>(std::floor(robot.counts_left));
-      s.encoders.right_counts = static_cast<std::int64_t>(std::floor(robot.counts_right));
-      s.encoders.left_rad_s = robot.w_left + 0.01 * noise(rng);
-      s.encoders.right_rad_s = robot.w_right + 0.01 * noise(rng);
-      s.imu.gyro_rad_s[0] = 0.002 * noise(rng);
-      s.imu.gyro_rad_s[1] = 0.002 * noise(rng);
-      s.imu.gyro_rad_s[2] = robot.yaw_rate() + 0.002 * noise(rng);
-      s.imu.accel_m_s2[0] = 0.05 * noise(rng);
-      s.imu.accel_m_s2[1] = 0.05 * noise(rng);
-      s.imu.accel_m_s2[2] = 9.81 + 0.05 * noise(rng);
-      // Earth's horizontal field (28 uT) in the body frame, soft iron (1.15, 0.88
-      // with a 0.2 rad tilt of the axes), hard iron (12, -7) uT, noise 0.3 uT.
-      const double bx = 28.0 * std::cos(robot.psi), by = -28.0 * std::sin(robot.psi);
-      const double c = std::cos(0.2), sn = std::sin(0.2);
-      const double u = c * bx - sn * by, v = sn * bx + c * by;
-      const double sx = 1.15 * u, sy = 0.88 * v;
-      s.mag.field_ut[0] = 12.0 + c * sx + sn * sy + 0.3 * noise(rng);
-      s.mag.field_ut[1] = -7.0 - sn * sx + c * sy + 0.3 * noise(rng);
-      s.mag.field_ut[2] = -40.0 + 0.3 * noise(rng);
-      s.mag_online = !(t >= S(12.5) && t < S(12.8));
-      if (t == S(17.205)) s.imu.gyro_rad_s[2] = std::nan("");
+      const LockstepSensors s = Sense(robot, t, ts, auto1, rng, noise);
       AppendLockstepSensors(rec.out(), t, s);
     }
   }

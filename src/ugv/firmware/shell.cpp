@@ -109,6 +109,31 @@ void Shell::RunSession(ShellIo& io, const std::atomic<bool>& stop) {
   }
 }
 
+std::string Shell::Info() const {
+  const JitterStats j = fw_.sensing_jitter();
+  const auto ls = fw_.link_stats();
+  const auto ps = fw_.parser_stats();
+  const SystemFlags f = fw_.flags();
+  return fw_.hal().platform->HardwareInfo() +
+         fmt::format(
+             "resident memory: {:.1f} MiB\nuptime: {:.1f} s\nsensing scheduling: {}\nsensing "
+             "jitter: "
+             "p50 {:.0f} us, p99 {:.0f} us, "
+             "max {:.0f} us over {} periods\nlink: {} accepted, {} unsigned dropped, {} bad "
+             "signature, "
+             "{} "
+             "replayed, {} stale; parser {} bad checksum, {} bytes skipped\n{}, logger {} "
+             "({} records dropped)\ncalibration: {}\nshell sessions: {} open (limit {})\n",
+             static_cast<double>(fw_.hal().platform->ResidentBytes()) / (1024.0 * 1024.0),
+             static_cast<double>(fw_.uptime_us()) * 1e-6,
+             fw_.realtime_sensing() ? "SCHED_FIFO 80" : "normal (real-time refused)", j.p50_us,
+             j.p99_us, j.max_us, j.samples, ls.accepted, ls.dropped_unsigned,
+             ls.dropped_bad_signature, ls.dropped_replayed, ls.dropped_stale, ps.bad_checksum,
+             ps.skipped_bytes, StorageStatus(), f.logger_running ? "running" : "off",
+             fw_.logger_dropped(), fw_.last_calibration_message(), fw_.shell_sessions(),
+             kMaxShellSessions);
+}
+
 void Shell::Execute(std::string_view raw, ShellIo& io, const std::atomic<bool>& stop) {
   const std::string_view line = Trim(raw);
   if (line.empty()) return;
@@ -132,25 +157,7 @@ void Shell::Execute(std::string_view raw, ShellIo& io, const std::atomic<bool>& 
       io.Write("--\n");
     } while (!stop.load() && !io.KeyPressed(is_top ? 1000 : 200));
   } else if (cmd == "info") {
-    const JitterStats j = fw_.sensing_jitter();
-    const auto ls = fw_.link_stats();
-    const auto ps = fw_.parser_stats();
-    const SystemFlags f = fw_.flags();
-    io.Write(fw_.hal().platform->HardwareInfo());
-    io.Write(fmt::format(
-        "resident memory: {:.1f} MiB\nuptime: {:.1f} s\nsensing scheduling: {}\nsensing jitter: "
-        "p50 {:.0f} us, p99 {:.0f} us, "
-        "max {:.0f} us over {} periods\nlink: {} accepted, {} unsigned dropped, {} bad signature, "
-        "{} "
-        "replayed, {} stale; parser {} bad checksum, {} bytes skipped\n{}, logger {} "
-        "({} records dropped)\ncalibration: {}\nshell sessions: {} open (limit {})\n",
-        static_cast<double>(fw_.hal().platform->ResidentBytes()) / (1024.0 * 1024.0),
-        static_cast<double>(fw_.uptime_us()) * 1e-6,
-        fw_.realtime_sensing() ? "SCHED_FIFO 80" : "normal (real-time refused)", j.p50_us, j.p99_us,
-        j.max_us, j.samples, ls.accepted, ls.dropped_unsigned, ls.dropped_bad_signature,
-        ls.dropped_replayed, ls.dropped_stale, ps.bad_checksum, ps.skipped_bytes, StorageStatus(),
-        f.logger_running ? "running" : "off", fw_.logger_dropped(), fw_.last_calibration_message(),
-        fw_.shell_sessions(), kMaxShellSessions));
+    io.Write(Info());
   } else if (cmd == "thread") {
     for (const ThreadStat& th : fw_.hal().platform->Threads()) {
       io.Write(fmt::format("{:<16} tid {}\n", th.name, th.tid));

@@ -28,6 +28,8 @@ class Shell {
   std::string Display() const;
   std::string Top() const;
   std::string StorageStatus() const;
+  /// The `info` report: memory, uptime, scheduling, jitter, link, logger, calibration.
+  std::string Info() const;
   Firmware& fw_;
 };
 

@@ -398,6 +398,75 @@ struct MatFile {
   mat_t* mat = nullptr;
 };
 
+// The header of variable `name` first: its dimensions are checked against the
+// file's size before anything is allocated (a corrupt header may claim 10^9 rows).
+void CheckMatVariableHeader(mat_t* mat, const std::string& path, const std::string& name) {
+  matvar_t* info = Mat_VarReadInfo(mat, name.c_str());
+  if (!info) {
+    std::string names;
+    Mat_Rewind(mat);
+    while (matvar_t* next = Mat_VarReadNextInfo(mat)) {
+      names += (names.empty() ? "" : ", ") + std::string(next->name ? next->name : "?");
+      Mat_VarFree(next);
+    }
+    throw InputError(fmt::format("{}: no variable '{}' (variables: {})", path, name,
+                                 names.empty() ? "none" : names));
+  }
+  std::unique_ptr<matvar_t, void (*)(matvar_t*)> info_guard(info, Mat_VarFree);
+  std::size_t elements = 1;
+  for (int d = 0; d < info->rank; ++d) {
+    const std::size_t dim = info->dims[d];
+    if (dim != 0 && elements > std::numeric_limits<std::size_t>::max() / dim)
+      throw InputError(
+          fmt::format("{}: variable '{}': its dimensions overflow (corrupt header)", path, name));
+    elements *= dim;
+  }
+  const std::size_t element_bytes = std::max<std::size_t>(1, Mat_SizeOfClass(info->class_type));
+  std::error_code ec;
+  const auto file_bytes = std::filesystem::file_size(path, ec);
+  // Deflate cannot compress more than 1032:1, so no valid file holds more.
+  constexpr double kMaxCompression = 1032.0;
+  const double claimed = static_cast<double>(elements) * static_cast<double>(element_bytes);
+  if (!ec && claimed > kMaxCompression * static_cast<double>(file_bytes) + 4096.0)
+    throw InputError(fmt::format(
+        "{}: variable '{}' claims {} elements ({:.3g} bytes) but the file has {} bytes: corrupt "
+        "or truncated header",
+        path, name, elements, claimed, file_bytes));
+}
+
+// n values from offset on of a numeric variable's data, as doubles; false for a
+// class that is not numeric.
+bool CopyMatValues(const matvar_t* var, std::size_t offset, std::vector<double>& out) {
+  auto copy = [&](const auto* data) {
+    for (std::size_t i = 0; i < out.size(); ++i) out[i] = static_cast<double>(data[offset + i]);
+    return true;
+  };
+  switch (var->class_type) {
+    case MAT_C_DOUBLE:
+      return copy(static_cast<const double*>(var->data));
+    case MAT_C_SINGLE:
+      return copy(static_cast<const float*>(var->data));
+    case MAT_C_INT8:
+      return copy(static_cast<const std::int8_t*>(var->data));
+    case MAT_C_UINT8:
+      return copy(static_cast<const std::uint8_t*>(var->data));
+    case MAT_C_INT16:
+      return copy(static_cast<const std::int16_t*>(var->data));
+    case MAT_C_UINT16:
+      return copy(static_cast<const std::uint16_t*>(var->data));
+    case MAT_C_INT32:
+      return copy(static_cast<const std::int32_t*>(var->data));
+    case MAT_C_UINT32:
+      return copy(static_cast<const std::uint32_t*>(var->data));
+    case MAT_C_INT64:
+      return copy(static_cast<const std::int64_t*>(var->data));
+    case MAT_C_UINT64:
+      return copy(static_cast<const std::uint64_t*>(var->data));
+    default:
+      return false;
+  }
+}
+
 std::vector<double> ReadMatColumn(mat_t* mat, const std::string& path, const std::string& spec) {
   std::string name = spec;
   int column = 0;  // 0: the variable must be a vector
@@ -412,41 +481,7 @@ std::vector<double> ReadMatColumn(mat_t* mat, const std::string& path, const std
     if (column < 1)
       throw InputError(fmt::format("{}: '{}': column after ':' must be >= 1", path, spec));
   }
-  // The header first: its dimensions are checked against the file's size before
-  // anything is allocated (a corrupt header may claim 10^9 rows).
-  matvar_t* info = Mat_VarReadInfo(mat, name.c_str());
-  if (!info) {
-    std::string names;
-    Mat_Rewind(mat);
-    while (matvar_t* next = Mat_VarReadNextInfo(mat)) {
-      names += (names.empty() ? "" : ", ") + std::string(next->name ? next->name : "?");
-      Mat_VarFree(next);
-    }
-    throw InputError(fmt::format("{}: no variable '{}' (variables: {})", path, name,
-                                 names.empty() ? "none" : names));
-  }
-  {
-    std::unique_ptr<matvar_t, void (*)(matvar_t*)> info_guard(info, Mat_VarFree);
-    std::size_t elements = 1;
-    for (int d = 0; d < info->rank; ++d) {
-      const std::size_t dim = info->dims[d];
-      if (dim != 0 && elements > std::numeric_limits<std::size_t>::max() / dim)
-        throw InputError(
-            fmt::format("{}: variable '{}': its dimensions overflow (corrupt header)", path, name));
-      elements *= dim;
-    }
-    const std::size_t element_bytes = std::max<std::size_t>(1, Mat_SizeOfClass(info->class_type));
-    std::error_code ec;
-    const auto file_bytes = std::filesystem::file_size(path, ec);
-    // Deflate cannot compress more than 1032:1, so no valid file holds more.
-    constexpr double kMaxCompression = 1032.0;
-    const double claimed = static_cast<double>(elements) * static_cast<double>(element_bytes);
-    if (!ec && claimed > kMaxCompression * static_cast<double>(file_bytes) + 4096.0)
-      throw InputError(fmt::format(
-          "{}: variable '{}' claims {} elements ({:.3g} bytes) but the file has {} bytes: corrupt "
-          "or truncated header",
-          path, name, elements, claimed, file_bytes));
-  }
+  CheckMatVariableHeader(mat, path, name);
   matvar_t* var = Mat_VarRead(mat, name.c_str());
   if (!var)
     throw InputError(
@@ -459,7 +494,7 @@ std::vector<double> ReadMatColumn(mat_t* mat, const std::string& path, const std
       var->class_type == MAT_C_SPARSE)
     throw InputError(fmt::format("{}: variable '{}' is not a real numeric 2-D array", path, name));
   const std::size_t rows = var->dims[0], cols = var->dims[1];
-  std::size_t n, stride = 1, offset = 0;
+  std::size_t n, offset = 0;
   if (column == 0) {
     if (rows != 1 && cols != 1)
       throw InputError(fmt::format("{}: variable '{}' is a {}x{} matrix: name a column as '{}:J'",
@@ -473,44 +508,8 @@ std::vector<double> ReadMatColumn(mat_t* mat, const std::string& path, const std
     offset = static_cast<std::size_t>(column - 1) * rows;  // column-major
   }
   std::vector<double> out(n);
-  auto copy = [&](const auto* data) {
-    for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<double>(data[offset + i * stride]);
-  };
-  switch (var->class_type) {
-    case MAT_C_DOUBLE:
-      copy(static_cast<const double*>(var->data));
-      break;
-    case MAT_C_SINGLE:
-      copy(static_cast<const float*>(var->data));
-      break;
-    case MAT_C_INT8:
-      copy(static_cast<const std::int8_t*>(var->data));
-      break;
-    case MAT_C_UINT8:
-      copy(static_cast<const std::uint8_t*>(var->data));
-      break;
-    case MAT_C_INT16:
-      copy(static_cast<const std::int16_t*>(var->data));
-      break;
-    case MAT_C_UINT16:
-      copy(static_cast<const std::uint16_t*>(var->data));
-      break;
-    case MAT_C_INT32:
-      copy(static_cast<const std::int32_t*>(var->data));
-      break;
-    case MAT_C_UINT32:
-      copy(static_cast<const std::uint32_t*>(var->data));
-      break;
-    case MAT_C_INT64:
-      copy(static_cast<const std::int64_t*>(var->data));
-      break;
-    case MAT_C_UINT64:
-      copy(static_cast<const std::uint64_t*>(var->data));
-      break;
-    default:
-      throw InputError(
-          fmt::format("{}: variable '{}' has an unsupported numeric class", path, name));
-  }
+  if (!CopyMatValues(var, offset, out))
+    throw InputError(fmt::format("{}: variable '{}' has an unsupported numeric class", path, name));
   for (std::size_t i = 0; i < n; ++i)
     if (!std::isfinite(out[i]))
       throw InputError(

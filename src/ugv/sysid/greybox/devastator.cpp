@@ -63,66 +63,69 @@ class DevastatorTracks final : public GreyboxEquations<DevastatorTracks> {
     return std::max(1, static_cast<int>(std::ceil(ts_s / 0.004 - 1e-9)));
   }
 
+  // The parameters of one side (s = 0: left, 1: right), at s * kSide + k.
+  static void SideParameters(int s, std::vector<GreyboxParameter>& p) {
+    const std::string side = s == 0 ? "_left" : "_right";
+    const std::string which = s == 0 ? "left" : "right";
+    auto at = [&](int k) -> GreyboxParameter& {
+      return p[static_cast<std::size_t>(s * kSide + k)];
+    };
+    at(kEta) = {"gear_efficiency" + side,
+                "-",
+                0.5,
+                0.05,
+                1.0,
+                false,
+                "eta, gearbox efficiency, " + which + " (start: a typical spur gearbox)"};
+    at(kInertia) = {"inertia_kg_m2" + side,
+                    "kg*m^2",
+                    0.002,
+                    5e-4,
+                    0.05,
+                    false,
+                    "J, rotor + gearbox + sprocket + track at the sprocket, " + which};
+    at(kCoulomb) = {"coulomb_friction_n_m" + side,
+                    "N*m",
+                    0.05,
+                    0.0,
+                    1.0,
+                    false,
+                    "tau_c, Coulomb friction at the sprocket, " + which};
+    at(kStiction) = {"stiction_n_m" + side,
+                     "N*m",
+                     0.1,
+                     0.0,
+                     1.0,
+                     false,
+                     "tau_s, break-away torque (the PWM dead zone), " + which};
+    at(kViscous) = {"viscous_friction_n_m_s_rad" + side, "N*m*s/rad", 0.001, 0.0, 0.1, false,
+                    "b, viscous friction, " + which};
+    at(kStribeck) = {"stribeck_speed_rad_s" + side,
+                     "rad/s",
+                     0.5,
+                     0.01,
+                     10.0,
+                     true,
+                     "w_s, decay of stiction into Coulomb friction, " + which};
+    at(kResistance) = {"resistance_ohm" + side,
+                       "ohm",
+                       2.61,
+                       0.1,
+                       100.0,
+                       true,
+                       "R, armature resistance: 6 V / 2.3 A stall (motor data), " + which};
+    at(kBackEmf) = {"back_emf_v_s_rad" + side,
+                    "V*s/rad",
+                    0.4064,
+                    0.01,
+                    10.0,
+                    true,
+                    "K_e at the sprocket: (6 V - 0.13 A R) / 13.93 rad/s (motor data), " + which};
+  }
+
   std::vector<GreyboxParameter> parameters() const override {
     std::vector<GreyboxParameter> p(kCount);
-    for (int s = 0; s < 2; ++s) {
-      const std::string side = s == 0 ? "_left" : "_right";
-      const std::string which = s == 0 ? "left" : "right";
-      auto at = [&](int k) -> GreyboxParameter& {
-        return p[static_cast<std::size_t>(s * kSide + k)];
-      };
-      at(kEta) = {"gear_efficiency" + side,
-                  "-",
-                  0.5,
-                  0.05,
-                  1.0,
-                  false,
-                  "eta, gearbox efficiency, " + which + " (start: a typical spur gearbox)"};
-      at(kInertia) = {"inertia_kg_m2" + side,
-                      "kg*m^2",
-                      0.002,
-                      5e-4,
-                      0.05,
-                      false,
-                      "J, rotor + gearbox + sprocket + track at the sprocket, " + which};
-      at(kCoulomb) = {"coulomb_friction_n_m" + side,
-                      "N*m",
-                      0.05,
-                      0.0,
-                      1.0,
-                      false,
-                      "tau_c, Coulomb friction at the sprocket, " + which};
-      at(kStiction) = {"stiction_n_m" + side,
-                       "N*m",
-                       0.1,
-                       0.0,
-                       1.0,
-                       false,
-                       "tau_s, break-away torque (the PWM dead zone), " + which};
-      at(kViscous) = {"viscous_friction_n_m_s_rad" + side, "N*m*s/rad", 0.001, 0.0, 0.1, false,
-                      "b, viscous friction, " + which};
-      at(kStribeck) = {"stribeck_speed_rad_s" + side,
-                       "rad/s",
-                       0.5,
-                       0.01,
-                       10.0,
-                       true,
-                       "w_s, decay of stiction into Coulomb friction, " + which};
-      at(kResistance) = {"resistance_ohm" + side,
-                         "ohm",
-                         2.61,
-                         0.1,
-                         100.0,
-                         true,
-                         "R, armature resistance: 6 V / 2.3 A stall (motor data), " + which};
-      at(kBackEmf) = {"back_emf_v_s_rad" + side,
-                      "V*s/rad",
-                      0.4064,
-                      0.01,
-                      10.0,
-                      true,
-                      "K_e at the sprocket: (6 V - 0.13 A R) / 13.93 rad/s (motor data), " + which};
-    }
+    for (int s = 0; s < 2; ++s) SideParameters(s, p);
     p[kSupply] = {"supply_voltage_v", "V", 10.8, 0.0, 100.0, true, "V_supply, battery (3S Li-ion)"};
     p[kBridge] = {"bridge_drop_v", "V", 0.2, 0.0, 10.0, true, "V_bridge, H-bridge drop"};
     p[kPwmPeriod] = {"pwm_period_us", "us", 20000.0, 1.0, 1e6, true, "T_pwm, full-duty pulse"};

@@ -36,6 +36,29 @@ void CheckUnits(const std::vector<int>& units, int ny, const std::string& where)
 
 std::string ToString(Focus f) { return f == Focus::kPrediction ? "prediction" : "simulation"; }
 
+bool NarxFitOptions::IsValid(std::string* error) const {
+  std::string why;
+  for (int u : units)
+    if (u < -1 || u > 2000) why = fmt::format("units: {} is outside 0 .. 2000", u);
+  for (int w : windows)
+    if (w < 0) why = fmt::format("windows: {} must be >= 0 (0: whole experiments)", w);
+  if (max_iterations < 0) why = "maximum iterations must be >= 0";
+  if (!(holdout_fraction > 0.0 && holdout_fraction < 1.0))
+    why = "the hold-out fraction must be in (0, 1)";
+  if (max_units < 1) why = fmt::format("max_units: {} must be >= 1", max_units);
+  if (max_candidates < 1) why = fmt::format("max_candidates: {} must be >= 1", max_candidates);
+  if (patience < 1) why = fmt::format("patience: {} must be >= 1", patience);
+  if (threads < 1) why = fmt::format("threads: {} must be >= 1", threads);
+  if (polynomial.degree < 1 || polynomial.degree > 5)
+    why = fmt::format("polynomial degree: {} is outside 1 .. 5", polynomial.degree);
+  if (polynomial.max_terms < 1 || polynomial.terms < 0)
+    why = "polynomial terms: at least one term, and a kept count >= 0";
+  if (!(polynomial.forgetting > 0.0 && polynomial.forgetting <= 1.0))
+    why = fmt::format("forgetting factor: {} is outside (0, 1]", polynomial.forgetting);
+  if (!why.empty() && error) *error = why;
+  return why.empty();
+}
+
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -365,9 +388,7 @@ NarxModel FitNarx(const Dataset& est, const NarxOrders& orders, const NarxFitOpt
     else if (options.units.size() == static_cast<std::size_t>(ny))
       units = options.units;
   }
-  if (options.max_iterations < 0) throw InputError("maximum iterations must be >= 0");
-  if (!(options.holdout_fraction > 0.0 && options.holdout_fraction < 1.0))
-    throw InputError("the hold-out fraction must be in (0, 1)");
+  if (std::string why; !options.IsValid(&why)) throw InputError(why);
 
   // Polynomials cannot absorb an offset in their regressors (it would mix
   // the terms): their data is scaled without centring.

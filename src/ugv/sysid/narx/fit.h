@@ -72,6 +72,13 @@ struct NarxFitOptions {
   const std::atomic<bool>* interrupt =
       nullptr;  ///< set (e.g. on Ctrl-C) to stop, keeping the best so far
   std::function<void(const FitProgress&)> progress;
+
+  /// False, with the reason in *error, for settings no fit can use: negative
+  /// iterations, a hold-out fraction outside (0, 1), a unit count outside
+  /// -1 .. 2000, fewer than one unit, candidate, thread or patience step, a
+  /// negative window, a polynomial degree outside 1 .. 5, no terms, or a
+  /// forgetting factor outside (0, 1]. The output count is checked by the fit.
+  bool IsValid(std::string* error) const;
 };
 
 struct FitSummary {
