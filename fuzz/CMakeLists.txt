@@ -25,7 +25,7 @@ set(UGV_FUZZ_TARGETS
   mavlink_receive    # datagrams -> Link::Receive -> firmware command handling, FSM, telemetry
   mission            # mission YAML reader
   manifest           # dataset manifest + its CSV experiments + preprocessing
-  model_file         # model file (JSON) reader + ModelPlant
+  model_file         # model file (JSON) reader of every family + its plant / run
   mat                # .mat reader (matio)
   csv)               # CSV table reader
 foreach(name IN LISTS UGV_FUZZ_TARGETS)
