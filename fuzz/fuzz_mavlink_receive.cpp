@@ -10,8 +10,9 @@
 //
 // The firmware's tasks are step functions (firmware.h); this file calls them one
 // period at a time. It is compiled with -fno-access-control for the firmware's
-// private state (Init, telemetry, the outbox). Firmware::Run() itself is not
-// used (it starts threads): Init() below does its SYS_INIT and SYS_STARTUP steps.
+// private state (the commander, the outbox, the link, the stop reason).
+// Firmware::Run() itself is not used (it starts threads): Start() does its
+// SYS_INIT and SYS_STARTUP steps without them.
 //
 // Oracles (each a finding when violated):
 //   - the motors are driven only when armed in SYS_RUN_AUTO / SYS_RUN_MANUAL or
@@ -264,42 +265,6 @@ fw::FirmwareOptions Options(std::uint8_t setup) {
   return o;
 }
 
-/// Firmware::Run()'s SYS_INIT and SYS_STARTUP without its threads.
-void Init(fw::Firmware& f, const fw::Hal& hal) {
-  f.start_us_ = hal.clock->MonotonicUs();
-  f.state_.store(fw::FsmState::kInit);
-  std::string reason;
-  const bool mounted = hal.storage->Mount(&reason);
-  fw::EncoderReading enc;
-  fw::ImuReading imu;
-  fw::MagReading mag;
-  const bool enc_ok = hal.encoders->Read(enc), imu_ok = hal.imu->Read(imu),
-             mag_ok = hal.magnetometer->Read(mag);
-  bool calibrated = false;
-  std::string text, why;
-  if (mounted && hal.storage->ReadFile(fw::kCalibrationFile, &text)) {
-    if (auto c = fw::CalibrationFromJson(text, &why)) {
-      f.calibration_ = *c;
-      calibrated = true;
-    }
-  }
-  f.calibration_valid_.store(calibrated);
-  f.commander_.Update([&](fw::SystemFlags& fl) {
-    fl = fw::SystemFlags{};
-    fl.storage_mounted = mounted;
-    fl.encoders_online = enc_ok;
-    fl.imu_online = imu_ok;
-    fl.magnetometer_online = mag_ok;
-    fl.magnetometer_calibrated = calibrated;
-  });
-  f.Transition(fw::FsmEvent::kInitDone);
-  const bool pwm_ok = hal.pwm->Write(0.0, 0.0);
-  f.commander_.Update([pwm_ok](fw::SystemFlags& fl) { fl.pwm_active = pwm_ok; });
-  f.Transition(fw::FsmEvent::kStartupDone);
-  f.Status(mav::kSeverityInfo, "ugv-firmware ready: SYS_SAFE");
-  f.started_.store(true);
-}
-
 inline constexpr std::int64_t kBootUs = 2'000'000;
 
 /// The firmware object (about 150 kB) in static storage: a fresh heap block
@@ -358,19 +323,9 @@ void RepairFrames(std::span<std::uint8_t> d, bool repair, mav::FrameSigner* sign
   }
 }
 
-/// The net_tx thread's outbox drain (its loop waits on a condition variable).
+/// The net_tx task's outbox drain (ACKs and texts, without the telemetry tick).
 void DrainOutbox(fw::Firmware& f) {
-  for (;;) {
-    mav::Message m;
-    {
-      std::lock_guard lock(f.outbox_mutex_);
-      if (f.outbox_count_ == 0) break;
-      m = f.outbox_[f.outbox_head_];
-      f.outbox_head_ = (f.outbox_head_ + 1) % fw::kOutboxCapacity;
-      --f.outbox_count_;
-    }
-    f.SendFrame(m);
-  }
+  for (mav::Message m; f.outbox_.Pop(m);) f.link_.Send(m);
 }
 
 }  // namespace
@@ -416,7 +371,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   FirmwareSlot slot;
   fw::Firmware* firmware = &slot.Emplace(hal, options);
   w.firmware = firmware;
-  Init(*firmware, hal);
+  firmware->Start();
   DrainOutbox(*firmware);
 
   const bool repair = (setup & rx::kSetupRepair) != 0;
@@ -425,7 +380,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::array<std::uint8_t, 255> datagram{};
 
   std::int64_t next_tick_us = w.mono_us + rx::kLoopPeriodUs;
-  int tick = 0, reboots = 0;
+  int reboots = 0;
   std::size_t pos = 1;
   while (pos + 2 <= size) {
     const std::size_t len = std::min<std::size_t>(data[pos], size - pos - 2);
@@ -452,7 +407,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       w.ApplyPwm(/*held=*/true);
       firmware->SuperviseStep(w.mono_us);
       DrainOutbox(*firmware);
-      firmware->SendTelemetry(w.mono_us, tick++);
+      firmware->SendStep(w.mono_us);  // the telemetry tick (the outbox is empty)
       if (firmware->stop_reason_.load() == fw::StopReason::kReset) {
         // Rebooted (MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN): a fresh firmware, as on the board.
         // Booting takes time: the new signer's clock starts past the old one's last timestamp.
@@ -462,7 +417,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         next_tick_us = w.mono_us + rx::kLoopPeriodUs;
         firmware = &slot.Emplace(hal, options);
         w.firmware = firmware;
-        Init(*firmware, hal);
+        firmware->Start();
         DrainOutbox(*firmware);
       }
     }
