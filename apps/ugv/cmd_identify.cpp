@@ -111,8 +111,7 @@ int Run(const Options& o, const CLI::App& app) {
   scope.reset();
   if (r.progress) std::fprintf(stderr, "\r%90s\r", "");
   result.Save(o.out);
-  WarnDiverged("identify", result.estimation, "estimation");
-  if (result.validation) WarnDiverged("identify", *result.validation, "validation");
+  WarnAboutFit("identify", result.estimation, result.validation ? &*result.validation : nullptr);
   if (o.json)
     fmt::print("{}\n", result.ReportJson().dump(2));
   else

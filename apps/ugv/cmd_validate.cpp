@@ -201,8 +201,7 @@ int Run(Options& o) {
   const bool has_val = !data.validation.empty();
   DatasetMetrics val;
   if (has_val) val = model.Evaluate(data.validation);
-  WarnDiverged("validate", est, "estimation");
-  if (has_val) WarnDiverged("validate", val, "validation");
+  WarnAboutFit("validate", est, has_val ? &val : nullptr);
   RejectNonFiniteMetrics(est, "estimation", o.model);
   if (has_val) RejectNonFiniteMetrics(val, "validation", o.model);
   // Residuals of data the model was not fitted on say more about it; the
@@ -218,15 +217,18 @@ int Run(Options& o) {
   if (o.json) {
     nlohmann::json residuals = ResidualsToJson(resid);
     residuals["data"] = role;
-    nlohmann::json j = {{"estimation", MetricsToJson(est)},
-                        {"validation", has_val ? MetricsToJson(val) : nlohmann::json(nullptr)},
-                        {"residuals", residuals},
-                        {"plots", files},
-                        {"model",
-                         {{"description", model.Describe()},
-                          {"structure", model.structure()},
-                          {"parameters", model.num_parameters()},
-                          {"file", o.model}}}};
+    nlohmann::json j = {
+        {"estimation", MetricsToJson(est)},
+        {"validation", has_val ? MetricsToJson(val) : nlohmann::json(nullptr)},
+        {"free_run_error_ratio",
+         has_val ? nlohmann::json(FreeRunErrorRatios(est, val)) : nlohmann::json(nullptr)},
+        {"residuals", residuals},
+        {"plots", files},
+        {"model",
+         {{"description", model.Describe()},
+          {"structure", model.structure()},
+          {"parameters", model.num_parameters()},
+          {"file", o.model}}}};
     fmt::print("{}\n", j.dump(2));
   } else {
     fmt::print("{}\n", model.Describe());

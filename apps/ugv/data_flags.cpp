@@ -77,6 +77,12 @@ void CheckOutputFile(const std::string& path, const std::string& flag) {
         fmt::format("{} {}: the directory {} does not exist", flag, path, parent.string()));
 }
 
+void WarnGeneralisation(const std::string& command, const DatasetMetrics& estimation,
+                        const DatasetMetrics& held_out, const std::string& held_out_name) {
+  for (const std::string& w : GeneralisationWarnings(estimation, held_out, held_out_name))
+    std::fprintf(stderr, "ugv %s: warning: %s\n", command.c_str(), w.c_str());
+}
+
 void WarnDiverged(const std::string& command, const DatasetMetrics& m,
                   const std::string& data_name) {
   for (const auto& name : DivergedOutputs(m))
@@ -89,6 +95,14 @@ void WarnDiverged(const std::string& command, const DatasetMetrics& m,
                  "ugv %s: warning: the free run with held inputs (as the plant runs the model) of "
                  "output '%s' on the %s data diverged (left 10x the estimation output range)\n",
                  command.c_str(), name.c_str(), data_name.c_str());
+}
+
+void WarnAboutFit(const std::string& command, const DatasetMetrics& estimation,
+                  const DatasetMetrics* validation) {
+  WarnDiverged(command, estimation, "estimation");
+  if (!validation) return;
+  WarnDiverged(command, *validation, "validation");
+  WarnGeneralisation(command, estimation, *validation, "validation");
 }
 
 }  // namespace ugv::cli

@@ -26,6 +26,16 @@ void AddDataFlags(CLI::App& app, DataFlags& flags);
 /// name, not a directory, in a directory that exists (checked before long work).
 void CheckOutputFile(const std::string& path, const std::string& flag);
 
+/// The warnings of a model's report: diverged free runs on the estimation and
+/// (if given) validation data, and a validation error far above the estimation one.
+void WarnAboutFit(const std::string& command, const DatasetMetrics& estimation,
+                  const DatasetMetrics* validation);
+
+/// One stderr warning per output whose free run on `held_out_name` data is
+/// more than kGeneralisationWarnRatio times worse than on the estimation data.
+void WarnGeneralisation(const std::string& command, const DatasetMetrics& estimation,
+                        const DatasetMetrics& held_out, const std::string& held_out_name);
+
 /// One stderr warning per output whose free run on `data_name` data diverged.
 void WarnDiverged(const std::string& command, const DatasetMetrics& m,
                   const std::string& data_name);

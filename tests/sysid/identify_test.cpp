@@ -333,3 +333,52 @@ TEST(NarxFitOptions, ValidatesItselfNamingTheSetting) {
 
 }  // namespace
 }  // namespace ugv
+
+namespace ugv {
+namespace {
+
+OutputMetrics Output(const std::string& name, double rmse_simulation, bool stable = true) {
+  OutputMetrics o;
+  o.name = name;
+  o.rmse_simulation = rmse_simulation;
+  o.stable_free_run = stable;
+  return o;
+}
+
+TEST(Generalisation, TheHeldOutOverEstimationFreeRunErrorIsReportedAndWarnedAboveTwo) {
+  DatasetMetrics est, val;
+  est.outputs = {Output("a", 0.5), Output("b", 1.0), Output("c", 0.0), Output("d", 1.0)};
+  val.outputs = {Output("a", 0.6), Output("b", 3.0), Output("c", 0.1), Output("d", 9.0, false)};
+  const std::vector<double> r = FreeRunErrorRatios(est, val);
+  ASSERT_EQ(r.size(), 4u);
+  EXPECT_NEAR(r[0], 1.2, 1e-12);
+  EXPECT_NEAR(r[1], 3.0, 1e-12);
+  EXPECT_TRUE(std::isinf(r[2]));  // an exact estimation free run, an inexact held-out one
+  EXPECT_TRUE(std::isnan(r[3]));  // a diverged run has its own warning
+  const std::vector<std::string> w = GeneralisationWarnings(est, val);
+  ASSERT_EQ(w.size(), 2u);
+  EXPECT_EQ(w[0],
+            "output 'b': the free-run RMSE on the validation data is 3 times the one on the "
+            "estimation data (more than 2): the model fits its own excitation better than the "
+            "system");
+  EXPECT_NE(w[1].find("output 'c'"), std::string::npos);
+}
+
+TEST(Generalisation, IdentifyReportsTheRatioOfItsValidationData) {
+  RegisterToyOnce();
+  IdentifyRequest r;
+  r.family = "toy";
+  r.data = ToyData(0.9, 8e-5);
+  // Validation from another plant: the model fits its estimation data only.
+  RoleSplit other = ToyData(0.5, 8e-5);
+  r.data.validation = std::move(other.validation);
+  const IdentifyResult fit = Identify(r);
+  ASSERT_EQ(fit.free_run_error_ratio.size(), 2u);
+  EXPECT_GT(fit.free_run_error_ratio[0], kGeneralisationWarnRatio);
+  EXPECT_EQ(GeneralisationWarnings(fit.estimation, *fit.validation).size(), 2u);
+  EXPECT_TRUE(fit.ReportJson()["free_run_error_ratio"].is_array());
+  EXPECT_NE(fit.ReportText().find("free-run RMSE, validation / estimation"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace ugv

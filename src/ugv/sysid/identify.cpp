@@ -342,6 +342,7 @@ void Score(const IdentifyRequest& r, EvaluationStart estimation_start, IdentifyR
   // A model whose outputs overflow is not written ("fit -nan, model written").
   RejectNonFiniteMetrics(out.estimation, "estimation", "the fitted model");
   if (has_val) RejectNonFiniteMetrics(*out.validation, "validation", "the fitted model");
+  if (has_val) out.free_run_error_ratio = FreeRunErrorRatios(out.estimation, *out.validation);
   out.residuals = model.Residuals(has_val ? r.data.validation : r.data.estimation,
                                   has_val ? EvaluationStart::kData : estimation_start);
   out.residuals_title = fmt::format(
@@ -382,6 +383,8 @@ nlohmann::json IdentifyResult::ReportJson() const {
   r["data"] = validation ? "validation" : "estimation";
   return {{"estimation", MetricsToJson(estimation)},
           {"validation", validation ? MetricsToJson(*validation) : nlohmann::json(nullptr)},
+          {"free_run_error_ratio",
+           validation ? nlohmann::json(free_run_error_ratio) : nlohmann::json(nullptr)},
           {"residuals", r},
           {"model", summary},
           {"fit_time_s", fit_time_s}};
@@ -389,7 +392,14 @@ nlohmann::json IdentifyResult::ReportJson() const {
 
 std::string IdentifyResult::ReportText() const {
   std::string s = details + FormatMetrics("estimation", estimation);
-  if (validation) s += FormatMetrics("validation", *validation);
+  if (validation) {
+    s += FormatMetrics("validation", *validation);
+    s += "free-run RMSE, validation / estimation:";
+    for (std::size_t i = 0; i < free_run_error_ratio.size(); ++i)
+      s += fmt::format(" {} {:.3g}", validation->outputs[i].name, free_run_error_ratio[i]);
+    s +=
+        fmt::format(" (above {:g}: the model fits its own excitation)\n", kGeneralisationWarnRatio);
+  }
   return s + FormatResiduals(residuals_title, residuals);
 }
 

@@ -121,13 +121,18 @@ struct IdentifyResult {
   std::string details;     ///< the same for terminals, before the metrics
   DatasetMetrics estimation;
   std::optional<DatasetMetrics> validation;
+  /// Per output: validation over estimation free-run RMSE (FreeRunErrorRatios;
+  /// empty without validation data). Above kGeneralisationWarnRatio the model
+  /// fits its own excitation better than the system.
+  std::vector<double> free_run_error_ratio;
   ResidualAnalysis residuals;  ///< of the validation data, else of the estimation data
   std::string residuals_title;
   double fit_time_s = 0.0;
   bool interrupted = false;   ///< stopped early: the best model so far
   nlohmann::json provenance;  ///< written into the model file
 
-  /// {"estimation", "validation" (null without), "residuals", "model", "fit_time_s"}.
+  /// {"estimation", "validation" (null without), "free_run_error_ratio" ([per
+  /// output], null without validation), "residuals", "model", "fit_time_s"}.
   nlohmann::json ReportJson() const;
   /// Details, metrics and residual tests for terminals.
   std::string ReportText() const;

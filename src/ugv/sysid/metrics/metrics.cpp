@@ -201,4 +201,41 @@ std::vector<std::string> NonFiniteMetrics(const DatasetMetrics& m) {
   return out;
 }
 
+std::vector<double> FreeRunErrorRatios(const DatasetMetrics& estimation,
+                                       const DatasetMetrics& held_out) {
+  std::vector<double> out;
+  for (std::size_t i = 0; i < held_out.outputs.size(); ++i) {
+    const OutputMetrics& v = held_out.outputs[i];
+    if (i >= estimation.outputs.size() || estimation.outputs[i].name != v.name) {
+      out.push_back(std::numeric_limits<double>::quiet_NaN());
+      continue;
+    }
+    const OutputMetrics& e = estimation.outputs[i];
+    const bool usable = e.stable_free_run && v.stable_free_run &&
+                        std::isfinite(e.rmse_simulation) && std::isfinite(v.rmse_simulation);
+    if (!usable)
+      out.push_back(std::numeric_limits<double>::quiet_NaN());
+    else if (e.rmse_simulation > 0.0)
+      out.push_back(v.rmse_simulation / e.rmse_simulation);
+    else
+      out.push_back(v.rmse_simulation > 0.0 ? std::numeric_limits<double>::infinity() : 1.0);
+  }
+  return out;
+}
+
+std::vector<std::string> GeneralisationWarnings(const DatasetMetrics& estimation,
+                                                const DatasetMetrics& held_out,
+                                                const std::string& held_out_name) {
+  std::vector<std::string> out;
+  const std::vector<double> r = FreeRunErrorRatios(estimation, held_out);
+  for (std::size_t i = 0; i < r.size(); ++i)
+    if (r[i] > kGeneralisationWarnRatio)
+      out.push_back(fmt::format(
+          "output '{}': the free-run RMSE on the {} data is {:.3g} times the one on the "
+          "estimation data (more than {:g}): the model fits its own excitation better than the "
+          "system",
+          held_out.outputs[i].name, held_out_name, r[i], kGeneralisationWarnRatio));
+  return out;
+}
+
 }  // namespace ugv

@@ -82,6 +82,22 @@ DatasetMetrics ScoreRuns(const Dataset& data, const std::vector<Eigen::MatrixXd>
 nlohmann::json MetricsToJson(const DatasetMetrics& m);
 /// A small fixed-width table for terminals, one line per output.
 std::string FormatMetrics(const std::string& title, const DatasetMetrics& m);
+/// A model that only fits its own excitation: its free run on held-out data is
+/// much worse than on its estimation data. Identify and validate warn above this ratio.
+inline constexpr double kGeneralisationWarnRatio = 2.0;
+
+/// Per output: the free-run RMSE on `held_out` over the one on `estimation`
+/// (+inf when the estimation free run is exact and the held-out one is not;
+/// NaN when either run diverged or the outputs differ).
+std::vector<double> FreeRunErrorRatios(const DatasetMetrics& estimation,
+                                       const DatasetMetrics& held_out);
+/// One line per output whose ratio exceeds kGeneralisationWarnRatio: "output
+/// 'y': the free-run RMSE on the validation data is 15.0 times the one on the
+/// estimation data".
+std::vector<std::string> GeneralisationWarnings(const DatasetMetrics& estimation,
+                                                const DatasetMetrics& held_out,
+                                                const std::string& held_out_name = "validation");
+
 /// Names of the outputs whose free run diverged (empty: all bounded).
 std::vector<std::string> DivergedOutputs(const DatasetMetrics& m);
 /// The same for the free run with held inputs (empty when it was not scored).
