@@ -215,6 +215,24 @@ TEST(Greybox, CascadedTanksJacobianMatchesFiniteDifferences) {
   ExpectJacobianMatchesFiniteDifferences(m, d);
 }
 
+TEST(Greybox, MotorPositionJacobianMatchesFiniteDifferences) {
+  // Every parameter free (the Stribeck speed and the smoothing too), the motor
+  // driven through stick (|u| below the break-away) and slip, 1.5 s at 100 Hz.
+  auto structure = GreyboxStructureNamed("motor-position", "test");
+  GreyboxModel m(structure, 0.01, structure->inputs(), structure->outputs());
+  for (auto& p : m.mutable_parameters()) p.fixed = false;
+  m.set_initial_states(InitialStates::kFixed);
+  Dataset d(0.01, structure->inputs(), structure->outputs());
+  Experiment e;
+  e.name = "drive";
+  const int n = 150;
+  e.u.resize(n, 1);
+  for (int t = 0; t < n; ++t) e.u(t, 0) = t < 30 ? 0.3 : (t < 90 ? 2.0 : -1.5);
+  e.y = m.Simulate(e.u, Eigen::VectorXd::Zero(2)) * 1.04;
+  d.Add(std::move(e));
+  ExpectJacobianMatchesFiniteDifferences(m, d);
+}
+
 TEST(Greybox, FixedParametersKeepTheirValuesAndBoundsHold) {
   const Dataset d = OscillatorData(0.0, 5, 100);
   GreyboxModel m = Perturbed(InitialStates::kFixed);

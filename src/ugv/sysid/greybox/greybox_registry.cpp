@@ -8,6 +8,7 @@
 #include "ugv/core/registry.h"
 #include "ugv/sysid/greybox/cascaded_tanks.h"
 #include "ugv/sysid/greybox/devastator.h"
+#include "ugv/sysid/greybox/motor_position.h"
 
 namespace ugv {
 namespace {
@@ -18,7 +19,7 @@ struct GreyboxTraits {
   static std::string NameOf(const Entry& e) { return e->name(); }
   // The built-in structures, in the order help texts list them: one line each.
   static std::vector<Entry> BuiltIn() {
-    return {DevastatorTracksStructure(), CascadedTanksStructure()};
+    return {DevastatorTracksStructure(), CascadedTanksStructure(), MotorPositionStructure()};
   }
   static void Check(const Entry& s) {
     UGV_DEMAND(s != nullptr);
