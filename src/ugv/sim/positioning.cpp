@@ -168,14 +168,8 @@ std::vector<PositioningExperiment> GeneratePositioning(const PositioningOptions&
 void WritePositioningDataset(const std::string& dir, const PositioningOptions& o, bool overwrite) {
   namespace fs = std::filesystem;
   const std::vector<PositioningExperiment> experiments = GeneratePositioning(o);
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) throw InputError(fmt::format("{}: cannot create directory: {}", dir, ec.message()));
-  const fs::path manifest_path = fs::path(dir) / "dataset.yaml";
-  if (fs::exists(manifest_path) && !overwrite)
-    throw InputError(
-        fmt::format("{}: a dataset already exists there (overwriting it must be asked for)",
-                    manifest_path.string()));
+  const fs::path manifest_path =
+      PrepareDatasetDir(dir, overwrite, "overwriting it must be asked for");
   Manifest m;
   m.sample_time_s = o.sample_time_s;
   m.inputs = {{"voltage_v", "V"}};

@@ -151,14 +151,8 @@ void WriteRecording(const std::string& dir, const std::vector<RecordedExperiment
                     const TwinParams& params, std::uint64_t seed, const RecordingProtocol& protocol,
                     bool overwrite) {
   namespace fs = std::filesystem;
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) throw InputError(fmt::format("{}: cannot create directory: {}", dir, ec.message()));
-  const fs::path manifest_path = fs::path(dir) / "dataset.yaml";
-  if (fs::exists(manifest_path) && !overwrite)
-    throw InputError(
-        fmt::format("{}: a dataset already exists there (overwriting it must be asked for)",
-                    manifest_path.string()));
+  const fs::path manifest_path =
+      PrepareDatasetDir(dir, overwrite, "overwriting it must be asked for");
 
   Manifest m;
   m.sample_time_s = protocol.sample_time_s;

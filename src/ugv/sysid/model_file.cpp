@@ -63,6 +63,10 @@ nlohmann::json ChannelsToJson(const std::vector<Channel>& channels) {
   return arr;
 }
 
+nlohmann::json OrdersToJson(const NarxOrders& o) {
+  return {{"na", OrderJson(o.na)}, {"nb", OrderJson(o.nb)}, {"nk", OrderJson(o.nk)}};
+}
+
 nlohmann::json ModelToJson(const NarxModel& model, const nlohmann::json& provenance) {
   nlohmann::json j;
   j["format"] = "ugv-sysid-model";
@@ -71,9 +75,7 @@ nlohmann::json ModelToJson(const NarxModel& model, const nlohmann::json& provena
   j["sample_time_s"] = model.sample_time_s();
   j["inputs"] = ChannelsToJson(model.inputs());
   j["outputs"] = ChannelsToJson(model.outputs());
-  j["orders"] = {{"na", OrderJson(model.orders().na)},
-                 {"nb", OrderJson(model.orders().nb)},
-                 {"nk", OrderJson(model.orders().nk)}};
+  j["orders"] = OrdersToJson(model.orders());
   nlohmann::json regs = nlohmann::json::array(), maps = nlohmann::json::array();
   for (int i = 0; i < model.ny(); ++i) {
     regs.push_back(model.layout().Names(i, model.inputs(), model.outputs()));

@@ -27,6 +27,8 @@ namespace ugv {
 nlohmann::json ModelToJson(const NarxModel& model,
                            const nlohmann::json& provenance = nlohmann::json::object());
 NarxModel ModelFromJson(const nlohmann::json& j, const std::string& where);
+/// {"na": [[..]], "nb": [[..]], "nk": [[..]]}, as the model file's "orders".
+nlohmann::json OrdersToJson(const NarxOrders& orders);
 /// [{"name", "unit"}, ...] of the "inputs" / "outputs" of a model file, and
 /// back (throws InputError naming `where` for an empty or malformed list).
 nlohmann::json ChannelsToJson(const std::vector<Channel>& channels);

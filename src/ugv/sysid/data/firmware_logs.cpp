@@ -434,14 +434,8 @@ std::string YamlQuoted(const std::string& s) {
 void WriteFirmwareDataset(const std::string& dir,
                           const std::vector<FirmwareExperiment>& experiments, double sample_time_s,
                           const std::string& provenance_yaml, bool overwrite) {
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) throw InputError(fmt::format("{}: cannot create directory: {}", dir, ec.message()));
-  const fs::path manifest_path = fs::path(dir) / "dataset.yaml";
-  if (fs::exists(manifest_path) && !overwrite)
-    throw InputError(
-        fmt::format("{}: a dataset already exists there (allow overwriting to replace it)",
-                    manifest_path.string()));
+  const fs::path manifest_path =
+      PrepareDatasetDir(dir, overwrite, "allow overwriting to replace it");
   Manifest m;
   m.sample_time_s = sample_time_s;
   m.time_column = "time_s";

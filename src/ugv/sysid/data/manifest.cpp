@@ -143,6 +143,18 @@ Manifest LoadManifest(const std::string& path) {
   return m;
 }
 
+std::string PrepareDatasetDir(const std::string& dir, bool overwrite, const std::string& hint) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw InputError(fmt::format("{}: cannot create directory: {}", dir, ec.message()));
+  const fs::path manifest_path = fs::path(dir) / "dataset.yaml";
+  if (fs::exists(manifest_path) && !overwrite)
+    throw InputError(
+        fmt::format("{}: a dataset already exists there ({})", manifest_path.string(), hint));
+  return manifest_path.string();
+}
+
 void WriteManifest(const std::string& path, const Manifest& m) {
   std::string s;
   s += "# Dataset manifest (format documented in docs/data.md).\n";

@@ -54,6 +54,11 @@ struct Manifest {
 Manifest LoadManifest(const std::string& path);
 /// Writes a manifest deterministically (byte-identical for identical content).
 void WriteManifest(const std::string& path, const Manifest& m);
+/// Creates `dir` for a new dataset and returns the path of its dataset.yaml.
+/// Throws InputError when the directory cannot be created, or when a dataset is
+/// already there and `overwrite` is false (the message ends with `hint`, how
+/// the caller allows overwriting).
+std::string PrepareDatasetDir(const std::string& dir, bool overwrite, const std::string& hint);
 
 struct RoleSplit {
   Dataset estimation;

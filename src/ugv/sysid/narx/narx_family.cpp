@@ -166,19 +166,6 @@ NarxSetup Setup(const OptionValues& o, const IdentifyRequest& r) {
 
 // ---- the report
 
-nlohmann::json OrdersJson(const NarxOrders& o) {
-  auto m = [](const Eigen::MatrixXi& x) {
-    nlohmann::json j = nlohmann::json::array();
-    for (Eigen::Index r = 0; r < x.rows(); ++r) {
-      nlohmann::json row = nlohmann::json::array();
-      for (Eigen::Index c = 0; c < x.cols(); ++c) row.push_back(x(r, c));
-      j.push_back(row);
-    }
-    return j;
-  };
-  return {{"na", m(o.na)}, {"nb", m(o.nb)}, {"nk", m(o.nk)}};
-}
-
 /// Terms and coefficients of polynomial maps, readable ("y(t-1)*u(t-2)").
 nlohmann::json PolynomialTerms(const NarxModel& m) {
   nlohmann::json all = nlohmann::json::array();
@@ -210,7 +197,7 @@ nlohmann::json SummaryJson(const NarxOutcome& r, const NarxSetup& s, std::uint64
   const bool narx = model.structure() == ModelStructure::kNarx;
   nlohmann::json j = {{"structure", narx ? "narx" : "arx"},
                       {"description", model.Describe()},
-                      {"orders", OrdersJson(model.orders())},
+                      {"orders", OrdersToJson(model.orders())},
                       {"parameters", model.num_parameters()},
                       {"sample_time_s", model.sample_time_s()}};
   if (!narx) j["intercept"] = s.search.arx.intercept;
@@ -232,7 +219,7 @@ nlohmann::json SummaryJson(const NarxOutcome& r, const NarxSetup& s, std::uint64
   if (!r.order_table.empty()) {
     nlohmann::json t = nlohmann::json::array();
     for (const auto& o : r.order_table)
-      t.push_back({{"orders", OrdersJson(o.orders)}, {"holdout_fit_pct", o.holdout_fit_pct}});
+      t.push_back({{"orders", OrdersToJson(o.orders)}, {"holdout_fit_pct", o.holdout_fit_pct}});
     j["order_search"] = t;
   }
   if (!r.auto_table.empty()) {
