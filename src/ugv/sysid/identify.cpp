@@ -12,6 +12,7 @@
 #include "ugv/sysid/greybox/greybox_family.h"
 #include "ugv/sysid/model_file.h"
 #include "ugv/sysid/narx/narx_family.h"
+#include "ugv/sysid/ss/ss_family.h"
 
 namespace ugv {
 namespace {
@@ -25,7 +26,7 @@ struct FamilyTraits {
   static void Check(const Entry& e, const std::vector<Entry>& registered);
   // The built-in families, in the order help texts list them: one line each.
   static std::vector<Entry> BuiltIn() {
-    return {ArxFamily(), NarxFamily(), AutoFamily(), GreyboxFamily()};
+    return {ArxFamily(), NarxFamily(), AutoFamily(), GreyboxFamily(), StateSpaceFamily()};
   }
 };
 using FamilyRegistry = Registry<FamilyTraits>;
