@@ -223,9 +223,15 @@ TEST(Cli, DefaultIdentifyBeatsThePublishedPolynomialNarxOnCascadedTanks) {
   ASSERT_TRUE(j.is_object());
   EXPECT_LE(j["validation"]["outputs"][0]["rmse_simulation"].get<double>(), 0.40);
   EXPECT_TRUE(j["validation"]["outputs"][0]["stable_free_run"].get<bool>());
-  ASSERT_EQ(j["model"]["auto"].size(), 4u);  // arx, polynomial, sigmoidnet, wavenet
+  // arx, polynomial, sigmoidnet, wavenet, ss, each scored on 3 contiguous folds
+  const auto& choice = j["model"]["auto"];
+  EXPECT_EQ(choice["blocks"], "contiguous folds");
+  ASSERT_EQ(choice["candidates"].size(), 5u);
   int chosen = 0;
-  for (const auto& row : j["model"]["auto"]) chosen += row["chosen"].get<bool>() ? 1 : 0;
+  for (const auto& row : choice["candidates"]) {
+    chosen += row["chosen"].get<bool>() ? 1 : 0;
+    EXPECT_EQ(row["block_fit_pct"].size(), 3u) << row.dump();
+  }
   EXPECT_EQ(chosen, 1);
   EXPECT_TRUE(j["residuals"].is_object());
 }

@@ -173,7 +173,7 @@ void WritePositioningDataset(const std::string& dir, const PositioningOptions& o
   Manifest m;
   m.sample_time_s = o.sample_time_s;
   m.inputs = {{"voltage_v", "V"}};
-  m.outputs = {{"position_rad", "rad"}};
+  m.outputs = {{"position_rad", "rad", "position"}};
   m.has_seed = true;
   m.seed = o.seed;
   for (const PositioningExperiment& e : experiments) {

@@ -84,17 +84,17 @@ NarxModel FitChosen(const Dataset& data, const FamilyChoice& c, const OrderSearc
   return FitNarx(data, c.orders, c.family.fit, summary);
 }
 
-AutoResult IdentifyAuto(const Dataset& est, const std::vector<CandidateFamily>& families,
-                        const OrderSearch& search, double holdout_fraction) {
-  OrderSearch s = search;
-  s.holdout_fraction = holdout_fraction;
-  AutoResult r;
-  int best = -1;
+std::vector<FamilyChoice> ChooseFamilyStructures(const Dataset& est,
+                                                 const std::vector<CandidateFamily>& families,
+                                                 const OrderSearch& s,
+                                                 std::vector<FamilyScore>* table, int* best) {
+  std::vector<FamilyScore>& t = *table;
+  *best = -1;
   double best_score = -std::numeric_limits<double>::infinity();
   std::vector<FamilyChoice> choices;
   for (const CandidateFamily& family : families) {
     if (family.fit.progress)
-      family.fit.progress({"auto " + family.name, 0, static_cast<int>(r.table.size()) + 1, 0.0});
+      family.fit.progress({"auto " + family.name, 0, static_cast<int>(t.size()) + 1, 0.0});
     FamilyScore score;
     score.family = family.name;
     score.holdout_fit_pct = std::numeric_limits<double>::quiet_NaN();
@@ -106,7 +106,7 @@ AutoResult IdentifyAuto(const Dataset& est, const std::vector<CandidateFamily>& 
         score.holdout_fit_pct = c.holdout_fit_pct;
         if (c.holdout_fit_pct > best_score) {
           best_score = c.holdout_fit_pct;
-          best = static_cast<int>(choices.size());
+          *best = static_cast<int>(choices.size());
         }
       } else {
         score.error = "free run diverged on the hold-out data";
@@ -118,10 +118,21 @@ AutoResult IdentifyAuto(const Dataset& est, const std::vector<CandidateFamily>& 
     }
     score.fit_time_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    r.table.push_back(score);
+    t.push_back(score);
     const auto* interrupt = family.fit.interrupt;
     if (interrupt && interrupt->load()) break;
   }
+  return choices;
+}
+
+AutoResult IdentifyAuto(const Dataset& est, const std::vector<CandidateFamily>& families,
+                        const OrderSearch& search, double holdout_fraction) {
+  OrderSearch s = search;
+  s.holdout_fraction = holdout_fraction;
+  AutoResult r;
+  int best = -1;
+  const std::vector<FamilyChoice> choices =
+      ChooseFamilyStructures(est, families, s, &r.table, &best);
   if (best < 0) {
     std::string why;
     for (const auto& row : r.table) why += fmt::format("; {}: {}", row.family, row.error);

@@ -63,6 +63,14 @@ FamilyChoice ChooseFamilyStructure(const Dataset& data, const CandidateFamily& f
 NarxModel FitChosen(const Dataset& data, const FamilyChoice& choice, const OrderSearch& search,
                     FitSummary* summary = nullptr);
 
+/// Every family's structure choice (one entry per family tried, in order; a
+/// family that failed has an empty description and its row in *table says
+/// why), and in *best the index of the best hold-out score (-1: none).
+std::vector<FamilyChoice> ChooseFamilyStructures(const Dataset& estimation,
+                                                 const std::vector<CandidateFamily>& families,
+                                                 const OrderSearch& search,
+                                                 std::vector<FamilyScore>* table, int* best);
+
 /// Throws InputError when no family gives a bounded model.
 AutoResult IdentifyAuto(const Dataset& estimation, const std::vector<CandidateFamily>& families,
                         const OrderSearch& search, double holdout_fraction = 0.25);

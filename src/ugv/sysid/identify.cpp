@@ -398,8 +398,8 @@ std::string IdentifyResult::ReportText() const {
     s += "free-run RMSE, validation / estimation:";
     for (std::size_t i = 0; i < free_run_error_ratio.size(); ++i)
       s += fmt::format(" {} {:.3g}", validation->outputs[i].name, free_run_error_ratio[i]);
-    s +=
-        fmt::format(" (above {:g}: the model fits its own excitation)\n", kGeneralisationWarnRatio);
+    s += fmt::format(" (a ratio above {:g}: the model fits its own excitation)\n",
+                     kGeneralisationWarnRatio);
   }
   return s + FormatResiduals(residuals_title, residuals);
 }

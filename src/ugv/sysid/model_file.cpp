@@ -52,14 +52,24 @@ std::vector<Channel> ChannelsFromJson(const nlohmann::json& j, const std::string
     if (!name.is_string()) throw InputError(fmt::format("{}.name: must be a string", w));
     std::string unit;
     if (j[i].contains("unit") && j[i]["unit"].is_string()) unit = j[i]["unit"].get<std::string>();
-    out.push_back({name.get<std::string>(), unit});
+    std::string quantity;
+    if (j[i].contains("quantity")) {
+      if (!j[i]["quantity"].is_string())
+        throw InputError(fmt::format("{}.quantity: must be a string", w));
+      quantity = j[i]["quantity"].get<std::string>();
+      CheckChannelQuantity(quantity, w);
+    }
+    out.push_back({name.get<std::string>(), unit, quantity});
   }
   return out;
 }
 
 nlohmann::json ChannelsToJson(const std::vector<Channel>& channels) {
   nlohmann::json arr = nlohmann::json::array();
-  for (const auto& c : channels) arr.push_back({{"name", c.name}, {"unit", c.unit}});
+  for (const auto& c : channels) {
+    arr.push_back({{"name", c.name}, {"unit", c.unit}});
+    if (!c.quantity.empty()) arr.back()["quantity"] = c.quantity;
+  }
   return arr;
 }
 

@@ -19,6 +19,16 @@
 
 namespace ugv {
 
+void CheckChannelQuantity(const std::string& q, const std::string& where) {
+  if (q.empty()) return;
+  for (const char* known : kChannelQuantities)
+    if (q == known) return;
+  std::string list;
+  for (const char* known : kChannelQuantities)
+    list += (list.empty() ? "" : ", ") + std::string(known);
+  throw InputError(fmt::format("{}: quantity '{}' is not one of: {}", where, q, list));
+}
+
 Dataset::Dataset(double sample_time_s, std::vector<Channel> inputs, std::vector<Channel> outputs)
     : sample_time_s_(sample_time_s), inputs_(std::move(inputs)), outputs_(std::move(outputs)) {
   if (!(sample_time_s_ > 0.0) || !std::isfinite(sample_time_s_))

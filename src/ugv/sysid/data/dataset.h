@@ -12,7 +12,15 @@ namespace ugv {
 struct Channel {
   std::string name;
   std::string unit;
+  /// What the channel measures where a model can use it (ChannelQuantities):
+  /// "position" (its time derivative is a state of the system); empty: unstated.
+  std::string quantity = {};
 };
+
+/// The values of Channel::quantity a manifest or model file may state.
+inline const char* const kChannelQuantities[] = {"position"};
+/// Throws InputError naming `where` unless `q` is empty or one of kChannelQuantities.
+void CheckChannelQuantity(const std::string& q, const std::string& where);
 
 struct Experiment {
   std::string name;

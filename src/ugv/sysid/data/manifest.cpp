@@ -20,7 +20,8 @@ std::vector<Channel> ReadChannels(const YamlMap& root, const std::string& key) {
   std::vector<Channel> out;
   for (std::size_t i = 0; i < list.size(); ++i) {
     YamlMap c(list[i], fmt::format("{}: {}[{}]", root.where(), key, i));
-    out.push_back({c.String("name"), c.String("unit", "")});
+    out.push_back({c.String("name"), c.String("unit", ""), c.String("quantity", "")});
+    CheckChannelQuantity(out.back().quantity, c.where());
     c.RejectUnknownKeys();
     for (std::size_t k = 0; k + 1 < out.size(); ++k)
       if (out[k].name == out.back().name)
@@ -165,7 +166,9 @@ void WriteManifest(const std::string& path, const Manifest& m) {
   for (const auto* group : {&m.inputs, &m.outputs}) {
     s += group == &m.inputs ? "inputs:\n" : "outputs:\n";
     for (const auto& c : *group)
-      s += fmt::format("  - {{name: {}, unit: \"{}\"}}\n", c.name, c.unit);
+      s += c.quantity.empty() ? fmt::format("  - {{name: {}, unit: \"{}\"}}\n", c.name, c.unit)
+                              : fmt::format("  - {{name: {}, unit: \"{}\", quantity: {}}}\n",
+                                            c.name, c.unit, c.quantity);
   }
   s += "experiments:\n";
   for (const auto& e : m.experiments)

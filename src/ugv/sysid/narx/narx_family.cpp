@@ -4,16 +4,19 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "ugv/core/error.h"
 #include "ugv/core/text.h"
 #include "ugv/sysid/auto_select.h"
+#include "ugv/sysid/model_choice.h"
 #include "ugv/sysid/model_file.h"
 #include "ugv/sysid/narx/fit.h"
 #include "ugv/sysid/narx/nonlinearity_kind.h"
 #include "ugv/sysid/narx/order_selection.h"
 #include "ugv/sysid/polynomial/polynomial.h"
 #include "ugv/sysid/polynomial/polynomial_search.h"
+#include "ugv/sysid/ss/ss_family.h"
 
 namespace ugv {
 
@@ -188,8 +191,8 @@ struct NarxOutcome {
   NarxFitOptions fit;  ///< the final options (the polynomial choice, the auto winner's)
   FitSummary summary;
   std::vector<OrderScore> order_table;
-  std::vector<FamilyScore> auto_table;
-  std::string family;  ///< the automatic choice's winner
+  std::optional<ModelChoiceResult> choice;  ///< the automatic choice's table
+  std::string family;                       ///< the automatic choice's winner
 };
 
 nlohmann::json SummaryJson(const NarxOutcome& r, const NarxSetup& s, std::uint64_t seed) {
@@ -222,33 +225,15 @@ nlohmann::json SummaryJson(const NarxOutcome& r, const NarxSetup& s, std::uint64
       t.push_back({{"orders", OrdersToJson(o.orders)}, {"holdout_fit_pct", o.holdout_fit_pct}});
     j["order_search"] = t;
   }
-  if (!r.auto_table.empty()) {
-    nlohmann::json t = nlohmann::json::array();
-    for (const auto& a : r.auto_table)
-      t.push_back({{"family", a.family},
-                   {"structure", a.description},
-                   {"holdout_fit_pct", a.holdout_fit_pct},
-                   {"fit_time_s", a.fit_time_s},
-                   {"error", a.error},
-                   {"chosen", a.family == r.family}});
-    j["auto"] = t;
+  if (r.choice) {
+    j["auto"] = ModelChoiceJson(*r.choice);
     j["family"] = r.family;
   }
   return j;
 }
 
 std::string AutoTableText(const NarxOutcome& r) {
-  if (r.auto_table.empty()) return "";
-  std::string s =
-      "automatic model choice (free run on the held-out tail of the estimation data):\n";
-  s += fmt::format("  {:<11} {:>11} {:>9}  {}\n", "family", "held-out %", "time s", "structure");
-  for (const auto& a : r.auto_table)
-    s += fmt::format("  {:<11} {:>11} {:>9.2f}  {}{}\n", a.family,
-                     std::isfinite(a.holdout_fit_pct) ? fmt::format("{:.2f}", a.holdout_fit_pct)
-                                                      : std::string("-"),
-                     a.fit_time_s, a.error.empty() ? a.description : a.error,
-                     a.family == r.family ? "   <- chosen" : "");
-  return s;
+  return r.choice ? FormatModelChoice(*r.choice) : std::string();
 }
 
 std::string DetailsText(const NarxOutcome& r, const nlohmann::json& summary) {
@@ -285,8 +270,7 @@ FamilyFit Finish(NarxOutcome r, const NarxSetup& s, const OptionValues& o) {
   // Timing differs between runs; it stays out of the file so that the same
   // command and seed reproduce the file byte for byte.
   out.file_summary = out.summary;
-  if (out.file_summary.contains("auto"))
-    for (auto& row : out.file_summary["auto"]) row.erase("fit_time_s");
+  if (r.choice) out.file_summary["auto"] = ModelChoiceJson(*r.choice, /*timings=*/false);
   out.interrupted = r.summary.interrupted;
   out.model = std::make_unique<NarxIdentified>(std::move(r.model));
   return out;
@@ -408,12 +392,18 @@ FamilyFit Narx::Fit(const OptionValues& o, const IdentifyRequest& r) const {
   return Finish(std::move(out), s, o);
 }
 
+// The automatic choice's held-out blocks (model_choice.h): up to 3, none
+// shorter than 100 samples.
+constexpr int kAutoBlocks = 3;
+constexpr Eigen::Index kAutoMinBlockSamples = 100;
+
 class Auto final : public ModelFamily {
  public:
   std::string name() const override { return "auto"; }
   std::string summary() const override {
-    return "the automatic choice: ARX, polynomial, sigmoid and wavelet NARX compared on held-out "
-           "estimation data, the best refitted";
+    return "the automatic choice: ARX, polynomial, sigmoid and wavelet NARX and the neural state "
+           "space scored on held-out blocks of the estimation data, the simplest within the best "
+           "score's spread refitted";
   }
   std::vector<IdentifyOption> options() const override {
     std::vector<IdentifyOption> rows = OrderRows();
@@ -421,19 +411,80 @@ class Auto final : public ModelFamily {
     rows.push_back(MaxUnitsRow());
     return rows;
   }
-  FamilyFit Fit(const OptionValues& o, const IdentifyRequest& r) const override {
-    const NarxSetup s = Setup(o, r);
-    Note(r, "automatic model choice on held-out estimation data...");
-    AutoResult a = IdentifyAuto(r.data.estimation, DefaultFamilies(s.fit), s.search);
-    NarxOutcome out;
-    out.model = std::move(a.model);
-    out.summary = a.summary;
-    out.auto_table = a.table;
-    out.family = a.family;
-    out.fit = a.fit;
-    return Finish(std::move(out), s, o);
-  }
+  FamilyFit Fit(const OptionValues& o, const IdentifyRequest& r) const override;
 };
+
+/// The candidates: every NARX family's structure, chosen on the head / tail
+/// split as the family chooses alone, and the neural state space at its defaults.
+std::vector<ModelCandidate> AutoCandidates(const std::vector<FamilyScore>& table,
+                                           const std::vector<FamilyChoice>& choices,
+                                           const OrderSearch& search, const SsFitOptions& ss) {
+  std::vector<ModelCandidate> c;
+  for (std::size_t i = 0; i < table.size() && i < choices.size(); ++i) {
+    if (!table[i].error.empty() || !std::isfinite(table[i].holdout_fit_pct)) continue;
+    c.push_back(
+        {table[i].family, table[i].description, table[i].holdout_fit_pct,
+         [choice = choices[i], search](const Dataset& d) -> std::unique_ptr<IdentifiedModel> {
+           return std::make_unique<NarxIdentified>(FitChosen(d, choice, search));
+         }});
+  }
+  SsFitOptions block = ss;
+  block.starts = 1, block.progress = {};  // one start per block: the score, not the model
+  c.push_back({"ss", fmt::format("neural state space, {} states", ss.shape.nx),
+               std::numeric_limits<double>::quiet_NaN(),
+               [block](const Dataset& d) -> std::unique_ptr<IdentifiedModel> {
+                 return std::make_unique<SsIdentified>(FitSsModel(d, block, nullptr));
+               }});
+  return c;
+}
+
+/// Families whose structure search failed, as refused rows of the table.
+void AddFailedFamilies(const std::vector<FamilyScore>& table, ModelChoiceResult& choice) {
+  for (const FamilyScore& f : table)
+    if (!f.error.empty() || !std::isfinite(f.holdout_fit_pct)) {
+      CandidateScore s;
+      s.family = f.family, s.description = f.description;
+      s.score = s.spread = s.ratio = std::numeric_limits<double>::quiet_NaN();
+      s.refused = f.error.empty() ? "free run diverged in the structure search" : f.error;
+      choice.rows.push_back(s);
+    }
+}
+
+FamilyFit Auto::Fit(const OptionValues& o, const IdentifyRequest& r) const {
+  const NarxSetup s = Setup(o, r);
+  const Dataset& est = r.data.estimation;
+  Note(r, "automatic model choice: each family's structure on held-out estimation data...");
+  OrderSearch search = s.search;
+  search.holdout_fraction = 0.25;
+  std::vector<FamilyScore> table;
+  int best = -1;
+  const std::vector<FamilyChoice> choices =
+      ChooseFamilyStructures(est, DefaultFamilies(s.fit), search, &table, &best);
+  const SsFitOptions ss = SsDefaultFitOptions(o, r);
+  ModelChoiceResult choice =
+      ChooseModel(AutoCandidates(table, choices, search, ss),
+                  MakeHeldOutBlocks(est, kAutoBlocks, kAutoMinBlockSamples), r.interrupt, r.status);
+  AddFailedFamilies(table, choice);
+  const std::string winner = choice.rows[static_cast<std::size_t>(choice.chosen)].family;
+  if (winner == "ss") {
+    Note(r, "fitting the chosen neural state space on all estimation data...");
+    SsFitSummary summary;
+    SsModel model = FitSsModel(est, ss, &summary);
+    FamilyFit f = SsFamilyFit(std::move(model), summary, ss);
+    f.summary["auto"] = ModelChoiceJson(choice), f.summary["family"] = winner;
+    f.file_summary["auto"] = ModelChoiceJson(choice, false), f.file_summary["family"] = winner;
+    f.details = FormatModelChoice(choice) + f.details;
+    return f;
+  }
+  std::size_t k = 0;
+  while (table[k].family != winner) ++k;
+  NarxOutcome out;
+  out.model = FitChosen(est, choices[k], search, &out.summary);
+  out.fit = choices[k].family.fit;
+  out.family = winner;
+  out.choice = std::move(choice);
+  return Finish(std::move(out), s, o);
+}
 
 }  // namespace
 

@@ -98,8 +98,9 @@ std::vector<IdentifyOption> SsRows() {
                 "", 0.0, inf)
           .Selecting(),
       O::Text("positions",
-              "Neural state space: outputs that are positions, NAME[,NAME] or 'all' (the "
-              "derivative of each is a state; the dynamics do not depend on it)")
+              "Neural state space: outputs that are positions, NAME[,NAME], 'all' or 'none' (the "
+              "derivative of each is a state; the dynamics do not depend on it; default: those "
+              "the data state, a manifest's 'quantity: position')")
           .Selecting(),
       O::Int("epochs", "Neural state space: most passes over the subsequences", "300", 0, 100000)
           .Selecting(),
@@ -125,7 +126,9 @@ SsTime ParseTime(const std::string& text, const std::string& where) {
 std::vector<bool> ParsePositions(const std::string& text, const std::vector<Channel>& outputs,
                                  const std::string& where) {
   std::vector<bool> pos(outputs.size(), text == "all");
-  if (text == "all" || text.empty()) return pos;
+  if (text.empty())  // what the data state (a manifest's "quantity: position")
+    for (std::size_t j = 0; j < outputs.size(); ++j) pos[j] = outputs[j].quantity == "position";
+  if (text == "all" || text == "none" || text.empty()) return pos;
   for (const std::string& name : SplitList(text)) {
     auto it = std::find_if(outputs.begin(), outputs.end(),
                            [&](const Channel& c) { return c.name == name; });
@@ -255,21 +258,32 @@ class StateSpace final : public ModelFamily {
                            f.shape.nx, f.horizon > 0 ? std::to_string(f.horizon) : "T"));
     SsFitSummary s;
     SsModel model = FitSsModel(r.data.estimation, f, &s);
-    FamilyFit out;
-    out.summary = SummaryJson(model, s, f);
-    out.file_summary = out.summary;
-    out.details = fmt::format(
-        "{}\n  {} subsequences of {} steps; start {} of {} kept, its epoch {} of {} ({}), "
-        "held-out free-run NRMSE {:.4g}\n",
-        model.Describe(), s.subsequences, s.horizon, s.best_start, s.start_scores.size(),
-        s.best_epoch, s.epochs, s.stop, s.holdout_nrmse);
-    out.interrupted = s.interrupted;
-    out.model = std::make_unique<SsIdentified>(std::move(model));
-    return out;
+    return SsFamilyFit(std::move(model), s, f);
   }
 };
 
 }  // namespace
+
+SsFitOptions SsDefaultFitOptions(const OptionValues& common, const IdentifyRequest& r) {
+  std::map<std::string, std::string> given;
+  for (const char* name : {"seed", "threads"})
+    if (common.given(name)) given[name] = std::to_string(common.Int64(name));
+  return FitOptions(OptionValues(SsRows(), given, common.Where("")), r);
+}
+
+FamilyFit SsFamilyFit(SsModel model, const SsFitSummary& s, const SsFitOptions& f) {
+  FamilyFit out;
+  out.summary = SummaryJson(model, s, f);
+  out.file_summary = out.summary;
+  out.details = fmt::format(
+      "{}\n  {} subsequences of {} steps; start {} of {} kept, its epoch {} of {} ({}), "
+      "held-out free-run NRMSE {:.4g}\n",
+      model.Describe(), s.subsequences, s.horizon, s.best_start, s.start_scores.size(),
+      s.best_epoch, s.epochs, s.stop, s.holdout_nrmse);
+  out.interrupted = s.interrupted;
+  out.model = std::make_unique<SsIdentified>(std::move(model));
+  return out;
+}
 
 std::shared_ptr<const ModelFamily> StateSpaceFamily() { return std::make_shared<StateSpace>(); }
 

@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "ugv/sysid/identify.h"
+#include "ugv/sysid/ss/ss_fit.h"
 #include "ugv/sysid/ss/ss_model.h"
 
 namespace ugv {
@@ -40,5 +41,11 @@ class SsIdentified final : public IdentifiedModel {
 };
 
 std::shared_ptr<const ModelFamily> StateSpaceFamily();
+
+/// The family's fit options at its defaults, with the common options (seed,
+/// threads) taken from `common` (the automatic choice's candidate).
+SsFitOptions SsDefaultFitOptions(const OptionValues& common, const IdentifyRequest& r);
+/// What Identify receives for a fitted model.
+FamilyFit SsFamilyFit(SsModel model, const SsFitSummary& s, const SsFitOptions& f);
 
 }  // namespace ugv
