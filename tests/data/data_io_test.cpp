@@ -254,6 +254,28 @@ TEST_F(DataFiles, ManifestErrorsNameTheEntry) {
   EXPECT_THAT(
       ErrorOf([&] { LoadManifest(Write("m4.yaml", "format: ugv-dataset\nversion: [1\n")); }),
       HasSubstr("YAML syntax error"));
+  const std::string speed =
+      "format: ugv-dataset\nversion: 1\nsample_time_s: 0.1\ninputs: [{name: pwm_left_us}]\n"
+      "outputs: [{name: omega_left_rad_s, quantity: speed}]\n"
+      "experiments:\n  - {name: e1, file: e1.csv, role: estimation}\n";
+  EXPECT_THAT(ErrorOf([&] { LoadManifest(Write("m5.yaml", speed)); }),
+              AllOf(HasSubstr("outputs[0]"), HasSubstr("quantity 'speed'"), HasSubstr("position")));
+}
+
+TEST_F(DataFiles, ManifestQuantityOfAChannelRoundTrips) {
+  Write("e1.csv", kGood);
+  const std::string m =
+      Write("dataset.yaml",
+            "format: ugv-dataset\nversion: 1\nsample_time_s: 0.1\ntime_column: time_s\n"
+            "inputs: [{name: pwm_left_us, unit: us}]\n"
+            "outputs: [{name: omega_left_rad_s, unit: rad, quantity: position}]\n"
+            "experiments:\n  - {name: e1, file: e1.csv, role: estimation}\n");
+  Manifest man = LoadManifest(m);
+  EXPECT_EQ(man.outputs[0].quantity, "position");
+  EXPECT_EQ(man.inputs[0].quantity, "");
+  const std::string copy = (dir_ / "copy.yaml").string();
+  WriteManifest(copy, man);
+  EXPECT_EQ(LoadManifest(copy).outputs[0].quantity, "position");
 }
 
 TEST(DefaultDataset, HasTheRequiredShape) {

@@ -79,6 +79,7 @@ TEST(Positioning, TheDatasetLoadsByRoleAndALinearModelFitsIt) {
   EXPECT_EQ(r.data.validation.experiments()[0].name, "pulses");
   EXPECT_EQ(r.data.estimation.inputs()[0].name, "voltage_v");
   EXPECT_EQ(r.data.estimation.outputs()[0].unit, "rad");
+  EXPECT_EQ(r.data.estimation.outputs()[0].quantity, "position");  // the prior a model may use
   r.family = "arx";
   r.options = {{"na", "2"}, {"nb", "2"}, {"nk", "1"}};
   const IdentifyResult fit = Identify(r);

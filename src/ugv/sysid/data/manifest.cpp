@@ -171,9 +171,10 @@ void WriteManifest(const std::string& path, const Manifest& m) {
                                             c.name, c.unit, c.quantity);
   }
   s += "experiments:\n";
-  for (const auto& e : m.experiments)
-    s += fmt::format("  - {{name: {}, file: {}, role: {}, kind: {}}}\n", e.name, e.file,
-                     e.role == ExperimentRole::kEstimation ? "estimation" : "validation", e.kind);
+  for (const auto& e : m.experiments)  // an experiment without a kind has no 'kind' key
+    s += fmt::format("  - {{name: {}, file: {}, role: {}{}}}\n", e.name, e.file,
+                     e.role == ExperimentRole::kEstimation ? "estimation" : "validation",
+                     e.kind.empty() ? "" : ", kind: " + e.kind);
   if (m.preprocessing.active())
     s += fmt::format("preprocessing:\n  detrend: {}\n  lowpass_hz: {}\n  clip_outliers: {}\n",
                      ToString(m.preprocessing.detrend), FormatDouble(m.preprocessing.lowpass_hz),
