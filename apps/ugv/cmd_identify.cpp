@@ -11,6 +11,7 @@
 
 #include "command.h"
 #include "data_flags.h"
+#include "family_flags.h"
 #include "interrupt.h"
 #include "ugv/core/error.h"
 #include "ugv/sysid/identify.h"
@@ -21,50 +22,10 @@ namespace {
 
 struct Options {
   DataFlags data;
-  std::string model;                         ///< the family; empty: implied by the options
-  std::map<std::string, std::string> value;  ///< family options, by name
-  std::map<std::string, bool> flag;          ///< family flags, by name
+  FamilyFlags family;
   std::string out;
   bool json = false;
 };
-
-// One flag per option row of the registered families: the library's table
-// says its type, range, default and help.
-void AddFamilyOptions(CLI::App& app, Options& o) {
-  for (const IdentifyOption& row : AllIdentifyOptions()) {
-    const std::string name = "--" + row.name;
-    if (row.type == IdentifyOption::Type::kFlag) {
-      app.add_flag(name, o.flag[row.name], row.help);
-      continue;
-    }
-    CLI::Option* opt = app.add_option(name, o.value[row.name], row.help);
-    if (!row.default_text.empty()) opt->default_str(row.default_text);
-    if (row.type == IdentifyOption::Type::kText) continue;
-    // Numeric type names make main's non-finite check apply (main.cpp).
-    opt->type_name(row.list                                    ? "LIST"
-                   : row.type == IdentifyOption::Type::kNumber ? "FLOAT"
-                   : row.min >= 0                              ? "UINT"
-                                                               : "INT");
-    if (row.list || !std::isfinite(row.min) || !std::isfinite(row.max)) continue;
-    if (row.type == IdentifyOption::Type::kInt)
-      opt->check(CLI::Range(static_cast<long long>(row.min), static_cast<long long>(row.max)));
-    else
-      opt->check(CLI::Range(row.min, row.max));
-  }
-}
-
-// The families, then the named choices of their options (nonlinearities, structures).
-std::string Footer() {
-  std::vector<std::pair<std::string, std::string>> families;
-  std::string choices;
-  for (const auto& f : ModelFamilies()) {
-    families.emplace_back(f->name(), f->summary());
-    for (const ModelFamily::Choices& c : f->choices())
-      choices +=
-          fmt::format("\n{}", ChoiceTable(fmt::format("{} (--{})", c.title, c.option), c.rows));
-  }
-  return ChoiceTable("Model families (--model)", families) + choices;
-}
 
 // The command as given; --json changes only what is printed, not the model,
 // so it is left out and the same command with or without it records the same.
@@ -92,12 +53,9 @@ void AttachProgress(IdentifyRequest& r, std::mutex& print_mutex) {
 
 int Run(const Options& o, const CLI::App& app) {
   IdentifyRequest r;
-  r.family = o.model;
+  r.family = o.family.model;
   r.option_prefix = "--";
-  for (const auto& [name, text] : o.value)
-    if (app.get_option("--" + name)->count() > 0) r.options[name] = text;
-  for (const auto& [name, on] : o.flag)
-    if (on) r.options[name] = "";
+  r.options = GivenFamilyOptions(o.family, app);
   r.Validate();
   CheckOutputFile(o.out, "--out");  // before minutes of fitting
   r.data = LoadDataSource(o.data.Resolve());
@@ -132,12 +90,8 @@ const bool kRegistered = RegisterCommand({
     [](CLI::App& app) -> RunFn {
       auto o = std::make_shared<Options>();
       AddDataFlags(app, o->data);
-      std::string families;
-      for (const auto& f : ModelFamilies()) families += (families.empty() ? "" : ", ") + f->name();
-      app.add_option("--model", o->model,
-                     families + " (default: what the options imply, else auto)");
-      AddFamilyOptions(app, *o);
-      app.footer(Footer);
+      AddFamilyFlags(app, o->family);
+      app.footer(FamilyFooter);
       app.add_option("--out", o->out, "Model file to write (JSON)")->required();
       app.add_flag("--json", o->json, "Print one JSON object with the fit report on stdout");
       return [o, &app]() { return Run(*o, app); };
