@@ -127,13 +127,16 @@ TEST(ModelChoice, RefusesACandidateThatOnlyFitsItsOwnExcitation) {
   EXPECT_LT(r.rows[1].ratio, 1.5);
 }
 
-TEST(ModelChoice, PrefersTheSimplerWithinTheSpread) {
+TEST(ModelChoice, PrefersTheSimplerWhenTheGapIsWithinTwoStandardErrors) {
   const HeldOutBlocks b = MakeHeldOutBlocks(Static(1, 900, 0.3), 3, 100);
   const ModelChoiceResult r =
       ChooseModel({Toy("gain+offset", 2, false, true), Toy("gain", 1, false, false)}, b);
-  // The offset is zero: both score alike, within each other's spread.
+  // The offset is zero: both score alike, block by block.
   EXPECT_NEAR(r.rows[0].score, r.rows[1].score, r.rows[0].spread + r.rows[1].spread);
   EXPECT_EQ(r.rows[static_cast<std::size_t>(r.chosen)].family, "gain");
+  const CandidateScore& other = r.rows[static_cast<std::size_t>(1 - r.reference)];
+  EXPECT_LE(other.gap, 2.0 * other.gap_se);
+  EXPECT_EQ(r.rows[static_cast<std::size_t>(r.reference)].gap, 0.0);
   EXPECT_GT(r.rows[0].spread, 0.0);
   const nlohmann::json j = ModelChoiceJson(r);
   EXPECT_EQ(j["blocks"], "contiguous folds");

@@ -141,6 +141,28 @@ CandidateScore Score(const ModelCandidate& c, const HeldOutBlocks& b) {
 
 }  // namespace
 
+namespace {
+
+/// How many standard errors of the paired block differences a candidate may
+/// trail the reference by and still count as scoring alike.
+constexpr double kGapStandardErrors = 2.0;
+
+/// The reference's score minus the candidate's, block by block: their mean
+/// and its standard error (0 for a single block, or the reference itself).
+void Gap(const CandidateScore& ref, CandidateScore& s) {
+  const std::size_t k = s.block_fit.size();
+  double sum = 0.0, sum2 = 0.0;
+  for (std::size_t b = 0; b < k; ++b) {
+    const double d = ref.block_fit[b] - s.block_fit[b];
+    sum += d, sum2 += d * d;
+  }
+  const double n = static_cast<double>(k);
+  s.gap = sum / n;
+  s.gap_se = k > 1 ? std::sqrt(std::max(0.0, (sum2 - sum * sum / n) / (n - 1)) / n) : 0.0;
+}
+
+}  // namespace
+
 ModelChoiceResult ChooseModel(const std::vector<ModelCandidate>& candidates,
                               const HeldOutBlocks& blocks, const std::atomic<bool>* interrupt,
                               const std::function<void(const std::string&)>& status) {
@@ -166,11 +188,13 @@ ModelChoiceResult ChooseModel(const std::vector<ModelCandidate>& candidates,
     if (r.rows[i].refused.empty() &&
         (r.reference < 0 || r.rows[i].score > r.rows[static_cast<std::size_t>(r.reference)].score))
       r.reference = static_cast<int>(i);
-  const CandidateScore& ref = r.rows[static_cast<std::size_t>(r.reference)];
-  const double floor = ref.score - ref.spread;
+  const CandidateScore ref = r.rows[static_cast<std::size_t>(r.reference)];
+  for (CandidateScore& s : r.rows)
+    if (s.refused.empty()) Gap(ref, s);
   for (std::size_t i = 0; i < r.rows.size(); ++i) {
     const CandidateScore& s = r.rows[i];
-    if (!s.refused.empty() || s.score < floor) continue;
+    if (!s.refused.empty() || !(s.gap <= std::min(kGapStandardErrors * s.gap_se, ref.spread)))
+      continue;
     const CandidateScore* c = r.chosen < 0 ? nullptr : &r.rows[static_cast<std::size_t>(r.chosen)];
     if (!c || s.parameters < c->parameters || (s.parameters == c->parameters && s.score > c->score))
       r.chosen = static_cast<int>(i);
@@ -203,6 +227,8 @@ nlohmann::json ModelChoiceJson(const ModelChoiceResult& r, bool timings) {
                     {"block_fit_pct", blocks},
                     {"score", Finite(s.score)},
                     {"spread", Finite(s.spread)},
+                    {"gap", Finite(s.gap)},
+                    {"gap_se", Finite(s.gap_se)},
                     {"ratio", Finite(s.ratio)},
                     {"refused", s.refused},
                     {"chosen", static_cast<int>(i) == r.chosen},
@@ -223,10 +249,11 @@ std::string FormatModelChoice(const ModelChoiceResult& r) {
   }
   std::string s = fmt::format(
       "automatic model choice: free runs on held-out blocks of the estimation data ({}: {}); the "
-      "fewest parameters within the best score's spread\n",
+      "fewest parameters among those whose gap to the best is within 2 standard errors and its "
+      "spread\n",
       r.blocks_kind, names);
-  s += fmt::format("  {:<11} {:>8} {:>22} {:>15} {:>6} {:>7}  {}\n", "family", "search %",
-                   "blocks %", "mean +- spread", "ratio", "params", "structure");
+  s += fmt::format("  {:<11} {:>8} {:>22} {:>15} {:>15} {:>6} {:>7}  {}\n", "family", "search %",
+                   "blocks %", "mean +- spread", "gap +- se", "ratio", "params", "structure");
   auto pct = [](double v) {
     return std::isfinite(v) ? fmt::format("{:.1f}", v) : std::string("-");
   };
@@ -242,10 +269,13 @@ std::string FormatModelChoice(const ModelChoiceResult& r) {
     const std::string tag = static_cast<int>(i) == r.chosen      ? "   <- chosen"
                             : static_cast<int>(i) == r.reference ? "   (best score)"
                                                                  : "";
-    s += fmt::format(
-        "  {:<11} {:>8} {:>22} {:>15} {:>6} {:>7}  {}{}\n", c.family, pct(c.search_fit_pct), blocks,
-        mean, std::isfinite(c.ratio) ? fmt::format("{:.2f}", c.ratio) : "-", c.parameters,
-        c.refused.empty() ? c.description : c.description + " [" + c.refused + "]", tag);
+    const std::string gap =
+        std::isfinite(c.gap) ? fmt::format("{:.2f} +- {:.2f}", c.gap, c.gap_se) : "-";
+    s += fmt::format("  {:<11} {:>8} {:>22} {:>15} {:>15} {:>6} {:>7}  {}{}\n", c.family,
+                     pct(c.search_fit_pct), blocks, mean, gap,
+                     std::isfinite(c.ratio) ? fmt::format("{:.2f}", c.ratio) : "-", c.parameters,
+                     c.refused.empty() ? c.description : c.description + " [" + c.refused + "]",
+                     tag);
   }
   if (!r.note.empty()) s += "  " + r.note + "\n";
   return s;

@@ -11,11 +11,20 @@
 //   ratio:  held-out over fitted-data free-run RMSE, the worst output, the
 //           median over blocks.
 //
-// A candidate whose free run diverges on a block, or whose ratio exceeds
-// kGeneralisationWarnRatio (it fits its own excitation better than the
-// system), is refused, unless every candidate is. Of the others, the one with
-// the best score is the reference; the candidate with the fewest parameters
-// whose score lies within the reference's spread of it is chosen.
+// A candidate whose free run diverges on a block (or whose fit fails) is
+// refused. Of the others, the one with the best score is the reference; the
+// others are compared with it block by block (the same splits, so what makes
+// one block harder for every model cancels): the gap is the mean of the
+// reference's block score minus the candidate's, with its standard error.
+// The candidate with the fewest parameters among those whose gap is at most
+// 2 standard errors (with 2 or 3 blocks a smaller gap is no evidence of a
+// difference) and at most the reference's own spread over the blocks (two
+// blocks give a poor standard error: a candidate much worse on one of them is
+// not alike) is chosen; a single block has neither, so only an equal score
+// counts. A candidate that fits only its own excitation scores low on the
+// held-out blocks however well its own structure search scored it; the
+// ratio is reported, and noted when the chosen one's exceeds
+// kGeneralisationWarnRatio.
 
 #include <atomic>
 #include <functional>
@@ -59,7 +68,11 @@ struct CandidateScore {
   std::vector<double> block_fit;     ///< per block; NaN: diverged or failed
   double score = 0.0, spread = 0.0;  ///< NaN when any block is NaN
   double ratio = 0.0;                ///< see the top of the file
-  std::string refused;               ///< why it was not eligible (empty: it was)
+  /// The reference's block scores minus this one's: mean and standard error
+  /// (NaN when refused).
+  double gap = std::numeric_limits<double>::quiet_NaN();
+  double gap_se = std::numeric_limits<double>::quiet_NaN();
+  std::string refused;  ///< why it was not eligible (empty: it was)
   double fit_time_s = 0.0;
 };
 

@@ -402,8 +402,9 @@ class Auto final : public ModelFamily {
   std::string name() const override { return "auto"; }
   std::string summary() const override {
     return "the automatic choice: ARX, polynomial, sigmoid and wavelet NARX and the neural state "
-           "space scored on held-out blocks of the estimation data, the simplest within the best "
-           "score's spread refitted";
+           "space scored on held-out blocks of the estimation data, the simplest of those that "
+           "score "
+           "alike the best refitted";
   }
   std::vector<IdentifyOption> options() const override {
     std::vector<IdentifyOption> rows = OrderRows();
