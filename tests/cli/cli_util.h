@@ -42,6 +42,15 @@ inline fs::path Scratch(const std::string& name) {
   return dir;
 }
 
+/// The data flags of a bundled benchmark record of uEst/yEst and uVal/yVal columns
+/// (data/benchmarks: "cascaded_tanks/dataBenchmark.csv" at 4 s, the DC motor at 1 s).
+inline std::string BenchmarkArgs(const std::string& file, double ts) {
+  const std::string t = std::string(UGV_SOURCE_DIR) + "/data/benchmarks/" + file;
+  return "--data " + t + " --inputs uEst --outputs yEst --ts " + std::to_string(ts) +
+         " --val-data " + t + " --val-inputs uVal --val-outputs yVal";
+}
+inline std::string TankArgs() { return BenchmarkArgs("cascaded_tanks/dataBenchmark.csv", 4.0); }
+
 inline int DecodeStatus(int raw) {
   if (WIFEXITED(raw)) return WEXITSTATUS(raw);
   if (WIFSIGNALED(raw)) return 128 + WTERMSIG(raw);

@@ -215,33 +215,6 @@ nlohmann::json IdentifyJson(const std::string& args, const std::string& name) {
   return r.status == 0 ? nlohmann::json::parse(r.out) : nlohmann::json();
 }
 
-// The default command, every choice made on estimation data only, against
-// the published baselines: Cascaded Tanks free-run RMSE 0.413 V (polynomial
-// NARX), DC motor RRSE 0.052 (SysIdentPy with lags chosen on a hold-out).
-TEST(Cli, DefaultIdentifyBeatsThePublishedPolynomialNarxOnCascadedTanks) {
-  const nlohmann::json j = IdentifyJson(TankArgs(), "ugv_cli_auto_tanks");
-  ASSERT_TRUE(j.is_object());
-  EXPECT_LE(j["validation"]["outputs"][0]["rmse_simulation"].get<double>(), 0.40);
-  EXPECT_TRUE(j["validation"]["outputs"][0]["stable_free_run"].get<bool>());
-  // arx, polynomial, sigmoidnet, wavenet, ss, each scored on 3 contiguous folds
-  const auto& choice = j["model"]["auto"];
-  EXPECT_EQ(choice["blocks"], "contiguous folds");
-  ASSERT_EQ(choice["candidates"].size(), 5u);
-  int chosen = 0;
-  for (const auto& row : choice["candidates"]) {
-    chosen += row["chosen"].get<bool>() ? 1 : 0;
-    EXPECT_EQ(row["block_fit_pct"].size(), 3u) << row.dump();
-  }
-  EXPECT_EQ(chosen, 1);
-  EXPECT_TRUE(j["residuals"].is_object());
-}
-
-TEST(Cli, DefaultIdentifyMeetsTheDcMotorTarget) {
-  const nlohmann::json j = IdentifyJson(GeneratorArgs(), "ugv_cli_auto_dc");
-  ASSERT_TRUE(j.is_object());
-  EXPECT_LE(j["validation"]["outputs"][0]["nrmse_simulation"].get<double>(), 0.052);
-}
-
 TEST(Cli, PolynomialTermsAreReportedReadably) {
   const nlohmann::json j =
       IdentifyJson(GeneratorArgs() + " --nonlinearity polynomial --na 5 --nb 5 --nk 1 --degree 2",

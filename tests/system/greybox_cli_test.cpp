@@ -36,13 +36,6 @@ TEST(GreyboxCli, IdentifiesADevastatorAndFliesAMissionOnIt) {
   EXPECT_EQ(nlohmann::json::parse(sim.out)["termination"], "goal");
 }
 
-std::string TankArgs() {
-  const std::string t =
-      std::string(UGV_SOURCE_DIR) + "/data/benchmarks/cascaded_tanks/dataBenchmark.csv";
-  return "--data " + t + " --inputs uEst --outputs yEst --ts 4 --val-data " + t +
-         " --val-inputs uVal --val-outputs yVal";
-}
-
 // The grey-box structure of the benchmark, the command of
 // docs/identification.md: free-run RMSE on the test record within the
 // 0.25 V target (0.231 V measured; the published grey box: 0.191 V). 5 s in
