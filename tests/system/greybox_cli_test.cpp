@@ -87,6 +87,32 @@ TEST(GreyboxCli, InitRefinesASavedModel) {
             saved["provenance"]["estimation"]["outputs"][0]["rmse_simulation"].get<double>());
 }
 
+// The hybrid of docs/identification.md ("Hybrid: grey box + neural
+// residual"): the grey box of the test above plus a residual network of 4
+// units, checked on the estimation data's tail and fitted jointly; free-run
+// RMSE on the test record within 0.19 V (0.178 V measured, seeds 1 to 5; the
+// grey box alone 0.231 V). About 10 s in a Release build.
+TEST(GreyboxCli, CascadedTanksHybridMeetsTheTarget) {
+  const fs::path dir = Scratch("greybox_tanks_hybrid");
+  const std::string model = (dir / "m.json").string();
+  const Result r = RunUgv("identify " + TankArgs() +
+                          " --structure cascaded-tanks --initial-state fit --starts 20 "
+                          "--residual-units 4 --json --out " +
+                          model);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["model"]["greybox"], "cascaded-tanks+residual4");
+  EXPECT_TRUE(j["model"]["residual_network"].get<bool>());
+  EXPECT_LE(j["validation"]["outputs"][0]["rmse_simulation"].get<double>(), 0.19);
+  EXPECT_LE(j["estimation"]["outputs"][0]["rmse_simulation"].get<double>(), 0.11);
+  // The file names the hybrid, and validate reloads it to the same score.
+  EXPECT_EQ(nlohmann::json::parse(Slurp(model))["greybox"], "cascaded-tanks+residual4");
+  const Result val = RunUgv("validate --model " + model + " " + TankArgs() + " --json");
+  ASSERT_EQ(val.status, 0) << val.err;
+  EXPECT_EQ(nlohmann::json::parse(val.out)["validation"]["outputs"][0]["rmse_simulation"],
+            j["validation"]["outputs"][0]["rmse_simulation"]);
+}
+
 TEST(GreyboxCli, RefusesAModelWithAParameterOutsideItsBounds) {
   const fs::path dir = Scratch("greybox_bounds");
   const std::string model = (dir / "gb.json").string();

@@ -233,6 +233,25 @@ TEST(Greybox, MotorPositionJacobianMatchesFiniteDifferences) {
   ExpectJacobianMatchesFiniteDifferences(m, d);
 }
 
+TEST(Greybox, MotorSpeedJacobianMatchesFiniteDifferences) {
+  // Every parameter free, the smoothing too; the motor driven up, coasting
+  // down through zero speed (the Coulomb term's smoothed sign), 1 s at 100 Hz.
+  auto structure = GreyboxStructureNamed("motor-speed", "test");
+  GreyboxModel m(structure, 0.01, structure->inputs(), structure->outputs());
+  for (auto& p : m.mutable_parameters()) p.fixed = false;
+  m.mutable_parameters()[static_cast<std::size_t>(m.IndexOf("sensor_offset", "test"))].value = 0.3;
+  m.set_initial_states(InitialStates::kFixed);
+  Dataset d(0.01, structure->inputs(), structure->outputs());
+  Experiment e;
+  e.name = "drive";
+  const int n = 100;
+  e.u.resize(n, 1);
+  for (int t = 0; t < n; ++t) e.u(t, 0) = t < 40 ? 1.0 : (t < 70 ? 0.0 : -0.5);
+  e.y = m.Simulate(e.u, Eigen::VectorXd::Zero(1)) * 1.04;
+  d.Add(std::move(e));
+  ExpectJacobianMatchesFiniteDifferences(m, d);
+}
+
 TEST(Greybox, FixedParametersKeepTheirValuesAndBoundsHold) {
   const Dataset d = OscillatorData(0.0, 5, 100);
   GreyboxModel m = Perturbed(InitialStates::kFixed);

@@ -11,6 +11,8 @@
 #include "ugv/sysid/greybox/greybox_file.h"
 #include "ugv/sysid/greybox/greybox_fit.h"
 #include "ugv/sysid/greybox/greybox_registry.h"
+#include "ugv/sysid/greybox/hybrid.h"
+#include "ugv/sysid/greybox/hybrid_fit.h"
 
 namespace ugv {
 
@@ -78,6 +80,24 @@ std::vector<IdentifyOption> GreyboxRows() {
       O::IntList("window",
                  "Simulation-error windows per stage, samples N[,N] (0: whole experiments)", 0,
                  std::numeric_limits<double>::infinity()),
+      O::Int("residual-units",
+             "Grey-box hybrid: hidden tanh units of a residual network added to the state "
+             "derivative and fitted with the parameters, from the grey box's fit (or --init "
+             "model of it); 0: the grey box alone",
+             "0", 0, kHybridMaxUnits),
+      O::Int("residual-draws",
+             "Grey-box hybrid: draws of the network's input weights (of the seed), each fitted; "
+             "the lowest cost is kept",
+             "2", 1, 100),
+      O::Number("residual-prior",
+                "Grey-box hybrid: prior standard deviation of the network's (scaled) weights; the "
+                "L2 penalty on them is the grey box's residual variance over its square",
+                "0.1", 1e-6, 1e6),
+      O::Number("residual-tail",
+                "Grey-box hybrid: fraction of every estimation experiment held out to check the "
+                "network (fitted on the rest, kept only if it predicts the held-out part better "
+                "than the grey box; 0: no check)",
+                "0.125", 0, 0.5),
   };
 }
 
@@ -90,7 +110,10 @@ nlohmann::json Number(double v) {
 /// experiment of the same name from them). Which parameters are free stays the
 /// structure's default, for fix / free to change.
 void ApplyInitModel(GreyboxModel& m, const GreyboxModel& init, const std::string& where) {
-  if (init.structure().name() != m.structure().name())
+  // A hybrid starts from a model of its grey box too (its network then from scratch).
+  const auto base = HybridBase(m.structure());
+  if (init.structure().name() != m.structure().name() &&
+      !(base && init.structure().name() == base->name()))
     throw InputError(fmt::format("{}: a {} model, not {}", where, init.structure().name(),
                                  m.structure().name()));
   for (const GreyboxParameter& p : init.parameters())
@@ -146,8 +169,21 @@ nlohmann::json ParametersJson(const GreyboxModel& m) {
 std::string ParameterTable(const GreyboxModel& m) {
   std::string s = fmt::format("  {:<30} {:>12} {:>11} {:>25}  {}\n", "parameter", "value",
                               "std dev", "95 % interval", "unit");
+  int weights = 0;
+  double sum_sq = 0.0, largest = 0.0;
+  bool off = true;  // every output weight fixed at zero
   for (std::size_t k = 0; k < m.parameters().size(); ++k) {
     const GreyboxParameter& p = m.parameters()[k];
+    if (p.name.rfind("residual_", 0) == 0 && HybridUnits(m.structure()) > 0) {
+      // The network in one line (every weight is in the JSON report and the file).
+      if (p.name.rfind("residual_w2_", 0) == 0) off = off && p.fixed && p.value == 0.0;
+      if (IsResidualWeight(p.name)) {
+        ++weights;
+        sum_sq += p.value * p.value;
+        largest = std::max(largest, std::fabs(p.value));
+      }
+      continue;
+    }
     const auto [lo, hi] = GreyboxInterval(m, k);
     const double sd = k < m.estimate().std_dev.size() ? m.estimate().std_dev[k] : NAN;
     const std::string interval =
@@ -159,6 +195,14 @@ std::string ParameterTable(const GreyboxModel& m) {
                                          : std::string("-"),
                      interval, p.unit, at_bound ? "  (at its bound)" : "");
   }
+  if (weights > 0 && off)
+    s += fmt::format("  residual network: {} tanh units, off (its output weights fixed at 0)\n",
+                     HybridUnits(m.structure()));
+  else if (weights > 0)
+    s += fmt::format(
+        "  residual network: {} tanh units, {} weights (rms {:.3g}, largest |w| {:.3g}), "
+        "scales fixed from the grey box's free run\n",
+        HybridUnits(m.structure()), weights, std::sqrt(sum_sq / weights), largest);
   return s;
 }
 
@@ -201,24 +245,101 @@ std::string DetailsText(const GreyboxModel& model, const GreyboxFitSummary& summ
   return s;
 }
 
-/// The model to fit: the structure at the data's sample time, from init's
-/// values where given, with fix / free / set on top.
-GreyboxModel StartModel(const OptionValues& o, const Dataset& est) {
-  std::optional<GreyboxModel> init;
-  const std::string init_path = o.Text("init");
-  if (!init_path.empty()) init = LoadGreyboxModel(init_path);
+/// The structure to fit: --structure (else init's); with --residual-units
+/// the hybrid of its grey box with that many units (0: the grey box).
+std::shared_ptr<const GreyboxStructure> StructureOf(const OptionValues& o,
+                                                    const std::optional<GreyboxModel>& init) {
   std::string structure_name = o.Text("structure");
   if (structure_name.empty() && init) structure_name = init->structure().name();
   if (structure_name.empty())
     throw InputError(fmt::format("{}: give one of {} with {} greybox", o.Where("structure"),
                                  GreyboxStructureList(), o.Where("model")));
   auto structure = GreyboxStructureNamed(structure_name, o.Where("structure"));
-  GreyboxModel model(structure, est.sample_time_s(), est.inputs(), est.outputs(),
-                     o.given("substeps") ? o.Int("substeps") : 0);
+  if (!o.given("residual-units")) return structure;
+  const int units = o.Int("residual-units");
+  const auto base = HybridBase(*structure);
+  if (base && o.given("structure") && HybridUnits(*structure) != units)
+    throw InputError(fmt::format("{} {}: {} has {} residual units, {} says {}",
+                                 o.Where("structure"), structure_name, structure_name,
+                                 HybridUnits(*structure), o.Where("residual-units"), units));
+  const auto grey = base ? base : structure;
+  return units > 0 ? HybridStructure(grey, units, o.Where("residual-units")) : grey;
+}
+
+/// The model to fit and how it starts.
+struct Start {
+  GreyboxModel model;
+  bool init = false;     ///< from a saved model
+  bool network = false;  ///< a hybrid whose network (scales, weights) comes from that model
+};
+
+/// The model to fit: the structure at the data's sample time, from init's
+/// values where given, with fix / free / set on top. A hybrid's network starts
+/// from the seed's draw unless init is a model of the same hybrid.
+Start StartModel(const OptionValues& o, const Dataset& est) {
+  std::optional<GreyboxModel> init;
+  const std::string init_path = o.Text("init");
+  if (!init_path.empty()) init = LoadGreyboxModel(init_path);
+  Start s{GreyboxModel(StructureOf(o, init), est.sample_time_s(), est.inputs(), est.outputs(),
+                       o.given("substeps") ? o.Int("substeps") : 0),
+          init.has_value(), false};
+  GreyboxModel& model = s.model;
   model.set_initial_states(ParseInitialStates(o.Text("initial-state"), o.Where("initial-state")));
-  if (init) ApplyInitModel(model, *init, o.Where("init") + " " + init_path);
+  if (HybridUnits(model.structure()) > 0)
+    InitialiseHybridWeights(model, static_cast<std::uint64_t>(o.Int64("seed")));
+  if (init) {
+    ApplyInitModel(model, *init, o.Where("init") + " " + init_path);
+    s.network = HybridUnits(init->structure()) > 0;
+  }
   ApplyParameterOptions(model, o);
-  return model;
+  return s;
+}
+
+/// The grey-box stage, the check and the network of a hybrid in the report.
+void AddHybridReport(FamilyFit& out, const HybridFitSummary& h, int units, int starts) {
+  out.summary["residual_units"] = units;
+  out.summary["residual_prior"] = h.prior;
+  out.summary["residual_penalty"] = h.penalty;
+  out.summary["residual_draws"] = h.draws;
+  out.summary["residual_network"] = h.network;
+  std::string head;
+  if (h.head_samples > 0) {
+    nlohmann::json draws = nlohmann::json::array();
+    std::string scores;
+    for (double r : h.tail_rmse_hybrid) {
+      draws.push_back(Number(r));
+      scores += fmt::format("{}{:.4g}", scores.empty() ? "" : ", ", r);
+    }
+    out.summary["residual_check"] = {{"head_samples", h.head_samples},
+                                     {"tail_samples", h.tail_samples},
+                                     {"tail_rmse_greybox", Number(h.tail_rmse_greybox)},
+                                     {"tail_rmse_hybrid", draws}};
+    head += fmt::format(
+        "  check on the held-out tails ({} samples; fitted on the first {}): weighted free-run "
+        "RMSE grey box {:.4g}, hybrid {}\n",
+        h.tail_samples, h.head_samples, h.tail_rmse_greybox, scores);
+  }
+  head += h.network ? fmt::format(
+                          "  residual network: prior {:g} on its weights, L2 penalty "
+                          "{:.4g}, best of {} draws\n",
+                          h.prior, h.penalty, h.draws)
+                    : std::string(
+                          "  residual network off (the grey box predicted the tails "
+                          "better): its weights fixed, the output weights at 0\n");
+  if (h.greybox_fitted) {
+    out.summary["greybox_stage"] = {{"best_start", h.greybox.best_start},
+                                    {"termination", h.greybox.lm.termination},
+                                    {"iterations", h.greybox.lm.iterations},
+                                    {"final_cost", h.greybox.lm.final_cost},
+                                    {"stages", h.greybox.stages}};
+    head += "  the grey box alone first";
+    if (starts > 1) head += fmt::format(" (start {} of {} kept)", h.greybox.best_start, starts);
+    head += ":\n";
+    for (const auto& stage : h.greybox.stages) head += fmt::format("    {}\n", stage);
+    head += h.network ? "  then jointly with the network:\n" : "  then with the network off:\n";
+  }
+  const auto eol = out.details.find('\n');
+  out.details.insert(eol == std::string::npos ? out.details.size() : eol + 1, head);
 }
 
 class Greybox final : public ModelFamily {
@@ -243,7 +364,8 @@ class Greybox final : public ModelFamily {
     ParseInitialStates(o.Text("initial-state"), o.Where("initial-state"));
   }
   FamilyFit Fit(const OptionValues& o, const IdentifyRequest& r) const override {
-    GreyboxModel model = StartModel(o, r.data.estimation);
+    Start start = StartModel(o, r.data.estimation);
+    GreyboxModel& model = start.model;
     GreyboxFitOptions fit;
     fit.windows = o.IntList("window");
     fit.starts = o.Int("starts");
@@ -252,11 +374,31 @@ class Greybox final : public ModelFamily {
     fit.lm.threads = o.Int("threads");
     fit.lm.interrupt = r.interrupt;
     fit.lm.progress = r.progress;
-    const GreyboxFitSummary summary = FitGreybox(model, r.data.estimation, fit);
+    std::optional<HybridFitSummary> hybrid;
+    GreyboxFitSummary summary;
+    if (HybridUnits(model.structure()) > 0) {
+      HybridFitOptions h;
+      h.fit = fit;
+      h.prior = o.Number("residual-prior");
+      h.tail = o.Number("residual-tail");
+      h.draws = o.Int("residual-draws");
+      h.fit_greybox = !start.init;
+      h.network_given = start.network;
+      hybrid = FitHybrid(model, r.data.estimation, h);
+      summary = hybrid->joint;
+      fit.starts = 1;
+    } else {
+      for (const char* name : {"residual-prior", "residual-tail", "residual-draws"})
+        if (o.given(name))
+          throw InputError(fmt::format("{}: only for a hybrid (give {} N)", o.Where(name),
+                                       o.Where("residual-units")));
+      summary = FitGreybox(model, r.data.estimation, fit);
+    }
     FamilyFit out;
     out.summary = SummaryJson(model, summary, o);
-    out.file_summary = out.summary;
     out.details = DetailsText(model, summary, fit.starts);
+    if (hybrid) AddHybridReport(out, *hybrid, HybridUnits(model.structure()), o.Int("starts"));
+    out.file_summary = out.summary;
     // The estimation data starts where the fit started it (its estimated state
     // with initial states "fit"); unseen data from its first sample.
     out.estimation_start = EvaluationStart::kEstimated;

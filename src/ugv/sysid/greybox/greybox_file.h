@@ -3,7 +3,8 @@
 // docs/identification.md), their scores on data, and the plant:
 //
 //   {"format": "ugv-sysid-model", "version": 1, "structure": "greybox",
-//    "greybox": NAME, "sample_time_s", "inputs", "outputs", "substeps",
+//    "greybox": NAME (a hybrid: "BASE+residualH", hybrid.h),
+//    "sample_time_s", "inputs", "outputs", "substeps",
 //    "initial_states": "fixed" | "data" | "fit", ["fixed_initial_state": [..]],
 //    "states": [{name, unit}]                                   (informative),
 //    "parameters": [{"name", "unit", "value", "lower", "upper", "fixed",

@@ -103,6 +103,31 @@ class WindowResidual {
 
 using WindowCost = ceres::DynamicAutoDiffCostFunction<WindowResidual, kGreyboxJetStride>;
 
+/// The ridge penalty (GreyboxFitOptions::penalty) on the free values:
+/// residual r = sqrt(lambda_j) theta_j for every penalised free value j.
+class PenaltyCost final : public ceres::CostFunction {
+ public:
+  PenaltyCost(int num_free, std::vector<std::pair<int, double>> terms) : terms_(std::move(terms)) {
+    set_num_residuals(static_cast<int>(terms_.size()));
+    mutable_parameter_block_sizes()->push_back(num_free);
+  }
+  bool Evaluate(double const* const* blocks, double* r, double** jacobians) const override {
+    const int n = parameter_block_sizes()[0];
+    for (std::size_t k = 0; k < terms_.size(); ++k)
+      r[k] = terms_[k].second * blocks[0][terms_[k].first];
+    if (jacobians && jacobians[0]) {
+      std::fill(jacobians[0], jacobians[0] + terms_.size() * static_cast<std::size_t>(n), 0.0);
+      for (std::size_t k = 0; k < terms_.size(); ++k)
+        jacobians[0][k * static_cast<std::size_t>(n) + static_cast<std::size_t>(terms_[k].first)] =
+            terms_[k].second;
+    }
+    return true;
+  }
+
+ private:
+  std::vector<std::pair<int, double>> terms_;  ///< (index in the free values, sqrt(lambda))
+};
+
 /// Standard deviation of every output over all experiments (1 for a constant one).
 Eigen::VectorXd OutputWeights(const Dataset& d) {
   Eigen::VectorXd sum = Eigen::VectorXd::Zero(d.ny()), sq = Eigen::VectorXd::Zero(d.ny());
@@ -194,6 +219,11 @@ class GreyboxFitter {
     for (std::size_t j = 0; j < ctx_.free.size(); ++j)
       theta_[static_cast<Eigen::Index>(j)] = ctx_.values[ctx_.free[j]];
     has_theta_ = theta_.size() > 0;
+    for (std::size_t j = 0; j < ctx_.free.size(); ++j) {
+      const auto k = static_cast<std::size_t>(ctx_.free[j]);
+      if (k < options.penalty.size() && options.penalty[k] > 0.0)
+        penalty_.emplace_back(static_cast<int>(j), std::sqrt(options.penalty[k]));
+    }
     // Initial state of every experiment, in data order.
     for (const auto& e : data.experiments()) x0_.push_back(model.FitStartState(e));
     schedule_ = options.windows;
@@ -233,6 +263,7 @@ class GreyboxFitter {
   Eigen::VectorXd theta_;
   std::vector<Eigen::VectorXd> x0_;
   std::vector<int> schedule_;
+  std::vector<std::pair<int, double>> penalty_;  ///< (free index, sqrt(lambda))
   // The cost functions own their functors; the problem owns the cost functions.
   std::vector<std::unique_ptr<Eigen::VectorXd>> nodes_;
 };
@@ -290,6 +321,9 @@ void GreyboxFitter::Build(ceres::Problem& problem, int length) {
     problem.AddResidualBlock(cost, nullptr, blocks);
     if (win.begin == 0 && !fit_x0_) problem.SetParameterBlockConstant(start[w]);
   }
+  if (has_theta_ && !penalty_.empty())
+    problem.AddResidualBlock(new PenaltyCost(static_cast<int>(theta_.size()), penalty_), nullptr,
+                             theta_.data());
   if (has_theta_) SetBounds(problem);
 }
 
@@ -383,11 +417,16 @@ void GreyboxFitter::EstimateCovariance(ceres::Problem& problem, GreyboxEstimate&
   const bool jacobian_finite = evaluated && std::isfinite(cost) &&
                                std::all_of(jacobian.values.begin(), jacobian.values.end(),
                                            [](double v) { return std::isfinite(v); });
-  const int n_res = problem.NumResiduals();
+  // The data's residuals alone: the penalty is a prior, not a measurement.
+  double penalty_cost = 0.0;
+  for (const auto& [j, w] : penalty_) penalty_cost += 0.5 * std::pow(w * theta_[j], 2);
+  const int n_res = problem.NumResiduals() - static_cast<int>(penalty_.size());
   const int d =
       static_cast<int>(theta_.size()) + (fit_x0_ ? nx_ * static_cast<int>(x0_.size()) : 0);
   est.degrees_of_freedom = n_res - d;
-  est.noise_variance = est.degrees_of_freedom > 0 ? 2.0 * cost / est.degrees_of_freedom : 0.0;
+  est.noise_variance = est.degrees_of_freedom > 0
+                           ? 2.0 * std::max(0.0, cost - penalty_cost) / est.degrees_of_freedom
+                           : 0.0;
   if (!has_theta_) {
     est.covariance = "no free parameters";
     return;

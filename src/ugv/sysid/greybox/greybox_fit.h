@@ -36,6 +36,9 @@
 // whole schedule again, and the lowest estimation cost wins (validation data
 // never takes part).
 //
+// A penalty (GreyboxFitOptions::penalty) adds 1/2 sum_k lambda_k theta_k^2 to
+// every stage's cost (the hybrid structures' network weights, hybrid.h).
+//
 // Uncertainty, at the optimum of the last stage (J the Jacobian of the
 // weighted residuals w.r.t. the free parameters and fitted initial states, N
 // residuals, d estimated values):
@@ -66,6 +69,13 @@ struct GreyboxFitOptions {
   /// the lowest final estimation cost wins (local optima of physical models).
   int starts = 1;
   std::uint64_t seed = 1;  ///< of the further starts
+  /// Quadratic penalty (ridge): per parameter of the model, in its order
+  /// (empty: none), the weight lambda_k of 1/2 lambda_k theta_k^2 added to the
+  /// cost, as residuals sqrt(lambda_k) theta_k of every free parameter with
+  /// lambda_k > 0 (the prior theta_k ~ N(0, sigma^2 / lambda_k) for weighted
+  /// residuals of variance sigma^2). The intervals include it; the noise
+  /// variance and degrees of freedom are of the data's residuals alone.
+  std::vector<double> penalty;
 };
 
 struct GreyboxFitSummary {

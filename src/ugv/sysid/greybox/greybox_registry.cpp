@@ -8,7 +8,9 @@
 #include "ugv/core/registry.h"
 #include "ugv/sysid/greybox/cascaded_tanks.h"
 #include "ugv/sysid/greybox/devastator.h"
+#include "ugv/sysid/greybox/hybrid.h"
 #include "ugv/sysid/greybox/motor_position.h"
+#include "ugv/sysid/greybox/motor_speed.h"
 
 namespace ugv {
 namespace {
@@ -19,7 +21,8 @@ struct GreyboxTraits {
   static std::string NameOf(const Entry& e) { return e->name(); }
   // The built-in structures, in the order help texts list them: one line each.
   static std::vector<Entry> BuiltIn() {
-    return {DevastatorTracksStructure(), CascadedTanksStructure(), MotorPositionStructure()};
+    return {DevastatorTracksStructure(), CascadedTanksStructure(), MotorPositionStructure(),
+            MotorSpeedStructure()};
   }
   static void Check(const Entry& s) {
     UGV_DEMAND(s != nullptr);
@@ -46,11 +49,21 @@ void RegisterGreyboxStructure(std::shared_ptr<const GreyboxStructure> structure)
 }
 
 std::shared_ptr<const GreyboxStructure> FindGreyboxStructure(std::string_view name) {
-  return GreyboxRegistry::Get().Find(name).value_or(nullptr);
+  if (auto s = GreyboxRegistry::Get().Find(name)) return *s;
+  std::string base;
+  int units = 0;
+  if (!ParseHybridName(name, &base, &units) || units < 1 || units > kHybridMaxUnits) return nullptr;
+  auto b = GreyboxRegistry::Get().Find(base);
+  return b ? HybridStructure(*b, units, std::string(name)) : nullptr;
 }
 
 std::shared_ptr<const GreyboxStructure> GreyboxStructureNamed(std::string_view name,
                                                               const std::string& where) {
+  if (auto s = GreyboxRegistry::Get().Find(name)) return *s;
+  std::string base;
+  int units = 0;
+  if (ParseHybridName(name, &base, &units))
+    return HybridStructure(GreyboxRegistry::Get().Named(base, where), units, where);
   return GreyboxRegistry::Get().Named(name, where);
 }
 

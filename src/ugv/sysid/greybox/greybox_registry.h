@@ -4,7 +4,9 @@
 // (greybox_devastator.h), cascaded-tanks (greybox_cascaded_tanks.h). A new
 // structure is one file plus one line in the registry's list
 // (greybox_registry.cpp), or RegisterGreyboxStructure at start-up
-// (docs/identification.md, "Adding a grey-box structure").
+// (docs/identification.md, "Adding a grey-box structure"). A name
+// "BASE+residualH" is the hybrid of a registered BASE with a residual network
+// of H hidden units (hybrid.h), made on demand.
 
 #include <memory>
 #include <string>
@@ -19,7 +21,7 @@ namespace ugv {
 /// registered, or parameter names that are empty or repeated. Register at
 /// start-up: the registry is not meant to change while other threads use it.
 void RegisterGreyboxStructure(std::shared_ptr<const GreyboxStructure> structure);
-/// The structure called `name`, or nullptr.
+/// The structure called `name` (a registered one, or the hybrid of one), or nullptr.
 std::shared_ptr<const GreyboxStructure> FindGreyboxStructure(std::string_view name);
 /// The structure called `name`; throws InputError naming `where` and the
 /// registered names otherwise.
