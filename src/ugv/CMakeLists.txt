@@ -11,6 +11,10 @@ foreach(module IN LISTS UGV_CORE_MODULES)
 endforeach()
 
 add_library(ugv_core STATIC ${UGV_CORE_SOURCES})
+# The Gram kernel is compiled for several vector widths that must give the same numbers
+# (sysid/narx/gram.h): no fused multiply-add, which its AVX-512 version would otherwise get.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/sysid/narx/gram.cpp
+  PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 target_include_directories(ugv_core PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(ugv_core
   PUBLIC Eigen3::Eigen fmt::fmt yaml-cpp nlohmann_json::nlohmann_json Ceres::ceres

@@ -147,7 +147,11 @@ std::vector<IdentifyOption> CommonIdentifyOptions() {
                           "1", 0, 9.2e18),
       IdentifyOption::Int("max-iterations", "Levenberg-Marquardt iterations per stage (0: none)",
                           "25", 0, 10000),
-      IdentifyOption::Int("threads", "Outputs (or residual blocks) fitted in parallel", "2", 1, 64),
+      IdentifyOption::Int("threads",
+                          "Threads of the fit: outputs (or residual blocks) in parallel, and "
+                          "the network fits' candidate units, forward selection and refinement "
+                          "above 200 parameters (whose results do not depend on it)",
+                          "2", 1, 64),
   };
 }
 

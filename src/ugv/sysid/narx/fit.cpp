@@ -5,14 +5,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <exception>
 #include <limits>
 #include <map>
-#include <mutex>
 #include <numeric>
-#include <thread>
 
 #include "ugv/core/error.h"
+#include "ugv/core/parallel.h"
 #include "ugv/sysid/metrics/metrics.h"
 #include "ugv/sysid/narx/network_init.h"
 #include "ugv/sysid/narx/nonlinearity_kind.h"
@@ -76,28 +74,6 @@ void CheckSamples(const Dataset& d, int output, Eigen::Index rows, Eigen::Index 
 }
 
 bool Interrupted(const std::atomic<bool>* f) { return f && f->load(); }
-
-/// Runs fn(0 .. n-1) on up to `threads` threads; rethrows the first exception.
-void RunParallel(int n, int threads, const std::function<void(int)>& fn) {
-  std::atomic<int> next{0};
-  std::exception_ptr error;
-  std::mutex m;
-  auto worker = [&]() {
-    for (int k = next++; k < n; k = next++) {
-      try {
-        fn(k);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(m);
-        if (!error) error = std::current_exception();
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < std::min(threads, n); ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
-}
 
 /// Outputs that feed each other's regressors (connected through na), which a
 /// simulation-focus refinement must treat together.
@@ -315,7 +291,7 @@ NarxModel FitScaled(const Dataset& est, const NarxOrders& orders, const NarxFitO
     const auto ui = static_cast<std::size_t>(i);
     fits[ui] =
         kind.Fit({est, layout, i, data[ui], units[ui], options, std::max(1, options.threads / ny),
-                  fmt::format("NARX output '{}'", OutputName(est, i))});
+                  options.threads, fmt::format("NARX output '{}'", OutputName(est, i))});
   });
   std::vector<std::unique_ptr<Nonlinearity>> maps, initial;
   for (auto& f : fits) {

@@ -22,7 +22,12 @@
 //     steps back to the last iterate that does; failing that, smaller
 //     networks are tried; a fit that cannot be made bounded is refused
 //     (InputError) rather than returned.
-// Deterministic for a seed.
+// Deterministic for a seed. `threads`: the outputs (groups) are fitted in
+// parallel, and each output's candidate pool, forward selection and, above
+// kNormalEquationsAbove parameters, its one-step refinement (normal_lm.h) run
+// on the threads in fixed blocks combined in a fixed order, so that they give
+// the same numbers for any thread count (smaller refinements pass the threads
+// to Ceres, as before).
 
 #include <atomic>
 #include <cstdint>
@@ -68,7 +73,7 @@ struct NarxFitOptions {
   /// Saturate the model's output at the range of the estimation outputs (narx.h).
   bool output_limits = true;
   std::uint64_t seed = 1;
-  int threads = 2;
+  int threads = 2;  ///< see the file comment
   const std::atomic<bool>* interrupt =
       nullptr;  ///< set (e.g. on Ctrl-C) to stop, keeping the best so far
   std::function<void(const FitProgress&)> progress;

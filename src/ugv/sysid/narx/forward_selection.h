@@ -21,9 +21,12 @@ namespace ugv {
 /// are always kept; may have no columns). `on_step` is called after each
 /// selection with the chosen indices and the residual r; returning false stops.
 /// Candidates whose orthogonal part falls below 1e-8 of their norm (numerically
-/// dependent on the chosen ones) are never chosen.
+/// dependent on the chosen ones) are never chosen. Each step's pass over the
+/// candidates runs in blocks of columns on up to `threads` threads; the result
+/// does not depend on their number.
 std::vector<int> ForwardSelect(
     const Eigen::MatrixXd& base, Eigen::MatrixXd& cand, const Eigen::VectorXd& y, int k,
-    const std::function<bool(const std::vector<int>&, const Eigen::VectorXd&)>& on_step);
+    const std::function<bool(const std::vector<int>&, const Eigen::VectorXd&)>& on_step,
+    int threads = 1);
 
 }  // namespace ugv

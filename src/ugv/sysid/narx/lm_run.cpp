@@ -57,8 +57,9 @@ RefineResult RunLm(ceres::Problem& problem, int max_iterations, int threads, LmM
   // networks; small problems afford the better-conditioned QR. (CGNR was
   // tried: the ill-conditioned network problems need so many conjugate-
   // gradient steps that it is slower.)
-  so.linear_solver_type =
-      problem.NumParameters() > 200 ? ceres::DENSE_NORMAL_CHOLESKY : ceres::DENSE_QR;
+  so.linear_solver_type = problem.NumParameters() > kNormalEquationsAbove
+                              ? ceres::DENSE_NORMAL_CHOLESKY
+                              : ceres::DENSE_QR;
   so.max_num_iterations = max_iterations;
   so.function_tolerance = 1e-7;
   so.gradient_tolerance = 1e-12;
@@ -70,18 +71,24 @@ RefineResult RunLm(ceres::Problem& problem, int max_iterations, int threads, LmM
   so.callbacks.push_back(monitor);
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
+  return LmResult(summary.message, static_cast<int>(summary.iterations.size()) - 1,
+                  summary.initial_cost, summary.final_cost, *monitor);
+}
+
+RefineResult LmResult(const std::string& message, int iterations, double initial_cost,
+                      double final_cost, const LmMonitor& monitor) {
   RefineResult r;
-  r.termination = monitor->interrupted ? "interrupted" : summary.message;
-  r.iterations = static_cast<int>(summary.iterations.size()) - 1;
-  r.initial_cost = summary.initial_cost;
-  r.final_cost = summary.final_cost;
+  r.termination = monitor.interrupted ? "interrupted" : message;
+  r.iterations = iterations;
+  r.initial_cost = initial_cost;
+  r.final_cost = final_cost;
   // Ceres reports -1 for a cost it could not evaluate (a non-finite free run
   // at the start): that is the worst cost, not the best.
   if (!(r.final_cost >= 0.0)) {
     if (!(r.initial_cost >= 0.0)) r.initial_cost = std::numeric_limits<double>::infinity();
     r.final_cost = std::numeric_limits<double>::infinity();
   }
-  r.interrupted = monitor->interrupted;
+  r.interrupted = monitor.interrupted;
   return r;
 }
 

@@ -42,9 +42,20 @@ class LmMonitor final : public ceres::IterationCallback {
   std::function<bool(const ceres::IterationSummary&)> hook_;
 };
 
-/// One Levenberg-Marquardt solve of `problem` (dense QR up to 200 parameters,
-/// dense normal Cholesky above), the current iterate kept in the parameter
-/// blocks at every iteration (the monitor's hook reads it).
+/// Problems with more parameters than this are solved on the normal equations
+/// (dense normal Cholesky), smaller ones by dense QR.
+constexpr int kNormalEquationsAbove = 200;
+
+/// One Levenberg-Marquardt solve of `problem` (dense QR up to
+/// kNormalEquationsAbove parameters, dense normal Cholesky above), the current
+/// iterate kept in the parameter blocks at every iteration (the monitor's hook
+/// reads it).
 RefineResult RunLm(ceres::Problem& problem, int max_iterations, int threads, LmMonitor* monitor);
+
+/// The result of a solve that ended with `message` after `iterations`
+/// iterations (-1: none could start), from Ceres's summary costs (-1: not
+/// evaluated; a cost that could not be evaluated becomes +inf).
+RefineResult LmResult(const std::string& message, int iterations, double initial_cost,
+                      double final_cost, const LmMonitor& monitor);
 
 }  // namespace ugv

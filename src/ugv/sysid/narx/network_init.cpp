@@ -8,6 +8,7 @@
 #include <numeric>
 
 #include "ugv/core/error.h"
+#include "ugv/core/parallel.h"
 #include "ugv/core/rng.h"
 #include "ugv/sysid/narx/forward_selection.h"
 #include "ugv/sysid/narx/regressors.h"
@@ -54,8 +55,12 @@ std::vector<CandidateUnit> MakeCandidates(const NetworkInit& ctx, const RowMatri
 Eigen::MatrixXd CandidateMatrix(const NetworkInit& ctx, const std::vector<CandidateUnit>& c,
                                 const RowMatrix& XQ) {
   Eigen::MatrixXd C(XQ.rows(), static_cast<Eigen::Index>(c.size()));
-  for (std::size_t m = 0; m < c.size(); ++m)
-    C.col(static_cast<Eigen::Index>(m)) = UnitColumn(*ctx.units, c[m], XQ);
+  const int q = static_cast<int>(XQ.cols());
+  RunParallel(static_cast<int>(c.size()), ctx.threads, [&](int m) {
+    double* col = C.col(m).data();
+    for (Eigen::Index r = 0; r < XQ.rows(); ++r)
+      col[r] = ctx.units->Value(c[static_cast<std::size_t>(m)], XQ.row(r).data(), q);
+  });
   return C;
 }
 
@@ -113,12 +118,14 @@ std::unique_ptr<Nonlinearity> InitializeNetwork(const NetworkInit& ctx, const Ei
   const std::vector<CandidateUnit> cand = MakeCandidates(ctx, XQ);
   Eigen::MatrixXd C = CandidateMatrix(ctx, cand, XQ);
   const std::vector<int> sel = ForwardSelect(
-      BaseColumns(XQ), C, y, units, [&](const std::vector<int>& s, const Eigen::VectorXd& r) {
+      BaseColumns(XQ), C, y, units,
+      [&](const std::vector<int>& s, const Eigen::VectorXd& r) {
         if (ctx.progress && *ctx.progress)
           (*ctx.progress)(
               {"select", ctx.output, static_cast<int>(s.size()), 0.5 * r.squaredNorm()});
         return !Interrupted(ctx.interrupt);
-      });
+      },
+      ctx.threads);
   C.resize(0, 0);
   const Eigen::VectorXd coef = UnitCoefficients(ctx, XQ, y, cand, sel, what);
   return AssembleMap(ctx, std::move(proj), cand, sel, coef);
@@ -154,18 +161,21 @@ int ChooseUnits(const NetworkInit& ctx, const Eigen::MatrixXd& Xfit, const Eigen
     }
   };
   score({});
-  ForwardSelect(BaseColumns(XQ), C, yfit, max_units,
-                [&](const std::vector<int>& s, const Eigen::VectorXd&) {
-                  if (static_cast<int>(s.size()) % step == 0) score(s);
-                  return !Interrupted(ctx.interrupt);
-                });
+  ForwardSelect(
+      BaseColumns(XQ), C, yfit, max_units,
+      [&](const std::vector<int>& s, const Eigen::VectorXd&) {
+        if (static_cast<int>(s.size()) % step == 0) score(s);
+        return !Interrupted(ctx.interrupt);
+      },
+      ctx.threads);
   return best_units;
 }
 
 OutputFit FitNetworkOutput(const OutputFitProblem& p, const NetworkUnits* units, bool refine) {
   const NarxFitOptions& options = p.options;
   const NetworkInit init{units,    options.max_candidates, options.seed,
-                         p.output, options.interrupt,      &options.progress};
+                         p.output, options.interrupt,      &options.progress,
+                         p.threads};
   int count = p.units;
   if (count < 0) {
     const auto [fit, hold] = p.estimation.SplitByFraction(1.0 - options.holdout_fraction);
@@ -181,8 +191,8 @@ OutputFit FitNetworkOutput(const OutputFitProblem& p, const NetworkUnits* units,
   out.map = InitializeNetwork(init, p.data.X, p.data.y, count, p.what);
   out.initial = out.map->Clone();
   if (refine && options.max_iterations > 0 && !Interrupted(options.interrupt)) {
-    const RefineOptions lm{options.max_iterations, p.lm_threads, options.interrupt,
-                           options.progress};
+    RefineOptions lm{options.max_iterations, p.lm_threads, options.interrupt, options.progress};
+    lm.normal_threads = p.threads;
     out.refine = RefinePrediction(*out.map, p.data, p.output, lm, &out.iterates);
     out.refined = true;
   }

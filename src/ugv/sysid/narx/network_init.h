@@ -64,6 +64,7 @@ struct NetworkInit {
   int output = 0;  ///< for the seed and progress reports
   const std::atomic<bool>* interrupt = nullptr;
   const std::function<void(const FitProgress&)>* progress = nullptr;
+  int threads = 1;  ///< for the candidate columns and forward selection (same result for any)
 };
 
 /// The fit of one output by a network family (or, without `units`, the

@@ -50,6 +50,13 @@ void Nonlinearity::set_parameters(const Eigen::VectorXd& theta) {
   ParametersChanged();
 }
 
+void Nonlinearity::EvaluateRows(const double* theta, const double* x, Eigen::Index stride, int rows,
+                                double* f, double* dtheta) const {
+  const Eigen::Index p = num_parameters();
+  for (int t = 0; t < rows; ++t)
+    f[t] = Evaluate(theta, x + t * stride, dtheta ? dtheta + t * p : nullptr, nullptr);
+}
+
 void Nonlinearity::Project(const double* x, double* xq) const {
   const Eigen::Index n = projection_.Q.rows(), q = projection_.Q.cols();
   // Column by column: Q is column-major, so the inner loop reads it

@@ -109,6 +109,13 @@ class Nonlinearity {
   /// dF/dx (input_dim()) when the pointers are not null. Allocation-free.
   virtual double Evaluate(const double* theta, const double* x, double* dtheta,
                           double* dx) const = 0;
+  /// F at `rows` regressors (row t at x + t * stride) at theta into f[t];
+  /// with `dtheta`, dF/dtheta of row t into dtheta[t * num_parameters() ..].
+  /// For the refinement's batches of rows (refine.h). The default calls
+  /// Evaluate row by row; a map that computes a batch otherwise (vectorised
+  /// over its units) agrees with Evaluate to rounding.
+  virtual void EvaluateRows(const double* theta, const double* x, Eigen::Index stride, int rows,
+                            double* f, double* dtheta) const;
 
   /// Turns a map fitted on scaled data into the map on raw data (exact).
   virtual void Rescale(const RegressorScaling& s) = 0;

@@ -35,8 +35,11 @@ struct OutputFitProblem {
   const RegressionData& data;     ///< BuildRegressors(estimation, layout, output)
   int units = 0;                  ///< the size asked for; -1: to be chosen (families with units)
   const NarxFitOptions& options;  ///< the whole fit's options
-  int lm_threads = 1;             ///< threads a Levenberg-Marquardt refinement may use
-  std::string what;               ///< "NARX output 'name'", for error messages
+  int lm_threads = 1;             ///< Ceres evaluation threads of a Levenberg-Marquardt refinement
+  /// Threads for this output's work whose results do not depend on their
+  /// number (candidate units, forward selection, the normal-equation refinement).
+  int threads = 1;
+  std::string what;  ///< "NARX output 'name'", for error messages
 };
 
 /// A fitted map of one output, and what the fit reports about it.

@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "ugv/sysid/narx/lm_run.h"
+#include "ugv/sysid/narx/normal_lm.h"
 
 namespace ugv {
 namespace {
@@ -149,6 +150,43 @@ class SimulationCost final : public ceres::CostFunction {
   int total_params_ = 0;
 };
 
+/// The residuals of PredictionCost for the normal-equation solver.
+class PredictionResiduals final : public DenseResiduals {
+ public:
+  PredictionResiduals(const Nonlinearity* f, const RowMatrix* X, const Eigen::VectorXd* y)
+      : f_(f), X_(X), y_(y) {}
+  Eigen::Index rows() const override { return X_->rows(); }
+  int parameters() const override { return f_->num_parameters(); }
+  bool Evaluate(const double* theta, Eigen::Index begin, Eigen::Index end, double* r,
+                PanelMatrix* jacobian, Eigen::Index first_row) const override {
+    constexpr int kRows = 32;  // rows per EvaluateRows call
+    const int p = f_->num_parameters();
+    std::vector<double> v(kRows), d(jacobian ? static_cast<std::size_t>(kRows * p) : 0);
+    for (Eigen::Index row0 = begin; row0 < end; row0 += kRows) {
+      const int m = static_cast<int>(std::min<Eigen::Index>(kRows, end - row0));
+      f_->EvaluateRows(theta, X_->row(row0).data(), X_->cols(), m, v.data(),
+                       jacobian ? d.data() : nullptr);
+      for (int t = 0; t < m; ++t) {
+        const double res = (*y_)(row0 + t) - v[static_cast<std::size_t>(t)];
+        r[row0 + t - begin] = res;
+        if (!std::isfinite(res)) return false;
+      }
+      if (!jacobian) continue;
+      if (!Eigen::Map<const Eigen::VectorXd>(d.data(), static_cast<Eigen::Index>(m) * p)
+               .allFinite())
+        return false;
+      // dr/dtheta = -dF/dtheta.
+      jacobian->SetRows(first_row + row0 - begin, m, p, d.data(), p, -1.0);
+    }
+    return true;
+  }
+
+ private:
+  const Nonlinearity* f_;
+  const RowMatrix* X_;
+  const Eigen::VectorXd* y_;
+};
+
 }  // namespace
 
 RefineResult RefinePrediction(Nonlinearity& f, const RegressionData& data, int output,
@@ -157,18 +195,25 @@ RefineResult RefinePrediction(Nonlinearity& f, const RegressionData& data, int o
   const RowMatrix Xr = data.X;
   Eigen::VectorXd theta = f.parameters();
   if (iterates) iterates->assign(1, theta);
-  ceres::Problem problem;
-  constexpr int kBlock = 128;
-  for (Eigen::Index b = 0; b < data.X.rows(); b += kBlock) {
-    const int count = static_cast<int>(std::min<Eigen::Index>(kBlock, data.X.rows() - b));
-    problem.AddResidualBlock(new PredictionCost(&f, &Xr, &data.y, b, count), nullptr, theta.data());
-  }
   LmMonitor monitor("lm-pred", output, options, [&](const ceres::IterationSummary& s) {
     if (iterates && s.iteration > 0 && s.step_is_successful && theta.allFinite())
       iterates->push_back(theta);
     return true;
   });
-  RefineResult r = RunLm(problem, options.max_iterations, options.threads, &monitor);
+  RefineResult r;
+  if (f.num_parameters() > kNormalEquationsAbove) {
+    const PredictionResiduals residuals(&f, &Xr, &data.y);
+    r = RunNormalLm(residuals, theta, options.max_iterations, options.normal_threads, &monitor);
+  } else {
+    ceres::Problem problem;
+    constexpr int kBlock = 128;
+    for (Eigen::Index b = 0; b < data.X.rows(); b += kBlock) {
+      const int count = static_cast<int>(std::min<Eigen::Index>(kBlock, data.X.rows() - b));
+      problem.AddResidualBlock(new PredictionCost(&f, &Xr, &data.y, b, count), nullptr,
+                               theta.data());
+    }
+    r = RunLm(problem, options.max_iterations, options.threads, &monitor);
+  }
   if (r.final_cost <= r.initial_cost && theta.allFinite()) f.set_parameters(theta);
   return r;
 }

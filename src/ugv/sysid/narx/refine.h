@@ -1,6 +1,7 @@
 #pragma once
-// Iterative refinement of NARX maps by Levenberg-Marquardt (Ceres), with
-// analytic Jacobians:
+// Iterative refinement of NARX maps by Levenberg-Marquardt (Ceres; the
+// one-step refinement of maps above kNormalEquationsAbove parameters runs the
+// same algorithm in normal_lm.h), with analytic Jacobians:
 //
 //  - prediction error:  min_theta sum_t (y(t) - F(phi(t); theta))^2  over the
 //    measured regressors (one map at a time);
@@ -53,11 +54,17 @@ struct RefineOptions {
   int threads = 1;          ///< Ceres evaluation threads of one problem
   const std::atomic<bool>* interrupt = nullptr;
   std::function<void(const FitProgress&)> progress;
+  /// Threads of the normal-equation solver (normal_lm.h), which refines maps
+  /// above kNormalEquationsAbove parameters by prediction error; its results
+  /// do not depend on them.
+  int normal_threads = 1;
 };
 
 /// One-step refinement of `f` on the regression data. Returns the parameters
 /// of every accepted iterate in `iterates` (the start first), so that a caller
-/// can step back to an earlier one.
+/// can step back to an earlier one. Maps above kNormalEquationsAbove
+/// parameters are refined by RunNormalLm, smaller ones by Ceres (RunLm): the
+/// same algorithm.
 RefineResult RefinePrediction(Nonlinearity& f, const RegressionData& data, int output,
                               const RefineOptions& options,
                               std::vector<Eigen::VectorXd>* iterates = nullptr);

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <map>
+#include <vector>
 
 #include "ugv/core/error.h"
 #include "ugv/sysid/narx/network_init.h"
@@ -210,6 +211,87 @@ double WaveletNetwork::Evaluate(const double* theta, const double* x, double* dt
   }
   if (dx) BackProject(dxq, dx);
   return y;
+}
+
+namespace {
+
+/// Scratch of EvaluateRows: the units' parameters at its theta laid out by
+/// field (as Pack lays out theta_), and per-unit values of one row.
+struct UnitRows {
+  UnitRows(const double* theta, int q, int n_units) : n(static_cast<std::size_t>(n_units)) {
+    for (auto* v : {&a, &b, &b2, &s, &rho, &e, &h, &db, &w}) v->resize(n);
+    c.resize(n * static_cast<std::size_t>(q));
+    for (std::size_t k = 0; k < n; ++k) {
+      const double* u = theta + 1 + q + static_cast<std::ptrdiff_t>(k) * (2 + q);
+      a[k] = u[0];
+      b[k] = u[1];
+      b2[k] = u[1] * u[1];
+      for (int i = 0; i < q; ++i) c[static_cast<std::size_t>(i) * n + k] = u[2 + i];
+    }
+  }
+  std::size_t n;
+  std::vector<double> a, b, b2, c;          // c_k,i at [i * n + k]
+  std::vector<double> s, rho, e, h, db, w;  // per unit, for the current row
+};
+
+}  // namespace
+
+void WaveletNetwork::EvaluateRows(const double* theta, const double* x, Eigen::Index stride,
+                                  int rows, double* f, double* dtheta) const {
+  EvaluateBatch(theta, x, stride, rows, f, dtheta);
+}
+
+// Compiled for AVX2 and the baseline as ExpBatch is (no FMA: the same numbers).
+__attribute__((target_clones("avx2", "default"))) void WaveletNetwork::EvaluateBatch(
+    const double* theta, const double* x, Eigen::Index stride, int rows, double* f,
+    double* dtheta) const {
+  const int q = projection_.dim(), n_units = units(), ns = std::min(scaling_units_, n_units);
+  UGV_DEMAND(q <= 256);
+  UnitRows u(theta, q, n_units);
+  const double qd = static_cast<double>(q);
+  double xq[256];
+  for (int t = 0; t < rows; ++t) {
+    Project(x + t * stride, xq);
+    double y = theta[0];
+    for (int i = 0; i < q; ++i) y += xq[i] * theta[1 + i];
+    std::fill(u.s.begin(), u.s.end(), 0.0);
+    for (int i = 0; i < q; ++i) {
+      const double xi = xq[i];
+      const double* ci = u.c.data() + static_cast<std::size_t>(i) * u.n;
+      for (int k = 0; k < n_units; ++k) {
+        const double v = xi - ci[k];
+        u.s[k] += v * v;
+      }
+    }
+    for (int k = 0; k < n_units; ++k) {
+      u.rho[k] = u.b2[k] * u.s[k];
+      u.e[k] = -0.5 * u.rho[k];
+    }
+    ExpBatch(u.e.data(), u.e.data(), n_units);
+    for (int k = 0; k < ns; ++k) u.h[k] = u.e[k];
+    for (int k = ns; k < n_units; ++k) u.h[k] = (qd - u.rho[k]) * u.e[k];
+    for (int k = 0; k < n_units; ++k) y += u.a[k] * u.h[k];
+    f[t] = y;
+    if (!dtheta) continue;
+    // g = dF/drho; d[1] = dF/db, w (xq - c) = dF/dc as in Evaluate.
+    for (int k = 0; k < ns; ++k) u.w[k] = u.a[k] * (-0.5 * u.e[k]);
+    for (int k = ns; k < n_units; ++k) u.w[k] = u.a[k] * (-0.5 * u.e[k] * (2.0 + qd - u.rho[k]));
+    for (int k = 0; k < n_units; ++k) {
+      const double g = u.w[k];
+      u.db[k] = g * 2.0 * u.b[k] * u.s[k];
+      u.w[k] = -2.0 * g * u.b[k] * u.b[k];
+    }
+    double* d = dtheta + static_cast<std::ptrdiff_t>(t) * num_parameters();
+    d[0] = 1.0;
+    for (int i = 0; i < q; ++i) d[1 + i] = xq[i];
+    for (int k = 0; k < n_units; ++k) {
+      double* dk = d + 1 + q + k * (2 + q);
+      dk[0] = u.h[k];
+      dk[1] = u.db[k];
+      for (int i = 0; i < q; ++i)
+        dk[2 + i] = u.w[k] * (xq[i] - u.c[static_cast<std::size_t>(i) * u.n + k]);
+    }
+  }
 }
 
 nlohmann::json WaveletNetwork::ToJson() const {

@@ -48,6 +48,10 @@ class WaveletNetwork final : public Nonlinearity {
   int Size() const override { return units(); }
   double Evaluate(const double* theta, const double* x, double* dtheta, double* dx) const override;
   using Nonlinearity::Evaluate;
+  /// Per row the derivative path's operations in its order, each step a loop
+  /// over the units, with ExpBatch for the exponential.
+  void EvaluateRows(const double* theta, const double* x, Eigen::Index stride, int rows, double* f,
+                    double* dtheta) const override;
   void Rescale(const RegressorScaling& s) override {
     FoldIntoProjection(s);
     ScaleLinearOutput(s, units(), 2 + projection_.dim());
@@ -67,6 +71,9 @@ class WaveletNetwork final : public Nonlinearity {
  private:
   /// F(x) at theta_ without derivatives (see the file comment).
   double EvaluateValue(const double* x) const;
+  /// EvaluateRows (a virtual function cannot be compiled for several targets).
+  void EvaluateBatch(const double* theta, const double* x, Eigen::Index stride, int rows, double* f,
+                     double* dtheta) const;
   /// Rebuilds the packed arrays from theta_.
   void Pack();
   void ParametersChanged() override { Pack(); }
