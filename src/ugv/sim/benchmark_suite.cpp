@@ -64,7 +64,7 @@ std::vector<BenchmarkCase> BundledBenchmarks(const std::string& data_dir,
        "rmse",
        "rad",
        0,
-       "ugv generate positioning --seed 1: multisines to fit, free run on pulses, steps and "
+       "the positioning generator with seed 1: multisines to fit, free run on pulses, steps and "
        "a triangle, RMSE in rad",
        [pos] {
          PositioningOptions o;

@@ -82,7 +82,7 @@ std::vector<IdentifyOption> GreyboxRows() {
                  std::numeric_limits<double>::infinity()),
       O::Int("residual-units",
              "Grey-box hybrid: hidden tanh units of a residual network added to the state "
-             "derivative and fitted with the parameters, from the grey box's fit (or --init "
+             "derivative and fitted with the parameters, from the grey box's fit (or the init "
              "model of it); 0: the grey box alone",
              "0", 0, kHybridMaxUnits),
       O::Int("residual-draws",
