@@ -85,7 +85,7 @@ int Run(const Options& o, const CLI::App& app) {
 const bool kRegistered = RegisterCommand({
     "identify",
     "Identify a model (ARX, NARX of " + NonlinearityTypeList() +
-        ", grey box; chosen automatically without structure flags) and save it",
+        ", neural state space, grey box; chosen automatically without structure flags) and save it",
     20,
     [](CLI::App& app) -> RunFn {
       auto o = std::make_shared<Options>();
