@@ -236,11 +236,6 @@ struct UnitRows {
 
 }  // namespace
 
-void WaveletNetwork::EvaluateRows(const double* theta, const double* x, Eigen::Index stride,
-                                  int rows, double* f, double* dtheta) const {
-  EvaluateBatch(theta, x, stride, rows, f, dtheta);
-}
-
 // Compiled for AVX2 and the baseline as ExpBatch is (no FMA: the same numbers).
 __attribute__((target_clones("avx2", "default"))) void WaveletNetwork::EvaluateBatch(
     const double* theta, const double* x, Eigen::Index stride, int rows, double* f,
@@ -292,6 +287,13 @@ __attribute__((target_clones("avx2", "default"))) void WaveletNetwork::EvaluateB
         dk[2 + i] = u.w[k] * (xq[i] - u.c[static_cast<std::size_t>(i) * u.n + k]);
     }
   }
+}
+
+// After EvaluateBatch's definition: clang refuses a function that becomes
+// multiversioned (target_clones) after its first use.
+void WaveletNetwork::EvaluateRows(const double* theta, const double* x, Eigen::Index stride,
+                                  int rows, double* f, double* dtheta) const {
+  EvaluateBatch(theta, x, stride, rows, f, dtheta);
 }
 
 nlohmann::json WaveletNetwork::ToJson() const {
