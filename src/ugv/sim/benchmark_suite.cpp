@@ -12,6 +12,7 @@
 #include "ugv/sim/positioning.h"
 #include "ugv/sysid/data/manifest.h"
 #include "ugv/sysid/identify.h"
+#include "ugv/sysid/metrics/metrics.h"
 
 namespace ugv {
 
@@ -92,13 +93,6 @@ double BenchmarkMetric(const std::string& metric, const std::vector<Eigen::Matri
 }
 
 namespace {
-
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n == 0 ? std::numeric_limits<double>::quiet_NaN()
-                : (n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]));
-}
 
 /// The case's metric of a fitted model on the validation data.
 double Score(const IdentifiedModel& m, const BenchmarkCase& c, const Dataset& val) {

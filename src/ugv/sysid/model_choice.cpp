@@ -101,13 +101,6 @@ std::pair<double, double> ScoreBlock(const IdentifiedModel& m, const Dataset& fi
   return {score, ratio};
 }
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return kNaN;
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 CandidateScore Score(const ModelCandidate& c, const HeldOutBlocks& b) {
   CandidateScore s;
   s.family = c.family, s.description = c.description, s.search_fit_pct = c.search_fit_pct;

@@ -3,12 +3,20 @@
 #include <fmt/format.h>
 
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
 #include "ugv/core/error.h"
 
 namespace ugv {
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
 
 double Nrmse(const Eigen::VectorXd& y, const Eigen::VectorXd& yhat) {
   UGV_DEMAND(y.size() == yhat.size() && y.size() > 0);

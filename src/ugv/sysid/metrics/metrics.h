@@ -29,6 +29,8 @@ namespace ugv {
 double FitPercent(const Eigen::VectorXd& y, const Eigen::VectorXd& yhat);
 double Nrmse(const Eigen::VectorXd& y, const Eigen::VectorXd& yhat);
 double Rmse(const Eigen::VectorXd& y, const Eigen::VectorXd& yhat);
+/// The median of `v` (the mean of the middle two for an even count); NaN when empty.
+double Median(std::vector<double> v);
 /// Akaike's final prediction error; +inf when d >= N.
 double Fpe(const Eigen::MatrixXd& errors, int num_parameters);
 
