@@ -31,7 +31,7 @@ struct Options {
 
 int Run(const Options& o, const CLI::App& app) {
   BenchmarkRequest q;
-  q.cases = SplitList(o.cases);
+  q.cases = SplitNameList(o.cases, "--case");
   q.family = o.family.model;
   q.options = GivenFamilyOptions(o.family, app);
   q.seeds = o.seeds;

@@ -105,6 +105,7 @@ const bool kRegistered = RegisterCommand({
             PrintTable(mission, runs);
             for (const auto& f : files) fmt::print("wrote {}\n", f);
           }
+          for (SimResult& r : runs) r.ReleaseTrace();  // reported and written: keep the metrics
           all.insert(all.end(), runs.begin(), runs.end());
         }
         if (set) {

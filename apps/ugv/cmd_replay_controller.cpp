@@ -54,6 +54,8 @@ const bool kRegistered = RegisterCommand({
           in.velocity_world_m_s = {vx[k], vy[k]};
           in.v_ref_m_s = vref[k];
           in.psi_ref_rad = psiref[k];
+          if (const auto bad = ImplausibleControllerInput(in))
+            throw InputError(fmt::format("--in {} (line {}): {}", o->in, table.line(k), *bad));
           const ControllerOutput out = controller->Compute(in);
           cols[0].push_back(out.v_cmd);
           cols[1].push_back(out.omega_cmd);

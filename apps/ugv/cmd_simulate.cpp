@@ -93,6 +93,7 @@ const bool kRegistered = RegisterCommand({
             PrintSetRow(mission.name, r.metrics);
             for (const auto& f : files) fmt::print("  wrote {}\n", f);
           }
+          runs.back().ReleaseTrace();  // reported and written: a set keeps only the metrics
         }
         if (set) {
           std::vector<SimMetrics> metrics;

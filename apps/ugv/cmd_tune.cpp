@@ -49,7 +49,7 @@ GncConfig StartConfig(const std::string& controller, const Mission& first,
 std::vector<PlantSpec> PlantsFromFlags(const MissionFlags& flags) {
   if (flags.plant.empty()) return {PlantFromFlags(flags)};
   std::vector<PlantSpec> plants;
-  for (const std::string& name : SplitList(flags.plant)) {
+  for (const std::string& name : SplitNameList(flags.plant, "--plant")) {
     MissionFlags one = flags;
     one.plant = name;
     plants.push_back(PlantFromFlags(one));

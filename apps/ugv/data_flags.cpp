@@ -15,10 +15,10 @@ namespace ugv::cli {
 
 DataSource DataFlags::Resolve() const {
   DataSource s = source;
-  s.inputs = SplitList(inputs);
-  s.outputs = SplitList(outputs);
-  s.val_inputs = SplitList(val_inputs);
-  s.val_outputs = SplitList(val_outputs);
+  s.inputs = SplitNameList(inputs, "--inputs");
+  s.outputs = SplitNameList(outputs, "--outputs");
+  s.val_inputs = SplitNameList(val_inputs, "--val-inputs");
+  s.val_outputs = SplitNameList(val_outputs, "--val-outputs");
   // Errors about the data name the flags that gave it.
   s.names = {"--data",       "--inputs",      "--outputs", "--ts",      "--val-data",
              "--val-inputs", "--val-outputs", "--detrend", "--lowpass", "--clip-outliers"};

@@ -107,7 +107,7 @@ std::vector<std::string> ControllersFromFlags(const MissionFlags& f,
   else if (settings && !given)
     names = {settings->controller};
   else
-    names = SplitList(f.controller);
+    names = SplitNameList(f.controller, ControllerFlag(f));
   if (names.empty())
     throw InputError(fmt::format("{}: give at least one controller name", ControllerFlag(f)));
   for (const auto& n : names) FindController(n, ControllerFlag(f));

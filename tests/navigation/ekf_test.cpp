@@ -412,5 +412,18 @@ TEST(EkfParamsFile, OutOfRangeValueIsAnErrorNamingTheParameter) {
   EXPECT_THROW(Ekf{p}, InputError);
 }
 
+TEST(EkfParamsFile, ImplausiblyLargeValueIsAnErrorNamingTheParameterAndBound) {
+  const std::string path = WriteTemp("ekf_huge.yaml", "process:\n  position_m2_s: 1.7e308\n");
+  try {
+    LoadEkfParams(path);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(
+                  "process.position_m2_s = 1.7e+308 is out of range (0 <= x <= 1e+06)"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace ugv

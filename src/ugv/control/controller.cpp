@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
+
 #include "ugv/control/pid.h"
 #include "ugv/control/smc.h"
 #include "ugv/control/smc_robust.h"
@@ -36,7 +38,18 @@ ControllerConfig ResolveController(const std::string& name, const ControllerSett
                                    double sample_time_s, const std::string& where) {
   const ControllerEntry e = FindController(name, where);
   std::vector<double> values = e.parameters->Defaults(sample_time_s);
-  e.parameters->Apply(values, settings, e.parameters->Who(where));
+  const std::string who = e.parameters->Who(where);
+  e.parameters->Apply(values, settings, who);
+  // The loop runs at the mission's sample time: a setting that says otherwise
+  // would make the controller integrate and differentiate with the wrong step.
+  for (std::size_t i = 0; i < e.parameters->size(); ++i) {
+    const ParameterSpec& row = (*e.parameters)[i];
+    if (row.loop_sample_time && values[i] != sample_time_s)
+      throw InputError(fmt::format(
+          "{}: {} = {:g} s differs from the control loop's sample time {:g} s (the mission's "
+          "sample_time_s); set the sample time in the mission, not in the controller settings",
+          who, row.name, values[i], sample_time_s));
+  }
   return {name, ParameterValues(e.parameters, std::move(values))};
 }
 
@@ -57,6 +70,29 @@ std::unique_ptr<Controller> MakeController(const std::string& name,
 std::vector<std::string> ControllerNames() { return ControllerRegistry::Get().Names(); }
 
 std::vector<ControllerEntry> RegisteredControllers() { return ControllerRegistry::Get().All(); }
+
+std::optional<std::string> ImplausibleControllerInput(const ControllerInput& in) {
+  struct Field {
+    const char* name;
+    double value;
+    double max_abs;
+    const char* unit;
+  };
+  const Field fields[] = {{"x_m", in.pose.x_m, 1e6, "m"},
+                          {"y_m", in.pose.y_m, 1e6, "m"},
+                          {"psi_rad", in.pose.psi_rad, 1e6, "rad"},
+                          {"v_m_s", in.v_m_s, 100.0, "m/s"},
+                          {"omega_rad_s", in.omega_rad_s, 100.0, "rad/s"},
+                          {"vx_world_m_s", in.velocity_world_m_s.x, 100.0, "m/s"},
+                          {"vy_world_m_s", in.velocity_world_m_s.y, 100.0, "m/s"},
+                          {"v_ref_m_s", in.v_ref_m_s, 100.0, "m/s"},
+                          {"psi_ref_rad", in.psi_ref_rad, 1e6, "rad"}};
+  for (const Field& f : fields)
+    if (!(std::abs(f.value) <= f.max_abs))
+      return fmt::format("{} = {:g} is out of range (|{}| <= {:g} {})", f.name, f.value, f.name,
+                         f.max_abs, f.unit);
+  return std::nullopt;
+}
 
 void RegisterController(ControllerEntry entry) { ControllerRegistry::Get().Add(std::move(entry)); }
 

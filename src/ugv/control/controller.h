@@ -17,6 +17,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,14 @@ struct ControllerInput {
   double v_ref_m_s = 0.0;    ///< V_d from guidance
   double psi_ref_rad = 0.0;  ///< psi_d from guidance
 };
+
+/// The first field of `in` that no ground robot's estimator gives — not finite, a
+/// position beyond 10^6 m, a speed beyond 100 m/s, a rate beyond 100 rad/s, an angle
+/// beyond 10^6 rad (where the laws' arithmetic loses every digit) — as
+/// "v_m_s = 1e+300 is out of range (|v_m_s| <= 100 m/s)", named as the CSV columns and
+/// ROS fields name it (x_m, y_m, psi_rad, v_m_s, omega_rad_s, vx_world_m_s,
+/// vy_world_m_s, v_ref_m_s, psi_ref_rad); nothing when every field is plausible.
+std::optional<std::string> ImplausibleControllerInput(const ControllerInput& in);
 
 /// What a controller is doing (logs, and the explanation of a mission's end).
 enum class ControlMode : unsigned char { kTrack, kTurnInPlace };

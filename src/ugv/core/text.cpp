@@ -40,23 +40,35 @@ bool ReadDouble(const std::string& s, double* v) {
 
 }  // namespace
 
-std::vector<std::string> SplitList(const std::string& text) {
+std::vector<std::string> SplitList(const std::string& text, const std::string& where) {
   std::vector<std::string> out;
+  if (text.empty()) return out;
   std::size_t start = 0;
-  while (start <= text.size()) {
+  for (;;) {
     const std::size_t comma = text.find(',', start);
-    const std::string item =
+    std::string item =
         text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-    if (!item.empty()) out.push_back(item);
+    if (item.empty())
+      throw InputError(fmt::format("{}: item {} of '{}' is empty", where, out.size() + 1, text));
+    out.push_back(std::move(item));
     if (comma == std::string::npos) break;
     start = comma + 1;
   }
   return out;
 }
 
+std::vector<std::string> SplitNameList(const std::string& text, const std::string& where) {
+  std::vector<std::string> out = SplitList(text, where);
+  for (std::size_t i = 0; i < out.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (out[i] == out[j])
+        throw InputError(fmt::format("{}: '{}' is listed twice", where, out[i]));
+  return out;
+}
+
 std::vector<int> ParseIntList(const std::string& text, const std::string& where) {
   std::vector<int> out;
-  for (const auto& item : SplitList(text)) {
+  for (const auto& item : SplitList(text, where)) {
     int v = 0;
     if (!ReadInt(item, &v))
       throw InputError(fmt::format("{}: '{}' is not an integer", where, item));
@@ -69,7 +81,7 @@ std::vector<int> ParseIntList(const std::string& text, const std::string& where)
 
 std::vector<double> ParseDoubleList(const std::string& text, const std::string& where) {
   std::vector<double> out;
-  for (const auto& item : SplitList(text)) out.push_back(ParseDouble(item, where));
+  for (const auto& item : SplitList(text, where)) out.push_back(ParseDouble(item, where));
   if (out.empty())
     throw InputError(fmt::format("{}: expected a comma-separated list of numbers", where));
   return out;

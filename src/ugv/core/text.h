@@ -6,8 +6,11 @@
 
 namespace ugv {
 
-/// The non-empty items of a comma-separated list ("a,,b" -> {a, b}).
-std::vector<std::string> SplitList(const std::string& text);
+/// The items of a comma-separated list; {} for an empty text. Throws InputError
+/// naming `where` for an empty item ("a,,b", "a,").
+std::vector<std::string> SplitList(const std::string& text, const std::string& where);
+/// SplitList, and also throws for an item given twice ("smc,smc"): a list of names.
+std::vector<std::string> SplitNameList(const std::string& text, const std::string& where);
 /// "1,2,3" as integers; throws InputError naming `where` for an item that is
 /// not an integer or an empty list.
 std::vector<int> ParseIntList(const std::string& text, const std::string& where);

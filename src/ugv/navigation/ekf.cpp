@@ -19,31 +19,34 @@ struct NamedValue {
   const char* key;
   double* value;
   bool strictly_positive;  ///< > 0 (else >= 0)
+  /// The largest plausible value: beyond it no ground robot's filter is meant (a
+  /// 10 m wheel, a 10^6 variance), and the covariance arithmetic overflows soon after.
+  double max;
 };
 
 std::array<NamedValue, 21> ParamTable(EkfParams& p) {
   return {{
-      {"geometry", "wheel_radius_m", &p.geometry.wheel_radius_m, true},
-      {"geometry", "track_width_m", &p.geometry.track_width_m, true},
-      {"process", "position_m2_s", &p.process.position_m2_s, false},
-      {"process", "slip_m2_per_m", &p.process.slip_m2_per_m, false},
-      {"process", "heading_rad2_s", &p.process.heading_rad2_s, false},
-      {"process", "speed_m2_s3", &p.process.speed_m2_s3, false},
-      {"process", "yaw_rate_rad2_s3", &p.process.yaw_rate_rad2_s3, false},
-      {"process", "gyro_bias_rad2_s3", &p.process.gyro_bias_rad2_s3, false},
-      {"sensors", "wheel_speed_rad_s", &p.sensors.wheel_speed_rad_s, true},
-      {"sensors", "wheel_turn_fraction", &p.sensors.wheel_turn_fraction, false},
-      {"sensors", "gyro_rad_s", &p.sensors.gyro_rad_s, true},
-      {"sensors", "heading_rad", &p.sensors.heading_rad, true},
-      {"gating", "wheel_chi2", &p.gating.wheel_chi2, true},
-      {"gating", "gyro_chi2", &p.gating.gyro_chi2, true},
-      {"gating", "heading_chi2", &p.gating.heading_chi2, true},
-      {"initial", "position_m", &p.initial.position_m, true},
-      {"initial", "heading_rad", &p.initial.heading_rad, true},
-      {"initial", "speed_m_s", &p.initial.speed_m_s, true},
-      {"initial", "yaw_rate_rad_s", &p.initial.yaw_rate_rad_s, true},
-      {"initial", "gyro_bias_rad_s", &p.initial.gyro_bias_rad_s, true},
-      {"timing", "max_dt_s", &p.max_dt_s, true},
+      {"geometry", "wheel_radius_m", &p.geometry.wheel_radius_m, true, 10.0},
+      {"geometry", "track_width_m", &p.geometry.track_width_m, true, 10.0},
+      {"process", "position_m2_s", &p.process.position_m2_s, false, 1e6},
+      {"process", "slip_m2_per_m", &p.process.slip_m2_per_m, false, 1e6},
+      {"process", "heading_rad2_s", &p.process.heading_rad2_s, false, 1e6},
+      {"process", "speed_m2_s3", &p.process.speed_m2_s3, false, 1e6},
+      {"process", "yaw_rate_rad2_s3", &p.process.yaw_rate_rad2_s3, false, 1e6},
+      {"process", "gyro_bias_rad2_s3", &p.process.gyro_bias_rad2_s3, false, 1e6},
+      {"sensors", "wheel_speed_rad_s", &p.sensors.wheel_speed_rad_s, true, 1e6},
+      {"sensors", "wheel_turn_fraction", &p.sensors.wheel_turn_fraction, false, 10.0},
+      {"sensors", "gyro_rad_s", &p.sensors.gyro_rad_s, true, 1e6},
+      {"sensors", "heading_rad", &p.sensors.heading_rad, true, 1e6},
+      {"gating", "wheel_chi2", &p.gating.wheel_chi2, true, 1e6},
+      {"gating", "gyro_chi2", &p.gating.gyro_chi2, true, 1e6},
+      {"gating", "heading_chi2", &p.gating.heading_chi2, true, 1e6},
+      {"initial", "position_m", &p.initial.position_m, true, 1e6},
+      {"initial", "heading_rad", &p.initial.heading_rad, true, 1e6},
+      {"initial", "speed_m_s", &p.initial.speed_m_s, true, 1e6},
+      {"initial", "yaw_rate_rad_s", &p.initial.yaw_rate_rad_s, true, 1e6},
+      {"initial", "gyro_bias_rad_s", &p.initial.gyro_bias_rad_s, true, 1e6},
+      {"timing", "max_dt_s", &p.max_dt_s, true, 3600.0},
   }};
 }
 
@@ -133,10 +136,10 @@ void ValidateEkfParams(const EkfParams& p_in) {
   EkfParams p = p_in;
   for (const NamedValue& v : ParamTable(p)) {
     const double x = *v.value;
-    const bool ok = std::isfinite(x) && (v.strictly_positive ? x > 0.0 : x >= 0.0);
+    const bool ok = std::isfinite(x) && (v.strictly_positive ? x > 0.0 : x >= 0.0) && x <= v.max;
     if (!ok)
-      throw InputError(fmt::format("ekf parameter {}.{} = {} must be finite and {} 0", v.group,
-                                   v.key, x, v.strictly_positive ? ">" : ">="));
+      throw InputError(fmt::format("ekf parameter {}.{} = {:g} is out of range (0 {} x <= {:g})",
+                                   v.group, v.key, x, v.strictly_positive ? "<" : "<=", v.max));
   }
 }
 

@@ -78,6 +78,9 @@ struct SimResult {
   std::vector<SimSample> trace;
   std::string plant_description;
   std::string controller;
+  /// Frees the time series (its memory too), keeping the metrics: a mission set
+  /// reports each run, then needs only its numbers.
+  void ReleaseTrace() { std::vector<SimSample>().swap(trace); }
 };
 
 /// The loop as an object, for stepping (benchmarks, tests); RunMission drives it.

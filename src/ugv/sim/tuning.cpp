@@ -42,7 +42,9 @@ TuneCostWeights ReadWeights(const YamlMap& y) {
 TuneParameter ReadBound(const std::string& name, const YAML::Node& node, const std::string& where,
                         bool apf, const std::function<void(double)>& check) {
   const std::string at = fmt::format("{}: {} (line {})", where, name, node.Mark().line + 1);
-  const YamlMap e(node, at);
+  if (!node.IsMap())
+    throw InputError(fmt::format("{}: expected {{lo: ..., hi: ...[, log: true]}} or 'fixed'", at));
+  const YamlMap e(node, fmt::format("{}: {}", where, name));  // its messages add the line
   TuneParameter p;
   p.name = name;
   p.apf = apf;

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "ugv/core/error.h"
+#include "ugv/core/parameter_table.h"
 #include "ugv/core/yaml_io.h"
 
 namespace ugv {
@@ -23,6 +24,48 @@ Range ReadRange(const YamlMap& y, const std::string& key, Range fallback) {
 
 double Draw(Range r, Rng& rng) { return r.lo == r.hi ? r.lo : rng.Uniform(r.lo, r.hi); }
 
+// The values a spec accepts: beyond these the draw is no longer a robot (a dead band
+// above the PWM full scale, a track ten times as wide, a noise far above the fastest
+// wheel speed) and every run would only report a plant fault.
+struct UncertaintyBound {
+  const char* key;
+  ParameterRange range;
+};
+const UncertaintyBound kBounds[] = {
+    {"motor_gain_fraction", {0.0, 1.0, false, true}},
+    {"dead_zone_us", {0.0, 20000.0}},  // the PWM full scale (plant.h)
+    {"friction_scale", LeftOpenInterval(0.0, 10.0)},
+    {"slip_fraction", {0.0, 1.0, false, true}},
+    {"track_width_scale", LeftOpenInterval(0.0, 3.0)},
+    {"traction_scale", LeftOpenInterval(0.0, 10.0)},
+    {"wheel_speed_noise_rad_s", {0.0, 100.0}},  // rad/s; the tracks' motors peak near 15
+};
+
+const ParameterRange& BoundOf(const std::string& key) {
+  for (const UncertaintyBound& b : kBounds)
+    if (key == b.key) return b.range;
+  UGV_DEMAND(false);
+  return kBounds[0].range;
+}
+
+void CheckValue(const std::string& where, const std::string& key, double v) {
+  const ParameterRange& r = BoundOf(key);
+  if (!r.Contains(v))
+    throw InputError(fmt::format("{}: {} = {:g} is out of range ({})", where, key, v, r.Text()));
+}
+
+void CheckRange(const std::string& where, const std::string& key, Range v) {
+  CheckValue(where, key, v.lo);
+  CheckValue(where, key, v.hi);
+}
+
+// "FILE (line N)" for `key` of the mapping `y` (the mapping's line when absent).
+std::string KeyWhere(const YamlMap& y, const std::string& key) {
+  const YAML::Node n = y.node()[key];
+  const int line = (n.IsDefined() ? n.Mark() : y.node().Mark()).line + 1;
+  return fmt::format("{} (line {})", y.where(), line);
+}
+
 }  // namespace
 
 bool UncertaintySample::IsNominal() const {
@@ -32,15 +75,13 @@ bool UncertaintySample::IsNominal() const {
 }
 
 void ValidateUncertainty(const UncertaintySpec& s, const std::string& where) {
-  auto bad = [&](const std::string& what) { throw InputError(fmt::format("{}: {}", where, what)); };
-  if (!(s.motor_gain_fraction >= 0 && s.motor_gain_fraction < 1))
-    bad("motor_gain_fraction must be in [0, 1)");
-  if (!(s.dead_zone_us.lo >= 0)) bad("dead_zone_us must be >= 0");
-  if (!(s.friction_scale.lo > 0)) bad("friction_scale must be > 0");
-  if (!(s.slip_fraction.lo >= 0 && s.slip_fraction.hi < 1)) bad("slip_fraction must be in [0, 1)");
-  if (!(s.track_width_scale.lo > 0)) bad("track_width_scale must be > 0");
-  if (!(s.traction_scale.lo > 0)) bad("traction_scale must be > 0");
-  if (!(s.wheel_speed_noise_rad_s >= 0)) bad("wheel_speed_noise_rad_s must be >= 0");
+  CheckValue(where, "motor_gain_fraction", s.motor_gain_fraction);
+  CheckRange(where, "dead_zone_us", s.dead_zone_us);
+  CheckRange(where, "friction_scale", s.friction_scale);
+  CheckRange(where, "slip_fraction", s.slip_fraction);
+  CheckRange(where, "track_width_scale", s.track_width_scale);
+  CheckRange(where, "traction_scale", s.traction_scale);
+  CheckValue(where, "wheel_speed_noise_rad_s", s.wheel_speed_noise_rad_s);
 }
 
 UncertaintySpec LoadUncertainty(const std::string& path) {
@@ -51,14 +92,21 @@ UncertaintySpec LoadUncertainty(const std::string& path) {
         fmt::format("{}: unsupported uncertainty version {} (expected 1)", path, version));
   UncertaintySpec s;
   s.motor_gain_fraction = y.Number("motor_gain_fraction", s.motor_gain_fraction);
-  s.dead_zone_us = ReadRange(y, "dead_zone_us", s.dead_zone_us);
-  s.friction_scale = ReadRange(y, "friction_scale", s.friction_scale);
-  s.slip_fraction = ReadRange(y, "slip_fraction", s.slip_fraction);
-  s.track_width_scale = ReadRange(y, "track_width_scale", s.track_width_scale);
-  s.traction_scale = ReadRange(y, "traction_scale", s.traction_scale);
+  CheckValue(KeyWhere(y, "motor_gain_fraction"), "motor_gain_fraction", s.motor_gain_fraction);
+  const auto range = [&](const char* key, Range fallback) {
+    const Range r = ReadRange(y, key, fallback);
+    CheckRange(KeyWhere(y, key), key, r);
+    return r;
+  };
+  s.dead_zone_us = range("dead_zone_us", s.dead_zone_us);
+  s.friction_scale = range("friction_scale", s.friction_scale);
+  s.slip_fraction = range("slip_fraction", s.slip_fraction);
+  s.track_width_scale = range("track_width_scale", s.track_width_scale);
+  s.traction_scale = range("traction_scale", s.traction_scale);
   s.wheel_speed_noise_rad_s = y.Number("wheel_speed_noise_rad_s", s.wheel_speed_noise_rad_s);
+  CheckValue(KeyWhere(y, "wheel_speed_noise_rad_s"), "wheel_speed_noise_rad_s",
+             s.wheel_speed_noise_rad_s);
   y.RejectUnknownKeys();
-  ValidateUncertainty(s, path);
   return s;
 }
 

@@ -77,7 +77,7 @@ std::string CheckValue(const IdentifyOption& row, const std::string& value,
   if (row.type == Type::kFlag || row.type == Type::kText) return "";
   try {
     const std::vector<std::string> items =
-        row.list ? SplitList(value) : std::vector<std::string>{value};
+        row.list ? SplitList(value, where) : std::vector<std::string>{value};
     if (items.empty()) return fmt::format("{}: expected a comma-separated list", where);
     for (const std::string& item : items) {
       const double v = row.type == Type::kInt ? static_cast<double>(ParseInt64(item, where))

@@ -129,7 +129,7 @@ std::vector<bool> ParsePositions(const std::string& text, const std::vector<Chan
   if (text.empty())  // what the data state (a manifest's "quantity: position")
     for (std::size_t j = 0; j < outputs.size(); ++j) pos[j] = outputs[j].quantity == "position";
   if (text == "all" || text == "none" || text.empty()) return pos;
-  for (const std::string& name : SplitList(text)) {
+  for (const std::string& name : SplitNameList(text, where)) {
     auto it = std::find_if(outputs.begin(), outputs.end(),
                            [&](const Channel& c) { return c.name == name; });
     if (it == outputs.end()) {
