@@ -190,7 +190,7 @@ class MemoryStorage final : public fw::Storage {
     return true;
   }
   bool Remove(std::string_view name) override { return files_.erase(std::string(name)) > 0; }
-  int OpenAppend(std::string_view) override { return w_.storage_fails ? -1 : 0; }
+  int CreateNew(std::string_view) override { return w_.storage_fails ? -1 : 0; }
   bool Append(int, std::span<const char>) override { return !w_.storage_fails; }
   void Close(int) override {}
 

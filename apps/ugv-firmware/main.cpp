@@ -74,6 +74,10 @@ int RunFirmware(const Flags& f) {
   fo.external_stop = &g_stop;
 
   fw::host::HostHal hal(ho);
+  // A storage another firmware holds is an error at start, not a storage failure.
+  std::string storage_why;
+  if (!f.no_storage && !hal.storage().Mount(&storage_why) && hal.storage().in_use_elsewhere())
+    throw ugv::InputError(storage_why);
   fo.wheel_radius_m = hal.world().params().geometry.wheel_radius_m;
   InstallSignalHandlers();
   const std::string shell = hal.shell_server()
@@ -118,7 +122,7 @@ int main(int argc, char** argv) {
              "Storage directory (the SD card); not / nor a system directory such as /etc or /proc")
           ->capture_default_str();
   app.add_flag("--no-storage", f.no_storage,
-               "Run without f.storage: no logging, calibration kept in memory only")
+               "Run without storage: no logging, calibration kept in memory only")
       ->excludes(storage_opt);
   app.add_option("--shell-port", f.shell_port,
                  "Loopback TCP port of the shell (0: any free port, -1: none)")
@@ -129,7 +133,7 @@ int main(int argc, char** argv) {
   app.add_flag("--require-signing", f.require_signing,
                "Drop unsigned or badly signed frames without an answer (needs --signing-key)");
   app.add_option("--twin", f.twin, "Twin parameter file (default: config/devastator_twin.yaml)");
-  app.add_option("--seed", f.seed, "Seed of the f.twin's sensor noise")
+  app.add_option("--seed", f.seed, "Seed of the twin's sensor noise")
       ->capture_default_str()
       ->check(ugv::cli::IntegerRange(0, std::numeric_limits<std::uint64_t>::max()));
   app.add_option("--link-timeout", f.link_timeout_s, "Link-loss failsafe timeout T [s]")
@@ -137,13 +141,13 @@ int main(int argc, char** argv) {
       ->check(ugv::cli::FiniteRange(0.05, 60.0, "s"));
   app.add_option(
          "--time-scale", f.time_scale,
-         "Run the f.twin and the firmware's clock K times faster than real time (recordings and "
+         "Run the twin and the firmware's clock K times faster than real time (recordings and "
          "tests "
          "in simulation; every period and timeout, --link-timeout too, is in the firmware's time)")
       ->capture_default_str()
       ->check(ugv::cli::FiniteRange(1.0, 64.0, ""));
   app.add_flag("--no-terminal", f.no_terminal, "No shell on stdin/stdout (the TCP shell stays)");
-  app.add_flag("--no-truth", f.no_truth, "Do not publish the f.twin's ground truth (UGV_TRUTH)");
+  app.add_flag("--no-truth", f.no_truth, "Do not publish the twin's ground truth (UGV_TRUTH)");
   if (const auto exit_code = ugv::cli::ParseCommandLine(app, argc, argv, kProgram))
     return *exit_code;
 

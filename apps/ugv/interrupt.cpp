@@ -21,11 +21,13 @@ InterruptScope::InterruptScope() {
   sigemptyset(&sa.sa_mask);
   ::sigaction(SIGINT, &sa, &old_int_);
   ::sigaction(SIGTERM, &sa, &old_term_);
+  ::sigaction(SIGHUP, &sa, &old_hup_);
 }
 
 InterruptScope::~InterruptScope() {
   ::sigaction(SIGINT, &old_int_, nullptr);
   ::sigaction(SIGTERM, &old_term_, nullptr);
+  ::sigaction(SIGHUP, &old_hup_, nullptr);
 }
 
 const std::atomic<bool>* InterruptScope::flag() { return &g_requested; }

@@ -14,13 +14,14 @@ enum ExitCode : int {
   kExitUsage = 2,  ///< the command line itself is wrong (unknown flag, bad value)
   kExitMissionFailed =
       3,  ///< a mission ran but did not reach its goal (`sitl`; `simulate`/`compare` --strict)
-  kExitInterrupted =
-      128,  ///< + signal number: stopped by SIGINT (130) or SIGTERM (143), partial results kept
+  kExitInterrupted = 128,  ///< + signal number: stopped by SIGINT (130), SIGTERM (143) or
+                           ///< SIGHUP (129), partial results kept
 };
 
-/// While alive, SIGINT and SIGTERM set a flag instead of killing the process
-/// (the previous handlers come back at destruction). Long commands poll
-/// `flag()` and stop cleanly, keeping what they have done.
+/// While alive, SIGINT, SIGTERM and SIGHUP (the terminal closed) set a flag
+/// instead of killing the process (the previous handlers come back at
+/// destruction). Long commands poll `flag()` and stop cleanly, keeping what they
+/// have done.
 class InterruptScope {
  public:
   InterruptScope();
@@ -31,7 +32,7 @@ class InterruptScope {
   /// Set once a signal has arrived (pass it to the core's `interrupt`/`stop` options).
   static const std::atomic<bool>* flag();
   static bool requested() { return flag()->load(); }
-  /// The signal that arrived (SIGINT or SIGTERM), 0 when none.
+  /// The signal that arrived (SIGINT, SIGTERM or SIGHUP), 0 when none.
   static int signal_number();
   /// 128 + the signal number.
   static int exit_code() { return kExitInterrupted + signal_number(); }
@@ -39,6 +40,7 @@ class InterruptScope {
  private:
   struct sigaction old_int_ {};
   struct sigaction old_term_ {};
+  struct sigaction old_hup_ {};
 };
 
 }  // namespace ugv::cli

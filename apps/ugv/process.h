@@ -1,6 +1,9 @@
 #pragma once
-// Child processes for `ugv sitl` (POSIX): spawn with redirected output, wait
-// with a deadline, stop politely then firmly.
+// Child processes of `ugv` (sitl, demo; Linux): spawn with redirected output,
+// wait with a deadline, stop politely then firmly. A child never outlives its
+// parent: it gets SIGTERM when the thread that started it ends, however the
+// process ends (prctl PR_SET_PDEATHSIG, also kill -9), and it leads a process
+// group of its own that Stop and Kill signal as a whole. Its stdin is /dev/null.
 
 #include <atomic>
 #include <string>
@@ -11,7 +14,7 @@ namespace ugv::cli {
 class ChildProcess {
  public:
   /// Starts `argv` (argv[0] is a path) with stdout and stderr appended to the given files
-  /// ("" = inherit). Throws InputError when it cannot start.
+  /// ("" = inherit). Throws InputError when it cannot start (naming argv[0] and why).
   ChildProcess(const std::vector<std::string>& argv, const std::string& stdout_path,
                const std::string& stderr_path);
   ~ChildProcess();  ///< kills the process if it still runs
@@ -30,6 +33,7 @@ class ChildProcess {
   int pid() const { return pid_; }
 
  private:
+  void Signal(int signo);
   int pid_ = -1;
   bool running_ = false;
   int status_ = -1;

@@ -14,6 +14,7 @@
 #include <functional>
 
 #include "ugv/core/error.h"
+#include "ugv/sysid/data/firmware_log_format.h"
 #include "ugv/sysid/data/manifest.h"
 
 namespace ugv {
@@ -22,14 +23,9 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-// The firmware's headers (firmware/logger.cpp; the client tests read real ones).
-constexpr const char* kSensorHeader =
-    "time_s,enc_left_counts,enc_right_counts,omega_left_rad_s,omega_right_rad_s,gyro_x_rad_s,gyro_"
-    "y_rad_s,"
-    "gyro_z_rad_s,accel_x_m_s2,accel_y_m_s2,accel_z_m_s2,mag_x_ut,mag_y_ut,mag_z_ut,mag_heading_"
-    "rad,status,"
-    "truth_x_m,truth_y_m,truth_psi_rad,truth_v_m_s,truth_omega_rad_s\n";
-constexpr const char* kActuationHeader = "time_s,pwm_left_us,pwm_right_us,state,armed\n";
+// The firmware's headers (the logger writes the same: firmware_log_format.h).
+constexpr const char* kSensorHeader = kFirmwareSensorLogHeader;
+constexpr const char* kActuationHeader = kFirmwareActuationLogHeader;
 
 struct Phase {
   double from_s, to_s;  ///< [from, to) at 100 Hz
@@ -242,7 +238,8 @@ TEST_F(FirmwareLogs, BadLogsAreErrorsNamingTheFileAndLine) {
     act << "time_s,left,right\n";
   }
   EXPECT_THAT(ErrorOf([&] { ImportFirmwareLogs(dir()); }),
-              HasSubstr("actuation_0001.csv:1: no column 'pwm_left_us'"));
+              HasSubstr("actuation_0001.csv:1: not a firmware actuation log: the header must be "
+                        "'time_s,pwm_left_us,pwm_right_us,state,armed'"));
   FirmwareLogImportOptions o;
   o.sample_time_s = 0.0;
   EXPECT_THAT(ErrorOf([&] { ImportFirmwareLogs(dir(), o); }),

@@ -53,7 +53,7 @@ class ReadOnlyStorage final : public Storage {
   bool ReadFile(std::string_view, std::string*, std::string*) override { return false; }
   bool WriteFileAtomic(std::string_view, std::string_view) override { return false; }
   bool Remove(std::string_view) override { return false; }
-  int OpenAppend(std::string_view) override { return -1; }
+  int CreateNew(std::string_view) override { return -1; }
   bool Append(int, std::span<const char>) override { return false; }
   void Close(int) override {}
 };

@@ -270,7 +270,7 @@ TEST(FirmwareShell, FileCommandsRefuseSymlinksLeadingOutOfTheStorage) {
     EXPECT_NE(f.name, "relative.csv");
   }
   // Never appended through a link either (the logger's way of writing).
-  EXPECT_LT(rig.hal().storage().OpenAppend("relative.csv"), 0);
+  EXPECT_LT(rig.hal().storage().CreateNew("relative.csv"), 0);
   std::string content;
   std::ifstream in(outside);
   std::getline(in, content);

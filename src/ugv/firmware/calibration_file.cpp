@@ -58,6 +58,9 @@ std::optional<MagCalibration> CalibrationFromJson(std::string_view text, std::st
   if (!(std::abs(c.soft_iron_correction.determinant()) > 1e-6)) {
     return fail("field 'soft_iron_correction' is singular");
   }
+  // The file is refused as the calibrator would refuse its fit (mag_calibration.h).
+  FixedText<96> why;
+  if (!IsPlausible(c, &why)) return fail(fmt::format("implausible calibration: {}", why.view()));
   return c;
 }
 

@@ -7,7 +7,7 @@ ArmResult Commander::CheckArming(const SystemFlags& f, FsmState state) {
   if (!f.encoders_online) return {false, "encoders offline"};
   if (!f.imu_online) return {false, "IMU offline"};
   if (!f.magnetometer_online) return {false, "magnetometer offline"};
-  if (!f.magnetometer_calibrated) return {false, "magnetometer not calibrated"};
+  if (!f.magnetometer_calibrated) return {false, kArmRefusalUncalibrated};
   if (!f.pwm_active) return {false, "PWM interface not active"};
   if (IsFailure(state)) return {false, "in a failure state: recover to SYS_SAFE first"};
   if (state != FsmState::kSafe && !IsRunning(state)) return {false, "state does not allow arming"};

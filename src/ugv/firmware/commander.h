@@ -28,6 +28,9 @@ struct SystemFlags {
 /// The reason of an arming refusal for a storage that failed at start.
 inline constexpr std::string_view kArmRefusalStorage = "storage not mounted";
 
+/// The reason of an arming refusal for a magnetometer without a calibration.
+inline constexpr std::string_view kArmRefusalUncalibrated = "magnetometer not calibrated";
+
 /// Why a request was refused: a fixed buffer, so refusals allocate nothing.
 using Reason = FixedText<128>;
 

@@ -62,6 +62,9 @@ ArmResult Firmware::Arm() {
   if (!r.ok && r.reason == kArmRefusalStorage && !storage_problem_.empty()) {
     r.reason = storage_problem_;
   }
+  if (!r.ok && r.reason == kArmRefusalUncalibrated && !calibration_problem_.empty()) {
+    r.reason = calibration_problem_;
+  }
   return r;
 }
 
@@ -100,8 +103,12 @@ bool Firmware::SysInit() {
   const bool enc_ok = hal_.encoders->Read(enc), imu_ok = hal_.imu->Read(imu),
              mag_ok = hal_.magnetometer->Read(mag);
   bool calibrated = false;
+  calibration_problem_.clear();
   if (mounted) {
-    calibrated = calibrator_.Load(*hal_.storage);
+    std::string refusal;
+    calibrated = calibrator_.Load(*hal_.storage, &refusal);
+    if (!refusal.empty())
+      calibration_problem_ = fmt::format("{} ({})", kArmRefusalUncalibrated, refusal);
   } else if (!options_.storage_enabled) {
     calibrator_.SetUncalibrated(
         "no storage: run `calibration` (the result is kept in memory only)");

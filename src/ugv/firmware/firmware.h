@@ -234,8 +234,9 @@ class Firmware final : private CommandTarget {
   std::atomic<bool> started_{false};
   std::atomic<StopReason> stop_reason_{StopReason::kNone};
   std::int64_t start_us_ = 0;
-  std::string storage_problem_;  ///< set in SYS_INIT, constant afterwards
-  bool logging_ = false;         ///< set in SYS_INIT before the loops start
+  std::string storage_problem_;      ///< set in SYS_INIT, constant afterwards
+  std::string calibration_problem_;  ///< a refused calibration file; set in SYS_INIT
+  bool logging_ = false;             ///< set in SYS_INIT before the loops start
   std::atomic<int> shell_sessions_{0};
   std::atomic<bool> realtime_sensing_{false};
 

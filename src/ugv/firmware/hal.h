@@ -92,8 +92,12 @@ class Storage {
   /// Replaces a file atomically (a crash leaves the old or the new content).
   virtual bool WriteFileAtomic(std::string_view name, std::string_view content) = 0;
   virtual bool Remove(std::string_view name) = 0;
-  /// Opens for appending; returns a handle >= 0 or -1.
-  virtual int OpenAppend(std::string_view name) = 0;
+  /// CreateNew's answer for a name that is taken.
+  static constexpr int kNameTaken = -2;
+  /// Creates a new file for appending: a handle >= 0, kNameTaken when a file (or
+  /// a link) of that name exists, or -1. An existing file is never appended to:
+  /// it may be another writer's.
+  virtual int CreateNew(std::string_view name) = 0;
   /// Appends all bytes in one write, so a killed process leaves whole records.
   virtual bool Append(int handle, std::span<const char> bytes) = 0;
   virtual void Close(int handle) = 0;
@@ -102,13 +106,19 @@ class Storage {
 /// The link to the companion (UDP on the host, a UART on a microcontroller).
 using DatagramSocket = io::DatagramSocket;
 
+/// The longest shell line [bytes, without its newline]: a longer one is not a command.
+inline constexpr std::size_t kMaxShellLineBytes = 4096;
+
 /// A terminal of the shell (stdin/stdout or a TCP client).
 class ShellIo {
  public:
   virtual ~ShellIo() = default;
   virtual void Write(std::string_view text) = 0;
-  enum class ReadStatus { kLine, kTimeout, kClosed };
-  /// Waits up to timeout_ms for a full line (without the newline).
+  enum class ReadStatus { kLine, kTooLong, kTimeout, kClosed };
+  /// Waits up to timeout_ms for a full line (without the newline). A line longer
+  /// than kMaxShellLineBytes is dropped whole, up to and including its newline, and
+  /// reported once as kTooLong when that newline arrives: none of its bytes ever
+  /// reach a command, and the line after it is read normally.
   virtual ReadStatus ReadLine(std::string* line, int timeout_ms) = 0;
   /// True when any input (a key) arrived within timeout_ms; consumes it. A closed
   /// terminal counts as a key (it ends repeating commands).

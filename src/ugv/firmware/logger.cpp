@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <vector>
 
+#include "ugv/sysid/data/firmware_log_format.h"
+
 namespace ugv::firmware {
 
 bool RecordQueue::Push(const LogRecord& r) {
@@ -31,17 +33,13 @@ std::uint64_t RecordQueue::dropped() const {
   return dropped_;
 }
 
-const char* StorageLogger::SensorHeader() {
-  return "time_s,enc_left_counts,enc_right_counts,omega_left_rad_s,omega_right_rad_s,"
-         "gyro_x_rad_s,gyro_y_rad_s,gyro_z_rad_s,accel_x_m_s2,accel_y_m_s2,accel_z_m_s2,"
-         "mag_x_ut,mag_y_ut,mag_z_ut,mag_heading_rad,sensors_ok,"
-         "truth_x_m,truth_y_m,truth_psi_rad,truth_v_m_s,truth_omega_rad_s\n";
-}
-const char* StorageLogger::ActuationHeader() {
-  return "time_s,pwm_left_us,pwm_right_us,state,armed\n";
-}
+const char* StorageLogger::SensorHeader() { return kFirmwareSensorLogHeader; }
+const char* StorageLogger::ActuationHeader() { return kFirmwareActuationLogHeader; }
 
 namespace {
+
+/// Consecutive taken names a rotation skips before it fails.
+constexpr int kMaxNameTries = 100;
 
 /// Index N of "<prefix>NNNN.csv", or -1.
 int FileIndex(const std::string& name, const char* prefix) {
@@ -107,8 +105,10 @@ StorageLogger::~StorageLogger() {
 
 bool StorageLogger::Rotate(Stream& s) {
   if (s.handle >= 0) storage_.Close(s.handle);
-  ++s.index;
-  s.handle = storage_.OpenAppend(FileName(s.prefix, s.index));
+  // A new file of the next free index: a name taken since (by anyone) is skipped.
+  s.handle = Storage::kNameTaken;
+  for (int tries = 0; s.handle == Storage::kNameTaken && tries < kMaxNameTries; ++tries)
+    s.handle = storage_.CreateNew(FileName(s.prefix, ++s.index));
   if (s.handle < 0) return false;
   const std::string_view h(s.header);
   s.bytes = h.size();

@@ -8,7 +8,9 @@
 //
 // Files: sensors_NNNN.csv and actuation_NNNN.csv; numbering continues after
 // the highest existing index, so earlier runs are kept; at most max_files per
-// kind are kept (the oldest are removed).
+// kind are kept (the oldest are removed). Each file is created new (never
+// appended to once closed, nor when another writer made it: a taken name is
+// skipped for the next index).
 
 #include <array>
 #include <cstdint>

@@ -10,7 +10,7 @@
 
 namespace ugv::firmware {
 
-bool MagCalibrator::Load(Storage& storage) {
+bool MagCalibrator::Load(Storage& storage, std::string* refusal) {
   bool loaded = false;
   std::string text;
   if (storage.ReadFile(kCalibrationFile, &text)) {
@@ -21,8 +21,10 @@ bool MagCalibrator::Load(Storage& storage) {
       loaded = true;
       message_.Format("loaded {}", kCalibrationFile);
     } else {
-      std::fprintf(stderr, "ugv-firmware: ignoring calibration: %s\n", why.c_str());
+      std::fprintf(stderr, "ugv-firmware: warning: %s (the magnetometer stays uncalibrated)\n",
+                   why.c_str());
       SetMessage(why);
+      if (refusal) *refusal = why;
     }
   } else {
     SetMessage("no calibration stored: run `calibration`");

@@ -46,9 +46,10 @@ class MagCalibrator {
 
   // --- Start-up (SYS_INIT). ---
   /// Loads the stored calibration (kCalibrationFile) from a mounted storage; a
-  /// missing or malformed file leaves the magnetometer uncalibrated, with the reason
-  /// as the message (a malformed one also on stderr). Returns whether one is in use.
-  bool Load(Storage& storage);
+  /// missing, malformed or implausible file (IsPlausible, mag_calibration.h) leaves
+  /// the magnetometer uncalibrated, with the reason as the message (a refused file
+  /// also on stderr and in `refusal` when given). Returns whether one is in use.
+  bool Load(Storage& storage, std::string* refusal = nullptr);
   /// No storage to load from: uncalibrated, `message` says why.
   void SetUncalibrated(std::string_view message);
 

@@ -63,7 +63,8 @@ bool RamStorage::Remove(std::string_view name) {
   return true;
 }
 
-int RamStorage::OpenAppend(std::string_view name) {
+int RamStorage::CreateNew(std::string_view name) {
+  if (Find(name) != nullptr) return kNameTaken;
   File* f = Create(name);
   return f == nullptr ? -1 : static_cast<int>(f - files_.data());
 }

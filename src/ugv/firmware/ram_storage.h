@@ -27,7 +27,7 @@ class RamStorage final : public Storage {
   bool ReadFile(std::string_view name, std::string* content, std::string* reason) override;
   bool WriteFileAtomic(std::string_view name, std::string_view content) override;
   bool Remove(std::string_view name) override;
-  int OpenAppend(std::string_view name) override;
+  int CreateNew(std::string_view name) override;
   bool Append(int handle, std::span<const char> bytes) override;
   void Close(int) override {}
 

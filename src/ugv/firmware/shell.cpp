@@ -103,7 +103,11 @@ void Shell::RunSession(ShellIo& io, const std::atomic<bool>& stop) {
     const ShellIo::ReadStatus st = io.ReadLine(&line, 100);
     if (st == ShellIo::ReadStatus::kClosed) return;
     if (st == ShellIo::ReadStatus::kTimeout) continue;
-    Execute(line, io, stop);
+    if (st == ShellIo::ReadStatus::kTooLong) {
+      io.Write(fmt::format("line too long (max {} bytes): ignored\n", kMaxShellLineBytes));
+    } else {
+      Execute(line, io, stop);
+    }
     if (stop.load()) return;
     io.Write(kPrompt);
   }

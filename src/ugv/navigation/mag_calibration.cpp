@@ -15,6 +15,49 @@ double MagCalibration::HeadingRad(const Eigen::Vector2d& raw_ut) const {
   return std::atan2(-m.y(), m.x());
 }
 
+bool IsPlausible(const MagCalibration& c, FixedText<96>* why) {
+  using B = MagCalibrationBounds;
+  FixedText<96> local;
+  FixedText<96>& w = why ? *why : local;
+  const Eigen::Matrix2d& m = c.soft_iron_correction;
+  if (!c.hard_iron_ut.allFinite() || !m.allFinite() || !std::isfinite(c.field_ut)) {
+    w = "a field is not a finite number";
+    return false;
+  }
+  const double offset = std::hypot(c.hard_iron_ut.x(), c.hard_iron_ut.y());
+  if (!(offset <= B::kMaxHardIronUt)) {
+    w.Format("field 'hard_iron_ut' ({:g}, {:g}) uT is {:.4g} uT from zero, above {:g} uT",
+             c.hard_iron_ut.x(), c.hard_iron_ut.y(), offset, B::kMaxHardIronUt);
+    return false;
+  }
+  const double scale = m.cwiseAbs().maxCoeff();
+  if (!(std::abs(m(0, 1) - m(1, 0)) <= 1e-6 * scale)) {
+    w.Format("field 'soft_iron_correction' is not symmetric ({:g} vs {:g})", m(0, 1), m(1, 0));
+    return false;
+  }
+  const Eigen::Vector2d eig = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(m).eigenvalues();
+  if (!(eig.minCoeff() > 0.0)) {
+    w.Format("field 'soft_iron_correction' is not positive definite (determinant {:.4g})",
+             m.determinant());
+    return false;
+  }
+  if (!(eig.maxCoeff() <= B::kMaxConditionNumber * eig.minCoeff())) {
+    w.Format("field 'soft_iron_correction' has condition number {:.4g}, above {:g}",
+             eig.maxCoeff() / eig.minCoeff(), B::kMaxConditionNumber);
+    return false;
+  }
+  if (!(std::abs(m.determinant() - 1.0) <= B::kDeterminantTolerance)) {
+    w.Format("field 'soft_iron_correction' has determinant {:.6g}, not 1", m.determinant());
+    return false;
+  }
+  if (!(c.field_ut >= B::kMinFieldUt && c.field_ut <= B::kMaxFieldUt)) {
+    w.Format("field 'field_ut' {:g} uT is outside {:g} .. {:g} uT", c.field_ut, B::kMinFieldUt,
+             B::kMaxFieldUt);
+    return false;
+  }
+  return true;
+}
+
 namespace {
 
 /// The angular span the sample directions cover around `c`: 2 pi minus the largest
@@ -128,6 +171,11 @@ MagFitResult FitMagCalibration(std::span<const Eigen::Vector2d> samples,
     r.message.Format("rotation covered only {:.0f} deg, at least {:.0f} deg needed",
                      r.coverage_rad * 180 / std::numbers::pi,
                      options.min_coverage_rad * 180 / std::numbers::pi);
+    return r;
+  }
+  FixedText<96> why;
+  if (!IsPlausible(r.calibration, &why)) {
+    r.message.Format("implausible fit: {}", why.view());
     return r;
   }
   r.ok = true;

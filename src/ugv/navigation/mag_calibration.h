@@ -37,6 +37,32 @@ struct MagCalibration {
   double HeadingRad(const Eigen::Vector2d& raw_ut) const;
 };
 
+/// Plausibility bounds of a calibration (docs/firmware.md, "Magnetometer
+/// calibration"). The Earth's field is at most ~65 µT, its horizontal part at
+/// most ~42 µT.
+///  - hard iron |h| <= 180 µT: ArduPilot's pre-arm limit on compass offsets
+///    (COMPASS_OFFS_MAX, 1800 mGauss); PX4 warns from 130 µT per axis, where a
+///    ±190 µT sensor saturates in some directions with the Earth's field on top.
+///    Typical offsets on a robot are tens of µT (the twin's: 13 µT).
+///  - soft iron W symmetric (the fit's sqrtm(M) is; a rotation is not observable),
+///    positive definite (a negative determinant mirrors the headings), det W = 1
+///    (the stored form), and its condition number (the raw ellipse's axis ratio) at
+///    most 3: soft iron stretches a mounted sensor's field by a few tens of percent
+///    (the twin's ratio is 1.2); more means a fit to something other than a turn.
+///  - field |W (m - h)| radius between 5 and 100 µT: the horizontal field times
+///    the soft-iron scale; below 5 µT (near the magnetic poles) no heading is
+///    usable, above 100 µT it is not the Earth's.
+struct MagCalibrationBounds {
+  static constexpr double kMaxHardIronUt = 180.0;
+  static constexpr double kMaxConditionNumber = 3.0;
+  static constexpr double kDeterminantTolerance = 0.01;  ///< |det W - 1|
+  static constexpr double kMinFieldUt = 5.0, kMaxFieldUt = 100.0;
+};
+
+/// Whether `c` is a plausible calibration (MagCalibrationBounds); when not, `why`
+/// names the field and its value ("field 'hard_iron_ut' ..."). Allocates nothing.
+bool IsPlausible(const MagCalibration& c, FixedText<96>* why);
+
 struct MagFitOptions {
   int min_samples = 20;
   double min_coverage_rad =
@@ -52,7 +78,8 @@ struct MagFitResult {
   int samples = 0;
 };
 
-/// Fits hard and soft iron to horizontal magnetometer samples [µT]. Allocates
+/// Fits hard and soft iron to horizontal magnetometer samples [µT]; a fit that is
+/// not IsPlausible fails ("implausible fit: field ..."). Allocates
 /// nothing (fixed-size matrices, a fixed angular histogram for the coverage), so
 /// the firmware runs it after start-up.
 MagFitResult FitMagCalibration(std::span<const Eigen::Vector2d> samples_ut,

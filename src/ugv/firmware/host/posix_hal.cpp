@@ -9,6 +9,7 @@
 #include <poll.h>
 #include <pthread.h>
 #include <sched.h>
+#include <sys/file.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/syscall.h>
@@ -20,6 +21,7 @@
 #include <cerrno>
 #include <chrono>
 #include <climits>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -130,6 +132,43 @@ bool DirectoryStorage::Mount(std::string* reason) {
   if (access(dir_.c_str(), W_OK | R_OK | X_OK) != 0) {
     return fail(fmt::format("path '{}' is not a writable directory", dir_));
   }
+  return Lock(reason);
+}
+
+DirectoryStorage::~DirectoryStorage() {
+  if (lock_fd_ >= 0) ::close(lock_fd_);  // releases the flock
+}
+
+bool DirectoryStorage::Lock(std::string* reason) {
+  in_use_elsewhere_ = false;
+  if (lock_fd_ >= 0) return true;
+  auto fail = [&](std::string why) {
+    if (reason) *reason = std::move(why);
+    return false;
+  };
+  const std::string path = Path(".lock");
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
+  if (fd < 0)
+    return fail(
+        fmt::format("path '{}': cannot open its lock file .lock: {}", dir_, std::strerror(errno)));
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    const int e = errno;
+    char pid[24] = {};
+    const ssize_t n = ::pread(fd, pid, sizeof(pid) - 1, 0);
+    ::close(fd);
+    if (e != EWOULDBLOCK)
+      return fail(fmt::format("path '{}': cannot lock .lock: {}", dir_, std::strerror(e)));
+    in_use_elsewhere_ = true;
+    const long holder = n > 0 ? std::strtol(pid, nullptr, 10) : 0;
+    return fail(fmt::format("storage '{}' is in use by another firmware (pid {})", dir_,
+                            holder > 0 ? std::to_string(holder) : std::string("unknown")));
+  }
+  // The holder's pid, for the message of the next one that tries ("pid unknown" without).
+  const std::string pid = fmt::format("{}\n", ::getpid());
+  const bool pid_noted = ::ftruncate(fd, 0) == 0 && ::pwrite(fd, pid.data(), pid.size(), 0) ==
+                                                        static_cast<ssize_t>(pid.size());
+  static_cast<void>(pid_noted);
+  lock_fd_ = fd;
   return true;
 }
 
@@ -221,9 +260,12 @@ bool DirectoryStorage::Remove(std::string_view name) {
   return ValidName(name) && ::unlink(Path(name).c_str()) == 0;
 }
 
-int DirectoryStorage::OpenAppend(std::string_view name) {
+int DirectoryStorage::CreateNew(std::string_view name) {
   if (!ValidName(name)) return -1;
-  return ::open(Path(name).c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC | O_NOFOLLOW, 0644);
+  // O_EXCL: a name that exists, even as a (dangling) symbolic link, is never opened.
+  const int fd = ::open(Path(name).c_str(),
+                        O_WRONLY | O_CREAT | O_EXCL | O_APPEND | O_CLOEXEC | O_NOFOLLOW, 0644);
+  return fd < 0 && errno == EEXIST ? kNameTaken : fd;
 }
 
 bool DirectoryStorage::Append(int handle, std::span<const char> bytes) {
@@ -288,11 +330,17 @@ ShellIo::ReadStatus FdShellIo::ReadLine(std::string* line, int timeout_ms) {
   for (;;) {
     const std::size_t nl = pending_.find('\n');
     if (nl != std::string::npos) {
-      *line = pending_.substr(0, nl);
+      const bool too_long = discarding_ || nl > kMaxShellLineBytes;
+      if (!too_long) *line = pending_.substr(0, nl);
       pending_.erase(0, nl + 1);
-      return ReadStatus::kLine;
+      discarding_ = false;
+      return too_long ? ReadStatus::kTooLong : ReadStatus::kLine;
     }
-    if (pending_.size() > 4096) pending_.clear();  // a line that long is not a command
+    if (pending_.size() > kMaxShellLineBytes) {
+      // Too long already: drop what came and everything up to the line's newline.
+      pending_.clear();
+      discarding_ = true;
+    }
     if (!Fill(timeout_ms)) return closed_ ? ReadStatus::kClosed : ReadStatus::kTimeout;
   }
 }

@@ -48,16 +48,26 @@ inline constexpr const char* kSystemDirs[] = {"/proc", "/sys",  "/dev", "/etc", 
 /// path separator or starting with '.' is refused. A name that is a symbolic link
 /// is read (and listed) only when it resolves to a regular file inside the
 /// directory; files are never written or appended through a symbolic link.
+///
+/// One firmware at a time: Mount takes an exclusive flock(2) on DIR/.lock (which
+/// holds the owner's pid) and keeps it while this object lives; the kernel drops
+/// it when the process ends, however it ends. A storage locked by another process
+/// does not mount ("storage 'DIR' is in use by another firmware (pid N)").
 class DirectoryStorage final : public Storage {
  public:
   explicit DirectoryStorage(std::string dir) : dir_(std::move(dir)) {}
+  ~DirectoryStorage() override;
+  DirectoryStorage(const DirectoryStorage&) = delete;
+  DirectoryStorage& operator=(const DirectoryStorage&) = delete;
   bool Mount(std::string* reason) override;
+  /// Whether the last Mount failed because another process holds the storage.
+  bool in_use_elsewhere() const { return in_use_elsewhere_; }
   std::vector<FileInfo> List() override;
   using Storage::ReadFile;
   bool ReadFile(std::string_view name, std::string* content, std::string* reason) override;
   bool WriteFileAtomic(std::string_view name, std::string_view content) override;
   bool Remove(std::string_view name) override;
-  int OpenAppend(std::string_view name) override;
+  int CreateNew(std::string_view name) override;
   bool Append(int handle, std::span<const char> bytes) override;
   void Close(int handle) override;
   const std::string& dir() const { return dir_; }
@@ -67,7 +77,10 @@ class DirectoryStorage final : public Storage {
   /// The file `name` stands for: itself, or the target of a symbolic link when that
   /// lies inside the directory; "" (reason set) otherwise.
   std::string Resolve(std::string_view name, std::string* reason) const;
+  bool Lock(std::string* reason);
   std::string dir_;
+  int lock_fd_ = -1;
+  bool in_use_elsewhere_ = false;
 };
 
 /// A shell terminal on a pair of file descriptors (stdin/stdout, or a socket).
@@ -85,6 +98,7 @@ class FdShellIo final : public ShellIo {
   int in_, out_;
   bool owns_;
   bool closed_ = false;
+  bool discarding_ = false;  ///< inside a line longer than kMaxShellLineBytes
   std::string pending_;
   std::mutex write_mutex_;
 };

@@ -5,13 +5,17 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 
 #include "ugv/core/csv.h"
 #include "ugv/core/error.h"
+#include "ugv/mavlink/system_mode.h"
+#include "ugv/sysid/data/firmware_log_format.h"
 
 namespace ugv {
 namespace {
@@ -76,10 +80,29 @@ std::optional<double> Number(const std::string& text) {
   return v;
 }
 
-// One log file: the header's column indices for `wanted`, then each complete line's fields.
-// A last line without its newline (the firmware was killed mid-write) is skipped and noted.
+// One kind of firmware log: its header line (firmware_log_format.h) and name.
+struct LogKind {
+  const char* header;  ///< with its newline
+  const char* what;    ///< "sensor", "actuation"
+};
+
+// The indices of `wanted` among the columns of `header`.
+std::vector<int> ColumnsOf(const std::vector<std::string>& header,
+                           const std::vector<std::string>& wanted) {
+  std::vector<int> columns;
+  for (const std::string& w : wanted) {
+    const auto it = std::find(header.begin(), header.end(), w);
+    if (it == header.end()) throw std::logic_error("firmware log: no column " + w);
+    columns.push_back(static_cast<int>(it - header.begin()));
+  }
+  return columns;
+}
+
+// One log file: its header must be the firmware's for `kind`; then each complete line's
+// fields of the `wanted` columns. A last line without its newline (the firmware was killed
+// mid-write) is skipped and noted.
 template <class OnRecord>
-void ReadLog(const std::string& path, const std::vector<std::string>& wanted,
+void ReadLog(const std::string& path, const LogKind& kind, const std::vector<std::string>& wanted,
              std::vector<std::string>* notes, OnRecord&& on_record) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(fmt::format("{}: cannot read the file", path));
@@ -107,14 +130,12 @@ void ReadLog(const std::string& path, const std::vector<std::string>& wanted,
     if (!line.empty() && line.back() == '\r') line.pop_back();
     const std::vector<std::string> fields = SplitFields(line);
     if (line_no == 1) {
+      const std::string_view header(kind.header, std::strlen(kind.header) - 1);  // no newline
+      if (line != header)
+        throw InputError(fmt::format("{}:1: not a firmware {} log: the header must be '{}'", path,
+                                     kind.what, header));
       header_fields = fields.size();
-      for (const std::string& w : wanted) {
-        const auto it = std::find(fields.begin(), fields.end(), w);
-        if (it == fields.end())
-          throw InputError(
-              fmt::format("{}:1: no column '{}' (not a firmware log of this kind?)", path, w));
-        columns.push_back(static_cast<int>(it - fields.begin()));
-      }
+      columns = ColumnsOf(fields, wanted);
       continue;
     }
     if (line.empty()) continue;
@@ -144,6 +165,21 @@ void AssignSessions(std::vector<Record>& records) {
     if (i > 0 && records[i].t_s < records[i - 1].t_s) ++session;
     records[i].session = session;
   }
+}
+
+// Whether `state` names a state of the firmware's state machine.
+bool IsFirmwareState(const std::string& state) {
+  for (std::uint8_t m = 0; m < mavlink::kSystemModeCount; ++m)
+    if (state == mavlink::SystemModeName(static_cast<mavlink::SystemMode>(m))) return true;
+  return false;
+}
+
+std::string FirmwareStateNames() {
+  std::string names;
+  for (std::uint8_t m = 0; m < mavlink::kSystemModeCount; ++m)
+    names += fmt::format("{}{}", names.empty() ? "" : ", ",
+                         mavlink::SystemModeName(static_cast<mavlink::SystemMode>(m)));
+  return names;
 }
 
 // What a logged firmware state means for the import: "auto", "manual", or "" (not driven).
@@ -188,7 +224,8 @@ FirmwareLogImport ImportFirmwareLogs(const std::string& dir, const FirmwareLogIm
   std::vector<SensorRecord> sensors;
   for (const std::string& path : sensor_files) {
     out.files.push_back(fs::path(path).filename().string());
-    ReadLog(path, {"time_s", "omega_left_rad_s", "omega_right_rad_s"}, &out.notes,
+    ReadLog(path, {kFirmwareSensorLogHeader, "sensor"},
+            {"time_s", "omega_left_rad_s", "omega_right_rad_s"}, &out.notes,
             [&](const std::vector<std::string>& f, int line) {
               sensors.push_back({Field(f, 0, path, line, "time_s"),
                                  Field(f, 1, path, line, "omega_left_rad_s"),
@@ -198,19 +235,24 @@ FirmwareLogImport ImportFirmwareLogs(const std::string& dir, const FirmwareLogIm
   std::vector<ActuationRecord> actuation;
   for (const std::string& path : actuation_files) {
     out.files.push_back(fs::path(path).filename().string());
-    ReadLog(path, {"time_s", "pwm_left_us", "pwm_right_us", "state", "armed"}, &out.notes,
-            [&](const std::vector<std::string>& f, int line) {
-              ActuationRecord a;
-              a.t_s = Field(f, 0, path, line, "time_s");
-              a.left_us = Field(f, 1, path, line, "pwm_left_us");
-              a.right_us = Field(f, 2, path, line, "pwm_right_us");
-              const double armed = Field(f, 4, path, line, "armed");
-              if (armed != 0.0 && armed != 1.0)
-                throw InputError(
-                    fmt::format("{}:{}: column 'armed': '{}' is not 0 or 1", path, line, f[4]));
-              a.mode = DrivenMode(f[3], armed == 1.0);
-              actuation.push_back(std::move(a));
-            });
+    ReadLog(
+        path, {kFirmwareActuationLogHeader, "actuation"},
+        {"time_s", "pwm_left_us", "pwm_right_us", "state", "armed"}, &out.notes,
+        [&](const std::vector<std::string>& f, int line) {
+          ActuationRecord a;
+          a.t_s = Field(f, 0, path, line, "time_s");
+          a.left_us = Field(f, 1, path, line, "pwm_left_us");
+          a.right_us = Field(f, 2, path, line, "pwm_right_us");
+          const double armed = Field(f, 4, path, line, "armed");
+          if (armed != 0.0 && armed != 1.0)
+            throw InputError(
+                fmt::format("{}:{}: column 'armed': '{}' is not 0 or 1", path, line, f[4]));
+          if (!IsFirmwareState(f[3]))
+            throw InputError(fmt::format("{}:{}: column 'state': '{}' is not a firmware state ({})",
+                                         path, line, f[3], FirmwareStateNames()));
+          a.mode = DrivenMode(f[3], armed == 1.0);
+          actuation.push_back(std::move(a));
+        });
   }
   BuildExperiments(std::move(sensors), std::move(actuation), o, dir, "firmware-", out);
   return out;
