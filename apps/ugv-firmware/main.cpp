@@ -23,13 +23,15 @@ namespace {
 std::atomic<bool> g_stop{false};
 extern "C" void OnSignal(int) { g_stop.store(true); }
 
-// SIGINT / SIGTERM stop the firmware cleanly; a closed shell socket does not kill it.
+// SIGINT / SIGTERM / SIGHUP (its terminal closed) stop the firmware cleanly; a closed
+// shell socket does not kill it.
 void InstallSignalHandlers() {
   struct sigaction sa {};
   sa.sa_handler = OnSignal;
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
+  sigaction(SIGHUP, &sa, nullptr);
   std::signal(SIGPIPE, SIG_IGN);
 }
 

@@ -152,6 +152,15 @@ TEST(BadInputProcesses, ASecondFirmwareOnAStorageInUseExitsOneNamingTheHolder) {
   EXPECT_FALSE(fs::exists(storage / "sensors_0002.csv"));
 }
 
+TEST(BadInputProcesses, SighupStopsTheFirmwareCleanly) {
+  const fs::path dir = Scratch("fw_hup");
+  Program fw(FirmwareArgs(dir / "storage"), dir);
+  ASSERT_TRUE(WaitFor([&] { return Catches(fw.pid(), SIGHUP); }, 10.0)) << fw.err();
+  ASSERT_EQ(kill(fw.pid(), SIGHUP), 0);
+  EXPECT_EQ(fw.Wait(10.0), 0) << fw.err();
+  EXPECT_NE(fw.err().find("ugv-firmware: stopped"), std::string::npos) << fw.err();
+}
+
 // --- `ugv sitl`: its children end with it. ---
 
 /// `ugv sitl` on the real mission in DIR/out, once its firmware and companion run.
