@@ -15,6 +15,7 @@
 #include "ugv/companion/companion.h"
 #include "ugv/control/controller.h"
 #include "ugv/core/error.h"
+#include "ugv/core/output_files.h"
 #include "ugv/io/signing_key.h"
 #include "ugv/io/udp_socket.h"
 #include "ugv/model/twin.h"
@@ -125,6 +126,11 @@ int main(int argc, char** argv) {
     return *exit_code;
   try {
     namespace io = ugv::io;
+    ugv::CheckOutputsAreNotInputs({{"--mission", mission},
+                                   {"--ekf", ekf_file},
+                                   {"--settings", settings_file},
+                                   {"--signing-key", key_file}},
+                                  {{"--out", out_dir, ugv::OutputKind::kDirectoryOfFiles}});
     ugv::companion::CompanionOptions o;
     SetMissionAndController(o, mission, controller, controller_option->count() > 0, settings_file);
     o.ekf = ugv::LoadEkfParams(ekf_file.empty() ? ugv::DefaultEkfParamsPath() : ekf_file);
@@ -142,14 +148,7 @@ int main(int argc, char** argv) {
     sigaction(SIGINT, &sa, nullptr);
     sigaction(SIGTERM, &sa, nullptr);
     ugv::companion::Companion companion(socket, o);
-    if (!out_dir.empty()) {
-      std::error_code ec;
-      std::filesystem::create_directories(out_dir, ec);
-      if (ec || !std::filesystem::is_directory(out_dir)) {
-        throw ugv::InputError(fmt::format("--out {}: cannot create the directory{}", out_dir,
-                                          ec ? ": " + ec.message() : std::string()));
-      }
-    }
+    if (!out_dir.empty()) ugv::EnsureOutputDirectory(out_dir, "--out");
     const ugv::companion::CompanionResult r = companion.Run();
     const nlohmann::json j = ResultJson(r);
     if (!out_dir.empty()) {

@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "command.h"
+#include "output_paths.h"
 #include "sim_options.h"
 #include "sim_report.h"
 #include "ugv/core/files.h"
@@ -67,6 +68,10 @@ const bool kRegistered = RegisterCommand({
       return [o]() {
         // Unknown names fail before any run; --settings is read once.
         const SimSetup setup = SetupFromFlags("compare", o->sim);
+        CommandPaths()
+            .Missions(o->sim)
+            .Output("--out", o->out, OutputKind::kDirectoryOfFiles)
+            .CheckAndMakeDirectories();
         const std::vector<Mission>& missions = setup.missions;
         const bool set = setup.mission_set;
         const std::vector<std::string>& names = setup.controllers;

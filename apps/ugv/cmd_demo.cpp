@@ -32,6 +32,7 @@
 #include "process.h"
 #include "record_firmware.h"
 #include "ugv/core/error.h"
+#include "ugv/core/output_files.h"
 #include "ugv/io/udp_socket.h"
 
 namespace ugv::cli {
@@ -246,7 +247,7 @@ double Elapsed(std::chrono::steady_clock::time_point t0) {
 }
 
 int RunDemo(const Options& o) {
-  fs::create_directories(o.out);
+  EnsureOutputDirectory(o.out, "--out");
   const std::string dir = fs::absolute(o.out).string();
   const std::string model = dir + "/devastator_narx_thesis.json";
   const auto t0 = std::chrono::steady_clock::now();
@@ -348,7 +349,7 @@ int RunDeployed(const Options& o) {
       protocol.constant_validation + protocol.joystick_validation == 0)
     throw InputError(fmt::format(
         "--experiments {}: at least one estimation and one validation experiment", o.experiments));
-  fs::create_directories(o.out);
+  EnsureOutputDirectory(o.out, "--out");
   const std::string dir = fs::absolute(o.out).string();
   const std::string fw_data = dir + "/data_firmware", twin_data = dir + "/data_twin";
   const std::string model = dir + "/narx_from_firmware.json",

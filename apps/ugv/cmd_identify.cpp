@@ -13,6 +13,7 @@
 #include "data_flags.h"
 #include "family_flags.h"
 #include "interrupt.h"
+#include "output_paths.h"
 #include "ugv/core/error.h"
 #include "ugv/sysid/identify.h"
 #include "ugv/sysid/narx/nonlinearity.h"
@@ -58,6 +59,11 @@ int Run(const Options& o, const CLI::App& app) {
   r.options = GivenFamilyOptions(o.family, app);
   r.Validate();
   CheckOutputFile(o.out, "--out");  // before minutes of fitting
+  CommandPaths paths;
+  paths.Dataset("--data", o.data.source.path).Dataset("--val-data", o.data.source.val_path);
+  for (const auto& [name, text] : r.options) paths.Input("--" + name, text);  // --init MODEL.json
+  paths.Output("--out", o.out).Check();
+  OutputTarget target(o.out);
   r.data = LoadDataSource(o.data.Resolve());
   r.command_line = RecordedCommand();
   r.data_path = o.data.source.path;
@@ -66,19 +72,21 @@ int Run(const Options& o, const CLI::App& app) {
   r.interrupt = InterruptScope::flag();
   auto scope = std::make_unique<InterruptScope>();
   const IdentifyResult result = Identify(r);
-  scope.reset();
   if (r.progress) std::fprintf(stderr, "\r%90s\r", "");
-  result.Save(o.out);
+  // An interrupted fit never replaces an existing model: it goes beside it.
+  const std::string written = result.interrupted ? target.Partial() : o.out;
+  result.Save(written);
+  scope.reset();
   WarnAboutFit("identify", result.estimation, result.validation ? &*result.validation : nullptr);
   if (o.json)
     fmt::print("{}\n", result.ReportJson().dump(2));
   else
     fmt::print("{}fit time {:.2f} s; model written to {}\n", result.ReportText(), result.fit_time_s,
-               o.out);
+               written);
   if (!result.interrupted && !InterruptScope::requested()) return kExitOk;
   std::fflush(stdout);
-  std::fprintf(stderr, "ugv identify: interrupted: the best model so far was written to %s\n",
-               o.out.c_str());
+  fmt::print(stderr, "ugv identify: interrupted: the best model so far was written to {}{}\n",
+             written, written == o.out ? "" : fmt::format(" (--out {} is kept)", o.out));
   return InterruptScope::signal_number() ? InterruptScope::exit_code() : kExitInterrupted + SIGINT;
 }
 

@@ -11,6 +11,7 @@
 #include <memory>
 
 #include "command.h"
+#include "output_paths.h"
 #include "ugv/core/error.h"
 #include "ugv/model/twin.h"
 #include "ugv/rosbag/bag_import.h"  // plain C++ (no ROS); only its functions need the library
@@ -38,12 +39,15 @@ ExperimentRole ParseRole(const std::string& text, const std::string& entry) {
   throw InputError(fmt::format("--role {}: '{}' is not estimation or validation", entry, text));
 }
 
-// Checks what can be checked before reading: --out, --role.
-void Prepare(ImportOptions& o) {
+// Checks what can be checked before reading: --out (not an input, a place for a dataset), --role.
+void Prepare(ImportOptions& o, const std::string& source_name) {
   if (o.out.empty()) throw InputError("--out: the directory name is empty");
-  if (!o.force && std::filesystem::exists(o.out + "/dataset.yaml"))
-    throw InputError(fmt::format(
-        "{}/dataset.yaml: a dataset already exists there (pass --force to overwrite)", o.out));
+  CommandPaths()
+      .Input(source_name, o.source)
+      .Input("--twin", o.twin)
+      .Output("--out", o.out, OutputKind::kReplacedDirectory)
+      .Check();
+  CheckDatasetDir(o.out, o.force, "pass --force to overwrite");
   for (const std::string& entry : o.roles) {
     const std::size_t eq = entry.find('=');
     if (eq == std::string::npos || eq == 0)
@@ -74,7 +78,7 @@ void PrintImport(const FirmwareLogImport& r, const ImportOptions& o, const std::
 }
 
 int RunFirmwareLogs(ImportOptions o) {
-  Prepare(o);
+  Prepare(o, "STORAGE_DIR");
   const FirmwareLogImport r = ImportFirmwareLogs(o.source, o.import);
   WriteImportedDataset(o.out, r, o.import, std::filesystem::absolute(o.source).string(), o.force);
   PrintImport(r, o, fmt::format("{} log files", r.files.size()));
@@ -83,7 +87,7 @@ int RunFirmwareLogs(ImportOptions o) {
 
 int RunRosbag(ImportOptions o) {
 #if UGV_HAVE_ROSBAG
-  Prepare(o);
+  Prepare(o, "BAG");
   RosbagImportOptions ro = o.bag;
   ro.import = o.import;
   ro.header_stamps = o.stamps == "header";

@@ -9,6 +9,7 @@
 
 #include "command.h"
 #include "interrupt.h"
+#include "output_paths.h"
 #include "record_firmware.h"
 #include "ugv/core/error.h"
 #include "ugv/io/signing_key.h"
@@ -39,7 +40,31 @@ RecordingProtocol Protocol(const Options& o) {
   return p;
 }
 
-int RecordFirmware(const Options& o, const RecordingProtocol& protocol) {
+std::string FirmwareProvenance(const Options& o, const RecordingProtocol& protocol,
+                               const FirmwareRecordingOptions& fo, const FirmwareRecording& r) {
+  return fmt::format(
+      "protocol:\n  generator: ugv record --firmware\n  seed: {}\n  samples_per_experiment: {}\n"
+      "  constant_estimation: {}\n  constant_validation: {}\n  joystick_estimation: {}\n  "
+      "joystick_validation: {}\n"
+      "  firmware: {}\n  signed: {}\n  complete: {}\n  max_command_lag_s: {:.4f}\n  late_slots: "
+      "{}\n"
+      "  max_slot_delay_s: {:.4f}\n  repeated_experiments: {}\n",
+      o.seed, protocol.samples_per_experiment, protocol.constant_estimation,
+      protocol.constant_validation, protocol.joystick_estimation, protocol.joystick_validation,
+      YamlQuoted(o.udp_remote), fo.link.key ? "true" : "false", r.complete ? "true" : "false",
+      r.max_command_lag_s, r.late_slots, r.max_slot_delay_s, r.repeated);
+}
+
+// Where the experiments of an incomplete recording went, for its stderr line.
+std::string KeptNote(const FirmwareRecording& r, const std::string& written,
+                     const OutputTarget& target) {
+  const std::string kept = target.existed() ? fmt::format("--out {} is kept", target.path()) : "";
+  if (r.experiments.empty()) return kept.empty() ? "" : " (" + kept + ")";
+  if (written == target.path()) return " (the complete experiments are written)";
+  return fmt::format(" (the complete experiments are written to {}; {})", written, kept);
+}
+
+int RecordFirmware(const Options& o, const RecordingProtocol& protocol, OutputTarget& target) {
   FirmwareRecordingOptions fo;
   fo.udp_local = o.udp_local;
   fo.udp_remote = o.udp_remote;
@@ -49,34 +74,56 @@ int RecordFirmware(const Options& o, const RecordingProtocol& protocol) {
   fo.wheel_radius_m =
       LoadTwinParams(o.twin.empty() ? DefaultTwinParamsPath() : o.twin).geometry.wheel_radius_m;
   fo.connect_timeout_s = o.connect_timeout_s;
-  InterruptScope interrupt;
   fo.stop = InterruptScope::flag();
   const std::vector<PlannedExperiment> plan = PlanRecording(o.seed, protocol);
   const FirmwareRecording r = RecordThroughFirmware(plan, protocol.sample_time_s, fo);
-  if (!r.experiments.empty()) {
-    const std::string provenance = fmt::format(
-        "protocol:\n  generator: ugv record --firmware\n  seed: {}\n  samples_per_experiment: {}\n"
-        "  constant_estimation: {}\n  constant_validation: {}\n  joystick_estimation: {}\n  "
-        "joystick_validation: {}\n"
-        "  firmware: {}\n  signed: {}\n  complete: {}\n  max_command_lag_s: {:.4f}\n  late_slots: "
-        "{}\n"
-        "  max_slot_delay_s: {:.4f}\n  repeated_experiments: {}\n",
-        o.seed, protocol.samples_per_experiment, protocol.constant_estimation,
-        protocol.constant_validation, protocol.joystick_estimation, protocol.joystick_validation,
-        YamlQuoted(o.udp_remote), fo.link.key ? "true" : "false", r.complete ? "true" : "false",
-        r.max_command_lag_s, r.late_slots, r.max_slot_delay_s, r.repeated);
-    WriteFirmwareDataset(o.out, r.experiments, protocol.sample_time_s, provenance, o.force);
-  }
+  // An incomplete recording never replaces an existing dataset: it goes beside it.
+  const std::string written = r.complete ? o.out : target.Partial();
+  if (!r.experiments.empty())
+    WriteFirmwareDataset(written, r.experiments, protocol.sample_time_s,
+                         FirmwareProvenance(o, protocol, fo, r), o.force || written != o.out);
   fmt::print(
       "recorded {} of {} experiments through the firmware into {} (worst command lag {:.1f} ms, {} "
       "late "
       "slots, {} experiments recorded again)\n",
-      r.experiments.size(), plan.size(), r.experiments.empty() ? std::string("nothing") : o.out,
+      r.experiments.size(), plan.size(), r.experiments.empty() ? std::string("nothing") : written,
       1e3 * r.max_command_lag_s, r.late_slots, r.repeated);
   if (r.complete) return kExitOk;
-  fmt::print(stderr, "ugv record: stopped: {}{}\n", r.stopped_by,
-             r.experiments.empty() ? "" : " (the complete experiments are written)");
+  fmt::print(stderr, "ugv record: stopped: {}{}\n", r.stopped_by, KeptNote(r, written, target));
   return InterruptScope::requested() ? InterruptScope::exit_code() : kExitError;
+}
+
+// On the twin: nothing is written when interrupted (the recording is quick to repeat).
+int RecordTwin(const Options& o, const RecordingProtocol& protocol) {
+  const TwinParams params = LoadTwinParams(o.twin.empty() ? DefaultTwinParamsPath() : o.twin);
+  const auto experiments = RunRecordingProtocol(params, o.seed, protocol, InterruptScope::flag());
+  if (InterruptScope::requested()) {
+    fmt::print(stderr, "ugv record: interrupted: nothing written{}\n",
+               std::filesystem::exists(o.out) ? fmt::format(" (--out {} is kept)", o.out) : "");
+    return InterruptScope::exit_code();
+  }
+  WriteRecording(o.out, experiments, params, o.seed, protocol, o.force);
+  const RoleSplit data = LoadManifestData(o.out + "/dataset.yaml");
+  fmt::print("recorded {} experiments ({} estimation, {} validation) into {}\n", experiments.size(),
+             data.estimation.experiments().size(), data.validation.experiments().size(), o.out);
+  if (!InterruptScope::requested()) return kExitOk;
+  fmt::print(stderr, "ugv record: interrupted after the dataset was complete: it is in {}\n",
+             o.out);
+  return InterruptScope::exit_code();
+}
+
+// Where the dataset goes is checked before the protocol runs.
+void CheckOut(const Options& o) {
+  if (o.out.empty()) throw InputError("--out: the directory name is empty");
+  CommandPaths()
+      .Input("--twin", o.twin)
+      .Input("--signing-key", o.key_file)
+      .Output("--out", o.out, OutputKind::kReplacedDirectory)
+      .Check();
+  CheckDatasetDir(o.out, o.force, "pass --force to overwrite");
+  // A recording through the firmware that stops midway may go beside --out.
+  if (o.firmware && OutputTarget(o.out).existed())
+    CheckDatasetDir(PartialOutputPath(o.out), true, "");
 }
 
 const bool kRegistered = RegisterCommand({
@@ -125,25 +172,16 @@ const bool kRegistered = RegisterCommand({
           "on the\n"
           "firmware's clock; Ctrl-C stops, leaves the firmware safe and disarmed and keeps the "
           "complete\n"
-          "experiments. The seed selects the same commands as on the twin.");
+          "experiments (in DIR.partial when --out already holds a dataset, which is kept). The "
+          "seed\n"
+          "selects the same commands as on the twin. --out is written whole: aside, then swapped "
+          "in.");
       return [o]() {
-        // Where the dataset goes is checked before the protocol runs.
-        if (o->out.empty()) throw InputError("--out: the directory name is empty");
-        if (!o->force && std::filesystem::exists(o->out + "/dataset.yaml"))
-          throw InputError(fmt::format(
-              "{}/dataset.yaml: a dataset already exists there (pass --force to overwrite)",
-              o->out));
+        InterruptScope interrupt;
+        CheckOut(*o);
+        OutputTarget target(o->out);
         const RecordingProtocol protocol = Protocol(*o);
-        if (o->firmware) return RecordFirmware(*o, protocol);
-        const TwinParams params =
-            LoadTwinParams(o->twin.empty() ? DefaultTwinParamsPath() : o->twin);
-        const auto experiments = RunRecordingProtocol(params, o->seed, protocol);
-        WriteRecording(o->out, experiments, params, o->seed, protocol, o->force);
-        const RoleSplit data = LoadManifestData(o->out + "/dataset.yaml");
-        fmt::print("recorded {} experiments ({} estimation, {} validation) into {}\n",
-                   experiments.size(), data.estimation.experiments().size(),
-                   data.validation.experiments().size(), o->out);
-        return 0;
+        return o->firmware ? RecordFirmware(*o, protocol, target) : RecordTwin(*o, protocol);
       };
     },
 });

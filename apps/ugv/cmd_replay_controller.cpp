@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "command.h"
+#include "output_paths.h"
 #include "sim_options.h"
 #include "ugv/control/controller.h"
 #include "ugv/core/csv.h"
@@ -37,6 +38,7 @@ const bool kRegistered = RegisterCommand({
           ->required();
       return [o]() {
         constexpr double kTs = 0.1;
+        CommandPaths().Input("--in", o->in).Output("--out", o->out).Check();
         auto controller = MakeController(o->controller, {}, kTs);
         const CsvTable table = CsvTable::Read(o->in);
         const auto x = table.Numbers("x_m"), y = table.Numbers("y_m"),
@@ -60,8 +62,8 @@ const bool kRegistered = RegisterCommand({
           cols[2].push_back(out.pwm.left_us);
           cols[3].push_back(out.pwm.right_us);
         }
-        const auto parent = std::filesystem::path(o->out).parent_path();
-        if (!parent.empty()) std::filesystem::create_directories(parent);
+        if (const auto parent = std::filesystem::path(o->out).parent_path(); !parent.empty())
+          EnsureOutputDirectory(parent.string(), "--out " + o->out + ": its directory");
         WriteCsv(o->out, {"v_cmd", "omega_cmd", "pwm_left_us", "pwm_right_us"}, cols);
         fmt::print("{}: {} rows through {} -> {}\n", o->in, table.rows(), controller->Name(),
                    o->out);

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "command.h"
+#include "output_paths.h"
 #include "sim_options.h"
 #include "sim_report.h"
 #include "ugv/sim/stop_reason.h"
@@ -65,6 +66,10 @@ const bool kRegistered = RegisterCommand({
           "Exit 3 when the mission does not reach its goal (default: 0, the metrics say it)");
       return [o]() {
         const SimSetup setup = SetupFromFlags("simulate", o->sim);
+        CommandPaths()
+            .Missions(o->sim)
+            .Output("--out", o->out, OutputKind::kDirectoryOfFiles)
+            .CheckAndMakeDirectories();
         const std::vector<Mission>& missions = setup.missions;
         const SimOptions& options = setup.options;
         const bool set = setup.mission_set;

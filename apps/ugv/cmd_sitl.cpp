@@ -257,7 +257,7 @@ int RunSitl(const Options& o) {
   const SimSetup setup = SetupFromFlags("sitl", o.sim, /*single_mission=*/true);
   const Mission& mission = setup.missions.front();
   const std::string& controller = setup.options.controller;
-  fs::create_directories(o.out);
+  EnsureOutputDirectory(o.out, "--out");
   const std::string dir = fs::absolute(o.out).string();
   fs::remove_all(dir + "/storage");
   for (const char* f : {"firmware.log", "companion.log", "result.json"}) fs::remove(dir + "/" + f);

@@ -11,6 +11,7 @@
 #include "command.h"
 #include "interrupt.h"
 #include "mpi_campaign.h"
+#include "output_paths.h"
 #include "sim_options.h"
 #include "ugv/core/error.h"
 #include "ugv/core/files.h"
@@ -143,9 +144,9 @@ TuneSetup Setup(const Options& o) {
   return t;
 }
 
-// CMA-ES until --generations or its end; --out holds the best so far after every
-// generation that improved it.
-TuneResult Search(const Options& o, const TuneSetup& t) {
+// CMA-ES until --generations or its end; the best so far is written after every
+// generation that improved it: to --out when it is a new file, else beside it.
+TuneResult Search(const Options& o, const TuneSetup& t, OutputTarget& target) {
   const MpiCampaign& mpi = MpiCampaign::Get();
   const auto started = std::chrono::steady_clock::now();
   TuneOptions options;
@@ -166,7 +167,7 @@ TuneResult Search(const Options& o, const TuneSetup& t) {
                  g.evaluations, elapsed);
     if (g.best_cost != last_written && tuner != nullptr) {
       WriteFileAtomically(
-          o.out,
+          target.Partial(),
           GncSettingsToYaml(Written(tuner->Result().best, t.space, t.start_file), t.made_by));
       last_written = g.best_cost;
     }
@@ -183,7 +184,8 @@ TuneResult Search(const Options& o, const TuneSetup& t) {
 }
 
 void PrintJson(const Options& o, const TuneSetup& t, const TuneResult& r,
-               const CampaignCost& start_held, const CampaignCost& best_held) {
+               const CampaignCost& start_held, const CampaignCost& best_held,
+               const std::string& out_path) {
   nlohmann::json j;
   j["controller"] = t.controller;
   j["missions"] = o.sim.mission;
@@ -199,12 +201,12 @@ void PrintJson(const Options& o, const TuneSetup& t, const TuneResult& r,
   j["controller_settings"] = written.controller_settings;
   j["apf"] = written.apf;
   j["processes"] = MpiCampaign::Get().size();
-  j["out"] = o.out;
+  j["out"] = out_path;
   fmt::print("{}\n", j.dump());
 }
 
 void PrintText(const Options& o, const TuneSetup& t, const TuneResult& r,
-               const std::string& held_out_text) {
+               const std::string& held_out_text, const std::string& written) {
   const TuneCampaign& c = t.campaign;
   fmt::print("tuned {} on {} ({}): {} generations, {} candidates x {} runs, {}\n", t.controller,
              o.sim.mission, PlantNames(c.plants), r.generations, r.evaluations,
@@ -216,14 +218,29 @@ void PrintText(const Options& o, const TuneSetup& t, const TuneResult& r,
              Settings(r.best.controller.parameters.ToMap(), t.space.parameters, false));
   fmt::print("  apf                    {}\n",
              Settings(ApfSettings(r.best.apf), t.space.parameters, true));
-  fmt::print("  wrote {}\n", o.out);
+  fmt::print("  wrote {}\n", written);
+}
+
+// Refuses an --out that is one of the inputs, before any work.
+void CheckPaths(const Options& o) {
+  CommandPaths()
+      .Inputs("--mission", o.sim.mission)
+      .Inputs("--held-out", o.held_out)
+      .Inputs("--plant", o.sim.plant)
+      .Input("--settings", o.sim.settings)
+      .Input("--bounds", o.bounds)
+      .Input("--uncertainty", o.uncertainty)
+      .Output("--out", o.out)
+      .Check();
 }
 
 int RunTune(const Options& o) {
   const MpiCampaign& mpi = MpiCampaign::Get();
   InterruptScope interrupt;
+  CheckPaths(o);
+  OutputTarget target(o.out);
   const TuneSetup t = Setup(o);
-  TuneResult r = Search(o, t);
+  TuneResult r = Search(o, t, target);
   // Interrupted: the best so far is written at once, without the held-out report.
   CampaignCost start_held, best_held;
   if (!r.interrupted) {
@@ -244,16 +261,19 @@ int RunTune(const Options& o) {
       t.made_by, FormatDouble(r.start_cost), FormatDouble(r.best_cost), r.generations,
       r.evaluations, r.interrupted ? ", interrupted" : "", held_out_text);
   if (!mpi.root()) return r.interrupted ? InterruptScope::exit_code() : 0;
-  WriteFileAtomically(o.out, GncSettingsToYaml(Written(r.best, t.space, t.start_file), comment));
+  // An interrupted search never replaces an existing settings file.
+  const std::string written = r.interrupted ? target.Partial() : o.out;
+  WriteFileAtomically(written, GncSettingsToYaml(Written(r.best, t.space, t.start_file), comment));
+  if (!r.interrupted) target.RemovePartial();
   if (o.json)
-    PrintJson(o, t, r, start_held, best_held);
+    PrintJson(o, t, r, start_held, best_held, written);
   else
-    PrintText(o, t, r, held_out_text);
+    PrintText(o, t, r, held_out_text, written);
   if (r.interrupted) {
     std::fflush(stdout);
-    std::fprintf(stderr,
-                 "ugv tune: interrupted: %s holds the best of the %d candidates evaluated\n",
-                 o.out.c_str(), r.evaluations);
+    fmt::print(
+        stderr, "ugv tune: interrupted: {} holds the best of the {} candidates evaluated{}\n",
+        written, r.evaluations, written == o.out ? "" : fmt::format(" (--out {} is kept)", o.out));
     return InterruptScope::exit_code();
   }
   return 0;

@@ -13,6 +13,7 @@
 
 #include "command.h"
 #include "data_flags.h"
+#include "output_paths.h"
 #include "sim_report.h"
 #include "ugv/core/csv.h"
 #include "ugv/core/error.h"
@@ -47,15 +48,6 @@ std::vector<double> Column(const Eigen::MatrixXd& m, Eigen::Index col) {
   std::vector<double> v(static_cast<std::size_t>(m.rows()));
   for (Eigen::Index t = 0; t < m.rows(); ++t) v[static_cast<std::size_t>(t)] = m(t, col);
   return v;
-}
-
-// Fails before any fitting work when DIR is unusable, naming DIR.
-void MakePlotDir(const std::string& dir) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (!std::filesystem::is_directory(dir))
-    throw InputError(fmt::format("--plots {}: cannot create the directory ({})", dir,
-                                 ec ? ec.message() : "a file of that name exists"));
 }
 
 // Runs one gnuplot script writing `png`; records the PNG when gnuplot made it.
@@ -178,6 +170,12 @@ void WriteResidualPlots(const std::string& dir, const ResidualAnalysis& r, const
 }
 
 int Run(Options& o) {
+  CommandPaths()
+      .Input("--model", o.model)
+      .Dataset("--data", o.data.source.path)
+      .Dataset("--val-data", o.data.source.val_path)
+      .Output("--plots", o.plots_dir, OutputKind::kDirectoryOfFiles)
+      .Check();
   const std::unique_ptr<IdentifiedModel> loaded = LoadIdentifiedModel(o.model);
   const IdentifiedModel& model = *loaded;
   DataSource source = o.data.Resolve();
@@ -196,7 +194,7 @@ int Run(Options& o) {
       1e-9 * model.sample_time_s())
     throw InputError(fmt::format("{}: the model's sample time is {} s, the data's {} s", o.model,
                                  model.sample_time_s(), data.estimation.sample_time_s()));
-  if (!o.plots_dir.empty()) MakePlotDir(o.plots_dir);
+  if (!o.plots_dir.empty()) EnsureOutputDirectory(o.plots_dir, "--plots");
   const DatasetMetrics est = model.Evaluate(data.estimation);
   const bool has_val = !data.validation.empty();
   DatasetMetrics val;

@@ -13,7 +13,9 @@
 #include "ugv/core/csv.h"
 #include "ugv/core/error.h"
 #include "ugv/core/files.h"
+#include "ugv/core/output_files.h"
 #include "ugv/core/yaml_io.h"
+#include "ugv/sim/mission.h"
 #include "ugv/sim/stop_reason.h"
 
 namespace ugv::cli {
@@ -34,28 +36,40 @@ const std::string& PngTerminal() {
   return terminal;
 }
 
+// The name of the mission whose outputs a STEM_mission.yaml claims.
+std::string OwnerName(const std::string& marker) {
+  try {
+    return LoadMission(marker).name;
+  } catch (const std::exception&) {
+    return "(unreadable)";
+  }
+}
+
 // Outputs are named after the mission; the mission's own YAML beside them says
 // whose they are, so that a different mission of the same name (or a name
 // that sanitises to the same stem) is refused instead of overwriting them.
 // Rerunning the same mission into the same directory replaces its files.
 std::string ClaimStem(const std::string& dir, const Mission& m, const std::string& raw_stem) {
   const std::string stem = SafeFileStem(raw_stem);
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (!std::filesystem::is_directory(dir))
-    throw InputError(fmt::format("--out {}: cannot create the directory ({})", dir,
-                                 ec ? ec.message() : "a file of that name exists"));
+  EnsureOutputDirectory(dir, "--out");
   const std::string marker = dir + "/" + stem + "_mission.yaml";
   const std::string yaml = MissionToYaml(m);
   if (std::filesystem::exists(marker)) {
     std::ifstream in(marker, std::ios::binary);
     std::stringstream old;
     old << in.rdbuf();
-    if (old.str() != yaml)
-      throw InputError(fmt::format(
-          "--out {}: already holds the outputs '{}*' of a different mission named '{}' (see {}); "
-          "choose another --out or remove those files",
-          dir, stem, m.name, marker));
+    if (old.str() != yaml) {
+      const std::string owner = OwnerName(marker);
+      throw InputError(
+          owner == m.name
+              ? fmt::format("--out {}: already holds the outputs '{}*' of a different mission "
+                            "named '{}' (see {}); choose another --out or remove those files",
+                            dir, stem, owner, marker)
+              : fmt::format("--out {}: already holds the outputs '{}*' of mission '{}' (see {}); "
+                            "mission '{}' has the same file stem: choose another --out or remove "
+                            "those files",
+                            dir, stem, owner, marker, m.name));
+    }
   }
   WriteFileAtomically(marker, yaml);
   return stem;

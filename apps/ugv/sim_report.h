@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "ugv/core/output_files.h"  // EnsureOutputDirectory for every --out directory
 #include "ugv/sim/simulator.h"
 
 namespace ugv::cli {

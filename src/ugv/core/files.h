@@ -20,11 +20,14 @@ std::string SafeFileStem(const std::string& name);
 /// A missing file is left to the reader (its own "cannot open" message).
 void CheckInputFile(const std::string& path, unsigned long long max_bytes, const char* kind);
 
-/// Writes `text` to `path` through a temporary file renamed over it; the
-/// temporary is removed on any failure. A device or pipe (/dev/null, a FIFO) is
+/// Writes `text` to `path` through a temporary file beside it (".NAME.tmp-PID-N",
+/// a name no other writer uses) renamed over it, so that a reader sees the old
+/// file or the new one, never a part; the temporary is removed on any failure.
+/// A symbolic link keeps naming its file, which gets the new text; a file that
+/// is replaced keeps its permissions. A device or pipe (/dev/null, a FIFO) is
 /// written in place: renaming over it would replace the device with a regular
 /// file. Throws InputError naming `path` for an empty path, a directory, or a
-/// failed write or rename.
+/// failed write or rename. The rest of the output policy: output_files.h.
 void WriteFileAtomically(const std::string& path, const std::string& text);
 
 }  // namespace ugv

@@ -167,35 +167,36 @@ std::vector<PositioningExperiment> GeneratePositioning(const PositioningOptions&
 
 void WritePositioningDataset(const std::string& dir, const PositioningOptions& o, bool overwrite) {
   namespace fs = std::filesystem;
+  CheckDatasetDir(dir, overwrite, "overwriting it must be asked for");  // before generating
   const std::vector<PositioningExperiment> experiments = GeneratePositioning(o);
-  const fs::path manifest_path =
-      PrepareDatasetDir(dir, overwrite, "overwriting it must be asked for");
-  Manifest m;
-  m.sample_time_s = o.sample_time_s;
-  m.inputs = {{"voltage_v", "V"}};
-  m.outputs = {{"position_rad", "rad", "position"}};
-  m.has_seed = true;
-  m.seed = o.seed;
-  for (const PositioningExperiment& e : experiments) {
-    const std::string file = e.name + ".csv";
-    WriteCsv((fs::path(dir) / file).string(), {"time_s", "voltage_v", "position_rad"},
-             {e.time_s, e.voltage_v, e.position_rad});
-    m.experiments.push_back(
-        {e.name, file, e.validation ? ExperimentRole::kValidation : ExperimentRole::kEstimation,
-         e.kind});
-  }
-  const PositioningPlant& p = o.plant;
-  // Provenance: the generator's settings and the plant, under `protocol` (docs/data.md).
-  m.extra_yaml = fmt::format(
-      "protocol:\n  generator: ugv generate positioning\n  substeps: {}\n  amplitude_v: {}\n"
-      "  band_hz: {}\n  plant:\n    gain_n_m_v: {}\n    inertia_kg_m2: {}\n"
-      "    viscous_n_m_s: {}\n    coulomb_n_m: {}\n    stiction_n_m: {}\n"
-      "    stribeck_rad_s: {}\n    smoothing_rad_s: {}\n    quantum_rad: {}\n"
-      "    noise_rad: {}\n",
-      o.substeps, o.amplitude_v, o.band_hz, p.gain_n_m_v, p.inertia_kg_m2, p.viscous_n_m_s,
-      p.coulomb_n_m, p.stiction_n_m, p.stribeck_rad_s, p.smoothing_rad_s, p.quantum_rad,
-      p.noise_rad);
-  WriteManifest(manifest_path.string(), m);
+  WriteDatasetDir(dir, overwrite, "overwriting it must be asked for", [&](const std::string& to) {
+    Manifest m;
+    m.sample_time_s = o.sample_time_s;
+    m.inputs = {{"voltage_v", "V"}};
+    m.outputs = {{"position_rad", "rad", "position"}};
+    m.has_seed = true;
+    m.seed = o.seed;
+    for (const PositioningExperiment& e : experiments) {
+      const std::string file = e.name + ".csv";
+      WriteCsv((fs::path(to) / file).string(), {"time_s", "voltage_v", "position_rad"},
+               {e.time_s, e.voltage_v, e.position_rad});
+      m.experiments.push_back(
+          {e.name, file, e.validation ? ExperimentRole::kValidation : ExperimentRole::kEstimation,
+           e.kind});
+    }
+    const PositioningPlant& p = o.plant;
+    // Provenance: the generator's settings and the plant, under `protocol` (docs/data.md).
+    m.extra_yaml = fmt::format(
+        "protocol:\n  generator: ugv generate positioning\n  substeps: {}\n  amplitude_v: {}\n"
+        "  band_hz: {}\n  plant:\n    gain_n_m_v: {}\n    inertia_kg_m2: {}\n"
+        "    viscous_n_m_s: {}\n    coulomb_n_m: {}\n    stiction_n_m: {}\n"
+        "    stribeck_rad_s: {}\n    smoothing_rad_s: {}\n    quantum_rad: {}\n"
+        "    noise_rad: {}\n",
+        o.substeps, o.amplitude_v, o.band_hz, p.gain_n_m_v, p.inertia_kg_m2, p.viscous_n_m_s,
+        p.coulomb_n_m, p.stiction_n_m, p.stribeck_rad_s, p.smoothing_rad_s, p.quantum_rad,
+        p.noise_rad);
+    return m;
+  });
 }
 
 }  // namespace ugv

@@ -65,8 +65,9 @@ std::vector<double> SimulatePositioning(const PositioningPlant& plant, double sa
                                         std::vector<double>* speed = nullptr);
 
 /// Writes one CSV per experiment (time_s, voltage_v, position_rad) and
-/// DIR/dataset.yaml with the plant and the options as provenance. Creates DIR;
-/// refuses to overwrite an existing dataset.yaml unless `overwrite`.
+/// DIR/dataset.yaml with the plant and the options as provenance, the directory
+/// written whole (WriteDatasetDir: swapped in at once); refuses to replace an
+/// existing dataset unless `overwrite`.
 void WritePositioningDataset(const std::string& dir, const PositioningOptions& options,
                              bool overwrite = false);
 

@@ -124,8 +124,10 @@ std::vector<PlannedExperiment> PlanRecording(std::uint64_t seed,
 }
 
 std::vector<RecordedExperiment> RunRecordingProtocol(const TwinParams& params, std::uint64_t seed,
-                                                     const RecordingProtocol& protocol) {
+                                                     const RecordingProtocol& protocol,
+                                                     const std::atomic<bool>* stop) {
   std::vector<RecordedExperiment> out;
+  auto stopped = [stop] { return stop != nullptr && stop->load(); };
   const double ts = protocol.sample_time_s;
   for (const PlannedExperiment& plan : PlanRecording(seed, protocol)) {
     DevastatorTwin twin(params, plan.twin_seed);
@@ -135,6 +137,7 @@ std::vector<RecordedExperiment> RunRecordingProtocol(const TwinParams& params, s
     e.kind = plan.kind;
     e.validation = plan.validation;
     for (std::size_t k = 0; k < profile.size(); ++k) {
+      if (k % 1024 == 0 && stopped()) return out;
       if (k > 0) twin.Step(profile[k - 1].first, profile[k - 1].second, ts);
       e.time_s.push_back(static_cast<double>(k) * ts);
       e.pwm_left_us.push_back(profile[k].first);
@@ -151,37 +154,36 @@ void WriteRecording(const std::string& dir, const std::vector<RecordedExperiment
                     const TwinParams& params, std::uint64_t seed, const RecordingProtocol& protocol,
                     bool overwrite) {
   namespace fs = std::filesystem;
-  const fs::path manifest_path =
-      PrepareDatasetDir(dir, overwrite, "overwriting it must be asked for");
-
-  Manifest m;
-  m.sample_time_s = protocol.sample_time_s;
-  m.time_column = "time_s";
-  m.inputs = {{"pwm_left_us", "us"}, {"pwm_right_us", "us"}};
-  m.outputs = {{"omega_left_rad_s", "rad/s"}, {"omega_right_rad_s", "rad/s"}};
-  m.has_seed = true;
-  m.seed = seed;
-  for (const auto& e : experiments) {
-    const std::string file = e.name + ".csv";
-    WriteCsv((fs::path(dir) / file).string(),
-             {"time_s", "pwm_left_us", "pwm_right_us", "omega_left_rad_s", "omega_right_rad_s"},
-             {e.time_s, e.pwm_left_us, e.pwm_right_us, e.omega_left_rad_s, e.omega_right_rad_s},
-             {3, 0, 0, 6, 6});
-    m.experiments.push_back(
-        {e.name, file, e.validation ? ExperimentRole::kValidation : ExperimentRole::kEstimation,
-         e.kind});
-  }
-  m.extra_yaml = fmt::format(
-      "protocol:\n  generator: ugv record\n  samples_per_experiment: {}\n  constant_estimation: "
-      "{}\n"
-      "  constant_validation: {}\n  joystick_estimation: {}\n  joystick_validation: {}\n{}"
-      "twin:\n{}",
-      protocol.samples_per_experiment, protocol.constant_estimation, protocol.constant_validation,
-      protocol.joystick_estimation, protocol.joystick_validation,
-      protocol.max_pwm_us != kPwmMax_us ? fmt::format("  max_pwm_us: {}\n", protocol.max_pwm_us)
-                                        : std::string(),
-      TwinParamsToYaml(params, 2));
-  WriteManifest(manifest_path.string(), m);
+  WriteDatasetDir(dir, overwrite, "overwriting it must be asked for", [&](const std::string& to) {
+    Manifest m;
+    m.sample_time_s = protocol.sample_time_s;
+    m.time_column = "time_s";
+    m.inputs = {{"pwm_left_us", "us"}, {"pwm_right_us", "us"}};
+    m.outputs = {{"omega_left_rad_s", "rad/s"}, {"omega_right_rad_s", "rad/s"}};
+    m.has_seed = true;
+    m.seed = seed;
+    for (const auto& e : experiments) {
+      const std::string file = e.name + ".csv";
+      WriteCsv((fs::path(to) / file).string(),
+               {"time_s", "pwm_left_us", "pwm_right_us", "omega_left_rad_s", "omega_right_rad_s"},
+               {e.time_s, e.pwm_left_us, e.pwm_right_us, e.omega_left_rad_s, e.omega_right_rad_s},
+               {3, 0, 0, 6, 6});
+      m.experiments.push_back(
+          {e.name, file, e.validation ? ExperimentRole::kValidation : ExperimentRole::kEstimation,
+           e.kind});
+    }
+    m.extra_yaml = fmt::format(
+        "protocol:\n  generator: ugv record\n  samples_per_experiment: {}\n  constant_estimation: "
+        "{}\n"
+        "  constant_validation: {}\n  joystick_estimation: {}\n  joystick_validation: {}\n{}"
+        "twin:\n{}",
+        protocol.samples_per_experiment, protocol.constant_estimation, protocol.constant_validation,
+        protocol.joystick_estimation, protocol.joystick_validation,
+        protocol.max_pwm_us != kPwmMax_us ? fmt::format("  max_pwm_us: {}\n", protocol.max_pwm_us)
+                                          : std::string(),
+        TwinParamsToYaml(params, 2));
+    return m;
+  });
 }
 
 }  // namespace ugv

@@ -7,6 +7,7 @@
 // row k holds the PWM applied from t_k on and the wheel speeds the encoders
 // measured over [t_{k-1}, t_k].
 
+#include <atomic>
 #include <cstdint>
 #include <string>
 #include <utility>
@@ -49,13 +50,16 @@ struct PlannedExperiment {
 /// same plan drives the twin (RunRecordingProtocol) and a firmware (`ugv record --firmware`).
 std::vector<PlannedExperiment> PlanRecording(std::uint64_t seed, const RecordingProtocol& protocol);
 
-/// Runs the protocol; deterministic for (params, seed, protocol).
+/// Runs the protocol; deterministic for (params, seed, protocol). Once `*stop`
+/// is set it returns early (what it returns is then incomplete).
 std::vector<RecordedExperiment> RunRecordingProtocol(const TwinParams& params, std::uint64_t seed,
-                                                     const RecordingProtocol& protocol = {});
+                                                     const RecordingProtocol& protocol = {},
+                                                     const std::atomic<bool>* stop = nullptr);
 
 /// Writes one CSV per experiment (columns time_s, pwm_left_us, pwm_right_us,
-/// omega_left_rad_s, omega_right_rad_s) and DIR/dataset.yaml. Creates DIR; refuses
-/// to overwrite an existing dataset.yaml unless `overwrite`.
+/// omega_left_rad_s, omega_right_rad_s) and DIR/dataset.yaml, the directory
+/// written whole (WriteDatasetDir: swapped in at once); refuses to replace an
+/// existing dataset unless `overwrite`.
 void WriteRecording(const std::string& dir, const std::vector<RecordedExperiment>& experiments,
                     const TwinParams& params, std::uint64_t seed, const RecordingProtocol& protocol,
                     bool overwrite = false);

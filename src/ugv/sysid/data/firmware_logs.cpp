@@ -434,25 +434,25 @@ std::string YamlQuoted(const std::string& s) {
 void WriteFirmwareDataset(const std::string& dir,
                           const std::vector<FirmwareExperiment>& experiments, double sample_time_s,
                           const std::string& provenance_yaml, bool overwrite) {
-  const fs::path manifest_path =
-      PrepareDatasetDir(dir, overwrite, "allow overwriting to replace it");
-  Manifest m;
-  m.sample_time_s = sample_time_s;
-  m.time_column = "time_s";
-  m.inputs = {{"pwm_left_us", "us"}, {"pwm_right_us", "us"}};
-  m.outputs = {{"omega_left_rad_s", "rad/s"}, {"omega_right_rad_s", "rad/s"}};
-  for (const FirmwareExperiment& e : experiments) {
-    const std::string file = e.name + ".csv";
-    WriteCsv((fs::path(dir) / file).string(),
-             {"time_s", "pwm_left_us", "pwm_right_us", "omega_left_rad_s", "omega_right_rad_s",
-              "firmware_time_s"},
-             {e.time_s, e.pwm_left_us, e.pwm_right_us, e.omega_left_rad_s, e.omega_right_rad_s,
-              e.firmware_time_s},
-             {3, 1, 1, 6, 6, 6});
-    m.experiments.push_back({e.name, file, e.role, e.kind});
-  }
-  m.extra_yaml = provenance_yaml;
-  WriteManifest(manifest_path.string(), m);
+  WriteDatasetDir(dir, overwrite, "allow overwriting to replace it", [&](const std::string& to) {
+    Manifest m;
+    m.sample_time_s = sample_time_s;
+    m.time_column = "time_s";
+    m.inputs = {{"pwm_left_us", "us"}, {"pwm_right_us", "us"}};
+    m.outputs = {{"omega_left_rad_s", "rad/s"}, {"omega_right_rad_s", "rad/s"}};
+    for (const FirmwareExperiment& e : experiments) {
+      const std::string file = e.name + ".csv";
+      WriteCsv((fs::path(to) / file).string(),
+               {"time_s", "pwm_left_us", "pwm_right_us", "omega_left_rad_s", "omega_right_rad_s",
+                "firmware_time_s"},
+               {e.time_s, e.pwm_left_us, e.pwm_right_us, e.omega_left_rad_s, e.omega_right_rad_s,
+                e.firmware_time_s},
+               {3, 1, 1, 6, 6, 6});
+      m.experiments.push_back({e.name, file, e.role, e.kind});
+    }
+    m.extra_yaml = provenance_yaml;
+    return m;
+  });
 }
 
 void WriteImportedDataset(const std::string& dir, const FirmwareLogImport& import,

@@ -89,7 +89,8 @@ void WriteImportedDataset(const std::string& dir, const FirmwareLogImport& impor
                           bool overwrite);
 
 /// The dataset writer behind WriteImportedDataset: the same CSV columns, the
-/// experiments' kinds, and `provenance_yaml` (top-level YAML blocks) in the manifest.
+/// experiments' kinds, and `provenance_yaml` (top-level YAML blocks) in the
+/// manifest; the directory is written whole (WriteDatasetDir).
 void WriteFirmwareDataset(const std::string& dir,
                           const std::vector<FirmwareExperiment>& experiments, double sample_time_s,
                           const std::string& provenance_yaml, bool overwrite);

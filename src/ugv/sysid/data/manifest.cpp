@@ -7,6 +7,7 @@
 
 #include "ugv/core/error.h"
 #include "ugv/core/files.h"
+#include "ugv/core/output_files.h"
 #include "ugv/core/yaml_io.h"
 
 namespace ugv {
@@ -144,16 +145,50 @@ Manifest LoadManifest(const std::string& path) {
   return m;
 }
 
-std::string PrepareDatasetDir(const std::string& dir, bool overwrite, const std::string& hint) {
-  namespace fs = std::filesystem;
+namespace {
+
+// What a dataset directory holds: its manifest, CSV files, and the temporaries
+// of an interrupted write (".NAME.tmp-...").
+bool PartOfDataset(const std::filesystem::directory_entry& e) {
+  const std::string name = e.path().filename().string();
+  if (name.size() > 1 && name[0] == '.' && name.find(".tmp-") != std::string::npos) return true;
   std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) throw InputError(fmt::format("{}: cannot create directory: {}", dir, ec.message()));
+  return e.is_regular_file(ec) && (name == "dataset.yaml" || e.path().extension() == ".csv");
+}
+
+}  // namespace
+
+void CheckDatasetDir(const std::string& dir, bool overwrite, const std::string& hint) {
+  namespace fs = std::filesystem;
+  if (dir.empty()) throw InputError("the dataset directory name is empty");
+  std::error_code ec;
+  if (!fs::exists(dir, ec)) return;
+  if (!fs::is_directory(dir, ec)) throw InputError(fmt::format("{}: is not a directory", dir));
   const fs::path manifest_path = fs::path(dir) / "dataset.yaml";
-  if (fs::exists(manifest_path) && !overwrite)
+  const bool has_dataset = fs::exists(manifest_path, ec);
+  if (has_dataset && !overwrite)
     throw InputError(
         fmt::format("{}: a dataset already exists there ({})", manifest_path.string(), hint));
-  return manifest_path.string();
+  for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
+    if (has_dataset && PartOfDataset(e)) continue;
+    throw InputError(
+        has_dataset
+            ? fmt::format("{}: holds {}, which is not part of the dataset there; the directory "
+                          "is replaced as a whole, so move it away or choose another directory",
+                          dir, e.path().filename().string())
+            : fmt::format("{}: is not empty and holds no dataset.yaml (it has {}); a dataset is "
+                          "written into a new or empty directory",
+                          dir, e.path().filename().string()));
+  }
+}
+
+void WriteDatasetDir(const std::string& dir, bool overwrite, const std::string& hint,
+                     const std::function<Manifest(const std::string& files_dir)>& write_files) {
+  CheckDatasetDir(dir, overwrite, hint);
+  StagedDirectory staged(dir);
+  const Manifest m = write_files(staged.path());
+  WriteManifest((std::filesystem::path(staged.path()) / "dataset.yaml").string(), m);
+  staged.Commit();
 }
 
 void WriteManifest(const std::string& path, const Manifest& m) {

@@ -18,6 +18,7 @@
 //     lowpass_hz: 0.5           # zero-phase Butterworth cutoff, < 0.5 / sample_time_s; 0: off
 //     clip_outliers: 4          # k of median +- k * 1.4826 MAD; 0: off
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -54,11 +55,21 @@ struct Manifest {
 Manifest LoadManifest(const std::string& path);
 /// Writes a manifest deterministically (byte-identical for identical content).
 void WriteManifest(const std::string& path, const Manifest& m);
-/// Creates `dir` for a new dataset and returns the path of its dataset.yaml.
-/// Throws InputError when the directory cannot be created, or when a dataset is
-/// already there and `overwrite` is false (the message ends with `hint`, how
-/// the caller allows overwriting).
-std::string PrepareDatasetDir(const std::string& dir, bool overwrite, const std::string& hint);
+/// Checks, before a dataset is made, that `dir` can take it: missing, empty,
+/// or holding a dataset (dataset.yaml and CSV files) that `overwrite` allows
+/// replacing. Throws InputError naming `dir` otherwise: a file, a dataset
+/// without `overwrite` (the message ends with `hint`, how the caller allows
+/// overwriting), anything that is not part of a dataset (a directory is
+/// replaced as a whole, so it would be lost).
+void CheckDatasetDir(const std::string& dir, bool overwrite, const std::string& hint);
+
+/// Writes the dataset directory `dir` whole (core/output_files.h): after
+/// CheckDatasetDir, `write_files` writes the experiment files into a temporary
+/// directory beside `dir` and returns their manifest, which is written beside
+/// them; then the new directory is swapped in for `dir` at once and the old one
+/// removed. On any failure `dir` is left as it was and the temporary removed.
+void WriteDatasetDir(const std::string& dir, bool overwrite, const std::string& hint,
+                     const std::function<Manifest(const std::string& files_dir)>& write_files);
 
 struct RoleSplit {
   Dataset estimation;
