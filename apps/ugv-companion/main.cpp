@@ -15,6 +15,7 @@
 #include "ugv/companion/companion.h"
 #include "ugv/control/controller.h"
 #include "ugv/core/error.h"
+#include "ugv/core/files.h"
 #include "ugv/core/output_files.h"
 #include "ugv/io/signing_key.h"
 #include "ugv/io/udp_socket.h"
@@ -147,13 +148,14 @@ int main(int argc, char** argv) {
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, nullptr);
     sigaction(SIGTERM, &sa, nullptr);
+    sigaction(SIGHUP, &sa, nullptr);  // its terminal closed: stop as on SIGTERM
     ugv::companion::Companion companion(socket, o);
     if (!out_dir.empty()) ugv::EnsureOutputDirectory(out_dir, "--out");
     const ugv::companion::CompanionResult r = companion.Run();
     const nlohmann::json j = ResultJson(r);
     if (!out_dir.empty()) {
       ugv::companion::WriteCompanionTrace(out_dir + "/companion.csv", r);
-      std::ofstream(out_dir + "/result.json") << j.dump(2) << "\n";
+      ugv::WriteFileAtomically(out_dir + "/result.json", j.dump(2) + "\n");
     }
     if (json) {
       std::printf("%s\n", j.dump().c_str());

@@ -32,6 +32,7 @@
 #include "process.h"
 #include "record_firmware.h"
 #include "ugv/core/error.h"
+#include "ugv/core/files.h"
 #include "ugv/core/output_files.h"
 #include "ugv/io/udp_socket.h"
 
@@ -239,7 +240,7 @@ void WriteSummaryJson(const std::string& dir, const json& id, const std::vector<
   j["identify"] = id;
   for (const Run& r : runs) j["simulate"][r.mission + "/" + r.controller] = r.r;
   if (sitl != nullptr) j["sitl"] = *sitl;
-  std::ofstream(dir + "/summary.json") << j.dump(2) << "\n";
+  WriteFileAtomically(dir + "/summary.json", j.dump(2) + "\n");
 }
 
 double Elapsed(std::chrono::steady_clock::time_point t0) {

@@ -25,6 +25,7 @@
 #include "sim_report.h"
 #include "ugv/core/csv.h"
 #include "ugv/core/error.h"
+#include "ugv/core/files.h"
 #include "ugv/io/udp_socket.h"
 #include "ugv/mavlink/link.h"
 #include "ugv/mavlink/system_mode.h"
@@ -327,7 +328,7 @@ int RunSitl(const Options& o) {
     WriteTrace(dir + "/simulation.csv", sim);
     PlotSitl(dir, mission, dir + "/simulation.csv");
   }
-  std::ofstream(dir + "/sitl.json") << j.dump(2) << "\n";
+  WriteFileAtomically(dir + "/sitl.json", j.dump(2) + "\n");
   if (o.json) {
     fmt::print("{}\n", j.dump());
   } else {

@@ -14,6 +14,7 @@
 #include "ugv/client/wheel_speed.h"
 #include "ugv/core/angles.h"
 #include "ugv/core/error.h"
+#include "ugv/core/files.h"
 
 namespace ugv::companion {
 namespace mav = ugv::mavlink;
@@ -235,9 +236,8 @@ CompanionResult Companion::Run() {
 }
 
 void WriteCompanionTrace(const std::string& path, const CompanionResult& r) {
-  std::ofstream out(path);
-  if (!out) throw InputError(fmt::format("{}: cannot write file", path));
-  out << "t_s,ekf_x_m,ekf_y_m,ekf_psi_rad,ekf_v_m_s,ekf_omega_rad_s,ekf_sigma_x_m,ekf_sigma_y_m,"
+  std::string out;  // written whole (WriteFileAtomically): never a half trace
+  out += "t_s,ekf_x_m,ekf_y_m,ekf_psi_rad,ekf_v_m_s,ekf_omega_rad_s,ekf_sigma_x_m,ekf_sigma_y_m,"
          "ekf_sigma_psi_rad,"
          "truth_x_m,truth_y_m,truth_psi_rad,v_ref_m_s,psi_ref_rad,v_cmd,omega_cmd,pwm_left_us,pwm_"
          "right_us,"
@@ -245,7 +245,7 @@ void WriteCompanionTrace(const std::string& path, const CompanionResult& r) {
   for (const CompanionSample& s : r.trace) {
     const SimSample& m = s.sim;
     const auto& c = m.control;
-    out << fmt::format(
+    out += fmt::format(
         "{:.3f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f}"
         ",{:.6f},"
         "{:.6f},{:.6f},{:.1f},{:.1f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f}\n",
@@ -257,6 +257,7 @@ void WriteCompanionTrace(const std::string& path, const CompanionResult& r) {
         c.pwm.right_us, m.wheels.left_rad_s, m.wheels.right_rad_s, c.diag.x_e_m, c.diag.y_e_m,
         c.diag.psi_e_rad, c.diag.s1, c.diag.s2);
   }
+  WriteFileAtomically(path, out);
 }
 
 }  // namespace ugv::companion
