@@ -13,7 +13,11 @@ endif()
 
 set(UGV_FUZZ_SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=undefined
                         -fno-omit-frame-pointer)
-foreach(lib ugv_core ugv_firmware)
+set(UGV_FUZZ_LIBS ugv_core ugv_firmware)
+if(TARGET ugv_rosbag)
+  list(APPEND UGV_FUZZ_LIBS ugv_rosbag ugv_rosbag_reader)
+endif()
+foreach(lib IN LISTS UGV_FUZZ_LIBS)
   target_compile_options(${lib} PRIVATE -fsanitize=fuzzer-no-link ${UGV_FUZZ_SANITIZERS})
   target_link_options(${lib} INTERFACE -fsanitize=address,undefined)
 endforeach()
@@ -28,6 +32,10 @@ set(UGV_FUZZ_TARGETS
   model_file         # model file (JSON) reader of every family + its plant / run
   mat                # .mat reader (matio)
   csv)               # CSV table reader
+# The bag import exists when ROS's bag library is installed (src/ugv/rosbag).
+if(TARGET ugv_rosbag)
+  list(APPEND UGV_FUZZ_TARGETS bag)  # ROS 1 bag import: records, bounded message decoding
+endif()
 foreach(name IN LISTS UGV_FUZZ_TARGETS)
   add_executable(fuzz_${name} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_${name}.cpp)
   target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer ${UGV_FUZZ_SANITIZERS})
@@ -39,6 +47,9 @@ endforeach()
 target_compile_options(fuzz_mavlink_receive PRIVATE -fno-access-control)
 target_link_libraries(fuzz_mavlink_receive PRIVATE ugv_firmware)
 target_link_libraries(fuzz_mat PRIVATE PkgConfig::MATIO)
+if(TARGET fuzz_bag)
+  target_link_libraries(fuzz_bag PRIVATE ugv_rosbag)
+endif()
 
 # Seed generator: writes fuzz/corpus/<name>/ from the project's own encoders
 # (MAVLink Link::Pack, MissionToYaml, WriteManifest, SaveModel, matio).

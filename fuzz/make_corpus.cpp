@@ -9,10 +9,13 @@
 //   mission          MissionToYaml of the built-in missions (one with every
 //                    controller's settings) and config/missions/*.yaml
 //   manifest         WriteManifest + WriteCsv (format: fuzz_manifest.cpp)
-//   model_file       SaveModel of an ARX and of a NARX of every nonlinearity
+//   model_file       SaveModel of an ARX and of a NARX of every nonlinearity, and
+//                    arrays nested deeper than the reader accepts
 //   mat              matio: v4, v5, v5 compressed, v7.3 (when matio has HDF5),
 //                    one variable of every class the reader checks
 //   csv              WriteCsv, header variants and excerpts of data/
+// (bag: its seeds are committed in fuzz/corpus/bag/, written by tests/rosbag with
+// ROS's bag library, which this generator does not link; see fuzz_bag.cpp.)
 // Output is deterministic. Usage: fuzz_make_corpus OUT_DIR
 // (scripts/run-fuzz.sh runs it; to refresh the committed seeds:
 //  build-fuzz/bin/fuzz_make_corpus fuzz/corpus).
@@ -34,6 +37,7 @@
 #include "ugv/control/controller.h"
 #include "ugv/core/csv.h"
 #include "ugv/core/error.h"
+#include "ugv/core/json.h"
 #include "ugv/core/rng.h"
 #include "ugv/mavlink/link.h"
 #include "ugv/sim/mission.h"
@@ -603,6 +607,12 @@ void ModelFiles() {
     opt.polynomial.max_terms = 6;
     save("narx_" + ugv::ToString(type), ugv::FitNarx(d, o, opt));
   }
+  // Arrays nested past the reader's depth limit (ugv::kMaxJsonDepth): refused while
+  // parsing, where 100000 levels once overflowed the stack of the finiteness check.
+  const std::size_t depth = ugv::kMaxJsonDepth + 20;
+  Put(t, "nested_too_deep.json",
+      R"({"format":"ugv-sysid-model","foo":)" + std::string(depth, '[') + std::string(depth, ']') +
+          "}");
 }
 
 // --- .mat files. ---

@@ -13,6 +13,7 @@
 #include "interrupt.h"
 #include "ugv/control/controller.h"
 #include "ugv/core/error.h"
+#include "ugv/core/text.h"
 
 namespace ugv::cli {
 
@@ -92,9 +93,16 @@ std::string DescribeParseError(const CLI::ParseError& e) {
     char* end = nullptr;
     std::strtod(value.c_str(), &end);
     if (value.empty() || end != value.c_str() + value.size())
-      what = what.substr(0, at) + "'" + value + "' is not a number (expected " +
+      what = what.substr(0, at) + "'" + ugv::Excerpt(value) + "' is not a number (expected " +
              what.substr(in + mid.size()) + ")";
+    else
+      what = what.substr(0, at + head.size()) + ugv::Excerpt(value) + what.substr(in);
   }
+  // "Could not convert: --lowpass = VALUE": the value quoted as an excerpt.
+  const std::string convert = "Could not convert: ", equals = " = ";
+  const auto eq = what.rfind(convert, 0) == 0 ? what.find(equals) : std::string::npos;
+  if (eq != std::string::npos)
+    what = what.substr(0, eq + equals.size()) + ugv::Excerpt(what.substr(eq + equals.size()));
   return what;
 }
 

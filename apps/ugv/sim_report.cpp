@@ -6,8 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
+#include <optional>
 
 #include "interrupt.h"
 #include "ugv/core/csv.h"
@@ -48,10 +47,8 @@ std::string ClaimStem(const std::string& dir, const Mission& m, const std::strin
   const std::string marker = dir + "/" + stem + "_mission.yaml";
   const std::string yaml = MissionToYaml(m);
   if (std::filesystem::exists(marker)) {
-    std::ifstream in(marker, std::ios::binary);
-    std::stringstream old;
-    old << in.rdbuf();
-    if (old.str() != yaml)
+    const std::optional<std::string> old = ReadInputFile(marker, kMaxYamlFileBytes, "a mission");
+    if (old != yaml)
       throw InputError(fmt::format(
           "--out {}: already holds the outputs '{}*' of a different mission named '{}' (see {}); "
           "choose another --out or remove those files",

@@ -10,7 +10,7 @@ set_target_properties(rosbag_test_writer PROPERTIES CXX_STANDARD 17)
 target_include_directories(rosbag_test_writer PUBLIC ${UGV_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rosbag_test_writer PUBLIC ugv_ros1 PRIVATE ugv_warnings OpenSSL::Crypto)
 
-add_executable(test_rosbag rosbag_import_test.cpp)
+add_executable(test_rosbag rosbag_import_test.cpp bag_decode_test.cpp)
 target_link_libraries(test_rosbag PRIVATE ugv_rosbag rosbag_test_writer GTest::gtest_main GTest::gmock ugv_warnings)
 target_compile_definitions(test_rosbag PRIVATE UGV_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 add_dependencies(test_rosbag ugv)

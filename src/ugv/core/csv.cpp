@@ -5,12 +5,13 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
+#include <optional>
+#include <sstream>
 #include <unordered_set>
 
 #include "ugv/core/error.h"
 #include "ugv/core/files.h"
+#include "ugv/core/text.h"
 #include "ugv/core/yaml_io.h"
 
 namespace ugv {
@@ -42,9 +43,9 @@ std::vector<std::string> SplitFields(const std::string& line) {
 }  // namespace
 
 CsvTable CsvTable::Read(const std::string& path) {
-  CheckInputFile(path, kMaxCsvFileBytes, "a CSV file");
-  std::ifstream in(path);
-  if (!in) throw InputError(fmt::format("{}: cannot open file", path));
+  std::optional<std::string> text = ReadInputFile(path, kMaxCsvFileBytes, "a CSV file");
+  if (!text) throw InputError(fmt::format("{}: cannot open file", path));
+  std::istringstream in(std::move(*text));
   CsvTable t;
   t.path_ = path;
   std::string line;
@@ -65,7 +66,7 @@ CsvTable CsvTable::Read(const std::string& path) {
               fmt::format("{}:{}: header column {} has no name", path, line_no, i + 1));
         if (!seen.insert(name).second)
           throw InputError(
-              fmt::format("{}:{}: header names column '{}' twice", path, line_no, name));
+              fmt::format("{}:{}: header names column '{}' twice", path, line_no, Excerpt(name)));
       }
       have_header = true;
       continue;
@@ -109,13 +110,13 @@ double CsvTable::Parse(std::size_t row, std::size_t col) const {
   auto [ptr, ec] = std::from_chars(first, last, v);
   if (ec == std::errc::result_out_of_range)
     throw InputError(fmt::format("{}:{}: column '{}': value '{}' is out of range", path_, line,
-                                 header_[col], cell));
+                                 header_[col], Excerpt(cell)));
   if (ec != std::errc() || ptr != last)
-    throw InputError(
-        fmt::format("{}:{}: column '{}': '{}' is not a number", path_, line, header_[col], cell));
+    throw InputError(fmt::format("{}:{}: column '{}': '{}' is not a number", path_, line,
+                                 header_[col], Excerpt(cell)));
   if (!std::isfinite(v))
     throw InputError(fmt::format("{}:{}: column '{}': value '{}' is not finite", path_, line,
-                                 header_[col], cell));
+                                 header_[col], Excerpt(cell)));
   return v;
 }
 

@@ -1,9 +1,15 @@
 #include "ugv/core/files.h"
 
+#include <fcntl.h>
 #include <fmt/format.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 
 #include "ugv/core/error.h"
@@ -38,14 +44,84 @@ bool WriteAll(const std::string& path, const std::string& text) {
 
 }  // namespace
 
+namespace {
+
+// The type of a file that is not a regular file, as messages name it.
+std::string TypeName(mode_t mode) {
+  if (S_ISDIR(mode)) return "a directory";
+  if (S_ISCHR(mode)) return "a character device";
+  if (S_ISBLK(mode)) return "a block device";
+  if (S_ISFIFO(mode)) return "a FIFO";
+  if (S_ISSOCK(mode)) return "a socket";
+  return "not a regular file";
+}
+
+std::string NotRegularMessage(const std::string& path, const std::string& type, const char* kind) {
+  return fmt::format("{}: is {}, not a regular file ({} must be one)", path, type, kind);
+}
+
+std::string TooLargeMessage(const std::string& path, unsigned long long size,
+                            unsigned long long max_bytes, const char* kind) {
+  if (max_bytes < (1ull << 20))
+    return fmt::format("{}: more than the {} bytes {} may have", path, max_bytes, kind);
+  return fmt::format("{}: {:.1f} MiB is more than the {} MiB {} may have", path,
+                     static_cast<double>(size) / (1 << 20), max_bytes >> 20, kind);
+}
+
+// Closes a descriptor on every path out.
+struct Descriptor {
+  int fd;
+  ~Descriptor() {
+    if (fd >= 0) ::close(fd);
+  }
+};
+
+}  // namespace
+
+std::string NonRegularFileType(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0 || S_ISREG(st.st_mode)) return "";
+  return TypeName(st.st_mode);
+}
+
 void CheckInputFile(const std::string& path, unsigned long long max_bytes, const char* kind) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec))
-    throw InputError(fmt::format("{}: is a directory, not {}", path, kind));
-  const auto size = std::filesystem::file_size(path, ec);
-  if (!ec && size > max_bytes)
-    throw InputError(fmt::format("{}: {:.1f} MiB is more than the {} MiB {} may have", path,
-                                 static_cast<double>(size) / (1 << 20), max_bytes >> 20, kind));
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return;
+  if (!S_ISREG(st.st_mode)) throw InputError(NotRegularMessage(path, TypeName(st.st_mode), kind));
+  const auto size = static_cast<unsigned long long>(st.st_size);
+  if (size > max_bytes) throw InputError(TooLargeMessage(path, size, max_bytes, kind));
+}
+
+void RequireRegularFile(const std::string& path, const std::string& where) {
+  const std::string type = NonRegularFileType(path);
+  if (!type.empty())
+    throw InputError(fmt::format("{}: '{}' is {}, not a regular file", where, path, type));
+}
+
+std::optional<std::string> ReadInputFile(const std::string& path, unsigned long long max_bytes,
+                                         const char* kind) {
+  CheckInputFile(path, max_bytes, kind);
+  const Descriptor d{::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC)};
+  if (d.fd < 0) return std::nullopt;
+  struct stat st {};
+  if (::fstat(d.fd, &st) != 0) return std::nullopt;
+  if (!S_ISREG(st.st_mode)) throw InputError(NotRegularMessage(path, TypeName(st.st_mode), kind));
+  std::string text;
+  text.reserve(static_cast<std::size_t>(
+      std::min<unsigned long long>(static_cast<unsigned long long>(st.st_size), max_bytes) + 1));
+  char buf[1 << 16];
+  while (true) {
+    const unsigned long long room = max_bytes + 1 - text.size();
+    const ssize_t n =
+        ::read(d.fd, buf, static_cast<std::size_t>(std::min<unsigned long long>(sizeof buf, room)));
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) throw InputError(fmt::format("{}: read failed ({})", path, std::strerror(errno)));
+    if (n == 0) break;
+    text.append(buf, static_cast<std::size_t>(n));
+    if (text.size() > max_bytes)
+      throw InputError(TooLargeMessage(path, text.size(), max_bytes, kind));
+  }
+  return text;
 }
 
 void WriteFileAtomically(const std::string& path, const std::string& text) {

@@ -3,8 +3,53 @@
 #include <fmt/format.h>
 
 #include "ugv/core/error.h"
+#include "ugv/core/text.h"
 
 namespace ugv {
+namespace {
+
+// Thrown by the parser callback on the first container past kMaxJsonDepth.
+struct TooDeep {};
+
+// nlohmann's messages quote the offending token ("number overflow parsing '1e999'",
+// "last read: '...'"): each quoted part is shortened for the one-line error.
+std::string ShortenQuoted(const std::string& message) {
+  std::string out;
+  std::size_t pos = 0;
+  while (pos < message.size()) {
+    const std::size_t open = message.find('\'', pos);
+    const std::size_t close = open == std::string::npos ? open : message.find('\'', open + 1);
+    if (close == std::string::npos) break;
+    out += message.substr(pos, open + 1 - pos);
+    out += Excerpt(std::string_view(message).substr(open + 1, close - open - 1));
+    out += '\'';
+    pos = close + 1;
+  }
+  return out + message.substr(std::min(pos, message.size()));
+}
+
+}  // namespace
+
+nlohmann::json ParseJson(std::string_view text, const std::string& where) {
+  // The callback sees each container as it opens, with the number of containers around it.
+  const auto cap_depth = [&](int depth, nlohmann::json::parse_event_t event, nlohmann::json&) {
+    if (depth >= kMaxJsonDepth && (event == nlohmann::json::parse_event_t::object_start ||
+                                   event == nlohmann::json::parse_event_t::array_start))
+      throw TooDeep{};
+    return true;
+  };
+  try {
+    return nlohmann::json::parse(text, cap_depth);
+  } catch (const TooDeep&) {
+    throw InputError(
+        fmt::format("{}: arrays and objects nest more than {} levels deep", where, kMaxJsonDepth));
+  } catch (const nlohmann::json::out_of_range& e) {
+    throw InputError(
+        fmt::format("{}: a number is not a finite number ({})", where, ShortenQuoted(e.what())));
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(fmt::format("{}: not valid JSON: {}", where, ShortenQuoted(e.what())));
+  }
+}
 
 const nlohmann::json& JsonField(const nlohmann::json& j, const std::string& key,
                                 const std::string& where) {

@@ -5,8 +5,19 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <string_view>
 
 namespace ugv {
+
+/// How deeply arrays and objects may nest in a JSON file read by ParseJson (the
+/// project's files nest 6 levels); deeper input is refused while it is parsed,
+/// before a tree is built, so no reader recurses or allocates without bound.
+inline constexpr int kMaxJsonDepth = 100;
+
+/// Parses `text`; throws InputError naming `where` (the file) for invalid JSON, a
+/// number out of double's range ("a number is not a finite number") and nesting
+/// deeper than kMaxJsonDepth. Tokens the message quotes are cut to a few dozen characters.
+nlohmann::json ParseJson(std::string_view text, const std::string& where);
 
 /// j[key]; throws InputError naming `where` when `j` is not an object holding it.
 const nlohmann::json& JsonField(const nlohmann::json& j, const std::string& key,

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -40,6 +41,17 @@ bool ReadDouble(const std::string& s, double* v) {
 
 }  // namespace
 
+std::string Excerpt(std::string_view value) {
+  if (value.size() <= kMaxEchoedChars) return std::string(value);
+  std::size_t cut = kMaxEchoedChars;
+  // Back to the start of a UTF-8 sequence (continuation bytes are 10xxxxxx).
+  while (cut > 0 && (static_cast<unsigned char>(value[cut]) & 0xC0) == 0x80) --cut;
+  const auto chars = std::count_if(value.begin(), value.end(), [](char c) {
+    return (static_cast<unsigned char>(c) & 0xC0) != 0x80;
+  });
+  return fmt::format("{}\u2026 ({} characters)", value.substr(0, cut), chars);
+}
+
 std::vector<std::string> SplitList(const std::string& text) {
   std::vector<std::string> out;
   std::size_t start = 0;
@@ -59,7 +71,7 @@ std::vector<int> ParseIntList(const std::string& text, const std::string& where)
   for (const auto& item : SplitList(text)) {
     int v = 0;
     if (!ReadInt(item, &v))
-      throw InputError(fmt::format("{}: '{}' is not an integer", where, item));
+      throw InputError(fmt::format("{}: '{}' is not an integer", where, Excerpt(item)));
     out.push_back(v);
   }
   if (out.empty())
@@ -77,22 +89,24 @@ std::vector<double> ParseDoubleList(const std::string& text, const std::string& 
 
 int ParseInt(const std::string& text, const std::string& where) {
   int v = 0;
-  if (!ReadInt(text, &v)) throw InputError(fmt::format("{}: '{}' is not an integer", where, text));
+  if (!ReadInt(text, &v))
+    throw InputError(fmt::format("{}: '{}' is not an integer", where, Excerpt(text)));
   return v;
 }
 
 long long ParseInt64(const std::string& text, const std::string& where) {
   long long v = 0;
   if (!ReadInt64(text, &v))
-    throw InputError(fmt::format("{}: '{}' is not an integer", where, text));
+    throw InputError(fmt::format("{}: '{}' is not an integer", where, Excerpt(text)));
   return v;
 }
 
 double ParseDouble(const std::string& text, const std::string& where) {
   double v = 0.0;
-  if (!ReadDouble(text, &v)) throw InputError(fmt::format("{}: '{}' is not a number", where, text));
+  if (!ReadDouble(text, &v))
+    throw InputError(fmt::format("{}: '{}' is not a number", where, Excerpt(text)));
   if (!std::isfinite(v))
-    throw InputError(fmt::format("{}: '{}' is not a finite number", where, text));
+    throw InputError(fmt::format("{}: '{}' is not a finite number", where, Excerpt(text)));
   return v;
 }
 

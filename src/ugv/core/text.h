@@ -1,10 +1,22 @@
 #pragma once
-// Lists in option values: "a,b,c" split, and read as integers or numbers.
+// Lists in option values: "a,b,c" split, and read as integers or numbers; values
+// quoted in messages, kept short.
 
+#include <cstddef>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace ugv {
+
+/// How many characters of a user's value a message quotes (Excerpt).
+inline constexpr std::size_t kMaxEchoedChars = 40;
+
+/// `value` as an error message quotes it: unchanged up to kMaxEchoedChars
+/// characters, else its first kMaxEchoedChars (a UTF-8 sequence is not split)
+/// followed by "…" and its length ("123… (300 characters)"), so that a 300-digit
+/// number or a line of binary keeps the message on one readable line.
+std::string Excerpt(std::string_view value);
 
 /// The non-empty items of a comma-separated list ("a,,b" -> {a, b}).
 std::vector<std::string> SplitList(const std::string& text);

@@ -1,15 +1,16 @@
 #include "ugv/core/yaml_io.h"
 
 #include <fmt/format.h>
+#include <yaml-cpp/depthguard.h>
 
 #include <charconv>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <map>
 
 #include "ugv/core/error.h"
 #include "ugv/core/files.h"
+#include "ugv/core/text.h"
 
 namespace ugv {
 namespace {
@@ -33,7 +34,7 @@ void RejectDuplicateKeys(const YAML::Node& node, const std::string& path) {
     const auto [it, inserted] = first_line.emplace(kv.first.Scalar(), line);
     if (!inserted)
       throw InputError(fmt::format("{}:{}: duplicate key '{}' (first given at line {})", path, line,
-                                   kv.first.Scalar(), it->second));
+                                   Excerpt(kv.first.Scalar()), it->second));
     RejectDuplicateKeys(kv.second, path);
   }
 }
@@ -41,15 +42,19 @@ void RejectDuplicateKeys(const YAML::Node& node, const std::string& path) {
 }  // namespace
 
 YAML::Node LoadYamlFile(const std::string& path) {
-  CheckInputFile(path, kMaxYamlFileBytes, "a YAML file");
-  std::ifstream in(path);
-  if (!in) throw InputError(fmt::format("{}: cannot open file", path));
+  const std::optional<std::string> text = ReadInputFile(path, kMaxYamlFileBytes, "a YAML file");
+  if (!text) throw InputError(fmt::format("{}: cannot open file", path));
   try {
-    YAML::Node node = YAML::Load(in);
+    YAML::Node node = YAML::Load(*text);
     if (!node.IsDefined() || node.IsNull())
       throw InputError(fmt::format("{}: empty YAML file", path));
     RejectDuplicateKeys(node, path);
     return node;
+  } catch (const YAML::DeepRecursion& e) {
+    // yaml-cpp's own bound on its recursion; its message says only "bad file".
+    throw InputError(
+        fmt::format("{}:{}: lists and mappings nest too deeply (the parser stops at depth {})",
+                    path, e.mark.line + 1, e.depth()));
   } catch (const YAML::Exception& e) {
     throw InputError(fmt::format("{}:{}: YAML syntax error: {}", path, e.mark.line + 1, e.msg));
   }
@@ -80,7 +85,7 @@ double YamlMap::Number(const std::string& key) const {
   double v = 0.0;
   if (!n.IsScalar() || !YAML::convert<double>::decode(n, v))
     throw InputError(fmt::format("{}: expected a number, got '{}'", At(key),
-                                 n.IsScalar() ? n.Scalar() : "non-scalar"));
+                                 n.IsScalar() ? Excerpt(n.Scalar()) : "non-scalar"));
   if (!std::isfinite(v)) throw InputError(fmt::format("{}: value must be finite", At(key)));
   return v;
 }
@@ -93,7 +98,7 @@ int YamlMap::Integer(const std::string& key) const {
   int v = 0;
   if (!n.IsScalar() || !YAML::convert<int>::decode(n, v))
     throw InputError(fmt::format("{}: expected an integer, got '{}'", At(key),
-                                 n.IsScalar() ? n.Scalar() : "non-scalar"));
+                                 n.IsScalar() ? Excerpt(n.Scalar()) : "non-scalar"));
   return v;
 }
 int YamlMap::Integer(const std::string& key, int fallback) const {
@@ -139,8 +144,8 @@ void YamlMap::RejectUnknownKeys() const {
   for (const auto& kv : node_) {
     const std::string key = kv.first.as<std::string>();
     if (!used_.count(key))
-      throw InputError(
-          fmt::format("{} (line {}): unknown key '{}'", where_, kv.first.Mark().line + 1, key));
+      throw InputError(fmt::format("{} (line {}): unknown key '{}'", where_,
+                                   kv.first.Mark().line + 1, Excerpt(key)));
   }
 }
 

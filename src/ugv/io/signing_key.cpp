@@ -2,22 +2,26 @@
 
 #include <fmt/format.h>
 
-#include <fstream>
-#include <sstream>
+#include <optional>
 
 #include "ugv/core/error.h"
+#include "ugv/core/files.h"
 
 namespace ugv::io {
 
 mavlink::SecretKey ReadSigningKeyFile(const std::string& path, const std::string& what) {
-  std::ifstream in(path);
-  if (!in) throw InputError(fmt::format("{} {}: cannot open the file", what, path));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const auto key = mavlink::ParseHexKey(ss.str());
+  const std::string where = what + " " + path;
+  std::optional<std::string> text;
+  try {
+    text = ReadInputFile(path, kMaxSigningKeyFileBytes, "a signing key file");
+  } catch (const InputError& e) {
+    throw InputError(fmt::format("{} {}", what, e.what()));
+  }
+  if (!text) throw InputError(fmt::format("{}: cannot open the file", where));
+  const auto key = mavlink::ParseHexKey(*text);
   if (!key) {
     throw InputError(
-        fmt::format("{} {}: expected the 32-byte secret as 64 hexadecimal characters", what, path));
+        fmt::format("{}: expected the 32-byte secret as 64 hexadecimal characters", where));
   }
   return *key;
 }

@@ -4,8 +4,10 @@
 
 #include <cmath>
 #include <filesystem>
+#include <limits>
 
 #include "ugv/core/error.h"
+#include "ugv/core/files.h"
 #include "ugv/mavlink/system_mode.h"
 #include "ugv/rosbag/bag_reader.h"
 
@@ -35,6 +37,8 @@ FirmwareLogImport ImportRosbag(const std::string& bag_path, const RosbagImportOp
       !(g.track_width_m > 0.0 && std::isfinite(g.track_width_m)))
     throw InputError(fmt::format("wheel radius {} m and track width {} m must be > 0",
                                  g.wheel_radius_m, g.track_width_m));
+  // Any size: the reader bounds each message by its record instead.
+  CheckInputFile(bag_path, std::numeric_limits<unsigned long long>::max(), "a ROS 1 bag");
   rosbag_io::BagContents bag;
   try {
     bag = rosbag_io::ReadBag(

@@ -10,9 +10,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <initializer_list>
 #include <optional>
+#include <string>
+#include <vector>
 
 #include "ugv/rosbag/pwm_cmd_msg.h"
 
@@ -31,6 +34,57 @@ std::size_t JointIndex(const sensor_msgs::JointState& js, const char* side, std:
   return fallback;
 }
 
+// The topics read carry small messages (a JointState of a few joints is ~100 bytes): a
+// record claiming more is corrupt, and is refused before a buffer is allocated for it.
+constexpr std::uint32_t kMaxMessageBytes = 16u << 20;
+
+// A length field of a message that the bytes left in its record cannot hold.
+struct CorruptField {
+  std::uint32_t offset;
+  std::string what;
+};
+
+// ROS's deserializers size a vector from its length field before reading it (a
+// flipped byte asks for billions of elements). This stream checks every length
+// against the bytes left first: an array element takes at least as many bytes as
+// its default value serializes to (8 for a float64, 4 for a string), so a message
+// never allocates more than its record's size justifies.
+class BoundedIStream : public ros::serialization::IStream {
+ public:
+  BoundedIStream(std::uint8_t* data, std::uint32_t size) : IStream(data, size), begin_(data) {}
+
+  template <class T>
+  void next(T& t) {
+    ros::serialization::deserialize(*this, t);
+  }
+  template <class T, class A>
+  void next(std::vector<T, A>& v) {
+    if (getLength() >= 4) {
+      std::uint32_t count = 0;
+      std::memcpy(&count, getData(), sizeof count);
+      const std::uint64_t each =
+          std::max<std::uint64_t>(1, ros::serialization::serializationLength(T()));
+      if (count * each > getLength() - 4u)
+        throw CorruptField{offset(), fmt::format("an array of {} elements ({} bytes each at "
+                                                 "least) cannot fit in the {} bytes left",
+                                                 count, each, getLength() - 4u)};
+    }
+    ros::serialization::deserialize(*this, v);
+  }
+  // Every fixed-size field and string body is taken through here.
+  std::uint8_t* advance(std::uint32_t len) {
+    if (len > getLength())
+      throw CorruptField{offset(), fmt::format("a field of {} bytes runs past the end ({} bytes "
+                                               "left)",
+                                               len, getLength())};
+    return IStream::advance(len);
+  }
+  std::uint32_t offset() { return static_cast<std::uint32_t>(getData() - begin_); }
+
+ private:
+  std::uint8_t* begin_;
+};
+
 template <class Msg>
 bool Is(const TopicType& t) {
   return t.md5 == ros::message_traits::MD5Sum<Msg>::value();
@@ -40,8 +94,10 @@ class Reader {
  public:
   Reader(const std::string& path, const BagTopics& topics) : path_(path), t_(topics) {
     std::error_code ec;
-    if (!std::filesystem::is_regular_file(path, ec))
-      throw BagError(fmt::format("{}: no such bag file", path));
+    const auto status = std::filesystem::status(path, ec);
+    if (!std::filesystem::exists(status)) throw BagError(fmt::format("{}: no such bag file", path));
+    if (!std::filesystem::is_regular_file(status))
+      throw BagError(fmt::format("{}: not a regular file (a ROS 1 bag must be one)", path));
     try {
       bag_.open(path, rosbag::bagmode::Read);
     } catch (const rosbag::BagException& e) {
@@ -86,31 +142,31 @@ class Reader {
       ++index;
       const std::string& topic = m.getTopic();
       if (topic == t_.pwm) {
-        const auto msg = m.instantiate<rosmsg::PwmCmd>();
-        const double t = Time(m, msg->header.stamp);
-        Finite(topic, index, t, {msg->PWM_left, msg->PWM_right});
-        out.commands.push_back({t, msg->PWM_left, msg->PWM_right, custom_mode, armed});
+        const auto msg = Decode<rosmsg::PwmCmd>(m, index);
+        const double t = Time(m, msg.header.stamp);
+        Finite(topic, index, t, {msg.PWM_left, msg.PWM_right});
+        out.commands.push_back({t, msg.PWM_left, msg.PWM_right, custom_mode, armed});
       } else if (topic == t_.wheels && !out.wheels_are_twist) {
-        const auto js = m.instantiate<sensor_msgs::JointState>();
-        if (js->velocity.size() < 2)
+        const auto js = Decode<sensor_msgs::JointState>(m, index);
+        if (js.velocity.size() < 2)
           throw BagError(
               fmt::format("{}: message {} on {}: {} joint velocities, need left and right", path_,
-                          index, topic, js->velocity.size()));
-        const double t = Time(m, js->header.stamp);
-        const double l = js->velocity[JointIndex(*js, "left", 0)],
-                     r = js->velocity[JointIndex(*js, "right", 1)];
+                          index, topic, js.velocity.size()));
+        const double t = Time(m, js.header.stamp);
+        const double l = js.velocity[JointIndex(js, "left", 0)],
+                     r = js.velocity[JointIndex(js, "right", 1)];
         Finite(topic, index, t, {l, r});
         out.wheels.push_back({t, l, r});
       } else if (topic == t_.wheels) {
-        const auto odom = m.instantiate<nav_msgs::Odometry>();
-        const double t = Time(m, odom->header.stamp);
-        const double v = odom->twist.twist.linear.x, w = odom->twist.twist.angular.z;
+        const auto odom = Decode<nav_msgs::Odometry>(m, index);
+        const double t = Time(m, odom.header.stamp);
+        const double v = odom.twist.twist.linear.x, w = odom.twist.twist.angular.z;
         Finite(topic, index, t, {v, w});
         out.wheels.push_back({t, v, w});
       } else if (topic == t_.state) {
-        custom_mode = m.instantiate<std_msgs::UInt32>()->data;
+        custom_mode = Decode<std_msgs::UInt32>(m, index).data;
       } else if (topic == t_.armed) {
-        armed = m.instantiate<std_msgs::Bool>()->data != 0;
+        armed = Decode<std_msgs::Bool>(m, index).data != 0;
       }
     }
     if (out.commands.empty() || out.wheels.empty())
@@ -126,6 +182,32 @@ class Reader {
   }
 
  private:
+  // Message `index` decoded through BoundedIStream from a copy of its record's bytes.
+  template <class Msg>
+  Msg Decode(const rosbag::MessageInstance& m, std::size_t index) const {
+    const std::uint32_t size = m.size();
+    const std::string where =
+        fmt::format("{}: message {} on {} (bag time {:.3f} s): corrupt message", path_, index,
+                    m.getTopic(), m.getTime().toSec());
+    if (size > kMaxMessageBytes)
+      throw BagError(
+          fmt::format("{}: its record claims {} bytes, more than the {} MiB a message "
+                      "of this type may have",
+                      where, size, kMaxMessageBytes >> 20));
+    std::vector<std::uint8_t> bytes(size);
+    ros::serialization::OStream raw(bytes.data(), size);
+    m.write(raw);
+    BoundedIStream in(bytes.data(), size);
+    Msg msg;
+    try {
+      in.next(msg);
+    } catch (const CorruptField& c) {
+      throw BagError(
+          fmt::format("{} at offset {} of its {} bytes: {}", where, c.offset, size, c.what));
+    }
+    return msg;
+  }
+
   std::optional<TopicType> TypeOf(const std::string& topic) {
     rosbag::View view(bag_, rosbag::TopicQuery(topic));
     std::optional<TopicType> type;

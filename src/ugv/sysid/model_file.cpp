@@ -4,12 +4,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
-#include <fstream>
-#include <sstream>
+#include <optional>
 
 #include "ugv/core/error.h"
 #include "ugv/core/files.h"
+#include "ugv/core/json.h"
 #include "ugv/sysid/identify.h"
 
 namespace ugv {
@@ -189,17 +188,9 @@ void SaveModel(const std::string& path, const NarxModel& model, const nlohmann::
 }
 
 nlohmann::json ReadModelJson(const std::string& path) {
-  CheckInputFile(path, kMaxModelFileBytes, "a model file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(fmt::format("{}: cannot open model file", path));
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::out_of_range& e) {
-    throw InputError(fmt::format("{}: a number is not a finite number ({})", path, e.what()));
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(fmt::format("{}: not valid JSON: {}", path, e.what()));
-  }
+  const std::optional<std::string> text = ReadInputFile(path, kMaxModelFileBytes, "a model file");
+  if (!text) throw InputError(fmt::format("{}: cannot open model file", path));
+  const nlohmann::json j = ParseJson(*text, path);
   RejectNonFinite(j, path + ": field model", "provenance");
   return j;
 }

@@ -179,9 +179,17 @@ bool DirectoryStorage::ReadFile(std::string_view name, std::string* content, std
   const std::string file = Resolve(name, reason);
   if (file.empty()) return false;
   // The resolved path has no symbolic link left: O_NOFOLLOW refuses one swapped in since.
-  const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW);
+  // Resolve() refused other types; O_NONBLOCK and fstat: a FIFO put in the file's place
+  // since cannot block the reader in open().
+  const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK);
   if (fd < 0) {
     if (reason) *reason = errno == ELOOP ? "refused: a symbolic link" : std::strerror(errno);
+    return false;
+  }
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    if (reason) *reason = "not a regular file";
+    ::close(fd);
     return false;
   }
   std::string data;

@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "ugv/core/error.h"
+#include "ugv/core/files.h"
 
 namespace ugv {
 namespace {
@@ -19,6 +20,7 @@ Experiment LoadFile(const std::string& path, const std::vector<std::string>& in,
                     const std::vector<std::string>& out, double ts, const std::string& setting) {
   if (!std::filesystem::exists(path))
     throw InputError(fmt::format("{}: file '{}' not found", setting, path));
+  RequireRegularFile(path, setting);
   const std::string ext = Extension(path);
   if (ext == ".csv") return ExperimentFromCsv(path, in, out, ts);
   if (ext == ".mat") return ExperimentFromMat(path, in, out);
@@ -41,6 +43,7 @@ RoleSplit LoadUnchecked(const DataSource& s) {
   const DataSource::Names& n = s.names;
   const std::string ext = Extension(s.path);
   if (ext == ".yaml" || ext == ".yml") {
+    RequireRegularFile(s.path, n.path);
     if (!s.inputs.empty() || !s.outputs.empty() || s.sample_time_s > 0.0 || !s.val_path.empty())
       throw InputError(fmt::format(
           "{}/{}/{}/{} do not apply to a dataset manifest (it names its channels, sample time "

@@ -16,6 +16,7 @@
 
 #include "ugv/core/csv.h"
 #include "ugv/core/error.h"
+#include "ugv/core/files.h"
 
 namespace ugv {
 
@@ -398,6 +399,7 @@ void CheckMatLayout(const std::string& path) {
 
 struct MatFile {
   explicit MatFile(const std::string& path) {
+    CheckInputFile(path, kMaxMatFileBytes, "a .mat file");
     CheckMatLayout(path);
     mat = Mat_Open(path.c_str(), MAT_ACC_RDONLY);
     if (!mat) throw InputError(fmt::format("{}: cannot open as a MATLAB .mat file", path));

@@ -76,6 +76,10 @@ Experiment ExperimentFromCsv(const std::string& path, const std::vector<std::str
                              const std::vector<std::string>& outputs, double sample_time_s,
                              const std::string& time_column = "");
 
+/// The largest .mat file read (as for CSV files, src/ugv/core/csv.h); like every
+/// input it must be a regular file (src/ugv/core/files.h).
+inline constexpr unsigned long long kMaxMatFileBytes = 1ull << 30;
+
 /// Builds one experiment from numeric variables of a MATLAB .mat file (v5 or
 /// v7.3, through matio). Each name is a vector variable, or `VAR:J` for the
 /// J-th column (1-based) of a matrix. All selected vectors must have one length.

@@ -6,12 +6,11 @@
 #include <charconv>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <optional>
-#include <sstream>
 
 #include "ugv/core/csv.h"
 #include "ugv/core/error.h"
+#include "ugv/core/files.h"
 
 namespace ugv {
 namespace {
@@ -81,11 +80,9 @@ std::optional<double> Number(const std::string& text) {
 template <class OnRecord>
 void ReadLog(const std::string& path, const std::vector<std::string>& wanted,
              std::vector<std::string>* notes, OnRecord&& on_record) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(fmt::format("{}: cannot read the file", path));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
+  const std::optional<std::string> read = ReadInputFile(path, kMaxCsvFileBytes, "a log file");
+  if (!read) throw InputError(fmt::format("{}: cannot read the file", path));
+  const std::string& text = *read;
   if (text.empty()) {
     notes->push_back(fmt::format("{}: empty file, skipped", path));
     return;

@@ -7,6 +7,7 @@
 
 #include "ugv/core/error.h"
 #include "ugv/core/files.h"
+#include "ugv/core/text.h"
 #include "ugv/core/yaml_io.h"
 
 namespace ugv {
@@ -59,7 +60,7 @@ Preprocessing ReadPreprocessing(const YAML::Node& node, const std::string& path,
     }
     double x = 0.0;
     if (!YAML::convert<double>::decode(v, x))
-      throw InputError(fmt::format("{}: expected a number, got '{}'", where, v.Scalar()));
+      throw InputError(fmt::format("{}: expected a number, got '{}'", where, Excerpt(v.Scalar())));
     if (key == "lowpass_hz") {
       CheckLowpassHz(x, ts, where);
       p.lowpass_hz = x;
@@ -131,6 +132,10 @@ Manifest LoadManifest(const std::string& path) {
     if (!std::filesystem::exists(dir / entry.file))
       throw InputError(fmt::format("{}: experiments[{}]: file '{}' not found", path, i,
                                    (dir / entry.file).string()));
+    // /dev/zero or a FIFO would have no size to limit, or block the reader.
+    RequireRegularFile(
+        (dir / entry.file).string(),
+        fmt::format("{}:{}: experiments[{}]: file", path, list[i]["file"].Mark().line + 1, i));
     m.experiments.push_back(entry);
   }
   if (root.Has("preprocessing"))
