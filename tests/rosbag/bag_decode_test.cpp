@@ -1,5 +1,6 @@
-// Corrupt bags (rosbag/bag_reader.cpp): every length a message's decoder reads is
-// checked against the bytes left in its record before anything is allocated, so
+// Corrupt bags (rosbag/bag_records.cpp, bag_reader.cpp): every record length is
+// checked against the file, and every length a message's decoder reads against
+// the bytes left in its record, before anything is allocated, so
 // one changed byte gives "corrupt message at offset ..." naming the bag and the
 // topic instead of sizing an array to billions of elements; a bag path that is
 // not a regular file is refused by type (a directory, a FIFO that would block).
@@ -11,6 +12,7 @@
 #include <sys/stat.h>
 
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -107,6 +109,40 @@ TEST_F(BagDecode, AStringCountPastTheRecordIsRefusedToo) {
   } catch (const InputError& e) {
     EXPECT_THAT(e.what(), HasSubstr("corrupt message at offset 16 of its "));
     EXPECT_THAT(e.what(), HasSubstr("(4 bytes each at least)"));
+  }
+}
+
+std::uint32_t U32(const std::string& b, std::size_t at) {
+  std::uint32_t v = 0;
+  std::memcpy(&v, b.data() + at, 4);
+  return v;
+}
+
+// ROS's bag library sizes its buffers from the records' lengths: they are checked
+// against the file first (rosbag/bag_records.h).
+TEST_F(BagDecode, ARecordLengthPastTheFileIsACorruptBagAtItsOffset) {
+  std::string bag = ReadBytes(good_);
+  // The record after the bag header (a chunk): its header length's top byte.
+  const std::size_t header_len = U32(bag, 13);
+  const std::size_t next = 13 + 4 + header_len + 4 + U32(bag, 13 + 4 + header_len);
+  ASSERT_LT(next + 4, bag.size());
+  bag[next + 3] = '\x40';
+  WriteBytes(corrupt_, bag);
+  try {
+    ImportRosbag(corrupt_.string(), defaults_);
+    FAIL() << "the corrupt bag was imported";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(corrupt_.string() + ": corrupt bag: the record at byte " +
+                                    std::to_string(next) + " claims a "));
+  }
+  bag = ReadBytes(good_);
+  bag[6] = 'X';  // "#ROSBAX V2.0": the library would read on
+  WriteBytes(corrupt_, bag);
+  try {
+    ImportRosbag(corrupt_.string(), defaults_);
+    FAIL() << "the corrupt bag was imported";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("not a readable ROS 1 bag (it does not start with"));
   }
 }
 

@@ -50,6 +50,6 @@ set_target_properties(ugv_rosbag_reader PROPERTIES CXX_STANDARD 17)
 target_include_directories(ugv_rosbag_reader PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(ugv_rosbag_reader PUBLIC ugv_ros1 PRIVATE fmt::fmt ugv_warnings)
 
-add_library(ugv_rosbag STATIC bag_import.cpp)
+add_library(ugv_rosbag STATIC bag_import.cpp bag_records.cpp)
 target_link_libraries(ugv_rosbag PUBLIC ugv_core PRIVATE ugv_rosbag_reader ugv_warnings)
 target_compile_definitions(ugv_rosbag PUBLIC UGV_HAVE_ROSBAG=1)

@@ -10,6 +10,7 @@
 #include "ugv/core/files.h"
 #include "ugv/mavlink/system_mode.h"
 #include "ugv/rosbag/bag_reader.h"
+#include "ugv/rosbag/bag_records.h"
 
 namespace ugv {
 namespace {
@@ -39,6 +40,7 @@ FirmwareLogImport ImportRosbag(const std::string& bag_path, const RosbagImportOp
                                  g.wheel_radius_m, g.track_width_m));
   // Any size: the reader bounds each message by its record instead.
   CheckInputFile(bag_path, std::numeric_limits<unsigned long long>::max(), "a ROS 1 bag");
+  rosbag_io::CheckBagRecords(bag_path);  // before the library trusts the record lengths
   rosbag_io::BagContents bag;
   try {
     bag = rosbag_io::ReadBag(
