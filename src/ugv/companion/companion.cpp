@@ -237,11 +237,12 @@ CompanionResult Companion::Run() {
 
 void WriteCompanionTrace(const std::string& path, const CompanionResult& r) {
   std::string out;  // written whole (WriteFileAtomically): never a half trace
-  out += "t_s,ekf_x_m,ekf_y_m,ekf_psi_rad,ekf_v_m_s,ekf_omega_rad_s,ekf_sigma_x_m,ekf_sigma_y_m,"
-         "ekf_sigma_psi_rad,"
-         "truth_x_m,truth_y_m,truth_psi_rad,v_ref_m_s,psi_ref_rad,v_cmd,omega_cmd,pwm_left_us,pwm_"
-         "right_us,"
-         "omega_left_rad_s,omega_right_rad_s,x_e_m,y_e_m,psi_e_rad,s1,s2\n";
+  out +=
+      "t_s,ekf_x_m,ekf_y_m,ekf_psi_rad,ekf_v_m_s,ekf_omega_rad_s,ekf_sigma_x_m,ekf_sigma_y_m,"
+      "ekf_sigma_psi_rad,"
+      "truth_x_m,truth_y_m,truth_psi_rad,v_ref_m_s,psi_ref_rad,v_cmd,omega_cmd,pwm_left_us,pwm_"
+      "right_us,"
+      "omega_left_rad_s,omega_right_rad_s,x_e_m,y_e_m,psi_e_rad,s1,s2\n";
   for (const CompanionSample& s : r.trace) {
     const SimSample& m = s.sim;
     const auto& c = m.control;
