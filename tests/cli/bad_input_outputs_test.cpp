@@ -26,12 +26,6 @@ using namespace ugv::testing_cli;
 
 const std::string kSource = UGV_SOURCE_DIR;
 
-void ExpectOneLineError(const Result& r, int status, const std::string& where) {
-  EXPECT_EQ(r.status, status) << r.err;
-  EXPECT_EQ(Lines(r.err), 1) << r.err;
-  EXPECT_THAT(r.err, HasSubstr(where));
-}
-
 // Every file under `dir` with its contents.
 std::map<std::string, std::string> Snapshot(const fs::path& dir) {
   std::map<std::string, std::string> files;

@@ -50,47 +50,8 @@ std::vector<std::string> FirmwareArgs(const fs::path& storage) {
           "--no-terminal"};
 }
 
-/// A program as a child process with stdout and stderr in files.
-class Program {
- public:
-  Program(const std::vector<std::string>& argv, const fs::path& dir)
-      : out_(dir / "stdout"), err_(dir / "stderr") {
-    pid_ = fork();
-    if (pid_ == 0) {
-      std::vector<char*> args;
-      for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-      args.push_back(nullptr);
-      if (!freopen(out_.c_str(), "w", stdout) || !freopen(err_.c_str(), "w", stderr)) _exit(127);
-      execv(args[0], args.data());
-      _exit(127);
-    }
-  }
-  ~Program() {
-    if (pid_ > 0 && status_ < 0) {
-      kill(pid_, SIGKILL);
-      waitpid(pid_, nullptr, 0);
-    }
-  }
-  pid_t pid() const { return pid_; }
-  int Wait(double timeout_s) {
-    WaitFor(
-        [&] {
-          int raw = 0;
-          if (waitpid(pid_, &raw, WNOHANG) == pid_) status_ = DecodeStatus(raw);
-          return status_ >= 0;
-        },
-        timeout_s);
-    return status_;
-  }
-  std::string err() const { return Slurp(err_); }
+using Program = ChildProgram;
 
- private:
-  fs::path out_, err_;
-  pid_t pid_ = -1;
-  int status_ = -1;
-};
-
-/// Runs argv to its end (at most 20 s); its exit status and stderr.
 Result RunProgram(const std::vector<std::string>& argv, const fs::path& dir) {
   Program p(argv, dir);
   const int status = p.Wait(20.0);
@@ -163,12 +124,16 @@ TEST(BadInputProcesses, SighupStopsTheFirmwareCleanly) {
 
 // --- `ugv sitl`: its children end with it. ---
 
-/// `ugv sitl` on the real mission in DIR/out, once its firmware and companion run.
+/// `ugv sitl` on the real mission in DIR/out, once its firmware and companion run and
+/// handle their stop signal.
 pid_t StartSitl(UgvProcess& p, std::map<std::string, pid_t>* children) {
   EXPECT_TRUE(WaitFor(
       [&] {
         *children = ChildrenOf(p.pid());
-        return children->count("ugv-firmware") && children->count("ugv-companion");
+        // Both run, and handle SIGTERM (a signal before that would kill them outright).
+        return children->count("ugv-firmware") && children->count("ugv-companion") &&
+               Catches(children->at("ugv-firmware"), SIGTERM) &&
+               Catches(children->at("ugv-companion"), SIGTERM);
       },
       30.0))
       << p.err();

@@ -26,12 +26,6 @@ using namespace ugv::testing_cli;
 
 const std::string kSource = UGV_SOURCE_DIR;
 
-void ExpectOneLineError(const Result& r, int status, const std::string& where) {
-  EXPECT_EQ(r.status, status) << r.err;
-  EXPECT_EQ(Lines(r.err), 1) << r.err;
-  EXPECT_THAT(r.err, HasSubstr(where));
-}
-
 // `ugv ARGS` as a child process: a reader that blocks (a FIFO opened for reading
 // waits for a writer) is killed after 20 s and fails the test instead of hanging it.
 Result RunUgvBounded(const std::vector<std::string>& args, const fs::path& dir) {

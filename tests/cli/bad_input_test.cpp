@@ -46,12 +46,6 @@ fs::path WriteSystemCsv(const fs::path& dir, const std::string& cell = "", int r
   return p;
 }
 
-void ExpectOneLineError(const Result& r, int status, const std::string& where) {
-  EXPECT_EQ(r.status, status) << r.err;
-  EXPECT_EQ(Lines(r.err), 1) << r.err;
-  EXPECT_THAT(r.err, HasSubstr(where));
-}
-
 // Row 1 and 7: an overflowing cell is refused naming the channel (no crash, no model).
 TEST(BadInput, HugeCellIsRefusedNamingTheChannel) {
   const fs::path dir = Scratch("huge");

@@ -15,6 +15,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 namespace ugv::testing_cli {
 
@@ -93,24 +94,27 @@ inline bool Catches(pid_t pid, int signo) {
   return false;
 }
 
-/// `ugv ARGS...` as a child process with stdout/stderr in files, for signal tests.
-class UgvProcess {
+/// A program (`argv[0]` a path) as a child process with stdout/stderr in files, for
+/// signal and multi-process tests; killed by the destructor unless it ended.
+class ChildProgram {
  public:
-  UgvProcess(const std::vector<std::string>& args, const fs::path& dir)
+  ChildProgram(const std::vector<std::string>& argv, const fs::path& dir)
       : out_(dir / "stdout"), err_(dir / "stderr") {
+    fs::create_directories(dir);
     pid_ = fork();
     if (pid_ == 0) {
-      std::vector<std::string> all = {std::string(UGV_BIN_DIR) + "/ugv"};
-      all.insert(all.end(), args.begin(), args.end());
-      std::vector<char*> argv;
-      for (auto& a : all) argv.push_back(a.data());
-      argv.push_back(nullptr);
+      std::vector<std::string> all = argv;
+      std::vector<char*> args;
+      for (auto& a : all) args.push_back(a.data());
+      args.push_back(nullptr);
       if (!freopen(out_.c_str(), "w", stdout) || !freopen(err_.c_str(), "w", stderr)) _exit(127);
-      execv(argv[0], argv.data());
+      execv(args[0], args.data());
       _exit(127);
     }
   }
-  ~UgvProcess() {
+  ChildProgram(const ChildProgram&) = delete;
+  ChildProgram& operator=(const ChildProgram&) = delete;
+  ~ChildProgram() {
     if (pid_ > 0 && status_ < 0) {
       kill(pid_, SIGKILL);
       waitpid(pid_, nullptr, 0);
@@ -136,5 +140,25 @@ class UgvProcess {
   pid_t pid_ = -1;
   int status_ = -1;
 };
+
+inline std::vector<std::string> UgvArgv(const std::vector<std::string>& args) {
+  std::vector<std::string> all = {std::string(UGV_BIN_DIR) + "/ugv"};
+  all.insert(all.end(), args.begin(), args.end());
+  return all;
+}
+
+/// `ugv ARGS...` as a child process.
+class UgvProcess : public ChildProgram {
+ public:
+  UgvProcess(const std::vector<std::string>& args, const fs::path& dir)
+      : ChildProgram(UgvArgv(args), dir) {}
+};
+
+/// The result is one error line holding `where`, with exit status `status`.
+inline void ExpectOneLineError(const Result& r, int status, const std::string& where) {
+  EXPECT_EQ(r.status, status) << r.err;
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find(where), std::string::npos) << "expected '" << where << "' in " << r.err;
+}
 
 }  // namespace ugv::testing_cli
