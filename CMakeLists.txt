@@ -12,6 +12,9 @@ endif()
 option(UGV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(UGV_BUILD_BENCH "Build the Google Benchmark binary ugv_bench" ON)
 option(UGV_BUILD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+# The Python module `ugv` (pybind11, docs/python.md); never in the sanitizer build, whose
+# instrumented library a plain Python interpreter cannot load.
+option(UGV_BUILD_PYTHON "Build the Python module ugv (pybind11)" ON)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
@@ -49,6 +52,9 @@ set(UGV_SOURCE_DIR ${CMAKE_SOURCE_DIR})
 
 add_subdirectory(src/ugv)
 add_subdirectory(apps)
+if(UGV_BUILD_PYTHON AND NOT UGV_SANITIZE)
+  add_subdirectory(python)
+endif()
 
 include(CTest)
 if(BUILD_TESTING)

@@ -1,6 +1,7 @@
 #!/usr/bin/python3
-"""Checks that no function (or lambda outside a function) in src/ and apps/ is
-longer than a limit, and no source file in src/ longer than another.
+"""Checks that no function (or lambda outside a function) in src/, apps/ and
+python/ (the bindings) is longer than a limit, and no source file in src/ or
+python/ longer than another.
 
 A function is a brace block opened right after a parameter list: `) {`,
 `) const {`, `) override {`, `) -> T {`, a constructor's initialiser list
@@ -106,15 +107,15 @@ def main() -> int:
     a = p.parse_args()
     root = pathlib.Path(a.root)
     problems = []
-    for folder in ("src", "apps"):
+    for folder in ("src", "apps", "python"):
         for path in sorted((root / folder).rglob("*")):
             if path.suffix not in (".h", ".cpp"):
                 continue
             text = path.read_text()
             rel = path.relative_to(root)
             lines = text.count("\n")
-            if folder == "src" and lines > a.max_file:
-                problems.append((lines, f"{rel}: {lines} lines (at most {a.max_file} per file in src/)"))
+            if folder != "apps" and lines > a.max_file:
+                problems.append((lines, f"{rel}: {lines} lines (at most {a.max_file} per file in {folder}/)"))
             for first, count in functions(text):
                 if count > a.max_function:
                     problems.append((count, f"{rel}:{first}: a function of {count} lines (at most {a.max_function})"))

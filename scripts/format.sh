@@ -3,4 +3,4 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
-find src apps tests bench fuzz mcu ros -type f \( -name '*.h' -o -name '*.cpp' \) -print0 | xargs -0 clang-format -i
+find src apps tests bench fuzz mcu ros python -type f \( -name '*.h' -o -name '*.cpp' \) -print0 | xargs -0 clang-format -i

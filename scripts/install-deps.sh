@@ -22,6 +22,9 @@ packages=(
   # The Cortex-M4F firmware images and their emulation (docs/firmware.md).
   gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
   python3-yaml  # scripts/greybox-vs-twin.py
+  # The Python module (python/, docs/python.md), its tests and examples.
+  python3-dev python3-pybind11 pybind11-dev python3-numpy python3-pytest
+  python3-matplotlib python3-pandas
 )
 # node-mavlink (the MAVLink interoperability peer in tests) needs Node.js and npm;
 # machines that already carry a Node.js outside Debian's packages keep theirs.

@@ -49,8 +49,8 @@ target_link_libraries(test_mavlink PRIVATE OpenSSL::Crypto)
 # The layers of src/ugv include one way (core <- io <- client, firmware <- companion).
 add_test(NAME Layering.IncludesRunOneWay COMMAND /usr/bin/python3 ${UGV_SOURCE_DIR}/scripts/check-layers.py ${UGV_SOURCE_DIR})
 set_tests_properties(Layering.IncludesRunOneWay PROPERTIES LABELS layering)
-# The shape of the code: no function in src/ apps/ over 100 lines, no file in
-# src/ over 600; every C++ source formatted with .clang-format.
+# The shape of the code: no function in src/ apps/ python/ over 100 lines, no file in
+# src/ python/ over 600; every C++ source formatted with .clang-format.
 add_test(NAME Shape.FunctionsAndFilesStayShort COMMAND /usr/bin/python3 ${UGV_SOURCE_DIR}/scripts/check-function-size.py ${UGV_SOURCE_DIR})
 add_test(NAME Shape.SourcesAreFormatted COMMAND ${UGV_SOURCE_DIR}/scripts/check-format.sh ${UGV_SOURCE_DIR})
 set_tests_properties(Shape.FunctionsAndFilesStayShort Shape.SourcesAreFormatted PROPERTIES LABELS layering)

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "ugv/core/output_files.h"  // EnsureOutputDirectory for every --out directory
+#include "ugv/sim/sim_json.h"       // MetricsJson: the `ugv simulate --json` object
 #include "ugv/sim/simulator.h"
 
 namespace ugv::cli {
@@ -17,8 +18,6 @@ namespace ugv::cli {
 /// run that did not reach its goal is kExitMissionFailed with --strict, else 0.
 int MissionExitStatus(const std::string& command, const std::vector<SimResult>& runs, bool strict);
 
-/// The `ugv simulate --json` object (keys as documented in docs/simulation.md).
-nlohmann::json MetricsJson(const SimMetrics& m);
 /// Reports over a mission set: a header, one row per mission (result, time, final
 /// distance, why it stopped), a total line; and the total as JSON ({"missions",
 /// "successes", "success_rate", "terminations": {...}, "stuck_causes": {...}}).
@@ -32,9 +31,6 @@ nlohmann::json TerminationsJson(const std::vector<SimMetrics>& runs);
 nlohmann::json StuckCausesJson(const std::vector<SimMetrics>& runs);
 /// "dead-zone 3, oscillating 1" (causes with at least one stuck end), "" without any.
 std::string StuckCausesText(const std::vector<SimMetrics>& runs);
-
-/// {"cause": StopCauseName, "text": StopReasonText} for a stuck end, else null.
-nlohmann::json StopReasonJson(const SimMetrics& m);
 
 /// Writes DIR/<stem>.csv, the gnuplot scripts and PNGs of one run (thesis figs 4.4-4.9),
 /// and DIR/<stem>_mission.yaml, the mission they belong to. `stem` is sanitised

@@ -178,5 +178,40 @@ TEST_F(PreprocessManifest, CsvSourceAppliesItsPreprocessingToBothParts) {
   EXPECT_THAT(ErrorOf([&] { LoadDataSource(src); }), HasSubstr("clip_outliers"));
 }
 
+// In-memory data (arrays from another program) get what a CSV source gets.
+TEST_F(PreprocessManifest, InMemoryDataArePreprocessedAndCheckedAsACsvSource) {
+  DataSource src;
+  src.path = (dir_ / "e1.csv").string();
+  src.inputs = {"u"};
+  src.outputs = {"y"};
+  src.sample_time_s = 0.1;
+  src.val_path = (dir_ / "v1.csv").string();
+  src.preprocess.detrend = Preprocessing::Detrend::kLinear;
+  const RoleSplit from_files = LoadDataSource(src);
+  src.preprocess = {};
+  const RoleSplit raw = LoadDataSource(src);
+  Preprocessing linear;
+  linear.detrend = Preprocessing::Detrend::kLinear;
+  const RoleSplit in_memory = PrepareDataSource(raw.estimation, raw.validation, linear);
+  EXPECT_EQ(in_memory.preprocessing, linear);
+  // Bit for bit: the same steps in the same order (tolerance 0).
+  EXPECT_EQ(in_memory.estimation.experiments()[0].u, from_files.estimation.experiments()[0].u);
+  EXPECT_EQ(in_memory.validation.experiments()[0].y, from_files.validation.experiments()[0].y);
+  // A cutoff at the Nyquist frequency, named as the caller names it.
+  DataSource::Names names;
+  names.lowpass_hz = "lowpass";
+  Preprocessing fast;
+  fast.lowpass_hz = 5.0;
+  EXPECT_THAT(ErrorOf([&] { PrepareDataSource(raw.estimation, raw.validation, fast, names); }),
+              AllOf(HasSubstr("lowpass"), HasSubstr("Nyquist frequency 5 Hz")));
+  // Validation data must have the estimation data's channels and sample time.
+  Dataset other(0.2, raw.estimation.inputs(), raw.estimation.outputs());
+  other.Add(raw.validation.experiments()[0]);
+  EXPECT_THAT(ErrorOf([&] { PrepareDataSource(raw.estimation, other, {}); }),
+              HasSubstr("val_path: sample time 0.2 s differs from 0.1 s of path"));
+  EXPECT_THAT(ErrorOf([&] { PrepareDataSource(Dataset(), Dataset(), {}); }),
+              HasSubstr("path: no estimation experiment"));
+}
+
 }  // namespace
 }  // namespace ugv

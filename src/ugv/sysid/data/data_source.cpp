@@ -33,6 +33,21 @@ void CheckGiven(const Preprocessing& p, const DataSource::Given& given, bool all
   if (all || given.clip_outliers) CheckClipOutliers(p.clip_outliers, names.clip_outliers);
 }
 
+// Both parts with split.preprocessing applied (none: the data as they are, not copied).
+RoleSplit Preprocessed(RoleSplit split, const DataSource::Names& n) {
+  if (!split.preprocessing.active()) return split;
+  const std::string where = n.detrend + "/" + n.lowpass_hz + "/" + n.clip_outliers;
+  split.estimation = Preprocess(split.estimation, split.preprocessing, where);
+  split.validation = Preprocess(split.validation, split.preprocessing, where);
+  return split;
+}
+
+void RejectOutliers(const RoleSplit& split, const std::string& estimation_where,
+                    const std::string& validation_where, const std::string& clip_setting) {
+  RejectGrossOutliers(split.estimation, estimation_where, clip_setting);
+  RejectGrossOutliers(split.validation, validation_where, clip_setting);
+}
+
 }  // namespace
 
 namespace {
@@ -83,19 +98,38 @@ RoleSplit LoadUnchecked(const DataSource& s) {
   } else if (!s.val_inputs.empty() || !s.val_outputs.empty()) {
     throw InputError(fmt::format("{}/{} need {} FILE", n.val_inputs, n.val_outputs, n.val_path));
   }
-  const std::string preprocessing = n.detrend + "/" + n.lowpass_hz + "/" + n.clip_outliers;
-  split.estimation = Preprocess(split.estimation, s.preprocess, preprocessing);
-  split.validation = Preprocess(split.validation, s.preprocess, preprocessing);
-  return split;
+  return Preprocessed(std::move(split), n);
 }
 
 }  // namespace
 
 RoleSplit LoadDataSource(const DataSource& s) {
   RoleSplit split = LoadUnchecked(s);
-  RejectGrossOutliers(split.estimation, s.path, s.names.clip_outliers);
-  RejectGrossOutliers(split.validation, s.val_path.empty() ? s.path : s.val_path,
-                      s.names.clip_outliers);
+  RejectOutliers(split, s.path, s.val_path.empty() ? s.path : s.val_path, s.names.clip_outliers);
+  return split;
+}
+
+RoleSplit PrepareDataSource(Dataset estimation, Dataset validation, const Preprocessing& p,
+                            const DataSource::Names& n) {
+  if (estimation.empty()) throw InputError(fmt::format("{}: no estimation experiment", n.path));
+  if (!validation.empty()) {
+    const auto same = [](const std::vector<Channel>& a, const std::vector<Channel>& b) {
+      if (a.size() != b.size()) return false;
+      for (std::size_t i = 0; i < a.size(); ++i)
+        if (a[i].name != b[i].name || a[i].unit != b[i].unit) return false;
+      return true;
+    };
+    if (!same(estimation.inputs(), validation.inputs()) ||
+        !same(estimation.outputs(), validation.outputs()))
+      throw InputError(fmt::format("{}: the validation data's channels differ from those of {}",
+                                   n.val_path, n.path));
+    if (validation.sample_time_s() != estimation.sample_time_s())
+      throw InputError(fmt::format("{}: sample time {:g} s differs from {:g} s of {}", n.val_path,
+                                   validation.sample_time_s(), estimation.sample_time_s(), n.path));
+  }
+  CheckGiven(p, {}, true, estimation.sample_time_s(), n);
+  RoleSplit split = Preprocessed({std::move(estimation), std::move(validation), p}, n);
+  RejectOutliers(split, n.path, n.val_path, n.clip_outliers);
   return split;
 }
 

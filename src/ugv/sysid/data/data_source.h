@@ -48,4 +48,14 @@ struct DataSource {
 /// range (a negative number, a cutoff at or above the Nyquist frequency 0.5 / Ts).
 RoleSplit LoadDataSource(const DataSource& src);
 
+/// Data already in memory (arrays handed over by another program): estimation
+/// and (possibly empty) validation datasets treated as LoadDataSource treats a
+/// CSV / .mat source: the preprocessing values checked against the sample time,
+/// applied to both, and gross outliers refused (RejectGrossOutliers, naming the
+/// data as `names.path` and `names.val_path`). Throws InputError, naming the
+/// setting (DataSource::names), for validation data with other channels or
+/// another sample time than the estimation data.
+RoleSplit PrepareDataSource(Dataset estimation, Dataset validation, const Preprocessing& p,
+                            const DataSource::Names& names = {});
+
 }  // namespace ugv

@@ -130,8 +130,10 @@ void ApplyParameterOptions(GreyboxModel& m, const OptionValues& o) {
   auto param = [&](const std::string& name, const char* option) -> GreyboxParameter& {
     return m.mutable_parameters()[static_cast<std::size_t>(m.IndexOf(name, o.Where(option)))];
   };
-  for (const auto& name : SplitNameList(o.Text("fix"), o.Where("fix"))) param(name, "fix").fixed = true;
-  for (const auto& name : SplitNameList(o.Text("free"), o.Where("free"))) param(name, "free").fixed = false;
+  for (const auto& name : SplitNameList(o.Text("fix"), o.Where("fix")))
+    param(name, "fix").fixed = true;
+  for (const auto& name : SplitNameList(o.Text("free"), o.Where("free")))
+    param(name, "free").fixed = false;
   for (const auto& item : SplitList(o.Text("set"), o.Where("set"))) {
     const auto eq = item.find('=');
     if (eq == std::string::npos)
