@@ -52,14 +52,15 @@ set(UGV_SOURCE_DIR ${CMAKE_SOURCE_DIR})
 
 add_subdirectory(src/ugv)
 add_subdirectory(apps)
-if(UGV_BUILD_PYTHON AND NOT UGV_SANITIZE)
-  add_subdirectory(python)
-endif()
 
 include(CTest)
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+# After CTest: the module's pytest suite is a ctest test (label python).
+if(UGV_BUILD_PYTHON AND NOT UGV_SANITIZE)
+  add_subdirectory(python)
 endif()
 if(UGV_BUILD_BENCH)
   find_package(benchmark REQUIRED)

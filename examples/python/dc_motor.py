@@ -4,8 +4,8 @@ import matplotlib; matplotlib.use("Agg")  # noqa: E702  (files, no display)
 import matplotlib.pyplot as plt, numpy as np, os, pandas as pd, ugv  # noqa: E401
 
 df = pd.read_csv("data/benchmarks/dc_motor_generator/generator_d500.csv")
-x_train, y_train = df[["uEst"]].to_numpy(), df[["yEst"]].to_numpy()
-x_valid, y_valid = df[["uVal"]].to_numpy(), df[["yVal"]].to_numpy()
+x_train, y_train = df[["uEst"]].to_numpy(float), df[["yEst"]].to_numpy(float)
+x_valid, y_valid = df[["uVal"]].to_numpy(float), df[["yVal"]].to_numpy(float)
 data = ugv.data_from_arrays(x_train, y_train, 1.0, val_u=x_valid, val_y=y_valid)
 fit = ugv.identify(data, "narx", nonlinearity="polynomial", degree=2, na=2, nb=2, criterion="bic")
 yhat = fit.model.simulate(x_valid, y_valid)  # free run from the first two measured samples

@@ -17,8 +17,8 @@ Eigen::MatrixXd MatrixFromArray(const py::handle& obj, const std::string& what, 
   const auto a = py::reinterpret_borrow<py::array>(obj);
   if (!a.dtype().is(py::dtype::of<double>()))
     throw py::type_error(fmt::format(
-        "{}: dtype {} where float64 is needed (convert explicitly, e.g. {}.astype(float))", what,
-        py::str(a.dtype()).cast<std::string>(), what));
+        "{}: dtype {} where float64 is needed (convert it first, e.g. with .astype(float))", what,
+        py::str(a.dtype()).cast<std::string>()));
   if (a.ndim() != 1 && a.ndim() != 2)
     throw InputError(
         fmt::format("{}: {} dimensions where (samples,) or (samples, channels) is "

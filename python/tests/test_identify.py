@@ -100,3 +100,39 @@ def test_a_bad_option_is_an_input_error_naming_it():
         ugv.identify(data, "narx", nonlinearity="polynomial", degree=7)
     with pytest.raises(ugv.InputError, match="frobnicate"):
         ugv.identify(data, frobnicate=1)
+
+
+def test_the_automatic_choice_gives_the_cli_model_and_its_table(cli, tmp_path):
+    cli_file = tmp_path / "cli.json"
+    report = cli("identify", "--data", MOTOR, "--inputs", "uEst", "--outputs", "yEst", "--ts", 1,
+                 "--val-data", MOTOR, "--val-inputs", "uVal", "--val-outputs", "yVal",
+                 "--out", cli_file, "--json", json_out=True)
+    provenance = json.loads(cli_file.read_text())["provenance"]
+    result = ugv.identify(arrays_data(MOTOR, 1.0), command=provenance["command"],
+                          data_path=provenance["data"])
+    py_file = tmp_path / "py.json"
+    result.save(str(py_file))
+    assert py_file.read_bytes() == cli_file.read_bytes()
+    families = [c["family"] for c in result.choice["candidates"]]
+    assert families == [c["family"] for c in report["model"]["auto"]["candidates"]]
+    assert sum(c["chosen"] for c in result.choice["candidates"]) == 1
+
+
+def test_a_data_frame_gives_experiments_and_roles(tmp_path):
+    frame = pd.read_csv(TANKS)
+    n = len(frame)
+    long = pd.DataFrame({
+        "u": np.concatenate([frame["uEst"], frame["uVal"]]),
+        "y": np.concatenate([frame["yEst"], frame["yVal"]]),
+        "run": ["est"] * n + ["val"] * n,
+        "role": ["estimation"] * n + ["validation"] * n,
+    })
+    data = ugv.data_from_frame(long, ["u"], ["y"], 4.0, experiment="run", role="role")
+    assert [e.name for e in data.estimation.experiments] == ["est"]
+    assert [e.name for e in data.validation.experiments] == ["val"]
+    np.testing.assert_array_equal(data.validation.experiments[0].y[:, 0], frame["yVal"])
+    result = ugv.identify(data, "arx", na=2, nb=2)
+    assert result.validation["outputs"][0]["name"] == "y"
+    with pytest.raises(ugv.InputError, match="role"):
+        ugv.data_from_frame(long.assign(role="test"), ["u"], ["y"], 4.0, experiment="run",
+                            role="role")
