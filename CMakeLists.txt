@@ -43,6 +43,7 @@ find_package(PkgConfig REQUIRED)
 find_package(MPI REQUIRED COMPONENTS CXX)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 find_package(ZLIB REQUIRED)  # the .mat reader inflates compressed elements to check them
+find_package(PNG REQUIRED)  # occupancy maps in PNG (navigation/map_file.h)
 
 # The source tree of the project, used by tests and apps to find bundled data.
 set(UGV_SOURCE_DIR ${CMAKE_SOURCE_DIR})

@@ -21,3 +21,12 @@ target_link_libraries(bench_gnc PRIVATE
 add_executable(bench_greybox ${CMAKE_CURRENT_SOURCE_DIR}/bench_greybox.cpp)
 target_link_libraries(bench_greybox PRIVATE
   ugv_core benchmark::benchmark benchmark::benchmark_main ugv_warnings)
+
+# OMPL's sampling planners against the grid planner (docs/navigation.md, "Choosing the
+# planner"): a measurement program, built only when OMPL (libompl-dev) is installed.
+find_package(ompl QUIET)
+if(OMPL_FOUND)
+  add_executable(planner_comparison ${CMAKE_CURRENT_SOURCE_DIR}/ompl/planner_comparison.cpp)
+  target_include_directories(planner_comparison SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
+  target_link_libraries(planner_comparison PRIVATE ugv_core ${OMPL_LIBRARIES} ugv_warnings)
+endif()

@@ -27,6 +27,7 @@ set(UGV_FUZZ_TARGETS
   manifest           # dataset manifest + its CSV experiments + preprocessing
   model_file         # model file (JSON) reader of every family + its plant / run
   mat                # .mat reader (matio)
+  map_image          # occupancy-map images (PGM, PNG) + map YAML, inflation, planner
   csv)               # CSV table reader
 foreach(name IN LISTS UGV_FUZZ_TARGETS)
   add_executable(fuzz_${name} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_${name}.cpp)

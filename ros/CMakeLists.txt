@@ -37,6 +37,7 @@ find_package(OpenSSL REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+find_package(PNG REQUIRED)  # the core reads occupancy-map images
 # The firmware client and host I/O (UDP, signing key) for mavlink_bridge_node; the
 # firmware itself is a separate process (build/bin/ugv-firmware), never linked.
 find_library(UGV_CLIENT_LIBRARY ugv_client PATHS ${UGV_CORE_BUILD_DIR}/lib NO_DEFAULT_PATH REQUIRED)
@@ -45,7 +46,7 @@ add_library(ugv_core STATIC IMPORTED)
 set_target_properties(ugv_core PROPERTIES
   IMPORTED_LOCATION ${UGV_CORE_LIBRARY}
   INTERFACE_INCLUDE_DIRECTORIES ${UGV_SOURCE_DIR}/src
-  INTERFACE_LINK_LIBRARIES "Eigen3::Eigen;fmt::fmt;yaml-cpp;nlohmann_json::nlohmann_json;Ceres::ceres;PkgConfig::MATIO;OpenSSL::Crypto;Threads::Threads")
+  INTERFACE_LINK_LIBRARIES "Eigen3::Eigen;fmt::fmt;yaml-cpp;nlohmann_json::nlohmann_json;Ceres::ceres;PkgConfig::MATIO;PNG::PNG;OpenSSL::Crypto;Threads::Threads")
 
 # ROS headers are third-party: include them as system headers so the
 # project's warnings-as-errors apply to our code only.

@@ -17,7 +17,7 @@ packages=(
   libeigen3-dev libceres-dev libcli11-dev libyaml-cpp-dev nlohmann-json3-dev
   libfmt-dev libspdlog-dev libmatio-dev libssl-dev libboost-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  libpagmo-dev libtbb-dev libopenmpi-dev openmpi-bin
+  libpagmo-dev libtbb-dev libopenmpi-dev openmpi-bin libpng-dev
   gnuplot-nox tmux
   # The Cortex-M4F firmware images and their emulation (docs/firmware.md).
   gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm

@@ -7,7 +7,7 @@
 #          -DUGV_BUILD_FUZZ=ON (scripts/run-tests.sh passes its sanitizer tree, whose
 #          libraries are already instrumented) instead of configuring build-fuzz/.
 #   names: mavlink_parser mavlink_signature mavlink_receive mission manifest
-#          model_file mat csv (default: all; the binary is fuzz_<name>)
+#          model_file mat csv map_image (default: all; the binary is fuzz_<name>)
 # Prints each target's final coverage (libFuzzer `cov:` of its DONE line) and
 # fails when any target crashed, hit UB or a sanitizer report, exceeded the
 # per-input timeout or the memory limits. The failing input is kept as
@@ -30,12 +30,13 @@ if [ "${1:-}" = --build ]; then
 fi
 seconds="${1:-20}"
 [ $# -gt 0 ] && shift
-all=(mavlink_parser mavlink_signature mavlink_receive mission manifest model_file mat csv)
+all=(mavlink_parser mavlink_signature mavlink_receive mission manifest model_file mat csv map_image)
 if [ $# -gt 0 ]; then targets=("$@"); else targets=("${all[@]}"); fi
 
 # Largest input per target (the seeds fit well below).
 declare -A max_len=([mavlink_parser]=2048 [mavlink_signature]=2048 [mavlink_receive]=4096
-                    [mission]=4096 [manifest]=8192 [model_file]=16384 [mat]=16384 [csv]=4096)
+                    [mission]=4096 [manifest]=8192 [model_file]=16384 [mat]=16384 [csv]=4096
+                    [map_image]=4096)
 
 # -O1 -g1: libFuzzer's recommended optimisation; line tables are enough for reports.
 if [ "${configure}" = 1 ]; then

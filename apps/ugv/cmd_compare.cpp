@@ -55,6 +55,7 @@ const bool kRegistered = RegisterCommand({
       MissionOptionSpec spec;
       spec.controller_list = true;
       spec.mission_sets = true;
+      spec.navigation = true;
       AddMissionOptions(app, o->sim, spec);
       app.add_option("--out", o->out,
                      "Directory for the time series and the comparison plot (for a set: one "

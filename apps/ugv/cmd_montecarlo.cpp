@@ -243,6 +243,7 @@ const bool kRegistered = RegisterCommand({
       auto o = std::make_shared<Options>();
       MissionOptionSpec spec;
       spec.mission_sets = true;
+      spec.navigation = true;
       spec.seed_help = "Seed: run i uses a sub-seed of it";
       AddMissionOptions(app, o->sim, spec);
       app.add_option("--runs", o->runs, "Number of missions (for a set: per mission)")

@@ -55,6 +55,7 @@ const bool kRegistered = RegisterCommand({
       auto o = std::make_shared<Options>();
       MissionOptionSpec spec;
       spec.mission_sets = true;
+      spec.navigation = true;
       spec.plant_help =
           "MODEL.json | twin (default: data/models/devastator_narx_thesis.json when available, "
           "else twin)";

@@ -123,12 +123,14 @@ TuneSetup Setup(const Options& o) {
   const MpiCampaign& mpi = MpiCampaign::Get();
   TuneSetup t;
   t.campaign.missions = ResolveMissionSet(o.sim.mission);
+  NavigationFromFlags(o.sim, t.campaign.missions);
   t.campaign.plants = PlantsFromFlags(o.sim);
   if (!o.uncertainty.empty()) t.campaign.uncertainty = LoadUncertainty(o.uncertainty);
   t.campaign.runs = o.runs;
   t.campaign.seed = o.sim.seed;
   t.held_out = t.campaign;
   t.held_out.missions = ResolveMissionSet(o.held_out);
+  NavigationFromFlags(o.sim, t.held_out.missions);
   t.held_out.runs = o.held_out_runs > 0 ? o.held_out_runs : o.runs;
   t.held_out.seed = MixSeed(o.sim.seed, 0x68656c64);  // other draws than the tuning's
   t.start_file = SettingsFromFlags(o.sim);
@@ -284,6 +286,7 @@ void AddTuneOptions(CLI::App& app, Options& o) {
   MissionOptionSpec spec;
   spec.mission_required = false;
   spec.parameter_help = true;
+  spec.navigation = true;
   spec.seed_help = "Seed of the campaign's uncertainty draws and of the optimiser";
   spec.plant_help =
       "MODEL.json | twin (default as for simulate), or a comma-separated list: every candidate "

@@ -14,7 +14,7 @@ CommandPaths& CommandPaths::Input(const std::string& flag, const std::string& pa
 }
 
 CommandPaths& CommandPaths::Inputs(const std::string& flag, const std::string& list) {
-  for (const std::string& item : SplitList(list)) Input(flag, item);
+  for (const std::string& item : SplitList(list, flag)) Input(flag, item);
   return *this;
 }
 

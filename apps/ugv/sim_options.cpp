@@ -8,6 +8,7 @@
 #include "command.h"
 #include "ugv/control/controller.h"
 #include "ugv/core/error.h"
+#include "ugv/sim/mission_navigation.h"
 #include "ugv/sim/mission_set.h"
 
 namespace ugv::cli {
@@ -74,6 +75,37 @@ void AddMissionOptions(CLI::App& app, MissionFlags& f, const MissionOptionSpec& 
                  "Settings YAML (controller, its settings, APF gains), e.g. from ugv tune; its "
                  "controller is the default of " +
                      std::string(ControllerFlag(f)));
+  if (!spec.navigation) return;
+  app.add_option("--planner", f.planner,
+                 "Global planner: grid (A* on the inflated grid, with progress checking and "
+                 "recoveries) | none (the APF alone); default: the mission's planner: key")
+      ->check(CLI::IsMember(PlannerNames()));
+  app.add_option("--map", f.map,
+                 "Occupancy map (ROS map_server YAML + PGM/PNG): its occupied cells are "
+                 "obstacles for the planner and for collisions (the planner runs unless "
+                 "--planner none)");
+}
+
+void NavigationFromFlags(const MissionFlags& f, std::vector<Mission>& missions) {
+  std::shared_ptr<const MapLayer> map;
+  if (!f.map.empty()) {
+    if (!std::filesystem::exists(f.map))
+      throw InputError(fmt::format("--map {}: no such file", f.map));
+    try {
+      map = LoadMapLayer(f.map);
+    } catch (const InputError& e) {
+      throw InputError(fmt::format("--map: {}", e.what()));
+    }
+  }
+  for (Mission& m : missions) {
+    if (!f.planner.empty()) m.navigation.planner = f.planner;
+    if (map != nullptr) {
+      m.map = map;
+      m.navigation.map = f.map;
+      ValidateMission(m, fmt::format("--map {}: mission {}", f.map, m.name));
+    }
+    PrepareNavigation(m);
+  }
 }
 
 std::optional<GncSettings> SettingsFromFlags(const MissionFlags& f) {
@@ -131,6 +163,7 @@ SimSetup SetupFromFlags(const std::string& command, const MissionFlags& f, bool 
   s.missions = single_mission ? std::vector<Mission>{ResolveMission(f.mission)}
                               : ResolveMissionSet(f.mission);
   s.mission_set = !single_mission && MissionIsSet(f);
+  NavigationFromFlags(f, s.missions);
   const std::optional<GncSettings> settings = SettingsFromFlags(f);  // read once
   for (Mission& m : s.missions) {
     if (settings) m = ApplyGncSettings(std::move(m), *settings, "--settings " + f.settings);

@@ -24,6 +24,7 @@ struct MissionOptionSpec {
   std::string plant_help = "MODEL.json | twin (default as for simulate)";
   std::string seed_help = "Seed of the plant's and sensors' noise";
   bool parameter_help = false;  ///< the help footer lists every parameter table (ugv tune)
+  bool navigation = false;      ///< --planner NAME and --map FILE.yaml (NavigationFromFlags)
 };
 
 /// The values of the options; the defaults are the options' defaults.
@@ -33,6 +34,8 @@ struct MissionFlags {
   std::string plant;               ///< MODEL.json | twin; empty: DefaultPlantSpec()
   std::uint64_t seed = 1;
   std::string settings;    ///< a settings YAML (sim/gnc_settings.h); empty: none
+  std::string planner;     ///< --planner: grid | none; empty: each mission's own
+  std::string map;         ///< --map FILE.yaml; empty: each mission's own
   MissionOptionSpec spec;  ///< set by AddMissionOptions
   const CLI::Option* controller_option = nullptr;  ///< set by AddMissionOptions
 };
@@ -47,7 +50,8 @@ std::string ControllerHelp();
 std::string ParameterTablesHelp();
 
 /// Adds --mission, --controller or --controllers, --plant (unless
-/// spec.plant is false), --seed and --settings, in that order.
+/// spec.plant is false), --seed and --settings, in that order, then --planner and --map
+/// when spec.navigation.
 void AddMissionOptions(CLI::App& app, MissionFlags& flags, const MissionOptionSpec& spec = {});
 
 /// The file of --settings, read and checked; nullopt without it. A command reads it once
@@ -64,6 +68,11 @@ std::vector<std::string> ControllersFromFlags(const MissionFlags& flags,
 /// The plant of --plant (empty, or without the option: DefaultPlantSpec()); a
 /// missing model file throws InputError naming the option.
 PlantSpec PlantFromFlags(const MissionFlags& flags);
+
+/// --planner and --map applied to each mission (the map loaded once; a mission the map
+/// makes impossible, e.g. its start on an occupied cell, is an InputError naming --map),
+/// then the planning world built once per mission (PrepareNavigation).
+void NavigationFromFlags(const MissionFlags& flags, std::vector<Mission>& missions);
 
 /// What simulate, compare, montecarlo and sitl run: the options resolved once, the
 /// settings file read once (errors in the order: mission, settings, controller, plant).

@@ -111,6 +111,22 @@ std::string WriteScene(const std::string& dir, const Mission& m, const std::stri
     oinf.push_back(o.radius_m + m.apf.rho0_m);
   }
   std::string plot;
+  if (m.map != nullptr) {
+    std::vector<double> cx, cy;
+    const OccupancyGrid& g = m.map->distance.grid;
+    for (int y = 0; y < g.height; ++y)
+      for (int x = 0; x < g.width; ++x)
+        if (g.At({x, y}) == CellState::kOccupied) {
+          const Vec2 c = g.CentreOf({x, y});
+          cx.push_back(c.x);
+          cy.push_back(c.y);
+        }
+    WriteCsv(dir + "/" + stem + "_map.csv", {"x_m", "y_m"}, {cx, cy});
+    plot += fmt::format(
+        "'{0}_map.csv' using 'x_m':'y_m' with points pt 5 ps 0.3 lc rgb '#444444' "
+        "title 'map (occupied)', ",
+        stem);
+  }
   if (!m.obstacles.empty()) {
     WriteCsv(dir + "/" + stem + "_obstacles.csv", {"x_m", "y_m", "collision_r_m", "influence_r_m"},
              {ox, oy, orad, oinf});
@@ -163,7 +179,8 @@ int MissionExitStatus(const std::string& command, const std::vector<SimResult>& 
 
 namespace {
 constexpr StopCause kStuckCauses[] = {StopCause::kDeadZone, StopCause::kBlocked,
-                                      StopCause::kOscillating, StopCause::kNoProgress};
+                                      StopCause::kOscillating, StopCause::kNoProgress,
+                                      StopCause::kNoPath};
 int CountCause(const std::vector<SimMetrics>& runs, StopCause c) {
   int n = 0;
   for (const SimMetrics& m : runs) n += m.termination == Termination::kStuck && m.stop.cause == c;
@@ -252,8 +269,48 @@ nlohmann::json MetricsJson(const SimMetrics& m) {
   j["steps"] = m.steps;
   j["escapes"] = m.escapes;
   j["stop_reason"] = StopReasonJson(m);
+  if (m.planner) {
+    j["planner"] = "grid";
+    j["plans"] = m.plans;
+    j["planned_length_m"] =
+        m.planned_length_m >= 0 ? nlohmann::json(m.planned_length_m) : nlohmann::json(nullptr);
+    nlohmann::json rec;
+    for (int k = 0; k < kRecoveryKinds; ++k)
+      rec[RecoveryName(static_cast<RecoveryKind>(k + 1))] = m.recoveries[k];
+    j["recoveries"] = rec;
+  }
   return j;
 }
+
+namespace {
+// With a planner: the plan from the start (<stem>_path.csv) and the samples where a
+// recovery ran, coloured by kind, as plot terms after the scene's.
+std::string PlannerTerms(const std::string& dir, const SimResult& r, const std::string& stem,
+                         const std::string& csv) {
+  if (!r.metrics.planner) return "";
+  std::string terms;
+  if (!r.planned_path.empty()) {
+    std::vector<double> px, py;
+    for (const Vec2& p : r.planned_path) {
+      px.push_back(p.x);
+      py.push_back(p.y);
+    }
+    WriteCsv(dir + "/" + stem + "_path.csv", {"x_m", "y_m"}, {px, py});
+    terms += fmt::format(
+        ", '{0}_path.csv' using 'x_m':'y_m' with lines lw 1 dt 3 lc rgb '#2ca02c' "
+        "title 'planned path'",
+        stem);
+  }
+  const auto& n = r.metrics.recoveries;
+  if (n[0] + n[1] + n[2] + n[3] > 0)
+    terms += fmt::format(
+        ", '{0}' using 'x_m':(column('recovery') > 0 ? column('y_m') : NaN):'recovery' with "
+        "points pt 7 ps 0.6 lc variable title 'recovery (1 replan {1}, 2 spin {2}, 3 back-up "
+        "{3}, 4 wait {4})'",
+        csv, n[0], n[1], n[2], n[3]);
+  return terms;
+}
+}  // namespace
 
 std::vector<std::string> WriteRunOutputs(const std::string& dir, const Mission& m,
                                          const SimResult& r, const std::string& raw_stem) {
@@ -262,7 +319,7 @@ std::vector<std::string> WriteRunOutputs(const std::string& dir, const Mission& 
   WriteTrace(dir + "/" + csv, r);
   std::vector<std::string> files = {dir + "/" + stem + "_mission.yaml", dir + "/" + csv};
   const std::string title = fmt::format("{} / {} / {}", m.name, r.controller, r.plant_description);
-  const std::string scene = WriteScene(dir, m, stem);
+  const std::string scene = WriteScene(dir, m, stem) + PlannerTerms(dir, r, stem, csv);
   struct Figure {
     std::string name, body;
   };

@@ -18,7 +18,7 @@ set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/sysid/narx/gram.cpp
 target_include_directories(ugv_core PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(ugv_core
   PUBLIC Eigen3::Eigen fmt::fmt yaml-cpp nlohmann_json::nlohmann_json Ceres::ceres
-  PRIVATE ugv_warnings ugv_pagmo PkgConfig::MATIO ZLIB::ZLIB Threads::Threads)
+  PRIVATE ugv_warnings ugv_pagmo PkgConfig::MATIO ZLIB::ZLIB PNG::PNG Threads::Threads)
 target_compile_definitions(ugv_core PUBLIC UGV_SOURCE_DIR="${UGV_SOURCE_DIR}")
 
 # Runtime layers on top of the core, in dependency order: io (host sockets) ->

@@ -43,6 +43,28 @@ StuckParams ReadStuck(const YamlMap& y) {
   return p;
 }
 
+// planner:, map: (relative to the mission file) and navigation:.
+void ReadNavigation(const YamlMap& y, const std::string& path, Mission& m) {
+  m.navigation.planner = y.String("planner", "");
+  if (!m.navigation.planner.empty() && m.navigation.planner != "grid" &&
+      m.navigation.planner != "none")
+    throw InputError(fmt::format("{} (line {}): planner '{}' is not one of grid, none", path,
+                                 y.Raw("planner").Mark().line + 1, m.navigation.planner));
+  if (y.Has("navigation")) m.navigation = ReadNavigationParams(y.Map("navigation"), m.navigation);
+  if (y.Has("map")) {
+    m.navigation.map = y.String("map");
+    std::filesystem::path map_path(m.navigation.map);
+    if (map_path.is_relative()) map_path = std::filesystem::path(path).parent_path() / map_path;
+    try {
+      m.map = LoadMapLayer(map_path.string());
+      m.navigation.map = m.map->path;
+    } catch (const InputError& e) {
+      throw InputError(
+          fmt::format("{} (line {}): map: {}", path, y.Raw("map").Mark().line + 1, e.what()));
+    }
+  }
+}
+
 }  // namespace
 
 void ValidateMission(const Mission& m, const std::string& where) {
@@ -70,23 +92,25 @@ void ValidateMission(const Mission& m, const std::string& where) {
   ValidateStuckParams(m.stuck, stuck_where.c_str());
   for (const auto& [name, settings] : m.controller_settings)
     ResolveController(name, settings, m.sample_time_s, where + ": controllers");
+  ValidateNavigationParams(m.navigation, where + ": navigation");
 
   // Missions that cannot succeed are refused before they run.
   std::size_t i = 0;
   const double start_clearance = ObstacleClearance(m, m.start.Position(), &i);
   if (start_clearance < m.collision_radius_m)
-    bad(
-        fmt::format("the start ({}, {}) is in collision with obstacles[{}]: {:.3f} m from its "
-                    "surface, closer than collision_radius_m = {}",
-                    m.start.x_m, m.start.y_m, i, start_clearance, m.collision_radius_m));
+    bad(fmt::format(
+        "the start ({}, {}) is in collision with {}: {:.3f} m from its "
+        "surface, closer than collision_radius_m = {}",
+        m.start.x_m, m.start.y_m, ObstacleLabel(m, i), start_clearance, m.collision_radius_m));
   // Every point within the goal tolerance collides with one obstacle.
   const double goal_clearance = ObstacleClearance(m, m.goal_m, &i);
   if (goal_clearance + m.goal_tolerance_m < m.collision_radius_m)
-    bad(fmt::format(
-        "the goal ({}, {}) is inside obstacles[{}]: {:.3f} m from its surface, so no "
-        "point within goal_tolerance_m = {} of it is farther than "
-        "collision_radius_m = {}",
-        m.goal_m.x, m.goal_m.y, i, goal_clearance, m.goal_tolerance_m, m.collision_radius_m));
+    bad(
+        fmt::format("the goal ({}, {}) is inside {}: {:.3f} m from its surface, so no "
+                    "point within goal_tolerance_m = {} of it is farther than "
+                    "collision_radius_m = {}",
+                    m.goal_m.x, m.goal_m.y, ObstacleLabel(m, i), goal_clearance, m.goal_tolerance_m,
+                    m.collision_radius_m));
   const double distance = (m.goal_m - m.start.Position()).Norm() - m.goal_tolerance_m;
   if (distance > m.apf.v_max_m_s * m.timeout_s)
     bad(fmt::format(
@@ -104,7 +128,18 @@ double ObstacleClearance(const Mission& m, Vec2 p, std::size_t* index) {
       if (index != nullptr) *index = i;
     }
   }
+  if (m.map != nullptr) {
+    const double d = m.map->distance.DistanceAt(p);
+    if (d < c) {
+      c = d;
+      if (index != nullptr) *index = m.obstacles.size();
+    }
+  }
   return c;
+}
+
+std::string ObstacleLabel(const Mission& m, std::size_t index) {
+  return index < m.obstacles.size() ? fmt::format("obstacles[{}]", index) : "the map";
 }
 
 std::vector<std::string> MissionWarnings(const Mission& m) {
@@ -112,16 +147,16 @@ std::vector<std::string> MissionWarnings(const Mission& m) {
   std::size_t i = 0;
   const double goal_clearance = ObstacleClearance(m, m.goal_m, &i);
   if (goal_clearance < m.collision_radius_m)
-    out.push_back(fmt::format(
-        "the goal is {:.3f} m from the surface of obstacles[{}], closer than collision_radius_m "
-        "= {}: only part of the goal tolerance can be reached",
-        goal_clearance, i, m.collision_radius_m));
+    out.push_back(
+        fmt::format("the goal is {:.3f} m from the surface of {}, closer than collision_radius_m "
+                    "= {}: only part of the goal tolerance can be reached",
+                    goal_clearance, ObstacleLabel(m, i), m.collision_radius_m));
   else if (goal_clearance < m.apf.rho0_m)
     out.push_back(fmt::format(
-        "the goal is {:.3f} m from the surface of obstacles[{}], inside the APF influence "
+        "the goal is {:.3f} m from the surface of {}, inside the APF influence "
         "distance apf.rho0_m = {}: the repulsion opposes the attraction there and the robot may "
         "stop short of the goal",
-        goal_clearance, i, m.apf.rho0_m));
+        goal_clearance, ObstacleLabel(m, i), m.apf.rho0_m));
   return out;
 }
 
@@ -176,6 +211,7 @@ Mission LoadMission(const std::string& path) {
   m.timeout_s = y.Number("timeout_s", m.timeout_s);
   m.sample_time_s = y.Number("sample_time_s", m.sample_time_s);
   m.collision_radius_m = y.Number("collision_radius_m", m.collision_radius_m);
+  ReadNavigation(y, path, m);
   if (y.Has("apf")) m.apf = ReadApf(y.Map("apf"));
   if (y.Has("stuck")) m.stuck = ReadStuck(y.Map("stuck"));
   if (y.Has("controllers")) {
@@ -196,6 +232,7 @@ Mission LoadMission(const std::string& path) {
   }
   y.RejectUnknownKeys();
   ValidateMission(m, path);
+  PrepareNavigation(m);
   return m;
 }
 
@@ -246,6 +283,9 @@ std::string MissionToYaml(const Mission& m) {
       f(s.window_s), f(s.progress_m), s.escape ? "true" : "false", f(s.escape_duration_s),
       s.max_escapes,
       s.dead_zone_us >= 0 ? fmt::format(", dead_zone_us: {}", f(s.dead_zone_us)) : std::string());
+  if (!m.navigation.planner.empty()) out += fmt::format("planner: {}\n", m.navigation.planner);
+  if (m.map != nullptr) out += fmt::format("map: {}\n", m.map->path);
+  out += NavigationToYaml(m.navigation);
   if (!m.controller_settings.empty()) {
     out += "controllers:\n";
     for (const auto& [name, settings] : m.controller_settings) {

@@ -5,12 +5,14 @@
 // built-in missions.
 
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "ugv/control/controller.h"
 #include "ugv/core/pose.h"
 #include "ugv/guidance/apf.h"
+#include "ugv/sim/mission_navigation.h"
 
 namespace ugv {
 
@@ -28,6 +30,12 @@ struct Mission {
   StuckParams stuck;
   /// Settings by controller name (e.g. "pid" -> {"speed_kp": 0.8}), applied over the defaults.
   std::map<std::string, ControllerSettings> controller_settings;
+  /// The global planner, the progress checker and the recoveries (sim/mission_navigation.h).
+  NavigationParams navigation;
+  /// A map file's cells (`map:`), obstacles for planning and for collisions; null without.
+  std::shared_ptr<const MapLayer> map;
+  /// The costmap and plan shared by every run (PrepareNavigation); null without a planner.
+  std::shared_ptr<const NavigationWorld> world;
 };
 
 /// Resource bounds of a mission (a file that exceeds them is refused, naming the bound).
@@ -44,9 +52,12 @@ void ValidateMission(const Mission& m, const std::string& where);
 /// obstacle's APF influence distance, where the repulsion opposes the attraction).
 std::vector<std::string> MissionWarnings(const Mission& m);
 
-/// Distance from p to the nearest obstacle surface [m] (+inf without obstacles);
-/// `index` (optional) receives that obstacle's index.
+/// Distance from p to the nearest obstacle surface [m] (+inf without obstacles), the
+/// map's occupied cells included; `index` (optional) receives that obstacle's index, or
+/// obstacles.size() when the nearest is the map.
 double ObstacleClearance(const Mission& m, Vec2 p, std::size_t* index = nullptr);
+/// "obstacles[i]", or "the map" for i == obstacles.size().
+std::string ObstacleLabel(const Mission& m, std::size_t index);
 
 /// The thesis's missions: "obstacle-free", "obstacles", "real" (docs/simulation.md).
 std::vector<std::string> BuiltinMissionNames();

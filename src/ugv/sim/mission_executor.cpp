@@ -22,6 +22,8 @@ MissionExecutor::MissionExecutor(Mission mission, std::unique_ptr<Controller> co
   UGV_DEMAND(controller_ != nullptr);
   if (mission_.stuck.dead_zone_us >= 0)
     dead_zone_us_ = {mission_.stuck.dead_zone_us, mission_.stuck.dead_zone_us};
+  PrepareNavigation(mission_);
+  if (PlannerEnabled(mission_)) navigator_ = std::make_unique<Navigator>(mission_);
   Reset();
 }
 
@@ -36,6 +38,8 @@ void MissionExecutor::Reset() {
   last_truth_ = mission_.start;
   last_ = ControllerOutput{};
   stop_.Restart(0.0);
+  apf_goal_ = mission_.goal_m;
+  if (navigator_ != nullptr) navigator_->Reset();
 }
 
 void MissionExecutor::Observe(const ExecutorMeasurement& m) {
@@ -61,6 +65,13 @@ void MissionExecutor::Finish(Termination t, const ExecutorMeasurement& m) {
       commands_ > 0 ? metrics_.omega_saturation_fraction / commands_ : 0.0;
   metrics_.true_goal_reached = metrics_.final_distance_m <= mission_.goal_tolerance_m;
   metrics_.escapes = stuck_.escapes;
+  if (navigator_ != nullptr) {
+    metrics_.planner = true;
+    metrics_.recoveries = navigator_->recoveries();
+    metrics_.plans = 1 + navigator_->replans();
+    const PlanResult& first = mission_.world->initial;
+    metrics_.planned_length_m = first.found() ? first.length_m : -1.0;
+  }
 }
 
 void MissionExecutor::Abort(const ExecutorMeasurement& m) {
@@ -75,6 +86,87 @@ void MissionExecutor::Fault(const ExecutorMeasurement& m) {
   Finish(Termination::kPlantFault, m);
 }
 
+StuckVerdict MissionExecutor::Detect(const ExecutorMeasurement& m) {
+  if (navigator_ != nullptr) return DetectWithPlanner(m);
+  const double nav_distance = (m.nav.Position() - mission_.goal_m).Norm();
+  StuckState next;
+  const StuckVerdict verdict = StuckStep(mission_.stuck, stuck_, m.t_s, nav_distance, &next);
+  if (!stuck_.initialized || next.best_time_s != stuck_.best_time_s) stop_.Restart(m.t_s);
+  stuck_ = next;
+  return verdict;
+}
+
+// With a planner: progress along the path and the progress checker; a stuck robot starts
+// the next recovery, and the mission ends stuck only when none is left.
+StuckVerdict MissionExecutor::DetectWithPlanner(const ExecutorMeasurement& m) {
+  Navigator& nav = *navigator_;
+  if (nav.recovering()) return StuckVerdict::kProgressing;
+  const int replans = nav.replans();
+  const double to_go = nav.ToGo(m.nav.Position());
+  if (nav.replans() != replans) stuck_ = StuckState{};
+  StuckState next;
+  StuckVerdict verdict = StuckStep(mission_.stuck, stuck_, m.t_s, to_go, &next);
+  if (!stuck_.initialized || next.best_time_s != stuck_.best_time_s) stop_.Restart(m.t_s);
+  stuck_ = next;
+  const bool still = nav.progress().Stuck(mission_.navigation.progress, m.t_s, m.nav.Position());
+  if (verdict != StuckVerdict::kStuck && !still) return verdict;
+  if (!nav.StartRecovery(m.t_s, m.nav)) return StuckVerdict::kStuck;
+  return StuckVerdict::kProgressing;
+}
+
+StopReason MissionExecutor::ExplainStop(const ExecutorMeasurement& m) const {
+  StopReason r = stop_.Explain(mission_, m.t_s, m.nav, dead_zone_us_, apf_goal_);
+  if (navigator_ == nullptr) return r;
+  r.planner = true;
+  r.recoveries = navigator_->recoveries();
+  r.max_recoveries_each = mission_.navigation.recovery.max_each;
+  const PlanResult& plan = navigator_->plan();
+  if (!plan.found()) {
+    r.cause = StopCause::kNoPath;
+    r.plan_from_m = navigator_->plan_start();
+    r.goal_m = mission_.goal_m;
+    r.planned_cells = plan.expanded;
+  }
+  return r;
+}
+
+// Guidance and control of one running step: the APF towards the goal (or the carrot),
+// the controller's command, or a recovery's.
+void MissionExecutor::Command(const ExecutorMeasurement& m, SimSample& s) {
+  Vec2 goal = mission_.goal_m;
+  if (navigator_ != nullptr) {
+    const NavigatorCommand cmd = navigator_->Step(m.t_s, m.nav);
+    s.recovery = static_cast<int>(cmd.recovery);
+    s.carrot_m = cmd.carrot;
+    if (cmd.resumed) {
+      controller_->Reset();
+      stuck_ = StuckState{};
+      stop_.Restart(m.t_s);
+    }
+    if (cmd.direct) {
+      s.control = cmd.output;
+      s.v_ref_m_s = 0.0;
+      s.psi_ref_rad = m.nav.psi_rad;
+      s.tracking_point_m = m.nav.Position();
+      return;
+    }
+    goal = cmd.apf_goal;
+  }
+  apf_goal_ = goal;
+  const ApfReference ref = ComputeApf(mission_.apf, m.nav, goal, mission_.obstacles, s.escaping);
+  s.v_ref_m_s = ref.v_ref_m_s;
+  s.psi_ref_rad = ref.psi_ref_rad;
+  s.tracking_point_m = TrackingPoint(m.nav, ref.v_ref_m_s, ref.psi_ref_rad, mission_.sample_time_s);
+  ControllerInput in;
+  in.pose = m.nav;
+  in.v_m_s = m.twist.v_m_s;
+  in.omega_rad_s = m.twist.omega_rad_s;
+  in.velocity_world_m_s = m.nav.BodyToWorld({m.twist.v_m_s, 0.0});
+  in.v_ref_m_s = ref.v_ref_m_s;
+  in.psi_ref_rad = ref.psi_ref_rad;
+  s.control = controller_->Compute(in);
+}
+
 Termination MissionExecutor::Step(const ExecutorMeasurement& m, SimSample* sample) {
   UGV_DEMAND(!finished());
   const double ts = mission_.sample_time_s;
@@ -82,11 +174,7 @@ Termination MissionExecutor::Step(const ExecutorMeasurement& m, SimSample* sampl
   Observe(m);
   const double clearance = ObstacleClearance(mission_, m.truth.Position());
   const double nav_distance = (m.nav.Position() - mission_.goal_m).Norm();
-
-  StuckState next_stuck;
-  const StuckVerdict verdict = StuckStep(mission_.stuck, stuck_, m.t_s, nav_distance, &next_stuck);
-  if (!stuck_.initialized || next_stuck.best_time_s != stuck_.best_time_s) stop_.Restart(m.t_s);
-  stuck_ = next_stuck;
+  const StuckVerdict verdict = Detect(m);
   Termination end = Termination::kRunning;
   if (clearance < mission_.collision_radius_m) {
     end = Termination::kCollision;
@@ -109,27 +197,13 @@ Termination MissionExecutor::Step(const ExecutorMeasurement& m, SimSample* sampl
   s.clearance_m = clearance;
   if (end != Termination::kRunning) {
     Finish(end, m);
-    if (end == Termination::kStuck)
-      metrics_.stop = stop_.Explain(mission_, m.t_s, m.nav, dead_zone_us_);
+    if (end == Termination::kStuck) metrics_.stop = ExplainStop(m);
     if (sample != nullptr) *sample = s;
     return end;
   }
 
   s.escaping = verdict == StuckVerdict::kEscaping;
-  const ApfReference ref =
-      ComputeApf(mission_.apf, m.nav, mission_.goal_m, mission_.obstacles, s.escaping);
-  s.v_ref_m_s = ref.v_ref_m_s;
-  s.psi_ref_rad = ref.psi_ref_rad;
-  s.tracking_point_m = TrackingPoint(m.nav, ref.v_ref_m_s, ref.psi_ref_rad, ts);
-
-  ControllerInput in;
-  in.pose = m.nav;
-  in.v_m_s = m.twist.v_m_s;
-  in.omega_rad_s = m.twist.omega_rad_s;
-  in.velocity_world_m_s = m.nav.BodyToWorld({m.twist.v_m_s, 0.0});
-  in.v_ref_m_s = ref.v_ref_m_s;
-  in.psi_ref_rad = ref.psi_ref_rad;
-  s.control = controller_->Compute(in);
+  Command(m, s);
   stop_.Observe(path_step, s.control, dead_zone_us_);
 
   const ControllerOutput& c = s.control;

@@ -10,13 +10,17 @@
 //      obstacle surface), goal (navigation estimate within the tolerance, as
 //      on the robot), timeout, stuck (StuckStep);
 //   3. guidance: (V_d, psi_d) = APF(navigation pose), vortex field while escaping;
-//   4. control: the controller's command for [t, t + Ts).
+//      with a planner (sim/mission_navigator.h) the APF attracts to the carrot on the
+//      path, and a stuck robot runs the recovery sequence before the mission ends stuck;
+//   4. control: the controller's command for [t, t + Ts) (during a recovery, the
+//      recovery's own command).
 // Where no ground truth exists, the caller passes the navigation pose as truth.
 
 #include <memory>
 
 #include "ugv/control/controller.h"
 #include "ugv/sim/mission.h"
+#include "ugv/sim/mission_navigator.h"
 #include "ugv/sim/sim_types.h"
 #include "ugv/sim/stop_reason.h"
 
@@ -57,10 +61,16 @@ class MissionExecutor {
   const SimMetrics& metrics() const { return metrics_; }
   const Mission& mission() const { return mission_; }
   const Controller& controller() const { return *controller_; }
+  /// The navigator when the mission has a planner (PlannerEnabled), else null.
+  const Navigator* navigator() const { return navigator_.get(); }
 
  private:
   void Observe(const ExecutorMeasurement& m);
   void Finish(Termination t, const ExecutorMeasurement& m);
+  StuckVerdict Detect(const ExecutorMeasurement& m);
+  StuckVerdict DetectWithPlanner(const ExecutorMeasurement& m);
+  StopReason ExplainStop(const ExecutorMeasurement& m) const;
+  void Command(const ExecutorMeasurement& m, SimSample& s);
 
   Mission mission_;
   std::unique_ptr<Controller> controller_;
@@ -73,6 +83,8 @@ class MissionExecutor {
   ControllerOutput last_;
   StopDiagnostics stop_;
   PwmCommand dead_zone_us_;
+  std::unique_ptr<Navigator> navigator_;
+  Vec2 apf_goal_;  ///< the point the APF attracted to in the last step
 };
 
 }  // namespace ugv

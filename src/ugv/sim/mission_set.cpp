@@ -51,17 +51,31 @@ std::vector<Mission> RandomObstaclesFromArgs(const std::vector<std::string>& arg
   return RandomObstacleMissions(static_cast<int>(count), seed);
 }
 
+std::vector<Mission> UTrapFromArgs(const std::vector<std::string>& args) {
+  if (!args.empty()) throw InputError("mission set u-trap takes no arguments");
+  return UTrapMissions();
+}
+
+std::vector<Mission> MazeFromArgs(const std::vector<std::string>& args) {
+  if (!args.empty()) throw InputError("mission set maze takes no arguments");
+  return MazeMissions();
+}
+
 std::string Head(const std::string& spec) { return spec.substr(0, spec.find(':')); }
 
 }  // namespace
 
 std::vector<MissionSetEntry> MissionSets() {
-  return {{"any-heading", "any-heading",
-           "16 obstacle-free missions: start heading 0, +-90, 180 deg x a goal in each quadrant",
-           AnyHeadingFromArgs},
-          {"random-obstacles", "random-obstacles[:COUNT[:SEED]]",
-           "COUNT (20) seeded random obstacle fields with a guaranteed free path (seed 1)",
-           RandomObstaclesFromArgs}};
+  return {
+      {"any-heading", "any-heading",
+       "16 obstacle-free missions: start heading 0, +-90, 180 deg x a goal in each quadrant",
+       AnyHeadingFromArgs},
+      {"random-obstacles", "random-obstacles[:COUNT[:SEED]]",
+       "COUNT (20) seeded random obstacle fields with a guaranteed free path (seed 1)",
+       RandomObstaclesFromArgs},
+      {"u-trap", "u-trap", "a U of obstacles between start and goal (planner: grid)",
+       UTrapFromArgs},
+      {"maze", "maze", "the bundled maze map data/maps/maze.yaml (planner: grid)", MazeFromArgs}};
 }
 
 bool IsMissionSet(const std::string& spec) {
@@ -124,6 +138,38 @@ std::vector<Mission> AnyHeadingMissions() {
       out.push_back(m);
     }
   return out;
+}
+
+std::vector<Mission> UTrapMissions() {
+  Mission m;
+  m.name = "u-trap";
+  m.goal_m = {6.0, 0.0};
+  m.timeout_s = 150.0;
+  m.navigation.planner = "grid";
+  for (int k = 0; k <= 6; ++k) m.obstacles.push_back({{3.5, -1.2 + 0.4 * k}, 0.25});
+  for (int k = 0; k < 4; ++k) {
+    m.obstacles.push_back({{2.0 + 0.4 * k, 1.2}, 0.25});
+    m.obstacles.push_back({{2.0 + 0.4 * k, -1.2}, 0.25});
+  }
+  ValidateMission(m, m.name);
+  PrepareNavigation(m);
+  return {m};
+}
+
+std::string MazeMapPath() { return std::string(UGV_SOURCE_DIR) + "/data/maps/maze.yaml"; }
+
+std::vector<Mission> MazeMissions() {
+  Mission m;
+  m.name = "maze";
+  m.start = {0.0, 0.0, kPi / 2};
+  m.goal_m = {6.0, 0.0};
+  m.timeout_s = 300.0;
+  m.navigation.planner = "grid";
+  m.navigation.map = MazeMapPath();
+  m.map = LoadMapLayer(MazeMapPath());
+  ValidateMission(m, m.name);
+  PrepareNavigation(m);
+  return {m};
 }
 
 }  // namespace ugv

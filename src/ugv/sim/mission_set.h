@@ -9,6 +9,7 @@
 //   SET[:ARG[:ARG...]]     a registered set (MissionSets()), e.g.
 //                          any-heading                 16 obstacle-free missions
 //                          random-obstacles:COUNT:SEED COUNT seeded obstacle fields
+//                          u-trap, maze                one mission each, with the planner
 //   SPEC,SPEC,...          the missions of each in turn
 // An existing file wins over a set of the same name.
 
@@ -45,5 +46,16 @@ std::vector<Mission> ResolveMissionSet(const std::string& spec);
 /// heading (every 15-25 deg around the circle, up to 155 deg behind); no
 /// obstacles, 60 s each.
 std::vector<Mission> AnyHeadingMissions();
+
+/// The "u-trap" set: start (0, 0, 0), goal (6, 0) (docs/navigation.md): a U of 15 obstacles of
+/// radius 0.25 m, 0.4 m apart (no gap), its bottom on x = 3.5 from y = -1.2 to 1.2 and its arms
+/// along y = +-1.2 from x = 2 to 3.5, opening towards the start: the APF alone walks into it and
+/// stops. planner: grid, 150 s.
+std::vector<Mission> UTrapMissions();
+/// The "maze" set: the map data/maps/maze.yaml (scripts/make-maze-map.py), start
+/// (0, 0, pi/2), goal (6, 0), planner: grid, 300 s.
+std::vector<Mission> MazeMissions();
+/// The bundled maze map (data/maps/maze.yaml in the source tree).
+std::string MazeMapPath();
 
 }  // namespace ugv

@@ -1,6 +1,8 @@
 #pragma once
 // Value types of a mission run: how it ended, one logged sample, the metrics.
 
+#include <array>
+
 #include "ugv/control/controller.h"
 #include "ugv/core/pose.h"
 #include "ugv/model/kinematics.h"
@@ -26,11 +28,15 @@ struct SimSample {
   double cross_track_m = 0.0;
   double clearance_m = 0.0;  ///< +inf without obstacles
   bool escaping = false;
+  /// With a planner: the recovery running (0 none, 1 replan, 2 spin, 3 back-up, 4 wait:
+  /// RecoveryKind) and the carrot the APF followed.
+  int recovery = 0;
+  Vec2 carrot_m;
 };
 
 /// Why a mission ended `stuck` (sim/stop_reason.h explains the causes).
-enum class StopCause { kNone, kDeadZone, kBlocked, kOscillating, kNoProgress };
-/// "none", "dead-zone", "blocked-by-obstacle", "oscillating", "no-progress".
+enum class StopCause { kNone, kDeadZone, kBlocked, kOscillating, kNoProgress, kNoPath };
+/// "none", "dead-zone", "blocked-by-obstacle", "oscillating", "no-progress", "no-path".
 const char* StopCauseName(StopCause c);
 
 struct StopReason {
@@ -45,6 +51,13 @@ struct StopReason {
   double progress_m = 0.0;   ///< the detector's progress distance
   int reversals = 0;         ///< sign reversals of omega_c since the last progress
   ControlMode mode = ControlMode::kTrack;  ///< the controller's mode at the end
+  /// With a planner: the recoveries run (replan, spin, back-up, wait) and their bound.
+  bool planner = false;
+  std::array<int, 4> recoveries{};
+  int max_recoveries_each = 0;
+  Vec2 plan_from_m, goal_m;  ///< no-path: where the last plan started, the goal
+  int planned_cells = 0;     ///< no-path: cells the search expanded
+  bool map_blocks = false;   ///< blocked: the nearest obstacle is the map
 };
 
 struct SimMetrics {
@@ -66,6 +79,12 @@ struct SimMetrics {
   int steps = 0;
   int escapes = 0;
   StopReason stop;  ///< set when termination == kStuck
+  /// With a planner: the recoveries run (replan, spin, back-up, wait), the number of plans
+  /// made (the first one included) and the length of the first [m] (-1 without a path).
+  bool planner = false;
+  std::array<int, 4> recoveries{};
+  int plans = 0;
+  double planned_length_m = -1.0;
 };
 
 }  // namespace ugv

@@ -191,38 +191,42 @@ SimResult RunMission(const Mission& mission, const ControllerConfig& config,
     if (options.record) result.trace.push_back(s);
   }
   result.metrics = sim.metrics();
+  if (sim.executor().navigator() != nullptr && sim.executor().mission().world->initial.found())
+    result.planned_path = sim.executor().mission().world->initial.path;
   return result;
 }
 
 void WriteTrace(const std::string& path, const SimResult& r) {
-  const std::vector<std::string> header = {"t_s",
-                                           "x_m",
-                                           "y_m",
-                                           "psi_rad",
-                                           "x_nav_m",
-                                           "y_nav_m",
-                                           "psi_nav_rad",
-                                           "v_m_s",
-                                           "omega_rad_s",
-                                           "v_ref_m_s",
-                                           "psi_ref_rad",
-                                           "x_d_m",
-                                           "y_d_m",
-                                           "v_cmd",
-                                           "omega_cmd",
-                                           "pwm_left_us",
-                                           "pwm_right_us",
-                                           "omega_left_rad_s",
-                                           "omega_right_rad_s",
-                                           "x_e_m",
-                                           "y_e_m",
-                                           "psi_e_rad",
-                                           "s1",
-                                           "s2",
-                                           "saturated",
-                                           "cross_track_m",
-                                           "clearance_m",
-                                           "escaping"};
+  std::vector<std::string> header = {"t_s",
+                                     "x_m",
+                                     "y_m",
+                                     "psi_rad",
+                                     "x_nav_m",
+                                     "y_nav_m",
+                                     "psi_nav_rad",
+                                     "v_m_s",
+                                     "omega_rad_s",
+                                     "v_ref_m_s",
+                                     "psi_ref_rad",
+                                     "x_d_m",
+                                     "y_d_m",
+                                     "v_cmd",
+                                     "omega_cmd",
+                                     "pwm_left_us",
+                                     "pwm_right_us",
+                                     "omega_left_rad_s",
+                                     "omega_right_rad_s",
+                                     "x_e_m",
+                                     "y_e_m",
+                                     "psi_e_rad",
+                                     "s1",
+                                     "s2",
+                                     "saturated",
+                                     "cross_track_m",
+                                     "clearance_m",
+                                     "escaping"};
+  const std::size_t base = header.size();
+  if (r.metrics.planner) header.insert(header.end(), {"recovery", "carrot_x_m", "carrot_y_m"});
   std::vector<std::vector<double>> cols(header.size());
   for (auto& c : cols) c.reserve(r.trace.size());
   for (const SimSample& s : r.trace) {
@@ -255,7 +259,12 @@ void WriteTrace(const std::string& path, const SimResult& r) {
                           s.cross_track_m,
                           std::isfinite(s.clearance_m) ? s.clearance_m : -1.0,
                           s.escaping ? 1.0 : 0.0};
-    for (std::size_t i = 0; i < header.size(); ++i) cols[i].push_back(row[i]);
+    for (std::size_t i = 0; i < base; ++i) cols[i].push_back(row[i]);
+    if (r.metrics.planner) {
+      cols[base].push_back(s.recovery);
+      cols[base + 1].push_back(s.carrot_m.x);
+      cols[base + 2].push_back(s.carrot_m.y);
+    }
   }
   WriteCsv(path, header, cols);
 }

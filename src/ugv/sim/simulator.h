@@ -78,6 +78,9 @@ struct SimResult {
   std::vector<SimSample> trace;
   std::string plant_description;
   std::string controller;
+  /// With a planner: the plan from the start (empty when there was none); the trace then
+  /// has the columns recovery, carrot_x_m, carrot_y_m.
+  std::vector<Vec2> planned_path;
   /// Frees the time series (its memory too), keeping the metrics: a mission set
   /// reports each run, then needs only its numbers.
   void ReleaseTrace() { std::vector<SimSample>().swap(trace); }
@@ -98,6 +101,7 @@ class ClosedLoopSim {
   const Pose2& truth() const { return truth_; }
   const Pose2& nav() const { return odometry_.pose(); }
   const PlantModel& plant() const { return *plant_; }
+  const MissionExecutor& executor() const { return executor_; }
   /// The PWM dead band in command units for explaining a stuck end (MissionExecutor).
   void SetDeadZone(PwmCommand band_us) { executor_.SetDeadZone(band_us); }
 

@@ -20,6 +20,8 @@ const char* StopCauseName(StopCause c) {
       return "oscillating";
     case StopCause::kNoProgress:
       return "no-progress";
+    case StopCause::kNoPath:
+      return "no-path";
   }
   return "?";
 }
@@ -37,9 +39,10 @@ std::string StopReasonText(const StopReason& r) {
       break;
     case StopCause::kBlocked:
       text = fmt::format(
-          "blocked by obstacles[{}] ({:.2f} m from its surface): the APF repulsion cancels the "
+          "blocked by {} ({:.2f} m from its surface): the APF repulsion cancels the "
           "attraction (|F| = {:.2f} |F_att|, a local minimum of the potential)",
-          r.obstacle, r.clearance_m, r.force_ratio);
+          r.map_blocks ? "the map" : fmt::format("obstacles[{}]", r.obstacle), r.clearance_m,
+          r.force_ratio);
       break;
     case StopCause::kOscillating:
       text = fmt::format(
@@ -53,8 +56,19 @@ std::string StopReasonText(const StopReason& r) {
           "to the goal",
           r.travelled_m, r.window_s, r.progress_m);
       break;
+    case StopCause::kNoPath:
+      text = fmt::format(
+          "no path from ({:.2f}, {:.2f}) to the goal ({:.2f}, {:.2f}): every route is blocked "
+          "on the grid inflated by the robot's radius ({} cells searched)",
+          r.plan_from_m.x, r.plan_from_m.y, r.goal_m.x, r.goal_m.y, r.planned_cells);
+      break;
   }
-  if (r.mode == ControlMode::kTurnInPlace) text += " (the controller was turning in place)";
+  if (r.mode == ControlMode::kTurnInPlace && r.cause != StopCause::kNoPath)
+    text += " (the controller was turning in place)";
+  if (r.planner)
+    text += fmt::format(
+        "; recoveries run: replan {}, spin {}, back-up {}, wait {} (at most {} each)",
+        r.recoveries[0], r.recoveries[1], r.recoveries[2], r.recoveries[3], r.max_recoveries_each);
   return text;
 }
 
@@ -80,6 +94,11 @@ void StopDiagnostics::Observe(double path_step_m, const ControllerOutput& c, Pwm
 
 StopReason StopDiagnostics::Explain(const Mission& m, double t_s, const Pose2& nav,
                                     PwmCommand band_us) const {
+  return Explain(m, t_s, nav, band_us, m.goal_m);
+}
+
+StopReason StopDiagnostics::Explain(const Mission& m, double t_s, const Pose2& nav,
+                                    PwmCommand band_us, Vec2 apf_goal) const {
   StopReason r;
   r.window_s = t_s - since_s_;
   r.travelled_m = travelled_m_;
@@ -95,12 +114,13 @@ StopReason StopDiagnostics::Explain(const Mission& m, double t_s, const Pose2& n
   std::size_t nearest = 0;
   const double clearance = ObstacleClearance(m, nav.Position(), &nearest);
   if (clearance < m.apf.rho0_m) {
-    const ApfReference ref = ComputeApf(m.apf, nav, m.goal_m, m.obstacles);
+    const ApfReference ref = ComputeApf(m.apf, nav, apf_goal, m.obstacles);
     const double attraction = ref.force_att.Norm();
     const double ratio = attraction > 0.0 ? ref.force.Norm() / attraction : 0.0;
     if (ratio < 0.5) {
       r.cause = StopCause::kBlocked;
       r.obstacle = static_cast<int>(nearest);
+      r.map_blocks = nearest >= m.obstacles.size();
       r.clearance_m = clearance;
       r.force_ratio = ratio;
       return r;

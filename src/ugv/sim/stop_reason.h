@@ -13,7 +13,10 @@
 //   oscillating          the turn command (omega_c) reversed its sign at least
 //                        kOscillationReversals times while the path grew by more than
 //                        the detector's progress distance;
-//   no-progress          anything else (e.g. circling), with the distance travelled.
+//   no-progress          anything else (e.g. circling), with the distance travelled;
+//   no-path              (set by the executor, with a planner) the last plan found no
+//                        route on the inflated grid.
+// With a planner the text ends with the recoveries that ran (sim/mission_navigator.h).
 // The dead band is the plant's (PWM units of the command, after the motors' gain):
 // the simulator takes it from the twin configuration (TwinDeadZoneUs) or the
 // mission setting stuck.dead_zone_us.
@@ -41,6 +44,9 @@ class StopDiagnostics {
   void Observe(double path_step_m, const ControllerOutput& c, PwmCommand band_us);
   /// The explanation at the end (t_s) of a stuck mission with the robot at `nav`.
   StopReason Explain(const Mission& m, double t_s, const Pose2& nav, PwmCommand band_us) const;
+  /// The same for an APF that attracted to `apf_goal` (a planner's carrot).
+  StopReason Explain(const Mission& m, double t_s, const Pose2& nav, PwmCommand band_us,
+                     Vec2 apf_goal) const;
 
  private:
   double since_s_ = 0.0;

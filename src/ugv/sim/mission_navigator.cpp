@@ -1,0 +1,170 @@
+#include "ugv/sim/mission_navigator.h"
+
+#include <cmath>
+
+#include "ugv/core/angles.h"
+#include "ugv/core/error.h"
+
+namespace ugv {
+namespace {
+
+constexpr RecoveryKind kOrder[kRecoveryKinds] = {RecoveryKind::kReplan, RecoveryKind::kSpin,
+                                                 RecoveryKind::kBackUp, RecoveryKind::kWait};
+// A robot farther than this from its path gets a new one (not counted as a recovery).
+constexpr double kOffPathReplanM = 1.0;
+
+int Slot(RecoveryKind k) { return static_cast<int>(k) - 1; }
+
+}  // namespace
+
+void ProgressChecker::Reset(double t_s, Vec2 q) {
+  base_ = q;
+  base_t_s_ = t_s;
+}
+
+bool ProgressChecker::Stuck(const ProgressCheckerParams& p, double t_s, Vec2 q) {
+  if ((q - base_).Norm() > p.required_movement_radius_m) {
+    Reset(t_s, q);
+    return false;
+  }
+  return t_s - base_t_s_ > p.movement_time_allowance_s;
+}
+
+Navigator::Navigator(const Mission& m)
+    : world_(m.world),
+      params_(m.navigation),
+      goal_(m.goal_m),
+      collision_radius_m_(m.collision_radius_m),
+      conic_distance_m_(m.apf.d_m) {
+  UGV_DEMAND(world_ != nullptr);
+  Reset();
+}
+
+void Navigator::Reset() {
+  plan_ = world_->initial;
+  plan_start_ = world_->start.Position();
+  has_path_ = plan_.found();
+  if (has_path_) path_ = MakePath(plan_.path);
+  at_ = PathProjection{};
+  progress_.Reset(0.0, world_->start.Position());
+  counts_ = {};
+  started_ = 0;
+  replans_ = 0;
+  active_ = RecoveryKind::kNone;
+}
+
+void Navigator::Replan(Vec2 from) {
+  plan_ = PlanOnGrid(world_->costmap, from, goal_, params_.grid);
+  plan_start_ = from;
+  has_path_ = plan_.found();
+  if (has_path_) path_ = MakePath(plan_.path);
+  at_ = PathProjection{};
+  ++replans_;
+}
+
+double Navigator::ToGo(Vec2 q) {
+  if (!has_path_) return (q - goal_).Norm();
+  at_ = Project(path_, q, at_);
+  return path_.length_m() - at_.arc_m + at_.lateral_m;
+}
+
+bool Navigator::StartRecovery(double t_s, const Pose2& nav) {
+  for (int tried = 0; tried < kRecoveryKinds; ++tried) {
+    const RecoveryKind k = kOrder[(started_ + tried) % kRecoveryKinds];
+    if (counts_[Slot(k)] >= params_.recovery.max_each) continue;
+    ++counts_[Slot(k)];
+    started_ += tried + 1;
+    active_ = k;
+    active_since_s_ = t_s;
+    active_from_ = nav;
+    turned_rad_ = 0.0;
+    last_psi_ = nav.psi_rad;
+    const Vec2 aim =
+        has_path_
+            ? CarrotFor(path_, nav.Position(), at_, params_.lookahead_m, conic_distance_m_).point
+            : goal_;
+    const Vec2 to = aim - nav.Position();
+    spin_sign_ = AngleDiff(std::atan2(to.y, to.x), nav.psi_rad) < 0.0 ? -1.0 : 1.0;
+    skip_ = k == RecoveryKind::kBackUp && !BackUpClear(nav);
+    return true;
+  }
+  return false;
+}
+
+bool Navigator::BackUpClear(const Pose2& nav) const {
+  const Vec2 back = nav.BodyToWorld({-1.0, 0.0});
+  const double reach = params_.recovery.backup_distance_m;
+  for (double s = 0.0; s <= reach + 1e-9; s += 0.5 * world_->costmap.grid.resolution_m)
+    if (world_->costmap.DistanceAt(nav.Position() + s * back) < collision_radius_m_ + 0.02)
+      return false;
+  return true;
+}
+
+bool Navigator::RecoveryDone(double t_s, const Pose2& nav) const {
+  const RecoveryParams& r = params_.recovery;
+  const double elapsed = t_s - active_since_s_;
+  switch (active_) {
+    case RecoveryKind::kReplan:
+      return true;
+    case RecoveryKind::kSpin:
+      return turned_rad_ >= r.spin_angle_rad || elapsed >= r.spin_timeout_s;
+    case RecoveryKind::kBackUp:
+      return skip_ || (nav.Position() - active_from_.Position()).Norm() >= r.backup_distance_m ||
+             elapsed >= r.backup_timeout_s;
+    case RecoveryKind::kWait:
+      return elapsed >= r.wait_s;
+    case RecoveryKind::kNone:
+      break;
+  }
+  return true;
+}
+
+ControllerOutput Navigator::RecoveryOutput() const {
+  ControllerOutput c;
+  const RecoveryParams& r = params_.recovery;
+  if (active_ == RecoveryKind::kSpin) {
+    c.pwm = {-spin_sign_ * r.spin_pwm_us, spin_sign_ * r.spin_pwm_us};
+    c.omega_cmd = spin_sign_ * r.spin_pwm_us / 20000.0;
+    c.diag.mode = ControlMode::kTurnInPlace;
+  } else if (active_ == RecoveryKind::kBackUp) {
+    c.pwm = {-r.backup_pwm_us, -r.backup_pwm_us};
+    c.v_cmd = -r.backup_pwm_us / 20000.0;
+  }
+  return c;
+}
+
+NavigatorCommand Navigator::Step(double t_s, const Pose2& nav) {
+  NavigatorCommand cmd;
+  if (active_ != RecoveryKind::kNone) {
+    turned_rad_ += std::fabs(AngleDiff(nav.psi_rad, last_psi_));
+    last_psi_ = nav.psi_rad;
+    if (!RecoveryDone(t_s, nav)) {
+      cmd.recovery = active_;
+      cmd.direct = true;
+      cmd.output = RecoveryOutput();
+      cmd.carrot = nav.Position();
+      return cmd;
+    }
+    active_ = RecoveryKind::kNone;
+    Replan(nav.Position());
+    progress_.Reset(t_s, nav.Position());
+    cmd.resumed = true;
+  }
+  if (has_path_) {
+    at_ = Project(path_, nav.Position(), at_);
+    if (at_.lateral_m > kOffPathReplanM) {
+      Replan(nav.Position());
+      if (has_path_) at_ = Project(path_, nav.Position(), at_);
+    }
+  }
+  if (!has_path_) {
+    cmd.apf_goal = cmd.carrot = goal_;
+    return cmd;
+  }
+  const Carrot c = CarrotFor(path_, nav.Position(), at_, params_.lookahead_m, conic_distance_m_);
+  cmd.apf_goal = c.apf_goal;
+  cmd.carrot = c.point;
+  return cmd;
+}
+
+}  // namespace ugv
