@@ -8,10 +8,11 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <memory>
+#include <optional>
 
 #include "ugv/core/error.h"
+#include "ugv/core/files.h"
 #include "ugv/core/yaml_io.h"
 
 namespace ugv {
@@ -68,16 +69,12 @@ class PgmHeader {
   int token_line_ = 1;
 };
 
+constexpr unsigned long long kMaxImageBytes = 256ull << 20;  // 2^26 16-bit pixels and a header
+
 std::string ReadAll(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(fmt::format("{}: cannot open file", path));
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  in.seekg(0, std::ios::beg);
-  std::string bytes(static_cast<std::size_t>(std::max<std::streamoff>(size, 0)), '\0');
-  if (!bytes.empty() && !in.read(bytes.data(), size))
-    throw InputError(fmt::format("{}: cannot read file", path));
-  return bytes;
+  std::optional<std::string> bytes = ReadInputFile(path, kMaxImageBytes, "a map image");
+  if (!bytes) throw InputError(fmt::format("{}: cannot open file", path));
+  return std::move(*bytes);
 }
 
 void ReadPgmPixels(PgmHeader& h, const std::string& path, const std::string& bytes, bool binary,
@@ -127,6 +124,7 @@ GreyImage ReadPgm(const std::string& path) {
 }
 
 GreyImage ReadPng(const std::string& path) {
+  CheckInputFile(path, kMaxImageBytes, "a map image");
   png_image image{};
   image.version = PNG_IMAGE_VERSION;
   if (!png_image_begin_read_from_file(&image, path.c_str()))
@@ -150,11 +148,9 @@ GreyImage ReadPng(const std::string& path) {
 }
 
 void WritePgm(const std::string& path, const GreyImage& image) {
-  std::ofstream out(path, std::ios::binary);
-  if (!out) throw InputError(fmt::format("{}: cannot write", path));
-  out << "P5\n" << image.width << " " << image.height << "\n255\n";
-  for (int v : image.pixels) out.put(static_cast<char>(std::clamp(v, 0, 255)));
-  if (!out) throw InputError(fmt::format("{}: write failed", path));
+  std::string bytes = fmt::format("P5\n{} {}\n255\n", image.width, image.height);
+  for (int v : image.pixels) bytes += static_cast<char>(std::clamp(v, 0, 255));
+  WriteFileAtomically(path, bytes);
 }
 
 namespace {

@@ -7,13 +7,13 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
 
 #include "ugv/core/csv.h"
 #include "ugv/core/error.h"
+#include "ugv/core/files.h"
 #include "ugv/mavlink/system_mode.h"
 #include "ugv/sysid/data/firmware_log_format.h"
 
@@ -104,11 +104,9 @@ std::vector<int> ColumnsOf(const std::vector<std::string>& header,
 template <class OnRecord>
 void ReadLog(const std::string& path, const LogKind& kind, const std::vector<std::string>& wanted,
              std::vector<std::string>* notes, OnRecord&& on_record) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(fmt::format("{}: cannot read the file", path));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
+  const std::optional<std::string> read = ReadInputFile(path, kMaxCsvFileBytes, "a log file");
+  if (!read) throw InputError(fmt::format("{}: cannot read the file", path));
+  const std::string& text = *read;
   if (text.empty()) {
     notes->push_back(fmt::format("{}: empty file, skipped", path));
     return;
