@@ -31,6 +31,7 @@ set(UGV_FUZZ_TARGETS
   manifest           # dataset manifest + its CSV experiments + preprocessing
   model_file         # model file (JSON) reader of every family + its plant / run
   mat                # .mat reader (matio)
+  map_image          # occupancy-map images (PGM, PNG) + map YAML, inflation, planner
   csv)               # CSV table reader
 # The bag import exists when ROS's bag library is installed (src/ugv/rosbag).
 if(TARGET ugv_rosbag)

@@ -111,24 +111,28 @@ struct TuneSetup {
 std::string MadeBy(const Options& o, const std::string& controller, int held_out_runs) {
   return fmt::format(
       "ugv tune --controller {} --mission {} --held-out {}{}{} --runs {} --held-out-runs {} "
-      "--generations {} --population {} --sigma0 {} --seed {}{}{}",
+      "--generations {} --population {} --sigma0 {} --seed {}{}{}{}{}",
       controller, o.sim.mission, o.held_out, o.sim.plant.empty() ? "" : " --plant " + o.sim.plant,
       o.bounds.empty() ? "" : " --bounds " + o.bounds, o.runs, held_out_runs, o.generations,
       o.population, FormatDouble(o.sigma0), o.sim.seed,
       o.uncertainty.empty() ? "" : " --uncertainty " + o.uncertainty,
-      o.sim.settings.empty() ? "" : " --settings " + o.sim.settings);
+      o.sim.settings.empty() ? "" : " --settings " + o.sim.settings,
+      o.sim.planner.empty() ? "" : " --planner " + o.sim.planner,
+      o.sim.map.empty() ? "" : " --map " + o.sim.map);
 }
 
 TuneSetup Setup(const Options& o) {
   const MpiCampaign& mpi = MpiCampaign::Get();
   TuneSetup t;
   t.campaign.missions = ResolveMissionSet(o.sim.mission);
+  NavigationFromFlags(o.sim, t.campaign.missions);
   t.campaign.plants = PlantsFromFlags(o.sim);
   if (!o.uncertainty.empty()) t.campaign.uncertainty = LoadUncertainty(o.uncertainty);
   t.campaign.runs = o.runs;
   t.campaign.seed = o.sim.seed;
   t.held_out = t.campaign;
   t.held_out.missions = ResolveMissionSet(o.held_out);
+  NavigationFromFlags(o.sim, t.held_out.missions);
   t.held_out.runs = o.held_out_runs > 0 ? o.held_out_runs : o.runs;
   t.held_out.seed = MixSeed(o.sim.seed, 0x68656c64);  // other draws than the tuning's
   t.start_file = SettingsFromFlags(o.sim);
@@ -284,6 +288,7 @@ void AddTuneOptions(CLI::App& app, Options& o) {
   MissionOptionSpec spec;
   spec.mission_required = false;
   spec.parameter_help = true;
+  spec.navigation = true;
   spec.seed_help = "Seed of the campaign's uncertainty draws and of the optimiser";
   spec.plant_help =
       "MODEL.json | twin (default as for simulate), or a comma-separated list: every candidate "

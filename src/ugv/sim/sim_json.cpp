@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "ugv/sim/mission_navigation.h"
 #include "ugv/sim/stop_reason.h"
 
 namespace ugv {
@@ -37,6 +38,16 @@ nlohmann::json MetricsJson(const SimMetrics& m) {
   j["steps"] = m.steps;
   j["escapes"] = m.escapes;
   j["stop_reason"] = StopReasonJson(m);
+  if (m.planner) {
+    j["planner"] = "grid";
+    j["plans"] = m.plans;
+    j["planned_length_m"] =
+        m.planned_length_m >= 0 ? nlohmann::json(m.planned_length_m) : nlohmann::json(nullptr);
+    nlohmann::json rec;
+    for (int k = 0; k < kRecoveryKinds; ++k)
+      rec[RecoveryName(static_cast<RecoveryKind>(k + 1))] = m.recoveries[k];
+    j["recoveries"] = rec;
+  }
   return j;
 }
 
