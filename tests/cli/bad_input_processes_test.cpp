@@ -149,8 +149,10 @@ TEST(BadInputProcesses, KillingSitlWithSignal9EndsTheFirmwareAndTheCompanion) {
   ASSERT_EQ(children.size(), 2u);
   ASSERT_EQ(kill(p.pid(), SIGKILL), 0);
   EXPECT_EQ(p.Wait(10.0), 128 + SIGKILL);
-  for (const auto& [name, pid] : children)
-    EXPECT_TRUE(WaitFor([&] { return Ended(pid); }, 10.0)) << name << " outlived ugv sitl";
+  for (const auto& child : children) {
+    const pid_t pid = child.second;
+    EXPECT_TRUE(WaitFor([pid] { return Ended(pid); }, 10.0)) << child.first << " outlived ugv sitl";
+  }
   // The firmware was stopped (SIGTERM), not killed: it said so in its log.
   EXPECT_NE(Slurp(out / "firmware.log").find("ugv-firmware: stopped"), std::string::npos)
       << Slurp(out / "firmware.log");

@@ -75,7 +75,7 @@ class BagDecode : public ::testing::Test {
     }
   }
   fs::path dir_, good_, corrupt_;
-  const RosbagImportOptions defaults_;
+  RosbagImportOptions defaults_;
 };
 
 TEST_F(BagDecode, TheUncorruptedBagImports) {
