@@ -132,6 +132,7 @@ long PeakKb(const std::string& args) {
 }
 
 TEST(BadValues, MissionSetMemoryDoesNotGrowWithItsSize) {
+  if (kAddressSanitizer) GTEST_SKIP() << "peak memory is the sanitizer's, not the program's";
   // Each run's time series is dropped once reported: 100x the missions may not take
   // much more than 1x (the metrics of a run are a few hundred bytes; a time series 240 kB).
   const long small = PeakKb("simulate --mission random-obstacles:20 --controller pid");

@@ -19,6 +19,21 @@
 
 namespace ugv::testing_cli {
 
+#if defined(__SANITIZE_ADDRESS__)
+#define UGV_TEST_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define UGV_TEST_ASAN 1
+#endif
+#endif
+/// True under AddressSanitizer: its shadow memory and the quarantine of freed blocks
+/// make address-space limits and peak-memory figures of a process meaningless.
+#ifdef UGV_TEST_ASAN
+inline constexpr bool kAddressSanitizer = true;
+#else
+inline constexpr bool kAddressSanitizer = false;
+#endif
+
 namespace fs = std::filesystem;
 
 struct Result {

@@ -148,6 +148,7 @@ TEST_F(BagDecode, ARecordLengthPastTheFileIsACorruptBagAtItsOffset) {
 
 // The command under a 1 GiB address-space limit: the 8.6 GB array is never allocated.
 TEST_F(BagDecode, TheCommandStaysWithinAMemoryLimit) {
+  if (kAddressSanitizer) GTEST_SKIP() << "the sanitizer's shadow memory needs more address space";
   const fs::path out = dir_ / "dataset";
   const std::string cmd = "ulimit -v 1048576 && " + std::string(UGV_BIN_DIR) +
                           "/ugv import rosbag " + corrupt_.string() + " --out " + out.string() +
