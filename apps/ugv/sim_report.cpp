@@ -20,6 +20,16 @@
 namespace ugv::cli {
 namespace {
 
+// Points as a CSV of x_m, y_m (a map's occupied cells, a planned path) for the plots.
+void WritePointsCsv(const std::string& path, const std::vector<Vec2>& points) {
+  std::vector<double> x, y;
+  for (const Vec2& p : points) {
+    x.push_back(p.x);
+    y.push_back(p.y);
+  }
+  WriteCsv(path, {"x_m", "y_m"}, {x, y});
+}
+
 // The PNG terminal this gnuplot has (pngcairo preferred), or "" without gnuplot.
 const std::string& PngTerminal() {
   static const std::string terminal = [] {
@@ -105,16 +115,12 @@ std::string WriteScene(const std::string& dir, const Mission& m, const std::stri
   }
   std::string plot;
   if (m.map != nullptr) {
-    std::vector<double> cx, cy;
+    std::vector<Vec2> cells;
     const OccupancyGrid& g = m.map->distance.grid;
     for (int y = 0; y < g.height; ++y)
       for (int x = 0; x < g.width; ++x)
-        if (g.At({x, y}) == CellState::kOccupied) {
-          const Vec2 c = g.CentreOf({x, y});
-          cx.push_back(c.x);
-          cy.push_back(c.y);
-        }
-    WriteCsv(dir + "/" + stem + "_map.csv", {"x_m", "y_m"}, {cx, cy});
+        if (g.At({x, y}) == CellState::kOccupied) cells.push_back(g.CentreOf({x, y}));
+    WritePointsCsv(dir + "/" + stem + "_map.csv", cells);
     plot += fmt::format(
         "'{0}_map.csv' using 'x_m':'y_m' with points pt 5 ps 0.3 lc rgb '#444444' "
         "title 'map (occupied)', ",
@@ -246,12 +252,7 @@ std::string PlannerTerms(const std::string& dir, const SimResult& r, const std::
   if (!r.metrics.planner) return "";
   std::string terms;
   if (!r.planned_path.empty()) {
-    std::vector<double> px, py;
-    for (const Vec2& p : r.planned_path) {
-      px.push_back(p.x);
-      py.push_back(p.y);
-    }
-    WriteCsv(dir + "/" + stem + "_path.csv", {"x_m", "y_m"}, {px, py});
+    WritePointsCsv(dir + "/" + stem + "_path.csv", r.planned_path);
     terms += fmt::format(
         ", '{0}_path.csv' using 'x_m':'y_m' with lines lw 1 dt 3 lc rgb '#2ca02c' "
         "title 'planned path'",

@@ -65,10 +65,13 @@ YamlMap::YamlMap(YAML::Node node, std::string where)
   if (!node_.IsMap()) throw InputError(fmt::format("{}: expected a mapping", where_));
 }
 
+int YamlMap::Line(const std::string& key) const {
+  const YAML::Node n = node_[key];
+  return (n.IsDefined() ? n.Mark() : node_.Mark()).line + 1;
+}
+
 std::string YamlMap::At(const std::string& key) const {
-  YAML::Node n = node_[key];
-  const int line = n.IsDefined() ? n.Mark().line + 1 : node_.Mark().line + 1;
-  return fmt::format("{} (line {}): '{}'", where_, line, key);
+  return fmt::format("{} (line {}): '{}'", where_, Line(key), key);
 }
 
 bool YamlMap::Has(const std::string& key) const { return node_[key].IsDefined(); }

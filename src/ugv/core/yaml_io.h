@@ -39,6 +39,8 @@ class YamlMap {
   /// Throws InputError naming the first key that was never read.
   void RejectUnknownKeys() const;
   const std::string& where() const { return where_; }
+  /// The file line (1-based) of `key`, or of the mapping itself when the key is absent.
+  int Line(const std::string& key) const;
   const YAML::Node& node() const { return node_; }
 
  private:

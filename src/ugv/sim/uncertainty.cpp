@@ -61,9 +61,7 @@ void CheckRange(const std::string& where, const std::string& key, Range v) {
 
 // "FILE (line N)" for `key` of the mapping `y` (the mapping's line when absent).
 std::string KeyWhere(const YamlMap& y, const std::string& key) {
-  const YAML::Node n = y.node()[key];
-  const int line = (n.IsDefined() ? n.Mark() : y.node().Mark()).line + 1;
-  return fmt::format("{} (line {})", y.where(), line);
+  return fmt::format("{} (line {})", y.where(), y.Line(key));
 }
 
 }  // namespace
