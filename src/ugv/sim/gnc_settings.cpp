@@ -54,7 +54,11 @@ GncSettings LoadGncSettings(const std::string& path) {
   s.controller_settings = ReadNumbers(y, "controller_settings");
   s.apf = ReadNumbers(y, "apf");
   y.RejectUnknownKeys();
-  ResolveController(s.controller, s.controller_settings, 0.1, path);  // checks, makes nothing
+  // Checks, makes nothing. A sample time the file gives is checked against the
+  // mission's where the settings meet a mission (ResolveController), not here.
+  const auto ts = s.controller_settings.find("sample_time_s");
+  ResolveController(s.controller, s.controller_settings,
+                    ts != s.controller_settings.end() ? ts->second : 0.1, path);
   WithApfSettings(ApfParams{}, s.apf, path);
   return s;
 }
