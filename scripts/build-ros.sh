@@ -4,16 +4,19 @@
 # the catkin package lands in build/ros with its devel space build/ros/devel
 # and test results in build/ros/test_results.
 #
-# Usage: scripts/build-ros.sh [--no-tests] [--jobs N]
+# Usage: scripts/build-ros.sh [--no-tests | --no-run] [--jobs N]
+#   --no-tests: the package only; --no-run: the package and its test programs, none run.
 # Exit status: non-zero when the build fails or catkin_test_results reports a
 # failing test (`make run_tests` alone exits 0 on test failures).
 set -euo pipefail
 
 run_tests=1
+build_tests=1
 jobs=2
 while [ $# -gt 0 ]; do
   case "$1" in
-    --no-tests) run_tests=0 ;;
+    --no-tests) run_tests=0; build_tests=0 ;;
+    --no-run) run_tests=0 ;;
     --jobs) jobs="$2"; shift ;;
     *) echo "build-ros.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
@@ -57,11 +60,12 @@ configure
 make -C "$ros_build" -j "$jobs" --no-print-directory
 echo "build-ros.sh: built; devel space $ros_build/devel/setup.bash"
 
-[ "$run_tests" = 1 ] || exit 0
+[ "$build_tests" = 1 ] || exit 0
 
 # 3. rostests (each starts its own roscore on a free port).
+make -C "$ros_build" -j "$jobs" --no-print-directory tests
+[ "$run_tests" = 1 ] || exit 0
 rm -rf "$ros_build/test_results"
-make -C "$ros_build" -j 1 --no-print-directory tests
 set +u  # the ROS environment hooks read unset variables
 # shellcheck disable=SC1091
 source "$ros_build/devel/setup.bash"

@@ -3,6 +3,7 @@
 # seeds with fuzz_make_corpus and runs each target briefly on the committed
 # corpus (fuzz/corpus/<name>/) plus the generated seeds (CI calls this).
 # Usage: scripts/run-fuzz.sh [--build DIR] [seconds per target, default 20] [target names...]
+# FUZZ_JOBS=N: N targets at a time (default 1).
 #   --build DIR: build the targets in an existing tree configured with clang and
 #          -DUGV_BUILD_FUZZ=ON (scripts/run-tests.sh passes its sanitizer tree, whose
 #          libraries are already instrumented) instead of configuring build-fuzz/.
@@ -73,21 +74,19 @@ export ASAN_OPTIONS="${ASAN_OPTIONS:-abort_on_error=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 # Leaks inside third-party libraries that the targets cannot free (fuzz/lsan.supp says which).
 export LSAN_OPTIONS="suppressions=${root}/fuzz/lsan.supp:print_suppressions=0${LSAN_OPTIONS:+:${LSAN_OPTIONS}}"
-summary=()
-failed=()
-for name in "${targets[@]}"; do
-  work="${build}/fuzz-work/${name}"
-  rm -rf "${work}" "${artifacts:?}/${name}"
+# One target: its run, then its summary line in ${logs}/${name}.summary and, when it
+# failed, its report in ${logs}/${name}.report.
+fuzz_one() {
+  local name="$1" work="${build}/fuzz-work/$1" extra=() start rc=0 wall done_line cov runs first
+  rm -rf "${work}" "${artifacts:?}/${name}" "${logs}/${name}.report" "${logs}/${name}.summary"
   mkdir -p "${work}" "${artifacts}/${name}"
   for dir in "${root}/fuzz/corpus/${name}" "${generated}/${name}"; do
     if [ -d "${dir}" ]; then cp "${dir}"/* "${work}/"; fi
   done
-  extra=()
   if [ -f "${root}/fuzz/dict/${name}.dict" ]; then extra=(-dict="${root}/fuzz/dict/${name}.dict"); fi
   if [ -n "${FUZZ_SEED:-}" ]; then extra+=(-seed="${FUZZ_SEED}"); fi
   echo "== fuzz_${name}: ${seconds} s, $(ls "${work}" | wc -l) seeds"
   start=$(date +%s)
-  rc=0
   "${build}/bin/fuzz_${name}" -max_total_time="${seconds}" -max_len="${max_len[${name}]:-4096}" \
     -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=1024 -print_final_stats=1 \
     -artifact_prefix="${artifacts}/${name}/" "${extra[@]}" "${work}" >"${logs}/${name}.log" 2>&1 || rc=$?
@@ -96,18 +95,41 @@ for name in "${targets[@]}"; do
   cov="$(grep -oE 'cov: [0-9]+' "${logs}/${name}.log" | tail -n 1 | grep -oE '[0-9]+' || echo '?')"
   runs="$(grep -oE '^stat::number_of_executed_units: [0-9]+' "${logs}/${name}.log" | tail -n 1 | grep -oE '[0-9]+$' || echo '?')"
   if [ "${rc}" -eq 0 ]; then
-    echo "${done_line}"
-    summary+=("$(printf '%-18s ok      cov %6s  runs %9s  %3d s' "${name}" "${cov}" "${runs}" "${wall}")")
-  else
-    # The report: from the first error line, the message and the top of its stack.
-    first="$(grep -nE 'runtime error|ERROR:|ALARM:|out-of-memory|fuzz_[a-z_]+: ' "${logs}/${name}.log" \
-             | head -n 1 | cut -d: -f1 || true)"
+    echo "fuzz_${name}: ${done_line}"
+    printf '%-18s ok      cov %6s  runs %9s  %3d s\n' "${name}" "${cov}" "${runs}" "${wall}" >"${logs}/${name}.summary"
+    return 0
+  fi
+  # The report: from the first error line, the message and the top of its stack.
+  first="$(grep -nE 'runtime error|ERROR:|ALARM:|out-of-memory|fuzz_[a-z_]+: ' "${logs}/${name}.log" \
+           | head -n 1 | cut -d: -f1 || true)"
+  {
     echo "fuzz_${name} FAILED (exit ${rc}) after ${wall} s; from ${logs}/${name}.log:"
     sed -n "${first:-1},+40p" "${logs}/${name}.log" | grep -vE '^(0x|MS: |Base64|artifact_prefix|SUMMARY)|\\[0-9]{3}' \
       | head -n 16 || true
     grep -E '^SUMMARY' "${logs}/${name}.log" | sort -u || true
     echo "reproducer(s): $(ls "${artifacts}/${name}" 2>/dev/null | sed "s|^|${artifacts}/${name}/|" | tr '\n' ' ')"
-    summary+=("$(printf '%-18s FAILED  cov %6s  runs %9s  %3d s  (exit %d)' "${name}" "${cov}" "${runs}" "${wall}" "${rc}")")
+  } >"${logs}/${name}.report"
+  printf '%-18s FAILED  cov %6s  runs %9s  %3d s  (exit %d)\n' "${name}" "${cov}" "${runs}" "${wall}" "${rc}" \
+    >"${logs}/${name}.summary"
+  return 1
+}
+
+# FUZZ_JOBS targets at a time (default 1; each libFuzzer run is one process on one core).
+parallel="${FUZZ_JOBS:-1}"
+[[ "${parallel}" =~ ^[1-9][0-9]*$ ]] || { echo "run-fuzz.sh: FUZZ_JOBS must be a positive integer, not '${parallel}'" >&2; exit 2; }
+running=0
+for name in "${targets[@]}"; do
+  if [ "${running}" -ge "${parallel}" ]; then wait -n || true; running=$((running - 1)); fi
+  fuzz_one "${name}" &
+  running=$((running + 1))
+done
+wait || true
+summary=()
+failed=()
+for name in "${targets[@]}"; do
+  summary+=("$(cat "${logs}/${name}.summary" 2>/dev/null || printf '%-18s FAILED  (no result)' "${name}")")
+  if ! grep -q ' ok ' "${logs}/${name}.summary" 2>/dev/null; then
+    cat "${logs}/${name}.report" 2>/dev/null || true
     failed+=("${name}")
   fi
 done
