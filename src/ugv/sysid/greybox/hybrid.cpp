@@ -109,6 +109,28 @@ class Hybrid final : public GreyboxStructure {
   Layout layout_;
 };
 
+namespace {
+
+// A normalisation of the network's input or output, taken from the data: fixed.
+GreyboxParameter FromData(std::string name, std::string unit, double value, double lower,
+                          std::string description) {
+  return {std::move(name),
+          std::move(unit),
+          value,
+          lower,
+          std::numeric_limits<double>::infinity(),
+          true,
+          std::move(description)};
+}
+
+// A weight or bias of the residual network: free, unbounded, from 0.
+GreyboxParameter Weight(std::string name, std::string description) {
+  const double inf = std::numeric_limits<double>::infinity();
+  return {std::move(name), "-", 0.0, -inf, inf, false, std::move(description)};
+}
+
+}  // namespace
+
 std::vector<GreyboxParameter> Hybrid::parameters() const {
   const Layout& l = layout_;
   const double inf = std::numeric_limits<double>::infinity();
@@ -118,67 +140,37 @@ std::vector<GreyboxParameter> Hybrid::parameters() const {
   auto at = [&](int k) -> GreyboxParameter& { return p[static_cast<std::size_t>(k)]; };
   for (int i = 0; i < l.nx; ++i) {
     const GreyboxState& s = states_[static_cast<std::size_t>(i)];
-    at(l.x_centre + i) = {fmt::format("residual_x_centre_{}", i),
-                          s.unit,
-                          0.0,
-                          -inf,
-                          inf,
-                          true,
-                          "c_x of state " + s.name + " in the network's input (from the data)"};
-    at(l.x_scale + i) = {fmt::format("residual_x_scale_{}", i),
-                         s.unit,
-                         s.scale > 0.0 ? s.scale : 1.0,
-                         1e-12,
-                         inf,
-                         true,
-                         "s_x of state " + s.name + " in the network's input (from the data)"};
-    at(l.rate + i) = {fmt::format("residual_rate_scale_{}", i),
-                      s.unit + "/s",
-                      s.scale > 0.0 ? s.scale : 1.0,
-                      1e-12,
-                      inf,
-                      true,
-                      "r: the network's output unit for d" + s.name + "/dt (from the data)"};
+    const double scale = s.scale > 0.0 ? s.scale : 1.0;
+    at(l.x_centre + i) =
+        FromData(fmt::format("residual_x_centre_{}", i), s.unit, 0.0, -inf,
+                 "c_x of state " + s.name + " in the network's input (from the data)");
+    at(l.x_scale + i) =
+        FromData(fmt::format("residual_x_scale_{}", i), s.unit, scale, 1e-12,
+                 "s_x of state " + s.name + " in the network's input (from the data)");
+    at(l.rate + i) =
+        FromData(fmt::format("residual_rate_scale_{}", i), s.unit + "/s", scale, 1e-12,
+                 "r: the network's output unit for d" + s.name + "/dt (from the data)");
   }
   for (int j = 0; j < l.nu; ++j) {
     const Channel& c = in[static_cast<std::size_t>(j)];
-    at(l.u_centre + j) = {fmt::format("residual_u_centre_{}", j),
-                          c.unit,
-                          0.0,
-                          -inf,
-                          inf,
-                          true,
-                          "c_u of input " + c.name + " in the network's input (from the data)"};
-    at(l.u_scale + j) = {fmt::format("residual_u_scale_{}", j),
-                         c.unit,
-                         1.0,
-                         1e-12,
-                         inf,
-                         true,
-                         "s_u of input " + c.name + " in the network's input (from the data)"};
+    at(l.u_centre + j) =
+        FromData(fmt::format("residual_u_centre_{}", j), c.unit, 0.0, -inf,
+                 "c_u of input " + c.name + " in the network's input (from the data)");
+    at(l.u_scale + j) =
+        FromData(fmt::format("residual_u_scale_{}", j), c.unit, 1.0, 1e-12,
+                 "s_u of input " + c.name + " in the network's input (from the data)");
   }
   const int nz = l.nx + l.nu;
   for (int h = 0; h < l.units; ++h) {
+    const std::string unit = "hidden unit " + std::to_string(h);
     for (int k = 0; k < nz; ++k)
-      at(l.w1 + h * nz + k) = {fmt::format("residual_w1_{}_{}", h, k),
-                               "-",
-                               0.0,
-                               -inf,
-                               inf,
-                               false,
-                               "input weight of hidden unit " + std::to_string(h)};
-    at(l.b1 + h) = {fmt::format("residual_b1_{}", h),          "-", 0.0, -inf, inf, false,
-                    "bias of hidden unit " + std::to_string(h)};
+      at(l.w1 + h * nz + k) =
+          Weight(fmt::format("residual_w1_{}_{}", h, k), "input weight of " + unit);
+    at(l.b1 + h) = Weight(fmt::format("residual_b1_{}", h), "bias of " + unit);
     for (int i = 0; i < l.nx; ++i)
-      at(l.w2 + i * l.units + h) = {fmt::format("residual_w2_{}_{}", i, h),
-                                    "-",
-                                    0.0,
-                                    -inf,
-                                    inf,
-                                    false,
-                                    "output weight of hidden unit " + std::to_string(h) +
-                                        " into d" + states_[static_cast<std::size_t>(i)].name +
-                                        "/dt"};
+      at(l.w2 + i * l.units + h) = Weight(fmt::format("residual_w2_{}_{}", i, h),
+                                          "output weight of " + unit + " into d" +
+                                              states_[static_cast<std::size_t>(i)].name + "/dt");
   }
   return p;
 }
