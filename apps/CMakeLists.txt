@@ -7,7 +7,7 @@ target_link_libraries(ugv PRIVATE ugv_core CLI11::CLI11 ugv_warnings)
 target_link_libraries(ugv PRIVATE MPI::MPI_CXX)
 # One version for every program: the project's (answer to --version).
 target_compile_definitions(ugv PRIVATE UGV_VERSION="${PROJECT_VERSION}")
-foreach(layer io client firmware companion rosbag)
+foreach(layer io client teleop firmware companion rosbag)
   if(TARGET ugv_${layer})
     target_link_libraries(ugv PRIVATE ugv_${layer})
   endif()

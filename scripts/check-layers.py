@@ -4,8 +4,8 @@
 The core modules (math, models, identification, guidance, navigation, control,
 simulation, the MAVLink codec) include only each other; io (host sockets) adds
 nothing but the core; the firmware client and the firmware each build on io and
-the core; the companion on the client; the rosbag reader (ROS 1's bag
-library, optional) on the core only. No layer includes one above it or a
+the core; the companion and teleop (manual driving) on the client; the
+rosbag reader (ROS 1's bag library, optional) on the core only. No layer includes one above it or a
 sibling it must not know (the companion never includes the firmware).
 Usage: scripts/check-layers.py [SOURCE_ROOT]; exit 1 listing each offending line.
 """
@@ -20,6 +20,7 @@ ALLOWED.update({
     "client": CORE | {"io", "client"},
     "firmware": CORE | {"io", "firmware"},
     "companion": CORE | {"io", "client", "companion"},
+    "teleop": CORE | {"io", "client", "teleop"},
     "rosbag": CORE | {"rosbag"},
 })
 INCLUDE = re.compile(r'^\s*#\s*include\s+"ugv/([a-z_]+)/')

@@ -16,6 +16,7 @@
 #include "ugv/model/twin.h"
 #include "ugv/sim/recording.h"
 #include "ugv/sysid/data/manifest.h"
+#include "ugv/teleop/pad_link.h"
 
 namespace ugv::cli {
 namespace {
@@ -32,6 +33,9 @@ struct Options {
   bool firmware = false;
   std::string udp_local = "127.0.0.1:14550", udp_remote = "127.0.0.1:14556", key_file;
   double connect_timeout_s = 10.0;
+  // Human-driven experiments in place of the joystick ones (--gamepad).
+  bool gamepad = false;
+  ::ugv::teleop::PadOptions pad;
 };
 
 RecordingProtocol Protocol(const Options& o) {
@@ -41,8 +45,13 @@ RecordingProtocol Protocol(const Options& o) {
 }
 
 std::string FirmwareProvenance(const Options& o, const RecordingProtocol& protocol,
-                               const FirmwareRecordingOptions& fo, const FirmwareRecording& r) {
-  return fmt::format(
+                               const FirmwareRecordingOptions& fo, const FirmwareRecording& r,
+                               const ::ugv::teleop::PadLink* pad) {
+  std::string gamepad;
+  if (pad)
+    gamepad = fmt::format("  gamepad: {}\n  gamepad_events: {}\n", YamlQuoted(pad->device_name()),
+                          YamlQuoted(o.pad.events_file));
+  return gamepad + fmt::format(
       "protocol:\n  generator: ugv record --firmware\n  seed: {}\n  samples_per_experiment: {}\n"
       "  constant_estimation: {}\n  constant_validation: {}\n  joystick_estimation: {}\n  "
       "joystick_validation: {}\n"
@@ -75,13 +84,27 @@ int RecordFirmware(const Options& o, const RecordingProtocol& protocol, OutputTa
       LoadTwinParams(o.twin.empty() ? DefaultTwinParamsPath() : o.twin).geometry.wheel_radius_m;
   fo.connect_timeout_s = o.connect_timeout_s;
   fo.stop = InterruptScope::flag();
-  const std::vector<PlannedExperiment> plan = PlanRecording(o.seed, protocol);
+  std::vector<PlannedExperiment> plan = PlanRecording(o.seed, protocol);
+  std::unique_ptr<::ugv::teleop::PadLink> pad;
+  if (o.gamepad) {
+    pad = std::make_unique<::ugv::teleop::PadLink>(
+        o.pad, [](const std::string& n) { fmt::print(stderr, "ugv record: {}\n", n); });
+    if (!pad->present())
+      throw InputError("--gamepad: no gamepad to record with (plug one in, or give DEVICE)");
+    plan = WithGamepadExperiments(std::move(plan));
+    if (std::none_of(plan.begin(), plan.end(),
+                     [](const PlannedExperiment& e) { return e.kind == "gamepad"; }))
+      throw InputError(fmt::format(
+          "--gamepad: --experiments {} plans no joystick experiment for the gamepad to drive",
+          o.experiments));
+    fo.gamepad = GamepadSlots(*pad);
+  }
   const FirmwareRecording r = RecordThroughFirmware(plan, protocol.sample_time_s, fo);
   // An incomplete recording never replaces an existing dataset: it goes beside it.
   const std::string written = r.complete ? o.out : target.Partial();
   if (!r.experiments.empty())
     WriteFirmwareDataset(written, r.experiments, protocol.sample_time_s,
-                         FirmwareProvenance(o, protocol, fo, r), o.force || written != o.out);
+                         FirmwareProvenance(o, protocol, fo, r, pad.get()), o.force || written != o.out);
   fmt::print(
       "recorded {} of {} experiments through the firmware into {} (worst command lag {:.1f} ms, {} "
       "late "
@@ -118,6 +141,8 @@ void CheckOut(const Options& o) {
   CommandPaths()
       .Input("--twin", o.twin)
       .Input("--signing-key", o.key_file)
+      .Input("--gamepad-map", o.pad.map_file)
+      .Input("--gamepad-events", o.pad.events_file)
       .Output("--out", o.out, OutputKind::kReplacedDirectory)
       .Check();
   CheckDatasetDir(o.out, o.force, "pass --force to overwrite");
@@ -165,6 +190,16 @@ const bool kRegistered = RegisterCommand({
                      "With --firmware: seconds to wait for its HEARTBEAT")
           ->capture_default_str()
           ->check(CLI::Range(0.1, 3600.0));
+      CLI::Option* gamepad =
+          app.add_option("--gamepad", o->pad.device,
+                         "With --firmware: the joystick experiments are driven by a person on a "
+                         "gamepad (DEVICE, or the first one found), kind 'gamepad'")
+              ->expected(0, 1);
+      app.add_option("--gamepad-map", o->pad.map_file,
+                     "With --gamepad: mapping YAML (default: the bundled one for the device)");
+      app.add_option("--gamepad-events", o->pad.events_file,
+                     "With --firmware: replay an evemu-record file as the gamepad (implies "
+                     "--gamepad)");
       app.footer(
           "With --firmware the protocol runs in real time (samples x Ts per experiment, plus a "
           "stop between\n"
@@ -175,8 +210,17 @@ const bool kRegistered = RegisterCommand({
           "experiments (in DIR.partial when --out already holds a dataset, which is kept). The "
           "seed\n"
           "selects the same commands as on the twin. --out is written whole: aside, then swapped "
-          "in.");
-      return [o]() {
+          "in.\n"
+          "--gamepad: each joystick experiment (the JE, JV counts) is driven by a person instead, "
+          "for the\n"
+          "same --samples at Ts; the stick is mixed as in `ugv teleop --gamepad`, the stop "
+          "button ends the\n"
+          "recording; it is named gamepad_NN, of kind 'gamepad' in dataset.yaml.");
+      return [o, gamepad]() {
+        o->gamepad = gamepad->count() > 0 || !o->pad.events_file.empty();
+        if (o->gamepad && !o->firmware)
+          throw InputError("--gamepad: human-driven experiments are recorded through the "
+                           "firmware: add --firmware");
         InterruptScope interrupt;
         CheckOut(*o);
         OutputTarget target(o->out);

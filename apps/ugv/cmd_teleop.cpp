@@ -24,8 +24,9 @@
 #include "command.h"
 #include "interrupt.h"
 #include "teleop_keys.h"
-#include "teleop_session.h"
-#include "ugv/core/angles.h"
+#include "teleop_gamepad.h"
+#include "teleop_summary.h"
+#include "ugv/teleop/teleop_session.h"
 #include "ugv/io/signing_key.h"
 #include "ugv/io/udp_socket.h"
 
@@ -44,12 +45,21 @@ struct Options {
   int step = 200;
   double connect_timeout_s = 10.0;
   bool json = false;
+  bool gamepad = false;  ///< --gamepad [DEVICE] or --gamepad-events FILE
+  ugv::teleop::PadOptions pad;
 };
+
+std::string NoLinkMessage(const Options& o) {
+  return fmt::format(
+      "no HEARTBEAT from the firmware within {:.1f} s: is ugv-firmware running and sending to {} "
+      "(--udp-local), listening on {} (--udp-remote)?",
+      o.connect_timeout_s, o.udp_local, o.udp_remote);
+}
 
 /// The terminal side of a teleop run: keys -> stick, the status line, the summary.
 class TerminalUi {
  public:
-  TerminalUi(const Options& o, teleop::TeleopSession& session) : o_(o), session_(session) {}
+  TerminalUi(const Options& o, ugv::teleop::TeleopSession& session) : o_(o), session_(session) {}
   int Run();
 
  private:
@@ -58,7 +68,7 @@ class TerminalUi {
   void PrintSummary(bool clean) const;
 
   const Options& o_;
-  teleop::TeleopSession& session_;
+  ugv::teleop::TeleopSession& session_;
   bool terminal_ = false;     ///< keys from a terminal (else scripted input)
   bool status_line_ = false;  ///< redraw a status line on stdout
   std::uint64_t keys_ = 0;
@@ -156,48 +166,16 @@ void TerminalUi::Drive() {
 }
 
 void TerminalUi::PrintSummary(bool clean) const {
-  const client::Telemetry t = session_.telemetry();
-  const teleop::DriveMeasurement m = session_.measurement();
   const double duration_s = drive_end_ > drive_start_
                                 ? std::chrono::duration<double>(drive_end_ - drive_start_).count()
                                 : 0.0;
   if (o_.json) {
-    nlohmann::json j;
-    auto pose = [](const Pose2& p) {
-      return nlohmann::json{{"x_m", p.x_m}, {"y_m", p.y_m}, {"psi_rad", p.psi_rad}};
-    };
-    j["ok"] = clean;
+    nlohmann::json j = DriveSummaryJson(session_, clean, duration_s);
     j["keys"] = keys_;
-    j["drive_duration_s"] = duration_s;
-    j["calibrated_magnetometer"] = session_.calibrated_now();
-    j["armed"] = t.armed;
-    j["state"] = t.ModeName();
-    j["failsafe_seen"] = t.failure_seen;
-    j["failsafe"] = t.failure_text;
-    j["statustext"] = t.statustext;
-    j["truth"] = m.truth;
-    if (m.truth) {
-      j["distance_m"] = m.path_m;
-      j["forward_m"] = m.forward_m();
-      j["max_speed_m_s"] = m.max_speed_m_s;
-      j["final_speed_m_s"] = m.final_speed_m_s;
-      j["start_pose"] = pose(m.start);
-      j["final_pose"] = pose(m.last);
-    } else {
-      j["distance_m"] = nullptr;
-    }
     fmt::print("{}\n", j.dump());
     return;
   }
-  std::string truth = "no UGV_TRUTH received (firmware started with --no-truth?)";
-  if (m.truth) {
-    truth =
-        fmt::format("drove {:.3f} m ({:+.3f} m forward), final pose ({:.3f}, {:.3f}) m, {:.3f} rad",
-                    m.path_m, m.forward_m(), m.last.x_m, m.last.y_m, WrapAngle(m.last.psi_rad));
-  }
-  fmt::print("teleop: {} keys in {:.1f} s, {}; {}, {}{}\n", keys_, duration_s, truth,
-             t.armed ? "armed" : "disarmed", t.ModeName(),
-             t.failure_seen ? fmt::format(", failsafe seen: {}", t.failure_text) : "");
+  fmt::print("teleop: {} keys in {:.1f} s, {}\n", keys_, duration_s, DriveSummaryText(session_));
 }
 
 int TerminalUi::Run() {
@@ -205,11 +183,7 @@ int TerminalUi::Run() {
   status_line_ = terminal_ && ::isatty(STDOUT_FILENO) != 0;
   fmt::print(stderr, "ugv teleop: waiting for the firmware's HEARTBEAT on udp {} (sending to {})\n",
              o_.udp_local, o_.udp_remote);
-  session_.Start(o_.connect_timeout_s,
-                 fmt::format("no HEARTBEAT from the firmware within {:.1f} s: is ugv-firmware "
-                             "running and sending to {} "
-                             "(--udp-local), listening on {} (--udp-remote)?",
-                             o_.connect_timeout_s, o_.udp_local, o_.udp_remote),
+  session_.Start(o_.connect_timeout_s, NoLinkMessage(o_),
                  [](const std::string& step) { fmt::print(stderr, "ugv teleop: {}\n", step); });
   {
     teleop::RawTerminal raw(STDIN_FILENO);
@@ -227,7 +201,8 @@ int TerminalUi::Run() {
 
 const bool kRegistered = RegisterCommand({
     "teleop",
-    "Drive the robot from the keyboard (MANUAL_CONTROL to the firmware's SYS_RUN_MANUAL)",
+    "Drive the robot from the keyboard or a gamepad (MANUAL_CONTROL to the firmware's "
+    "SYS_RUN_MANUAL)",
     75,
     [](CLI::App& app) -> RunFn {
       auto o = std::make_shared<Options>();
@@ -263,7 +238,19 @@ const bool kRegistered = RegisterCommand({
           ->capture_default_str()
           ->check(CLI::Range(0.1, 3600.0));
       app.add_flag("--json", o->json, "Print the final summary as a JSON object");
-      return [o]() {
+      CLI::Option* gamepad =
+          app.add_option("--gamepad", o->pad.device,
+                         "Drive with a gamepad: DEVICE (/dev/input/eventN) or, without one, the "
+                         "first device with gamepad capabilities (waited for, found again after "
+                         "removal)")
+              ->expected(0, 1);
+      app.add_option("--gamepad-map", o->pad.map_file,
+                     "Gamepad mapping YAML (default: the bundled one for the device, "
+                     "config/gamepads/)");
+      app.add_option("--gamepad-events", o->pad.events_file,
+                     "Replay an evemu-record file as the gamepad (its end is the pad's removal)");
+      return [o, gamepad]() {
+        o->gamepad = gamepad->count() > 0 || !o->pad.events_file.empty();
         const io::SocketAddress local = io::ParseSocketAddress(o->udp_local, "--udp-local");
         const io::SocketAddress remote = io::ParseSocketAddress(o->udp_remote, "--udp-remote");
         mav::LinkConfig cfg;
@@ -272,7 +259,15 @@ const bool kRegistered = RegisterCommand({
         if (!o->key_file.empty()) cfg.key = io::ReadSigningKeyFile(o->key_file, "--signing-key");
         io::UdpSocket socket(local, remote, "--udp-local");
         InterruptScope interrupt;  // Ctrl-C ends the session: zero stick, SYS_SAFE, disarm, exit 0
-        teleop::TeleopSession session(socket, cfg, InterruptScope::flag());
+        ugv::teleop::TeleopSession session(socket, cfg, InterruptScope::flag());
+        if (o->gamepad) {
+          GamepadRun run;
+          run.pad = o->pad;
+          run.connect_timeout_s = o->connect_timeout_s;
+          run.no_link = NoLinkMessage(*o);
+          run.json = o->json;
+          return RunGamepadTeleop(run, session);
+        }
         TerminalUi ui(*o, session);
         return ui.Run();
       };

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <memory>
 #include <cmath>
 #include <optional>
 #include <stdexcept>
@@ -36,14 +37,12 @@ struct SlotTiming {
   double worst_s = 0.0;
 };
 
-// One experiment from rest (see the header comment); nullopt when the recording must
-// stop (out.stopped_by says why).
+// PWM 0 until both sprockets stay slower than the rest speed; false (out.stopped_by
+// says why) when the recording must stop.
 template <class Problem>
-std::optional<FirmwareExperiment> RecordOne(client::FirmwareClient& fw, const PlannedExperiment& e,
-                                            double ts, const FirmwareRecordingOptions& o,
-                                            const Problem& problem, FirmwareRecording& out,
-                                            SlotTiming& timing) {
-  // From rest: PWM 0 until both sprockets stay slower than the rest speed.
+bool WaitForRest(client::FirmwareClient& fw, const PlannedExperiment& e,
+                 const FirmwareRecordingOptions& o, const Problem& problem,
+                 FirmwareRecording& out) {
   fw.SendPwm(0.0, 0.0);
   Steady::time_point rest_since{};
   const bool at_rest = fw.WaitFor(
@@ -60,13 +59,30 @@ std::optional<FirmwareExperiment> RecordOne(client::FirmwareClient& fw, const Pl
       o.rest_timeout_s);
   if (const std::string p = problem(fw.telemetry()); !p.empty()) {
     out.stopped_by = p;
-    return std::nullopt;
+    return false;
   }
   if (!at_rest) {
     out.stopped_by =
         fmt::format("{}: the robot did not come to rest within {:.0f} s", e.name, o.rest_timeout_s);
-    return std::nullopt;
+    return false;
   }
+  return true;
+}
+
+// One experiment from rest (see the header comment); nullopt when the recording must
+// stop (out.stopped_by says why).
+template <class Problem>
+std::optional<FirmwareExperiment> RecordOne(client::FirmwareClient& fw, const PlannedExperiment& e,
+                                            double ts, const FirmwareRecordingOptions& o,
+                                            const Problem& problem, FirmwareRecording& out,
+                                            SlotTiming& timing) {
+  // A planned experiment's commands, or the pad's (gamepad experiments).
+  const SlotCommand planned = [&e](std::size_t k, std::string*) {
+    return std::optional<std::pair<double, double>>(e.pwm_us[k]);
+  };
+  const SlotCommand& command = e.kind == "gamepad" ? o.gamepad : planned;
+  if (!command) throw std::logic_error("a gamepad experiment without a gamepad");
+  if (!WaitForRest(fw, e, o, problem, out)) return std::nullopt;
   FirmwareExperiment x;
   x.name = e.name;
   x.mode = "auto";
@@ -91,10 +107,13 @@ std::optional<FirmwareExperiment> RecordOne(client::FirmwareClient& fw, const Pl
   auto slot_us = [&](std::size_t k) { return t0_us + k * ts_us; };
   // Half a sensing period (10 ms) of slack: the sensing task wakes a little late.
   constexpr std::uint64_t kSlackUs = 5'000;
-  fw.SendPwm(e.pwm_us[0].first, e.pwm_us[0].second, slot_us(0));
+  std::string why;
+  std::optional<std::pair<double, double>> slot = command(0, &why);
+  bool whole = slot.has_value();
+  if (!whole) out.stopped_by = fmt::format("{} at row 0: {}", e.name, why);
+  if (slot) fw.SendPwm(slot->first, slot->second, slot_us(0));
   double last_l = 0.0, last_r = 0.0;
-  bool whole = true;
-  for (std::size_t k = 0; k < e.pwm_us.size(); ++k) {
+  for (std::size_t k = 0; whole && k < e.pwm_us.size(); ++k) {
     const std::uint64_t due_us = slot_us(k) - kSlackUs;
     fw.WaitFor(
         [&](const client::Telemetry& t) {
@@ -124,8 +143,8 @@ std::optional<FirmwareExperiment> RecordOne(client::FirmwareClient& fw, const Pl
     prev = now;
     x.time_s.push_back(static_cast<double>(k) * ts);
     x.firmware_time_s.push_back(1e-6 * static_cast<double>(now.time_us));
-    x.pwm_left_us.push_back(e.pwm_us[k].first);
-    x.pwm_right_us.push_back(e.pwm_us[k].second);
+    x.pwm_left_us.push_back(slot->first);
+    x.pwm_right_us.push_back(slot->second);
     x.omega_left_rad_s.push_back(last_l);
     x.omega_right_rad_s.push_back(last_r);
     if (k + 1 < e.pwm_us.size()) {
@@ -133,7 +152,14 @@ std::optional<FirmwareExperiment> RecordOne(client::FirmwareClient& fw, const Pl
       // already passed the next slot: that command applies on arrival.
       const auto newest = fw.telemetry().wheel_distance;
       late = late || (newest && newest->time_us + kSlackUs >= slot_us(k + 1));
-      fw.SendPwm(e.pwm_us[k + 1].first, e.pwm_us[k + 1].second, slot_us(k + 1));
+      slot = command(k + 1, &why);
+      if (!slot) {
+        fw.SendPwm(0.0, 0.0);  // at once: nothing moves from a stale command
+        out.stopped_by = fmt::format("{} at row {}: {}", e.name, k + 1, why);
+        whole = false;
+        break;
+      }
+      fw.SendPwm(slot->first, slot->second, slot_us(k + 1));
     }
     timing.late += late;
   }
@@ -143,6 +169,38 @@ std::optional<FirmwareExperiment> RecordOne(client::FirmwareClient& fw, const Pl
 }
 
 }  // namespace
+
+SlotCommand GamepadSlots(::ugv::teleop::PadLink& pad) {
+  auto latched = std::make_shared<bool>(true);
+  return [&pad, latched](std::size_t k, std::string* why) -> std::optional<std::pair<double, double>> {
+    const ::ugv::teleop::PadFrame f = pad.Poll(0.0);
+    if (!f.present) {
+      *why = "the gamepad went away";
+      return std::nullopt;
+    }
+    for (const ::ugv::teleop::PadButton b : f.presses) {
+      if (b == ::ugv::teleop::PadButton::kStop) {
+        *why = "the gamepad's stop button";
+        return std::nullopt;
+      }
+    }
+    // Each experiment starts from a centred stick (the robot is at rest).
+    if (k == 0) *latched = true;
+    if (*latched && f.stick == ::ugv::teleop::Stick{}) *latched = false;
+    return ::ugv::teleop::StickToPwm(*latched ? ::ugv::teleop::Stick{} : f.stick);
+  };
+}
+
+std::vector<PlannedExperiment> WithGamepadExperiments(std::vector<PlannedExperiment> plan) {
+  int n = 0;
+  for (PlannedExperiment& e : plan) {
+    if (e.kind != "joystick") continue;
+    e.name = fmt::format("gamepad_{:02d}", ++n);
+    e.kind = "gamepad";
+    std::fill(e.pwm_us.begin(), e.pwm_us.end(), std::pair<double, double>{0.0, 0.0});
+  }
+  return plan;
+}
 
 RecordingProtocol ProtocolFromFlags(int samples, const std::string& experiments) {
   RecordingProtocol p;
@@ -208,7 +266,8 @@ FirmwareRecording RecordThroughFirmware(const std::vector<PlannedExperiment>& pl
       }
       const int allowed =
           static_cast<int>(o.max_late_fraction * static_cast<double>(e.pwm_us.size()));
-      if (timing.late > allowed && attempt < o.max_attempts) {
+      // A person's drive is not repeated: it would be another drive.
+      if (timing.late > allowed && attempt < o.max_attempts && e.kind != "gamepad") {
         fmt::print(stderr,
                    "ugv record: {}: {} of {} slots late (worst {:.0f} ms after the slot's start): "
                    "the host "

@@ -9,11 +9,15 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
+#include <optional>
 #include <string>
+#include <utility>
 
 #include "ugv/mavlink/link.h"
 #include "ugv/sim/recording.h"
 #include "ugv/sysid/data/firmware_logs.h"
+#include "ugv/teleop/pad_link.h"
 
 namespace ugv::cli {
 
@@ -21,6 +25,22 @@ namespace ugv::cli {
 /// counts), as `ugv record` and `ugv demo --deployed` take them; throws InputError
 /// naming --experiments for anything but four counts >= 0, not all 0.
 RecordingProtocol ProtocolFromFlags(int samples, const std::string& experiments);
+
+/// The PWM (left, right) of slot k of an experiment, sent one slot ahead; nullopt
+/// stops the recording (`why` says why).
+using SlotCommand =
+    std::function<std::optional<std::pair<double, double>>(std::size_t k, std::string* why)>;
+
+/// The pad's stick as PWM slots (the firmware's manual mix, ::ugv::teleop::StickToPwm, so
+/// the pad drives as in `ugv teleop --gamepad`): each experiment holds PWM 0 until
+/// the stick has been centred; the pad going away or its stop button stops the
+/// recording. Only the stop button counts (the recording arms and disarms itself).
+SlotCommand GamepadSlots(::ugv::teleop::PadLink& pad);
+
+/// The protocol with each joystick experiment replaced by a human-driven one of
+/// the same length and role (`ugv record --firmware --gamepad`): named gamepad_NN,
+/// kind "gamepad", its commands taken from the pad while it is recorded.
+std::vector<PlannedExperiment> WithGamepadExperiments(std::vector<PlannedExperiment> plan);
 
 struct FirmwareRecordingOptions {
   std::string udp_local = "127.0.0.1:14550";
@@ -42,6 +62,8 @@ struct FirmwareRecordingOptions {
   double max_late_fraction = 0.01;
   int max_attempts = 3;  ///< ... up to this many times in all (then kept, and reported)
   const std::atomic<bool>* stop = nullptr;
+  /// The commands of the experiments of kind "gamepad" (required when any is planned).
+  SlotCommand gamepad;
 };
 
 struct FirmwareRecording {

@@ -17,6 +17,8 @@
 #include <string_view>
 #include <vector>
 
+#include "ugv/teleop/stick.h"
+
 namespace ugv::cli::teleop {
 
 enum class Key {
@@ -48,15 +50,8 @@ class KeyDecoder {
   int sequence_length_ = 0;  ///< bytes after "ESC [" so far (bounded)
 };
 
-/// The MAVLink MANUAL_CONTROL stick: x forward (throttle), r yaw (steer, positive
-/// = right), both in -1000..1000.
-struct Stick {
-  int throttle = 0;
-  int steer = 0;
-  bool operator==(const Stick&) const = default;
-};
-
-inline constexpr int kStickMax = 1000;
+using ::ugv::teleop::kStickMax;
+using ::ugv::teleop::Stick;
 
 /// The stick after one key (step in stick units, 1..1000, clamped to ±1000).
 /// kQuit and kPause leave it unchanged (quitting zeroes it elsewhere).

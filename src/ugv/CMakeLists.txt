@@ -22,11 +22,11 @@ target_link_libraries(ugv_core
 target_compile_definitions(ugv_core PUBLIC UGV_SOURCE_DIR="${UGV_SOURCE_DIR}")
 
 # Runtime layers on top of the core, in dependency order: io (host sockets) ->
-# client (the firmware client) and firmware -> companion; rosbag (reading ROS 1 bags,
-# only when ROS's bag library is installed) on the core alone. Each folder appears
-# when it has sources.
+# client (the firmware client) and firmware -> companion, teleop (manual driving)
+# on the client; rosbag (reading ROS 1 bags, only when ROS's bag library is
+# installed) on the core alone. Each folder appears when it has sources.
 # A layer with its own CMakeLists.txt defines target ugv_<layer> itself.
-foreach(layer io client firmware companion rosbag)
+foreach(layer io client teleop firmware companion rosbag)
   file(GLOB layer_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*.cpp)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/CMakeLists.txt)
     add_subdirectory(${layer})

@@ -6,7 +6,7 @@
 file(GLOB teleop_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(test_teleop ${teleop_test_sources} ${UGV_SOURCE_DIR}/apps/ugv/teleop_keys.cpp)
 target_include_directories(test_teleop PRIVATE ${UGV_SOURCE_DIR}/apps/ugv)
-target_link_libraries(test_teleop PRIVATE ugv_core ugv_firmware GTest::gtest_main GTest::gmock ugv_warnings)
+target_link_libraries(test_teleop PRIVATE ugv_core ugv_firmware ugv_teleop GTest::gtest_main GTest::gmock ugv_warnings)
 target_compile_definitions(test_teleop PRIVATE UGV_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 # The end-to-end tests run these binaries.
 add_dependencies(test_teleop ugv ugv-firmware)

@@ -10,7 +10,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -151,5 +153,36 @@ struct FirmwareProcess {
   }
   Child child;
 };
+
+/// One row of the firmware's actuation log (actuation_NNNN.csv).
+struct ActuationRow {
+  double time_s, pwm_left_us, pwm_right_us;
+  std::string state;  ///< "SYS_RUN_MANUAL", ...
+  int armed;
+};
+
+inline std::vector<ActuationRow> ReadActuationLog(const fs::path& storage) {
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(storage)) {
+    if (e.path().filename().string().rfind("actuation_", 0) == 0) files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  std::vector<ActuationRow> rows;
+  for (const auto& f : files) {
+    std::istringstream in(Slurp(f));
+    std::string line;
+    std::getline(in, line);  // header
+    while (std::getline(in, line)) {
+      ActuationRow r{};
+      char state[32] = {};
+      if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%31[A-Z_],%d", &r.time_s, &r.pwm_left_us,
+                      &r.pwm_right_us, state, &r.armed) == 5) {
+        r.state = state;
+        rows.push_back(r);
+      }
+    }
+  }
+  return rows;
+}
 
 }  // namespace ugv::teleop_test

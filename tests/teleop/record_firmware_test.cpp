@@ -81,6 +81,49 @@ TEST(RecordThroughFirmware, ShortProtocolMatchesTheTwinRecordingAndTheLogsImport
   EXPECT_GE(logs.estimation.experiments().front().samples(), 120);
 }
 
+// A human-driven experiment (a recorded pad stream) through the firmware beside a
+// planned constant-PWM one: marked kind 'gamepad' in the manifest, its commands are
+// the stick mixed as in manual mode, and the dataset identifies as a whole.
+TEST(RecordThroughFirmware, AGamepadExperimentIsRecordedMarkedAndIdentifies) {
+  const fs::path dir = ScratchDir("record_gamepad");
+  WriteTwinCalibration(dir / "storage");
+  const int fw_port = FreeUdpPort(), gcs_port = FreeUdpPort();
+  FirmwareProcess fw(dir, fw_port, gcs_port);
+  ASSERT_TRUE(fw.child.started());
+  Child rec({Ugv(), "record", "--firmware", "--udp-local", "127.0.0.1:" + std::to_string(gcs_port),
+             "--udp-remote", "127.0.0.1:" + std::to_string(fw_port), "--samples", "40",
+             "--experiments", "1,0,1,0", "--gamepad-events",
+             std::string(UGV_SOURCE_DIR) + "/tests/teleop/data/xbox_record.evemu", "--out",
+             (dir / "fw").string()},
+            dir / "rec.out", dir / "rec.err", "/dev/null");
+  ASSERT_EQ(rec.Wait(60.0), 0) << Slurp(dir / "rec.err");
+  EXPECT_THAT(Slurp(dir / "rec.out"), HasSubstr("recorded 2 of 2 experiments through the firmware"));
+  const Manifest m = LoadManifest((dir / "fw" / "dataset.yaml").string());
+  ASSERT_EQ(m.experiments.size(), 2u);
+  EXPECT_EQ(m.experiments[0].kind, "constant-pwm");
+  EXPECT_EQ(m.experiments[1].name, "gamepad_01");
+  EXPECT_EQ(m.experiments[1].kind, "gamepad");
+  EXPECT_THAT(Slurp(dir / "fw" / "dataset.yaml"), HasSubstr("gamepad: \"Microsoft X-Box 360 pad\""));
+  const RoleSplit data = LoadManifestData((dir / "fw" / "dataset.yaml").string());
+  const Experiment& pad = data.estimation.experiments()[1];
+  ASSERT_EQ(pad.samples(), 40);
+  // Row 10 (1.0 s): full forward since 0.8 s -> PWM 12000 on both tracks; row 17
+  // (1.7 s): right on ABS_RX -> the left track faster; reverse at 3.0 s.
+  EXPECT_EQ(pad.u(10, 0), 12000.0);
+  EXPECT_EQ(pad.u(10, 1), 12000.0);
+  EXPECT_GT(pad.u(17, 0), pad.u(17, 1));
+  EXPECT_LT(pad.u(33, 0), 0.0);
+  EXPECT_GT(pad.y.col(0).cwiseAbs().maxCoeff(), 1.0) << "the tracks turned (rad/s)";
+  ASSERT_EQ(fw.Stop(), 0);
+  // The whole dataset, the person's drive with the planned one, identifies.
+  Child id({Ugv(), "identify", "--data", (dir / "fw" / "dataset.yaml").string(), "--model", "arx",
+            "--out", (dir / "model.json").string(), "--json"},
+           dir / "id.out", dir / "id.err", "/dev/null");
+  ASSERT_EQ(id.Wait(60.0), 0) << Slurp(dir / "id.err");
+  std::printf("[ measured ] %s\n", Slurp(dir / "id.out").c_str());
+  EXPECT_TRUE(fs::exists(dir / "model.json"));
+}
+
 TEST(RecordThroughFirmware, NoFirmwareIsAOneLineErrorAndNothingIsWritten) {
   const fs::path dir = ScratchDir("record_nofw");
   const int fw_port = FreeUdpPort(), gcs_port = FreeUdpPort();

@@ -1,4 +1,4 @@
-#include "teleop_session.h"
+#include "ugv/teleop/teleop_session.h"
 
 #include <fmt/format.h>
 
@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <stdexcept>
 
-namespace ugv::cli::teleop {
+namespace ugv::teleop {
 namespace mav = ugv::mavlink;
 namespace {
 
@@ -77,6 +77,22 @@ void TeleopSession::Start(double connect_timeout_s, const std::string& no_link,
   throw std::runtime_error(r.message);
 }
 
+void TeleopSession::Connect(double connect_timeout_s, const std::string& no_link) {
+  if (!client_.WaitFor([](const client::Telemetry& t) { return t.heartbeat; }, connect_timeout_s)) {
+    if (client_.stop_requested())
+      throw std::runtime_error("interrupted while waiting for the firmware");
+    throw std::runtime_error(no_link);
+  }
+}
+
+bool TeleopSession::SelectMode(mav::SystemMode mode) {
+  const client::CommandResult r = client_.SetMode(mode);
+  if (!r.accepted())
+    fmt::print(stderr, "ugv teleop: selecting {} failed: {}\n", mav::SystemModeName(mode),
+               r.reason);
+  return r.accepted();
+}
+
 void TeleopSession::SetStick(Stick s) {
   client_.SendManualControl(static_cast<std::int16_t>(s.throttle),
                             static_cast<std::int16_t>(s.steer));
@@ -105,4 +121,14 @@ bool TeleopSession::Stop() {
   return r.ok;
 }
 
-}  // namespace ugv::cli::teleop
+void TeleopTarget::Engage() {
+  session_.Start(connect_timeout_s_, no_link_, progress_);
+  session_.BeginMeasuring();  // again after a re-arm: the drive is measured while armed
+}
+
+bool TeleopTarget::SelectAuto(bool autonomous) {
+  return session_.SelectMode(autonomous ? mavlink::SystemMode::kRunAuto
+                                        : mavlink::SystemMode::kRunManual);
+}
+
+}  // namespace ugv::teleop

@@ -2,7 +2,8 @@
 // The session of `ugv teleop` (docs/firmware.md, "Manual driving with ugv teleop"):
 // the firmware client (client/firmware_client.h) as a ground station that drives
 // SYS_RUN_MANUAL with MANUAL_CONTROL, and what the twin's truth says about the
-// drive. The terminal side (keys, status line, summary printing) is cmd_teleop.cpp.
+// drive. The keyboard (apps/ugv/cmd_teleop.cpp), the gamepad (gamepad_driver.h,
+// through TeleopTarget) and the ROS joy node all drive through it.
 
 #include <atomic>
 #include <cstdint>
@@ -11,11 +12,12 @@
 #include <optional>
 #include <string>
 
-#include "teleop_keys.h"
 #include "ugv/client/firmware_client.h"
 #include "ugv/core/pose.h"
+#include "ugv/teleop/gamepad_driver.h"
+#include "ugv/teleop/stick.h"
 
-namespace ugv::cli::teleop {
+namespace ugv::teleop {
 
 /// The drive as the twin's truth (UGV_TRUTH) measured it, from BeginMeasuring on.
 struct DriveMeasurement {
@@ -39,7 +41,12 @@ class TeleopSession {
   /// the firmware never answers; `progress` gets the calibration's steps.
   void Start(double connect_timeout_s, const std::string& no_link,
              const std::function<void(const std::string&)>& progress);
+  /// Waits for the firmware's HEARTBEAT only (the gamepad arms later, on its
+  /// button); throws std::runtime_error(no_link) when none comes.
+  void Connect(double connect_timeout_s, const std::string& no_link);
   void SetStick(Stick s);
+  /// SYS_RUN_AUTO or SYS_RUN_MANUAL while armed; false (reason on stderr) when refused.
+  bool SelectMode(mavlink::SystemMode mode);
   void BeginMeasuring();
   /// Zero stick, SYS_SAFE, disarm; false (with the reasons on stderr) when the
   /// firmware did not confirm.
@@ -61,9 +68,31 @@ class TeleopSession {
   client::FirmwareClient client_;  // last: its threads call OnTruth
 };
 
+/// The session as a gamepad's DriveTarget: Engage is Start (with the given
+/// timeouts; the drive is measured from the first one on), Disengage is Stop.
+class TeleopTarget final : public DriveTarget {
+ public:
+  TeleopTarget(TeleopSession& session, double connect_timeout_s, std::string no_link,
+               std::function<void(const std::string&)> progress)
+      : session_(session),
+        connect_timeout_s_(connect_timeout_s),
+        no_link_(std::move(no_link)),
+        progress_(std::move(progress)) {}
+  void Engage() override;
+  bool Disengage() override { return session_.Stop(); }
+  void SetStick(Stick s) override { session_.SetStick(s); }
+  bool SelectAuto(bool autonomous) override;
+
+ private:
+  TeleopSession& session_;
+  double connect_timeout_s_ = 10.0;
+  std::string no_link_;
+  std::function<void(const std::string&)> progress_;
+};
+
 /// "SYS_SAFE", ... for a HEARTBEAT custom_mode.
 inline std::string StateName(std::uint32_t custom_mode) {
   return mavlink::CustomModeName(custom_mode);
 }
 
-}  // namespace ugv::cli::teleop
+}  // namespace ugv::teleop
