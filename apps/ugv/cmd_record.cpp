@@ -51,7 +51,7 @@ std::string FirmwareProvenance(const Options& o, const RecordingProtocol& protoc
   if (pad)
     gamepad = fmt::format("  gamepad: {}\n  gamepad_events: {}\n", YamlQuoted(pad->device_name()),
                           YamlQuoted(o.pad.events_file));
-  return gamepad + fmt::format(
+  return fmt::format(
       "protocol:\n  generator: ugv record --firmware\n  seed: {}\n  samples_per_experiment: {}\n"
       "  constant_estimation: {}\n  constant_validation: {}\n  joystick_estimation: {}\n  "
       "joystick_validation: {}\n"
@@ -61,7 +61,8 @@ std::string FirmwareProvenance(const Options& o, const RecordingProtocol& protoc
       o.seed, protocol.samples_per_experiment, protocol.constant_estimation,
       protocol.constant_validation, protocol.joystick_estimation, protocol.joystick_validation,
       YamlQuoted(o.udp_remote), fo.link.key ? "true" : "false", r.complete ? "true" : "false",
-      r.max_command_lag_s, r.late_slots, r.max_slot_delay_s, r.repeated);
+      r.max_command_lag_s, r.late_slots, r.max_slot_delay_s, r.repeated) +
+         gamepad;
 }
 
 // Where the experiments of an incomplete recording went, for its stderr line.

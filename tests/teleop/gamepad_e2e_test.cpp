@@ -76,17 +76,19 @@ TEST(GamepadEndToEnd, ARecordedStreamDrivesTheTwinAlongTheKnownPath) {
   ASSERT_TRUE(j["truth"].get<bool>());
   const Pose2 got = Relative(j["start_pose"], j["final_pose"]);
   const Pose2 want = ExpectedEndOfDrive();
-  std::printf("[ measured ] end pose (%.3f, %.3f) m, %.3f rad; twin stepped directly (%.3f, %.3f) "
-              "m, %.3f rad\n",
+  std::printf("[ measured ] end pose (%.4f, %.4f) m, %.4f rad; twin stepped directly (%.4f, %.4f) "
+              "m, %.4f rad\n",
               got.x_m, got.y_m, got.psi_rad, want.x_m, want.y_m, want.psi_rad);
   EXPECT_GT(want.x_m, 0.5) << "the profile drives";
   EXPECT_LT(want.psi_rad, -0.2) << "and turns right";
   // Stick events replayed in real time on the host, against the twin stepped
-  // exactly: the host's timing (a loop period of 20 ms, the link) and the
-  // firmware's 10 ms actuation ticks move the end by a few centimetres.
-  EXPECT_NEAR(got.x_m, want.x_m, 0.10);
-  EXPECT_NEAR(got.y_m, want.y_m, 0.10);
-  EXPECT_NEAR(got.psi_rad, want.psi_rad, 0.10);
+  // exactly: measured equal to 0.1 mm and 0.1 mrad (the firmware's 10 ms actuation
+  // ticks take the stick changes at the same ticks). 5 cm and 0.05 rad leave room
+  // for a busy host's late event (one tick is 3 mm at full speed); a wrong
+  // inversion, axis or mix fails by tenths.
+  EXPECT_NEAR(got.x_m, want.x_m, 0.05);
+  EXPECT_NEAR(got.y_m, want.y_m, 0.05);
+  EXPECT_NEAR(got.psi_rad, want.psi_rad, 0.05);
 }
 
 TEST(GamepadEndToEnd, ThePadRemovedMidDriveGivesPwm0WithinTheLinkTimeout) {

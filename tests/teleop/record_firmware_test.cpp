@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "process.h"
@@ -120,8 +121,18 @@ TEST(RecordThroughFirmware, AGamepadExperimentIsRecordedMarkedAndIdentifies) {
             "--out", (dir / "model.json").string(), "--json"},
            dir / "id.out", dir / "id.err", "/dev/null");
   ASSERT_EQ(id.Wait(60.0), 0) << Slurp(dir / "id.err");
-  std::printf("[ measured ] %s\n", Slurp(dir / "id.out").c_str());
   EXPECT_TRUE(fs::exists(dir / "model.json"));
+  const auto report = nlohmann::json::parse(Slurp(dir / "id.out"));
+  // Both experiments are fitted (2 x 40 rows, less the first of each for the orders).
+  EXPECT_EQ(report["estimation"]["samples"], 78);
+  for (const auto& out : report["estimation"]["outputs"]) {
+    const double fit = out["fit_simulation_pct"];
+    std::printf("[ measured ] %s: simulation fit %.1f %%\n",
+                out["name"].get<std::string>().c_str(), fit);
+    // Measured 78.6-78.9 % and 82.9-84.9 % (ARX 1/1/1 chosen): a wrong sign, unit or a command
+    // shifted by a slot in the gamepad rows falls far below half.
+    EXPECT_GT(fit, 60.0) << out["name"];
+  }
 }
 
 TEST(RecordThroughFirmware, NoFirmwareIsAOneLineErrorAndNothingIsWritten) {
