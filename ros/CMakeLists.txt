@@ -81,6 +81,24 @@ foreach(node IN LISTS UGV_ROS_NODES)
   add_dependencies(${node} ${PROJECT_NAME}_generate_messages_cpp)
 endforeach()
 
+# joy_teleop_node: sensor_msgs/Joy drives the firmware by hand through the core's
+# teleop layer (libugv_teleop: gamepad mapping, driver, teleop session; libevdev).
+# joy_link.cpp is its C++20 seam.
+pkg_check_modules(LIBEVDEV REQUIRED IMPORTED_TARGET libevdev)
+find_library(UGV_TELEOP_LIBRARY ugv_teleop PATHS ${UGV_CORE_BUILD_DIR}/lib NO_DEFAULT_PATH REQUIRED)
+add_library(ugv_teleop STATIC IMPORTED)
+set_target_properties(ugv_teleop PROPERTIES
+  IMPORTED_LOCATION ${UGV_TELEOP_LIBRARY}
+  INTERFACE_LINK_LIBRARIES "ugv_client;ugv_io;ugv_core;PkgConfig::LIBEVDEV")
+add_library(ugv_joy_link STATIC src/joy_link.cpp)
+set_target_properties(ugv_joy_link PROPERTIES CXX_STANDARD 20)
+target_include_directories(ugv_joy_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(ugv_joy_link PRIVATE ugv_teleop ugv_client ugv_io ugv_core)
+target_compile_options(ugv_joy_link PRIVATE ${UGV_ROS_WARNINGS})
+add_executable(joy_teleop_node src/joy_teleop_node.cpp)
+target_link_libraries(joy_teleop_node ugv_joy_link ugv_teleop ugv_ros_common)
+target_compile_options(joy_teleop_node PRIVATE ${UGV_ROS_WARNINGS})
+
 # add_rostest run through scripts/rostest_env.py: PORTS names launch arguments that
 # each get a free loopback UDP port at test time (reserved until the test ends, so
 # concurrent runs in other build directories never share one); XVFB gives the
@@ -154,4 +172,10 @@ if(CATKIN_ENABLE_TESTING)
   ugv_add_rostest(test/rviz_screenshot.test XVFB ARGS screenshot:=${CMAKE_BINARY_DIR}/test_screenshots/rviz.png)
   file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/test_bags)
   add_rostest(test/bag_readback.test ARGS bag:=${CMAKE_BINARY_DIR}/test_bags/readback.bag)
+  # sensor_msgs/Joy drives joy_teleop_node against the real firmware.
+  add_executable(joy_teleop_test EXCLUDE_FROM_ALL test/joy_teleop.cpp)
+  target_link_libraries(joy_teleop_test ugv_ros_common GTest::gtest)
+  target_compile_options(joy_teleop_test PRIVATE ${UGV_ROS_WARNINGS})
+  add_dependencies(tests joy_teleop_test)
+  ugv_add_rostest(test/joy_teleop.test PORTS fw_port node_port)
 endif()

@@ -42,7 +42,7 @@ if [ ! -f "$core_build/CMakeCache.txt" ]; then
   command -v ninja >/dev/null && generator=(-G Ninja)
   cmake -S "$root" -B "$core_build" "${generator[@]}" -DCMAKE_BUILD_TYPE=Release
 fi
-cmake --build "$core_build" --target ugv_core ugv_io ugv_client ugv-firmware ugv -j "$jobs"
+cmake --build "$core_build" --target ugv_core ugv_io ugv_client ugv_teleop ugv-firmware ugv -j "$jobs"
 
 # 2. The catkin package. The second configure picks up the generated message
 #    modules (PYTHONPATH of the devel space), which the first cannot see yet.

@@ -19,6 +19,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libpagmo-dev libtbb-dev libopenmpi-dev openmpi-bin libpng-dev
   gnuplot-nox tmux
+  libevdev-dev  # gamepads (src/ugv/teleop, docs/firmware.md "Driving with a gamepad")
   # The Cortex-M4F firmware images and their emulation (docs/firmware.md).
   gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
   python3-yaml  # scripts/greybox-vs-twin.py
