@@ -52,16 +52,19 @@ std::string FirmwareProvenance(const Options& o, const RecordingProtocol& protoc
     gamepad = fmt::format("  gamepad: {}\n  gamepad_events: {}\n", YamlQuoted(pad->device_name()),
                           YamlQuoted(o.pad.events_file));
   return fmt::format(
-      "protocol:\n  generator: ugv record --firmware\n  seed: {}\n  samples_per_experiment: {}\n"
-      "  constant_estimation: {}\n  constant_validation: {}\n  joystick_estimation: {}\n  "
-      "joystick_validation: {}\n"
-      "  firmware: {}\n  signed: {}\n  complete: {}\n  max_command_lag_s: {:.4f}\n  late_slots: "
-      "{}\n"
-      "  max_slot_delay_s: {:.4f}\n  repeated_experiments: {}\n",
-      o.seed, protocol.samples_per_experiment, protocol.constant_estimation,
-      protocol.constant_validation, protocol.joystick_estimation, protocol.joystick_validation,
-      YamlQuoted(o.udp_remote), fo.link.key ? "true" : "false", r.complete ? "true" : "false",
-      r.max_command_lag_s, r.late_slots, r.max_slot_delay_s, r.repeated) +
+             "protocol:\n  generator: ugv record --firmware\n  seed: {}\n  samples_per_experiment: "
+             "{}\n"
+             "  constant_estimation: {}\n  constant_validation: {}\n  joystick_estimation: {}\n  "
+             "joystick_validation: {}\n"
+             "  firmware: {}\n  signed: {}\n  complete: {}\n  max_command_lag_s: {:.4f}\n  "
+             "late_slots: "
+             "{}\n"
+             "  max_slot_delay_s: {:.4f}\n  repeated_experiments: {}\n",
+             o.seed, protocol.samples_per_experiment, protocol.constant_estimation,
+             protocol.constant_validation, protocol.joystick_estimation,
+             protocol.joystick_validation, YamlQuoted(o.udp_remote), fo.link.key ? "true" : "false",
+             r.complete ? "true" : "false", r.max_command_lag_s, r.late_slots, r.max_slot_delay_s,
+             r.repeated) +
          gamepad;
 }
 
@@ -105,7 +108,8 @@ int RecordFirmware(const Options& o, const RecordingProtocol& protocol, OutputTa
   const std::string written = r.complete ? o.out : target.Partial();
   if (!r.experiments.empty())
     WriteFirmwareDataset(written, r.experiments, protocol.sample_time_s,
-                         FirmwareProvenance(o, protocol, fo, r, pad.get()), o.force || written != o.out);
+                         FirmwareProvenance(o, protocol, fo, r, pad.get()),
+                         o.force || written != o.out);
   fmt::print(
       "recorded {} of {} experiments through the firmware into {} (worst command lag {:.1f} ms, {} "
       "late "
@@ -220,8 +224,9 @@ const bool kRegistered = RegisterCommand({
       return [o, gamepad]() {
         o->gamepad = gamepad->count() > 0 || !o->pad.events_file.empty();
         if (o->gamepad && !o->firmware)
-          throw InputError("--gamepad: human-driven experiments are recorded through the "
-                           "firmware: add --firmware");
+          throw InputError(
+              "--gamepad: human-driven experiments are recorded through the "
+              "firmware: add --firmware");
         InterruptScope interrupt;
         CheckOut(*o);
         OutputTarget target(o->out);

@@ -23,12 +23,12 @@
 
 #include "command.h"
 #include "interrupt.h"
-#include "teleop_keys.h"
 #include "teleop_gamepad.h"
+#include "teleop_keys.h"
 #include "teleop_summary.h"
-#include "ugv/teleop/teleop_session.h"
 #include "ugv/io/signing_key.h"
 #include "ugv/io/udp_socket.h"
+#include "ugv/teleop/teleop_session.h"
 
 namespace ugv::cli {
 namespace {

@@ -3,8 +3,8 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <memory>
 #include <cmath>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 
@@ -172,23 +172,24 @@ std::optional<FirmwareExperiment> RecordOne(client::FirmwareClient& fw, const Pl
 
 SlotCommand GamepadSlots(::ugv::teleop::PadLink& pad) {
   auto latched = std::make_shared<bool>(true);
-  return [&pad, latched](std::size_t k, std::string* why) -> std::optional<std::pair<double, double>> {
-    const ::ugv::teleop::PadFrame f = pad.Poll(0.0);
-    if (!f.present) {
-      *why = "the gamepad went away";
-      return std::nullopt;
-    }
-    for (const ::ugv::teleop::PadButton b : f.presses) {
-      if (b == ::ugv::teleop::PadButton::kStop) {
-        *why = "the gamepad's stop button";
-        return std::nullopt;
-      }
-    }
-    // Each experiment starts from a centred stick (the robot is at rest).
-    if (k == 0) *latched = true;
-    if (*latched && f.stick == ::ugv::teleop::Stick{}) *latched = false;
-    return ::ugv::teleop::StickToPwm(*latched ? ::ugv::teleop::Stick{} : f.stick);
-  };
+  return
+      [&pad, latched](std::size_t k, std::string* why) -> std::optional<std::pair<double, double>> {
+        const ::ugv::teleop::PadFrame f = pad.Poll(0.0);
+        if (!f.present) {
+          *why = "the gamepad went away";
+          return std::nullopt;
+        }
+        for (const ::ugv::teleop::PadButton b : f.presses) {
+          if (b == ::ugv::teleop::PadButton::kStop) {
+            *why = "the gamepad's stop button";
+            return std::nullopt;
+          }
+        }
+        // Each experiment starts from a centred stick (the robot is at rest).
+        if (k == 0) *latched = true;
+        if (*latched && f.stick == ::ugv::teleop::Stick{}) *latched = false;
+        return ::ugv::teleop::StickToPwm(*latched ? ::ugv::teleop::Stick{} : f.stick);
+      };
 }
 
 std::vector<PlannedExperiment> WithGamepadExperiments(std::vector<PlannedExperiment> plan) {

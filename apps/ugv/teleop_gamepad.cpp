@@ -25,8 +25,8 @@ std::string StatusLine(const tp::GamepadDriver& d, const tp::TeleopSession& sess
   const double l = t.wheels ? t.wheels->left_m_s : 0.0, r = t.wheels ? t.wheels->right_m_s : 0.0;
   return fmt::format("pad {:8} throttle {:+5d} steer {:+5d}{} | {} {} | wheels L {:+.3f} R {:+.3f}",
                      tp::ToString(d.state()), d.stick().throttle, d.stick().steer,
-                     d.centring() ? " (centre)" : "", t.armed ? "armed" : "disarmed",
-                     t.ModeName(), l, r);
+                     d.centring() ? " (centre)" : "", t.armed ? "armed" : "disarmed", t.ModeName(),
+                     l, r);
 }
 
 // Why the run ended, for the summary.

@@ -26,9 +26,8 @@ ugv::mavlink::LinkConfig LinkConfigOf(const JoyTeleopConfig& c) {
 }
 
 tp::GamepadMap MapOf(const JoyTeleopConfig& c) {
-  return tp::LoadGamepadMap(c.mapping_file.empty()
-                                ? tp::BundledGamepadMapDir() + "/joy_xbox.yaml"
-                                : c.mapping_file);
+  return tp::LoadGamepadMap(c.mapping_file.empty() ? tp::BundledGamepadMapDir() + "/joy_xbox.yaml"
+                                                   : c.mapping_file);
 }
 
 }  // namespace
@@ -95,9 +94,9 @@ void JoyTeleop::Step() {
   tp::PadFrame f;
   {
     std::lock_guard<std::mutex> lock(impl_->mu);
-    const bool fresh = impl_->last_joy && std::chrono::duration<double>(
-                                              Clock::now() - *impl_->last_joy)
-                                                  .count() <= impl_->config.joy_timeout_s;
+    const bool fresh =
+        impl_->last_joy && std::chrono::duration<double>(Clock::now() - *impl_->last_joy).count() <=
+                               impl_->config.joy_timeout_s;
     if (fresh) f = impl_->frame;
     impl_->frame.presses.clear();
     if (!fresh) impl_->frame = {};  // nothing from before the silence is kept
@@ -122,9 +121,14 @@ FwHeartbeat JoyTeleop::heartbeat() const {
 std::optional<FwTruth> JoyTeleop::truth() const {
   const ugv::client::Telemetry t = impl_->session.telemetry();
   if (!t.truth) return std::nullopt;
-  return FwTruth{t.truth->time_us,         t.truth->pose.x_m,        t.truth->pose.y_m,
-                 t.truth->pose.psi_rad,    t.truth->v_m_s,           t.truth->omega_rad_s,
-                 t.truth->omega_left_rad_s, t.truth->omega_right_rad_s};
+  return FwTruth{t.truth->time_us,
+                 t.truth->pose.x_m,
+                 t.truth->pose.y_m,
+                 t.truth->pose.psi_rad,
+                 t.truth->v_m_s,
+                 t.truth->omega_rad_s,
+                 t.truth->omega_left_rad_s,
+                 t.truth->omega_right_rad_s};
 }
 
 }  // namespace ugv_bridge

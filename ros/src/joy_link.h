@@ -22,11 +22,11 @@
 namespace ugv_bridge {
 
 struct JoyTeleopConfig {
-  std::string udp_local = "127.0.0.1:14550";  ///< where telemetry arrives
+  std::string udp_local = "127.0.0.1:14550";   ///< where telemetry arrives
   std::string udp_remote = "127.0.0.1:14556";  ///< the firmware (its --udp-local)
   std::string signing_key_file;
-  std::string mapping_file;     ///< "" = config/gamepads/joy_xbox.yaml
-  double joy_timeout_s = 0.5;   ///< no Joy this long: the pad is gone
+  std::string mapping_file;    ///< "" = config/gamepads/joy_xbox.yaml
+  double joy_timeout_s = 0.5;  ///< no Joy this long: the pad is gone
   double connect_timeout_s = 30.0;
   const std::atomic<bool>* stop = nullptr;  ///< ends waits (SIGINT)
 };
@@ -44,7 +44,7 @@ class JoyTeleop {
   void Step();
   /// Zero stick, SYS_SAFE, disarm when armed; false when the firmware did not confirm.
   bool Finish();
-  bool quit() const;  ///< the stop button was pressed
+  bool quit() const;          ///< the stop button was pressed
   std::string state() const;  ///< "no pad", "disarmed", "manual", "auto", "quit"
   FwHeartbeat heartbeat() const;
   std::optional<FwTruth> truth() const;

@@ -54,9 +54,9 @@ ugv_bridge::JoyTeleopConfig ReadConfig(const ros::NodeHandle& pnh) {
 class JoyTeleopNode {
  public:
   JoyTeleopNode()
-      : pnh_("~"),
-        link_(ReadConfig(pnh_),
-              [](const std::string& n) { ROS_INFO("joy_teleop_node: %s", n.c_str()); }) {
+      : pnh_("~"), link_(ReadConfig(pnh_), [](const std::string& n) {
+          ROS_INFO("joy_teleop_node: %s", n.c_str());
+        }) {
     rate_hz_ = ugv_ros::NumberParam(pnh_, "rate", 20.0);
     if (!(rate_hz_ > 0.0 && rate_hz_ <= 1000.0))
       throw ugv_bridge::Error(pnh_.getNamespace() + "/rate: must be in (0, 1000] Hz");

@@ -76,9 +76,10 @@ TEST(GamepadEndToEnd, ARecordedStreamDrivesTheTwinAlongTheKnownPath) {
   ASSERT_TRUE(j["truth"].get<bool>());
   const Pose2 got = Relative(j["start_pose"], j["final_pose"]);
   const Pose2 want = ExpectedEndOfDrive();
-  std::printf("[ measured ] end pose (%.4f, %.4f) m, %.4f rad; twin stepped directly (%.4f, %.4f) "
-              "m, %.4f rad\n",
-              got.x_m, got.y_m, got.psi_rad, want.x_m, want.y_m, want.psi_rad);
+  std::printf(
+      "[ measured ] end pose (%.4f, %.4f) m, %.4f rad; twin stepped directly (%.4f, %.4f) "
+      "m, %.4f rad\n",
+      got.x_m, got.y_m, got.psi_rad, want.x_m, want.y_m, want.psi_rad);
   EXPECT_GT(want.x_m, 0.5) << "the profile drives";
   EXPECT_LT(want.psi_rad, -0.2) << "and turns right";
   // Stick events replayed in real time on the host, against the twin stepped
@@ -137,8 +138,8 @@ TEST(GamepadEndToEnd, ABadMappingIsAOneLineErrorBeforeTheFirmwareIsAsked) {
   Child teleop(args, dir / "teleop.out", dir / "teleop.err", "/dev/null");
   EXPECT_EQ(teleop.Wait(10.0), 1);
   const std::string err = Slurp(dir / "teleop.err");
-  EXPECT_THAT(err, HasSubstr("ugv teleop: error: " + (dir / "map.yaml").string() +
-                             ": missing key 'turn'"));
+  EXPECT_THAT(
+      err, HasSubstr("ugv teleop: error: " + (dir / "map.yaml").string() + ": missing key 'turn'"));
   EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
 }
 

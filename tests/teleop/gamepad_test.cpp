@@ -25,8 +25,8 @@
 namespace ugv::teleop {
 namespace {
 
-using ::testing::HasSubstr;
 using teleop_test::ScratchDir;
+using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
 const std::string kData = std::string(UGV_SOURCE_DIR) + "/tests/teleop/data/";
@@ -74,9 +74,9 @@ TEST(GamepadMapFile, BundledMapsLoadAndAreChosenByDevice) {
   ASSERT_EQ(maps.size(), 3u);
   EXPECT_EQ(ChooseGamepadMap({"Microsoft X-Box 360 pad", 0x045e, 0x028e}).name, "xbox");
   EXPECT_EQ(ChooseGamepadMap({"Generic X-Box pad", 0x0e6f, 0x0213}).name, "xbox") << "by name";
-  EXPECT_EQ(ChooseGamepadMap({"Sony Interactive Entertainment Wireless Controller", 0x054c, 0x09cc})
-                .name,
-            "dualshock");
+  EXPECT_EQ(
+      ChooseGamepadMap({"Sony Interactive Entertainment Wireless Controller", 0x054c, 0x09cc}).name,
+      "dualshock");
   EXPECT_EQ(ChooseGamepadMap({"DualSense Wireless Controller", 0x054c, 0x0ce6}).name, "dualshock");
   EXPECT_EQ(ChooseGamepadMap({"USB Gamepad", 0x0079, 0x0011}).name, "generic");
   const GamepadMap x = maps[0];
@@ -107,7 +107,8 @@ std::string MapError(const std::string& body) {
   return "(no error)";
 }
 
-constexpr const char* kAxes = "name: t\nforward: {axis: ABS_Y, invert: true}\nturn: {axis: ABS_RX}\n";
+constexpr const char* kAxes =
+    "name: t\nforward: {axis: ABS_Y, invert: true}\nturn: {axis: ABS_RX}\n";
 constexpr const char* kButtons = "buttons: {arm: BTN_START, disarm: BTN_SELECT, stop: BTN_EAST}\n";
 
 TEST(GamepadMapFile, ErrorsNameTheKeyAndLine) {
@@ -116,12 +117,12 @@ TEST(GamepadMapFile, ErrorsNameTheKeyAndLine) {
               HasSubstr("pad.yaml (line 5): 'dead_band': 0.95 is out of [0..0.9]"));
   EXPECT_THAT(MapError(std::string(kAxes) + kButtons + "speed_limit: 0\n"),
               HasSubstr("(line 5): 'speed_limit': 0 is out of (0..1]"));
-  EXPECT_THAT(MapError("name: t\nforward: {axis: ABS_Q}\nturn: {axis: ABS_RX}\n" +
-                       std::string(kButtons)),
-              HasSubstr("pad.yaml: forward (line 2): 'axis': 'ABS_Q' is no evdev axis name"));
   EXPECT_THAT(
-      MapError(std::string(kAxes) + "buttons: {arm: BTN_START, disarm: BTN_START, stop: BTN_EAST}\n"),
-      HasSubstr("pad.yaml: buttons (line 4): 'disarm': the same button as 'arm'"));
+      MapError("name: t\nforward: {axis: ABS_Q}\nturn: {axis: ABS_RX}\n" + std::string(kButtons)),
+      HasSubstr("pad.yaml: forward (line 2): 'axis': 'ABS_Q' is no evdev axis name"));
+  EXPECT_THAT(MapError(std::string(kAxes) +
+                       "buttons: {arm: BTN_START, disarm: BTN_START, stop: BTN_EAST}\n"),
+              HasSubstr("pad.yaml: buttons (line 4): 'disarm': the same button as 'arm'"));
   EXPECT_THAT(MapError(std::string(kAxes) + kButtons + "expo_curve: 1\n"),
               HasSubstr("(line 5): unknown key 'expo_curve'"));
   EXPECT_THAT(MapError(std::string(kAxes) + "buttons: {arm: BTN_START, stop: BTN_EAST}\n"),

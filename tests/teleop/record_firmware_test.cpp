@@ -98,13 +98,15 @@ TEST(RecordThroughFirmware, AGamepadExperimentIsRecordedMarkedAndIdentifies) {
              (dir / "fw").string()},
             dir / "rec.out", dir / "rec.err", "/dev/null");
   ASSERT_EQ(rec.Wait(60.0), 0) << Slurp(dir / "rec.err");
-  EXPECT_THAT(Slurp(dir / "rec.out"), HasSubstr("recorded 2 of 2 experiments through the firmware"));
+  EXPECT_THAT(Slurp(dir / "rec.out"),
+              HasSubstr("recorded 2 of 2 experiments through the firmware"));
   const Manifest m = LoadManifest((dir / "fw" / "dataset.yaml").string());
   ASSERT_EQ(m.experiments.size(), 2u);
   EXPECT_EQ(m.experiments[0].kind, "constant-pwm");
   EXPECT_EQ(m.experiments[1].name, "gamepad_01");
   EXPECT_EQ(m.experiments[1].kind, "gamepad");
-  EXPECT_THAT(Slurp(dir / "fw" / "dataset.yaml"), HasSubstr("gamepad: \"Microsoft X-Box 360 pad\""));
+  EXPECT_THAT(Slurp(dir / "fw" / "dataset.yaml"),
+              HasSubstr("gamepad: \"Microsoft X-Box 360 pad\""));
   const RoleSplit data = LoadManifestData((dir / "fw" / "dataset.yaml").string());
   const Experiment& pad = data.estimation.experiments()[1];
   ASSERT_EQ(pad.samples(), 40);
@@ -127,8 +129,8 @@ TEST(RecordThroughFirmware, AGamepadExperimentIsRecordedMarkedAndIdentifies) {
   EXPECT_EQ(report["estimation"]["samples"], 78);
   for (const auto& out : report["estimation"]["outputs"]) {
     const double fit = out["fit_simulation_pct"];
-    std::printf("[ measured ] %s: simulation fit %.1f %%\n",
-                out["name"].get<std::string>().c_str(), fit);
+    std::printf("[ measured ] %s: simulation fit %.1f %%\n", out["name"].get<std::string>().c_str(),
+                fit);
     // Measured 78.6-78.9 % and 82.9-84.9 % (ARX 1/1/1 chosen): a wrong sign, unit or a command
     // shifted by a slot in the gamepad rows falls far below half.
     EXPECT_GT(fit, 60.0) << out["name"];

@@ -87,8 +87,8 @@ ReadStatus EvdevSource::Next(double timeout_s, InputEvent* event) {
       if (ev.type == EV_SYN && ev.code == SYN_DROPPED) continue;
     }
     if (rc == LIBEVDEV_READ_STATUS_SUCCESS || rc == LIBEVDEV_READ_STATUS_SYNC) {
-      event->time_s = static_cast<double>(ev.input_event_sec) +
-                      1e-6 * static_cast<double>(ev.input_event_usec);
+      event->time_s =
+          static_cast<double>(ev.input_event_sec) + 1e-6 * static_cast<double>(ev.input_event_usec);
       event->type = ev.type;
       event->code = ev.code;
       event->value = ev.value;

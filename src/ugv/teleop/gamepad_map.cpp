@@ -31,9 +31,9 @@ int ParseCode(const YamlMap& m, const std::string& key, unsigned type) {
   } else {
     code = libevdev_event_code_from_name(type, text.c_str());
     if (code < 0)
-      throw InputError(fmt::format("{} (line {}): '{}': '{}' is no evdev {} name (e.g. {})",
-                                   m.where(), m.Line(key), key, text, kind,
-                                   type == EV_ABS ? "ABS_X, ABS_Y, ABS_RX" : "BTN_START, BTN_EAST"));
+      throw InputError(fmt::format(
+          "{} (line {}): '{}': '{}' is no evdev {} name (e.g. {})", m.where(), m.Line(key), key,
+          text, kind, type == EV_ABS ? "ABS_X, ABS_Y, ABS_RX" : "BTN_START, BTN_EAST"));
   }
   if (code < 0 || code > max)
     throw InputError(fmt::format("{} (line {}): '{}': {} {} is out of 0..{}", m.where(),
@@ -82,9 +82,10 @@ std::vector<DeviceMatch> ParseMatch(const YamlMap& m) {
   if (!m.Has("match")) return out;
   const YAML::Node list = m.Raw("match");
   if (!list.IsSequence())
-    throw InputError(fmt::format("{} (line {}): 'match': expected a list of {{vendor, product, "
-                                 "name}} rules",
-                                 m.where(), m.Line("match")));
+    throw InputError(
+        fmt::format("{} (line {}): 'match': expected a list of {{vendor, product, "
+                    "name}} rules",
+                    m.where(), m.Line("match")));
   for (std::size_t i = 0; i < list.size(); ++i) {
     const YamlMap r(list[i], fmt::format("{}: match[{}]", m.where(), i));
     DeviceMatch d;
@@ -139,8 +140,8 @@ double ShapeAxis(double v, double dead_band, double expo, double limit) {
 }
 
 Stick GamepadMap::Shape(double forward_raw, double turn_raw) const {
-  const double f = ShapeAxis(forward.invert ? -forward_raw : forward_raw, dead_band, expo,
-                             speed_limit);
+  const double f =
+      ShapeAxis(forward.invert ? -forward_raw : forward_raw, dead_band, expo, speed_limit);
   const double t = ShapeAxis(turn.invert ? -turn_raw : turn_raw, dead_band, expo, turn_limit);
   return {static_cast<int>(std::lround(kStickMax * f)),
           static_cast<int>(std::lround(kStickMax * t))};
@@ -155,8 +156,8 @@ GamepadMap LoadGamepadMap(const std::string& path) {
   g.forward = ParseAxis(m, "forward");
   g.turn = ParseAxis(m, "turn");
   if (g.forward.code == g.turn.code)
-    throw InputError(fmt::format("{} (line {}): 'turn': the same axis as 'forward'", path,
-                                 m.Line("turn")));
+    throw InputError(
+        fmt::format("{} (line {}): 'turn': the same axis as 'forward'", path, m.Line("turn")));
   ParseButtons(m, g);
   g.dead_band = Fraction(m, "dead_band", g.dead_band, 0.0, 0.9, false);
   g.expo = Fraction(m, "expo", g.expo, 0.0, 1.0, false);
@@ -178,10 +179,9 @@ std::vector<GamepadMap> BundledGamepadMaps() {
 GamepadMap ChooseGamepadMap(const DeviceIdentity& d) {
   std::vector<GamepadMap> maps = BundledGamepadMaps();
   for (GamepadMap& m : maps) {
-    const bool fits = m.match.empty() || std::any_of(m.match.begin(), m.match.end(),
-                                                     [&](const DeviceMatch& r) {
-                                                       return r.Matches(d);
-                                                     });
+    const bool fits =
+        m.match.empty() || std::any_of(m.match.begin(), m.match.end(),
+                                       [&](const DeviceMatch& r) { return r.Matches(d); });
     if (fits) return std::move(m);
   }
   return std::move(maps.back());

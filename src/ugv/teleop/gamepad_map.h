@@ -52,11 +52,11 @@ struct GamepadMap {
   std::vector<DeviceMatch> match;
   AxisMap forward, turn;
   int arm_button = -1, disarm_button = -1, stop_button = -1;
-  int mode_button = -1;       ///< optional (-1: none)
-  double dead_band = 0.08;    ///< d, fraction of full stick, 0..0.9
-  double expo = 0.3;          ///< e, 0 (linear) .. 1 (cubic)
-  double speed_limit = 1.0;   ///< L for forward, 0 < L <= 1
-  double turn_limit = 1.0;    ///< L for turn, 0 < L <= 1
+  int mode_button = -1;      ///< optional (-1: none)
+  double dead_band = 0.08;   ///< d, fraction of full stick, 0..0.9
+  double expo = 0.3;         ///< e, 0 (linear) .. 1 (cubic)
+  double speed_limit = 1.0;  ///< L for forward, 0 < L <= 1
+  double turn_limit = 1.0;   ///< L for turn, 0 < L <= 1
 
   /// The button a code belongs to, if any.
   std::optional<PadButton> ButtonFor(int code) const;

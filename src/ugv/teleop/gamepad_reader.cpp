@@ -59,8 +59,7 @@ PadFrame MakeFrame(GamepadReader& reader, const GamepadMap& map) {
 
 PadFrame JoyFrames::Update(const std::vector<float>& axes, const std::vector<int>& buttons) {
   auto axis = [&](int i) {
-    return i >= 0 && static_cast<std::size_t>(i) < axes.size() ? static_cast<double>(axes[i])
-                                                               : 0.0;
+    return i >= 0 && static_cast<std::size_t>(i) < axes.size() ? static_cast<double>(axes[i]) : 0.0;
   };
   PadFrame f;
   f.present = true;

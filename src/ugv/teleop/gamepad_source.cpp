@@ -36,12 +36,12 @@ void ParseAxis(const std::vector<std::string>& f, const std::string& at, Gamepad
   int code = 0;
   AbsRange a;
   if (f.size() < 5 || !ToInt(f[0], 16, &code) || code < 0 || code > ABS_MAX ||
-      !ToInt(f[1], 10, &a.minimum) || !ToInt(f[2], 10, &a.maximum) ||
-      !ToInt(f[3], 10, &a.fuzz) || !ToInt(f[4], 10, &a.flat))
+      !ToInt(f[1], 10, &a.minimum) || !ToInt(f[2], 10, &a.maximum) || !ToInt(f[3], 10, &a.fuzz) ||
+      !ToInt(f[4], 10, &a.flat))
     throw InputError(at + ": expected 'A: CODE(hex) MIN MAX FUZZ FLAT [RES]'");
   if (a.maximum <= a.minimum)
-    throw InputError(fmt::format("{}: axis {:#x}: max {} is not above min {}", at, code, a.maximum,
-                                 a.minimum));
+    throw InputError(
+        fmt::format("{}: axis {:#x}: max {} is not above min {}", at, code, a.maximum, a.minimum));
   d->axes[code] = a;
   d->initial[code] = (a.minimum + a.maximum) / 2;
 }
@@ -118,8 +118,8 @@ RecordedEventSource::RecordedEventSource(const std::string& path) {
   std::ostringstream text;
   text << in.rdbuf();
   if (text.str().size() > kMaxRecordingBytes)
-    throw InputError(fmt::format("{}: above {} MiB, not a gamepad recording", path,
-                                 kMaxRecordingBytes >> 20));
+    throw InputError(
+        fmt::format("{}: above {} MiB, not a gamepad recording", path, kMaxRecordingBytes >> 20));
   ParseEvemu(text.str(), path, &device_, &events_);
   device_.path = path;
 }

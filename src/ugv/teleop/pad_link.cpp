@@ -12,8 +12,9 @@ namespace ugv::teleop {
 
 PadLink::PadLink(PadOptions options, Note note) : o_(std::move(options)), note_(std::move(note)) {
   if (!o_.events_file.empty() && !o_.device.empty())
-    throw InputError(fmt::format("gamepad: a device ({}) and a recorded event stream ({}): give one",
-                                 o_.device, o_.events_file));
+    throw InputError(
+        fmt::format("gamepad: a device ({}) and a recorded event stream ({}): give one", o_.device,
+                    o_.events_file));
   if (!(o_.rescan_period_s > 0.0))
     throw InputError(fmt::format("gamepad: rescan period {} s: must be > 0", o_.rescan_period_s));
   if (!o_.map_file.empty()) override_ = LoadGamepadMap(o_.map_file);
