@@ -4,8 +4,8 @@
 #
 # A fuzzer only sees the code that is instrumented for coverage, so in a tree
 # configured with UGV_BUILD_FUZZ the libraries under test (ugv_core,
-# ugv_firmware) are compiled with -fsanitize=fuzzer-no-link plus ASan and UBSan,
-# and everything linking them links the sanitizer runtimes. Use a build tree of
+# ugv_firmware, ugv_teleop) are compiled with -fsanitize=fuzzer-no-link plus ASan
+# and UBSan, and everything linking them links the sanitizer runtimes. Use a build tree of
 # its own for fuzzing (scripts/run-fuzz.sh uses build-fuzz/).
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "UGV_BUILD_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
@@ -13,7 +13,7 @@ endif()
 
 set(UGV_FUZZ_SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=undefined
                         -fno-omit-frame-pointer)
-set(UGV_FUZZ_LIBS ugv_core ugv_firmware)
+set(UGV_FUZZ_LIBS ugv_core ugv_firmware ugv_teleop)
 if(TARGET ugv_rosbag)
   list(APPEND UGV_FUZZ_LIBS ugv_rosbag ugv_rosbag_reader)
 endif()
@@ -32,6 +32,7 @@ set(UGV_FUZZ_TARGETS
   model_file         # model file (JSON) reader of every family + its plant / run
   mat                # .mat reader (matio)
   map_image          # occupancy-map images (PGM, PNG) + map YAML, inflation, planner
+  gamepad            # gamepad recordings (evemu format) + mapping YAML
   csv)               # CSV table reader
 # The bag import exists when ROS's bag library is installed (src/ugv/rosbag).
 if(TARGET ugv_rosbag)
@@ -48,6 +49,7 @@ endforeach()
 target_compile_options(fuzz_mavlink_receive PRIVATE -fno-access-control)
 target_link_libraries(fuzz_mavlink_receive PRIVATE ugv_firmware)
 target_link_libraries(fuzz_mat PRIVATE PkgConfig::MATIO)
+target_link_libraries(fuzz_gamepad PRIVATE ugv_teleop)
 if(TARGET fuzz_bag)
   target_link_libraries(fuzz_bag PRIVATE ugv_rosbag)
 endif()
