@@ -222,7 +222,13 @@ const bool kRegistered = RegisterCommand({
           "escape sequences, '.' waits 0.1 s, other bytes are ignored, end of input quits; a "
           "summary\n"
           "line (or with --json a JSON object) is printed at the end, e.g.\n"
-          "  printf 'www..........  q' | ugv teleop --json");
+          "  printf 'www..........  q' | ugv teleop --json\n"
+          "With --gamepad: the robot waits disarmed; the pad's arm button arms (SYS_RUN_MANUAL; "
+          "centre the\n"
+          "sticks to drive), disarm disarms, mode switches SYS_RUN_AUTO/MANUAL, stop stops and "
+          "quits; the pad\n"
+          "removed stops and disarms at once (arm again once it is back). docs/firmware.md, "
+          "\"Driving with a gamepad\".");
       app.add_option("--udp-local", o->udp_local,
                      "HOST:PORT where the firmware's telemetry is received")
           ->capture_default_str();
