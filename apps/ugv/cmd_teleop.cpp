@@ -3,7 +3,7 @@
 //
 // The terminal side: keys in, a status line and the summary out. The session
 // with the firmware (start sequence, MANUAL_CONTROL held at 10 Hz, stop
-// sequence, the drive measured by the twin's truth) is teleop_session.h, over
+// sequence, the drive measured by the twin's truth) is ugv/teleop/teleop_session.h, over
 // the one firmware client (client/firmware_client.h).
 
 #include <fmt/format.h>
