@@ -22,6 +22,8 @@
 #include "ugv/model/twin.h"
 #include "ugv/sim/gnc_settings.h"
 #include "ugv/sim/mission.h"
+#include "ugv/sim/mission_set.h"
+#include "ugv/sim/sim_json.h"
 
 namespace {
 
@@ -29,6 +31,7 @@ std::atomic<bool> g_stop{false};
 extern "C" void OnSignal(int) { g_stop.store(true); }
 
 nlohmann::json ResultJson(const ugv::companion::CompanionResult& r) {
+  using ugv::MetricsJson;
   const ugv::SimMetrics& m = r.metrics;
   const auto null = nlohmann::json(nullptr);
   auto num = [&](double v) { return std::isfinite(v) ? nlohmann::json(v) : null; };
@@ -39,7 +42,7 @@ nlohmann::json ResultJson(const ugv::companion::CompanionResult& r) {
   const bool commanded = ran && m.steps > 0;
   auto mission = [&](double v) { return ran ? num(v) : null; };
   auto command = [&](double v) { return commanded ? num(v) : null; };
-  return {{"success", r.ok()},
+  nlohmann::json j = {{"success", r.ok()},
           {"termination", r.termination},
           {"message", r.message},
           {"time_to_goal_s", r.ok() ? num(m.time_s) : null},
@@ -60,13 +63,25 @@ nlohmann::json ResultJson(const ugv::companion::CompanionResult& r) {
           {"ekf_rejected_measurements", r.ekf_rejected},
           {"calibrated_magnetometer", r.calibrated_here},
           {"status_texts", r.status_texts}};
+  // Navigation as `ugv simulate --json` reports it: the stop reason of a stuck end and,
+  // with a planner, the plans and the recoveries run.
+  const nlohmann::json sim = MetricsJson(m);
+  j["stop_reason"] = ran ? sim["stop_reason"] : null;
+  for (const char* key : {"planner", "plans", "planned_length_m", "recoveries"})
+    if (ran && sim.contains(key)) j[key] = sim[key];
+  return j;
 }
 
 // The mission with --settings (read once) applied and the controller resolved for it.
 void SetMissionAndController(ugv::companion::CompanionOptions& o, const std::string& mission,
                              const std::string& controller, bool controller_given,
                              const std::string& settings_file) {
-  o.mission = ugv::ResolveMission(mission);
+  // A name, a file, or a set of one mission (u-trap, maze, random-obstacles:1:SEED).
+  std::vector<ugv::Mission> missions = ugv::ResolveMissionSet(mission);
+  if (missions.size() != 1)
+    throw ugv::InputError(fmt::format("--mission {}: a set of {} missions; the companion runs one",
+                                      mission, missions.size()));
+  o.mission = std::move(missions.front());
   std::optional<ugv::GncSettings> settings;  // read once
   if (!settings_file.empty()) {
     try {
@@ -93,12 +108,14 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", ugv::cli::VersionLine(kProgram), "Print the version and exit");
   std::string mission = "real", controller = "smc", udp_local = "127.0.0.1:14550",
               udp_remote = "127.0.0.1:14556";
-  std::string key_file, ekf_file, out_dir, settings_file;
+  std::string key_file, ekf_file, out_dir, settings_file, planner, map;
+  double time_scale = 1.0;
   bool json = false, no_calibrate = false, no_heading = false;
   double link_wait_s = 10.0;
   // The choices as the mission and controller registries give them.
   std::string missions, controllers;
   for (const auto& n : ugv::BuiltinMissionNames()) missions += n + " | ";
+  for (const auto& e : ugv::MissionSets()) missions += e.syntax + " (one mission) | ";
   for (const auto& n : ugv::ControllerNames())
     controllers += (controllers.empty() ? "" : " | ") + n;
   app.add_option("--mission", mission, missions + "FILE.yaml")->capture_default_str();
@@ -108,6 +125,18 @@ int main(int argc, char** argv) {
       "--settings", settings_file,
       "Settings YAML (controller, its settings, APF gains; from ugv tune); its controller "
       "is the default of --controller");
+  app.add_option("--planner", planner,
+                 "Global planner: grid (A* on the inflated map from the EKF estimate, carrot "
+                 "following, progress checking and recoveries) | none (the APF alone); default: "
+                 "the mission's planner: key");
+  app.add_option("--map", map,
+                 "Occupancy map (ROS map_server YAML + PGM/PNG) in the mission frame: its "
+                 "occupied cells are obstacles for the planner and for collisions (the planner "
+                 "runs unless --planner none); default: the mission's map: key");
+  app.add_option("--time-scale", time_scale,
+                 "The firmware runs K times faster than real time (ugv-firmware --time-scale "
+                 "K): step every Ts / K of wall time")
+      ->capture_default_str();
   app.add_option("--udp-local", udp_local, "HOST:PORT where telemetry is received")
       ->capture_default_str();
   app.add_option("--udp-remote", udp_remote, "HOST:PORT of the firmware")->capture_default_str();
@@ -130,6 +159,7 @@ int main(int argc, char** argv) {
     ugv::CheckOutputsAreNotInputs({{"--mission", mission},
                                    {"--ekf", ekf_file},
                                    {"--settings", settings_file},
+                                   {"--map", map},
                                    {"--signing-key", key_file}},
                                   {{"--out", out_dir, ugv::OutputKind::kDirectoryOfFiles}});
     ugv::companion::CompanionOptions o;
@@ -139,6 +169,9 @@ int main(int argc, char** argv) {
     o.calibrate = !no_calibrate;
     o.use_heading = !no_heading;
     o.link_wait_s = link_wait_s;
+    o.planner = planner;
+    o.map = map;
+    o.time_scale = time_scale;
     o.stop = &g_stop;
     if (!key_file.empty()) o.link.key = io::ReadSigningKeyFile(key_file, "--signing-key");
     io::UdpSocket socket(io::ParseSocketAddress(udp_local, "--udp-local"),
@@ -155,6 +188,8 @@ int main(int argc, char** argv) {
     const nlohmann::json j = ResultJson(r);
     if (!out_dir.empty()) {
       ugv::companion::WriteCompanionTrace(out_dir + "/companion.csv", r);
+      if (!r.planned_path.empty())
+        ugv::companion::WritePathCsv(out_dir + "/companion_path.csv", r.planned_path);
       ugv::WriteFileAtomically(out_dir + "/result.json", j.dump(2) + "\n");
     }
     if (json) {

@@ -30,6 +30,7 @@
 #include "ugv/mavlink/link.h"
 #include "ugv/mavlink/system_mode.h"
 #include "ugv/sim/mission.h"
+#include "ugv/sim/mission_set.h"
 #include "ugv/sim/simulator.h"
 
 namespace ugv::cli {
@@ -52,6 +53,7 @@ struct Options {
   std::string firmware_image;     ///< qemu: the image (default: the build's mcu/ugv_fw_mps2.elf)
   int qemu_icount = -1;           ///< qemu: -icount shift=N (-1: off, the host's clock)
   std::optional<int> qemu_nice;   ///< qemu: its niceness (unset: kQemuNice; 0: the caller's)
+  double time_scale = 1.0;        ///< host: the firmware and the companion K times real time
 };
 
 constexpr int kQemuNice = -10;  ///< QEMU's default niceness (docs/sitl.md)
@@ -98,7 +100,27 @@ nlohmann::json WatchFailsafe(int port, double window_s) {
   return j;
 }
 
-void PlotSitl(const std::string& dir, const Mission& mission, const std::string& sim_csv) {
+// With a planner: the companion's plan from the start and the samples where a recovery
+// ran (at the twin's true pose), coloured by kind.
+std::string PlannerTerms(const std::string& dir, const nlohmann::json& result) {
+  std::string terms;
+  if (fs::exists(dir + "/companion_path.csv"))
+    terms +=
+        ", 'companion_path.csv' using 'x_m':'y_m' with lines lw 1 dt 3 lc rgb '#9467bd' title "
+        "'planned path (companion)'";
+  int recoveries = 0;
+  if (result.contains("recoveries"))
+    for (const auto& it : result["recoveries"].items()) recoveries += it.value().get<int>();
+  if (recoveries > 0)
+    terms +=
+        ", 'companion.csv' using 'truth_x_m':(column('recovery') > 0 ? column('truth_y_m') : "
+        "NaN):'recovery' with points pt 7 ps 0.6 lc variable title 'recovery (1 replan, 2 spin, "
+        "3 back-up, 4 wait)'";
+  return terms;
+}
+
+void PlotSitl(const std::string& dir, const Mission& mission, const std::string& sim_csv,
+              const nlohmann::json& result) {
   const std::string script = fmt::format(
       "{}set output 'sitl_trajectory.png'\nset size ratio -1\nset xlabel 'x [m]'\nset ylabel 'y "
       "[m]'\n"
@@ -108,7 +130,7 @@ void PlotSitl(const std::string& dir, const Mission& mission, const std::string&
       "title 'SITL truth (twin)', "
       "'companion.csv' using 'ekf_x_m':'ekf_y_m' with lines lw 2 dt 2 lc rgb '#ff7f0e' title 'SITL "
       "EKF estimate', "
-      "'{}' using 'x_m':'y_m' with lines lw 2 lc rgb '#2ca02c' title 'simulation (--plant)'\n"
+      "'{}' using 'x_m':'y_m' with lines lw 2 lc rgb '#2ca02c' title 'simulation (--plant)'{}\n"
       "set output 'sitl_ekf_error.png'\nset size noratio\nset xlabel 't [s]'\nset ylabel 'error "
       "[m], [rad]'\n"
       "set title 'EKF error against the twin truth, with 1-sigma'\nset key inside top left\n"
@@ -122,7 +144,7 @@ void PlotSitl(const std::string& dir, const Mission& mission, const std::string&
       "plot 'companion.csv' using 't_s':'pwm_left_us' with steps title 'PWM left', "
       "'companion.csv' using 't_s':'pwm_right_us' with steps title 'PWM right'\n",
       PlotHeader(), mission.name, WriteScene(dir, mission, "sitl"),
-      fs::path(sim_csv).filename().string());
+      fs::path(sim_csv).filename().string(), PlannerTerms(dir, result));
   RunGnuplot(dir, "sitl.gp", script);
 }
 
@@ -143,8 +165,17 @@ std::vector<std::string> FirmwareArgs(const Options& o, const std::string& bin,
                                       "--no-terminal",
                                       "--seed",
                                       std::to_string(o.sim.seed)};
+  if (o.time_scale != 1.0) {
+    // Every period and timeout of the firmware is in its own (faster) time: its link
+    // timeout is scaled so that it stays 0.5 s of wall time, as the companion's keep-alive
+    // and heartbeats are.
+    fw_args.insert(fw_args.end(), {"--time-scale", fmt::format("{}", o.time_scale),
+                                   "--link-timeout", fmt::format("{}", 0.5 * o.time_scale)});
+  }
   int& serial_port = *serial_port_out;
   serial_port = 0;
+  if (o.firmware == "qemu" && o.time_scale != 1.0)
+    RaiseInputError("--time-scale needs --firmware host (the emulated board runs in real time)");
   if (o.firmware != "qemu" && (o.qemu_icount >= 0 || !o.firmware_image.empty() || o.qemu_nice))
     RaiseInputError(o.qemu_icount >= 0          ? "--qemu-icount needs --firmware qemu"
                     : !o.firmware_image.empty() ? "--firmware-image needs --firmware qemu"
@@ -228,16 +259,24 @@ void PrintSitl(const Options& o, const Mission& mission, const std::string& cont
                num(j, "ekf_rms_position_error_m"), "ekf_max_position_error_m",
                num(j, "ekf_max_position_error_m"));
     fmt::print("  simulation plant: {}\n", sim.plant_description);
+    if (j.contains("planner")) {
+      const nlohmann::json& r = j["recoveries"];
+      fmt::print("  planner {}: {} plan(s); recoveries: replan {}, spin {}, back-up {}, wait {}\n",
+                 j["planner"].get<std::string>(), j.value("plans", 0), r.value("replan", 0),
+                 r.value("spin", 0), r.value("back-up", 0), r.value("wait", 0));
+    }
+    if (j.contains("stop_reason") && j["stop_reason"].is_object())
+      fmt::print("  stopped: {}\n", j["stop_reason"].value("text", std::string()));
   }
 }
 
 // The companion's command line: the mission, the controller and --settings as given.
 std::vector<std::string> CompanionArgs(const Options& o, const std::string& bin,
-                                       const std::string& dir, const std::string& controller,
-                                       int fw_port, int comp_port) {
+                                       const std::string& dir, const std::string& mission,
+                                       const std::string& controller, int fw_port, int comp_port) {
   std::vector<std::string> companion_args = {bin + "/ugv-companion",
                                              "--mission",
-                                             o.sim.mission,
+                                             mission,
                                              "--controller",
                                              controller,
                                              "--udp-local",
@@ -250,18 +289,36 @@ std::vector<std::string> CompanionArgs(const Options& o, const std::string& bin,
     companion_args.push_back("--settings");
     companion_args.push_back(fs::absolute(o.sim.settings).string());
   }
+  if (!o.sim.planner.empty()) companion_args.insert(companion_args.end(), {"--planner", o.sim.planner});
+  if (!o.sim.map.empty())
+    companion_args.insert(companion_args.end(), {"--map", fs::absolute(o.sim.map).string()});
+  if (o.time_scale != 1.0)
+    companion_args.insert(companion_args.end(), {"--time-scale", fmt::format("{}", o.time_scale)});
   return companion_args;
 }
 
 int RunSitl(const Options& o) {
   // Unknown names fail before anything starts; --settings (read once) may name the controller.
-  const SimSetup setup = SetupFromFlags("sitl", o.sim, /*single_mission=*/true);
+  // A set of one mission (u-trap, maze, random-obstacles:1:SEED) runs as that mission.
+  const SimSetup setup = SetupFromFlags("sitl", o.sim, /*single_mission=*/!MissionIsSet(o.sim));
+  if (setup.missions.size() != 1)
+    RaiseInputError(fmt::format(
+        "--mission {}: a set of {} missions; ugv sitl runs one (e.g. random-obstacles:1:SEED)",
+        o.sim.mission, setup.missions.size()));
   const Mission& mission = setup.missions.front();
   const std::string& controller = setup.options.controller;
   EnsureOutputDirectory(o.out, "--out");
   const std::string dir = fs::absolute(o.out).string();
+  // The companion reads a set's mission from a file: as the set made it, before --map,
+  // --planner and --settings, which it applies itself.
+  std::string companion_mission = o.sim.mission;
+  if (setup.mission_set) {
+    companion_mission = dir + "/mission.yaml";
+    WriteFileAtomically(companion_mission, MissionToYaml(ResolveMissionSet(o.sim.mission).front()));
+  }
   fs::remove_all(dir + "/storage");
-  for (const char* f : {"firmware.log", "companion.log", "result.json"}) fs::remove(dir + "/" + f);
+  for (const char* f : {"firmware.log", "companion.log", "result.json", "companion_path.csv"})
+    fs::remove(dir + "/" + f);
   const std::string bin = ExecutableDir();
   const int fw_port = io::FreeUdpPort();
   int comp_port = io::FreeUdpPort();
@@ -277,7 +334,7 @@ int RunSitl(const Options& o) {
                                             io::SocketAddress{"127.0.0.1", comp_port}, 10.0);
   }
   const std::vector<std::string> companion_args =
-      CompanionArgs(o, bin, dir, controller, fw_port, comp_port);
+      CompanionArgs(o, bin, dir, companion_mission, controller, fw_port, comp_port);
   ChildProcess companion(companion_args, dir + "/companion.log", dir + "/companion.log");
   InterruptScope interrupt;
   nlohmann::json failsafe;
@@ -326,7 +383,7 @@ int RunSitl(const Options& o) {
   j["simulation"]["plant"] = sim.plant_description;
   if (!killed && !o.no_plots && fs::exists(dir + "/companion.csv")) {
     WriteTrace(dir + "/simulation.csv", sim);
-    PlotSitl(dir, mission, dir + "/simulation.csv");
+    PlotSitl(dir, mission, dir + "/simulation.csv", j);
   }
   WriteFileAtomically(dir + "/sitl.json", j.dump(2) + "\n");
   if (o.json) {
@@ -356,6 +413,7 @@ const bool kRegistered = RegisterCommand({
           "Plant of the simulation the SITL run is compared with: MODEL.json | twin (default as "
           "for simulate)";
       spec.seed_help = "Seed of the twin's sensor noise";
+      spec.navigation = true;
       AddMissionOptions(app, o->sim, spec);
       app.add_option("--out", o->out, "Output directory (logs, traces, plots, sitl.json)")
           ->capture_default_str();
@@ -363,6 +421,11 @@ const bool kRegistered = RegisterCommand({
                      "Kill the companion (SIGKILL) after this many seconds and check the "
                      "firmware's failsafe")
           ->check(CLI::Range(0.0, 600.0));
+      app.add_option("--time-scale", o->time_scale,
+                     "Run the firmware (its twin and clock) and the companion's control loop K "
+                     "times faster than real time (host firmware only)")
+          ->capture_default_str()
+          ->check(CLI::Range(1.0, 64.0));
       app.add_flag("--no-plots", o->no_plots, "Skip the plots");
       app.add_flag("--json", o->json, "Print one JSON object");
       app.add_option("--firmware", o->firmware,

@@ -70,6 +70,28 @@ TEST(CompanionApp, BadOptionsGiveOneLineErrorsAndExitOne) {
   ExpectOneLineError("--link-wait abc", "--link-wait: 'abc' is not a number");
 }
 
+TEST(CompanionApp, BadNavigationOptionsNameTheFlagOrTheKeyAndLine) {
+  ExpectOneLineError("--planner astar", "--planner 'astar': not one of grid, none");
+  ExpectOneLineError("--map /nonexistent/map.yaml", "--map /nonexistent/map.yaml: no such file");
+  ExpectOneLineError("--time-scale 0.5", "--time-scale 0.5 must be in [1, 64]");
+  ExpectOneLineError("--mission any-heading", "--mission any-heading: a set of 16 missions");
+  // A map that leaves the mission impossible: the real mission's goal is on a maze wall.
+  const std::string maze = std::string(UGV_SOURCE_DIR) + "/data/maps/maze.yaml";
+  ExpectOneLineError("--mission real --map " + maze,
+                     "--map " + maze + ": mission real: the goal (1, -1) is inside the map");
+  const fs::path dir =
+      fs::path(::testing::TempDir()) / ("ugv_companion_nav_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir / "planner.yaml") << "version: 1\nname: p\nstart: {x_m: 0, y_m: 0}\n"
+                                         "goal: {x_m: 1, y_m: 0}\nplanner: astar\n";
+  ExpectOneLineError("--mission " + (dir / "planner.yaml").string(),
+                     "planner.yaml (line 5): planner 'astar' is not one of grid, none");
+  std::ofstream(dir / "bad_map.yaml") << "image: maze.pgm\nresolution: 0.05\n"
+                                         "origin: [0, 0, 0]\nnegate: 2\n";
+  ExpectOneLineError("--map " + (dir / "bad_map.yaml").string(),
+                     "bad_map.yaml (line 4): negate = '2' must be 0 or 1");
+}
+
 TEST(CompanionApp, VersionAndHelpExitZero) {
   const Result v = RunCompanion("--version");
   EXPECT_EQ(v.status, 0);

@@ -2,10 +2,12 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <mutex>
 
@@ -13,8 +15,11 @@
 #include "ugv/client/mission_frame.h"
 #include "ugv/client/wheel_speed.h"
 #include "ugv/core/angles.h"
+#include "ugv/core/csv.h"
 #include "ugv/core/error.h"
 #include "ugv/core/files.h"
+#include "ugv/sim/mission_navigation.h"
+#include "ugv/sim/stop_reason.h"
 
 namespace ugv::companion {
 namespace mav = ugv::mavlink;
@@ -36,6 +41,26 @@ client::FirmwareClientConfig ClientConfig(const CompanionOptions& o) {
 }
 
 }  // namespace
+
+void ApplyNavigationRequest(Mission& m, const std::string& planner, const std::string& map) {
+  if (!planner.empty()) {
+    const std::vector<std::string> names = PlannerNames();
+    if (std::find(names.begin(), names.end(), planner) == names.end())
+      throw InputError(fmt::format("--planner '{}': not one of grid, none", planner));
+    m.navigation.planner = planner;
+  }
+  if (!map.empty()) {
+    if (!std::filesystem::exists(map)) throw InputError(fmt::format("--map {}: no such file", map));
+    try {
+      m.map = LoadMapLayer(map);
+    } catch (const InputError& e) {
+      throw InputError(fmt::format("--map: {}", e.what()));
+    }
+    m.navigation.map = map;
+    ValidateMission(m, fmt::format("--map {}: mission {}", map, m.name));
+  }
+  PrepareNavigation(m);
+}
 
 // One run: the firmware client, the EKF fed from its telemetry, the mission executor.
 class Companion::Session {
@@ -167,8 +192,11 @@ CompanionResult Companion::Session::Run() {
   res.truth_available = at_start.truth.has_value();
   res.mission_started = true;
   MissionExecutor exec(o_.mission, MakeController(o_.controller));
+  if (exec.navigator() != nullptr && exec.navigator()->plan().found())
+    res.planned_path = exec.navigator()->plan().path;
+  // The step in wall time: Ts of the firmware's clock, which runs time_scale times faster.
   const auto ts = std::chrono::duration_cast<Clock::duration>(
-      std::chrono::duration<double>(o_.mission.sample_time_s));
+      std::chrono::duration<double>(o_.mission.sample_time_s / o_.time_scale));
   const auto t0 = Clock::now();
   double sum_sq_err = 0.0;
   int steps = 0;
@@ -209,11 +237,14 @@ CompanionResult Companion::Session::Run() {
     res.trace.push_back(sample);
     if (t != Termination::kRunning) {
       res.termination = TerminationName(t);
+      if (t == Termination::kStuck) res.message = StopReasonText(exec.metrics().stop);
       break;
     }
     client_.SendPwm(sample.sim.control.pwm.left_us, sample.sim.control.pwm.right_us);
   }
   res.metrics = exec.metrics();
+  if (exec.navigator() != nullptr && exec.navigator()->plan().found())
+    res.last_path = exec.navigator()->plan().path;
   res.ekf_rms_position_error_m = steps > 0 ? std::sqrt(sum_sq_err / steps) : NAN;
   {
     std::lock_guard lock(nav_mutex_);
@@ -226,7 +257,11 @@ CompanionResult Companion::Session::Run() {
 
 Companion::Companion(io::DatagramSocket& socket, CompanionOptions options)
     : socket_(socket), options_(std::move(options)) {
+  if (!(options_.time_scale >= 1.0 && options_.time_scale <= 64.0))
+    throw InputError(
+        fmt::format("--time-scale {} must be in [1, 64] (the firmware's)", options_.time_scale));
   ValidateMission(options_.mission, "companion mission");
+  ApplyNavigationRequest(options_.mission, options_.planner, options_.map);
   ValidateEkfParams(options_.ekf);  // the controller comes resolved and checked
 }
 
@@ -242,14 +277,16 @@ void WriteCompanionTrace(const std::string& path, const CompanionResult& r) {
       "ekf_sigma_psi_rad,"
       "truth_x_m,truth_y_m,truth_psi_rad,v_ref_m_s,psi_ref_rad,v_cmd,omega_cmd,pwm_left_us,pwm_"
       "right_us,"
-      "omega_left_rad_s,omega_right_rad_s,x_e_m,y_e_m,psi_e_rad,s1,s2\n";
+      "omega_left_rad_s,omega_right_rad_s,x_e_m,y_e_m,psi_e_rad,s1,s2";
+  const bool planner = r.metrics.planner;
+  out += planner ? ",recovery,carrot_x_m,carrot_y_m\n" : "\n";
   for (const CompanionSample& s : r.trace) {
     const SimSample& m = s.sim;
     const auto& c = m.control;
     out += fmt::format(
         "{:.3f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f}"
         ",{:.6f},"
-        "{:.6f},{:.6f},{:.1f},{:.1f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f}\n",
+        "{:.6f},{:.6f},{:.1f},{:.1f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f}",
         m.t_s, m.nav.x_m, m.nav.y_m, m.nav.psi_rad, m.v_m_s, m.omega_rad_s,
         std::sqrt(s.ekf.Cov(s.ekf.pose_covariance, 0, 0)),
         std::sqrt(s.ekf.Cov(s.ekf.pose_covariance, 1, 1)),
@@ -257,8 +294,19 @@ void WriteCompanionTrace(const std::string& path, const CompanionResult& r) {
         m.truth.psi_rad, m.v_ref_m_s, m.psi_ref_rad, c.v_cmd, c.omega_cmd, c.pwm.left_us,
         c.pwm.right_us, m.wheels.left_rad_s, m.wheels.right_rad_s, c.diag.x_e_m, c.diag.y_e_m,
         c.diag.psi_e_rad, c.diag.s1, c.diag.s2);
+    out += planner ? fmt::format(",{},{:.6f},{:.6f}\n", m.recovery, m.carrot_m.x, m.carrot_m.y)
+                   : "\n";
   }
   WriteFileAtomically(path, out);
+}
+
+void WritePathCsv(const std::string& path, const std::vector<Vec2>& points) {
+  std::vector<double> x, y;
+  for (const Vec2& p : points) {
+    x.push_back(p.x);
+    y.push_back(p.y);
+  }
+  WriteCsv(path, {"x_m", "y_m"}, {x, y});
 }
 
 }  // namespace ugv::companion

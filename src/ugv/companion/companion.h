@@ -55,8 +55,23 @@ struct CompanionOptions {
   double calibration_timeout_s = 60.0;
   double telemetry_timeout_s = 1.0;  ///< no telemetry this long during the mission = link lost
   bool use_heading = true;           ///< EKF heading corrections from the magnetometer
+  /// Global navigation (docs/navigation.md, "Maps and the global planner"): "grid",
+  /// "none", or "" for the mission's own `planner:` key; a map_server YAML, or "" for
+  /// the mission's own `map:` key. The constructor applies them (ApplyNavigationRequest).
+  std::string planner;
+  std::string map;
+  /// The firmware's clock runs K times faster than real time (ugv-firmware
+  /// --time-scale K): the control loop steps every Ts / K of wall time. In [1, 64].
+  double time_scale = 1.0;
   const std::atomic<bool>* stop = nullptr;
 };
+
+/// Sets `planner` ("grid" | "none"; "" keeps the mission's) and the map (a map_server
+/// YAML; "" keeps the mission's) on the mission and builds its navigation world (the
+/// inflated costmap and the plan from the start, PrepareNavigation). Bad values are
+/// InputErrors naming --planner or --map (a map that makes the mission impossible, e.g.
+/// its start on an occupied cell, names --map and the mission).
+void ApplyNavigationRequest(Mission& m, const std::string& planner, const std::string& map);
 
 struct CompanionSample {
   SimSample sim;         ///< references, commands, true and estimated pose (mission frame)
@@ -80,6 +95,9 @@ struct CompanionResult {
   bool calibrated_here = false;  ///< this run calibrated the magnetometer
   std::vector<CompanionSample> trace;
   std::vector<std::string> status_texts;  ///< whole texts (chunked STATUSTEXTs reassembled)
+  /// With a planner: the plan from the start and the last one (after a replan), in the
+  /// mission frame; empty when none was found.
+  std::vector<Vec2> planned_path, last_path;
   bool ok() const { return termination == "goal"; }
 };
 
@@ -94,7 +112,10 @@ class Companion {
   CompanionOptions options_;
 };
 
-/// Writes the trace as CSV (one row per control step).
+/// Writes the trace as CSV (one row per control step); with a planner it has the
+/// columns recovery (0 none, 1 replan, 2 spin, 3 back-up, 4 wait), carrot_x_m, carrot_y_m.
 void WriteCompanionTrace(const std::string& path, const CompanionResult& r);
+/// A planned path as a CSV of x_m, y_m (for the plots).
+void WritePathCsv(const std::string& path, const std::vector<Vec2>& points);
 
 }  // namespace ugv::companion
