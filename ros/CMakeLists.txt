@@ -123,7 +123,7 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(ugv_core_expected PRIVATE ugv_core)
   target_compile_options(ugv_core_expected PRIVATE ${UGV_ROS_WARNINGS})
   find_package(ZLIB REQUIRED)  # the PNG of rviz_screenshot_test
-  foreach(t smc_equivalence apf_equivalence mission_monitor bag_readback bridge_flow tf_markers rviz_screenshot)
+  foreach(t smc_equivalence apf_equivalence mission_monitor bag_readback bridge_flow tf_markers rviz_screenshot map_plan)
     add_executable(${t}_test EXCLUDE_FROM_ALL test/${t}.cpp)
     target_link_libraries(${t}_test ugv_core_expected ugv_ros_common GTest::gtest)
     add_dependencies(${t}_test ${PROJECT_NAME}_generate_messages_cpp)
@@ -150,6 +150,8 @@ if(CATKIN_ENABLE_TESTING)
   ugv_add_rostest(test/mission_firmware.test PORTS fw_port bridge_port)
   # Visualisation: ekf_node's TF and markers_node (no plant); RViz under an Xvfb of its own.
   add_rostest(test/tf_markers.test)
+  # apf_node's /map and /plan with the maze map.
+  add_rostest(test/map_plan.test)
   file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/test_screenshots)
   ugv_add_rostest(test/rviz_screenshot.test XVFB ARGS screenshot:=${CMAKE_BINARY_DIR}/test_screenshots/rviz.png)
   file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/test_bags)

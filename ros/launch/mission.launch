@@ -1,7 +1,8 @@
 <!-- A thesis mission (docs/simulation.md) on the ugv_ros nodes:
        plant_node (twin / identified model) -> wheel_odom, imu/data
        ekf_node  -> odometry/filtered
-       apf_node  -> APF_output, goal
+       apf_node  -> APF_output, goal; with the global planner (map:=, planner:=grid) also
+                    map (nav_msgs/OccupancyGrid) and plan (nav_msgs/Path)
        smc_node  -> SMC_cmd -> plant_node
      and rosbag recording of the mission's topics; markers_node draws the mission and the
      robot's progress on /markers, and rviz:=true opens RViz with rviz/ugv.rviz.
@@ -12,6 +13,8 @@
      (docs/ros.md). -->
 <launch>
   <arg name="mission" default="real"/>            <!-- obstacle-free | obstacles | real | mission YAML -->
+  <arg name="map" default=""/>                    <!-- map_server YAML: apf_node plans on it, /map and /plan -->
+  <arg name="planner" default=""/>                <!-- grid | none; "": the mission's planner: key (on with a map) -->
   <arg name="controller" default="smc"/>          <!-- smc | smc-listing | pid -->
   <arg name="plant" default="twin"/>              <!-- twin | identified model file (JSON) -->
   <arg name="seed" default="1"/>
@@ -48,6 +51,8 @@
   </node>
   <node pkg="ugv_ros" type="apf_node" name="apf" required="true">
     <param name="mission" value="$(arg mission)"/>
+    <param name="map" value="$(arg map)"/>
+    <param name="planner" value="$(arg planner)"/>
   </node>
   <node pkg="ugv_ros" type="smc_node" name="smc" required="true">
     <param name="controller" value="$(arg controller)"/>
@@ -57,5 +62,5 @@
   </node>
   <node pkg="rviz" type="rviz" name="rviz" if="$(arg rviz)" args="-d $(arg rviz_config)" required="false"/>
   <node pkg="rosbag" type="record" name="record" if="$(arg record)"
-        args="$(arg record_args) -O $(arg bag) /APF_output /SMC_cmd /odometry/filtered /goal /wheel_odom /imu/data /wheel_speeds /ground_truth /firmware/state /firmware/armed"/>
+        args="$(arg record_args) -O $(arg bag) /APF_output /SMC_cmd /odometry/filtered /goal /wheel_odom /imu/data /wheel_speeds /ground_truth /firmware/state /firmware/armed /plan"/>
 </launch>

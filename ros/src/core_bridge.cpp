@@ -2,7 +2,9 @@
 #include "core_bridge.h"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "ugv/control/controller.h"
 #include "ugv/core/angles.h"
@@ -13,7 +15,10 @@
 #include "ugv/navigation/ekf.h"
 #include "ugv/sim/gnc_settings.h"
 #include "ugv/sim/mission.h"
+#include "ugv/sim/mission_navigation.h"
+#include "ugv/sim/mission_navigator.h"
 #include "ugv/sim/simulator.h"
+#include "ugv/sim/stop_reason.h"
 
 namespace ugv_bridge {
 namespace {
@@ -54,6 +59,12 @@ struct Guidance::Impl {
   ugv::Mission mission;
   ugv::Vec2 goal;
   ugv::StuckState stuck;
+  std::unique_ptr<ugv::Navigator> navigator;
+  bool spent = false;  ///< every recovery ran and the robot is stuck again
+  double t0_s = -1.0;  ///< the first time: the navigator counts from 0 (stamps are ROS time)
+
+  bool Stuck(const ugv::Pose2& q, double time_s);
+  Reference Navigate(const ugv::Pose2& q, double time_s, ugv::Vec2* apf_goal);
 };
 
 SettingsFile LoadSettingsFile(const std::string& path) {
@@ -61,20 +72,95 @@ SettingsFile LoadSettingsFile(const std::string& path) {
   return {s.controller, s.controller_settings, s.apf};
 }
 
-Guidance::Guidance(const std::string& mission, const std::string& settings_file)
+Guidance::Guidance(const std::string& mission, const std::string& settings_file,
+                   const std::string& map, const std::string& planner)
     : impl_(std::make_unique<Impl>()) {
   impl_->mission = Translate([&] {
     ugv::Mission m = ugv::ResolveMission(mission);
     if (!settings_file.empty())
       m = ugv::ApplyGncSettings(m, ugv::LoadGncSettings(settings_file), settings_file);
+    if (!planner.empty()) {
+      const std::vector<std::string> names = ugv::PlannerNames();
+      if (std::find(names.begin(), names.end(), planner) == names.end())
+        throw ugv::InputError("~planner '" + planner + "': not one of grid, none");
+      m.navigation.planner = planner;
+    }
+    if (!map.empty()) {
+      try {
+        m.map = ugv::LoadMapLayer(map);
+      } catch (const ugv::InputError& e) {
+        throw ugv::InputError(std::string("~map: ") + e.what());
+      }
+      m.navigation.map = map;
+      ugv::ValidateMission(m, "~map " + map + ": mission " + m.name);
+    }
+    ugv::PrepareNavigation(m);
     return m;
   });
   impl_->goal = impl_->mission.goal_m;
+  if (ugv::PlannerEnabled(impl_->mission))
+    impl_->navigator = std::make_unique<ugv::Navigator>(impl_->mission);
 }
 Guidance::~Guidance() = default;
 
+// As the mission executor's detection with a planner: no progress along the path, or the
+// progress checker; a stuck robot starts the next recovery.
+bool Guidance::Impl::Stuck(const ugv::Pose2& q, double time_s) {
+  ugv::Navigator& n = *navigator;
+  if (spent || n.recovering()) return spent;
+  const int replans = n.replans();
+  const double to_go = n.ToGo(q.Position());
+  if (n.replans() != replans) stuck = ugv::StuckState{};
+  ugv::StuckState next;
+  const ugv::StuckVerdict v = ugv::StuckStep(mission.stuck, stuck, time_s, to_go, &next);
+  stuck = next;
+  const bool still = n.progress().Stuck(mission.navigation.progress, time_s, q.Position());
+  if (v != ugv::StuckVerdict::kStuck && !still) return false;
+  spent = !n.StartRecovery(time_s, q);
+  return spent;
+}
+
+Guidance::Reference Guidance::Impl::Navigate(const ugv::Pose2& q, double time_s,
+                                             ugv::Vec2* apf_goal) {
+  Reference ref;
+  if (Stuck(q, time_s)) {
+    ref.stuck = true;
+    ref.psi_ref_rad = q.psi_rad;
+    const ugv::PlanResult& plan = navigator->plan();
+    const auto& n = navigator->recoveries();
+    ref.stop_text = (plan.found() ? std::string("no progress along the path")
+                                  : ugv::PlanFailureText(plan, navigator->plan_start(), goal)) +
+                    "; recoveries run: replan " + std::to_string(n[0]) + ", spin " +
+                    std::to_string(n[1]) + ", back-up " + std::to_string(n[2]) + ", wait " +
+                    std::to_string(n[3]);
+    return ref;
+  }
+  const ugv::NavigatorCommand cmd = navigator->Step(time_s, q);
+  if (cmd.resumed) stuck = ugv::StuckState{};
+  ref.recovery = static_cast<int>(cmd.recovery);
+  if (cmd.direct) {
+    // A recovery: the spin as a heading a quarter turn ahead in its direction, the
+    // back-up and the wait as a stop (the references carry no reverse speed).
+    const double turn = cmd.output.omega_cmd > 0 ? 1.0 : cmd.output.omega_cmd < 0 ? -1.0 : 0.0;
+    ref.psi_ref_rad = ugv::WrapAngle(q.psi_rad + turn * 0.5 * std::numbers::pi);
+    return ref;
+  }
+  *apf_goal = cmd.apf_goal;
+  ref.recovery = -1;  // follow the APF towards apf_goal
+  return ref;
+}
+
 Guidance::Reference Guidance::Compute(const Pose& pose, double time_s) {
   const ugv::Pose2 q = ToCore(pose);
+  ugv::Vec2 goal = impl_->goal;
+  if (impl_->navigator != nullptr) {
+    if (impl_->t0_s < 0.0) impl_->t0_s = time_s;
+    const Reference r = impl_->Navigate(q, time_s - impl_->t0_s, &goal);
+    if (r.recovery >= 0) return r;
+    const ugv::ApfReference a =
+        ugv::ComputeApf(impl_->mission.apf, q, goal, impl_->mission.obstacles, false);
+    return {a.v_ref_m_s, a.psi_ref_rad, false, false, 0, ""};
+  }
   ugv::StuckState next;
   const ugv::StuckVerdict verdict = ugv::StuckStep(impl_->mission.stuck, impl_->stuck, time_s,
                                                    (q.Position() - impl_->goal).Norm(), &next);
@@ -82,11 +168,37 @@ Guidance::Reference Guidance::Compute(const Pose& pose, double time_s) {
   const bool escaping = verdict == ugv::StuckVerdict::kEscaping;
   const ugv::ApfReference r =
       ugv::ComputeApf(impl_->mission.apf, q, impl_->goal, impl_->mission.obstacles, escaping);
-  return {r.v_ref_m_s, r.psi_ref_rad, verdict == ugv::StuckVerdict::kStuck, escaping};
+  return {r.v_ref_m_s, r.psi_ref_rad, verdict == ugv::StuckVerdict::kStuck, escaping, 0, ""};
 }
 void Guidance::SetGoal(double x_m, double y_m) { impl_->goal = {x_m, y_m}; }
 double Guidance::goal_x_m() const { return impl_->goal.x; }
 double Guidance::goal_y_m() const { return impl_->goal.y; }
+bool Guidance::planner() const { return impl_->navigator != nullptr; }
+
+bool Guidance::Map(GridMap* out) const {
+  if (impl_->mission.map == nullptr || impl_->mission.world == nullptr) return false;
+  const ugv::OccupancyGrid& g = impl_->mission.world->costmap.grid;
+  out->resolution_m = g.resolution_m;
+  out->origin = FromCore(g.origin);
+  out->width = g.width;
+  out->height = g.height;
+  out->data.resize(g.cells.size());
+  for (std::size_t i = 0; i < g.cells.size(); ++i)
+    out->data[i] = g.cells[i] == ugv::CellState::kOccupied ? 100
+                   : g.cells[i] == ugv::CellState::kFree   ? 0
+                                                           : -1;
+  return true;
+}
+
+std::vector<PathPoint> Guidance::Plan() const {
+  std::vector<PathPoint> out;
+  if (impl_->navigator == nullptr) return out;
+  for (const ugv::Vec2& p : impl_->navigator->plan().path) out.push_back({p.x, p.y});
+  return out;
+}
+int Guidance::plans() const {
+  return impl_->navigator == nullptr ? 0 : 1 + impl_->navigator->replans();
+}
 
 // ---- Controller -------------------------------------------------------------
 struct Controller::Impl {

@@ -52,20 +52,49 @@ struct SettingsFile {
 };
 SettingsFile LoadSettingsFile(const std::string& path);
 
+/// An occupancy grid in nav_msgs/OccupancyGrid's layout: row-major from cell (0, 0),
+/// whose lower-left corner is at `origin`; 100 occupied, 0 free, -1 unknown.
+struct GridMap {
+  double resolution_m = 0.0;
+  Pose origin;
+  int width = 0, height = 0;
+  std::vector<signed char> data;
+};
+
+struct PathPoint {
+  double x_m = 0.0, y_m = 0.0;
+};
+
 /// APF guidance of a mission: ugv::StuckStep + ugv::ComputeApf; `settings_file` (optional)
-/// overrides the mission's APF values (ugv::ApplyGncSettings).
+/// overrides the mission's APF values (ugv::ApplyGncSettings). With the global planner
+/// (`planner` "grid", or a map and no "none"; "" keeps the mission's planner: key; `map`
+/// a map_server YAML, "" keeps the mission's map: key): the APF attracts to the carrot on
+/// the plan (ugv::Navigator), stuck detection runs along the path, and a stuck robot runs
+/// the navigator's recoveries (replan; spin as a heading reference; back-up and wait as a
+/// stop), each ending in a replan; when all are spent the references stop the robot.
 class Guidance {
  public:
-  explicit Guidance(const std::string& mission, const std::string& settings_file = "");
+  explicit Guidance(const std::string& mission, const std::string& settings_file = "",
+                    const std::string& map = "", const std::string& planner = "");
   ~Guidance();
   struct Reference {
     double v_ref_m_s = 0.0, psi_ref_rad = 0.0;
     bool stuck = false, escaping = false;
+    int recovery = 0;       ///< 0 none, 1 replan, 2 spin, 3 back-up, 4 wait
+    std::string stop_text;  ///< stuck with a planner: why (no path, recoveries spent)
   };
   Reference Compute(const Pose& pose, double time_s);
   void SetGoal(double x_m, double y_m);
   double goal_x_m() const;
   double goal_y_m() const;
+  /// The global planner runs.
+  bool planner() const;
+  /// The mission's map (its map file's cells plus the mission's circles); false without one.
+  bool Map(GridMap* out) const;
+  /// The current plan (from the start, or the last replan); empty when none was found.
+  std::vector<PathPoint> Plan() const;
+  /// Plans made so far (1 + replans): a new value is a new plan.
+  int plans() const;
 
  private:
   struct Impl;

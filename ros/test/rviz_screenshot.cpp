@@ -11,11 +11,14 @@
 //    (a top-down view: x to the right, y up) to within 5 cm, and each blob's area
 //    is that of a disc of the obstacle's radius to within 35 %;
 //  - one orange blob (the robot marker) whose centre, through the same fit, lies
-//    within 0.3 m of the latest odometry/filtered pose.
+//    within 0.3 m of the latest odometry/filtered pose;
+//  - the planned path (apf_node's /plan, drawn cyan (0, 255, 255) by the config): at
+//    least 200 cyan pixels, 80 % of them within 0.1 m of the latest plan through the fit.
 // The last screenshot is written as a PNG (~screenshot) either way. With ~skip set
 // (rostest_env.py: Xvfb, xwd or rviz missing) the test is skipped with that reason.
 #include <gtest/gtest.h>
 #include <nav_msgs/Odometry.h>
+#include <nav_msgs/Path.h>
 #include <ros/ros.h>
 #include <yaml-cpp/yaml.h>
 #include <zlib.h>
@@ -186,6 +189,8 @@ bool Orange(const Px& p) {  // robot (1.0, 0.55, 0.0)
   return r >= 120 && 10 * g >= 4 * r && 10 * g <= 7 * r && 5 * b <= r;
 }
 
+bool Cyan(const Px& p) { return p[0] <= 60 && p[1] >= 200 && p[2] >= 200; }  // the plan
+
 struct Obstacle {
   double x, y, r;
 };
@@ -193,7 +198,38 @@ struct Obstacle {
 struct Verdict {
   bool ok = false;
   std::string why;
+  // The view's box and the fit u = a + s x, v = c - s y (when the obstacles matched).
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  double a = 0, s = 0, c = 0;
 };
+
+double SegmentDistance(double x, double y, const ugv_bridge::PathPoint& p,
+                       const ugv_bridge::PathPoint& q) {
+  const double dx = q.x_m - p.x_m, dy = q.y_m - p.y_m, l2 = dx * dx + dy * dy;
+  const double t = l2 > 0 ? std::clamp(((x - p.x_m) * dx + (y - p.y_m) * dy) / l2, 0.0, 1.0) : 0.0;
+  return std::hypot(x - (p.x_m + t * dx), y - (p.y_m + t * dy));
+}
+
+// The plan on screen: cyan pixels in the view, most of them on the plan through the fit.
+Verdict CheckPath(const Image& im, Verdict v, const std::vector<ugv_bridge::PathPoint>& plan) {
+  std::size_t cyan = 0, on = 0;
+  for (int y = v.y0; y < v.y1; ++y)
+    for (int x = v.x0; x < v.x1; ++x) {
+      if (!Cyan(im.at(x, y))) continue;
+      ++cyan;
+      const double wx = (x - v.a) / v.s, wy = (v.c - y) / v.s;
+      double d = 1e9;
+      for (std::size_t k = 1; k < plan.size(); ++k)
+        d = std::min(d, SegmentDistance(wx, wy, plan[k - 1], plan[k]));
+      on += d <= 0.1;
+    }
+  std::ostringstream why;
+  why << v.why << "; plan: " << cyan << " cyan pixels, " << on << " within 0.1 m of the plan ("
+      << plan.size() << " points)";
+  v.ok = cyan >= 200 && 10 * on >= 8 * cyan;
+  v.why = why.str();
+  return v;
+}
 
 Verdict Check(const Image& im, const std::vector<Obstacle>& obstacles,
               const ugv_bridge::Pose& robot_pose, std::size_t min_blob) {
@@ -264,10 +300,10 @@ Verdict Check(const Image& im, const std::vector<Obstacle>& obstacles,
   why << "; robot blob at (" << rx << ", " << ry << "), estimate (" << robot_pose.x_m << ", "
       << robot_pose.y_m << ")";
   ok = ok && robot_err <= 0.3;
-  return {ok, why.str()};
+  return {ok, why.str(), x0, y0, x1, y1, a, s, c};
 }
 
-TEST(Rviz, ScreenshotShowsTheObstaclesAndTheRobot) {
+TEST(Rviz, ScreenshotShowsTheObstaclesTheRobotAndThePlan) {
   ros::NodeHandle nh, pnh("~");
   const std::string skip = ugv_ros::Param<std::string>(pnh, "skip", "");
   if (!skip.empty()) GTEST_SKIP() << "RViz screenshot test skipped: " << skip;
@@ -286,6 +322,13 @@ TEST(Rviz, ScreenshotShowsTheObstaclesAndTheRobot) {
 
   std::mutex mu;
   std::optional<ugv_bridge::Pose> pose;
+  std::vector<ugv_bridge::PathPoint> plan;
+  ros::Subscriber plan_sub =
+      nh.subscribe<nav_msgs::Path>("plan", 10, [&](const nav_msgs::Path::ConstPtr& m) {
+        std::lock_guard<std::mutex> l(mu);
+        plan.clear();
+        for (const auto& p : m->poses) plan.push_back({p.pose.position.x, p.pose.position.y});
+      });
   ros::Subscriber sub = nh.subscribe<nav_msgs::Odometry>(
       "odometry/filtered", 10, [&](const nav_msgs::Odometry::ConstPtr& m) {
         std::lock_guard<std::mutex> l(mu);
@@ -298,13 +341,15 @@ TEST(Rviz, ScreenshotShowsTheObstaclesAndTheRobot) {
   while (ros::ok() && ros::WallTime::now() < end) {
     ros::WallDuration(2.0).sleep();
     ugv_bridge::Pose at;
+    std::vector<ugv_bridge::PathPoint> path;
     {
       std::lock_guard<std::mutex> l(mu);
-      if (!pose) {
-        v.why = "no odometry/filtered yet";
+      if (!pose || plan.size() < 2) {
+        v.why = !pose ? "no odometry/filtered yet" : "no plan yet";
         continue;
       }
       at = *pose;
+      path = plan;
     }
     std::string why;
     if (!Screenshot(&shot, &why)) {
@@ -313,6 +358,7 @@ TEST(Rviz, ScreenshotShowsTheObstaclesAndTheRobot) {
     }
     ++shots;
     v = Check(shot, obstacles, at, min_blob);
+    if (v.ok) v = CheckPath(shot, v, path);
     if (v.ok) break;
   }
   if (!png.empty() && shots > 0) WritePng(shot, png);
