@@ -83,19 +83,18 @@ TEST(SitlNavigation, UTrapReachedWithThePlannerAtFourTimesRealTime) {
   // The APF alone stops in the U in simulation (docs/navigation.md); with the planner the
   // companion drives around it. Measured: goal after 34.3 s of mission time, 11 s wall.
   const fs::path dir = Scratch("sitl_u_trap");
-  const nlohmann::json j =
-      RunSitl("--mission u-trap --controller smc-robust --time-scale 4", dir);
+  const nlohmann::json j = RunSitl("--mission u-trap --controller smc-robust --time-scale 4", dir);
   ExpectReachedWithoutCollision(j, 0.35);
   EXPECT_GT(j["planned_length_m"].get<double>(), 7.0) << j.dump();  // around the U, not through
   EXPECT_LT(j["time_to_goal_s"].get<double>(), 60.0) << j.dump();
 }
 
-TEST(SitlNavigation, MazeReachedWithThePlannerAtEightTimesRealTime) {
+TEST(SitlNavigation, MazeReachedWithThePlannerAtSixTimesRealTime) {
   // The map data/maps/maze.yaml: a 17 m route through three walls (76 s of mission time,
-  // 11.6 s wall at 8 times real time).
+  // 14.6 s wall at 6 times real time; at 8 times the EKF error spread to 0.2 m: docs/sitl.md).
   const fs::path dir = Scratch("sitl_maze");
-  const nlohmann::json j = RunSitl("--mission maze --controller smc-robust --time-scale 8", dir);
-  ExpectReachedWithoutCollision(j, 0.2);
+  const nlohmann::json j = RunSitl("--mission maze --controller smc-robust --time-scale 6", dir);
+  ExpectReachedWithoutCollision(j, 0.2);  // 0.275-0.279 m measured
   EXPECT_GT(j["path_length_m"].get<double>(), 15.0) << j.dump();
   EXPECT_TRUE(fs::exists(dir / "out" / "companion_path.csv"));
 }
