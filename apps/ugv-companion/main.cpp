@@ -42,27 +42,28 @@ nlohmann::json ResultJson(const ugv::companion::CompanionResult& r) {
   const bool commanded = ran && m.steps > 0;
   auto mission = [&](double v) { return ran ? num(v) : null; };
   auto command = [&](double v) { return commanded ? num(v) : null; };
-  nlohmann::json j = {{"success", r.ok()},
-          {"termination", r.termination},
-          {"message", r.message},
-          {"time_to_goal_s", r.ok() ? num(m.time_s) : null},
-          {"elapsed_s", mission(m.time_s)},
-          {"path_length_m", mission(m.path_length_m)},
-          {"max_abs_cross_track_m", mission(m.max_abs_cross_track_m)},
-          {"rms_cross_track_m", mission(m.rms_cross_track_m)},
-          {"min_clearance_m", mission(m.min_clearance_m)},
-          {"saturation_fraction", command(m.saturation_fraction)},
-          {"command_total_variation", command(m.command_total_variation)},
-          {"control_effort_s", command(m.control_effort)},
-          {"final_distance_m", mission(m.final_distance_m)},
-          {"true_goal_reached", ran ? nlohmann::json(m.true_goal_reached) : null},
-          {"steps", m.steps},
-          {"truth_available", r.truth_available},
-          {"ekf_rms_position_error_m", r.truth_available ? num(r.ekf_rms_position_error_m) : null},
-          {"ekf_max_position_error_m", r.truth_available ? num(r.ekf_max_position_error_m) : null},
-          {"ekf_rejected_measurements", r.ekf_rejected},
-          {"calibrated_magnetometer", r.calibrated_here},
-          {"status_texts", r.status_texts}};
+  nlohmann::json j = {
+      {"success", r.ok()},
+      {"termination", r.termination},
+      {"message", r.message},
+      {"time_to_goal_s", r.ok() ? num(m.time_s) : null},
+      {"elapsed_s", mission(m.time_s)},
+      {"path_length_m", mission(m.path_length_m)},
+      {"max_abs_cross_track_m", mission(m.max_abs_cross_track_m)},
+      {"rms_cross_track_m", mission(m.rms_cross_track_m)},
+      {"min_clearance_m", mission(m.min_clearance_m)},
+      {"saturation_fraction", command(m.saturation_fraction)},
+      {"command_total_variation", command(m.command_total_variation)},
+      {"control_effort_s", command(m.control_effort)},
+      {"final_distance_m", mission(m.final_distance_m)},
+      {"true_goal_reached", ran ? nlohmann::json(m.true_goal_reached) : null},
+      {"steps", m.steps},
+      {"truth_available", r.truth_available},
+      {"ekf_rms_position_error_m", r.truth_available ? num(r.ekf_rms_position_error_m) : null},
+      {"ekf_max_position_error_m", r.truth_available ? num(r.ekf_max_position_error_m) : null},
+      {"ekf_rejected_measurements", r.ekf_rejected},
+      {"calibrated_magnetometer", r.calibrated_here},
+      {"status_texts", r.status_texts}};
   // Navigation as `ugv simulate --json` reports it: the stop reason of a stuck end and,
   // with a planner, the plans and the recoveries run.
   const nlohmann::json sim = MetricsJson(m);
@@ -98,6 +99,23 @@ void SetMissionAndController(ugv::companion::CompanionOptions& o, const std::str
                              "--controller");
 }
 
+// --planner, --map and --time-scale (the companion validates them: ApplyNavigationRequest).
+void AddNavigationOptions(CLI::App& app, std::string& planner, std::string& map,
+                          double& time_scale) {
+  app.add_option("--planner", planner,
+                 "Global planner: grid (A* on the inflated map from the EKF estimate, carrot "
+                 "following, progress checking and recoveries) | none (the APF alone); default: "
+                 "the mission's planner: key");
+  app.add_option("--map", map,
+                 "Occupancy map (ROS map_server YAML + PGM/PNG) in the mission frame: its "
+                 "occupied cells are obstacles for the planner and for collisions (the planner "
+                 "runs unless --planner none); default: the mission's map: key");
+  app.add_option("--time-scale", time_scale,
+                 "The firmware runs K times faster than real time (ugv-firmware --time-scale "
+                 "K): step every Ts / K of wall time")
+      ->capture_default_str();
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -125,18 +143,7 @@ int main(int argc, char** argv) {
       "--settings", settings_file,
       "Settings YAML (controller, its settings, APF gains; from ugv tune); its controller "
       "is the default of --controller");
-  app.add_option("--planner", planner,
-                 "Global planner: grid (A* on the inflated map from the EKF estimate, carrot "
-                 "following, progress checking and recoveries) | none (the APF alone); default: "
-                 "the mission's planner: key");
-  app.add_option("--map", map,
-                 "Occupancy map (ROS map_server YAML + PGM/PNG) in the mission frame: its "
-                 "occupied cells are obstacles for the planner and for collisions (the planner "
-                 "runs unless --planner none); default: the mission's map: key");
-  app.add_option("--time-scale", time_scale,
-                 "The firmware runs K times faster than real time (ugv-firmware --time-scale "
-                 "K): step every Ts / K of wall time")
-      ->capture_default_str();
+  AddNavigationOptions(app, planner, map, time_scale);
   app.add_option("--udp-local", udp_local, "HOST:PORT where telemetry is received")
       ->capture_default_str();
   app.add_option("--udp-remote", udp_remote, "HOST:PORT of the firmware")->capture_default_str();

@@ -289,12 +289,22 @@ std::vector<std::string> CompanionArgs(const Options& o, const std::string& bin,
     companion_args.push_back("--settings");
     companion_args.push_back(fs::absolute(o.sim.settings).string());
   }
-  if (!o.sim.planner.empty()) companion_args.insert(companion_args.end(), {"--planner", o.sim.planner});
+  if (!o.sim.planner.empty())
+    companion_args.insert(companion_args.end(), {"--planner", o.sim.planner});
   if (!o.sim.map.empty())
     companion_args.insert(companion_args.end(), {"--map", fs::absolute(o.sim.map).string()});
   if (o.time_scale != 1.0)
     companion_args.insert(companion_args.end(), {"--time-scale", fmt::format("{}", o.time_scale)});
   return companion_args;
+}
+
+// The companion reads a set's mission from a file: as the set made it, before --map,
+// --planner and --settings, which it applies itself.
+std::string CompanionMission(const Options& o, const SimSetup& setup, const std::string& dir) {
+  if (!setup.mission_set) return o.sim.mission;
+  const std::string path = dir + "/mission.yaml";
+  WriteFileAtomically(path, MissionToYaml(ResolveMissionSet(o.sim.mission).front()));
+  return path;
 }
 
 int RunSitl(const Options& o) {
@@ -309,13 +319,7 @@ int RunSitl(const Options& o) {
   const std::string& controller = setup.options.controller;
   EnsureOutputDirectory(o.out, "--out");
   const std::string dir = fs::absolute(o.out).string();
-  // The companion reads a set's mission from a file: as the set made it, before --map,
-  // --planner and --settings, which it applies itself.
-  std::string companion_mission = o.sim.mission;
-  if (setup.mission_set) {
-    companion_mission = dir + "/mission.yaml";
-    WriteFileAtomically(companion_mission, MissionToYaml(ResolveMissionSet(o.sim.mission).front()));
-  }
+  const std::string companion_mission = CompanionMission(o, setup, dir);
   fs::remove_all(dir + "/storage");
   for (const char* f : {"firmware.log", "companion.log", "result.json", "companion_path.csv"})
     fs::remove(dir + "/" + f);

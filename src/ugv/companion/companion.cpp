@@ -83,6 +83,7 @@ class Companion::Session {
 
  private:
   bool Stopped() const { return client_.stop_requested(); }
+  client::StartResult StartFirmware();
   // Receive thread: telemetry into the EKF (once the mission runs).
   void OnMessage(const mav::Message& m);
   void PredictTo(double fw_time_s);
@@ -150,16 +151,7 @@ ExecutorMeasurement Companion::Session::Measure(double t_s, const client::Teleme
   return m;
 }
 
-CompanionResult Companion::Session::Run() {
-  CompanionResult res;
-  auto finish = [&](const std::string& termination, const std::string& message) {
-    res.termination = termination;
-    res.message = message.empty() ? client_.telemetry().statustext : message;
-    res.status_texts = StatusTexts();
-    return res;
-  };
-
-  // 1. Heartbeat, calibration when needed, arm, auto mode.
+client::StartResult Companion::Session::StartFirmware() {
   client::StartOptions start;
   start.mode = SystemMode::kRunAuto;
   start.link_wait_s = o_.link_wait_s;
@@ -172,7 +164,20 @@ CompanionResult Companion::Session::Run() {
     client_.SendPwm(0.0, 0.0);
     client_.SetKeepAlive(true);
   };
-  const client::StartResult started = client_.Start(start);
+  return client_.Start(start);
+}
+
+CompanionResult Companion::Session::Run() {
+  CompanionResult res;
+  auto finish = [&](const std::string& termination, const std::string& message) {
+    res.termination = termination;
+    res.message = message.empty() ? client_.telemetry().statustext : message;
+    res.status_texts = StatusTexts();
+    return res;
+  };
+
+  // 1. Heartbeat, calibration when needed, arm, auto mode.
+  const client::StartResult started = StartFirmware();
   res.calibrated_here = started.calibrated_here;
   if (!started.ok()) {
     if (started.armed) client_.Stop();  // never leave it armed behind a refused mode
@@ -294,8 +299,8 @@ void WriteCompanionTrace(const std::string& path, const CompanionResult& r) {
         m.truth.psi_rad, m.v_ref_m_s, m.psi_ref_rad, c.v_cmd, c.omega_cmd, c.pwm.left_us,
         c.pwm.right_us, m.wheels.left_rad_s, m.wheels.right_rad_s, c.diag.x_e_m, c.diag.y_e_m,
         c.diag.psi_e_rad, c.diag.s1, c.diag.s2);
-    out += planner ? fmt::format(",{},{:.6f},{:.6f}\n", m.recovery, m.carrot_m.x, m.carrot_m.y)
-                   : "\n";
+    out +=
+        planner ? fmt::format(",{},{:.6f},{:.6f}\n", m.recovery, m.carrot_m.x, m.carrot_m.y) : "\n";
   }
   WriteFileAtomically(path, out);
 }
