@@ -8,7 +8,7 @@
 #          -DUGV_BUILD_FUZZ=ON (scripts/run-tests.sh passes its sanitizer tree, whose
 #          libraries are already instrumented) instead of configuring build-fuzz/.
 #   names: mavlink_parser mavlink_signature mavlink_receive mission manifest
-#          model_file mat csv map_image bag (default: all; the binary is fuzz_<name>; bag only
+#          model_file mat csv map_image gamepad bag (default: all; the binary is fuzz_<name>; bag only
 #          when the tree has the ROS 1 bag library)
 # Prints each target's final coverage (libFuzzer `cov:` of its DONE line) and
 # fails when any target crashed, hit UB or a sanitizer report, exceeded the
@@ -36,14 +36,14 @@ seconds="${1:-20}"
 # Largest input per target (the seeds fit well below).
 declare -A max_len=([mavlink_parser]=2048 [mavlink_signature]=2048 [mavlink_receive]=4096
                     [mission]=4096 [manifest]=8192 [model_file]=16384 [mat]=16384 [csv]=4096 [bag]=32768
-                    [map_image]=4096)
+                    [map_image]=4096 [gamepad]=8192)
 
 # -O1 -g1: libFuzzer's recommended optimisation; line tables are enough for reports.
 if [ "${configure}" = 1 ]; then
   cmake -S "${root}" -B "${build}" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" \
     -DCMAKE_CXX_COMPILER=clang++ -DUGV_BUILD_FUZZ=ON -DUGV_BUILD_BENCH=OFF -DBUILD_TESTING=OFF >/dev/null
 fi
-all=(mavlink_parser mavlink_signature mavlink_receive mission manifest model_file mat csv map_image)
+all=(mavlink_parser mavlink_signature mavlink_receive mission manifest model_file mat csv map_image gamepad)
 # fuzz_bag exists when the tree found ROS's bag library (fuzz/CMakeLists.txt).
 if ninja -C "${build}" -t targets all | grep '^fuzz_bag:' >/dev/null; then all+=(bag); fi
 if [ $# -gt 0 ]; then targets=("$@"); else targets=("${all[@]}"); fi

@@ -58,3 +58,31 @@ controllers:
     sample_time_s: 0.1
     v_max: 0.45
     v_min: 0
+  smc-robust:
+    dead_zone_blend_m_s: 0.02
+    dead_zone_us: 3200
+    duty_max: 0.6
+    eps1: 0.05
+    eps2: 0.3
+    k_y: 10
+    lead_max_m: 0.3
+    min_denominator: 0.2
+    omega_max_rad_s: 1.5
+    p1: 0.05
+    p2: 0.4
+    pwm_period_us: 20000
+    q1: 1
+    q2: 1
+    sample_time_s: 0.1
+    speed_per_duty_m_s: 0.64
+    track_integral_max: 0.25
+    track_ki: 3
+    track_kp: 0.5
+    track_width_m: 0.18
+    turn_enter_rad: 1
+    turn_exit_rad: 0.25
+    turn_gain: 2
+    turn_rate_max_rad_s: 1.2
+    v_max_m_s: 0.3
+    v_min_m_s: 0
+    v_ref_scale: 0.5
