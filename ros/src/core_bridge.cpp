@@ -220,8 +220,10 @@ Controller::Output Controller::Compute(const Input& in) {
   c.velocity_world_m_s = {in.vx_world_m_s, in.vy_world_m_s};
   c.v_ref_m_s = in.v_ref_m_s;
   c.psi_ref_rad = in.psi_ref_rad;
+  // The laws are not asked about inputs no estimator gives: the motors stop instead.
+  if (auto bad = ugv::ImplausibleControllerInput(c)) return {0.0, 0.0, std::move(*bad)};
   const ugv::ControllerOutput out = impl_->c->Compute(c);
-  return {out.pwm.left_us, out.pwm.right_us};
+  return {out.pwm.left_us, out.pwm.right_us, {}};
 }
 std::string Controller::name() const { return impl_->c->Name(); }
 

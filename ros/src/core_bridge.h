@@ -115,6 +115,9 @@ class Controller {
   };
   struct Output {
     double pwm_left_us = 0.0, pwm_right_us = 0.0;
+    /// Why the input was refused (ugv::ImplausibleControllerInput: a field no
+    /// estimator gives, e.g. NaN); the PWM is then 0. Empty when computed.
+    std::string implausible;
   };
   Output Compute(const Input& in);
   std::string name() const;

@@ -107,6 +107,8 @@ class SmcNode {
       in.v_ref_m_s = apf->Vref;
       in.psi_ref_rad = apf->Psiref;
       const ugv_bridge::Controller::Output out = controller_->Compute(in);
+      if (!out.implausible.empty())
+        ROS_WARN_THROTTLE(1.0, "smc_node: %s: motors stopped", out.implausible.c_str());
       cmd.PWM_left = out.pwm_left_us;
       cmd.PWM_right = out.pwm_right_us;
     }

@@ -113,6 +113,75 @@ TEST(SmcNode, OutputEqualsCoreControllerOnTheSameInputs) {
   }
 }
 
+// An estimate no estimator gives (a NaN speed) is not handed to the laws: the node
+// publishes PWM 0 for it, and computes again once the estimate is plausible.
+TEST(SmcNode, AnImplausibleEstimateStopsTheMotors) {
+  ros::NodeHandle nh;
+  std::mutex mu;
+  std::vector<ugv_ros::PWM_cmd> received;
+  ros::Subscriber sub =
+      nh.subscribe<ugv_ros::PWM_cmd>("SMC_cmd", 100, [&](const ugv_ros::PWM_cmd::ConstPtr& m) {
+        std::lock_guard<std::mutex> lock(mu);
+        received.push_back(*m);
+      });
+  ros::Publisher apf = nh.advertise<ugv_ros::APF_cmd>("APF_output", 10);
+  ros::Publisher odom = nh.advertise<nav_msgs::Odometry>("odometry/filtered", 10);
+  ros::Publisher goal = nh.advertise<geometry_msgs::Pose>("goal", 10);
+  ASSERT_TRUE(ugv_ros::test::WaitFor(
+      [&] {
+        return apf.getNumSubscribers() > 0 && odom.getNumSubscribers() > 0 &&
+               goal.getNumSubscribers() > 0 && sub.getNumPublishers() > 0;
+      },
+      20.0));
+  constexpr int kSets = 20;  // the first half with a NaN speed
+  std::map<double, bool> nan_at;
+  const ros::Time t0 = ros::Time::now();
+  ros::Rate rate(10.0);
+  for (int k = 0; k < kSets; ++k) {
+    const InputSet s = MakeSet(k);
+    const ros::Time stamp = t0 + ros::Duration(0.1 * k);
+    nan_at[stamp.toSec()] = k < kSets / 2;
+    nav_msgs::Odometry o;
+    o.header.stamp = stamp;
+    o.pose.pose = ugv_ros::PoseToMsg(s.pose);
+    o.twist.twist.linear.x = k < kSets / 2 ? std::nan("") : s.v_m_s;
+    o.twist.twist.angular.z = s.omega_rad_s;
+    ugv_ros::APF_cmd a;
+    a.header.stamp = stamp;
+    a.Vref = s.v_ref_m_s;
+    a.Psiref = s.psi_ref_rad;
+    geometry_msgs::Pose g;
+    g.position.x = g.position.y = 100.0;
+    g.orientation.w = 1.0;
+    apf.publish(a);
+    odom.publish(o);
+    goal.publish(g);
+    rate.sleep();
+  }
+  ugv_ros::test::WaitFor(
+      [&] {
+        std::lock_guard<std::mutex> lock(mu);
+        return received.size() >= kSets - 1;
+      },
+      3.0);
+  std::lock_guard<std::mutex> lock(mu);
+  int refused = 0, computed = 0;
+  for (const ugv_ros::PWM_cmd& out : received) {
+    const auto it = nan_at.find(out.header.stamp.toSec());
+    if (it == nan_at.end()) continue;  // a set of the previous test, late
+    if (it->second) {
+      EXPECT_EQ(out.PWM_left, 0.0);
+      EXPECT_EQ(out.PWM_right, 0.0);
+      ++refused;
+    } else {
+      EXPECT_TRUE(std::isfinite(out.PWM_left) && std::isfinite(out.PWM_right));
+      computed += out.PWM_left != 0.0 || out.PWM_right != 0.0;
+    }
+  }
+  EXPECT_GE(refused, kSets / 4) << "sets with a NaN speed that came through";
+  EXPECT_GE(computed, kSets / 4) << "plausible sets computed again";
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
