@@ -84,6 +84,9 @@ std::vector<std::string> PlannerNames() { return {"grid", "none"}; }
 void ValidateNavigationParams(const NavigationParams& p, const std::string& where) {
   if (!p.planner.empty() && p.planner != "grid" && p.planner != "none")
     throw InputError(fmt::format("{}: planner = '{}' is not one of grid, none", where, p.planner));
+  if (!p.estimate.empty() && p.estimate != "odometry" && p.estimate != "ekf")
+    throw InputError(
+        fmt::format("{}: estimate = '{}' is not one of odometry, ekf", where, p.estimate));
   NavigationParams copy = p;
   for (const NumberField& f : NumberFields())
     Check(std::isfinite(f.Of(copy)) && f.Of(copy) >= 0, where, f.key, f.Of(copy), ">= 0");
@@ -110,7 +113,11 @@ NavigationParams ReadNavigationParams(const YamlMap& y, NavigationParams p) {
   p.grid.smooth = y.Boolean("smooth", p.grid.smooth);
   p.grid.smoothing_passes = y.Integer("smoothing_passes", p.grid.smoothing_passes);
   p.recovery.max_each = y.Integer("max_recoveries_each", p.recovery.max_each);
+  p.estimate = y.String("estimate", p.estimate);
   y.RejectUnknownKeys();
+  if (!p.estimate.empty() && p.estimate != "odometry" && p.estimate != "ekf")
+    throw InputError(fmt::format("{} (line {}): estimate '{}' is not one of odometry, ekf",
+                                 y.where(), y.Line("estimate"), p.estimate));
   if (p.grid.smoothing_passes < 0)
     throw InputError(
         fmt::format("{}: smoothing_passes = {} must be >= 0", y.where(), p.grid.smoothing_passes));
@@ -131,6 +138,7 @@ std::string NavigationToYaml(const NavigationParams& p) {
     add(fmt::format("smoothing_passes: {}", p.grid.smoothing_passes));
   if (p.recovery.max_each != d.recovery.max_each)
     add(fmt::format("max_recoveries_each: {}", p.recovery.max_each));
+  if (!p.estimate.empty()) add(fmt::format("estimate: {}", p.estimate));
   return items.empty() ? "" : "navigation: {" + items + "}\n";
 }
 

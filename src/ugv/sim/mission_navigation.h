@@ -56,8 +56,11 @@ struct RecoveryParams {
 };
 
 struct NavigationParams {
-  std::string planner;               ///< "grid", "none", or "" (grid with a map, else none)
-  std::string map;                   ///< the map file as given ("" without)
+  std::string planner;  ///< "grid", "none", or "" (grid with a map, else none)
+  std::string map;      ///< the map file as given ("" without)
+  /// The pose navigated on: "odometry", "ekf", or "" (the EKF when the planner runs, else
+  /// odometry: sim/navigation_estimate.h).
+  std::string estimate;
   double resolution_m = 0.05;        ///< of a grid rasterised from the circles, > 0
   double grid_margin_m = 2.0;        ///< around start, goal and obstacles, >= 0
   double inflation_margin_m = 0.35;  ///< inflation radius beyond collision_radius_m, >= 0

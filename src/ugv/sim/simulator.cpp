@@ -94,7 +94,12 @@ ClosedLoopSim::ClosedLoopSim(const Mission& mission, std::unique_ptr<PlantModel>
       u_(uncertainty),
       seed_(seed),
       noise_(seed),
-      odometry_(geometry, mission.start) {
+      estimate_(MissionEstimate(mission), geometry,
+                SimEkfParams(dynamic_cast<const TwinPlant*>(plant_.get()) != nullptr
+                                 ? std::nullopt
+                                 : std::optional<DiffDriveParams>(geometry)),
+                mission.start),
+      attitude_(SimSensorTwinParams(), seed ^ 0x6a09e667f3bcc909ULL) {
   UGV_DEMAND(plant_ != nullptr);
   if (const auto* tp = dynamic_cast<const TwinPlant*>(plant_.get())) twin_ = &tp->twin();
   Reset();
@@ -106,7 +111,8 @@ void ClosedLoopSim::Reset() {
   // An independent stream for sensor noise, so the twin's own noise (seeded by `seed`) is not
   // correlated with it.
   noise_ = Rng(seed_ ^ 0x9e3779b97f4a7c15ULL);
-  odometry_.Reset(mission_.start);
+  estimate_.Reset(mission_.start);
+  attitude_.Reset();
   truth_ = mission_.start;
   last_wheels_ = {};
   k_ = 0;
@@ -125,8 +131,8 @@ Termination ClosedLoopSim::Step(SimSample* sample) {
   const double ts = mission_.sample_time_s;
   ExecutorMeasurement m;
   m.t_s = k_ * ts;
-  m.nav = odometry_.pose();
-  m.twist = odometry_.twist();
+  m.nav = estimate_.pose();
+  m.twist = estimate_.twist();
   m.truth = truth_;
   m.wheels = last_wheels_;
   SimSample s;
@@ -146,13 +152,18 @@ Termination ClosedLoopSim::Step(SimSample* sample) {
     executor_.Fault(m);
     return Termination::kPlantFault;
   }
+  const Pose2 before = truth_;
   truth_ = TruthAfter(wheels);
   WheelSpeeds measured = wheels;
   if (u_.wheel_speed_noise_rad_s > 0) {
     measured.left_rad_s += noise_.Normal(0.0, u_.wheel_speed_noise_rad_s);
     measured.right_rad_s += noise_.Normal(0.0, u_.wheel_speed_noise_rad_s);
   }
-  odometry_.Update(measured, ts);
+  AttitudeSample attitude;
+  if (estimate_.kind() == EstimateKind::kEkf)
+    attitude = twin_ != nullptr ? TwinAttitude(*twin_)
+                                : attitude_.Sample(before.psi_rad, truth_.psi_rad, ts);
+  estimate_.Update(measured, attitude, ts);
   last_wheels_ = measured;
   ++k_;
   return Termination::kRunning;

@@ -3,8 +3,10 @@
 // guidance + a controller, all at the mission's sample time (Ts = 0.1 s by default).
 //
 // One step k (t_k = k Ts):
-//   1. navigation: the odometry pose q_k and twist (v, omega) from the wheel
-//      speeds measured over [t_{k-1}, t_k] (nominal geometry r, B);
+//   1. navigation: the pose q_k and twist (v, omega) of the navigation estimate
+//      (sim/navigation_estimate.h): odometry from the wheel speeds measured over
+//      [t_{k-1}, t_k] (nominal geometry r, B), or with the planner the EKF fed with those
+//      wheel speeds, the gyro and the magnetometer heading;
 //   2. end conditions: goal (navigation within tolerance), collision (true
 //      robot centre closer than collision_radius_m to an obstacle surface),
 //      stuck (StuckDetector), timeout;
@@ -28,6 +30,7 @@
 #include "ugv/model/twin.h"
 #include "ugv/sim/mission.h"
 #include "ugv/sim/mission_executor.h"
+#include "ugv/sim/navigation_estimate.h"
 #include "ugv/sim/sim_types.h"
 #include "ugv/sim/uncertainty.h"
 
@@ -99,7 +102,8 @@ class ClosedLoopSim {
   Termination Step(SimSample* sample);
   const SimMetrics& metrics() const { return executor_.metrics(); }
   const Pose2& truth() const { return truth_; }
-  const Pose2& nav() const { return odometry_.pose(); }
+  Pose2 nav() const { return estimate_.pose(); }
+  const NavigationEstimate& estimate() const { return estimate_; }
   const PlantModel& plant() const { return *plant_; }
   const MissionExecutor& executor() const { return executor_; }
   /// The PWM dead band in command units for explaining a stuck end (MissionExecutor).
@@ -115,7 +119,8 @@ class ClosedLoopSim {
   UncertaintySample u_;
   std::uint64_t seed_;
   Rng noise_;
-  Odometry odometry_;
+  NavigationEstimate estimate_;
+  SyntheticAttitude attitude_;  ///< gyro and magnetometer of an identified plant
   Pose2 truth_;
   const DevastatorTwin* twin_ = nullptr;  ///< ground truth source when the plant is the twin
   WheelSpeeds last_wheels_;
