@@ -111,13 +111,14 @@ struct TuneSetup {
 std::string MadeBy(const Options& o, const std::string& controller, int held_out_runs) {
   return fmt::format(
       "ugv tune --controller {} --mission {} --held-out {}{}{} --runs {} --held-out-runs {} "
-      "--generations {} --population {} --sigma0 {} --seed {}{}{}{}{}",
+      "--generations {} --population {} --sigma0 {} --seed {}{}{}{}{}{}",
       controller, o.sim.mission, o.held_out, o.sim.plant.empty() ? "" : " --plant " + o.sim.plant,
       o.bounds.empty() ? "" : " --bounds " + o.bounds, o.runs, held_out_runs, o.generations,
       o.population, FormatDouble(o.sigma0), o.sim.seed,
       o.uncertainty.empty() ? "" : " --uncertainty " + o.uncertainty,
       o.sim.settings.empty() ? "" : " --settings " + o.sim.settings,
       o.sim.planner.empty() ? "" : " --planner " + o.sim.planner,
+      o.sim.estimate.empty() ? "" : " --estimate " + o.sim.estimate,
       o.sim.map.empty() ? "" : " --map " + o.sim.map);
 }
 

@@ -10,6 +10,7 @@
 #include "ugv/core/error.h"
 #include "ugv/sim/mission_navigation.h"
 #include "ugv/sim/mission_set.h"
+#include "ugv/sim/navigation_estimate.h"
 
 namespace ugv::cli {
 namespace {
@@ -80,6 +81,10 @@ void AddMissionOptions(CLI::App& app, MissionFlags& f, const MissionOptionSpec& 
                  "Global planner: grid (A* on the inflated grid, with progress checking and "
                  "recoveries) | none (the APF alone); default: the mission's planner: key")
       ->check(CLI::IsMember(PlannerNames()));
+  app.add_option("--estimate", f.estimate,
+                 "Pose navigated on: odometry (nominal geometry) | ekf (encoders, gyro, "
+                 "magnetometer); default: the mission's estimate: key, else ekf with the planner")
+      ->check(CLI::IsMember(EstimateNames()));
   app.add_option("--map", f.map,
                  "Occupancy map (ROS map_server YAML + PGM/PNG): its occupied cells are "
                  "obstacles for the planner and for collisions (the planner runs unless "
@@ -99,6 +104,7 @@ void NavigationFromFlags(const MissionFlags& f, std::vector<Mission>& missions) 
   }
   for (Mission& m : missions) {
     if (!f.planner.empty()) m.navigation.planner = f.planner;
+    if (!f.estimate.empty()) m.navigation.estimate = f.estimate;
     if (map != nullptr) {
       m.map = map;
       m.navigation.map = f.map;

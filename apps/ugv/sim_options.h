@@ -35,6 +35,7 @@ struct MissionFlags {
   std::uint64_t seed = 1;
   std::string settings;    ///< a settings YAML (sim/gnc_settings.h); empty: none
   std::string planner;     ///< --planner: grid | none; empty: each mission's own
+  std::string estimate;    ///< --estimate: odometry | ekf; empty: each mission's own
   std::string map;         ///< --map FILE.yaml; empty: each mission's own
   MissionOptionSpec spec;  ///< set by AddMissionOptions
   const CLI::Option* controller_option = nullptr;  ///< set by AddMissionOptions
@@ -50,7 +51,7 @@ std::string ControllerHelp();
 std::string ParameterTablesHelp();
 
 /// Adds --mission, --controller or --controllers, --plant (unless
-/// spec.plant is false), --seed and --settings, in that order, then --planner and --map
+/// spec.plant is false), --seed and --settings, in that order, then --planner, --estimate and --map
 /// when spec.navigation.
 void AddMissionOptions(CLI::App& app, MissionFlags& flags, const MissionOptionSpec& spec = {});
 

@@ -26,7 +26,7 @@ PathProjection Project(const Path& path, Vec2 q, const PathProjection& from, dou
     best.lateral_m = (q - path.points.front()).Norm();
     return best;
   }
-  double best_d = std::numeric_limits<double>::infinity();
+  double best_d2 = std::numeric_limits<double>::infinity();
   const double limit = path.arc_m[std::min(from.segment, path.points.size() - 2)] + window_m;
   for (std::size_t i = std::min(from.segment, path.points.size() - 2); i + 1 < path.points.size();
        ++i) {
@@ -34,14 +34,15 @@ PathProjection Project(const Path& path, Vec2 q, const PathProjection& from, dou
     const Vec2 a = path.points[i], ab = path.points[i + 1] - a, aq = q - a;
     const double len2 = ab.x * ab.x + ab.y * ab.y;
     const double t = len2 > 0 ? std::clamp((aq.x * ab.x + aq.y * ab.y) / len2, 0.0, 1.0) : 0.0;
-    const double d = (q - (a + t * ab)).Norm();
-    if (d < best_d) {
-      best_d = d;
+    const Vec2 e = q - (a + t * ab);
+    const double d2 = e.x * e.x + e.y * e.y;  // squared: one square root per projection
+    if (d2 < best_d2) {
+      best_d2 = d2;
       best.segment = i;
       best.arc_m = path.arc_m[i] + t * std::sqrt(len2);
-      best.lateral_m = d;
     }
   }
+  best.lateral_m = std::sqrt(best_d2);
   return best;
 }
 

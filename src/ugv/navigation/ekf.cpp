@@ -78,11 +78,15 @@ CorrectionResult CorrectLinearised(const EkfParams& p, const Eigen::Matrix<doubl
     return r;
   }
   // K = P H^T S^-1, computed as (S^-1 H P)^T since S and P are symmetric.
-  const Eigen::Matrix<double, kEkfStateSize, M> K = llt.solve(H * s.P).transpose();
+  const Eigen::Matrix<double, M, kEkfStateSize> HP = H * s.P;
+  const Eigen::Matrix<double, kEkfStateSize, M> K = llt.solve(HP).transpose();
   s.x += K * nu;
   s.x(kEkfPsi) = WrapAngle(s.x(kEkfPsi));
-  const EkfMatrix I_KH = EkfMatrix::Identity() - K * H;
-  s.P = I_KH * s.P * I_KH.transpose() + K * R * K.transpose();
+  // The Joseph form (I - KH) P (I - KH)^T + K R K^T, evaluated as A = P - K (HP),
+  // A - (A H^T) K^T + K R K^T: the same expression with rank-M updates instead of
+  // 6 x 6 products.
+  const EkfMatrix A = s.P - K * HP;
+  s.P = A - (A * H.transpose()) * K.transpose() + K * R * K.transpose();
   s.P = 0.5 * (s.P + s.P.transpose());
   r.status = CorrectionStatus::kAccepted;
   return r;
@@ -213,20 +217,25 @@ PredictStatus EkfPredict(const EkfParams& p, double dt_s, EkfState& s) {
   const double psi_m = psi + 0.5 * w * dt_s;
   const double c = std::cos(psi_m), sn = std::sin(psi_m);
 
-  EkfMatrix F = EkfMatrix::Identity();
-  F(kEkfX, kEkfPsi) = -v * dt_s * sn;
-  F(kEkfX, kEkfV) = dt_s * c;
-  F(kEkfX, kEkfOmega) = -v * dt_s * sn * 0.5 * dt_s;
-  F(kEkfY, kEkfPsi) = v * dt_s * c;
-  F(kEkfY, kEkfV) = dt_s * sn;
-  F(kEkfY, kEkfOmega) = v * dt_s * c * 0.5 * dt_s;
-  F(kEkfPsi, kEkfOmega) = dt_s;
+  // F = I except in rows x, y (columns psi, v, omega) and psi (column omega).
+  const double fx_psi = -v * dt_s * sn, fx_v = dt_s * c, fx_w = 0.5 * dt_s * fx_psi;
+  const double fy_psi = v * dt_s * c, fy_v = dt_s * sn, fy_w = 0.5 * dt_s * fy_psi;
+  const double fpsi_w = dt_s;
 
   s.x(kEkfX) += v * dt_s * c;
   s.x(kEkfY) += v * dt_s * sn;
   s.x(kEkfPsi) = WrapAngle(psi + w * dt_s);
 
-  s.P = F * s.P * F.transpose() + ProcessNoise(p.process, v, c, sn, dt_s);
+  // F P F^T without the 6 x 6 products: the rows, then the columns, that F changes (each
+  // from rows or columns that F leaves as they are, or that were not yet changed).
+  EkfMatrix& P = s.P;
+  P.row(kEkfX) += fx_psi * P.row(kEkfPsi) + fx_v * P.row(kEkfV) + fx_w * P.row(kEkfOmega);
+  P.row(kEkfY) += fy_psi * P.row(kEkfPsi) + fy_v * P.row(kEkfV) + fy_w * P.row(kEkfOmega);
+  P.row(kEkfPsi) += fpsi_w * P.row(kEkfOmega);
+  P.col(kEkfX) += fx_psi * P.col(kEkfPsi) + fx_v * P.col(kEkfV) + fx_w * P.col(kEkfOmega);
+  P.col(kEkfY) += fy_psi * P.col(kEkfPsi) + fy_v * P.col(kEkfV) + fy_w * P.col(kEkfOmega);
+  P.col(kEkfPsi) += fpsi_w * P.col(kEkfOmega);
+  s.P += ProcessNoise(p.process, v, c, sn, dt_s);
   s.P = 0.5 * (s.P + s.P.transpose());
   s.time_s += dt_s;
   return status;

@@ -42,15 +42,16 @@ void MissionExecutor::Reset() {
   if (navigator_ != nullptr) navigator_->Reset();
 }
 
-void MissionExecutor::Observe(const ExecutorMeasurement& m) {
+double MissionExecutor::Observe(const ExecutorMeasurement& m) {
   const double cross = CrossTrackDistance(mission_, m.truth.Position());
   metrics_.max_abs_cross_track_m = std::max(metrics_.max_abs_cross_track_m, cross);
   sum_sq_cross_ += cross * cross;
-  metrics_.min_clearance_m =
-      std::min(metrics_.min_clearance_m, ObstacleClearance(mission_, m.truth.Position()));
+  const double clearance = ObstacleClearance(mission_, m.truth.Position());
+  metrics_.min_clearance_m = std::min(metrics_.min_clearance_m, clearance);
   metrics_.path_length_m += (m.truth.Position() - last_truth_.Position()).Norm();
   last_truth_ = m.truth;
   ++observed_;
+  return clearance;
 }
 
 void MissionExecutor::Finish(Termination t, const ExecutorMeasurement& m) {
@@ -171,8 +172,7 @@ Termination MissionExecutor::Step(const ExecutorMeasurement& m, SimSample* sampl
   UGV_DEMAND(!finished());
   const double ts = mission_.sample_time_s;
   const double path_step = (m.truth.Position() - last_truth_.Position()).Norm();
-  Observe(m);
-  const double clearance = ObstacleClearance(mission_, m.truth.Position());
+  const double clearance = Observe(m);
   const double nav_distance = (m.nav.Position() - mission_.goal_m).Norm();
   const StuckVerdict verdict = Detect(m);
   Termination end = Termination::kRunning;

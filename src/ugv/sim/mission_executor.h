@@ -65,7 +65,8 @@ class MissionExecutor {
   const Navigator* navigator() const { return navigator_.get(); }
 
  private:
-  void Observe(const ExecutorMeasurement& m);
+  /// Updates the metrics with the sample; returns the true clearance.
+  double Observe(const ExecutorMeasurement& m);
   void Finish(Termination t, const ExecutorMeasurement& m);
   StuckVerdict Detect(const ExecutorMeasurement& m);
   StuckVerdict DetectWithPlanner(const ExecutorMeasurement& m);

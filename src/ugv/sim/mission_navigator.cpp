@@ -46,6 +46,7 @@ void Navigator::Reset() {
   has_path_ = plan_.found();
   if (has_path_) path_ = MakePath(plan_.path);
   at_ = PathProjection{};
+  projected_ = false;
   progress_.Reset(0.0, world_->start.Position());
   counts_ = {};
   started_ = 0;
@@ -59,12 +60,20 @@ void Navigator::Replan(Vec2 from) {
   has_path_ = plan_.found();
   if (has_path_) path_ = MakePath(plan_.path);
   at_ = PathProjection{};
+  projected_ = false;
   ++replans_;
+}
+
+void Navigator::ProjectOnPath(Vec2 q) {
+  if (projected_ && q.x == projected_q_.x && q.y == projected_q_.y) return;
+  at_ = Project(path_, q, at_);
+  projected_ = true;
+  projected_q_ = q;
 }
 
 double Navigator::ToGo(Vec2 q) {
   if (!has_path_) return (q - goal_).Norm();
-  at_ = Project(path_, q, at_);
+  ProjectOnPath(q);
   return path_.length_m() - at_.arc_m + at_.lateral_m;
 }
 
@@ -151,10 +160,10 @@ NavigatorCommand Navigator::Step(double t_s, const Pose2& nav) {
     cmd.resumed = true;
   }
   if (has_path_) {
-    at_ = Project(path_, nav.Position(), at_);
+    ProjectOnPath(nav.Position());
     if (at_.lateral_m > kOffPathReplanM) {
       Replan(nav.Position());
-      if (has_path_) at_ = Project(path_, nav.Position(), at_);
+      if (has_path_) ProjectOnPath(nav.Position());
     }
   }
   if (!has_path_) {

@@ -65,6 +65,8 @@ class Navigator {
 
  private:
   void Replan(Vec2 from);
+  /// Projects q on the path from the last projection (once per position).
+  void ProjectOnPath(Vec2 q);
   bool RecoveryDone(double t_s, const Pose2& nav) const;
   ControllerOutput RecoveryOutput() const;
   bool BackUpClear(const Pose2& nav) const;
@@ -79,6 +81,8 @@ class Navigator {
   bool has_path_ = false;
   Vec2 plan_start_;
   PathProjection at_;
+  bool projected_ = false;  ///< at_ is the projection of projected_q_
+  Vec2 projected_q_;
   ProgressChecker progress_;
   std::array<int, kRecoveryKinds> counts_{};
   int started_ = 0;
