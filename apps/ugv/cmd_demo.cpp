@@ -131,17 +131,19 @@ json Identify(const std::string& dir, const std::string& name, const std::string
   return id;
 }
 
-// The three thesis missions with smc and pid on `model`.
+// The three thesis missions with smc and pid on `model`, the APF alone (`--planner none`)
+// as in the thesis.
 std::vector<Run> SimulateMissions(const std::string& dir, const std::string& model) {
   std::vector<Run> runs;
   for (const char* mission : {"obstacle-free", "obstacles", "real"}) {
     for (const char* controller : {"smc", "pid"}) {
       const std::string name = fmt::format("simulate_{}_{}", mission, controller);
-      runs.push_back({mission, controller,
-                      RunStep(dir, name,
-                              {"simulate", "--mission", mission, "--controller", controller,
-                               "--plant", model, "--out", dir + "/simulate/" + mission},
-                              300.0)});
+      runs.push_back(
+          {mission, controller,
+           RunStep(dir, name,
+                   {"simulate", "--mission", mission, "--controller", controller, "--plant", model,
+                    "--planner", "none", "--out", dir + "/simulate/" + mission},
+                   300.0)});
       const json& r = runs.back().r;
       fmt::print("   {:<14} {:<4} {:<8} {:>6} s\n", mission, controller,
                  r.value("termination", "?"), Num(r, "time_to_goal_s", "{:.1f}"));

@@ -110,7 +110,6 @@ void NavigationFromFlags(const MissionFlags& f, std::vector<Mission>& missions) 
       m.navigation.map = f.map;
       ValidateMission(m, fmt::format("--map {}: mission {}", f.map, m.name));
     }
-    PrepareNavigation(m);
   }
 }
 

@@ -71,8 +71,9 @@ std::vector<std::string> ControllersFromFlags(const MissionFlags& flags,
 PlantSpec PlantFromFlags(const MissionFlags& flags);
 
 /// --planner and --map applied to each mission (the map loaded once; a mission the map
-/// makes impossible, e.g. its start on an occupied cell, is an InputError naming --map),
-/// then the planning world built once per mission (PrepareNavigation).
+/// makes impossible, e.g. its start on an occupied cell, is an InputError naming --map).
+/// The planning world is built where the mission runs (once for every run of a
+/// Monte-Carlo campaign or a tuning), so a large set does not hold every costmap at once.
 void NavigationFromFlags(const MissionFlags& flags, std::vector<Mission>& missions);
 
 /// What simulate, compare, montecarlo and sitl run: the options resolved once, the

@@ -50,19 +50,48 @@ TEST(Navigation, TheApfAloneStopsInTheUTrap) {
   }
 }
 
-TEST(Navigation, PlannerNoneIsTheApfAloneBitForBit) {
-  const Mission plain = BuiltinMission("obstacles");
+// `planner: none` is the thesis's APF alone on odometry: the figures of the thesis table in
+// docs/simulation.md ("Results: three missions x three controllers", NARX, smc).
+TEST(Navigation, PlannerNoneGivesTheThesisFiguresOnObstacles) {
+  Mission m = BuiltinMission("obstacles");
+  m.navigation.planner = "none";
+  const SimResult r = RunMission(m, Narx("smc"));
+  EXPECT_FALSE(r.metrics.planner);
+  EXPECT_EQ(r.metrics.termination, Termination::kGoal);
+  EXPECT_NEAR(r.metrics.time_s, 33.0, 1e-9);
+  EXPECT_NEAR(r.metrics.path_length_m, 6.736, 5e-4);
+  EXPECT_NEAR(r.metrics.min_clearance_m, 0.566, 5e-4);
+  EXPECT_NEAR(r.metrics.max_abs_cross_track_m, 0.1634, 5e-5);
+  for (const SimSample& s : r.trace) {  // odometry: on the nominal NARX plant the truth
+    EXPECT_EQ(s.nav.x_m, s.truth.x_m);
+    EXPECT_EQ(s.nav.psi_rad, s.truth.psi_rad);
+  }
+  EXPECT_THAT(MissionToYaml(m), HasSubstr("planner: none"));
+}
+
+// With obstacles or a map and no `planner:` key the planner runs; without either the
+// mission is the APF alone, bit for bit as with `planner: none`.
+TEST(Navigation, ThePlannerRunsByDefaultWhenAMissionHasObstacles) {
+  const Mission obstacles = BuiltinMission("obstacles");
+  EXPECT_TRUE(PlannerEnabled(obstacles));
+  EXPECT_NE(obstacles.world, nullptr);  // built once, shared by every run
+  const SimResult planned = RunMission(obstacles, Narx("smc-robust"));
+  EXPECT_TRUE(planned.metrics.planner);
+  EXPECT_EQ(planned.metrics.termination, Termination::kGoal);
+  EXPECT_THAT(MissionToYaml(obstacles), ::testing::Not(HasSubstr("planner")));
+
+  const Mission plain = BuiltinMission("real");
+  EXPECT_FALSE(PlannerEnabled(plain));
   Mission none = plain;
   none.navigation.planner = "none";
   const SimResult a = RunMission(plain, Narx("smc-robust"));
   const SimResult b = RunMission(none, Narx("smc-robust"));
+  EXPECT_FALSE(a.metrics.planner);
   ASSERT_EQ(a.trace.size(), b.trace.size());
   for (std::size_t i = 0; i < a.trace.size(); ++i) {
     EXPECT_EQ(a.trace[i].truth.x_m, b.trace[i].truth.x_m);
     EXPECT_EQ(a.trace[i].control.pwm.left_us, b.trace[i].control.pwm.left_us);
   }
-  EXPECT_EQ(a.metrics.path_length_m, b.metrics.path_length_m);
-  EXPECT_THAT(MissionToYaml(plain), ::testing::Not(HasSubstr("planner")));
   EXPECT_THAT(MissionToYaml(plain), ::testing::Not(HasSubstr("navigation")));
 }
 

@@ -135,7 +135,8 @@ TEST(Simulator, ANonFiniteOutputOfThePlantEndsTheMissionAsAPlantFault) {
 TEST(Simulator, EndsInCollisionWithoutRepulsion) {
   Mission m = BuiltinMission("obstacle-free");
   m.obstacles = {{{0.5, 0.0}, 0.0}};
-  m.apf.eta = 0.0;  // guidance ignores the obstacle
+  m.apf.eta = 0.0;                // guidance ignores the obstacle
+  m.navigation.planner = "none";  // the APF alone: no path around it
   const SimResult r = RunMission(m, TwinOptions());
   EXPECT_EQ(r.metrics.termination, Termination::kCollision);
   EXPECT_FALSE(r.metrics.success);
@@ -156,9 +157,14 @@ TEST(Simulator, EndsStuckInSymmetricTrap) {
   m.obstacles = {{{1.5, 0.0}, 0.0}};
   m.apf.eta = 0.2;
   m.apf.rho0_m = 1.0;
+  m.navigation.planner = "none";  // the thesis's APF alone
   const SimResult r = RunMission(m, TwinOptions());
   EXPECT_EQ(r.metrics.termination, Termination::kStuck);
   EXPECT_GT(r.metrics.min_clearance_m, m.collision_radius_m);
+  m.navigation.planner = "";  // the default with obstacles: the planner leads around it
+  const SimResult planned = RunMission(m, TwinOptions());
+  EXPECT_TRUE(planned.metrics.planner);
+  EXPECT_EQ(planned.metrics.termination, Termination::kGoal);
 }
 
 TEST(Simulator, IdenticalSeedsGiveIdenticalTraces) {

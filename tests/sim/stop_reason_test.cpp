@@ -67,6 +67,7 @@ TEST(StopReason, ASymmetricTrapIsBlockedByTheObstacle) {
   m.goal_m = {3.0, 0.0};
   m.obstacles = {{{1.5, 0.0}, 0.0}};
   m.apf.rho0_m = 1.0;
+  m.navigation.planner = "none";  // the thesis's APF alone
   const SimResult r = RunMission(m, Twin("smc-robust"));
   ASSERT_EQ(r.metrics.termination, Termination::kStuck);
   EXPECT_EQ(r.metrics.stop.cause, StopCause::kBlocked);

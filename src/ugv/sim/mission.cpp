@@ -168,6 +168,7 @@ Mission BuiltinMission(const std::string& name) {
   if (name == "obstacles") {
     Mission m = Base(name, {6.0, 3.0}, 120.0);
     m.obstacles = {{{2.0, 3.5}, 0.0}, {{3.0, 1.0}, 0.0}, {{4.0, 2.5}, 0.0}, {{5.0, 3.0}, 0.0}};
+    PrepareNavigation(m);  // the planner runs by default: its costmap, built once
     return m;
   }
   if (name == "real") return Base(name, {1.0, -1.0}, 40.0);

@@ -150,7 +150,8 @@ std::shared_ptr<const MapLayer> LoadMapLayer(const std::string& yaml_path) {
 }
 
 bool PlannerEnabled(const Mission& m) {
-  return m.navigation.planner == "grid" || (m.navigation.planner.empty() && m.map != nullptr);
+  return m.navigation.planner == "grid" ||
+         (m.navigation.planner.empty() && (m.map != nullptr || !m.obstacles.empty()));
 }
 
 namespace {

@@ -4,9 +4,9 @@
 // them once per mission (the inflated costmap and the plan from the start), which every
 // run of the mission shares.
 //
-// The planner is off unless asked for: `planner: grid` (A*, navigation/grid_planner.h),
-// or a mission with a map and no `planner:` key. `planner: none` is the thesis's APF
-// alone, bit for bit.
+// The planner runs whenever a mission has obstacles or a map and no `planner:` key, or
+// with `planner: grid` (A*, navigation/grid_planner.h). `planner: none` is the thesis's APF
+// alone, bit for bit, as is a mission with neither obstacles nor a map.
 //
 // The planning grid: the map's cells when the mission has a map, else a grid over the
 // start, the goal and the obstacles with `grid_margin_m` around them; the mission's
@@ -56,7 +56,7 @@ struct RecoveryParams {
 };
 
 struct NavigationParams {
-  std::string planner;  ///< "grid", "none", or "" (grid with a map, else none)
+  std::string planner;  ///< "grid", "none", or "" (grid with obstacles or a map, else none)
   std::string map;      ///< the map file as given ("" without)
   /// The pose navigated on: "odometry", "ekf", or "" (the EKF when the planner runs, else
   /// odometry: sim/navigation_estimate.h).

@@ -101,6 +101,9 @@ MonteCarloSummary RunMonteCarlo(const Mission& mission, const MonteCarloOptions&
   ValidateUncertainty(o.uncertainty, "uncertainty");
   // Resolved once (an unknown name or setting fails before any thread starts).
   const ControllerConfig controller = MissionController(mission, o.controller);
+  // The costmap and the first plan, built once for every run (a no-op when prepared).
+  Mission prepared = mission;
+  PrepareNavigation(prepared);
   std::vector<SimMetrics> per_run(static_cast<std::size_t>(o.runs));
   const int begin = o.share.Begin(o.runs), end = o.share.End(o.runs);
   std::atomic<int> done{0};
@@ -110,7 +113,7 @@ MonteCarloSummary RunMonteCarlo(const Mission& mission, const MonteCarloOptions&
       begin, end, o.threads,
       [&](int i) {
         per_run[static_cast<std::size_t>(i)] =
-            RunMonteCarloSample(mission, controller, o.plant, o.uncertainty, o.seed, i);
+            RunMonteCarloSample(prepared, controller, o.plant, o.uncertainty, o.seed, i);
         const int d = done.fetch_add(1) + 1;
         if (o.progress) {
           std::lock_guard<std::mutex> lock(mutex);

@@ -233,7 +233,10 @@ CampaignCost EvaluateCampaign(const GncConfig& settings, const TuneCampaign& c,
   parameters.table().Check(parameters.values(), parameters.table().owner());
   ValidateApfParams(settings.apf, "apf");
   std::vector<Mission> missions = c.missions;
-  for (Mission& m : missions) m.apf = settings.apf;
+  for (Mission& m : missions) {
+    m.apf = settings.apf;
+    PrepareNavigation(m);  // a check only when the campaign's missions are prepared
+  }
   const int n_plants = static_cast<int>(c.plants.size());
   const int n = static_cast<int>(missions.size()) * n_plants * c.runs;
   // Per run: cost, success; then the number of runs this process did not finish.
@@ -348,6 +351,8 @@ Tuner::Tuner(TuneSpace space, TuneCampaign campaign, TuneOptions options, TuneEx
     throw InputError(fmt::format("sigma0 = {} must be in (0, 1]", options.sigma0));
   impl_->space = std::move(space);
   impl_->campaign = std::move(campaign);
+  // The costmaps and first plans, built once for every evaluation.
+  for (Mission& m : impl_->campaign.missions) PrepareNavigation(m);
   impl_->options = std::move(options);
   impl_->execution = std::move(execution);
 }
