@@ -3,6 +3,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <string>
 
 #include "ugv/control/smc.h"
 #include "ugv/control/smc_robust.h"
@@ -66,18 +67,24 @@ void BM_ApfStep(benchmark::State& state) {
 }
 BENCHMARK(BM_ApfStep);
 
-// One closed-loop step (plant + odometry + APF + SMC) on the default plant, obstacles mission.
-void BM_ClosedLoopStep(benchmark::State& state) {
-  const ugv::Mission m = ugv::BuiltinMission("obstacles");
+// One closed-loop step on the default plant, obstacles mission: plant + odometry + APF + SMC
+// (`planner: none`, the thesis's loop), or with "" the default there: plant + EKF + carrot on
+// the planned path + APF + SMC.
+void ClosedLoopStep(benchmark::State& state, const std::string& planner) {
+  ugv::Mission m = ugv::BuiltinMission("obstacles");
+  m.navigation.planner = planner;
   const ugv::PlantSpec spec = ugv::DefaultPlantSpec();
   ugv::ClosedLoopSim sim(m, ugv::MakePlant(spec, {}, 1, m.sample_time_s, m.start),
                          ugv::MakeController("smc"), spec.geometry, {}, 1);
   for (auto _ : state) {
-    if (sim.Step(nullptr) != ugv::Termination::kRunning) sim.Reset();  // once per ~480 steps
+    if (sim.Step(nullptr) != ugv::Termination::kRunning) sim.Reset();  // once per ~330 steps
   }
   state.SetLabel(spec.IsTwin() ? "twin" : "narx");
 }
+void BM_ClosedLoopStep(benchmark::State& state) { ClosedLoopStep(state, "none"); }
 BENCHMARK(BM_ClosedLoopStep);
+void BM_ClosedLoopStepWithPlanner(benchmark::State& state) { ClosedLoopStep(state, ""); }
+BENCHMARK(BM_ClosedLoopStepWithPlanner);
 
 // The whole obstacle-free mission with smc on the default plant (no trace kept).
 void BM_MissionObstacleFree(benchmark::State& state) {

@@ -13,9 +13,11 @@
 namespace {
 
 // `ugv montecarlo --mission obstacles` on the default plant (the NARX model) with
-// Arg(0) threads; the counter is missions per second of wall time (x 60: per minute).
-void BM_MonteCarloObstacles(benchmark::State& state) {
-  const ugv::Mission m = ugv::BuiltinMission("obstacles");
+// Arg(0) threads, the planner and the EKF on (the default with obstacles); the counter is
+// missions per second of wall time (x 60: per minute).
+void MonteCarloObstacles(benchmark::State& state, const std::string& planner) {
+  ugv::Mission m = ugv::BuiltinMission("obstacles");
+  m.navigation.planner = planner;
   ugv::MonteCarloOptions o;
   o.plant = ugv::DefaultPlantSpec();
   o.runs = 200;
@@ -25,7 +27,15 @@ void BM_MonteCarloObstacles(benchmark::State& state) {
       1.0 * o.runs * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.SetLabel(o.plant.IsTwin() ? "twin" : "narx");
 }
+void BM_MonteCarloObstacles(benchmark::State& state) { MonteCarloObstacles(state, ""); }
 BENCHMARK(BM_MonteCarloObstacles)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+// The same with `--planner none`: the thesis's APF alone on odometry.
+void BM_MonteCarloObstaclesApfAlone(benchmark::State& state) { MonteCarloObstacles(state, "none"); }
+BENCHMARK(BM_MonteCarloObstaclesApfAlone)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 // One CMA-ES generation of `ugv tune --controller smc --mission obstacles --runs 8
 // --population 12` with the parameter tables' bounds (13 parameters) on the default plant:
