@@ -74,13 +74,13 @@ set_tests_properties(CliSets.SmcRobustReachesEveryAnyHeadingGoalOnTheNarxPlant
   CliSets.CompareRunsARandomObstacleSetWithATotalPerController
   CliSets.MontecarloRunsEveryMissionOfASetAndATotal PROPERTIES LABELS "system;cli")
 # The global planner (docs/navigation.md): the U-trap and the maze reached by both
-# controllers on both plants, and 500 random fields reached without a collision on the NARX
+# controllers on both plants, the corridor too, and 500 random fields reached without a collision on the NARX
 # plant and on the twin (the planner and the EKF by default).
 foreach(controller pid smc-robust)
-  add_test(NAME CliSets.PlannerReachesTheUTrapAndTheMaze_${controller}
-    COMMAND $<TARGET_FILE:ugv> simulate --mission u-trap,maze --controller ${controller} --strict)
-  add_test(NAME CliSets.PlannerReachesTheUTrapAndTheMazeOnTheTwin_${controller}
-    COMMAND $<TARGET_FILE:ugv> simulate --mission u-trap,maze --controller ${controller}
+  add_test(NAME CliSets.PlannerReachesTheUTrapTheMazeAndTheCorridor_${controller}
+    COMMAND $<TARGET_FILE:ugv> simulate --mission u-trap,maze,corridor --controller ${controller} --strict)
+  add_test(NAME CliSets.PlannerReachesTheUTrapTheMazeAndTheCorridorOnTheTwin_${controller}
+    COMMAND $<TARGET_FILE:ugv> simulate --mission u-trap,maze,corridor --controller ${controller}
       --plant twin --strict)
   add_test(NAME CliSets.PlannerReaches500RandomFields_${controller}
     COMMAND $<TARGET_FILE:ugv> simulate --mission random-obstacles:500 --controller ${controller}
@@ -88,8 +88,8 @@ foreach(controller pid smc-robust)
   add_test(NAME CliSets.PlannerReaches500RandomFieldsOnTheTwin_${controller}
     COMMAND $<TARGET_FILE:ugv> simulate --mission random-obstacles:500 --controller ${controller}
       --plant twin --strict)
-  set_tests_properties(CliSets.PlannerReachesTheUTrapAndTheMaze_${controller}
-    CliSets.PlannerReachesTheUTrapAndTheMazeOnTheTwin_${controller}
+  set_tests_properties(CliSets.PlannerReachesTheUTrapTheMazeAndTheCorridor_${controller}
+    CliSets.PlannerReachesTheUTrapTheMazeAndTheCorridorOnTheTwin_${controller}
     CliSets.PlannerReaches500RandomFields_${controller}
     CliSets.PlannerReaches500RandomFieldsOnTheTwin_${controller} PROPERTIES LABELS "system;cli")
 endforeach()

@@ -287,7 +287,7 @@ std::vector<std::string> WriteRunOutputs(const std::string& dir, const Mission& 
            "[m]'\nset ylabel 'y [m]'\n"
            "set size ratio -1\nset key outside bottom center horizontal\n"
            "plot {1}, '{2}' using 'x_m':'y_m' with lines lw 2 lc rgb '#1f77b4' title 'true path', "
-           "'{2}' using 'x_nav_m':'y_nav_m' with lines dt 2 lc rgb '#ff7f0e' title 'odometry'\n",
+           "'{2}' using 'x_nav_m':'y_nav_m' with lines dt 2 lc rgb '#ff7f0e' title 'navigation estimate'\n",
            title, scene, csv)},
       {"xy_time", fmt::format("set title '{0}: x and y (cf. fig. 4.5 / 4.12)' noenhanced\nset "
                               "xlabel 't [s]'\nset ylabel '[m]'\n"
@@ -300,10 +300,10 @@ std::vector<std::string> WriteRunOutputs(const std::string& dir, const Mission& 
            "set multiplot layout 2,1 title '{0}: APF references vs actual (cf. fig. 4.6 / 4.14)' "
            "noenhanced\n"
            "set ylabel 'V [m/s]'\nplot '{1}' using 't_s':'v_ref_m_s' with steps title 'V_d', "
-           "'{1}' using 't_s':'v_m_s' with lines lw 2 title 'v (odometry)'\n"
+           "'{1}' using 't_s':'v_m_s' with lines lw 2 title 'v (estimate)'\n"
            "set ylabel '{{/Symbol y}} [rad]'\nset xlabel 't [s]'\n"
            "plot '{1}' using 't_s':'psi_ref_rad' with steps title '{{/Symbol y}}_d', "
-           "'{1}' using 't_s':'psi_nav_rad' with lines lw 2 title '{{/Symbol y}} (odometry)'\n"
+           "'{1}' using 't_s':'psi_nav_rad' with lines lw 2 title '{{/Symbol y}} (estimate)'\n"
            "unset multiplot\n",
            title, csv)},
       {"plant_io",

@@ -40,6 +40,22 @@ TEST(Navigation, UTrapAndMazeAreReachedByPidAndSmcRobustOnTheNarxPlant) {
     }
 }
 
+// The corridor: 1.2 m wide with a bend, its six obstacles 0.3 m either side of the centre
+// line; the APF repulses them towards walls it does not see.
+TEST(Navigation, TheCorridorIsReachedByPidAndSmcRobustOnBothPlants) {
+  const Mission m = CorridorMissions().front();
+  EXPECT_TRUE(PlannerEnabled(m));
+  for (const std::string plant : {"narx", "twin"})
+    for (const std::string controller : {"pid", "smc-robust"}) {
+      SimOptions o = Narx(controller);
+      if (plant == "twin") o.plant = ResolvePlantSpec("twin");
+      const SimResult r = RunMission(m, o);
+      EXPECT_EQ(r.metrics.termination, Termination::kGoal) << plant << " " << controller;
+      EXPECT_GT(r.metrics.min_clearance_m, 0.2) << plant << " " << controller;
+      EXPECT_LT(r.metrics.final_distance_m, 0.15) << plant << " " << controller;
+    }
+}
+
 TEST(Navigation, TheApfAloneStopsInTheUTrap) {
   Mission m = UTrapMissions().front();
   m.navigation.planner = "none";

@@ -61,6 +61,11 @@ std::vector<Mission> MazeFromArgs(const std::vector<std::string>& args) {
   return MazeMissions();
 }
 
+std::vector<Mission> CorridorFromArgs(const std::vector<std::string>& args) {
+  if (!args.empty()) throw InputError("mission set corridor takes no arguments");
+  return CorridorMissions();
+}
+
 std::string Head(const std::string& spec) { return spec.substr(0, spec.find(':')); }
 
 }  // namespace
@@ -75,7 +80,10 @@ std::vector<MissionSetEntry> MissionSets() {
        RandomObstaclesFromArgs},
       {"u-trap", "u-trap", "a U of obstacles between start and goal (planner: grid)",
        UTrapFromArgs},
-      {"maze", "maze", "the bundled maze map data/maps/maze.yaml (planner: grid)", MazeFromArgs}};
+      {"maze", "maze", "the bundled maze map data/maps/maze.yaml (planner: grid)", MazeFromArgs},
+      {"corridor", "corridor",
+       "an L-shaped corridor 1.2 m wide (data/maps/corridor.yaml) with obstacles in it",
+       CorridorFromArgs}};
 }
 
 bool IsMissionSet(const std::string& spec) {
@@ -167,6 +175,23 @@ std::vector<Mission> MazeMissions() {
   m.navigation.planner = "grid";
   m.navigation.map = MazeMapPath();
   m.map = LoadMapLayer(MazeMapPath());
+  ValidateMission(m, m.name);
+  PrepareNavigation(m);
+  return {m};
+}
+
+std::string CorridorMapPath() { return std::string(UGV_SOURCE_DIR) + "/data/maps/corridor.yaml"; }
+
+std::vector<Mission> CorridorMissions() {
+  Mission m;
+  m.name = "corridor";
+  m.goal_m = {9.0, 6.0};
+  m.timeout_s = 240.0;
+  m.navigation.map = CorridorMapPath();
+  m.map = LoadMapLayer(CorridorMapPath());
+  // Alternately on either side of the corridor's centre line, 0.3 m off it.
+  m.obstacles = {{{2.5, 0.3}, 0.12}, {{4.5, -0.3}, 0.12}, {{6.5, 0.3}, 0.12},
+                 {{9.3, 1.8}, 0.12}, {{8.7, 3.6}, 0.12},  {{9.3, 5.0}, 0.12}};
   ValidateMission(m, m.name);
   PrepareNavigation(m);
   return {m};

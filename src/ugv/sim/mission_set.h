@@ -9,7 +9,7 @@
 //   SET[:ARG[:ARG...]]     a registered set (MissionSets()), e.g.
 //                          any-heading                 16 obstacle-free missions
 //                          random-obstacles:COUNT:SEED COUNT seeded obstacle fields
-//                          u-trap, maze                one mission each, with the planner
+//                          u-trap, maze, corridor      one mission each, with the planner
 //   SPEC,SPEC,...          the missions of each in turn
 // An existing file wins over a set of the same name.
 
@@ -57,5 +57,11 @@ std::vector<Mission> UTrapMissions();
 std::vector<Mission> MazeMissions();
 /// The bundled maze map (data/maps/maze.yaml in the source tree).
 std::string MazeMapPath();
+/// The "corridor" set: the map data/maps/corridor.yaml (scripts/make-corridor-map.py: an
+/// L-shaped corridor 1.2 m wide, 10.2 m along x then 7.2 m along y), start (0, 0, 0), goal
+/// (9, 6), six obstacles of radius 0.12 m in it, 0.3 m either side of its centre line
+/// (three in each leg); the planner by default (a map), 240 s.
+std::vector<Mission> CorridorMissions();
+std::string CorridorMapPath();
 
 }  // namespace ugv

@@ -1,0 +1,8 @@
+# The corridor map of the mission set 'corridor' (written by scripts/make-corridor-map.py).
+image: corridor.pgm
+resolution: 0.05
+origin: [-1.0, -1.0, 0.0]
+negate: 0
+occupied_thresh: 0.65
+free_thresh: 0.196
+mode: trinary
