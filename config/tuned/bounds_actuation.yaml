@@ -1,4 +1,4 @@
-# ugv tune bounds for config/tuned/*_actuation.yaml: the parameter tables' tuning
+# ugv tune bounds for config/tuned/*_actuation.yaml: the parameter tables' tuning --planner none
 # bounds (`ugv tune --help` lists them) plus the controllers' actuation limits (the
 # thesis caps |omega_c| <= 0.10 and v_c <= 0.45; docs/tuning.md, "Results"), searched
 # after each controller's table parameters, and a wider clearance margin.

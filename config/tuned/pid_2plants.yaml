@@ -1,4 +1,4 @@
-# ugv tune --controller pid --mission obstacles --held-out obstacle-free,real --plant data/models/devastator_narx_thesis.json,twin --runs 128 --held-out-runs 200 --generations 60 --population 16 --sigma0 0.2 --seed 1
+# ugv tune --controller pid --mission obstacles --held-out obstacle-free,real --plant data/models/devastator_narx_thesis.json,twin --runs 128 --held-out-runs 200 --generations 60 --population 16 --sigma0 0.2 --seed 1 --planner none
 # J on the tuned-on missions: 1.1383756228378907 at the start, 1.0157033237743458 tuned (60 generations, 976 candidates)
 # J on the held-out missions: 0.9246 at the start, 0.5939 tuned (200 runs each); success 97.2 % -> 99.9 %
 version: 1

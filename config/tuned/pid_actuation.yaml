@@ -1,4 +1,4 @@
-# ugv tune --controller pid --mission obstacles --held-out obstacle-free,real --bounds config/tuned/bounds_actuation.yaml --runs 128 --held-out-runs 200 --generations 60 --population 16 --sigma0 0.2 --seed 1
+# ugv tune --controller pid --mission obstacles --held-out obstacle-free,real --bounds config/tuned/bounds_actuation.yaml --runs 128 --held-out-runs 200 --generations 60 --population 16 --sigma0 0.2 --seed 1 --planner none
 # J on the tuned-on missions: 1.1354591611891172 at the start, 0.753032509245638 tuned (60 generations, 976 candidates)
 # J on the held-out missions (200 runs each): 0.9215276116403988 at the start, 0.4727278094843038 tuned; success 97.2 % -> 100.0 %
 version: 1

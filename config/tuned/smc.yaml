@@ -1,4 +1,4 @@
-# ugv tune --controller smc --mission obstacles --held-out obstacle-free,real --runs 128 --held-out-runs 200 --generations 60 --population 16 --sigma0 0.2 --seed 1
+# ugv tune --controller smc --mission obstacles --held-out obstacle-free,real --runs 128 --held-out-runs 200 --generations 60 --population 16 --sigma0 0.2 --seed 1 --planner none
 # J on the tuned-on missions: 1.3932853032196395 at the start, 0.8517366271084426 tuned (60 generations, 976 candidates)
 # J on the held-out missions (200 runs each): 0.5825188907434771 at the start, 0.5991300213150423 tuned; success 100.0 % -> 100.0 %
 version: 1

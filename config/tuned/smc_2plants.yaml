@@ -1,4 +1,4 @@
-# ugv tune --controller smc --mission obstacles --held-out obstacle-free,real --plant data/models/devastator_narx_thesis.json,twin --runs 128 --held-out-runs 200 --generations 60 --population 16 --sigma0 0.2 --seed 1
+# ugv tune --controller smc --mission obstacles --held-out obstacle-free,real --plant data/models/devastator_narx_thesis.json,twin --runs 128 --held-out-runs 200 --generations 60 --population 16 --sigma0 0.2 --seed 1 --planner none
 # J on the tuned-on missions: 1.5176029403279643 at the start, 0.8936234582597498 tuned (60 generations, 976 candidates)
 # J on the held-out missions: 0.5846 at the start, 0.5933 tuned (200 runs each); success 100.0 % -> 100.0 %
 version: 1

@@ -1,4 +1,4 @@
-# ugv tune --controller smc-robust --mission obstacles --held-out obstacle-free,real --plant data/models/devastator_narx_thesis.json,twin --runs 128 --held-out-runs 200 --generations 60 --population 16 --sigma0 0.2 --seed 1
+# ugv tune --controller smc-robust --mission obstacles --held-out obstacle-free,real --plant data/models/devastator_narx_thesis.json,twin --runs 128 --held-out-runs 200 --generations 60 --population 16 --sigma0 0.2 --seed 1 --planner none
 # J on the tuned-on missions: 1.0238572349785544 at the start, 0.8102845741095588 tuned (60 generations, 976 candidates)
 # J on the held-out missions: 0.5676 at the start, 0.5800 tuned (200 runs each); success 100.0 % -> 100.0 %
 version: 1
