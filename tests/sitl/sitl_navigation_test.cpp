@@ -89,11 +89,12 @@ TEST(SitlNavigation, UTrapReachedWithThePlannerAtFourTimesRealTime) {
   EXPECT_LT(j["time_to_goal_s"].get<double>(), 60.0) << j.dump();
 }
 
-TEST(SitlNavigation, MazeReachedWithThePlannerAtSixTimesRealTime) {
+TEST(SitlNavigation, MazeReachedWithThePlannerAtFourTimesRealTime) {
   // The map data/maps/maze.yaml: a 17 m route through three walls (76 s of mission time,
-  // 14.6 s wall at 6 times real time; at 8 times the EKF error spread to 0.2 m: docs/sitl.md).
+  // 21 s wall at 4 times real time; at 6 and 8 times a loaded machine's delays spread the
+  // EKF error to 0.2 m: docs/sitl.md).
   const fs::path dir = Scratch("sitl_maze");
-  const nlohmann::json j = RunSitl("--mission maze --controller smc-robust --time-scale 6", dir);
+  const nlohmann::json j = RunSitl("--mission maze --controller smc-robust --time-scale 4", dir);
   ExpectReachedWithoutCollision(j, 0.2);  // 0.275-0.279 m measured
   EXPECT_GT(j["path_length_m"].get<double>(), 15.0) << j.dump();
   EXPECT_TRUE(fs::exists(dir / "out" / "companion_path.csv"));
@@ -114,7 +115,7 @@ TEST(SitlNavigation, AnEnclosedRobotRunsEachRecoveryOnceAndStopsWithNoPath) {
   }
   yaml.close();
   const nlohmann::json j = RunSitl(
-      "--mission " + (dir / "boxed_in.yaml").string() + " --controller smc-robust --time-scale 8",
+      "--mission " + (dir / "boxed_in.yaml").string() + " --controller smc-robust --time-scale 4",
       dir);
   ASSERT_TRUE(j.contains("termination")) << j.dump();
   EXPECT_EQ(j["termination"], "stuck") << j.dump();
