@@ -8,9 +8,11 @@
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 
 #include "ros_util.h"
@@ -22,13 +24,26 @@ namespace {
 
 bool FileExists(const std::string& path) { return std::ifstream(path).good(); }
 
+// Written after `since`: a bag left by an earlier run is not this run's.
+bool WrittenSince(const std::string& path, std::filesystem::file_time_type since) {
+  std::error_code ec;
+  const auto t = std::filesystem::last_write_time(path, ec);
+  return !ec && t >= since;
+}
+
 TEST(Bag, RecordedMissionReadsBack) {
   ros::NodeHandle pnh("~");
   const std::string path = ugv_ros::Param<std::string>(pnh, "bag", "");
   ASSERT_FALSE(path.empty());
-  // rosbag record writes PATH.active and renames it to PATH when it closes (--duration).
+  // rosbag record writes PATH.active and renames it to PATH when it closes (--duration);
+  // this run's bag gets its last write when it closes, seconds after this test started;
+  // a bag left by an earlier run is older (a second of slack for coarse file times).
+  const auto since = std::filesystem::file_time_type::clock::now() - std::chrono::seconds(1);
   ASSERT_TRUE(ugv_ros::test::WaitFor(
-      [&] { return FileExists(path) && !FileExists(path + ".active"); }, 40.0))
+      [&] {
+        return FileExists(path) && !FileExists(path + ".active") && WrittenSince(path, since);
+      },
+      40.0))
       << "bag " << path << " was not closed";
   rosbag::Bag bag(path, rosbag::bagmode::Read);
   int apf = 0, pwm = 0, odom = 0;
