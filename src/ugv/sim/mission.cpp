@@ -43,6 +43,61 @@ StuckParams ReadStuck(const YamlMap& y) {
   return p;
 }
 
+// A list of circles `key:` ({x_m, y_m, radius_m}), empty when absent.
+std::vector<Obstacle> ReadObstacles(const YamlMap& y, const char* key, const std::string& path) {
+  std::vector<Obstacle> out;
+  if (!y.Has(key)) return out;
+  const YAML::Node list = y.Raw(key);
+  if (!list.IsSequence() && !list.IsNull())
+    throw InputError(
+        fmt::format("{} (line {}): '{}' must be a list", path, list.Mark().line + 1, key));
+  for (std::size_t i = 0; list.IsSequence() && i < list.size(); ++i) {
+    const YamlMap o(list[i],
+                    fmt::format("{}: {}[{}] (line {})", path, key, i, list[i].Mark().line + 1));
+    out.push_back({{o.Number("x_m"), o.Number("y_m")}, o.Number("radius_m", 0.0)});
+    o.RejectUnknownKeys();
+  }
+  return out;
+}
+
+RangeSensorParams ReadScanner(const YamlMap& y) {
+  RangeSensorParams p;
+  p.enabled = y.Boolean("enabled", p.enabled);
+  p.beams = y.Integer("beams", p.beams);
+  p.fov_rad = y.Number("fov_rad", p.fov_rad);
+  p.range_min_m = y.Number("range_min_m", p.range_min_m);
+  p.range_max_m = y.Number("range_max_m", p.range_max_m);
+  p.noise_m = y.Number("noise_m", p.noise_m);
+  p.dropout = y.Number("dropout", p.dropout);
+  p.layer.mark_range_m = y.Number("mark_range_m", p.layer.mark_range_m);
+  p.layer.clear_range_m = y.Number("clear_range_m", p.layer.clear_range_m);
+  p.replan_clearance_m = y.Number("replan_clearance_m", p.replan_clearance_m);
+  y.RejectUnknownKeys();
+  return p;
+}
+
+std::string ScannerToYaml(const RangeSensorParams& p) {
+  const RangeSensorParams d;
+  if (p == d) return "";
+  const auto f = [](double v) { return FormatDouble(v); };
+  return fmt::format(
+      "scanner: {{enabled: {}, beams: {}, fov_rad: {}, range_min_m: {}, range_max_m: {}, "
+      "noise_m: {}, dropout: {}, mark_range_m: {}, clear_range_m: {}, replan_clearance_m: {}}}\n",
+      p.enabled ? "true" : "false", p.beams, f(p.fov_rad), f(p.range_min_m), f(p.range_max_m),
+      f(p.noise_m), f(p.dropout), f(p.layer.mark_range_m), f(p.layer.clear_range_m),
+      f(p.replan_clearance_m));
+}
+
+std::string ObstaclesToYaml(const char* key, const std::vector<Obstacle>& list) {
+  const auto f = [](double v) { return FormatDouble(v); };
+  if (list.empty()) return fmt::format("{}: []\n", key);
+  std::string out = fmt::format("{}:\n", key);
+  for (const Obstacle& o : list)
+    out += fmt::format("  - {{x_m: {}, y_m: {}, radius_m: {}}}\n", f(o.position_m.x),
+                       f(o.position_m.y), f(o.radius_m));
+  return out;
+}
+
 // planner:, map: (relative to the mission file) and navigation:.
 void ReadNavigation(const YamlMap& y, const std::string& path, Mission& m) {
   m.navigation.planner = y.String("planner", "");
@@ -86,6 +141,13 @@ void ValidateMission(const Mission& m, const std::string& where) {
   for (std::size_t i = 0; i < m.obstacles.size(); ++i)
     if (!(m.obstacles[i].radius_m >= 0))
       bad(fmt::format("obstacles[{}]: radius_m must be >= 0", i));
+  if (m.unmapped_obstacles.size() > kMaxMissionObstacles)
+    bad(fmt::format("{} unmapped obstacles: at most {} are supported", m.unmapped_obstacles.size(),
+                    kMaxMissionObstacles));
+  for (std::size_t i = 0; i < m.unmapped_obstacles.size(); ++i)
+    if (!(m.unmapped_obstacles[i].radius_m >= 0))
+      bad(fmt::format("unmapped_obstacles[{}]: radius_m must be >= 0", i));
+  ValidateRangeSensorParams(m.scanner, where);
   const std::string apf_where = where + ": apf";
   ValidateApfParams(m.apf, apf_where.c_str());
   const std::string stuck_where = where + ": stuck";
@@ -119,28 +181,37 @@ void ValidateMission(const Mission& m, const std::string& where) {
         distance + m.goal_tolerance_m, m.apf.v_max_m_s, distance / m.apf.v_max_m_s, m.timeout_s));
 }
 
-double ObstacleClearance(const Mission& m, Vec2 p, std::size_t* index) {
+double ObstacleClearance(const Mission& m, Vec2 p, std::size_t* index, bool unmapped) {
   double c = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < m.obstacles.size(); ++i) {
-    const double d = (p - m.obstacles[i].position_m).Norm() - m.obstacles[i].radius_m;
-    if (d < c) {
-      c = d;
-      if (index != nullptr) *index = i;
+  const auto nearest = [&](const std::vector<Obstacle>& list, std::size_t offset) {
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const double d = (p - list[i].position_m).Norm() - list[i].radius_m;
+      if (d < c) {
+        c = d;
+        if (index != nullptr) *index = offset + i;
+      }
     }
-  }
+  };
+  nearest(m.obstacles, 0);
+  if (unmapped) nearest(m.unmapped_obstacles, m.obstacles.size());
   if (m.map != nullptr) {
     const double d = m.map->distance.DistanceAt(p);
     if (d < c) {
       c = d;
-      if (index != nullptr) *index = m.obstacles.size();
+      if (index != nullptr) *index = m.obstacles.size() + m.unmapped_obstacles.size();
     }
   }
   return c;
 }
 
 std::string ObstacleLabel(const Mission& m, std::size_t index) {
-  return index < m.obstacles.size() ? fmt::format("obstacles[{}]", index) : "the map";
+  if (index < m.obstacles.size()) return fmt::format("obstacles[{}]", index);
+  if (index < m.obstacles.size() + m.unmapped_obstacles.size())
+    return fmt::format("unmapped_obstacles[{}]", index - m.obstacles.size());
+  return "the map";
 }
+
+bool ScannerActive(const Mission& m) { return m.scanner.enabled || !m.unmapped_obstacles.empty(); }
 
 std::vector<std::string> MissionWarnings(const Mission& m) {
   std::vector<std::string> out;
@@ -196,18 +267,9 @@ Mission LoadMission(const std::string& path) {
     m.goal_m = {g.Number("x_m"), g.Number("y_m")};
     g.RejectUnknownKeys();
   }
-  if (y.Has("obstacles")) {
-    const YAML::Node list = y.Raw("obstacles");
-    if (!list.IsSequence() && !list.IsNull())
-      throw InputError(
-          fmt::format("{} (line {}): 'obstacles' must be a list", path, list.Mark().line + 1));
-    for (std::size_t i = 0; list.IsSequence() && i < list.size(); ++i) {
-      const YamlMap o(list[i],
-                      fmt::format("{}: obstacles[{}] (line {})", path, i, list[i].Mark().line + 1));
-      m.obstacles.push_back({{o.Number("x_m"), o.Number("y_m")}, o.Number("radius_m", 0.0)});
-      o.RejectUnknownKeys();
-    }
-  }
+  m.obstacles = ReadObstacles(y, "obstacles", path);
+  m.unmapped_obstacles = ReadObstacles(y, "unmapped_obstacles", path);
+  if (y.Has("scanner")) m.scanner = ReadScanner(y.Map("scanner"));
   m.goal_tolerance_m = y.Number("goal_tolerance_m", m.goal_tolerance_m);
   m.timeout_s = y.Number("timeout_s", m.timeout_s);
   m.sample_time_s = y.Number("sample_time_s", m.sample_time_s);
@@ -260,14 +322,9 @@ std::string MissionToYaml(const Mission& m) {
   out += fmt::format("start: {{x_m: {}, y_m: {}, psi_rad: {}}}\n", f(m.start.x_m), f(m.start.y_m),
                      f(m.start.psi_rad));
   out += fmt::format("goal: {{x_m: {}, y_m: {}}}\n", f(m.goal_m.x), f(m.goal_m.y));
-  if (m.obstacles.empty()) {
-    out += "obstacles: []\n";
-  } else {
-    out += "obstacles:\n";
-    for (const Obstacle& o : m.obstacles)
-      out += fmt::format("  - {{x_m: {}, y_m: {}, radius_m: {}}}\n", f(o.position_m.x),
-                         f(o.position_m.y), f(o.radius_m));
-  }
+  out += ObstaclesToYaml("obstacles", m.obstacles);
+  if (!m.unmapped_obstacles.empty())
+    out += ObstaclesToYaml("unmapped_obstacles", m.unmapped_obstacles);
   out += fmt::format(
       "goal_tolerance_m: {}\ntimeout_s: {}\nsample_time_s: {}\ncollision_radius_m: {}\n",
       f(m.goal_tolerance_m), f(m.timeout_s), f(m.sample_time_s), f(m.collision_radius_m));
@@ -287,6 +344,7 @@ std::string MissionToYaml(const Mission& m) {
   if (!m.navigation.planner.empty()) out += fmt::format("planner: {}\n", m.navigation.planner);
   if (m.map != nullptr) out += fmt::format("map: {}\n", m.map->path);
   out += NavigationToYaml(m.navigation);
+  out += ScannerToYaml(m.scanner);
   if (!m.controller_settings.empty()) {
     out += "controllers:\n";
     for (const auto& [name, settings] : m.controller_settings) {

@@ -13,6 +13,7 @@
 #include "ugv/core/pose.h"
 #include "ugv/guidance/apf.h"
 #include "ugv/sim/mission_navigation.h"
+#include "ugv/sim/range_sensor.h"
 
 namespace ugv {
 
@@ -21,6 +22,12 @@ struct Mission {
   Pose2 start;
   Vec2 goal_m;
   std::vector<Obstacle> obstacles;
+  /// Obstacles on no map (`unmapped_obstacles:`): physical (collisions, clearance) but unknown
+  /// to the APF and the planner; only the range sensor sees them (docs/navigation.md).
+  std::vector<Obstacle> unmapped_obstacles;
+  /// The simulated range scanner (`scanner:`); it runs when enabled or when the mission has
+  /// unmapped obstacles (ScannerActive).
+  RangeSensorParams scanner;
   double goal_tolerance_m = 0.1;  ///< goal reached when ||(x, y) - goal|| <= this
   double timeout_s = 60.0;        ///< > 0
   double sample_time_s = 0.1;     ///< Ts of guidance and control, > 0
@@ -53,11 +60,15 @@ void ValidateMission(const Mission& m, const std::string& where);
 std::vector<std::string> MissionWarnings(const Mission& m);
 
 /// Distance from p to the nearest obstacle surface [m] (+inf without obstacles), the
-/// map's occupied cells included; `index` (optional) receives that obstacle's index, or
-/// obstacles.size() when the nearest is the map.
-double ObstacleClearance(const Mission& m, Vec2 p, std::size_t* index = nullptr);
-/// "obstacles[i]", or "the map" for i == obstacles.size().
+/// map's occupied cells and (unless `unmapped` is false) the unmapped obstacles included;
+/// `index` (optional) receives i < n for obstacles[i], n + j for unmapped_obstacles[j],
+/// n + u for the map (n, u: the numbers of obstacles and unmapped obstacles).
+double ObstacleClearance(const Mission& m, Vec2 p, std::size_t* index = nullptr,
+                         bool unmapped = true);
+/// "obstacles[i]", "unmapped_obstacles[j]" or "the map" for an index of ObstacleClearance.
 std::string ObstacleLabel(const Mission& m, std::size_t index);
+/// The scanner runs: m.scanner.enabled, or the mission has unmapped obstacles.
+bool ScannerActive(const Mission& m);
 
 /// The thesis's missions: "obstacle-free", "obstacles", "real" (docs/simulation.md).
 std::vector<std::string> BuiltinMissionNames();

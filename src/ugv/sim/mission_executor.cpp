@@ -72,6 +72,7 @@ void MissionExecutor::Finish(Termination t, const ExecutorMeasurement& m) {
     metrics_.plans = 1 + navigator_->replans();
     const PlanResult& first = mission_.world->initial;
     metrics_.planned_length_m = first.found() ? first.length_m : -1.0;
+    metrics_.sensor_replans = navigator_->sensor_replans();
   }
 }
 
@@ -154,7 +155,17 @@ void MissionExecutor::Command(const ExecutorMeasurement& m, SimSample& s) {
     goal = cmd.apf_goal;
   }
   apf_goal_ = goal;
-  const ApfReference ref = ComputeApf(mission_.apf, m.nav, goal, mission_.obstacles, s.escaping);
+  const std::vector<Obstacle>* repulsed = &mission_.obstacles;
+  Obstacle sensed;
+  if (navigator_ != nullptr &&
+      navigator_->NearestSensed(m.nav.Position(),
+                                mission_.apf.rho0_m + 0.5 * mission_.navigation.resolution_m,
+                                &sensed)) {
+    with_sensed_ = mission_.obstacles;
+    with_sensed_.push_back(sensed);
+    repulsed = &with_sensed_;
+  }
+  const ApfReference ref = ComputeApf(mission_.apf, m.nav, goal, *repulsed, s.escaping);
   s.v_ref_m_s = ref.v_ref_m_s;
   s.psi_ref_rad = ref.psi_ref_rad;
   s.tracking_point_m = TrackingPoint(m.nav, ref.v_ref_m_s, ref.psi_ref_rad, mission_.sample_time_s);
@@ -174,6 +185,10 @@ Termination MissionExecutor::Step(const ExecutorMeasurement& m, SimSample* sampl
   const double path_step = (m.truth.Position() - last_truth_.Position()).Norm();
   const double clearance = Observe(m);
   const double nav_distance = (m.nav.Position() - mission_.goal_m).Norm();
+  if (navigator_ != nullptr && m.scan != nullptr && navigator_->ObserveScan(*m.scan, m.nav)) {
+    stuck_ = StuckState{};  // a new path: its distance to go starts again
+    stop_.Restart(m.t_s);
+  }
   const StuckVerdict verdict = Detect(m);
   Termination end = Termination::kRunning;
   if (clearance < mission_.collision_radius_m) {

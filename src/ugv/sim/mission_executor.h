@@ -7,8 +7,8 @@
 //   1. metrics on the true pose (cross-track from the straight start-goal
 //      line, clearance to obstacle surfaces, path length);
 //   2. end conditions: collision (true centre within collision_radius_m of an
-//      obstacle surface), goal (navigation estimate within the tolerance, as
-//      on the robot), timeout, stuck (StuckStep);
+//      obstacle surface, unmapped obstacles included), goal (navigation estimate within the
+//      tolerance, as on the robot), timeout, stuck (StuckStep);
 //   3. guidance: (V_d, psi_d) = APF(navigation pose), vortex field while escaping;
 //      with a planner (sim/mission_navigator.h) the APF attracts to the carrot on the
 //      path, and a stuck robot runs the recovery sequence before the mission ends stuck;
@@ -32,6 +32,9 @@ struct ExecutorMeasurement {
   BodyTwist twist;     ///< estimated body twist
   Pose2 truth;         ///< ground truth (or the estimate where none is known)
   WheelSpeeds wheels;  ///< measured over the preceding sample (for the log)
+  /// A range scan taken at t_s (null: none); the navigator marks the obstacles it sees
+  /// (Navigator::ObserveScan).
+  const LaserScan* scan = nullptr;
 };
 
 /// Straight-line cross-track distance of p from the mission's start-goal line [m].
@@ -85,7 +88,8 @@ class MissionExecutor {
   StopDiagnostics stop_;
   PwmCommand dead_zone_us_;
   std::unique_ptr<Navigator> navigator_;
-  Vec2 apf_goal_;  ///< the point the APF attracted to in the last step
+  Vec2 apf_goal_;                      ///< the point the APF attracted to in the last step
+  std::vector<Obstacle> with_sensed_;  ///< the mission's circles and the nearest sensed cell
 };
 
 }  // namespace ugv

@@ -151,7 +151,8 @@ std::shared_ptr<const MapLayer> LoadMapLayer(const std::string& yaml_path) {
 
 bool PlannerEnabled(const Mission& m) {
   return m.navigation.planner == "grid" ||
-         (m.navigation.planner.empty() && (m.map != nullptr || !m.obstacles.empty()));
+         (m.navigation.planner.empty() &&
+          (m.map != nullptr || !m.obstacles.empty() || !m.unmapped_obstacles.empty()));
 }
 
 namespace {
@@ -170,6 +171,8 @@ OccupancyGrid PlanningGrid(const Mission& m) {
   };
   extend(m.goal_m, 0.0);
   for (const Obstacle& o : m.obstacles) extend(o.position_m, o.radius_m);
+  // Unmapped obstacles are not in the grid, but the grid must cover where they will be seen.
+  for (const Obstacle& o : m.unmapped_obstacles) extend(o.position_m, o.radius_m);
   lo = lo - Vec2{p.grid_margin_m, p.grid_margin_m};
   hi = hi + Vec2{p.grid_margin_m, p.grid_margin_m};
   const int w = static_cast<int>(std::ceil((hi.x - lo.x) / p.resolution_m));
@@ -193,6 +196,7 @@ std::shared_ptr<const NavigationWorld> BuildNavigationWorld(const Mission& m) {
   w->costmap = Inflate(PlanningGrid(m), inflation);
   w->initial = PlanOnGrid(w->costmap, m.start.Position(), m.goal_m, m.navigation.grid);
   w->obstacles = m.obstacles;
+  w->unmapped = m.unmapped_obstacles;
   w->start = m.start;
   w->goal = m.goal_m;
   w->collision_radius_m = m.collision_radius_m;
@@ -211,7 +215,9 @@ bool NavigationWorldMatches(const NavigationWorld& w, const Mission& m) {
          w.collision_radius_m == m.collision_radius_m && w.start.x_m == m.start.x_m &&
          w.start.y_m == m.start.y_m && w.goal.x == m.goal_m.x && w.goal.y == m.goal_m.y &&
          std::equal(w.obstacles.begin(), w.obstacles.end(), m.obstacles.begin(), m.obstacles.end(),
-                    same);
+                    same) &&
+         std::equal(w.unmapped.begin(), w.unmapped.end(), m.unmapped_obstacles.begin(),
+                    m.unmapped_obstacles.end(), same);
 }
 
 void PrepareNavigation(Mission& m) {

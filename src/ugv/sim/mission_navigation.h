@@ -4,7 +4,8 @@
 // them once per mission (the inflated costmap and the plan from the start), which every
 // run of the mission shares.
 //
-// The planner runs whenever a mission has obstacles or a map and no `planner:` key, or
+// The planner runs whenever a mission has obstacles (mapped or not) or a map and no
+// `planner:` key, or
 // with `planner: grid` (A*, navigation/grid_planner.h). `planner: none` is the thesis's APF
 // alone, bit for bit, as is a mission with neither obstacles nor a map.
 //
@@ -97,6 +98,7 @@ struct NavigationWorld {
   double build_s = 0.0;  ///< wall time to build the costmap and plan [s]
   // What it was built from (NavigationWorldMatches).
   std::vector<Obstacle> obstacles;
+  std::vector<Obstacle> unmapped;  ///< not in the costmap: they only widen its bounds
   Pose2 start;
   Vec2 goal;
   double collision_radius_m = 0.0;

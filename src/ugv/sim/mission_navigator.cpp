@@ -32,6 +32,7 @@ bool ProgressChecker::Stuck(const ProgressCheckerParams& p, double t_s, Vec2 q) 
 
 Navigator::Navigator(const Mission& m)
     : world_(m.world),
+      scanner_(m.scanner),
       params_(m.navigation),
       goal_(m.goal_m),
       collision_radius_m_(m.collision_radius_m),
@@ -41,6 +42,9 @@ Navigator::Navigator(const Mission& m)
 }
 
 void Navigator::Reset() {
+  costmap_ = std::shared_ptr<const Costmap>(world_, &world_->costmap);
+  layer_.reset();
+  sensor_replans_ = 0;
   plan_ = world_->initial;
   plan_start_ = world_->start.Position();
   has_path_ = plan_.found();
@@ -55,7 +59,7 @@ void Navigator::Reset() {
 }
 
 void Navigator::Replan(Vec2 from) {
-  plan_ = PlanOnGrid(world_->costmap, from, goal_, params_.grid);
+  plan_ = PlanOnGrid(*costmap_, from, goal_, params_.grid);
   plan_start_ = from;
   has_path_ = plan_.found();
   if (has_path_) path_ = MakePath(plan_.path);
@@ -75,6 +79,46 @@ double Navigator::ToGo(Vec2 q) {
   if (!has_path_) return (q - goal_).Norm();
   ProjectOnPath(q);
   return path_.length_m() - at_.arc_m + at_.lateral_m;
+}
+
+bool Navigator::ObserveScan(const LaserScan& scan, const Pose2& nav) {
+  if (layer_ == nullptr) layer_ = std::make_unique<ObstacleLayer>(world_->costmap.grid);
+  const std::vector<GridIndex> fresh = layer_->Update(nav, scan, scanner_.layer);
+  if (fresh.empty()) return false;
+  bool blocked = !has_path_;
+  for (std::size_t i = 0; !blocked && i < fresh.size(); ++i) {
+    const Vec2 q = costmap_->grid.CentreOf(fresh[i]);
+    blocked = Project(path_, q, at_, path_.length_m()).lateral_m < scanner_.replan_clearance_m;
+  }
+  if (!blocked) return false;
+  costmap_ = std::make_shared<const Costmap>(Inflate(layer_->Overlay(), world_->costmap.params));
+  Replan(nav.Position());
+  ++sensor_replans_;
+  return true;
+}
+
+bool Navigator::NearestSensed(Vec2 q, double radius_m, Obstacle* out) const {
+  if (layer_ == nullptr || layer_->marked() == 0) return false;
+  const OccupancyGrid& g = costmap_->grid;
+  const GridIndex c = g.CellOf(q);
+  const int reach = static_cast<int>(std::ceil(radius_m / g.resolution_m));
+  double best = radius_m * radius_m;
+  bool found = false;
+  for (int dy = -reach; dy <= reach; ++dy)
+    for (int dx = -reach; dx <= reach; ++dx) {
+      const GridIndex k{c.x + dx, c.y + dy};
+      if (!g.Contains(k) || !layer_->Marked(k)) continue;
+      // A mark beside a known obstacle is that obstacle seen from the estimated pose: the
+      // APF repulses it already.
+      if (world_->costmap.distance_m[g.Index(k)] <= 2.0 * g.resolution_m) continue;
+      const Vec2 d = g.CentreOf(k) - q;
+      const double d2 = d.x * d.x + d.y * d.y;
+      if (d2 >= best) continue;
+      best = d2;
+      *out = {g.CentreOf(k), 0.5 * g.resolution_m};
+      found = true;
+    }
+  return found;
 }
 
 bool Navigator::StartRecovery(double t_s, const Pose2& nav) {
@@ -103,9 +147,8 @@ bool Navigator::StartRecovery(double t_s, const Pose2& nav) {
 bool Navigator::BackUpClear(const Pose2& nav) const {
   const Vec2 back = nav.BodyToWorld({-1.0, 0.0});
   const double reach = params_.recovery.backup_distance_m;
-  for (double s = 0.0; s <= reach + 1e-9; s += 0.5 * world_->costmap.grid.resolution_m)
-    if (world_->costmap.DistanceAt(nav.Position() + s * back) < collision_radius_m_ + 0.02)
-      return false;
+  for (double s = 0.0; s <= reach + 1e-9; s += 0.5 * costmap_->grid.resolution_m)
+    if (costmap_->DistanceAt(nav.Position() + s * back) < collision_radius_m_ + 0.02) return false;
   return true;
 }
 

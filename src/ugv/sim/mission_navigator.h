@@ -21,6 +21,7 @@
 
 #include "ugv/control/controller.h"
 #include "ugv/guidance/path_follower.h"
+#include "ugv/navigation/obstacle_layer.h"
 #include "ugv/sim/mission.h"
 
 namespace ugv {
@@ -55,6 +56,19 @@ class Navigator {
   /// A recovery starts at (t, nav); false when every one has run max_each times.
   bool StartRecovery(double t_s, const Pose2& nav);
   NavigatorCommand Step(double t_s, const Pose2& nav);
+  /// A range scan taken at `nav` marks and clears the obstacle layer (navigation/
+  /// obstacle_layer.h). When a newly marked cell lies within scanner.replan_clearance_m of
+  /// the path still ahead (or there is no path), the costmap is built again with the layer's
+  /// cells occupied and the path planned again from nav. True when it planned again.
+  bool ObserveScan(const LaserScan& scan, const Pose2& nav);
+  /// Plans made because a sensed obstacle blocked the path (counted in replans() too).
+  int sensor_replans() const { return sensor_replans_; }
+  /// The costmap plans are made on: the mission's, or rebuilt with the sensed obstacles.
+  const Costmap& costmap() const { return *costmap_; }
+  const ObstacleLayer* obstacle_layer() const { return layer_.get(); }
+  /// The sensed cell nearest to q within `radius_m`, as a circle of half a cell (the APF's
+  /// local avoidance of what the map lacks); false when there is none.
+  bool NearestSensed(Vec2 q, double radius_m, Obstacle* out) const;
   bool recovering() const { return active_ != RecoveryKind::kNone; }
   const std::array<int, kRecoveryKinds>& recoveries() const { return counts_; }
   /// The last plan (from the start, or the last replan).
@@ -72,6 +86,10 @@ class Navigator {
   bool BackUpClear(const Pose2& nav) const;
 
   std::shared_ptr<const NavigationWorld> world_;
+  std::shared_ptr<const Costmap> costmap_;  ///< world_'s, or rebuilt with layer_
+  std::unique_ptr<ObstacleLayer> layer_;    ///< from the first scan on
+  RangeSensorParams scanner_;
+  int sensor_replans_ = 0;
   NavigationParams params_;
   Vec2 goal_;
   double collision_radius_m_;

@@ -7,6 +7,7 @@
 
 #include "ugv/core/error.h"
 #include "ugv/sim/random_obstacles.h"
+#include "ugv/sim/unmapped_obstacles.h"
 
 namespace ugv {
 namespace {
@@ -51,6 +52,17 @@ std::vector<Mission> RandomObstaclesFromArgs(const std::vector<std::string>& arg
   return RandomObstacleMissions(static_cast<int>(count), seed);
 }
 
+std::vector<Mission> UnmappedFromArgs(const std::vector<std::string>& args) {
+  if (args.size() > 2)
+    throw InputError("mission set unmapped: at most COUNT and SEED (unmapped:COUNT:SEED)");
+  const std::uint64_t count = args.empty() ? 200 : ParseUnsigned(args[0], "unmapped", "COUNT");
+  const std::uint64_t seed = args.size() < 2 ? 1 : ParseUnsigned(args[1], "unmapped", "SEED");
+  if (count < 1 || count > static_cast<std::uint64_t>(kMaxRandomMissions))
+    throw InputError(fmt::format("mission set unmapped: COUNT = {} must be in [1, {}]", count,
+                                 kMaxRandomMissions));
+  return UnmappedMissions(static_cast<int>(count), seed);
+}
+
 std::vector<Mission> UTrapFromArgs(const std::vector<std::string>& args) {
   if (!args.empty()) throw InputError("mission set u-trap takes no arguments");
   return UTrapMissions();
@@ -78,6 +90,10 @@ std::vector<MissionSetEntry> MissionSets() {
       {"random-obstacles", "random-obstacles[:COUNT[:SEED]]",
        "COUNT (20) seeded random obstacle fields with a guaranteed free path (seed 1)",
        RandomObstaclesFromArgs},
+      {"unmapped", "unmapped[:COUNT[:SEED]]",
+       "COUNT (200) random fields, each with 3 obstacles on no map that only the range sensor "
+       "sees (seed 1)",
+       UnmappedFromArgs},
       {"u-trap", "u-trap", "a U of obstacles between start and goal (planner: grid)",
        UTrapFromArgs},
       {"maze", "maze", "the bundled maze map data/maps/maze.yaml (planner: grid)", MazeFromArgs},

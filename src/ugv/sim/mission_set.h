@@ -9,6 +9,7 @@
 //   SET[:ARG[:ARG...]]     a registered set (MissionSets()), e.g.
 //                          any-heading                 16 obstacle-free missions
 //                          random-obstacles:COUNT:SEED COUNT seeded obstacle fields
+//                          unmapped:COUNT:SEED         the same with 3 unmapped obstacles each
 //                          u-trap, maze, corridor      one mission each, with the planner
 //   SPEC,SPEC,...          the missions of each in turn
 // An existing file wins over a set of the same name.

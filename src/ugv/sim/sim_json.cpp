@@ -47,6 +47,7 @@ nlohmann::json MetricsJson(const SimMetrics& m) {
     for (int k = 0; k < kRecoveryKinds; ++k)
       rec[RecoveryName(static_cast<RecoveryKind>(k + 1))] = m.recoveries[k];
     j["recoveries"] = rec;
+    j["sensor_replans"] = m.sensor_replans;
   }
   return j;
 }

@@ -85,6 +85,9 @@ struct SimMetrics {
   std::array<int, 4> recoveries{};
   int plans = 0;
   double planned_length_m = -1.0;
+  /// With the range sensor: the plans made because a sensed obstacle blocked the path (of
+  /// `plans`).
+  int sensor_replans = 0;
 };
 
 }  // namespace ugv

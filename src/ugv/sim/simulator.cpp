@@ -102,6 +102,12 @@ ClosedLoopSim::ClosedLoopSim(const Mission& mission, std::unique_ptr<PlantModel>
       attitude_(SimSensorTwinParams(), seed ^ 0x6a09e667f3bcc909ULL) {
   UGV_DEMAND(plant_ != nullptr);
   if (const auto* tp = dynamic_cast<const TwinPlant*>(plant_.get())) twin_ = &tp->twin();
+  if (ScannerActive(mission_)) {
+    scanner_ = std::make_unique<RangeSensor>(mission_.scanner, seed ^ 0xbb67ae8584caa73bULL);
+    seen_ = mission_.obstacles;
+    seen_.insert(seen_.end(), mission_.unmapped_obstacles.begin(),
+                 mission_.unmapped_obstacles.end());
+  }
   Reset();
 }
 
@@ -113,6 +119,7 @@ void ClosedLoopSim::Reset() {
   noise_ = Rng(seed_ ^ 0x9e3779b97f4a7c15ULL);
   estimate_.Reset(mission_.start);
   attitude_.Reset();
+  if (scanner_ != nullptr) scanner_->Reset();
   truth_ = mission_.start;
   last_wheels_ = {};
   k_ = 0;
@@ -135,6 +142,7 @@ Termination ClosedLoopSim::Step(SimSample* sample) {
   m.twist = estimate_.twist();
   m.truth = truth_;
   m.wheels = last_wheels_;
+  if (scanner_ != nullptr) m.scan = &scanner_->Scan(truth_, seen_, mission_.map.get());
   SimSample s;
   const Termination end = executor_.Step(m, &s);
   if (sample != nullptr) *sample = s;

@@ -120,7 +120,9 @@ class ClosedLoopSim {
   std::uint64_t seed_;
   Rng noise_;
   NavigationEstimate estimate_;
-  SyntheticAttitude attitude_;  ///< gyro and magnetometer of an identified plant
+  SyntheticAttitude attitude_;            ///< gyro and magnetometer of an identified plant
+  std::unique_ptr<RangeSensor> scanner_;  ///< when ScannerActive(mission)
+  std::vector<Obstacle> seen_;            ///< what the scanner sees: every circle
   Pose2 truth_;
   const DevastatorTwin* twin_ = nullptr;  ///< ground truth source when the plant is the twin
   WheelSpeeds last_wheels_;

@@ -112,7 +112,8 @@ StopReason StopDiagnostics::Explain(const Mission& m, double t_s, const Pose2& n
     return r;
   }
   std::size_t nearest = 0;
-  const double clearance = ObstacleClearance(m, nav.Position(), &nearest);
+  // The obstacles the APF repulses and the map: an unmapped one cannot hold it in a minimum.
+  const double clearance = ObstacleClearance(m, nav.Position(), &nearest, false);
   if (clearance < m.apf.rho0_m) {
     const ApfReference ref = ComputeApf(m.apf, nav, apf_goal, m.obstacles);
     const double attraction = ref.force_att.Norm();
@@ -120,7 +121,7 @@ StopReason StopDiagnostics::Explain(const Mission& m, double t_s, const Pose2& n
     if (ratio < 0.5) {
       r.cause = StopCause::kBlocked;
       r.obstacle = static_cast<int>(nearest);
-      r.map_blocks = nearest >= m.obstacles.size();
+      r.map_blocks = nearest >= m.obstacles.size() + m.unmapped_obstacles.size();
       r.clearance_m = clearance;
       r.force_ratio = ratio;
       return r;
