@@ -287,7 +287,8 @@ std::vector<std::string> WriteRunOutputs(const std::string& dir, const Mission& 
            "[m]'\nset ylabel 'y [m]'\n"
            "set size ratio -1\nset key outside bottom center horizontal\n"
            "plot {1}, '{2}' using 'x_m':'y_m' with lines lw 2 lc rgb '#1f77b4' title 'true path', "
-           "'{2}' using 'x_nav_m':'y_nav_m' with lines dt 2 lc rgb '#ff7f0e' title 'navigation estimate'\n",
+           "'{2}' using 'x_nav_m':'y_nav_m' with lines dt 2 lc rgb '#ff7f0e' title 'navigation "
+           "estimate'\n",
            title, scene, csv)},
       {"xy_time", fmt::format("set title '{0}: x and y (cf. fig. 4.5 / 4.12)' noenhanced\nset "
                               "xlabel 't [s]'\nset ylabel '[m]'\n"
