@@ -72,6 +72,7 @@ RangeSensorParams ReadScanner(const YamlMap& y) {
   p.layer.mark_range_m = y.Number("mark_range_m", p.layer.mark_range_m);
   p.layer.clear_range_m = y.Number("clear_range_m", p.layer.clear_range_m);
   p.replan_clearance_m = y.Number("replan_clearance_m", p.replan_clearance_m);
+  p.replan_period_s = y.Number("replan_period_s", p.replan_period_s);
   y.RejectUnknownKeys();
   return p;
 }
@@ -82,10 +83,11 @@ std::string ScannerToYaml(const RangeSensorParams& p) {
   const auto f = [](double v) { return FormatDouble(v); };
   return fmt::format(
       "scanner: {{enabled: {}, beams: {}, fov_rad: {}, range_min_m: {}, range_max_m: {}, "
-      "noise_m: {}, dropout: {}, mark_range_m: {}, clear_range_m: {}, replan_clearance_m: {}}}\n",
+      "noise_m: {}, dropout: {}, mark_range_m: {}, clear_range_m: {}, replan_clearance_m: {}, "
+      "replan_period_s: {}}}\n",
       p.enabled ? "true" : "false", p.beams, f(p.fov_rad), f(p.range_min_m), f(p.range_max_m),
       f(p.noise_m), f(p.dropout), f(p.layer.mark_range_m), f(p.layer.clear_range_m),
-      f(p.replan_clearance_m));
+      f(p.replan_clearance_m), f(p.replan_period_s));
 }
 
 std::string ObstaclesToYaml(const char* key, const std::vector<Obstacle>& list) {

@@ -185,7 +185,8 @@ Termination MissionExecutor::Step(const ExecutorMeasurement& m, SimSample* sampl
   const double path_step = (m.truth.Position() - last_truth_.Position()).Norm();
   const double clearance = Observe(m);
   const double nav_distance = (m.nav.Position() - mission_.goal_m).Norm();
-  if (navigator_ != nullptr && m.scan != nullptr && navigator_->ObserveScan(*m.scan, m.nav)) {
+  if (navigator_ != nullptr && m.scan != nullptr &&
+      navigator_->ObserveScan(*m.scan, m.nav, m.t_s)) {
     stuck_ = StuckState{};  // a new path: its distance to go starts again
     stop_.Restart(m.t_s);
   }

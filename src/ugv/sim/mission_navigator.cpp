@@ -45,6 +45,7 @@ void Navigator::Reset() {
   costmap_ = std::shared_ptr<const Costmap>(world_, &world_->costmap);
   layer_.reset();
   sensor_replans_ = 0;
+  last_sensor_replan_s_ = -1e9;
   plan_ = world_->initial;
   plan_start_ = world_->start.Position();
   has_path_ = plan_.found();
@@ -81,19 +82,27 @@ double Navigator::ToGo(Vec2 q) {
   return path_.length_m() - at_.arc_m + at_.lateral_m;
 }
 
-bool Navigator::ObserveScan(const LaserScan& scan, const Pose2& nav) {
+bool Navigator::ObserveScan(const LaserScan& scan, const Pose2& nav, double t_s) {
   if (layer_ == nullptr) layer_ = std::make_unique<ObstacleLayer>(world_->costmap.grid);
   const std::vector<GridIndex> fresh = layer_->Update(nav, scan, scanner_.layer);
   if (fresh.empty()) return false;
+  // Blocked: a new cell within replan_clearance_m of the path ahead, at most once per
+  // replan_period_s (as Nav2 replans at a rate), or at once within the collision radius.
+  const bool due = t_s - last_sensor_replan_s_ >= scanner_.replan_period_s;
   bool blocked = !has_path_;
   for (std::size_t i = 0; !blocked && i < fresh.size(); ++i) {
+    // News only when the costmap of the current path lacks it: a cell that a noisy return
+    // cleared and marked again was planned around already.
+    if (costmap_->grid.At(fresh[i]) == CellState::kOccupied) continue;
     const Vec2 q = costmap_->grid.CentreOf(fresh[i]);
-    blocked = Project(path_, q, at_, path_.length_m()).lateral_m < scanner_.replan_clearance_m;
+    const double lateral = Project(path_, q, at_, path_.length_m()).lateral_m;
+    blocked = lateral < collision_radius_m_ || (due && lateral < scanner_.replan_clearance_m);
   }
   if (!blocked) return false;
   costmap_ = std::make_shared<const Costmap>(Inflate(layer_->Overlay(), world_->costmap.params));
   Replan(nav.Position());
   ++sensor_replans_;
+  last_sensor_replan_s_ = t_s;
   return true;
 }
 

@@ -56,11 +56,13 @@ class Navigator {
   /// A recovery starts at (t, nav); false when every one has run max_each times.
   bool StartRecovery(double t_s, const Pose2& nav);
   NavigatorCommand Step(double t_s, const Pose2& nav);
-  /// A range scan taken at `nav` marks and clears the obstacle layer (navigation/
-  /// obstacle_layer.h). When a newly marked cell lies within scanner.replan_clearance_m of
-  /// the path still ahead (or there is no path), the costmap is built again with the layer's
-  /// cells occupied and the path planned again from nav. True when it planned again.
-  bool ObserveScan(const LaserScan& scan, const Pose2& nav);
+  /// A range scan taken at `nav` (time t_s) marks and clears the obstacle layer (navigation/
+  /// obstacle_layer.h). When a newly marked cell, not in the costmap of the current path,
+  /// lies within the collision radius of the path still ahead, or within
+  /// scanner.replan_clearance_m of it and scanner.replan_period_s after the last such plan
+  /// (or there is no path), the costmap is built again with the layer's cells occupied and
+  /// the path planned again from nav. True when it planned again.
+  bool ObserveScan(const LaserScan& scan, const Pose2& nav, double t_s);
   /// Plans made because a sensed obstacle blocked the path (counted in replans() too).
   int sensor_replans() const { return sensor_replans_; }
   /// The costmap plans are made on: the mission's, or rebuilt with the sensed obstacles.
@@ -90,6 +92,7 @@ class Navigator {
   std::unique_ptr<ObstacleLayer> layer_;    ///< from the first scan on
   RangeSensorParams scanner_;
   int sensor_replans_ = 0;
+  double last_sensor_replan_s_ = -1e9;
   NavigationParams params_;
   Vec2 goal_;
   double collision_radius_m_;

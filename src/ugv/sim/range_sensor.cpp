@@ -46,6 +46,8 @@ void ValidateRangeSensorParams(const RangeSensorParams& p, const std::string& wh
   Check(p.layer.mark_range_m > 0, where, "mark_range_m", p.layer.mark_range_m, "> 0");
   Check(p.layer.clear_range_m > 0, where, "clear_range_m", p.layer.clear_range_m, "> 0");
   Check(p.replan_clearance_m > 0, where, "replan_clearance_m", p.replan_clearance_m, "> 0");
+  Check(std::isfinite(p.replan_period_s) && p.replan_period_s >= 0, where, "replan_period_s",
+        p.replan_period_s, ">= 0");
 }
 
 double RayCircle(Vec2 o, Vec2 u, Vec2 c, double r) {

@@ -38,6 +38,9 @@ struct RangeSensorParams {
   ObstacleLayerParams layer;           ///< how the navigator marks and clears with the scans
   /// A path closer than this to a newly marked cell (its centre) is blocked: replan [m], > 0.
   double replan_clearance_m = 0.3;
+  /// The least time between two plans for a cell within replan_clearance_m [s], >= 0 (one
+  /// within the collision radius replans at once).
+  double replan_period_s = 1.0;
   bool operator==(const RangeSensorParams&) const = default;
 };
 
