@@ -138,6 +138,19 @@ std::string WriteScene(const std::string& dir, const Mission& m, const std::stri
         "title 'obstacle + collision radius', ",
         stem, FormatDouble(m.apf.rho0_m));
   }
+  if (!m.unmapped_obstacles.empty()) {
+    std::vector<double> ux, uy, ur;
+    for (const Obstacle& o : m.unmapped_obstacles) {
+      ux.push_back(o.position_m.x);
+      uy.push_back(o.position_m.y);
+      ur.push_back(o.radius_m + m.collision_radius_m);
+    }
+    WriteCsv(dir + "/" + stem + "_unmapped.csv", {"x_m", "y_m", "collision_r_m"}, {ux, uy, ur});
+    plot += fmt::format(
+        "'{0}_unmapped.csv' using 'x_m':'y_m':'collision_r_m' with circles lc rgb '#9467bd' fs "
+        "solid 0.5 title 'unmapped obstacle + collision radius (the scanner sees it)', ",
+        stem);
+  }
   // Start and goal come from a file too: gnuplot's '+' pseudo-file would stretch the
   // autoscaled axes to its default sampling range.
   WriteCsv(dir + "/" + stem + "_goal.csv", {"x_m", "y_m", "r_m"},

@@ -65,13 +65,15 @@ EkfParams SimEkfParams(const std::optional<DiffDriveParams>& geometry) {
 
 NavigationEstimate::NavigationEstimate(EstimateKind kind, const DiffDriveParams& odometry_geometry,
                                        const EkfParams& ekf, const Pose2& start)
-    : kind_(kind), odometry_(odometry_geometry, start), ekf_(ekf) {
+    : kind_(kind), odometry_(odometry_geometry, start), params_(ekf) {
+  ValidateEkfParams(params_);
   Reset(start);
 }
 
 void NavigationEstimate::Reset(const Pose2& start) {
   odometry_.Reset(start);
-  ekf_.Reset(start);
+  ekf_ = MakeInitialEkfState(params_, start);
+  gyro_gated_ = heading_gated_ = gyro_resets_ = heading_resets_ = 0;
 }
 
 void NavigationEstimate::Update(const WheelSpeeds& measured, const AttitudeSample& attitude,
@@ -85,11 +87,29 @@ void NavigationEstimate::Update(const WheelSpeeds& measured, const AttitudeSampl
   // step, so the pose integrates this step's rates rather than the last step's. Predicting
   // first lagged the heading by (omega_k - omega_k-1) Ts at every change of the turn rate,
   // 0.07 rad after a turn ended, enough for the magnetometer to be gated from then on.
-  const EkfParams& p = ekf_.params();
-  ekf_.Correct(MakeWheelSpeedMeasurement(p.sensors, measured));
-  ekf_.Correct(MakeGyroMeasurement(p.sensors, attitude.gyro_rad_s));
-  ekf_.Predict(dt_s);
-  ekf_.Correct(MakeHeadingMeasurement(p.sensors, attitude.heading_rad));
+  const EkfParams& p = params_;
+  EkfCorrect(p, MakeWheelSpeedMeasurement(p.sensors, measured), ekf_);
+  const GyroMeasurement gyro = MakeGyroMeasurement(p.sensors, attitude.gyro_rad_s);
+  if (EkfCorrect(p, gyro, ekf_).status != CorrectionStatus::kGated) {
+    gyro_gated_ = 0;
+  } else if (++gyro_gated_ >= kGyroLockout) {
+    const double nu = gyro.yaw_rate_rad_s - ekf_.x(kEkfOmega) - ekf_.x(kEkfGyroBias);
+    ekf_.P(kEkfOmega, kEkfOmega) += nu * nu;
+    EkfCorrect(p, gyro, ekf_);
+    gyro_gated_ = 0;
+    ++gyro_resets_;
+  }
+  EkfPredict(p, dt_s, ekf_);
+  const HeadingMeasurement heading = MakeHeadingMeasurement(p.sensors, attitude.heading_rad);
+  if (EkfCorrect(p, heading, ekf_).status != CorrectionStatus::kGated) {
+    heading_gated_ = 0;
+  } else if (++heading_gated_ >= kHeadingLockout) {
+    const double nu = AngleDiff(heading.heading_rad, ekf_.x(kEkfPsi));
+    ekf_.P(kEkfPsi, kEkfPsi) += nu * nu;
+    EkfCorrect(p, heading, ekf_);
+    heading_gated_ = 0;
+    ++heading_resets_;
+  }
 }
 
 }  // namespace ugv

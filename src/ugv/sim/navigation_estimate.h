@@ -16,6 +16,14 @@
 // identified plant (whose simulated ground contact is the nominal kinematics) the
 // nominal r, B. Every draw comes from the sensor stream's own seed: a run is
 // deterministic for its seed.
+//
+// Lock-out. A gate that rejects a sensor sample after sample (after a turn-rate step the
+// filter did not expect, e.g. a recovery's spin) would leave the filter on a wrong state
+// for good, the magnetometer gated for ever. As PX4's EKF2 resets a state whose
+// measurements keep failing their innovation test, after kGyroLockout gated gyro samples
+// in a row the yaw-rate variance P(omega, omega), and after kHeadingLockout gated headings
+// in a row the heading variance P(psi, psi), is raised by the innovation squared (the
+// measurement then passes its gate) and the measurement applied again.
 
 #include <cstdint>
 #include <optional>
@@ -84,18 +92,23 @@ class NavigationEstimate {
   /// at its end.
   void Update(const WheelSpeeds& measured, const AttitudeSample& attitude, double dt_s);
   EstimateKind kind() const { return kind_; }
-  Pose2 pose() const {
-    return kind_ == EstimateKind::kEkf ? ekf_.state().pose() : odometry_.pose();
-  }
-  BodyTwist twist() const {
-    return kind_ == EstimateKind::kEkf ? ekf_.state().twist() : odometry_.twist();
-  }
-  const Ekf& ekf() const { return ekf_; }
+  Pose2 pose() const { return kind_ == EstimateKind::kEkf ? ekf_.pose() : odometry_.pose(); }
+  BodyTwist twist() const { return kind_ == EstimateKind::kEkf ? ekf_.twist() : odometry_.twist(); }
+  const EkfState& ekf_state() const { return ekf_; }
+  /// Lock-outs undone (see the header comment), gyro and heading.
+  int gyro_resets() const { return gyro_resets_; }
+  int heading_resets() const { return heading_resets_; }
+
+  static constexpr int kGyroLockout = 2;     ///< gated gyro samples in a row
+  static constexpr int kHeadingLockout = 5;  ///< gated headings in a row (0.5 s at 10 Hz)
 
  private:
   EstimateKind kind_;
   Odometry odometry_;
-  Ekf ekf_;
+  EkfParams params_;
+  EkfState ekf_;
+  int gyro_gated_ = 0, heading_gated_ = 0;
+  int gyro_resets_ = 0, heading_resets_ = 0;
 };
 
 }  // namespace ugv
