@@ -143,5 +143,23 @@ TEST(NavigationEstimate, RandomFieldsOnTheTwinAreReachedOnTheEkf) {
   }
 }
 
+// A turn-rate step from rest that the filter does not expect (a recovery's spin at 6 rad/s):
+// the gates reject the gyro and then the magnetometer; the lock-out handling reopens them,
+// so the heading comes back to the truth instead of staying off for good.
+TEST(NavigationEstimate, AGateLockOutAfterASpinIsUndone) {
+  const DiffDriveParams geometry{0.025, 0.18};
+  NavigationEstimate e(EstimateKind::kEkf, geometry, SimEkfParams(geometry), {});
+  SyntheticAttitude imu(SimSensorTwinParams(), 11);
+  Pose2 truth;
+  const BodyTwist spin{0.0, 6.0};
+  for (int k = 0; k < 30; ++k) {  // 3 s of spinning in place
+    const Pose2 next = IntegrateUnicycle(truth, spin, 0.1);
+    e.Update(TwistToWheels(geometry, spin), imu.Sample(truth.psi_rad, next.psi_rad, 0.1), 0.1);
+    truth = next;
+  }
+  EXPECT_GE(e.gyro_resets() + e.heading_resets(), 1);
+  EXPECT_LT(std::fabs(AngleDiff(e.pose().psi_rad, truth.psi_rad)), 0.05);
+}
+
 }  // namespace
 }  // namespace ugv
