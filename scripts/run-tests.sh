@@ -65,8 +65,8 @@ echo "built: build-asan/ and the ROS package"
 echo "== unit tests under ASan + UBSan (clang)"
 # Not here: whole processes in real time (interop, sitl, system) and the accuracy targets
 # whose fits take minutes under the sanitizers (their code paths run here in the smaller
-# fits of the same suites: SsFit.SameSeed*, Identify.*, Greybox.*).
-asan_skip='^(Cli\.DefaultIdentify|MotorPosition\.RecoversTheFriction|SsFit\.PositionOutputStays|SsFit\.RecoversAHiddenState)'
+# fits of the same suites: SsFit.SameSeed*, Identify.*, Greybox.*, Hybrid.*).
+asan_skip='^(Cli\.DefaultIdentify|MotorPosition\.RecoversTheFriction|Hybrid\.RecoversATerm|SsFit\.PositionOutputStays|SsFit\.RecoversAHiddenState)'
 (cd "$root/build-asan" && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --output-on-failure -j"$jobs" --timeout 900 -LE 'interop|sitl|system' -E "$asan_skip")
 

@@ -105,7 +105,7 @@ void AddNavigationOptions(CLI::App& app, std::string& planner, std::string& map,
   app.add_option("--planner", planner,
                  "Global planner: grid (A* on the inflated map from the EKF estimate, carrot "
                  "following, progress checking and recoveries) | none (the APF alone); default: "
-                 "the mission's planner: key");
+                 "the mission's planner: key, else grid when the mission has obstacles or a map");
   app.add_option("--map", map,
                  "Occupancy map (ROS map_server YAML + PGM/PNG) in the mission frame: its "
                  "occupied cells are obstacles for the planner and for collisions (the planner "

@@ -77,9 +77,11 @@ void AddMissionOptions(CLI::App& app, MissionFlags& f, const MissionOptionSpec& 
                  "controller is the default of " +
                      std::string(ControllerFlag(f)));
   if (!spec.navigation) return;
-  app.add_option("--planner", f.planner,
-                 "Global planner: grid (A* on the inflated grid, with progress checking and "
-                 "recoveries) | none (the APF alone); default: the mission's planner: key")
+  app.add_option(
+         "--planner", f.planner,
+         "Global planner: grid (A* on the inflated grid, with progress checking and "
+         "recoveries) | none (the APF alone); default: the mission's planner: key, else grid "
+         "when the mission has obstacles or a map")
       ->check(CLI::IsMember(PlannerNames()));
   app.add_option("--estimate", f.estimate,
                  "Pose navigated on: odometry (nominal geometry) | ekf (encoders, gyro, "

@@ -14,7 +14,7 @@
 <launch>
   <arg name="mission" default="real"/>            <!-- obstacle-free | obstacles | real | mission YAML -->
   <arg name="map" default=""/>                    <!-- map_server YAML: apf_node plans on it, /map and /plan -->
-  <arg name="planner" default=""/>                <!-- grid | none; "": the mission's planner: key (on with a map) -->
+  <arg name="planner" default=""/>                <!-- grid | none; "": the mission's planner: key, else on with obstacles or a map -->
   <arg name="controller" default="smc"/>          <!-- smc | smc-listing | pid -->
   <arg name="plant" default="twin"/>              <!-- twin | identified model file (JSON) -->
   <arg name="seed" default="1"/>

@@ -34,10 +34,7 @@
 
 namespace {
 
-std::atomic<bool> g_stop{false};
-extern "C" void OnSignal(int) { g_stop.store(true); }
-
-bool Stopping() { return g_stop.load() || !ros::ok(); }
+using ugv_ros::Stopping;
 
 ugv_bridge::JoyTeleopConfig ReadConfig(const ros::NodeHandle& pnh) {
   ugv_bridge::JoyTeleopConfig c;
@@ -47,7 +44,7 @@ ugv_bridge::JoyTeleopConfig ReadConfig(const ros::NodeHandle& pnh) {
   c.mapping_file = ugv_ros::Param<std::string>(pnh, "mapping", "");
   c.joy_timeout_s = ugv_ros::NumberParam(pnh, "joy_timeout", c.joy_timeout_s);
   c.connect_timeout_s = ugv_ros::NumberParam(pnh, "connect_timeout", c.connect_timeout_s);
-  c.stop = &g_stop;
+  c.stop = &ugv_ros::g_stop_requested;
   return c;
 }
 
@@ -122,11 +119,7 @@ class JoyTeleopNode {
 
 int main(int argc, char** argv) {
   ros::init(argc, argv, "joy_teleop_node", ros::init_options::NoSigintHandler);
-  struct sigaction sa {};
-  sa.sa_handler = OnSignal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+  ugv_ros::InstallStopSignals();
   int code = 0;
   try {
     JoyTeleopNode node;

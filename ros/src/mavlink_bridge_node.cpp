@@ -57,10 +57,7 @@ namespace {
 
 constexpr double kUnusedVariance = 1e-9;  // 2-D: z / roll / pitch rows, as plant_node
 
-std::atomic<bool> g_stop{false};
-extern "C" void OnSignal(int) { g_stop.store(true); }
-
-bool Stopping() { return g_stop.load() || !ros::ok(); }
+using ugv_ros::Stopping;
 
 ugv_bridge::FirmwareLinkConfig ReadLinkConfig(const ros::NodeHandle& pnh) {
   ugv_bridge::FirmwareLinkConfig c;
@@ -70,7 +67,7 @@ ugv_bridge::FirmwareLinkConfig ReadLinkConfig(const ros::NodeHandle& pnh) {
   c.require_signing = ugv_ros::Param<bool>(pnh, "require_signing", false);
   c.command_timeout_s = ugv_ros::NumberParam(pnh, "command_timeout", c.command_timeout_s);
   c.keepalive_period_s = ugv_ros::NumberParam(pnh, "keepalive_period", c.keepalive_period_s);
-  c.stop = &g_stop;
+  c.stop = &ugv_ros::g_stop_requested;
   return c;
 }
 
@@ -371,11 +368,7 @@ class BridgeNode final : public ugv_bridge::TelemetrySink {
 
 int main(int argc, char** argv) {
   ros::init(argc, argv, "mavlink_bridge_node", ros::init_options::NoSigintHandler);
-  struct sigaction sa {};
-  sa.sa_handler = OnSignal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+  ugv_ros::InstallStopSignals();
   int code = 0;
   try {
     BridgeNode node;

@@ -4,7 +4,9 @@
 #include <geometry_msgs/Pose.h>
 #include <ros/ros.h>
 
+#include <atomic>
 #include <cmath>
+#include <csignal>
 #include <string>
 
 #include "core_bridge.h"
@@ -22,6 +24,18 @@ inline geometry_msgs::Quaternion YawToQuaternion(double yaw_rad) {
 inline double QuaternionToYaw(const geometry_msgs::Quaternion& q) {
   return std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
 }
+
+/// Nodes that stop the firmware themselves on SIGINT or SIGTERM (ros::init with
+/// NoSigintHandler): the flag the signals set, and whether to stop.
+inline std::atomic<bool> g_stop_requested{false};
+inline void InstallStopSignals() {
+  struct sigaction sa {};
+  sa.sa_handler = [](int) { g_stop_requested.store(true); };
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+inline bool Stopping() { return g_stop_requested.load() || !ros::ok(); }
 
 inline ugv_bridge::Pose PoseFromMsg(const geometry_msgs::Pose& p) {
   return {p.position.x, p.position.y, ugv_bridge::WrapAngle(QuaternionToYaw(p.orientation))};

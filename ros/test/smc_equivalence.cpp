@@ -32,35 +32,30 @@ InputSet MakeSet(int k) {
   return s;
 }
 
-TEST(SmcNode, OutputEqualsCoreControllerOnTheSameInputs) {
-  ros::NodeHandle nh, pnh("~");
-  const std::string name = ugv_ros::Param<std::string>(pnh, "controller", "smc");
+// smc_node's three inputs and its output, connected.
+struct SmcIo {
+  ros::NodeHandle nh;
   std::mutex mu;
   std::vector<ugv_ros::PWM_cmd> received;
   ros::Subscriber sub =
-      nh.subscribe<ugv_ros::PWM_cmd>("SMC_cmd", 100, [&](const ugv_ros::PWM_cmd::ConstPtr& m) {
+      nh.subscribe<ugv_ros::PWM_cmd>("SMC_cmd", 100, [this](const ugv_ros::PWM_cmd::ConstPtr& m) {
         std::lock_guard<std::mutex> lock(mu);
         received.push_back(*m);
       });
   ros::Publisher apf = nh.advertise<ugv_ros::APF_cmd>("APF_output", 10);
   ros::Publisher odom = nh.advertise<nav_msgs::Odometry>("odometry/filtered", 10);
   ros::Publisher goal = nh.advertise<geometry_msgs::Pose>("goal", 10);
-  ASSERT_TRUE(ugv_ros::test::WaitFor(
-      [&] {
-        return apf.getNumSubscribers() > 0 && odom.getNumSubscribers() > 0 &&
-               goal.getNumSubscribers() > 0 && sub.getNumPublishers() > 0;
-      },
-      20.0))
-      << "smc_node did not connect";
 
-  constexpr int kSets = 60;
-  std::map<double, InputSet> sent;
-  const ros::Time t0 = ros::Time::now();
-  ros::Rate rate(10.0);
-  for (int k = 0; k < kSets; ++k) {
-    const InputSet s = MakeSet(k);
-    const ros::Time stamp = t0 + ros::Duration(0.1 * k);
-    sent[stamp.toSec()] = s;
+  bool Connect() {
+    return ugv_ros::test::WaitFor(
+        [&] {
+          return apf.getNumSubscribers() > 0 && odom.getNumSubscribers() > 0 &&
+                 goal.getNumSubscribers() > 0 && sub.getNumPublishers() > 0;
+        },
+        20.0);
+  }
+  // One synchronised set stamped `stamp`; the goal far away (stop_at_goal never triggers).
+  void Publish(const InputSet& s, const ros::Time& stamp) {
     nav_msgs::Odometry o;
     o.header.stamp = stamp;
     o.pose.pose = ugv_ros::PoseToMsg(s.pose);
@@ -71,22 +66,44 @@ TEST(SmcNode, OutputEqualsCoreControllerOnTheSameInputs) {
     a.Vref = s.v_ref_m_s;
     a.Psiref = s.psi_ref_rad;
     geometry_msgs::Pose g;
-    g.position.x = 100.0;  // far away: stop_at_goal never triggers
+    g.position.x = 100.0;
     g.position.y = 100.0;
     g.orientation.w = 1.0;
     apf.publish(a);
     odom.publish(o);
     goal.publish(g);
+  }
+  // Waits up to 3 s for `n` outputs; the outputs received so far, under the lock.
+  std::vector<ugv_ros::PWM_cmd> Await(std::size_t n) {
+    ugv_ros::test::WaitFor(
+        [&] {
+          std::lock_guard<std::mutex> lock(mu);
+          return received.size() >= n;
+        },
+        3.0);
+    std::lock_guard<std::mutex> lock(mu);
+    return received;
+  }
+};
+
+TEST(SmcNode, OutputEqualsCoreControllerOnTheSameInputs) {
+  ros::NodeHandle pnh("~");
+  const std::string name = ugv_ros::Param<std::string>(pnh, "controller", "smc");
+  SmcIo io;
+  ASSERT_TRUE(io.Connect()) << "smc_node did not connect";
+
+  constexpr int kSets = 60;
+  std::map<double, InputSet> sent;
+  const ros::Time t0 = ros::Time::now();
+  ros::Rate rate(10.0);
+  for (int k = 0; k < kSets; ++k) {
+    const InputSet s = MakeSet(k);
+    const ros::Time stamp = t0 + ros::Duration(0.1 * k);
+    sent[stamp.toSec()] = s;
+    io.Publish(s, stamp);
     rate.sleep();
   }
-  ugv_ros::test::WaitFor(
-      [&] {
-        std::lock_guard<std::mutex> lock(mu);
-        return received.size() >= kSets - 1;
-      },
-      3.0);
-
-  std::lock_guard<std::mutex> lock(mu);
+  const std::vector<ugv_ros::PWM_cmd> received = io.Await(kSets - 1);
   // The synchroniser drops a set whose three messages a starved process delivers too
   // far apart (measured: 0-3 of 60 on an idle 2-core machine, up to 5 under a parallel
   // build); what this test checks is that every set that comes through is computed
@@ -116,57 +133,22 @@ TEST(SmcNode, OutputEqualsCoreControllerOnTheSameInputs) {
 // An estimate no estimator gives (a NaN speed) is not handed to the laws: the node
 // publishes PWM 0 for it, and computes again once the estimate is plausible.
 TEST(SmcNode, AnImplausibleEstimateStopsTheMotors) {
-  ros::NodeHandle nh;
-  std::mutex mu;
-  std::vector<ugv_ros::PWM_cmd> received;
-  ros::Subscriber sub =
-      nh.subscribe<ugv_ros::PWM_cmd>("SMC_cmd", 100, [&](const ugv_ros::PWM_cmd::ConstPtr& m) {
-        std::lock_guard<std::mutex> lock(mu);
-        received.push_back(*m);
-      });
-  ros::Publisher apf = nh.advertise<ugv_ros::APF_cmd>("APF_output", 10);
-  ros::Publisher odom = nh.advertise<nav_msgs::Odometry>("odometry/filtered", 10);
-  ros::Publisher goal = nh.advertise<geometry_msgs::Pose>("goal", 10);
-  ASSERT_TRUE(ugv_ros::test::WaitFor(
-      [&] {
-        return apf.getNumSubscribers() > 0 && odom.getNumSubscribers() > 0 &&
-               goal.getNumSubscribers() > 0 && sub.getNumPublishers() > 0;
-      },
-      20.0));
+  SmcIo io;
+  ASSERT_TRUE(io.Connect()) << "smc_node did not connect";
   constexpr int kSets = 20;  // the first half with a NaN speed
   std::map<double, bool> nan_at;
   const ros::Time t0 = ros::Time::now();
   ros::Rate rate(10.0);
   for (int k = 0; k < kSets; ++k) {
-    const InputSet s = MakeSet(k);
+    InputSet s = MakeSet(k);
+    if (k < kSets / 2) s.v_m_s = std::nan("");
     const ros::Time stamp = t0 + ros::Duration(0.1 * k);
     nan_at[stamp.toSec()] = k < kSets / 2;
-    nav_msgs::Odometry o;
-    o.header.stamp = stamp;
-    o.pose.pose = ugv_ros::PoseToMsg(s.pose);
-    o.twist.twist.linear.x = k < kSets / 2 ? std::nan("") : s.v_m_s;
-    o.twist.twist.angular.z = s.omega_rad_s;
-    ugv_ros::APF_cmd a;
-    a.header.stamp = stamp;
-    a.Vref = s.v_ref_m_s;
-    a.Psiref = s.psi_ref_rad;
-    geometry_msgs::Pose g;
-    g.position.x = g.position.y = 100.0;
-    g.orientation.w = 1.0;
-    apf.publish(a);
-    odom.publish(o);
-    goal.publish(g);
+    io.Publish(s, stamp);
     rate.sleep();
   }
-  ugv_ros::test::WaitFor(
-      [&] {
-        std::lock_guard<std::mutex> lock(mu);
-        return received.size() >= kSets - 1;
-      },
-      3.0);
-  std::lock_guard<std::mutex> lock(mu);
   int refused = 0, computed = 0;
-  for (const ugv_ros::PWM_cmd& out : received) {
+  for (const ugv_ros::PWM_cmd& out : io.Await(kSets - 1)) {
     const auto it = nan_at.find(out.header.stamp.toSec());
     if (it == nan_at.end()) continue;  // a set of the previous test, late
     if (it->second) {
