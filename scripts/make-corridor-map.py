@@ -13,43 +13,19 @@ The `corridor` mission (docs/navigation.md) starts at (0, 0) facing along leg 1 
 both legs, alternately on either side. Black is occupied, white free.
 Usage: scripts/make-corridor-map.py [OUT_DIR]   (default data/maps)
 """
-import os
 import sys
 
-RES = 0.05
-X0, Y0 = -1.0, -1.0
-W, H = 240, 160
-FREE, OCC = 254, 0
-
-
-def cell(x, y):
-    return int(round((x - X0) / RES)), int(round((y - Y0) / RES))
+from map_grid import FREE, OCC, Grid, out_dir
 
 
 def main():
-    out = sys.argv[1] if len(sys.argv) > 1 else os.path.join(os.path.dirname(__file__), "..", "data", "maps")
-    grid = [[OCC] * W for _ in range(H)]  # grid[j][i], j = 0 the bottom row
+    grid = Grid(240, 160, 0.05, -1.0, -1.0, OCC)
+    grid.fill(-0.6, 9.6, -0.6, 0.6, FREE)  # leg 1
+    grid.fill(8.4, 9.6, -0.6, 6.6, FREE)  # leg 2
 
-    def fill(x_lo, x_hi, y_lo, y_hi, value):
-        i0, j0 = cell(x_lo, y_lo)
-        i1, j1 = cell(x_hi, y_hi)
-        for j in range(max(0, j0), min(H, j1)):
-            for i in range(max(0, i0), min(W, i1)):
-                grid[j][i] = value
-
-    fill(-0.6, 9.6, -0.6, 0.6, FREE)  # leg 1
-    fill(8.4, 9.6, -0.6, 6.6, FREE)  # leg 2
-
-    os.makedirs(out, exist_ok=True)
-    with open(os.path.join(out, "corridor.pgm"), "wb") as f:
-        f.write(b"P5\n# the corridor of the ugv mission set 'corridor' (scripts/make-corridor-map.py)\n")
-        f.write(f"{W} {H}\n255\n".encode())
-        for j in reversed(range(H)):  # the image's top row is the map's last
-            f.write(bytes(grid[j]))
-    with open(os.path.join(out, "corridor.yaml"), "w") as f:
-        f.write("# The corridor map of the mission set 'corridor' (written by scripts/make-corridor-map.py).\n")
-        f.write("image: corridor.pgm\nresolution: 0.05\norigin: [-1.0, -1.0, 0.0]\n")
-        f.write("negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\nmode: trinary\n")
+    grid.write(out_dir(sys.argv), "corridor",
+               "the corridor of the ugv mission set 'corridor' (scripts/make-corridor-map.py)",
+               "The corridor map of the mission set 'corridor' (written by scripts/make-corridor-map.py).")
 
 
 if __name__ == "__main__":
