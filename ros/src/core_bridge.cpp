@@ -103,20 +103,11 @@ Guidance::Guidance(const std::string& mission, const std::string& settings_file,
 }
 Guidance::~Guidance() = default;
 
-// As the mission executor's detection with a planner: no progress along the path, or the
-// progress checker; a stuck robot starts the next recovery.
+// The mission executor's detection with a planner (Navigator::CheckProgress); stuck for
+// good once every recovery has run.
 bool Guidance::Impl::Stuck(const ugv::Pose2& q, double time_s) {
-  ugv::Navigator& n = *navigator;
-  if (spent || n.recovering()) return spent;
-  const int replans = n.replans();
-  const double to_go = n.ToGo(q.Position());
-  if (n.replans() != replans) stuck = ugv::StuckState{};
-  ugv::StuckState next;
-  const ugv::StuckVerdict v = ugv::StuckStep(mission.stuck, stuck, time_s, to_go, &next);
-  stuck = next;
-  const bool still = n.progress().Stuck(mission.navigation.progress, time_s, q.Position());
-  if (v != ugv::StuckVerdict::kStuck && !still) return false;
-  spent = !n.StartRecovery(time_s, q);
+  if (!spent)
+    spent = navigator->CheckProgress(mission.stuck, stuck, time_s, q) == ugv::StuckVerdict::kStuck;
   return spent;
 }
 

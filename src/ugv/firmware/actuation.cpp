@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
+
+#include "ugv/control/manual_mix.h"
 
 namespace ugv::firmware {
 
@@ -12,14 +15,8 @@ PwmOutput MixPwm(const CommandData& c, FsmState state, bool armed, bool calibrat
     left = c.auto_pwm_left_us;
     right = c.auto_pwm_right_us;
   } else if (armed && state == FsmState::kRunManual) {
-    double f = c.manual_forward, t = c.manual_yaw;
-    const double norm = std::abs(f) + std::abs(t);
-    if (norm > 1.0) {
-      f /= norm;
-      t /= norm;
-    }
-    left = limits.manual_max_pwm_us * (f + t);
-    right = limits.manual_max_pwm_us * (f - t);
+    std::tie(left, right) =
+        MixManualStick(c.manual_forward, c.manual_yaw, limits.manual_max_pwm_us);
   } else if (state == FsmState::kCalibrating && calibrating) {
     // Rotate in place, counter-clockwise.
     left = -limits.calibration_pwm_us;

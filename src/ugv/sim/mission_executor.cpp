@@ -101,19 +101,11 @@ StuckVerdict MissionExecutor::Detect(const ExecutorMeasurement& m) {
 // With a planner: progress along the path and the progress checker; a stuck robot starts
 // the next recovery, and the mission ends stuck only when none is left.
 StuckVerdict MissionExecutor::DetectWithPlanner(const ExecutorMeasurement& m) {
-  Navigator& nav = *navigator_;
-  if (nav.recovering()) return StuckVerdict::kProgressing;
-  const int replans = nav.replans();
-  const double to_go = nav.ToGo(m.nav.Position());
-  if (nav.replans() != replans) stuck_ = StuckState{};
-  StuckState next;
-  StuckVerdict verdict = StuckStep(mission_.stuck, stuck_, m.t_s, to_go, &next);
-  if (!stuck_.initialized || next.best_time_s != stuck_.best_time_s) stop_.Restart(m.t_s);
-  stuck_ = next;
-  const bool still = nav.progress().Stuck(mission_.navigation.progress, m.t_s, m.nav.Position());
-  if (verdict != StuckVerdict::kStuck && !still) return verdict;
-  if (!nav.StartRecovery(m.t_s, m.nav)) return StuckVerdict::kStuck;
-  return StuckVerdict::kProgressing;
+  bool restarted = false;
+  const StuckVerdict verdict =
+      navigator_->CheckProgress(mission_.stuck, stuck_, m.t_s, m.nav, &restarted);
+  if (restarted) stop_.Restart(m.t_s);
+  return verdict;
 }
 
 StopReason MissionExecutor::ExplainStop(const ExecutorMeasurement& m) const {

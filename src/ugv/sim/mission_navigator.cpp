@@ -130,6 +130,23 @@ bool Navigator::NearestSensed(Vec2 q, double radius_m, Obstacle* out) const {
   return found;
 }
 
+StuckVerdict Navigator::CheckProgress(const StuckParams& params, StuckState& stuck, double t_s,
+                                      const Pose2& nav, bool* restarted) {
+  if (recovering()) return StuckVerdict::kProgressing;
+  const int replans_before = replans();
+  const double to_go = ToGo(nav.Position());
+  if (replans() != replans_before) stuck = StuckState{};
+  StuckState next;
+  const StuckVerdict verdict = StuckStep(params, stuck, t_s, to_go, &next);
+  if (restarted != nullptr)
+    *restarted = !stuck.initialized || next.best_time_s != stuck.best_time_s;
+  stuck = next;
+  const bool still = progress_.Stuck(params_.progress, t_s, nav.Position());
+  if (verdict != StuckVerdict::kStuck && !still) return verdict;
+  if (!StartRecovery(t_s, nav)) return StuckVerdict::kStuck;
+  return StuckVerdict::kProgressing;
+}
+
 bool Navigator::StartRecovery(double t_s, const Pose2& nav) {
   for (int tried = 0; tried < kRecoveryKinds; ++tried) {
     const RecoveryKind k = kOrder[(started_ + tried) % kRecoveryKinds];

@@ -55,6 +55,13 @@ class Navigator {
   double ToGo(Vec2 q);
   /// A recovery starts at (t, nav); false when every one has run max_each times.
   bool StartRecovery(double t_s, const Pose2& nav);
+  /// The stuck detection with a planner: StuckStep on the distance still to go along the
+  /// path (`stuck`, the caller's state, restarts on a replan; `restarted`, when given, says
+  /// whether its best progress changed or it started again) and the progress checker; a
+  /// stuck robot starts the next recovery. kStuck only when none is left; while a recovery
+  /// runs, kProgressing.
+  StuckVerdict CheckProgress(const StuckParams& params, StuckState& stuck, double t_s,
+                             const Pose2& nav, bool* restarted = nullptr);
   NavigatorCommand Step(double t_s, const Pose2& nav);
   /// A range scan taken at `nav` (time t_s) marks and clears the obstacle layer (navigation/
   /// obstacle_layer.h). When a newly marked cell, not in the costmap of the current path,

@@ -1,18 +1,12 @@
 #include "ugv/teleop/stick.h"
 
-#include <cmath>
+#include "ugv/control/manual_mix.h"
 
 namespace ugv::teleop {
 
 std::pair<double, double> StickToPwm(Stick s, double full_stick_pwm_us) {
-  double f = s.throttle / static_cast<double>(kStickMax);
-  double t = s.steer / static_cast<double>(kStickMax);
-  const double norm = std::abs(f) + std::abs(t);
-  if (norm > 1.0) {
-    f /= norm;
-    t /= norm;
-  }
-  return {full_stick_pwm_us * (f + t), full_stick_pwm_us * (f - t)};
+  return MixManualStick(s.throttle / static_cast<double>(kStickMax),
+                        s.steer / static_cast<double>(kStickMax), full_stick_pwm_us);
 }
 
 }  // namespace ugv::teleop
